@@ -1,0 +1,59 @@
+# phongpack: the README's two commands are `make demo` (the main job) and `make test`.
+# Both install what is missing first: system packages (.ci/system-deps), then the virtual env.
+
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+OUT ?= out
+SIZE ?= 256x256
+MODELS := $(wildcard models/*.obj)
+VARIANTS := gouraud phong blinn-phong
+
+.PHONY: demo test system-deps venv dist dist-check models bench figures clean
+
+## demo: render every bundled model in every variant into out/ and print the backends
+demo: venv
+	$(BIN)/phongpack info
+	mkdir -p $(OUT)
+	@for m in $(MODELS); do for v in $(VARIANTS); do \
+	  $(BIN)/phongpack render $$m --shading $$v --size $(SIZE) --overwrite -o $(OUT)/$$(basename $$m .obj)-$$v.png || exit 1; \
+	done; done
+
+## test: the whole test suite (what .ci/run calls)
+test: venv
+	$(BIN)/python -m pytest -q
+
+system-deps:
+	@PYTHON=$(PYTHON) bash .ci/system-deps
+
+venv: system-deps $(STAMP)
+
+$(STAMP): pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "phongpack needs Python 3.11+; set PYTHON=python3.11")'
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -e '.[test,bench]'
+	touch $(STAMP)
+
+## dist: regenerate the self-contained shaders in glsl/dist (checked in)
+dist: venv
+	$(BIN)/python -m phongpack.dist
+
+dist-check: venv
+	$(BIN)/python -m phongpack.dist --check
+
+## models: regenerate the bundled meshes
+models: venv
+	$(BIN)/python models/make_models.py
+
+## bench: phongpack vs pyrender frames per second
+bench: venv
+	$(BIN)/python bench/bench_render.py
+
+## figures: the pictures in README.md and docs/
+figures: venv
+	$(BIN)/python docs/make_figures.py
+
+clean:
+	rm -rf $(OUT) .pytest_cache

@@ -1,0 +1,10 @@
+#version 330 core
+// gouraud.frag: writes the colour interpolated from the vertices.
+
+in vec3 v_color;                      // perspective-correct interpolation of the vertex colours
+layout(location = 0) out vec4 o_color;  // unclamped linear RGB, alpha 1 on the surface
+
+// Passes the interpolated colour through.
+void main() {
+    o_color = vec4(v_color, 1.0);
+}

@@ -1,0 +1,158 @@
+"""The ``phongpack`` command line: ``render``, ``info`` and ``dist``.
+
+Every bad input ends with one line on stderr (``phongpack: error: ...``), exit status 2, no
+traceback and no output file. Outputs are validated before anything is rendered.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+from pathlib import Path
+from typing import NoReturn, Sequence
+
+from . import __version__
+from .errors import PhongpackError
+from .shaders import DEFAULT_MAX_LIGHTS, VARIANTS
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block) and exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``WxH`` -> (W, H), both positive integers."""
+    match = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not match or int(match.group(1)) <= 0 or int(match.group(2)) <= 0:
+        raise argparse.ArgumentTypeError(f"expected WxH with positive integers, e.g. 512x512; got {text!r}")
+    return int(match.group(1)), int(match.group(2))
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    """Options every rendering command shares."""
+    parser.add_argument("--scene", type=Path, help="scene file (.toml or .json)")
+    parser.add_argument("--specular", choices=("phong", "blinn"), help="override the variant's highlight model")
+    parser.add_argument("--size", type=parse_size, metavar="WxH", help="image size, overrides [render]")
+    parser.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None,
+                        help="GL context backend (default: PHONGPACK_BACKEND or auto)")
+    parser.add_argument("--glsl-dir", type=Path, default=None,
+                        help="load shader sources from this folder (default: PHONGPACK_GLSL_DIR or the pack's glsl/)")
+    parser.add_argument("--max-lights", type=int, default=DEFAULT_MAX_LIGHTS, metavar="N",
+                        help=f"MAX_LIGHTS define, the light arrays' capacity (default {DEFAULT_MAX_LIGHTS})")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
+    parser = _Parser(prog="phongpack", description="GLSL lighting shaders and a headless harness that proves them.")
+    parser.add_argument("--version", action="version", version=f"phongpack {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    render = sub.add_parser("render", help="render a model to .png or .npy")
+    render.add_argument("model", type=Path, metavar="MODEL", help="mesh file (anything trimesh loads)")
+    _common(render)
+    render.add_argument("--shading", choices=tuple(VARIANTS), default="phong")
+    render.add_argument("--srgb", action="store_true", help="sRGB-encode the 8-bit PNG")
+    render.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", help=".png (RGBA8) or .npy (float32)")
+    render.add_argument("--overwrite", action="store_true", help="replace OUT if it exists")
+    render.set_defaults(func=cmd_render)
+
+    info = sub.add_parser("info", help="show each backend's status and GL limits")
+    info.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None, help="probe only this backend")
+    info.set_defaults(func=cmd_info)
+
+    dist = sub.add_parser("dist", help="regenerate (or --check) the self-contained shaders in glsl/dist")
+    dist.add_argument("--check", action="store_true")
+    dist.set_defaults(func=cmd_dist)
+    return parser
+
+
+def load_inputs(args: argparse.Namespace):
+    """Scene (with --size applied) and mesh from the arguments; raises PhongpackError."""
+    from .meshes import load_mesh
+    from .scene import Scene, load_scene
+
+    scene = load_scene(args.scene) if args.scene else Scene()
+    if args.size:
+        scene = scene.with_size(*args.size)
+    return scene, load_mesh(args.model)
+
+
+def make_renderer(args: argparse.Namespace):
+    """A Renderer from --backend, --glsl-dir and --max-lights."""
+    from .renderer import Renderer
+
+    return Renderer(backend=args.backend, glsl_dir=args.glsl_dir, max_lights=args.max_lights)
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    """``phongpack render``: one variant of one model to one image file."""
+    from .imageio import check_output, write_image
+
+    check_output(args.output, overwrite=args.overwrite)
+    scene, loaded = load_inputs(args)
+    renderer = make_renderer(args)
+    image = renderer.render(loaded, scene, shading=args.shading, specular=args.specular)
+    write_image(args.output, image, srgb=args.srgb, overwrite=args.overwrite)
+    print(f"{args.output}: {image.shape[1]}x{image.shape[0]} {args.shading} on {renderer.backend}")
+    return 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    """``phongpack info``: each backend's status, GL strings and the limits on lights and size."""
+    from .context import BACKENDS, probe, resolve_backend
+    from .renderer import light_limit, size_limit
+
+    chosen = resolve_backend(args.backend)
+    print(f"phongpack {__version__}")
+    print(f"MAX_LIGHTS default: {DEFAULT_MAX_LIGHTS} (raise with --max-lights N, up to the uniform limit below)")
+    working = 0
+    for name in BACKENDS if chosen == "auto" else (chosen,):
+        gl, status = probe(name)
+        if gl is None:
+            print(f"backend {name}: unavailable: {status}")
+            continue
+        working += 1
+        info = gl.ctx.info
+        print(f"backend {name}: ok")
+        print(f"  vendor: {info['GL_VENDOR']}")
+        print(f"  renderer: {info['GL_RENDERER']}")
+        print(f"  version: {info['GL_VERSION']}")
+        print(f"  GLSL version: {gl.glsl_version()}")
+        print(f"  max lights: {light_limit(info)} (GL_MAX_VERTEX_UNIFORM_COMPONENTS {info['GL_MAX_VERTEX_UNIFORM_COMPONENTS']}, "
+              f"GL_MAX_FRAGMENT_UNIFORM_COMPONENTS {info['GL_MAX_FRAGMENT_UNIFORM_COMPONENTS']}, 20 per light)")
+        print(f"  max image side: {size_limit(info)} (GL_MAX_RENDERBUFFER_SIZE {info['GL_MAX_RENDERBUFFER_SIZE']}, "
+              f"GL_MAX_VIEWPORT_DIMS {info['GL_MAX_VIEWPORT_DIMS']})")
+        gl.release()
+    return 0 if working else 1
+
+
+def cmd_dist(args: argparse.Namespace) -> int:
+    """``phongpack dist``: the self-contained shader copies."""
+    from .dist import main as dist_main
+
+    return dist_main(["--check"] if args.check else [])
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except PhongpackError as exc:
+        message = " ".join(str(exc).split()) if "\n" not in str(exc).strip() else str(exc).strip().replace("\n", " | ")
+        print(f"phongpack: error: {message}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

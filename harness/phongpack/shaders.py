@@ -1,0 +1,241 @@
+"""Shader sources: locating the GLSL folder, resolving includes, overriding defines, caching programs.
+
+The sources in ``glsl/`` compile on their own defaults. The harness changes them in two ways
+only: ``#include "file"`` lines are replaced by the file (once per file, with ``#line``
+directives so the compiler's log names the right file and line), and ``#define NAME value``
+lines that already exist are given a new value. Nothing is inserted and no identifier is
+rewritten by text substitution.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from .errors import ShaderError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import moderngl
+
+#: Capacity of the light arrays when nothing overrides it; keep in sync with glsl/chunks/lighting.glsl.
+DEFAULT_MAX_LIGHTS = 16
+
+#: Variant name -> (vertex file, fragment file, whether its default highlight is Blinn's).
+VARIANTS: dict[str, tuple[str, str, bool]] = {
+    "gouraud": ("gouraud.vert", "gouraud.frag", True),
+    "phong": ("phong.vert", "phong.frag", False),
+    "blinn-phong": ("phong.vert", "phong.frag", True),
+}
+
+#: Files a folder given as --glsl-dir must hold.
+REQUIRED_FILES = ("gouraud.vert", "gouraud.frag", "phong.vert", "phong.frag")
+
+MAX_INCLUDE_DEPTH = 8
+
+_INCLUDE_RE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
+_VERSION_RE = re.compile(r"^\s*#\s*version\b")
+
+
+def default_glsl_dir() -> Path:
+    """The shader folder in use: PHONGPACK_GLSL_DIR if set, else the repository's ``glsl/``."""
+    env = os.environ.get("PHONGPACK_GLSL_DIR")
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parents[2] / "glsl"
+
+
+def check_glsl_dir(glsl_dir: str | os.PathLike[str]) -> Path:
+    """Return ``glsl_dir`` as a resolved Path, or raise ShaderError naming what is missing."""
+    path = Path(glsl_dir)
+    if not path.is_dir():
+        raise ShaderError(f"--glsl-dir {path}: not a folder")
+    missing = [name for name in REQUIRED_FILES if not (path / name).is_file()]
+    if missing:
+        raise ShaderError(
+            f"--glsl-dir {path}: missing {', '.join(missing)} (expected {', '.join(REQUIRED_FILES)})"
+        )
+    return path.resolve()
+
+
+@dataclass
+class Source:
+    """One stage's resolved source text and the files behind its source-string numbers."""
+
+    text: str
+    files: list[Path] = field(default_factory=list)  # files[k] is source string k in the log
+
+    def describe(self, index: int) -> str:
+        """Name of source string ``index`` for compiler messages."""
+        return str(self.files[index]) if 0 <= index < len(self.files) else f"<string {index}>"
+
+
+# Each included file k gets lines k*LINE_STRIDE + 1, ... through #line: Mesa's log ignores the
+# source-string number of a #line directive, so the file index travels in the line number too.
+LINE_STRIDE = 10000
+
+
+def resolve_includes(path: Path, *, line_directives: bool = True, root: Path | None = None) -> Source:
+    """Read ``path`` and replace each ``#include "f"`` by f's text, each file at most once.
+
+    ``f`` is looked up beside the including file, then in ``root`` (the shader folder). With
+    ``line_directives`` the text of file k (k = 0 for ``path``) is numbered from
+    ``k * LINE_STRIDE + 1`` in source string k, so :func:`map_log` can name file and line.
+    """
+    root = root or path.parent
+    files: list[Path] = []
+    text = _expand(path, root, files, depth=0, line_directives=line_directives)
+    return Source(text=text, files=files)
+
+
+def _expand(path: Path, root: Path, files: list[Path], depth: int, line_directives: bool) -> str:
+    """Recursive worker of resolve_includes; ``files`` collects every file in order of first use."""
+    if depth > MAX_INCLUDE_DEPTH:
+        raise ShaderError(f"{path}: includes nested deeper than {MAX_INCLUDE_DEPTH}")
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except OSError as exc:
+        raise ShaderError(f"{path}: cannot read shader source ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise ShaderError(f"{path}: shader source is not UTF-8 text") from None
+    index = len(files)
+    files.append(path.resolve())
+    out: list[str] = []
+    if line_directives and index > 0:
+        out.append(f"#line {index * LINE_STRIDE + 1} {index}")
+    for number, line in enumerate(lines, start=1):
+        match = _INCLUDE_RE.match(line)
+        if not match:
+            out.append(line)
+            continue
+        name = match.group(1)
+        candidates = [path.parent / name, root / name]
+        target = next((c for c in candidates if c.is_file()), None)
+        if target is None:
+            raise ShaderError(f"{path}:{number}: #include \"{name}\" not found beside it or in {root}")
+        if target.resolve() in files:
+            # moderngl expands '#include "..."' anywhere, comments too: never echo the directive.
+            out.append(f"// (included above: {name})")
+            continue
+        out.append(f"// begin {name}")
+        out.append(_expand(target, root, files, depth + 1, line_directives))
+        if line_directives:
+            # A #line directive numbers the line after it (GLSL 3.30+ and ES 3.00).
+            out.append(f"#line {index * LINE_STRIDE + number + 1} {index}")
+        else:
+            out.append(f"// end {name}")
+    return "\n".join(out)
+
+
+def apply_defines(text: str, defines: dict[str, object], *, origin: str = "shader") -> str:
+    """Give existing ``#define NAME value`` lines new values; raise if a NAME has no such line."""
+    for name, value in defines.items():
+        pattern = re.compile(rf"^(\s*#\s*define\s+{re.escape(name)})(?:[ \t]+[^\n]*)?$", re.MULTILINE)
+        text, count = pattern.subn(lambda m, v=value: f"{m.group(1)} {v}", text)
+        if count == 0:
+            raise ShaderError(f"{origin}: no '#define {name} ...' line to override")
+    return text
+
+
+def variant_defines(shading: str, specular: str | None, max_lights: int) -> dict[str, object]:
+    """The define overrides for a variant: PP_SPECULAR_BLINN and MAX_LIGHTS."""
+    if shading not in VARIANTS:
+        raise ShaderError(f"shading: expected one of {', '.join(VARIANTS)}; got {shading!r}")
+    blinn = VARIANTS[shading][2]
+    if specular is not None:
+        if specular not in ("phong", "blinn"):
+            raise ShaderError(f"specular: expected phong or blinn; got {specular!r}")
+        blinn = specular == "blinn"
+    return {"PP_SPECULAR_BLINN": int(blinn), "MAX_LIGHTS": int(max_lights)}
+
+
+def program_sources(
+    glsl_dir: Path, shading: str, defines: dict[str, object], *, line_directives: bool = True
+) -> tuple[Source, Source]:
+    """Resolved (vertex, fragment) sources of a variant with ``defines`` applied to both stages."""
+    vert_name, frag_name, _ = VARIANTS[shading]
+    stages = []
+    for name in (vert_name, frag_name):
+        src = resolve_includes(glsl_dir / name, line_directives=line_directives, root=glsl_dir)
+        # A define only one stage declares (MAX_LIGHTS lives in lighting.glsl) is skipped there.
+        present = {k: v for k, v in defines.items() if re.search(rf"#\s*define\s+{k}\b", src.text)}
+        src.text = apply_defines(src.text, present, origin=str(glsl_dir / name))
+        stages.append(src)
+    missing = [k for k in defines if not any(re.search(rf"#\s*define\s+{k}\b", s.text) for s in stages)]
+    if missing:
+        raise ShaderError(f"{glsl_dir}: no '#define {missing[0]} ...' line in {vert_name} or {frag_name}")
+    return stages[0], stages[1]
+
+
+# Compiler log locations: Mesa "0:12(5):", NVIDIA "0(12) :", glslang/ANGLE "ERROR: 0:12:".
+_LOG_PATTERNS = (
+    re.compile(r"(?m)^(?P<pre>\s*(?:ERROR|WARNING):\s*)?(?P<s>\d+):(?P<l>\d+)(?P<post>\(\d+\)|:)"),
+    re.compile(r"(?m)^(?P<pre>\s*)(?P<s>\d+)\((?P<l>\d+)\)(?P<post>\s*:)"),
+)
+
+
+def map_log(log: str, source: Source) -> str:
+    """Rewrite a compiler log's ``string:line`` locations as ``file:line``."""
+
+    def location(m: re.Match[str]) -> str:
+        line = int(m.group("l"))
+        index = int(m.group("s")) or line // LINE_STRIDE
+        return f"{m.group('pre') or ''}{source.describe(index)}:{line % LINE_STRIDE}{m.group('post')}"
+
+    for pattern in _LOG_PATTERNS:
+        log = pattern.sub(location, log)
+    return log
+
+
+def _mapped_error(message: str, vertex: Source, fragment: Source) -> str:
+    """moderngl's error text with each stage's section mapped through that stage's file table."""
+    parts = re.split(r"(?m)^(vertex_shader|fragment_shader)\n=+\n", message)
+    out = [parts[0]]
+    for stage, body in zip(parts[1::2], parts[2::2]):
+        src = vertex if stage == "vertex_shader" else fragment
+        out.append(map_log(body, src))
+    lines = [line.strip() for line in "\n".join(out).splitlines() if line.strip()]
+    lines = [line for line in lines if line != "GLSL Compiler failed"]
+    return "; ".join(lines)
+
+
+def compile_program(ctx: "moderngl.Context", vertex: Source, fragment: Source) -> "moderngl.Program":
+    """Compile and link a program; on failure raise ShaderError with the log mapped to files."""
+    import moderngl
+
+    try:
+        return ctx.program(vertex_shader=vertex.text, fragment_shader=fragment.text)
+    except moderngl.Error as exc:
+        detail = _mapped_error(str(exc), vertex, fragment)
+        raise ShaderError(
+            f"shader program {vertex.describe(0)} + {fragment.describe(0)} failed to build: {detail}"
+        ) from None
+
+
+class ProgramCache:
+    """Linked programs of one GL context, keyed by (shader folder, variant files, sorted defines)."""
+
+    def __init__(self, ctx: "moderngl.Context") -> None:
+        self.ctx = ctx
+        self._programs: dict[tuple, "moderngl.Program"] = {}
+
+    def get(self, glsl_dir: Path, shading: str, defines: dict[str, object]) -> "moderngl.Program":
+        """The program for ``shading`` from ``glsl_dir`` with ``defines``, compiled on first use."""
+        vert_name, frag_name, _ = VARIANTS[shading]
+        key = (str(glsl_dir), vert_name, frag_name, tuple(sorted(defines.items())))
+        program = self._programs.get(key)
+        if program is None:
+            vertex, fragment = program_sources(glsl_dir, shading, defines)
+            with self.ctx:  # make this context current: another backend's may be
+                program = compile_program(self.ctx, vertex, fragment)
+            self._programs[key] = program
+        return program
+
+    def clear(self) -> None:
+        """Release every cached program (after editing sources in place)."""
+        with self.ctx:
+            for program in self._programs.values():
+                program.release()
+        self._programs.clear()
