@@ -98,10 +98,11 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     check_output(args.output, overwrite=args.overwrite)
     scene, loaded = load_inputs(args)
-    renderer = make_renderer(args)
-    image = renderer.render(loaded, scene, shading=args.shading, specular=args.specular)
+    with make_renderer(args) as renderer:
+        image = renderer.render(loaded, scene, shading=args.shading, specular=args.specular)
+        backend = renderer.backend
     write_image(args.output, image, srgb=args.srgb, overwrite=args.overwrite)
-    print(f"{args.output}: {image.shape[1]}x{image.shape[0]} {args.shading} on {renderer.backend}")
+    print(f"{args.output}: {image.shape[1]}x{image.shape[0]} {args.shading} on {backend}")
     return 0
 
 

@@ -84,8 +84,8 @@ _FACTORIES: dict[str, Callable[[], GLContext]] = {"egl": _create_egl, "osmesa": 
 
 
 def resolve_backend(backend: str | None) -> str:
-    """The backend to use: the argument, else PHONGPACK_BACKEND, else ``auto``; validated."""
-    name = backend or os.environ.get("PHONGPACK_BACKEND") or "auto"
+    """The backend to use: egl or osmesa when named; else PHONGPACK_BACKEND; else ``auto``."""
+    name = backend if backend not in (None, "auto") else os.environ.get("PHONGPACK_BACKEND") or "auto"
     if name not in ("auto", *BACKENDS):
         raise BackendError(f"backend: expected auto, egl or osmesa; got {name!r}")
     return name

@@ -128,11 +128,17 @@ class Renderer:
         with self.ctx:
             gpu = _GpuMesh(self.ctx, loaded)
         self._meshes[key] = (fingerprint, gpu)
-        weakref.finalize(mesh, self._forget, key, gpu)
+        # A weak reference to self: the callback must not keep the renderer (and its GL
+        # context) alive as long as the mesh lives.
+        weakref.finalize(mesh, Renderer._forget, weakref.ref(self), key, gpu)
         return gpu
 
-    def _forget(self, key: int, gpu: _GpuMesh) -> None:
+    @staticmethod
+    def _forget(renderer_ref: "weakref.ref[Renderer]", key: int, gpu: _GpuMesh) -> None:
         """Drop a dead mesh's buffers (called by weakref.finalize)."""
+        self = renderer_ref()
+        if self is None:
+            return
         entry = self._meshes.get(key)
         if entry is not None and entry[1] is gpu:
             del self._meshes[key]
@@ -233,7 +239,9 @@ class Renderer:
                 program[name].write(data)
 
     def release(self) -> None:
-        """Free every GL object and the context."""
+        """Free every GL object and the context (idempotent)."""
+        if isinstance(self.ctx.mglo, moderngl.InvalidObject):
+            return
         with self.ctx:
             for _, gpu in self._meshes.values():
                 gpu.release()

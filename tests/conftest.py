@@ -1,0 +1,51 @@
+"""Shared fixtures: one GL context per backend for the whole session, paths, extra models."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+import phongpack
+from phongpack.context import create_context
+from phongpack.errors import BackendError
+
+ROOT = Path(__file__).resolve().parents[1]
+MODELS = ROOT / "models"
+GLSL = ROOT / "glsl"
+BUNDLED = sorted(MODELS.glob("*.obj"))
+
+
+@pytest.fixture(scope="session")
+def renderer() -> phongpack.Renderer:
+    """The EGL renderer every GPU test shares (programs and buffers cached across tests)."""
+    r = phongpack.Renderer(backend="egl")
+    yield r
+    r.release()
+
+
+@pytest.fixture(scope="session")
+def osmesa_renderer() -> phongpack.Renderer:
+    """An OSMesa renderer; skipped only where libOSMesa itself cannot be loaded."""
+    from phongpack.osmesa import find_library
+
+    try:
+        find_library()
+    except OSError as exc:
+        pytest.skip(f"libOSMesa cannot load here: {exc}")
+    r = phongpack.Renderer(backend="osmesa")
+    yield r
+    r.release()
+
+
+@pytest.fixture(scope="session")
+def extra_models() -> list[Path]:
+    """Real meshes from PHONGPACK_EXTRA_MODELS; the test skips when it is unset."""
+    folder = os.environ.get("PHONGPACK_EXTRA_MODELS")
+    if not folder:
+        pytest.skip("PHONGPACK_EXTRA_MODELS is not set")
+    paths = sorted(p for p in Path(folder).iterdir() if p.suffix.lower() in (".ply", ".stl", ".obj", ".glb", ".gltf", ".off"))
+    if not paths:
+        pytest.fail(f"PHONGPACK_EXTRA_MODELS={folder} holds no meshes")
+    return paths

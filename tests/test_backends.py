@@ -1,0 +1,90 @@
+"""Context creation: EGL, OSMesa, the auto fallback and the error when nothing works."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from phongpack import Renderer, Scene
+from phongpack import context as context_mod
+from phongpack.cli import main
+from phongpack.errors import BackendError
+
+from conftest import MODELS
+
+
+def test_egl_context(renderer):
+    assert renderer.backend == "egl"
+    assert renderer.ctx.version_code >= 330
+    assert renderer.gl.glsl_version()[0].isdigit()
+
+
+def test_osmesa_renders_what_egl_renders(renderer, osmesa_renderer):
+    assert osmesa_renderer.backend == "osmesa"
+    scene = Scene(width=24, height=20)
+    for shading in ("gouraud", "phong", "blinn-phong"):
+        a = renderer.render(MODELS / "torus.obj", scene, shading=shading)
+        b = osmesa_renderer.render(MODELS / "torus.obj", scene, shading=shading)
+        assert a[..., 3].sum() > 50
+        np.testing.assert_allclose(a, b, atol=1e-5)
+
+
+def test_backends_interleave_in_one_process(renderer, osmesa_renderer):
+    scene = Scene(width=8, height=8)
+    first = renderer.render(MODELS / "sphere_low.obj", scene)
+    osmesa_renderer.render(MODELS / "cube.obj", scene)
+    np.testing.assert_array_equal(renderer.render(MODELS / "sphere_low.obj", scene), first)
+
+
+def test_auto_falls_back_to_osmesa(monkeypatch, osmesa_renderer):
+    def broken():
+        raise RuntimeError("no EGL display")
+
+    monkeypatch.setitem(context_mod._FACTORIES, "egl", broken)
+    gl = context_mod.create_context("auto")
+    try:
+        assert gl.backend == "osmesa"
+    finally:
+        gl.release()
+
+
+def test_no_backend_lists_every_attempt(monkeypatch):
+    def broken():
+        raise RuntimeError("no EGL display")
+
+    monkeypatch.setitem(context_mod._FACTORIES, "egl", broken)
+    monkeypatch.setenv("PHONGPACK_OSMESA_LIBRARY", "/nonexistent/libOSMesa.so")
+    with pytest.raises(BackendError) as info:
+        context_mod.create_context("auto")
+    message = str(info.value)
+    assert message.startswith("no OpenGL 3.3 context could be created; tried egl: no EGL display (install: libegl1")
+    assert "; osmesa: libOSMesa not found (/nonexistent/libOSMesa.so" in message
+    assert message.endswith("(install: libosmesa6)")
+
+
+def test_forced_backend_from_environment(monkeypatch, capsys, tmp_path):
+    monkeypatch.setenv("PHONGPACK_BACKEND", "osmesa")
+    monkeypatch.setenv("PHONGPACK_OSMESA_LIBRARY", "/nonexistent/libOSMesa.so")
+    code = main(["render", str(MODELS / "quad.obj"), "-o", str(tmp_path / "o.png")])
+    err = capsys.readouterr().err
+    assert code == 2 and "tried osmesa: libOSMesa not found" in err and "egl" not in err.split("tried")[1]
+    monkeypatch.setenv("PHONGPACK_BACKEND", "vulkan")
+    with pytest.raises(BackendError, match="backend: expected auto, egl or osmesa; got 'vulkan'"):
+        Renderer()
+
+
+def test_info_prints_each_backend(capsys, osmesa_renderer):
+    assert main(["info"]) == 0
+    out = capsys.readouterr().out
+    assert "MAX_LIGHTS default: 16" in out
+    for name in ("egl", "osmesa"):
+        assert f"backend {name}: ok" in out
+    assert out.count("GLSL version: ") == 2 and out.count("max lights: ") == 2
+    assert "renderer: " in out and "version: " in out and "vendor: " in out
+
+
+def test_info_reports_a_missing_backend(monkeypatch, capsys):
+    monkeypatch.setenv("PHONGPACK_OSMESA_LIBRARY", "/nonexistent/libOSMesa.so")
+    assert main(["info", "--backend", "osmesa"]) == 1
+    out = capsys.readouterr().out
+    assert "backend osmesa: unavailable: osmesa: libOSMesa not found" in out and "libosmesa6" in out

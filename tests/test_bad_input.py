@@ -1,0 +1,224 @@
+"""Every bad input: one line on stderr naming the problem, exit 2, no traceback, no output file."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from phongpack.cli import main
+
+from conftest import GLSL, MODELS, ROOT
+
+QUAD = str(MODELS / "quad.obj")
+
+
+def run(args: list[str], capsys) -> tuple[int, str, str]:
+    code = main(args)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def scene_file(tmp_path: Path, text: str, name: str = "s.toml") -> str:
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+LIGHT = 'position = [1.0, 1.0, 1.0]\n'
+
+# (name, scene text or None, extra args, expected message fragment)
+SCENE_CASES = [
+    ("toml-syntax", "[camera\n", [], "not valid TOML"),
+    ("unknown-section", "[lightz]\n", [], "lightz: unknown key; did you mean 'lights'?"),
+    ("unknown-key", "[material]\nshinyness = 3.0\n", [], "material.shinyness: unknown key; did you mean 'shininess'?"),
+    ("wrong-type", "[material]\ndiffuse = \"red\"\n", [], 'material.diffuse: expected 3 finite numbers >= 0; got "red"'),
+    ("wrong-length", "[material]\ndiffuse = [1.0, 0.5]\n", [], "material.diffuse: expected 3 finite numbers >= 0; got [1.0, 0.5]"),
+    ("bool-is-not-number", "[material]\nshininess = true\n", [], "material.shininess: expected a finite number >= 0; got true"),
+    ("negative-shininess", "[material]\nshininess = -1.0\n", [], "material.shininess: expected a finite number >= 0; got -1.0"),
+    ("nan-shininess", "[material]\nshininess = nan\n", [], "material.shininess: expected a finite number >= 0; got NaN"),
+    ("inf-shininess", "[material]\nshininess = inf\n", [], "material.shininess: expected a finite number >= 0; got Infinity"),
+    ("negative-attenuation", "[[lights]]\n" + LIGHT + "[[lights]]\n" + LIGHT + "[[lights]]\n" + LIGHT + "attenuation = [-1, 0, 0]\n", [],
+     "lights[2].attenuation: expected 3 numbers >= 0, not all zero; got [-1, 0, 0]"),
+    ("zero-attenuation", "[[lights]]\n" + LIGHT + "attenuation = [0, 0, 0]\n", [],
+     "lights[0].attenuation: expected 3 numbers >= 0, not all zero; got [0, 0, 0]"),
+    ("light-without-position", "[[lights]]\ndiffuse = [1, 1, 1]\n", [], "lights[0].position: required"),
+    ("lights-not-array", "lights = 3\n", [], "lights: expected an array of tables"),
+    ("light-unknown-key", "[[lights]]\n" + LIGHT + "colour = [1, 1, 1]\n", [], "lights[0].colour: unknown key"),
+    ("width-zero", "[render]\nwidth = 0\n", [], "render.width: expected an integer from 1 to 16384; got 0"),
+    ("height-float", "[render]\nheight = 10.5\n", [], "render.height: expected an integer from 1 to 16384; got 10.5"),
+    ("width-above-limit", "[render]\nwidth = 20000\n", [], "render.width: expected an integer from 1 to 16384; got 20000"),
+    ("fov-out-of-range", "[camera]\nfov_y = 180.0\n", [], "camera.fov_y: expected a finite number > 0 and < 180; got 180.0"),
+    ("far-before-near", "[camera]\nnear = 1.0\nfar = 0.5\n", [], "camera.far: expected a finite number > 1; got 0.5"),
+    ("eye-equals-target", "[camera]\neye = [0, 0, 0]\n", [], "camera.target: expected a point other than camera.eye"),
+    ("up-parallel", "[camera]\nup = [0, 0, 1]\neye = [0, 0, 3]\n", [], "camera.up: expected a direction not parallel"),
+    ("singular-matrix", "[model]\nmatrix = [[1,0,0,0],[0,0,0,0],[0,0,1,0],[0,0,0,1]]\n", [], "model.matrix: expected an invertible upper 3x3"),
+    ("projective-matrix", "[model]\nmatrix = [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,1,1]]\n", [], "model.matrix: expected an affine matrix"),
+    ("too-many-lights", ("[[lights]]\n" + LIGHT) * 17, [],
+     "lights: 17 lights given but MAX_LIGHTS is 16; raise it with --max-lights 17"),
+]
+
+
+@pytest.mark.parametrize("name,text,extra,message", SCENE_CASES, ids=[c[0] for c in SCENE_CASES])
+def test_bad_scene(tmp_path, capsys, name, text, extra, message):
+    out = tmp_path / "out.png"
+    code, stdout, err = run(["render", QUAD, "--scene", scene_file(tmp_path, text), "-o", str(out), *extra], capsys)
+    assert code == 2
+    assert message in err
+    assert err.count("\n") == 1 and err.startswith("phongpack: error: ")
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == [tmp_path / "s.toml"]  # no half-written output either
+
+
+def test_bad_json_scene(tmp_path, capsys):
+    code, _, err = run(["render", QUAD, "--scene", scene_file(tmp_path, "{\"camera\": ", "s.json"),
+                        "-o", str(tmp_path / "o.png")], capsys)
+    assert code == 2 and "not valid JSON" in err and err.count("\n") == 1
+
+
+def test_json_scene_same_keys(tmp_path, capsys):
+    path = scene_file(tmp_path, '{"material": {"shinyness": 2}}', "s.json")
+    code, _, err = run(["render", QUAD, "--scene", path, "-o", str(tmp_path / "o.png")], capsys)
+    assert code == 2 and "material.shinyness: unknown key; did you mean 'shininess'?" in err
+
+
+def write(tmp_path: Path, name: str, data: str | bytes) -> str:
+    path = tmp_path / name
+    path.write_bytes(data.encode() if isinstance(data, str) else data)
+    return str(path)
+
+
+MODEL_CASES = [
+    ("missing", None, "model file not found"),
+    ("unparsable-ply", ("bad.ply", b"ply\nformat binary_little_endian 1.0\nelement vertex 9999\nproperty float x\nend_header\n\x00\x01"),
+     "trimesh cannot load it as a mesh"),
+    ("unknown-format", ("bad.xyz123", "hello"), "trimesh cannot load it as a mesh"),
+    ("no-faces", ("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"), "no faces"),
+    ("nan-vertex", ("nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n"), "1 vertices have NaN or Inf"),
+    ("inf-vertex", ("inf.obj", "v inf 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n"), "1 vertices have NaN or Inf"),
+]
+
+
+@pytest.mark.parametrize("name,content,message", MODEL_CASES, ids=[c[0] for c in MODEL_CASES])
+def test_bad_model(tmp_path, capsys, name, content, message):
+    model = str(tmp_path / "nope.obj") if content is None else write(tmp_path, *content)
+    out = tmp_path / "out.png"
+    code, _, err = run(["render", model, "-o", str(out)], capsys)
+    assert code == 2 and message in err and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_model_is_a_folder(tmp_path, capsys):
+    code, _, err = run(["render", str(tmp_path), "-o", str(tmp_path / "o.png")], capsys)
+    assert code == 2 and "model path is not a file" in err
+
+
+def test_unreadable_model(tmp_path, capsys, monkeypatch):
+    path = Path(write(tmp_path, "q.obj", (MODELS / "quad.obj").read_text()))
+    real_open = Path.open
+
+    # chmod 0 does not stop root (CI runs as root), so the permission error is simulated.
+    def deny(self, *args, **kwargs):
+        if self == path:
+            raise PermissionError(13, "Permission denied")
+        return real_open(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "open", deny)
+    code, _, err = run(["render", str(path), "-o", str(tmp_path / "o.png")], capsys)
+    assert code == 2 and "cannot read model file" in err
+
+
+@pytest.mark.parametrize("size,message", [
+    ("0x16", "expected WxH with positive integers"),
+    ("16x-1", "expected WxH with positive integers"),
+    ("abc", "expected WxH with positive integers"),
+    ("16385x4", "--size width: expected an integer from 1 to 16384; got 16385"),
+])
+def test_bad_size(tmp_path, capsys, size, message):
+    with pytest.raises(SystemExit) if "WxH" in message else _noop():
+        code, _, err = run(["render", QUAD, "--size", size, "-o", str(tmp_path / "o.png")], capsys)
+        assert code == 2 and message in err
+    if "WxH" in message:
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1
+
+
+class _noop:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *a):
+        return False
+
+
+@pytest.mark.parametrize("out,message", [
+    ("missing-dir/o.png", "output folder"),
+    ("o.jpg", "unknown output extension '.jpg'; expected .png or .npy"),
+    ("o", "unknown output extension '(none)'"),
+])
+def test_bad_output(tmp_path, capsys, out, message):
+    code, _, err = run(["render", QUAD, "-o", str(tmp_path / out)], capsys)
+    assert code == 2 and message in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_existing_output_is_not_overwritten(tmp_path, capsys):
+    out = tmp_path / "o.png"
+    out.write_bytes(b"mine")
+    code, _, err = run(["render", QUAD, "--size", "8x8", "-o", str(out)], capsys)
+    assert code == 2 and "already exists; pass --overwrite" in err
+    assert out.read_bytes() == b"mine"
+    code, _, _ = run(["render", QUAD, "--size", "8x8", "--overwrite", "-o", str(out)], capsys)
+    assert code == 0 and out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_glsl_dir_without_expected_files(tmp_path, capsys):
+    empty = tmp_path / "shaders"
+    empty.mkdir()
+    code, _, err = run(["render", QUAD, "--glsl-dir", str(empty), "-o", str(tmp_path / "o.png")], capsys)
+    assert code == 2 and "missing gouraud.vert, gouraud.frag, phong.vert, phong.frag" in err
+    code, _, err = run(["render", QUAD, "--glsl-dir", str(tmp_path / "nope"), "-o", str(tmp_path / "o.png")], capsys)
+    assert code == 2 and "not a folder" in err
+
+
+def test_glsl_dir_shader_that_fails_to_compile(tmp_path, capsys):
+    glsl = tmp_path / "glsl"
+    shutil.copytree(GLSL, glsl)
+    frag = glsl / "phong.frag"
+    lines = frag.read_text().splitlines()
+    idx = next(i for i, line in enumerate(lines) if "o_color = vec4(" in line)
+    lines[idx] = "    o_color = vec4(pp_shade(v_world_position, v_world_normal), 1.0)  // missing semicolon"
+    frag.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "o.png"
+    code, _, err = run(["render", QUAD, "--glsl-dir", str(glsl), "-o", str(out)], capsys)
+    assert code == 2 and err.count("\n") == 1
+    # The error is reported at the next line (the closing brace) by Mesa: within two lines.
+    assert any(f"{frag.resolve()}:{n}" in err for n in (idx + 1, idx + 2)), err
+    assert not out.exists()
+
+
+def test_max_lights_out_of_range(tmp_path, capsys):
+    code, _, err = run(["render", QUAD, "--max-lights", "0", "-o", str(tmp_path / "o.png")], capsys)
+    assert code == 2 and "max_lights: expected an integer from 1 to" in err
+
+
+def test_unknown_variant_is_a_usage_error(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["render", QUAD, "--shading", "toon", "-o", str(tmp_path / "o.png")])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "invalid choice: 'toon'" in err and err.count("\n") == 1
+
+
+def test_real_process_prints_one_line_and_no_traceback(tmp_path):
+    bad = tmp_path / "s.toml"
+    bad.write_text("[[lights]]\nposition = [0, 0, 1]\nattenuation = [-1, 0, 0]\n")
+    result = subprocess.run([sys.executable, "-m", "phongpack", "render", QUAD, "--scene", str(bad), "-o",
+                             str(tmp_path / "o.png")], capture_output=True, text=True, cwd=ROOT)
+    assert result.returncode == 2
+    assert result.stderr == ("phongpack: error: " + str(bad) + ": lights[0].attenuation: expected 3 numbers >= 0, "
+                             "not all zero; got [-1, 0, 0]\n")
+    assert "Traceback" not in result.stderr and not (tmp_path / "o.png").exists()

@@ -1,0 +1,140 @@
+"""Scene loading and defaults: TOML and JSON alike, automatic camera and rig, MTL materials."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+
+import numpy as np
+import pytest
+
+from phongpack import Material, Scene, load_mesh, load_scene
+from phongpack.camera import bounding_sphere, default_lights, frame_camera, look_at, normal_matrix, perspective
+from phongpack.errors import SceneError
+from phongpack.frame import resolve_frame
+from phongpack.scene import scene_from_dict
+
+from conftest import MODELS
+
+DESIGN_EXAMPLE = """
+[camera]
+eye = [0.0, 0.5, 3.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov_y = 45.0
+near = 0.01
+far = 100.0
+
+[material]
+ambient = [0.1, 0.1, 0.1]
+diffuse = [0.7, 0.7, 0.7]
+specular = [0.5, 0.5, 0.5]
+shininess = 32.0
+emission = [0.0, 0.0, 0.0]
+
+[[lights]]
+position = [2.0, 2.0, 2.0]
+ambient = [0.05, 0.05, 0.05]
+diffuse = [1.0, 1.0, 1.0]
+specular = [1.0, 1.0, 1.0]
+attenuation = [1.0, 0.09, 0.032]
+
+[model]
+path = "bunny.ply"
+matrix = [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]
+
+[render]
+width = 512
+height = 512
+background = [0.0, 0.0, 0.0]
+"""
+
+
+def test_design_example_loads_from_toml_and_json(tmp_path):
+    (tmp_path / "s.toml").write_text(DESIGN_EXAMPLE)
+    (tmp_path / "s.json").write_text(json.dumps(tomllib.loads(DESIGN_EXAMPLE)))
+    a, b = load_scene(tmp_path / "s.toml"), load_scene(tmp_path / "s.json")
+    for scene in (a, b):
+        assert scene.model_path == tmp_path / "bunny.ply"  # relative to the scene file
+        assert scene.width == scene.height == 512
+        np.testing.assert_array_equal(scene.lights[0].attenuation, [1.0, 0.09, 0.032])
+        assert scene.material.shininess == 32.0 and scene.camera.fov_y == 45.0
+
+
+def test_missing_scene_file(tmp_path):
+    with pytest.raises(SceneError, match="scene file not found"):
+        load_scene(tmp_path / "nope.toml")
+    with pytest.raises(SceneError, match=r"expected a \.toml or \.json scene file"):
+        load_scene(tmp_path / "scene.yaml")
+
+
+def test_defaults_when_sections_are_omitted():
+    scene = scene_from_dict({})
+    assert scene.camera is None and scene.lights is None and scene.material is None
+    loaded = load_mesh(MODELS / "torus.obj")
+    frame = resolve_frame(loaded, scene, 16)
+    assert len(frame.lights) == 3
+    m = frame.material
+    assert m == m and np.allclose(m.diffuse, 0.7) and m.shininess == 32.0  # the grey default
+    # Every vertex of the model is in front of the camera and inside the frustum.
+    world = loaded.positions
+    clip = np.c_[world, np.ones(len(world))] @ (frame.projection @ frame.view).T
+    ndc = clip[:, :3] / clip[:, 3:]
+    assert (clip[:, 3] > 0).all() and (np.abs(ndc) < 1).all()
+
+
+def test_partial_light_takes_defaults():
+    scene = scene_from_dict({"lights": [{"position": [1, 2, 3]}]})
+    (light,) = scene.lights
+    np.testing.assert_array_equal(light.attenuation, [1, 0, 0])
+    np.testing.assert_array_equal(light.diffuse, [1, 1, 1])
+
+
+def test_empty_lights_means_emission_only(renderer):
+    scene = scene_from_dict({"lights": [], "material": {"emission": [0.25, 0.5, 0.0]}, "render": {"width": 8, "height": 8}})
+    image = renderer.render(MODELS / "sphere_high.obj", scene)
+    covered = image[..., 3] == 1
+    np.testing.assert_allclose(image[covered, :3], np.broadcast_to([0.25, 0.5, 0.0], (covered.sum(), 3)), atol=1e-7)
+
+
+def test_default_rig_scales_with_the_model(renderer):
+    small = renderer.render(MODELS / "sphere_low.obj", Scene(width=16, height=16))
+    big_scene = Scene(width=16, height=16, model_matrix=np.diag([50.0, 50.0, 50.0, 1.0]))
+    big = renderer.render(MODELS / "sphere_low.obj", big_scene)
+    np.testing.assert_allclose(small, big, atol=2e-3)
+
+
+def test_mtl_material_is_used_when_the_scene_has_none(tmp_path):
+    (tmp_path / "m.mtl").write_text("newmtl red\nKa 0.2 0 0\nKd 0.8 0.1 0.1\nKs 0.4 0.4 0.4\nNs 64\nKe 0.1 0 0\n")
+    obj = (MODELS / "quad.obj").read_text()
+    (tmp_path / "q.obj").write_text("mtllib m.mtl\nusemtl red\n" + obj)
+    loaded = load_mesh(tmp_path / "q.obj")
+    assert loaded.material is not None
+    np.testing.assert_array_equal(loaded.material.diffuse, [0.8, 0.1, 0.1])
+    np.testing.assert_array_equal(loaded.material.emission, [0.1, 0, 0])
+    assert loaded.material.shininess == 64
+    frame = resolve_frame(loaded, Scene(), 16)
+    assert frame.material is loaded.material
+    own = Material(shininess=3.0)
+    assert resolve_frame(loaded, Scene(material=own), 16).material is own
+
+
+def test_camera_matrices():
+    view = look_at(np.array([0.0, 0.0, 5.0]), np.zeros(3), np.array([0.0, 1.0, 0.0]))
+    np.testing.assert_allclose(view @ [0, 0, 0, 1], [0, 0, -5, 1])
+    proj = perspective(90.0, 2.0, 1.0, 3.0)
+    near_point = proj @ [0, 0, -1, 1]
+    far_point = proj @ [0, 0, -3, 1]
+    assert near_point[2] / near_point[3] == pytest.approx(-1) and far_point[2] / far_point[3] == pytest.approx(1)
+    assert proj[0, 0] == pytest.approx(0.5) and proj[1, 1] == pytest.approx(1.0)
+    np.testing.assert_allclose(normal_matrix(np.diag([2.0, 4.0, 1.0, 1.0])), np.diag([0.5, 0.25, 1.0]))
+
+
+def test_frame_camera_fits_sphere_for_any_aspect():
+    centre, radius = bounding_sphere(np.array([[-1.0, -1, -1], [1, 1, 1]]))
+    assert radius == pytest.approx(3**0.5)
+    for aspect in (0.25, 1.0, 4.0):
+        cam = frame_camera(centre, radius, aspect)
+        assert np.linalg.norm(cam.eye - centre) > radius
+        assert cam.near < np.linalg.norm(cam.eye - centre) - radius < cam.far
+    assert len(default_lights(centre, radius)) == 3
