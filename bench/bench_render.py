@@ -1,0 +1,140 @@
+"""Benchmark: phongpack's GPU renderer against pyrender's OffscreenRenderer, in one run.
+
+Both render the same mesh, camera and point lights at the same resolution through EGL, and
+each frame includes the readback to a NumPy array. Prints frames per second for each, the
+ratio, and the time to the first frame (context creation, shader compilation, first render).
+A benchmark, not a test: nothing here asserts on time.
+
+    python bench/bench_render.py [--model models/sphere_high.obj] [--seconds 1.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("PYOPENGL_PLATFORM", "egl")  # pyrender: EGL, no display
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "harness"))
+
+import phongpack  # noqa: E402
+from phongpack.camera import bounding_sphere, frame_camera  # noqa: E402
+from phongpack.scene import Light, Scene  # noqa: E402
+
+
+def lights_for(centre: np.ndarray, radius: float, count: int) -> tuple[Light, ...]:
+    """``count`` white lights on a ring in front of the model (seeded, reproducible)."""
+    rng = np.random.default_rng(count)
+    out = []
+    for i in range(count):
+        angle = 2 * np.pi * i / count
+        offset = np.array([np.cos(angle) * 2.5, 1.5 + rng.uniform(-0.5, 0.5), 2.5 + np.sin(angle)]) * radius
+        out.append(Light(position=centre + offset, ambient=np.full(3, 0.02), diffuse=np.full(3, 0.8 / count**0.5),
+                         specular=np.full(3, 0.5), attenuation=np.array([1.0, 0.0, 0.0])))
+    return tuple(out)
+
+
+def timed(fn, seconds: float, warmup: int = 2) -> float:
+    """Frames per second of ``fn`` over at least ``seconds`` (and at least 3 frames)."""
+    for _ in range(warmup):
+        fn()
+    frames, start = 0, time.perf_counter()
+    while True:
+        fn()
+        frames += 1
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds and frames >= 3:
+            return frames / elapsed
+
+
+def pyrender_scene(mesh, scene: Scene, pyrender):
+    """The same camera, model and point lights as a pyrender scene."""
+    from phongpack.camera import look_at
+
+    pr = pyrender.Scene(bg_color=[0, 0, 0, 0], ambient_light=[0.0, 0.0, 0.0])
+    material = pyrender.MetallicRoughnessMaterial(baseColorFactor=[0.7, 0.7, 0.7, 1.0], metallicFactor=0.0, roughnessFactor=0.5)
+    pr.add(pyrender.Mesh.from_trimesh(mesh, material=material, smooth=True))
+    cam = scene.camera
+    pose = np.linalg.inv(look_at(cam.eye, cam.target, cam.up))
+    pr.add(pyrender.PerspectiveCamera(yfov=np.radians(cam.fov_y), znear=cam.near, zfar=cam.far,
+                                      aspectRatio=scene.width / scene.height), pose=pose)
+    for light in scene.lights:
+        pose = np.eye(4)
+        pose[:3, 3] = light.position
+        pr.add(pyrender.PointLight(color=light.diffuse.clip(0, 1), intensity=10.0), pose=pose)
+    return pr
+
+
+def first_frame_phongpack(model: Path, size: int) -> float:
+    """Seconds from nothing to the first frame in a fresh process (context, compile, render)."""
+    code = (f"import time; t=time.perf_counter(); import sys; sys.path.insert(0, {str(ROOT / 'harness')!r}); "
+            f"import phongpack; r=phongpack.Renderer(backend='egl'); "
+            f"r.render({str(model)!r}, phongpack.Scene(width={size}, height={size})); "
+            f"print(time.perf_counter()-t)")
+    return float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+
+
+def first_frame_pyrender(model: Path, size: int) -> float:
+    """Seconds from nothing to pyrender's first frame in a fresh process."""
+    code = (f"import os, time; os.environ['PYOPENGL_PLATFORM']='egl'; t=time.perf_counter(); "
+            f"import numpy as np, trimesh, pyrender; m=trimesh.load({str(model)!r}, force='mesh'); "
+            f"s=pyrender.Scene(); s.add(pyrender.Mesh.from_trimesh(m, smooth=True)); "
+            f"s.add(pyrender.PerspectiveCamera(yfov=0.8), pose=np.array([[1,0,0,0],[0,1,0,0],[0,0,1,3],[0,0,0,1.]])); "
+            f"s.add(pyrender.PointLight(intensity=10), pose=np.eye(4)); "
+            f"r=pyrender.OffscreenRenderer({size}, {size}); r.render(s); print(time.perf_counter()-t)")
+    return float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", type=Path, default=ROOT / "models" / "sphere_high.obj")
+    parser.add_argument("--seconds", type=float, default=1.0, help="time per measurement")
+    parser.add_argument("--sizes", type=int, nargs="+", default=[512, 1024])
+    parser.add_argument("--lights", type=int, nargs="+", default=[1, 4, 16])
+    args = parser.parse_args()
+
+    import pyrender
+    import trimesh
+
+    loaded = phongpack.load_mesh(args.model)
+    centre, radius = bounding_sphere(loaded.positions)
+    ours = phongpack.Renderer(backend="egl")
+    print(f"model: {args.model.name} ({len(loaded.faces)} faces); GL: {ours.info['GL_RENDERER']}; "
+          f"{os.cpu_count()} CPUs; {args.seconds:g} s per figure")
+    print(f"{'size':>9} {'lights':>6} {'variant':>12} {'phongpack fps':>14} {'pyrender fps':>13} {'ratio':>7}")
+    ratios = []
+    # One pyrender renderer for the whole run: its delete() terminates the shared EGL display.
+    peer = pyrender.OffscreenRenderer(args.sizes[0], args.sizes[0])
+    for size in args.sizes:
+        peer.viewport_width = peer.viewport_height = size
+        for count in args.lights:
+            scene = Scene(camera=frame_camera(centre, radius, 1.0), lights=lights_for(centre, radius, count),
+                          width=size, height=size)
+            pr_scene = pyrender_scene(loaded.mesh, scene, pyrender)
+            peer_fps = timed(lambda: peer.render(pr_scene), args.seconds)
+            for variant in ("gouraud", "phong", "blinn-phong"):
+                fps = timed(lambda: ours.render(loaded, scene, shading=variant), args.seconds)
+                ratios.append(fps / peer_fps)
+                print(f"{size:>4}x{size:<4} {count:>6} {variant:>12} {fps:>14.1f} {peer_fps:>13.1f} {fps / peer_fps:>6.2f}x")
+    ours.release()
+    peer.delete()
+    print(f"ratio phongpack/pyrender: min {min(ratios):.2f}x, geometric mean {np.exp(np.mean(np.log(ratios))):.2f}x")
+    from pyrender.constants import MAX_N_LIGHTS
+
+    print(f"note: pyrender shades at most {MAX_N_LIGHTS} point lights (pyrender.constants.MAX_N_LIGHTS) and drops "
+          f"the rest, so its figures for more lights shade only {MAX_N_LIGHTS}; phongpack shades all of them.")
+    a, b = first_frame_phongpack(args.model, 512), first_frame_pyrender(args.model, 512)
+    print(f"time to first frame (fresh process, 512x512, import + context + compile + render): "
+          f"phongpack {a:.3f} s, pyrender {b:.3f} s, ratio {b / a:.2f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
