@@ -49,7 +49,7 @@ def bounding_sphere(points: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 #: Direction from the model's centre to the automatic camera (a little above, in front).
-FRAME_DIRECTION = np.array([0.0, 0.35, 1.0]) / np.linalg.norm([0.0, 0.35, 1.0])
+FRAME_DIRECTION = np.array([0.45, 0.4, 1.0]) / np.linalg.norm([0.45, 0.4, 1.0])
 
 
 def frame_camera(centre: np.ndarray, radius: float, aspect: float, fov_y: float = 45.0) -> Camera:
@@ -76,9 +76,9 @@ def default_lights(centre: np.ndarray, radius: float) -> tuple[Light, ...]:
         )
 
     return (
-        light([2.0, 2.5, 3.5], 0.05, 0.9, 1.0),  # key: front right, above
-        light([-3.0, 1.0, 2.0], 0.03, 0.35, 0.2),  # fill: front left
-        light([0.0, 2.0, -4.0], 0.02, 0.5, 0.6),  # rim: behind
+        light([2.0, 2.5, 3.5], 0.05, 0.8, 0.9),  # key: front right, above
+        light([-3.0, 1.0, 2.0], 0.03, 0.3, 0.1),  # fill: front left
+        light([0.0, 2.0, -4.0], 0.02, 0.4, 0.5),  # rim: behind
     )
 
 
