@@ -12,13 +12,17 @@ VARIANTS := gouraud phong blinn-phong
 
 .PHONY: demo test system-deps venv dist dist-check models bench figures clean
 
-## demo: render every bundled model in every variant into out/ and print the backends
+## demo: backends, then every bundled model rendered in every variant into out/ and checked
+## pixel by pixel against the oracle (report with pictures in out/check-<model>/)
 demo: venv
 	$(BIN)/phongpack info
 	mkdir -p $(OUT)
 	@for m in $(MODELS); do for v in $(VARIANTS); do \
 	  $(BIN)/phongpack render $$m --shading $$v --size $(SIZE) --overwrite -o $(OUT)/$$(basename $$m .obj)-$$v.png || exit 1; \
 	done; done
+	@for m in $(MODELS); do \
+	  $(BIN)/phongpack check $$m --size $(SIZE) --report $(OUT)/check-$$(basename $$m .obj) --overwrite || exit 1; \
+	done
 
 ## test: the whole test suite (what .ci/run calls)
 test: venv
@@ -47,9 +51,10 @@ dist-check: venv
 models: venv
 	$(BIN)/python models/make_models.py
 
-## bench: phongpack vs pyrender frames per second
+## bench: phongpack vs pyrender frames per second; the oracle's throughput and error budget
 bench: venv
 	$(BIN)/python bench/bench_render.py
+	$(BIN)/python bench/bench_oracle.py
 
 ## figures: the pictures in README.md and docs/
 figures: venv

@@ -10,6 +10,7 @@ The public API::
 
 from __future__ import annotations
 
+from . import oracle
 from .errors import PhongpackError
 from .meshes import LoadedMesh, load_mesh
 from .renderer import Renderer
@@ -18,6 +19,6 @@ from .scene import Camera, Light, Material, Scene, load_scene
 __version__ = "0.1.0"
 
 __all__ = [
-    "Camera", "Light", "LoadedMesh", "Material", "PhongpackError", "Renderer", "Scene",
+    "Camera", "Light", "LoadedMesh", "Material", "PhongpackError", "Renderer", "Scene", "oracle",
     "__version__", "load_mesh", "load_scene",
 ]

@@ -1,4 +1,4 @@
-"""The ``phongpack`` command line: ``render``, ``info`` and ``dist``.
+"""The ``phongpack`` command line: ``render``, ``check``, ``info`` and ``dist``.
 
 Every bad input ends with one line on stderr (``phongpack: error: ...``), exit status 2, no
 traceback and no output file. Outputs are validated before anything is rendered.
@@ -36,6 +36,28 @@ def parse_size(text: str) -> tuple[int, int]:
     return int(match.group(1)), int(match.group(2))
 
 
+def _positive(text: str) -> float:
+    """A finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number; got {text!r}")
+    return value
+
+
+def _fraction(text: str) -> float:
+    """A number from 0 to 1."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 <= value <= 1:
+        raise argparse.ArgumentTypeError(f"expected a number from 0 to 1; got {text!r}")
+    return value
+
+
 def _common(parser: argparse.ArgumentParser) -> None:
     """Options every rendering command shares."""
     parser.add_argument("--scene", type=Path, help="scene file (.toml or .json)")
@@ -63,6 +85,22 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", help=".png (RGBA8) or .npy (float32)")
     render.add_argument("--overwrite", action="store_true", help="replace OUT if it exists")
     render.set_defaults(func=cmd_render)
+
+    check = sub.add_parser("check", help="render every variant on the GPU and with the oracle, compare")
+    check.add_argument("model", type=Path, metavar="MODEL", help="mesh file (anything trimesh loads)")
+    _common(check)
+    check.add_argument("--shading", default="all", help="all, or a comma-separated list of variants")
+    check.add_argument("--visibility", choices=("gpu", "raycast"), default="raycast",
+                       help="who decides which triangle covers each pixel for the oracle (default raycast)")
+    check.add_argument("--tol", type=_positive, default=None, metavar="T",
+                       help="per-channel tolerance on linear colour (default 1e-3)")
+    check.add_argument("--max-over", type=_fraction, default=None, metavar="F",
+                       help="share of pixels allowed over --tol (default 0.001)")
+    check.add_argument("--max-coverage-mismatch", type=_fraction, default=None, metavar="F",
+                       help="share of pixels allowed to differ in coverage (default 0.001)")
+    check.add_argument("--report", type=Path, metavar="DIR", help="write images, diffs and metrics.json here")
+    check.add_argument("--overwrite", action="store_true", help="replace an existing report in DIR")
+    check.set_defaults(func=cmd_check)
 
     info = sub.add_parser("info", help="show each backend's status and GL limits")
     info.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None, help="probe only this backend")
@@ -104,6 +142,35 @@ def cmd_render(args: argparse.Namespace) -> int:
     write_image(args.output, image, srgb=args.srgb, overwrite=args.overwrite)
     print(f"{args.output}: {image.shape[1]}x{image.shape[0]} {args.shading} on {backend}")
     return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    """``phongpack check``: GPU versus oracle, one row per variant; 0 all pass, 1 any fails."""
+    from . import __version__ as version
+    from .check import (DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, DEFAULT_TOL, check_report_dir,
+                        format_table, parse_variants, run_check, write_report)
+
+    variants = parse_variants(args.shading)
+    report = check_report_dir(args.report, args.overwrite) if args.report else None
+    tol = args.tol or DEFAULT_TOL
+    max_over = DEFAULT_MAX_OVER if args.max_over is None else args.max_over
+    max_cov = DEFAULT_MAX_COVERAGE_MISMATCH if args.max_coverage_mismatch is None else args.max_coverage_mismatch
+    scene, loaded = load_inputs(args)
+    with make_renderer(args) as renderer:
+        loaded, frame = renderer.resolve(loaded, scene)
+        results = run_check(renderer, loaded, frame, variants, args.specular, args.visibility, tol, max_over, max_cov)
+        context = {"model": str(args.model), "scene": str(args.scene) if args.scene else None,
+                   "visibility": args.visibility, "size": [frame.width, frame.height], "lights": len(frame.lights),
+                   "backend": renderer.backend, "gl_renderer": renderer.info["GL_RENDERER"],
+                   "gl_version": renderer.info["GL_VERSION"], "phongpack": version, "glsl_dir": str(renderer.glsl_dir),
+                   "tol": tol, "max_over": max_over, "max_coverage_mismatch": max_cov}
+    print(f"{args.model}: {frame.width}x{frame.height}, {len(frame.lights)} lights, visibility {args.visibility}, "
+          f"tol {tol:g}, on {context['backend']}")
+    print(format_table(results))
+    if report is not None:
+        write_report(report, results, context)
+        print(f"report: {report}")
+    return 0 if all(r.passed for r in results) else 1
 
 
 def cmd_info(args: argparse.Namespace) -> int:

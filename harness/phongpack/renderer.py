@@ -104,6 +104,8 @@ class Renderer:
         self.max_size = size_limit(self.info)
         self.programs = ProgramCache(self.ctx)
         self._meshes: dict[int, tuple[int, _GpuMesh]] = {}
+        self._graveyard: list[_GpuMesh] = []  # buffers of dead meshes, released at the next upload
+        self._id_program: moderngl.Program | None = None  # visibility's ID pass, compiled on first use
         self._targets: dict[tuple[int, int], moderngl.Framebuffer] = {}
 
     @property
@@ -123,9 +125,10 @@ class Renderer:
         entry = self._meshes.get(key)
         if entry is not None and entry[0] == fingerprint:
             return entry[1]
-        if entry is not None:
-            entry[1].release()
         with self.ctx:
+            self._bury()
+            if entry is not None:
+                entry[1].release()
             gpu = _GpuMesh(self.ctx, loaded)
         self._meshes[key] = (fingerprint, gpu)
         # A weak reference to self: the callback must not keep the renderer (and its GL
@@ -135,16 +138,23 @@ class Renderer:
 
     @staticmethod
     def _forget(renderer_ref: "weakref.ref[Renderer]", key: int, gpu: _GpuMesh) -> None:
-        """Drop a dead mesh's buffers (called by weakref.finalize)."""
+        """A mesh died (weakref.finalize): queue its buffers for release.
+
+        This may run inside any GL call (garbage collection), so it touches no GL itself:
+        making a context current here and releasing it would leave none current.
+        """
         self = renderer_ref()
         if self is None:
             return
         entry = self._meshes.get(key)
         if entry is not None and entry[1] is gpu:
             del self._meshes[key]
-            if not isinstance(self.ctx.mglo, moderngl.InvalidObject):
-                with self.ctx:
-                    gpu.release()
+            self._graveyard.append(gpu)
+
+    def _bury(self) -> None:
+        """Release queued buffers of dead meshes; the caller holds the context current."""
+        while self._graveyard:
+            self._graveyard.pop().release()
 
     def _target(self, width: int, height: int) -> moderngl.Framebuffer:
         """A float32 RGBA + depth framebuffer of the given size, created once per size."""
@@ -242,7 +252,8 @@ class Renderer:
         """Free every GL object and the context (idempotent)."""
         if isinstance(self.ctx.mglo, moderngl.InvalidObject):
             return
-        with self.ctx:
+        with self.ctx:  # never nested: glcontext's exit leaves no context current
+            self._bury()
             for _, gpu in self._meshes.values():
                 gpu.release()
             self._meshes.clear()
@@ -252,6 +263,8 @@ class Renderer:
                 fbo.release()
             self._targets.clear()
             self.programs.clear()
+            if self._id_program is not None:
+                self._id_program.release()
         self.gl.release()
 
     def __enter__(self) -> "Renderer":

@@ -234,8 +234,7 @@ class ProgramCache:
         return program
 
     def clear(self) -> None:
-        """Release every cached program (after editing sources in place)."""
-        with self.ctx:
-            for program in self._programs.values():
-                program.release()
+        """Release every cached program; the caller holds the context current (``with ctx``)."""
+        for program in self._programs.values():
+            program.release()
         self._programs.clear()

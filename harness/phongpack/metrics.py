@@ -1,0 +1,138 @@
+"""Image metrics and pictures for GPU-versus-oracle comparisons.
+
+Errors are taken over the RGB channels of pixels both images cover; coverage itself is
+compared separately (a pixel one side covers and the other does not).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Differences between a tested image and a reference, (H, W, 4) each."""
+
+    max_abs: float  # largest |a - b| over channels and covered pixels
+    mean_abs: float  # mean |a - b| over channels and covered pixels
+    rmse: float  # root mean square of a - b
+    psnr: float  # 10 log10(1 / mse), peak 1 (linear colour); inf when identical
+    over_tol_fraction: float  # share of commonly covered pixels with some channel off by more than tol
+    over_tol_pixels: int  # the same, counted
+    coverage_mismatch: int  # pixels covered by exactly one of the two images
+    coverage_mismatch_fraction: float  # the same, as a share of the pixels either covers
+    tol: float
+    pixels: int  # pixels both cover
+
+    def as_dict(self) -> dict[str, float | int]:
+        """JSON-ready values (inf as a string is not JSON: PSNR of identical images is 999)."""
+        out = asdict(self)
+        if math.isinf(out["psnr"]):
+            out["psnr"] = 999.0
+        return out
+
+
+def compare(image: np.ndarray, reference: np.ndarray, tol: float) -> Metrics:
+    """Metrics of ``image`` against ``reference``; both (H, W, 4), alpha = coverage."""
+    a_cov = image[..., 3] > 0.5
+    b_cov = reference[..., 3] > 0.5
+    both = a_cov & b_cov
+    either = a_cov | b_cov
+    mismatch = int(np.count_nonzero(a_cov ^ b_cov))
+    diff = np.abs(image[..., :3].astype(np.float64) - reference[..., :3].astype(np.float64))[both]
+    if diff.size:
+        mse = float(np.mean(diff**2))
+        max_abs, mean_abs = float(diff.max()), float(diff.mean())
+        over_pixels = int(np.count_nonzero(diff.max(axis=1) > tol))
+    else:
+        mse = max_abs = mean_abs = 0.0
+        over_pixels = 0
+    over = over_pixels / max(int(both.sum()), 1)
+    psnr = math.inf if mse == 0 else 10 * math.log10(1.0 / mse)
+    return Metrics(max_abs=max_abs, mean_abs=mean_abs, rmse=math.sqrt(mse), psnr=psnr, over_tol_fraction=over,
+                   over_tol_pixels=over_pixels,
+                   coverage_mismatch=mismatch, coverage_mismatch_fraction=mismatch / max(int(either.sum()), 1),
+                   tol=tol, pixels=int(both.sum()))
+
+
+def error_map(image: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """(H, W) float64: max channel |difference| where both cover; inf where coverage differs."""
+    a_cov = image[..., 3] > 0.5
+    b_cov = reference[..., 3] > 0.5
+    err = np.abs(image[..., :3].astype(np.float64) - reference[..., :3].astype(np.float64)).max(axis=-1)
+    err = np.where(a_cov & b_cov, err, 0.0)
+    err[a_cov ^ b_cov] = np.inf
+    return err
+
+
+def _colormap(t: np.ndarray) -> np.ndarray:
+    """(...,) values in [0, 1] -> (..., 3) uint8 on a black-blue-red-yellow-white ramp."""
+    stops = np.array([[0, 0, 0], [40, 40, 160], [200, 30, 30], [250, 200, 40], [255, 255, 255]], dtype=np.float64)
+    x = np.clip(t, 0, 1) * (len(stops) - 1)
+    i = np.minimum(x.astype(int), len(stops) - 2)
+    f = (x - i)[..., None]
+    return (stops[i] * (1 - f) + stops[i + 1] * f).astype(np.uint8)
+
+
+def diff_heatmap(image: np.ndarray, reference: np.ndarray, tol: float, scale_max: float | None = None):
+    """A PIL image: log-scaled error heatmap with a labelled colour bar; magenta = coverage mismatch,
+    grey = background on both sides.
+
+    The scale runs from tol/100 to ``scale_max`` (default: max(10 tol, the largest error)).
+    """
+    from PIL import Image, ImageDraw
+
+    err = error_map(image, reference)
+    finite = err[np.isfinite(err)]
+    top = scale_max or max(10 * tol, float(finite.max()) if finite.size else 0.0)
+    low = tol / 100
+    t = (np.log10(np.maximum(err, low)) - math.log10(low)) / max(math.log10(top) - math.log10(low), 1e-12)
+    rgb = _colormap(np.where(np.isfinite(t), t, 0))
+    rgb[~np.isfinite(err)] = (255, 0, 255)
+    neither = (image[..., 3] <= 0.5) & (reference[..., 3] <= 0.5)
+    rgb[neither] = (48, 48, 48)  # background on both sides: grey, so black means "no error"
+    h, w = err.shape
+    bar_h = 34
+    canvas = Image.new("RGB", (max(w, 240), h + bar_h), (20, 20, 20))
+    canvas.paste(Image.fromarray(rgb), (0, 0))
+    draw = ImageDraw.Draw(canvas)
+    ramp = _colormap(np.linspace(0, 1, canvas.width - 20))[None].repeat(10, axis=0)
+    canvas.paste(Image.fromarray(ramp), (10, h + 4))
+    tol_x = 10 + int((math.log10(tol) - math.log10(low)) / max(math.log10(top) - math.log10(low), 1e-12) * (canvas.width - 20))
+    draw.line([(tol_x, h + 2), (tol_x, h + 15)], fill=(0, 255, 0), width=1)
+    draw.text((10, h + 17), f"{low:.0e}", fill=(220, 220, 220))
+    draw.text((max(tol_x - 20, 60), h + 17), f"tol {tol:.0e}", fill=(0, 255, 0))
+    draw.text((canvas.width - 50, h + 17), f"{top:.0e}", fill=(220, 220, 220))
+    return canvas
+
+
+def side_by_side(image: np.ndarray, reference: np.ndarray, tol: float, labels=("GPU", "oracle", "|diff|")):
+    """A PIL image: tested image, reference, and the diff heatmap, labelled, 8-bit clamped."""
+    from PIL import Image, ImageDraw
+
+    from .imageio import to_rgba8
+
+    tiles = [Image.fromarray(to_rgba8(image)[..., :3]), Image.fromarray(to_rgba8(reference)[..., :3]),
+             diff_heatmap(image, reference, tol)]
+    label_h = 16
+    width = sum(t.width for t in tiles) + 8 * (len(tiles) - 1)
+    height = max(t.height for t in tiles) + label_h
+    canvas = Image.new("RGB", (width, height), (20, 20, 20))
+    draw = ImageDraw.Draw(canvas)
+    x = 0
+    for tile, label in zip(tiles, labels):
+        canvas.paste(tile, (x, label_h))
+        draw.text((x + 4, 2), label, fill=(230, 230, 230))
+        x += tile.width + 8
+    return canvas
+
+
+def png_bytes(picture) -> bytes:
+    """PNG encoding of a PIL image."""
+    buf = io.BytesIO()
+    picture.save(buf, format="PNG")
+    return buf.getvalue()

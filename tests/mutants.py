@@ -1,0 +1,39 @@
+"""Copies of the shaders with one subtle bug each: a check that cannot fail is worth nothing.
+
+Each mutant is (name, [(file, old text, new text), ...]); :func:`make_mutant` writes a copy of
+glsl/ with the replacements applied and fails if a replacement does not apply.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+MUTANTS = {
+    "attenuation-r-not-r2": [("chunks/lighting.glsl", "k.z * r * r", "k.z * r")],
+    "specular-without-ndotl-gate": [("chunks/lighting.glsl", "float f = ndotl > 0.0 ? 1.0 : 0.0;", "float f = 1.0;")],
+    "ambient-attenuated": [("chunks/lighting.glsl",
+                            "        color += u_material_ambient * u_light_ambient[i]\n"
+                            "               + direct * pp_attenuation(u_light_attenuation[i], r);",
+                            "        color += (u_material_ambient * u_light_ambient[i] + direct)"
+                            " * pp_attenuation(u_light_attenuation[i], r);")],
+    "emission-dropped": [("chunks/lighting.glsl", "vec3 color = u_material_emission;", "vec3 color = vec3(0.0);")],
+    "blinn-h-not-normalised": [("chunks/lighting.glsl", "dot(n, hv / len)", "dot(n, hv)")],
+    "normal-matrix-left-out": [("gouraud.vert", "u_normal_matrix * a_normal", "a_normal"),
+                               ("phong.vert", "u_normal_matrix * a_normal", "a_normal")],
+    "output-scaled-1.003": [("gouraud.frag", "vec4(v_color, 1.0)", "vec4(1.003 * v_color, 1.0)"),
+                            ("phong.frag", "vec4(pp_shade(v_world_position, v_world_normal), 1.0)",
+                             "vec4(1.003 * pp_shade(v_world_position, v_world_normal), 1.0)")],
+}
+
+
+def make_mutant(source: Path, target: Path, name: str) -> Path:
+    """Copy ``source`` (a glsl folder) to ``target`` and apply mutant ``name``."""
+    shutil.copytree(source, target)
+    for rel, old, new in MUTANTS[name]:
+        path = target / rel
+        text = path.read_text()
+        if text.count(old) != 1:
+            raise AssertionError(f"mutant {name}: {old!r} occurs {text.count(old)} times in {rel}")
+        path.write_text(text.replace(old, new))
+    return target

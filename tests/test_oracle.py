@@ -1,0 +1,275 @@
+"""The oracle and `phongpack check`: GPU versus oracle, oracle versus closed form, visibility,
+mutants that must fail, metrics, the command line and its bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import trimesh
+
+from phongpack import Light, Material, Scene, load_mesh, load_scene, oracle
+from phongpack.check import run_check
+from phongpack.cli import main
+from phongpack.metrics import compare
+from phongpack.scene import Camera
+from phongpack.shaders import DEFAULT_MAX_LIGHTS
+from phongpack.visibility import Visibility, gpu_visibility, raycast_visibility
+
+from conftest import BUNDLED, GLSL, MODELS, ROOT
+from mutants import MUTANTS, make_mutant
+from planar import QUAD_FACES, quad_image
+
+VARIANTS = ["gouraud", "phong", "blinn-phong"]
+CHECK_SCENE = ROOT / "tests" / "data" / "check_scene.toml"
+
+
+def ring_lights(count: int, seed: int) -> tuple[Light, ...]:
+    rng = np.random.default_rng(seed)
+    return tuple(Light(position=rng.uniform(-3, 3, 3) + [0, 0, 1.5], ambient=rng.uniform(0, 0.05, 3),
+                       diffuse=rng.uniform(0, 0.6, 3), specular=rng.uniform(0, 0.6, 3),
+                       attenuation=np.array([1.0, rng.uniform(0, 0.2), rng.uniform(0, 0.1)])) for _ in range(count))
+
+
+@pytest.mark.parametrize("source", ["gpu", "raycast"])
+@pytest.mark.parametrize("count", [1, 4, DEFAULT_MAX_LIGHTS])
+@pytest.mark.parametrize("model", BUNDLED, ids=lambda p: p.stem)
+def test_gpu_matches_oracle(renderer, model, count, source):
+    material = Material(emission=np.array([0.02, 0.01, 0.0]), shininess=24.0)
+    scene = Scene(material=material, lights=ring_lights(count, seed=count), width=48, height=40)
+    loaded, frame = renderer.resolve(model, scene)
+    results = run_check(renderer, loaded, frame, VARIANTS, visibility_source=source)
+    for r in results:
+        assert r.passed, (r.variant, r.metrics)
+        assert r.metrics.pixels > 200
+        if source == "gpu":
+            # Same rasteriser decides coverage: identical, and float32-versus-float64 only.
+            assert r.metrics.coverage_mismatch == 0 and r.metrics.max_abs < 1e-4
+        else:
+            assert r.metrics.coverage_mismatch <= 1e-3 * r.metrics.pixels + 2 and r.metrics.over_tol_pixels <= 1e-3 * r.metrics.pixels + 2
+
+
+def test_oracle_shading_matches_closed_form_exactly():
+    # Exact visibility (3D barycentrics of each ray's hit on the plane) isolates the shading half.
+    fov = math.degrees(2 * math.atan(0.2))
+    cam = Camera(eye=np.array([0.3, -0.2, 2.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0]), fov_y=fov)
+    material = Material(ambient=np.array([0.1, 0.2, 0.3]), diffuse=np.array([0.6, 0.5, 0.4]),
+                        specular=np.array([0.3, 0.4, 0.5]), shininess=20.0, emission=np.array([0.05, 0.0, 0.02]))
+    lights = ring_lights(5, seed=3)
+    scene = Scene(camera=cam, material=material, lights=lights, width=12, height=10)
+    loaded = load_mesh(MODELS / "quad.obj")
+    from phongpack.frame import resolve_frame
+
+    frame = resolve_frame(loaded, scene, 16)
+    c = {"eye": cam.eye, "target": cam.target, "up": cam.up, "fov_y": fov}
+    m = {k: getattr(material, k) for k in ("ambient", "diffuse", "specular", "shininess", "emission")}
+    ls = [{k: getattr(li, k) for k in ("position", "ambient", "diffuse", "specular", "attenuation")} for li in lights]
+    from planar import QUAD, rays
+
+    d = rays(cam.eye, cam.target, cam.up, fov, 12, 10)
+    t = -cam.eye[2] / d[..., 2]
+    p = cam.eye + t[..., None] * d
+    # Which file triangle is which planar triangle: match by vertex positions.
+    order = {tuple(np.round(v, 6)): i for i, v in enumerate(loaded.positions)}
+    tri = np.full((10, 12), -1)
+    bary = np.zeros((10, 12, 3))
+    for face in QUAD_FACES:
+        a, b, cc = QUAD[list(face)]
+        m2 = np.array([[b[0] - a[0], cc[0] - a[0]], [b[1] - a[1], cc[1] - a[1]]])
+        sol = np.linalg.solve(m2, (p[..., :2] - a[:2]).reshape(-1, 2).T).T.reshape(10, 12, 2)
+        w = np.stack([1 - sol[..., 0] - sol[..., 1], sol[..., 0], sol[..., 1]], axis=-1)
+        inside = (w >= 0).all(axis=-1) & (tri < 0)
+        ids = [order[tuple(np.round(QUAD[k], 6))] for k in face]
+        file_tri = next(i for i, f in enumerate(loaded.faces) if sorted(f) == sorted(ids))
+        perm = [list(ids).index(k) for k in loaded.faces[file_tri]]
+        tri[inside] = file_tri
+        bary[inside] = w[inside][:, perm]
+    vis = Visibility(triangle=tri, barycentric=bary, source="exact")
+    for shading, key in (("gouraud", "gouraud"), ("phong", "phong"), ("blinn-phong", "blinn-phong")):
+        expected, covered = quad_image(c, m, ls, 12, 10, key)
+        assert covered.all()
+        got = oracle.shade_visibility(loaded, frame, vis, shading)
+        np.testing.assert_allclose(got, expected, atol=1e-12)
+    # The whole oracle with raycast visibility: float32 hit points, so 1e-5.
+    for shading in VARIANTS:
+        expected, _ = quad_image(c, m, ls, 12, 10, shading)
+        np.testing.assert_allclose(oracle.render(loaded, scene, shading, visibility="raycast"), expected, atol=1e-5)
+
+
+def test_oracle_numerical_policy():
+    n = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    p = np.zeros((3, 3))
+    material = Material(ambient=np.full(3, 0.1), diffuse=np.full(3, 0.5), specular=np.full(3, 0.25),
+                        shininess=0.0, emission=np.full(3, 0.01))
+    on_surface = Light(position=np.zeros(3), ambient=np.full(3, 0.2), attenuation=np.array([2.0, 0.0, 0.0]))
+    out = oracle.shade(p, n, np.array([0.0, 0.0, 3.0]), material, (on_surface,), blinn=True)
+    # Row 0: l = n, n.l = 1, spec = 1 (shininess 0): 0.01 + 0.02 + (0.5 + 0.25) / 2.
+    np.testing.assert_allclose(out[0], 0.405)
+    # Row 1: n = 0: emission + ambient only.
+    np.testing.assert_allclose(out[1], 0.03)
+    # Blinn with the light exactly opposite the viewer: spec = 0, even with shininess 0.
+    behind = oracle.shade(p[:1], n[:1], np.array([0.0, 0.0, -3.0]), material,
+                          (Light(position=np.array([0.0, 0.0, 1.0]), ambient=np.zeros(3)),), blinn=True)
+    np.testing.assert_allclose(behind[0], 0.01 + 0.5)
+    assert np.isfinite(out).all()
+    np.testing.assert_array_equal(oracle.policy_pow(np.array([0.0, 0.5]), 0.0), [1.0, 1.0])
+    np.testing.assert_array_equal(oracle.policy_pow(np.array([0.0, 0.25]), 2.0), [0.0, 0.0625])
+
+
+@pytest.mark.parametrize("model", ["sphere_high", "torus", "cube"])
+def test_raycast_and_gpu_visibility_differ_only_on_edges(renderer, model):
+    loaded, frame = renderer.resolve(MODELS / f"{model}.obj", Scene(width=96, height=80))
+    gpu = gpu_visibility(renderer, loaded, frame)
+    ray = raycast_visibility(loaded, frame)
+
+    def near_boundary(labels: np.ndarray) -> np.ndarray:
+        """Pixels with a 3x3 neighbour of another label."""
+        padded = np.pad(labels, 1, mode="edge")
+        out = np.zeros(labels.shape, bool)
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                out |= padded[1 + dy:1 + dy + labels.shape[0], 1 + dx:1 + dx + labels.shape[1]] != labels
+        return out
+
+    coverage_diff = gpu.covered ^ ray.covered
+    triangle_diff = gpu.covered & ray.covered & (gpu.triangle != ray.triangle)
+    assert not (coverage_diff & ~near_boundary(gpu.covered.astype(int))).any()  # silhouettes only
+    assert not (triangle_diff & ~near_boundary(gpu.triangle)).any()  # shared edges only
+    assert coverage_diff.mean() < 2e-3 and triangle_diff.mean() < 5e-3
+    same = gpu.covered & ray.covered & (gpu.triangle == ray.triangle)
+    assert same.mean() > 0.1
+    np.testing.assert_allclose(gpu.barycentric[same], ray.barycentric[same], atol=2e-3)
+
+
+@pytest.mark.parametrize("source", ["gpu", "raycast"])
+@pytest.mark.parametrize("name", list(MUTANTS))
+def test_every_mutant_fails_the_check(tmp_path, name, source):
+    from phongpack import Renderer
+
+    glsl = make_mutant(GLSL, tmp_path / "glsl", name)
+    scene = load_scene(CHECK_SCENE)
+    with Renderer(backend="egl", glsl_dir=glsl) as r:
+        for model in ("sphere_high", "torus"):
+            loaded, frame = r.resolve(MODELS / f"{model}.obj", scene)
+            results = run_check(r, loaded, frame, VARIANTS, visibility_source=source)
+            assert not all(res.passed for res in results), (name, model)
+            if name == "blinn-h-not-normalised":  # Phong has no half vector: it still passes
+                assert [res.passed for res in results] == [False, True, False]
+
+
+def test_unmutated_shaders_pass_the_mutation_scene(renderer):
+    scene = load_scene(CHECK_SCENE)
+    for model in ("sphere_high", "torus"):
+        loaded, frame = renderer.resolve(MODELS / f"{model}.obj", scene)
+        assert all(r.passed for r in run_check(renderer, loaded, frame, VARIANTS, visibility_source="gpu"))
+
+
+def test_mutant_fails_through_the_command_line(tmp_path):
+    glsl = make_mutant(GLSL, tmp_path / "glsl", "output-scaled-1.003")
+    result = subprocess.run([sys.executable, "-m", "phongpack", "check", str(MODELS / "sphere_high.obj"), "--scene",
+                             str(CHECK_SCENE), "--glsl-dir", str(glsl)], capture_output=True, text=True, cwd=ROOT)
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert result.stdout.count("FAIL") == 3
+
+
+def test_real_meshes_pass_every_variant(renderer, extra_models):
+    for path in extra_models:
+        for source in ("gpu", "raycast"):
+            loaded, frame = renderer.resolve(path, Scene(width=64, height=64))
+            for r in run_check(renderer, loaded, frame, VARIANTS, visibility_source=source):
+                assert r.passed, (path.name, source, r.variant, r.metrics)
+
+
+def test_metrics_on_known_arrays():
+    a = np.zeros((2, 2, 4))
+    b = np.zeros((2, 2, 4))
+    a[..., 3] = b[..., 3] = 1
+    a[0, 0, 3] = 0  # coverage mismatch
+    a[1, 1, :3] = [0.5, 0.5, 0.5]
+    b[1, 1, :3] = [0.5, 0.5, 0.502]
+    m = compare(a, b, tol=1e-3)
+    assert m.coverage_mismatch == 1 and m.pixels == 3
+    assert m.max_abs == pytest.approx(0.002)
+    assert m.mean_abs == pytest.approx(0.002 / 9)
+    assert m.rmse == pytest.approx(math.sqrt(0.002**2 / 9))
+    assert m.psnr == pytest.approx(10 * math.log10(9 / 0.002**2))
+    assert m.over_tol_fraction == pytest.approx(1 / 3)
+    assert compare(b, b, 1e-3).as_dict()["psnr"] == 999.0
+
+
+def test_check_command_and_report(tmp_path, capsys):
+    report = tmp_path / "report"
+    code = main(["check", str(MODELS / "torus.obj"), "--size", "32x24", "--report", str(report)])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert out.count(" pass") == 3 and "max_abs" in out and "psnr" in out
+    metrics = json.loads((report / "metrics.json").read_text())
+    assert set(metrics["variants"]) == set(VARIANTS)
+    for entry in metrics["variants"].values():
+        assert {"max_abs", "mean_abs", "rmse", "psnr", "over_tol_fraction", "coverage_mismatch", "pass"} <= set(entry)
+        assert entry["pass"] is True
+    for variant in VARIANTS:
+        names = sorted(p.name for p in (report / variant).iterdir())
+        assert names == ["diff.png", "gpu.npy", "oracle.npy", "side_by_side.png"]
+        assert np.load(report / variant / "gpu.npy").shape == (24, 32, 4)
+    # An existing report is kept unless --overwrite.
+    before = (report / "metrics.json").read_bytes()
+    assert main(["check", str(MODELS / "torus.obj"), "--size", "8x8", "--report", str(report)]) == 2
+    assert "not empty; pass --overwrite" in capsys.readouterr().err
+    assert (report / "metrics.json").read_bytes() == before
+
+
+def test_check_single_variant_and_gpu_visibility(capsys):
+    assert main(["check", str(MODELS / "cube.obj"), "--shading", "phong,gouraud", "--visibility", "gpu",
+                 "--size", "16x16"]) == 0
+    out = capsys.readouterr().out
+    assert "phong" in out and "gouraud" in out and "blinn-phong" not in out
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--tol", "-1"], "--tol: expected a positive number; got '-1'"),
+    (["--tol", "0"], "--tol: expected a positive number; got '0'"),
+    (["--tol", "abc"], "--tol: expected a positive number; got 'abc'"),
+    (["--tol", "nan"], "--tol: expected a positive number; got 'nan'"),
+    (["--max-over", "2"], "--max-over: expected a number from 0 to 1"),
+    (["--shading", "toon"], "--shading: expected all or a comma-separated list"),
+    (["--visibility", "xray"], "invalid choice: 'xray'"),
+])
+def test_check_bad_arguments(capsys, args, message):
+    try:
+        code = main(["check", str(MODELS / "cube.obj"), *args])
+    except SystemExit as exc:
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and err.count("\n") == 1
+
+
+def test_check_rejects_what_render_rejects(tmp_path, capsys):
+    bad = tmp_path / "s.toml"
+    bad.write_text("[material]\nshininess = -2\n")
+    assert main(["check", str(MODELS / "cube.obj"), "--scene", str(bad)]) == 2
+    assert "material.shininess: expected a finite number >= 0" in capsys.readouterr().err
+    assert main(["check", str(tmp_path / "nope.obj")]) == 2
+    assert "model file not found" in capsys.readouterr().err
+
+
+def test_check_report_folder_not_writable(tmp_path, capsys, monkeypatch):
+    import os
+
+    parent = tmp_path / "locked"
+    parent.mkdir()
+    real_access = os.access
+    # chmod does not stop root (CI runs as root), so the permission answer is simulated.
+    monkeypatch.setattr(os, "access", lambda p, mode: False if str(p) == str(parent) else real_access(p, mode))
+    assert main(["check", str(MODELS / "cube.obj"), "--size", "8x8", "--report", str(parent / "r")]) == 2
+    err = capsys.readouterr().err
+    assert "is not writable" in err and err.count("\n") == 1
+    assert list(parent.iterdir()) == []
+    afile = tmp_path / "file"
+    afile.write_text("x")
+    assert main(["check", str(MODELS / "cube.obj"), "--report", str(afile / "r")]) == 2
+    assert "parent folder" in capsys.readouterr().err
