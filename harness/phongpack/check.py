@@ -50,7 +50,7 @@ class VariantResult:
         m = self.metrics.as_dict()
         keys = ("max_abs", "mean_abs", "rmse", "psnr", "over_tol_fraction", "coverage_mismatch")
         out = {k: m[k] for k in keys}
-        out.update(over_tol_pixels=m["over_tol_pixels"], coverage_mismatch_fraction=m["coverage_mismatch_fraction"], tol=m["tol"], pixels=m["pixels"],
+        out.update(over_tol_pixels=m["over_tol_pixels"], excused_pixels=m["excused"], coverage_mismatch_fraction=m["coverage_mismatch_fraction"], tol=m["tol"], pixels=m["pixels"],
                    **{"pass": self.passed})
         return out
 
@@ -62,8 +62,10 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
     gpu = renderer.render_frame(loaded, frame, renderer.program(variant, specular))
     if vis is None:
         vis = compute_visibility(visibility_source, loaded, frame, renderer)
-    oracle = shade_visibility(loaded, frame, vis, variant, specular)
-    metrics = compare(gpu, oracle, tol)
+    oracle, jump = shade_visibility(loaded, frame, vis, variant, specular, gate_jump=True)
+    # Where |n.l| is within float32 rounding of 0 and the highlight there is larger than tol,
+    # the equation itself jumps (the n.l gate): the GPU may rightly land on either side.
+    metrics = compare(gpu, oracle, tol, excuse=jump > tol)
     either = metrics.pixels + metrics.coverage_mismatch
     passed = (metrics.over_tol_pixels <= max_over * metrics.pixels + SLACK_PIXELS
               and metrics.coverage_mismatch <= max_coverage_mismatch * either + SLACK_PIXELS)
@@ -83,13 +85,14 @@ def run_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: li
 
 def format_table(results: list[VariantResult]) -> str:
     """One row per variant."""
-    head = f"{'variant':<12} {'max_abs':>9} {'mean_abs':>9} {'rmse':>9} {'psnr':>7} {'over_tol':>9} {'coverage':>9}  result"
+    head = (f"{'variant':<12} {'max_abs':>9} {'mean_abs':>9} {'rmse':>9} {'psnr':>7} {'over_tol':>9} "
+            f"{'coverage':>9} {'excused':>8}  result")
     rows = [head]
     for r in results:
         m = r.metrics
         psnr = "inf" if m.psnr == float("inf") else f"{m.psnr:.1f}"
         rows.append(f"{r.variant:<12} {m.max_abs:>9.2e} {m.mean_abs:>9.2e} {m.rmse:>9.2e} {psnr:>7} "
-                    f"{100 * m.over_tol_fraction:>8.3f}% {m.coverage_mismatch:>9d}  {'pass' if r.passed else 'FAIL'}")
+                    f"{100 * m.over_tol_fraction:>8.3f}% {m.coverage_mismatch:>9d} {m.excused:>8d}  {'pass' if r.passed else 'FAIL'}")
     return "\n".join(rows)
 
 

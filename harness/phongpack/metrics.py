@@ -26,7 +26,8 @@ class Metrics:
     coverage_mismatch: int  # pixels covered by exactly one of the two images
     coverage_mismatch_fraction: float  # the same, as a share of the pixels either covers
     tol: float
-    pixels: int  # pixels both cover
+    pixels: int  # pixels both cover and compared (not excused)
+    excused: int = 0  # pixels left out: the equation is discontinuous there within float32 rounding
 
     def as_dict(self) -> dict[str, float | int]:
         """JSON-ready values (inf as a string is not JSON: PSNR of identical images is 999)."""
@@ -36,11 +37,18 @@ class Metrics:
         return out
 
 
-def compare(image: np.ndarray, reference: np.ndarray, tol: float) -> Metrics:
-    """Metrics of ``image`` against ``reference``; both (H, W, 4), alpha = coverage."""
+def compare(image: np.ndarray, reference: np.ndarray, tol: float, excuse: np.ndarray | None = None) -> Metrics:
+    """Metrics of ``image`` against ``reference``; both (H, W, 4), alpha = coverage.
+
+    ``excuse`` ((H, W) bool) marks pixels left out of the error statistics (counted apart).
+    """
     a_cov = image[..., 3] > 0.5
     b_cov = reference[..., 3] > 0.5
     both = a_cov & b_cov
+    excused = 0
+    if excuse is not None:
+        excused = int(np.count_nonzero(both & excuse))
+        both &= ~excuse
     either = a_cov | b_cov
     mismatch = int(np.count_nonzero(a_cov ^ b_cov))
     diff = np.abs(image[..., :3].astype(np.float64) - reference[..., :3].astype(np.float64))[both]
@@ -56,7 +64,7 @@ def compare(image: np.ndarray, reference: np.ndarray, tol: float) -> Metrics:
     return Metrics(max_abs=max_abs, mean_abs=mean_abs, rmse=math.sqrt(mse), psnr=psnr, over_tol_fraction=over,
                    over_tol_pixels=over_pixels,
                    coverage_mismatch=mismatch, coverage_mismatch_fraction=mismatch / max(int(either.sum()), 1),
-                   tol=tol, pixels=int(both.sum()))
+                   tol=tol, pixels=int(both.sum()), excused=excused)
 
 
 def error_map(image: np.ndarray, reference: np.ndarray) -> np.ndarray:

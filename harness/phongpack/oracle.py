@@ -28,65 +28,127 @@ if TYPE_CHECKING:  # pragma: no cover
 EPS = 1e-6
 
 
+#: |n.l| below this is within float32 rounding of the n.l gate: the GPU may take either side.
+GATE_EPS = 1e-4
+
+
+#: Pixels shaded per block: a block's working arrays stay in the CPU cache.
+BLOCK = 8192
+
+
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise dot product of (N, 3) arrays -> (N,)."""
-    return np.einsum("ij,ij->i", a, b)
+    """Column-wise dot product of (3, N) arrays -> (N,)."""
+    return np.einsum("ij,ij->j", a, b)
+
+
+def _normalize_columns(v: np.ndarray) -> np.ndarray:
+    """(3, N) columns divided by their length; shorter than EPS become zero (pp_safe_normalize)."""
+    length = np.sqrt(_dot(v, v))
+    small = length < EPS
+    out = v / np.where(small, 1.0, length)
+    out[:, small] = 0.0
+    return out
 
 
 def safe_normalize(v: np.ndarray) -> np.ndarray:
     """(N, 3) rows divided by their length; rows shorter than EPS become zero (pp_safe_normalize)."""
-    length = np.sqrt(_dot(v, v))
-    small = length < EPS
-    return np.where(small[:, None], 0.0, v / np.where(small, 1.0, length)[:, None])
+    return _normalize_columns(np.asarray(v, dtype=np.float64).T).T
 
 
 def policy_pow(base: np.ndarray, exponent: float) -> np.ndarray:
     """base^e for base >= 0: e = 0 gives 1, base = 0 gives 0 (pp_pow)."""
     if exponent == 0.0:
         return np.ones_like(base)
-    out = np.zeros_like(base)
-    positive = base > 0.0
-    out[positive] = base[positive] ** exponent
-    return out
+    return np.power(base, exponent)  # base >= 0 and exponent > 0: 0^e is exactly 0
 
 
 def shade(points: np.ndarray, normals: np.ndarray, eye: np.ndarray, material: Material,
-          lights: tuple[Light, ...], blinn: bool) -> np.ndarray:
+          lights: tuple[Light, ...], blinn: bool, *, gate_jump: bool = False):
     """Unclamped linear colour (N, 3) at world points (N, 3) with normals (N, 3) (pp_shade).
 
     ``normals`` need not be unit length: they are renormalised, and shorter than EPS shade as
-    n = 0 (only emission and ambient remain).
+    n = 0 (only emission and ambient remain). With ``gate_jump`` also returns (N,): the largest
+    highlight any light would add or remove where |n.l| < GATE_EPS, i.e. where float32 rounding
+    may put the GPU on the other side of the n.l gate (a true discontinuity of the equation).
     """
-    p = np.asarray(points, dtype=np.float64)
-    n = safe_normalize(np.asarray(normals, dtype=np.float64))
-    v = safe_normalize(np.asarray(eye, dtype=np.float64) - p)
-    colour = np.empty_like(p)
-    colour[:] = material.emission
+    colour, jump = shade_columns(np.ascontiguousarray(np.asarray(points, dtype=np.float64).T),
+                                 np.asarray(normals, dtype=np.float64).T, eye, material, lights, blinn, gate_jump)
+    return (colour.T, jump) if gate_jump else colour.T
+
+
+def shade_columns(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Material,
+                  lights: tuple[Light, ...], blinn: bool, gate_jump: bool = False):
+    """:func:`shade` on (3, N) columns (each component one contiguous array); returns
+    ((3, N) colour, (N,) gate jump or None). Works in blocks of BLOCK pixels."""
+    count = p.shape[1]
+    if count > BLOCK:
+        parts = [_shade_block(p[:, i:i + BLOCK], n_in[:, i:i + BLOCK], eye, material, lights, blinn, gate_jump)
+                 for i in range(0, count, BLOCK)]
+        colour = np.concatenate([c for c, _ in parts], axis=1)
+        jump = np.concatenate([j for _, j in parts]) if gate_jump else None
+        return colour, jump
+    return _shade_block(p, n_in, eye, material, lights, blinn, gate_jump)
+
+
+def _shade_block(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Material,
+                 lights: tuple[Light, ...], blinn: bool, gate_jump: bool):
+    """One block of :func:`shade_columns`: the float64 twin of pp_shade.
+
+    The dot products are expanded so that per light only d = s_pos - p is a (3, N) array:
+    n.l = (n.s_pos - n.p)/r, l.v = (v.s_pos - v.p)/r; Phong's r.v = 2(n.l)(n.v) - l.v;
+    Blinn's n.h = (n.l + n.v)/|l + v| with |l + v|^2 = l.l + 2 l.v + v.v. The per-light
+    diffuse and highlight factors are collected as rows and coloured by one matrix product.
+    """
+    n = _normalize_columns(n_in)
+    v = _normalize_columns(np.asarray(eye, dtype=np.float64)[:, None] - p)
+    count = p.shape[1]
+    # The per-light ambient is outside the fraction, so its sum is one constant per image.
+    ambient = material.emission + sum((material.ambient * light.ambient for light in lights), np.zeros(3))
+    jump = np.zeros(count) if gate_jump else None
+    if not lights:
+        return np.repeat(ambient[:, None], count, axis=1), jump
     shininess = float(material.shininess)
-    for light in lights:
-        to_light = light.position - p
-        r = np.sqrt(_dot(to_light, to_light))
+    nn, vv, nv = _dot(n, n), _dot(v, v), _dot(n, v)
+    np_, vp = _dot(n, p), _dot(v, p)
+    positions = np.array([light.position for light in lights])  # (L, 3)
+    n_dot_s = positions @ n  # (L, N)
+    v_dot_s = positions @ v
+    diffuse_rows = np.empty((len(lights), count))
+    spec_rows = np.empty((len(lights), count))
+    for i, light in enumerate(lights):
+        d = light.position[:, None] - p
+        r2 = _dot(d, d)
+        r = np.sqrt(r2)
         on_surface = r < EPS
-        l = np.where(on_surface[:, None], n, to_light / np.where(on_surface, 1.0, r)[:, None])
-        ndotl = _dot(n, l)
+        inv_r = 1.0 / np.where(on_surface, 1.0, r)
+        ndotl = (n_dot_s[i] - np_) * inv_r
+        ldotv = (v_dot_s[i] - vp) * inv_r
+        if on_surface.any():  # light on the surface: l = n
+            ndotl[on_surface] = nn[on_surface]
+            ldotv[on_surface] = nv[on_surface]
         if blinn:
-            half = l + v
-            length = np.sqrt(_dot(half, half))
-            vanishes = length < EPS
-            base = np.maximum(_dot(n, half) / np.where(vanishes, 1.0, length), 0.0)
-            spec = np.where(vanishes, 0.0, policy_pow(base, shininess))
+            ll = np.where(on_surface, nn, 1.0) if on_surface.any() else 1.0
+            length = np.sqrt(np.maximum(ll + 2.0 * ldotv + vv, 0.0))
+            vanishes = length < EPS  # light exactly opposite the viewer
+            spec = policy_pow(np.maximum((ndotl + nv) / np.where(vanishes, 1.0, length), 0.0), shininess)
+            spec[vanishes] = 0.0
         else:
-            reflected = 2.0 * ndotl[:, None] * n - l
-            spec = policy_pow(np.maximum(_dot(reflected, v), 0.0), shininess)
-        spec = np.where(ndotl > 0.0, spec, 0.0)  # f_i: no highlight on a side turned away
+            spec = policy_pow(np.maximum(2.0 * ndotl * nv - ldotv, 0.0), shininess)
         sc, sl, sq = light.attenuation
-        attenuation = 1.0 / np.maximum(sc + sl * r + sq * r * r, EPS)
-        diffuse = np.maximum(ndotl, 0.0) * attenuation
-        spec = spec * attenuation
-        colour += material.ambient * light.ambient  # outside the fraction: not attenuated
-        colour += diffuse[:, None] * (material.diffuse * light.diffuse)
-        colour += spec[:, None] * (material.specular * light.specular)
-    return colour
+        attenuation = 1.0 / np.maximum(sc + sl * r + sq * r2, EPS)
+        spec *= attenuation
+        if jump is not None:
+            near_gate = np.flatnonzero(np.abs(ndotl) < GATE_EPS)
+            size = spec[near_gate] * float(np.max(material.specular * light.specular))
+            jump[near_gate] = np.maximum(jump[near_gate], size)
+        spec *= ndotl > 0.0  # f_i: no highlight on a side turned away from the light
+        diffuse_rows[i] = np.maximum(ndotl, 0.0) * attenuation
+        spec_rows[i] = spec
+    kd = np.array([material.diffuse * light.diffuse for light in lights])  # (L, 3)
+    ks = np.array([material.specular * light.specular for light in lights])
+    colour = kd.T @ diffuse_rows + ks.T @ spec_rows
+    colour += ambient[:, None]
+    return colour, jump
 
 
 def world_normals(loaded: LoadedMesh, frame: Frame) -> np.ndarray:
@@ -95,35 +157,49 @@ def world_normals(loaded: LoadedMesh, frame: Frame) -> np.ndarray:
 
 
 def shade_visibility(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: str,
-                     specular: str | None = None) -> np.ndarray:
+                     specular: str | None = None, *, gate_jump: bool = False):
     """The oracle image for an already computed visibility.
 
     Returns
     -------
     (H, W, 4) float64
         The layout of ``Renderer.render``: linear RGB, alpha = coverage, row 0 at the top.
+    (H, W) float64, only with ``gate_jump``
+        Per pixel, how much the highlight could differ where the n.l gate is within float32
+        rounding (see :func:`shade`); 0 elsewhere.
     """
     blinn = bool(variant_defines(shading, specular, DEFAULT_MAX_LIGHTS)["PP_SPECULAR_BLINN"])
     eye = np.asarray(frame.camera.eye, dtype=np.float64)
     image = np.zeros((frame.height, frame.width, 4))
     image[..., :3] = frame.background
+    jump_image = np.zeros((frame.height, frame.width))
     covered = vis.covered
     if not covered.any():
-        return image
+        return (image, jump_image) if gate_jump else image
     corners = loaded.faces[vis.triangle[covered]]  # (N, 3) vertex indices
-    weights = vis.barycentric[covered]  # (N, 3)
+    weights = np.ascontiguousarray(vis.barycentric[covered].T).T  # (N, 3), columns contiguous
     positions = world_positions(loaded, frame)
     normals = world_normals(loaded, frame)
+    def interpolate(columns: np.ndarray) -> np.ndarray:
+        """(3, V) per-vertex columns -> (3, N) at the pixels: sum over k of b_k * value[corner k]."""
+        out = columns[:, corners[:, 0]] * weights[:, 0]
+        out += columns[:, corners[:, 1]] * weights[:, 1]
+        out += columns[:, corners[:, 2]] * weights[:, 2]
+        return out
+
     if shading == "gouraud":
-        vertex_colour = shade(positions, normals, eye, frame.material, frame.lights, blinn)
-        colour = np.einsum("nk,nkc->nc", weights, vertex_colour[corners])
+        vertex_colour, vertex_jump = shade_columns(positions.T.copy(), normals.T, eye, frame.material, frame.lights,
+                                                   blinn, gate_jump=True)
+        colour = interpolate(vertex_colour)
+        jump = interpolate(vertex_jump[None])[0]
     else:
-        p = np.einsum("nk,nkc->nc", weights, positions[corners])
-        n = np.einsum("nk,nkc->nc", weights, normals[corners])
-        colour = shade(p, n, eye, frame.material, frame.lights, blinn)
-    image[covered, :3] = colour
+        p = interpolate(np.ascontiguousarray(positions.T))
+        n = interpolate(np.ascontiguousarray(normals.T))
+        colour, jump = shade_columns(p, n, eye, frame.material, frame.lights, blinn, gate_jump=True)
+    image[covered, :3] = colour.T
     image[covered, 3] = 1.0
-    return image
+    jump_image[covered] = jump
+    return (image, jump_image) if gate_jump else image
 
 
 def render(mesh: "LoadedMesh | trimesh.Trimesh | str | Path", scene: "Scene | str | Path | None" = None,

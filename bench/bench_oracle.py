@@ -1,0 +1,129 @@
+"""Benchmark and measurements of the oracle; the figures behind docs/oracle.md.
+
+1. Shading throughput in pixel*lights per second (float64, 512x512) for 1, 4 and 16 lights.
+2. The time of one full `phongpack check` (three variants, raycast visibility, 512x512) of a
+   16k-triangle model: the Stanford bunny from PHONGPACK_EXTRA_MODELS, else a generated
+   icosphere of 20,480 triangles.
+3. The float32 (GPU) versus float64 (oracle) error budget: the largest |difference| per variant
+   as the shininess grows, over the bundled meshes (and the shared ones when
+   PHONGPACK_EXTRA_MODELS is set), GPU visibility, 256x256.
+
+A benchmark, not a test: nothing here asserts on time.  python bench/bench_oracle.py
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "harness"))
+
+import phongpack  # noqa: E402
+from phongpack import Light, Material, Scene, oracle  # noqa: E402
+from phongpack.camera import bounding_sphere  # noqa: E402
+from phongpack.cli import main as cli_main  # noqa: E402
+from phongpack.metrics import compare  # noqa: E402
+from phongpack.visibility import gpu_visibility, raycast_visibility  # noqa: E402
+
+VARIANTS = ("gouraud", "phong", "blinn-phong")
+
+
+def best_of(fn, repeats: int = 3) -> float:
+    """Smallest wall time of ``repeats`` calls (seconds)."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def throughput(renderer: phongpack.Renderer) -> None:
+    """Pixel*lights per second of the oracle's shading, 512x512."""
+    loaded = phongpack.load_mesh(ROOT / "models" / "sphere_high.obj")
+    centre, radius = bounding_sphere(loaded.positions)
+    print("oracle shading throughput, 512x512, sphere_high (5,120 triangles), float64:")
+    print(f"{'lights':>6} {'variant':>12} {'shaded px':>10} {'shade s':>8} {'Mpx*lights/s':>13} {'raycast s':>10} {'gpu-vis s':>10}")
+    for count in (1, 4, 16):
+        rng = np.random.default_rng(count)
+        lights = tuple(Light(position=centre + radius * rng.uniform(-3, 3, 3), attenuation=np.array([1.0, 0.1, 0.01]))
+                       for _ in range(count))
+        scene = Scene(lights=lights, width=512, height=512)
+        loaded, frame = renderer.resolve(loaded, scene)
+        ray_t = best_of(lambda: raycast_visibility(loaded, frame))
+        gpu_t = best_of(lambda: gpu_visibility(renderer, loaded, frame))
+        vis = raycast_visibility(loaded, frame)
+        shaded = int(vis.covered.sum())
+        for variant in VARIANTS:
+            t = best_of(lambda: oracle.shade_visibility(loaded, frame, vis, variant))
+            print(f"{count:>6} {variant:>12} {shaded:>10} {t:>8.3f} {shaded * count / t / 1e6:>13.1f} {ray_t:>10.3f} {gpu_t:>10.3f}")
+
+
+def full_check() -> None:
+    """Wall time of one `phongpack check` of a 16k-triangle model."""
+    extra = os.environ.get("PHONGPACK_EXTRA_MODELS")
+    model = Path(extra) / "bunny.ply" if extra and (Path(extra) / "bunny.ply").is_file() else None
+    if model is None:
+        import tempfile
+
+        import trimesh
+
+        model = Path(tempfile.mkdtemp()) / "icosphere5.obj"
+        trimesh.creation.icosphere(subdivisions=5).export(model)
+    faces = len(phongpack.load_mesh(model).faces)
+    devnull = open(os.devnull, "w")
+    stdout, sys.stdout = sys.stdout, devnull
+    try:
+        start = time.perf_counter()
+        code = cli_main(["check", str(model), "--size", "512x512"])
+        elapsed = time.perf_counter() - start
+    finally:
+        sys.stdout = stdout
+    print(f"full check: {model.name} ({faces} triangles), 3 variants, raycast, 512x512: {elapsed:.2f} s (exit {code}), "
+          "including context creation and shader compilation")
+
+
+def error_budget(renderer: phongpack.Renderer) -> None:
+    """Largest GPU-versus-oracle difference per variant and shininess."""
+    paths = sorted((ROOT / "models").glob("*.obj"))
+    extra = os.environ.get("PHONGPACK_EXTRA_MODELS")
+    if extra:
+        paths += sorted(p for p in Path(extra).iterdir() if p.suffix.lower() in (".ply", ".stl", ".obj", ".glb"))
+    print(f"float32 GPU vs float64 oracle: largest |difference| over {len(paths)} meshes "
+          "(GPU visibility, 256x256, default rig, specular 1):")
+    print("(pixels where the n.l gate is within float32 rounding and the highlight jumps by more than 1e-3 are")
+    print(" left out, as `check` does; 'excused' counts them over all meshes and variants)")
+    print(f"{'shininess':>9} " + " ".join(f"{v:>12}" for v in VARIANTS) + f" {'excused':>8} {'compared':>9}")
+    for shininess in (0.0, 1.0, 8.0, 32.0, 128.0, 512.0, 2000.0):
+        worst = dict.fromkeys(VARIANTS, 0.0)
+        excused = compared = 0
+        scene = Scene(width=256, height=256, material=Material(specular=np.ones(3), shininess=shininess))
+        for path in paths:
+            loaded, frame = renderer.resolve(path, scene)
+            vis = gpu_visibility(renderer, loaded, frame)
+            for variant in VARIANTS:
+                gpu = renderer.render_frame(loaded, frame, renderer.program(variant))
+                ref, jump = oracle.shade_visibility(loaded, frame, vis, variant, gate_jump=True)
+                m = compare(gpu, ref, 1e-3, excuse=jump > 1e-3)
+                worst[variant] = max(worst[variant], m.max_abs)
+                excused += m.excused
+                compared += m.pixels
+        print(f"{shininess:>9g} " + " ".join(f"{worst[v]:>12.2e}" for v in VARIANTS) + f" {excused:>8d} {compared:>9d}")
+
+
+def main() -> int:
+    with phongpack.Renderer(backend="egl") as renderer:
+        print(f"GL: {renderer.info['GL_RENDERER']}; {os.cpu_count()} CPUs")
+        throughput(renderer)
+        error_budget(renderer)
+    full_check()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
