@@ -23,6 +23,8 @@ demo: venv
 	@for m in $(MODELS); do \
 	  $(BIN)/phongpack check $$m --size $(SIZE) --report $(OUT)/check-$$(basename $$m .obj) --overwrite || exit 1; \
 	done
+	$(BIN)/phongpack compare --scene docs/figure_scene.toml --diff --pyrender --tile 200x200 \
+	  -o $(OUT)/compare.png --html $(OUT)/compare.html --overwrite
 
 ## test: the whole test suite (what .ci/run calls)
 test: venv
@@ -37,7 +39,7 @@ $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "phongpack needs Python 3.11+; set PYTHON=python3.11")'
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test,bench]'
+	$(BIN)/python -m pip install -q -e '.[test]'
 	touch $(STAMP)
 
 ## dist: regenerate the self-contained shaders in glsl/dist (checked in)
@@ -55,10 +57,13 @@ models: venv
 bench: venv
 	$(BIN)/python bench/bench_render.py
 	$(BIN)/python bench/bench_oracle.py
+	$(BIN)/python bench/bench_compare.py
 
 ## figures: the pictures in README.md and docs/
 figures: venv
-	$(BIN)/python docs/make_figures.py
+	mkdir -p docs/img
+	$(BIN)/phongpack compare --scene docs/figure_scene.toml --diff --pyrender --tile 200x200 \
+	  -o docs/img/compare.png --overwrite
 
 clean:
 	rm -rf $(OUT) .pytest_cache

@@ -54,24 +54,6 @@ def timed(fn, seconds: float, warmup: int = 2) -> float:
             return frames / elapsed
 
 
-def pyrender_scene(mesh, scene: Scene, pyrender):
-    """The same camera, model and point lights as a pyrender scene."""
-    from phongpack.camera import look_at
-
-    pr = pyrender.Scene(bg_color=[0, 0, 0, 0], ambient_light=[0.0, 0.0, 0.0])
-    material = pyrender.MetallicRoughnessMaterial(baseColorFactor=[0.7, 0.7, 0.7, 1.0], metallicFactor=0.0, roughnessFactor=0.5)
-    pr.add(pyrender.Mesh.from_trimesh(mesh, material=material, smooth=True))
-    cam = scene.camera
-    pose = np.linalg.inv(look_at(cam.eye, cam.target, cam.up))
-    pr.add(pyrender.PerspectiveCamera(yfov=np.radians(cam.fov_y), znear=cam.near, zfar=cam.far,
-                                      aspectRatio=scene.width / scene.height), pose=pose)
-    for light in scene.lights:
-        pose = np.eye(4)
-        pose[:3, 3] = light.position
-        pr.add(pyrender.PointLight(color=light.diffuse.clip(0, 1), intensity=10.0), pose=pose)
-    return pr
-
-
 def first_frame_phongpack(model: Path, size: int) -> float:
     """Seconds from nothing to the first frame in a fresh process (context, compile, render)."""
     code = (f"import time; t=time.perf_counter(); import sys; sys.path.insert(0, {str(ROOT / 'harness')!r}); "
@@ -100,8 +82,7 @@ def main() -> int:
     parser.add_argument("--lights", type=int, nargs="+", default=[1, 4, 16])
     args = parser.parse_args()
 
-    import pyrender
-    import trimesh
+    from phongpack import peer
 
     loaded = phongpack.load_mesh(args.model)
     centre, radius = bounding_sphere(loaded.positions)
@@ -110,21 +91,19 @@ def main() -> int:
           f"{os.cpu_count()} CPUs; {args.seconds:g} s per figure")
     print(f"{'size':>9} {'lights':>6} {'variant':>12} {'phongpack fps':>14} {'pyrender fps':>13} {'ratio':>7}")
     ratios = []
-    # One pyrender renderer for the whole run: its delete() terminates the shared EGL display.
-    peer = pyrender.OffscreenRenderer(args.sizes[0], args.sizes[0])
     for size in args.sizes:
-        peer.viewport_width = peer.viewport_height = size
+        # phongpack.peer keeps one pyrender renderer: its delete() terminates the shared EGL display.
+        offscreen = peer.offscreen(size, size)
         for count in args.lights:
             scene = Scene(camera=frame_camera(centre, radius, 1.0), lights=lights_for(centre, radius, count),
                           width=size, height=size)
-            pr_scene = pyrender_scene(loaded.mesh, scene, pyrender)
-            peer_fps = timed(lambda: peer.render(pr_scene), args.seconds)
+            pr_scene = peer.pyrender_scene(*ours.resolve(loaded, scene))  # same camera, lights, material
+            peer_fps = timed(lambda: offscreen.render(pr_scene), args.seconds)
             for variant in ("gouraud", "phong", "blinn-phong"):
                 fps = timed(lambda: ours.render(loaded, scene, shading=variant), args.seconds)
                 ratios.append(fps / peer_fps)
                 print(f"{size:>4}x{size:<4} {count:>6} {variant:>12} {fps:>14.1f} {peer_fps:>13.1f} {fps / peer_fps:>6.2f}x")
     ours.release()
-    peer.delete()
     print(f"ratio phongpack/pyrender: min {min(ratios):.2f}x, geometric mean {np.exp(np.mean(np.log(ratios))):.2f}x")
     from pyrender.constants import MAX_N_LIGHTS
 

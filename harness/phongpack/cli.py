@@ -1,4 +1,4 @@
-"""The ``phongpack`` command line: ``render``, ``check``, ``info`` and ``dist``.
+"""The ``phongpack`` command line: ``render``, ``check``, ``compare``, ``info`` and ``dist``.
 
 Every bad input ends with one line on stderr (``phongpack: error: ...``), exit status 2, no
 traceback and no output file. Outputs are validated before anything is rendered.
@@ -102,6 +102,25 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--overwrite", action="store_true", help="replace an existing report in DIR")
     check.set_defaults(func=cmd_check)
 
+    compare = sub.add_parser("compare", help="models x shading variants in one labelled picture")
+    compare.add_argument("models", type=Path, nargs="*", metavar="MODEL", help="meshes (default: the bundled models)")
+    compare.add_argument("--scene", type=Path, help="scene file (.toml or .json)")
+    compare.add_argument("--shading", default=None, help="comma-separated variants (default: all three)")
+    compare.add_argument("--specular", choices=("phong", "blinn"), help="override the variants' highlight model")
+    compare.add_argument("--oracle", action="store_true", help="add the oracle's image of each variant")
+    compare.add_argument("--diff", action="store_true", help="add the |GPU - oracle| heatmap of each variant")
+    compare.add_argument("--pyrender", action="store_true", help="add pyrender's render of the same scene")
+    compare.add_argument("--tile", type=parse_size, metavar="WxH", help="tile size (default 256x256)")
+    compare.add_argument("--turntable", type=int, metavar="N", help="also write N views around each model (GIF)")
+    compare.add_argument("--srgb", action="store_true", help="sRGB-encode the tiles")
+    compare.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None)
+    compare.add_argument("--glsl-dir", type=Path, default=None)
+    compare.add_argument("--max-lights", type=int, default=DEFAULT_MAX_LIGHTS, metavar="N")
+    compare.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", help="picture (.png, .jpg, .webp, ...)")
+    compare.add_argument("--html", type=Path, metavar="OUT.html", help="also write a page with the grid and metrics")
+    compare.add_argument("--overwrite", action="store_true", help="replace existing outputs")
+    compare.set_defaults(func=cmd_compare)
+
     info = sub.add_parser("info", help="show each backend's status and GL limits")
     info.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None, help="probe only this backend")
     info.set_defaults(func=cmd_info)
@@ -171,6 +190,13 @@ def cmd_check(args: argparse.Namespace) -> int:
         write_report(report, results, context)
         print(f"report: {report}")
     return 0 if all(r.passed for r in results) else 1
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """``phongpack compare``: the labelled grid of models x variants."""
+    from .compare import run
+
+    return run(args)
 
 
 def cmd_info(args: argparse.Namespace) -> int:

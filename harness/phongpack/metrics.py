@@ -86,35 +86,48 @@ def _colormap(t: np.ndarray) -> np.ndarray:
     return (stops[i] * (1 - f) + stops[i + 1] * f).astype(np.uint8)
 
 
+def heatmap_rgb(image: np.ndarray, reference: np.ndarray, low: float, top: float) -> np.ndarray:
+    """(H, W, 3) uint8: max-channel |difference| on a log scale from ``low`` to ``top``;
+    magenta = coverage mismatch, grey = background on both sides (black means no error)."""
+    err = error_map(image, reference)
+    t = (np.log10(np.maximum(err, low)) - math.log10(low)) / max(math.log10(top) - math.log10(low), 1e-12)
+    rgb = _colormap(np.where(np.isfinite(t), t, 0))
+    rgb[~np.isfinite(err)] = (255, 0, 255)
+    neither = (image[..., 3] <= 0.5) & (reference[..., 3] <= 0.5)
+    rgb[neither] = (48, 48, 48)
+    return rgb
+
+
+def draw_scale(canvas, x: int, y: int, width: int, low: float, top: float, tol: float) -> None:
+    """Draw the heatmap's colour bar (10 px high, labels below, tol marked in green) on a PIL image."""
+    from PIL import Image, ImageDraw
+
+    draw = ImageDraw.Draw(canvas)
+    ramp = _colormap(np.linspace(0, 1, width))[None].repeat(10, axis=0)
+    canvas.paste(Image.fromarray(ramp), (x, y))
+    tol_x = x + int((math.log10(tol) - math.log10(low)) / max(math.log10(top) - math.log10(low), 1e-12) * width)
+    draw.line([(tol_x, y - 2), (tol_x, y + 11)], fill=(0, 255, 0), width=1)
+    draw.text((x, y + 13), f"{low:.0e}", fill=(220, 220, 220))
+    draw.text((max(tol_x - 20, x + 50), y + 13), f"tol {tol:.0e}", fill=(0, 255, 0))
+    draw.text((x + width - 40, y + 13), f"{top:.0e}", fill=(220, 220, 220))
+
+
 def diff_heatmap(image: np.ndarray, reference: np.ndarray, tol: float, scale_max: float | None = None):
-    """A PIL image: log-scaled error heatmap with a labelled colour bar; magenta = coverage mismatch,
-    grey = background on both sides.
+    """A PIL image: :func:`heatmap_rgb` with a labelled colour bar below it.
 
     The scale runs from tol/100 to ``scale_max`` (default: max(10 tol, the largest error)).
     """
-    from PIL import Image, ImageDraw
+    from PIL import Image
 
     err = error_map(image, reference)
     finite = err[np.isfinite(err)]
     top = scale_max or max(10 * tol, float(finite.max()) if finite.size else 0.0)
     low = tol / 100
-    t = (np.log10(np.maximum(err, low)) - math.log10(low)) / max(math.log10(top) - math.log10(low), 1e-12)
-    rgb = _colormap(np.where(np.isfinite(t), t, 0))
-    rgb[~np.isfinite(err)] = (255, 0, 255)
-    neither = (image[..., 3] <= 0.5) & (reference[..., 3] <= 0.5)
-    rgb[neither] = (48, 48, 48)  # background on both sides: grey, so black means "no error"
+    rgb = heatmap_rgb(image, reference, low, top)
     h, w = err.shape
-    bar_h = 34
-    canvas = Image.new("RGB", (max(w, 240), h + bar_h), (20, 20, 20))
+    canvas = Image.new("RGB", (max(w, 240), h + 34), (20, 20, 20))
     canvas.paste(Image.fromarray(rgb), (0, 0))
-    draw = ImageDraw.Draw(canvas)
-    ramp = _colormap(np.linspace(0, 1, canvas.width - 20))[None].repeat(10, axis=0)
-    canvas.paste(Image.fromarray(ramp), (10, h + 4))
-    tol_x = 10 + int((math.log10(tol) - math.log10(low)) / max(math.log10(top) - math.log10(low), 1e-12) * (canvas.width - 20))
-    draw.line([(tol_x, h + 2), (tol_x, h + 15)], fill=(0, 255, 0), width=1)
-    draw.text((10, h + 17), f"{low:.0e}", fill=(220, 220, 220))
-    draw.text((max(tol_x - 20, 60), h + 17), f"tol {tol:.0e}", fill=(0, 255, 0))
-    draw.text((canvas.width - 50, h + 17), f"{top:.0e}", fill=(220, 220, 220))
+    draw_scale(canvas, 10, h + 4, canvas.width - 20, low, top, tol)
     return canvas
 
 

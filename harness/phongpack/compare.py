@@ -1,0 +1,362 @@
+"""``phongpack compare``: models x shading variants in one labelled picture.
+
+Rows are models, columns the chosen variants, plus on request the oracle of each variant, the
+|GPU - oracle| heatmap of each (with its colour scale in the caption), and pyrender's render of
+the same scene. Every tile is framed on its own model (unless the scene fixes the camera) and
+lit by the same rig. ``--turntable N`` also writes N views around each model as an animated
+image next to the picture, ``--html`` a page with the grid and each tile's metrics.
+"""
+
+from __future__ import annotations
+
+import html
+import io
+import json
+import math
+import sys
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from .errors import PhongpackError
+from .frame import Frame
+from .imageio import atomic_write_bytes, to_rgba8
+from .meshes import LoadedMesh, load_mesh
+from .metrics import Metrics, compare as compare_images, draw_scale, heatmap_rgb
+from .scene import Scene
+
+#: File extensions taken as meshes when MODEL arguments are filtered (others are skipped with a note).
+MESH_EXTENSIONS = {".obj", ".ply", ".stl", ".off", ".glb", ".gltf", ".dae", ".3mf", ".xaml", ".stl_ascii"}
+#: Heatmap scale of the grid: fixed, so tiles compare with each other.
+SCALE_LOW, SCALE_TOP = 1e-6, 1e-2
+LABEL_W, LABEL_H, CAPTION_H = 120, 22, 62
+PROGRESS_MIN_TILES = 6
+TILE_BG = (24, 24, 28)
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of the grid: what it shows and for which variant."""
+
+    kind: str  # "gpu", "oracle", "diff" or "pyrender"
+    variant: str | None
+    label: str
+
+
+@dataclass
+class Tile:
+    """One rendered tile and, where the oracle was computed, its metrics."""
+
+    rgb: np.ndarray  # (H, W, 3) uint8
+    metrics: Metrics | None = None
+    seconds: float = 0.0
+
+
+@dataclass
+class Grid:
+    """The labelled grid: tiles[row][col], plus labels and caption lines."""
+
+    rows: list[str]
+    columns: list[Column]
+    tiles: list[list[Tile]] = field(default_factory=list)
+
+
+def mesh_paths(args: list[Path], default_dir: Path) -> tuple[list[Path], list[str]]:
+    """The models to draw and the notes about skipped files.
+
+    No argument: every mesh in ``default_dir``. Files without a mesh extension (as a shell glob
+    like ``models/*`` brings) are skipped with a note; a missing file is an error.
+    """
+    notes: list[str] = []
+    candidates = list(args) if args else sorted(default_dir.glob("*"))
+    paths = []
+    for path in candidates:
+        if path.is_dir():
+            notes.append(f"skipping {path}: a folder")
+            continue
+        if path.suffix.lower() not in MESH_EXTENSIONS:
+            if path.exists():
+                notes.append(f"skipping {path}: not a mesh file")
+                continue
+        paths.append(path)
+    if not paths:
+        raise PhongpackError("compare: no models to draw" + (f" ({'; '.join(notes)})" if notes else ""))
+    return paths, notes
+
+
+def build_columns(variants: list[str], specular: str | None, oracle: bool, diff: bool, peer: bool) -> list[Column]:
+    """The columns asked for, in order: variants, oracles, diffs, pyrender."""
+    suffix = f" ({specular} spec)" if specular else ""
+    columns = [Column("gpu", v, v + suffix) for v in variants]
+    if oracle:
+        columns += [Column("oracle", v, f"oracle {v}") for v in variants]
+    if diff:
+        columns += [Column("diff", v, f"|diff| {v}") for v in variants]
+    if peer:
+        columns.append(Column("pyrender", None, "pyrender"))
+    return columns
+
+
+def check_grid_size(rows: int, columns: int, tile: tuple[int, int], limit: int) -> None:
+    """Reject a tile or a grid larger than the GL limit (so it can be rendered and viewed)."""
+    w, h = tile
+    if w > limit or h > limit:
+        raise PhongpackError(f"--tile: expected at most {limit}x{limit} (this GL's limit); got {w}x{h}")
+    gw, gh = LABEL_W + columns * w, LABEL_H + rows * h + CAPTION_H
+    if gw > limit or gh > limit:
+        raise PhongpackError(f"--tile {w}x{h}: the grid of {rows} rows x {columns} columns would be {gw}x{gh} pixels, "
+                             f"above the limit of {limit}; use a smaller --tile")
+
+
+def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column], specular: str | None,
+               srgb: bool, need_oracle: bool, progress) -> list[Tile]:
+    """Every tile of one model's row."""
+    import time
+
+    from . import peer
+    from .oracle import shade_visibility
+    from .visibility import gpu_visibility
+
+    gpu_images: dict[str, np.ndarray] = {}
+    oracle_images: dict[str, np.ndarray] = {}
+    seconds: dict[str, float] = {}
+    vis = None
+    tiles = []
+    for column in columns:
+        start = time.perf_counter()
+        v = column.variant
+        if column.kind in ("gpu", "diff") or (need_oracle and v is not None):
+            if v not in gpu_images:
+                t0 = time.perf_counter()
+                gpu_images[v] = renderer.render_frame(loaded, frame, renderer.program(v, specular))
+                seconds[v] = time.perf_counter() - t0
+        if column.kind in ("oracle", "diff") or (need_oracle and v is not None):
+            if v not in oracle_images:
+                vis = vis or gpu_visibility(renderer, loaded, frame)
+                oracle_images[v] = shade_visibility(loaded, frame, vis, v, specular)
+        metrics = None
+        if v is not None and v in gpu_images and v in oracle_images:
+            metrics = compare_images(gpu_images[v], oracle_images[v], 1e-3)
+        if column.kind == "gpu":
+            rgb = to_rgba8(gpu_images[v], srgb=srgb)[..., :3]
+        elif column.kind == "oracle":
+            rgb = to_rgba8(oracle_images[v], srgb=srgb)[..., :3]
+        elif column.kind == "diff":
+            rgb = heatmap_rgb(gpu_images[v], oracle_images[v], SCALE_LOW, SCALE_TOP)
+        else:
+            rgb = peer.render(loaded, frame, linear=not srgb)
+        elapsed = seconds.get(v, time.perf_counter() - start) if column.kind == "gpu" else time.perf_counter() - start
+        tiles.append(Tile(rgb=rgb, metrics=metrics, seconds=elapsed))
+        progress.update(1)
+    return tiles
+
+
+def _font(size: int):
+    """Pillow's scalable default font (Pillow >= 10.1), else its bitmap one."""
+    from PIL import ImageFont
+
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:
+        return ImageFont.load_default()
+
+
+def compose(grid: Grid, tile: tuple[int, int], caption: list[str]):
+    """The labelled picture (PIL RGB image)."""
+    from PIL import Image, ImageDraw
+
+    label_font, small = _font(15), _font(11)
+    w, h = tile
+    width = LABEL_W + w * len(grid.columns)
+    height = LABEL_H + h * len(grid.rows) + CAPTION_H
+    canvas = Image.new("RGB", (width, height), TILE_BG)
+    draw = ImageDraw.Draw(canvas)
+    for c, column in enumerate(grid.columns):
+        draw.text((LABEL_W + c * w + 6, 3), column.label, fill=(235, 235, 235), font=label_font)
+    for r, name in enumerate(grid.rows):
+        draw.text((6, LABEL_H + r * h + h // 2 - 8), name, fill=(235, 235, 235), font=label_font)
+        for c, t in enumerate(grid.tiles[r]):
+            canvas.paste(Image.fromarray(t.rgb), (LABEL_W + c * w, LABEL_H + r * h))
+    y = LABEL_H + h * len(grid.rows) + 4
+    x = 6
+    if any(col.kind == "diff" for col in grid.columns):
+        draw_scale(canvas, 6, y + 2, min(260, width - 12), SCALE_LOW, SCALE_TOP, 1e-3)
+        draw.text((min(280, width - 200), y), "|GPU - oracle|, max channel, log scale;", fill=(200, 200, 200), font=small)
+        draw.text((min(280, width - 200), y + 12), "magenta: coverage differs", fill=(200, 200, 200), font=small)
+        y += 30
+    for line in caption:
+        draw.text((x, y), line, fill=(200, 200, 200), font=small)
+        y += 13
+    return canvas
+
+
+def encode_picture(picture, suffix: str) -> bytes:
+    """Bytes of a PIL image in the format of ``suffix``."""
+    from PIL import Image
+
+    fmt = Image.registered_extensions()[suffix.lower()]
+    buf = io.BytesIO()
+    picture.save(buf, format=fmt)
+    return buf.getvalue()
+
+
+def check_picture_output(path: Path, overwrite: bool) -> Path:
+    """OUT must have an extension Pillow can write, an existing folder, and no file in the way."""
+    from PIL import Image
+
+    from .imageio import check_output
+
+    exts = Image.registered_extensions()
+    writable = tuple(sorted(e for e, fmt in exts.items() if fmt in Image.SAVE))
+    return check_output(path, overwrite=overwrite, extensions=writable)
+
+
+def turntable_path(out: Path) -> Path:
+    """Where --turntable writes: OUT's name with ``.turntable.gif``."""
+    return out.with_name(out.stem + ".turntable.gif")
+
+
+def rotated(scene: Scene, centre: np.ndarray, degrees: float) -> Scene:
+    """The scene with the model turned about the vertical axis through ``centre``."""
+    a = math.radians(degrees)
+    rot = np.eye(4)
+    rot[0, 0], rot[0, 2], rot[2, 0], rot[2, 2] = math.cos(a), math.sin(a), -math.sin(a), math.cos(a)
+    to_origin, back = np.eye(4), np.eye(4)
+    to_origin[:3, 3], back[:3, 3] = -centre, centre
+    return replace(scene, model_matrix=back @ rot @ to_origin @ scene.model_matrix)
+
+
+def write_html(path: Path, picture_name: str, grid: Grid, caption: list[str]) -> bytes:
+    """A self-contained page: the grid picture and a table of each tile's metrics."""
+    rows = []
+    for name, tiles in zip(grid.rows, grid.tiles):
+        for column, tile in zip(grid.columns, tiles):
+            m = tile.metrics
+            metric_cells = (f"<td>{m.max_abs:.2e}</td><td>{m.mean_abs:.2e}</td><td>{'inf' if math.isinf(m.psnr) else f'{m.psnr:.1f}'}</td>"
+                            f"<td>{100 * m.over_tol_fraction:.3f}%</td><td>{m.coverage_mismatch}</td>"
+                            if m is not None and column.kind == "gpu" else "<td colspan=5>—</td>")
+            rows.append(f"<tr><td>{html.escape(name)}</td><td>{html.escape(column.label)}</td>{metric_cells}"
+                        f"<td>{1000 * tile.seconds:.1f}</td></tr>")
+    body = "\n".join(rows)
+    notes = "".join(f"<p>{html.escape(line)}</p>" for line in caption)
+    return f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>phongpack compare</title>
+<style>body{{font-family:sans-serif;background:#18181c;color:#ddd}}table{{border-collapse:collapse}}
+td,th{{border:1px solid #444;padding:2px 8px;text-align:right}}img{{max-width:100%}}</style></head>
+<body><h1>phongpack compare</h1><img src="{html.escape(picture_name)}" alt="comparison grid">{notes}
+<table><tr><th>model</th><th>column</th><th>max_abs</th><th>mean_abs</th><th>PSNR</th><th>over tol</th>
+<th>coverage mismatch</th><th>ms</th></tr>
+{body}
+</table></body></html>
+""".encode()
+
+
+def run(args) -> int:
+    """The ``compare`` subcommand (``args`` from the CLI parser)."""
+    from PIL import Image
+
+    from .check import parse_variants
+    from .cli import make_renderer
+    from .scene import load_scene
+    from .shaders import VARIANTS
+
+    variants = parse_variants(args.shading) if args.shading else list(VARIANTS)
+    out = check_picture_output(args.output, args.overwrite)
+    if args.html and Path(args.html).suffix.lower() not in (".html", ".htm"):
+        raise PhongpackError(f"--html {args.html}: expected a .html file")
+    html_path = check_output_html(args.html, args.overwrite) if args.html else None
+    if args.turntable is not None:
+        if args.turntable < 2:
+            raise PhongpackError(f"--turntable: expected at least 2 views; got {args.turntable}")
+        from .imageio import check_output
+
+        check_output(turntable_path(out), overwrite=args.overwrite, extensions=(".gif",))
+    tile = args.tile or (256, 256)
+    scene = load_scene(args.scene) if args.scene else Scene()
+    scene = scene.with_size(*tile)
+    default_dir = Path(__file__).resolve().parents[2] / "models"
+    paths, notes = mesh_paths(args.models, default_dir)
+    for note in notes:
+        print(f"phongpack compare: {note}", file=sys.stderr)
+    # Load every model before rendering anything: one bad file must not leave a misleading picture.
+    meshes = [(path, load_mesh(path)) for path in paths]
+    columns = build_columns(variants, args.specular, args.oracle, args.diff, args.pyrender)
+    need_oracle = bool(args.html)
+    framing = ("camera from the scene" if scene.camera is not None else "each tile framed on its model")
+    rig = "lights from the scene" if scene.lights is not None else "the default three-light rig"
+    caption = [f"{len(paths)} models x {len(columns)} columns; tiles {tile[0]}x{tile[1]}; "
+               + (f"scene {args.scene}; " if args.scene else "") + f"{framing}, {rig}"]
+    if args.pyrender:
+        from .peer import CAPTION
+
+        caption.append(CAPTION)
+    with make_renderer(args) as renderer:
+        check_grid_size(len(paths), len(columns), tile, renderer.max_size)
+        for v in variants:
+            renderer.program(v, args.specular)
+        resolved = [renderer.resolve(loaded, scene) for _, loaded in meshes]
+        caption[0] += f"; {renderer.info['GL_RENDERER']}"
+        views = args.turntable or 1
+        total = len(paths) * len(columns) * views
+        progress = _progress(total)
+        grids = []
+        try:
+            for k in range(views):
+                grid = Grid(rows=[p.stem for p in paths], columns=columns)
+                for loaded, frame in resolved:
+                    if k:
+                        from .camera import bounding_sphere
+
+                        centre, _ = bounding_sphere(loaded.positions @ frame.model[:3, :3].T + frame.model[:3, 3])
+                        turned = rotated(replace(scene, camera=frame.camera, lights=frame.lights), centre, 360.0 * k / views)
+                        _, frame = renderer.resolve(loaded, turned)
+                    grid.tiles.append(render_row(renderer, loaded, frame, columns, args.specular, args.srgb,
+                                                 need_oracle and k == 0, progress))
+                grids.append(grid)
+        finally:
+            progress.close()
+    picture = compose(grids[0], tile, caption)
+    atomic_write_bytes(out, encode_picture(picture, out.suffix))
+    print(f"{out}: {picture.width}x{picture.height}, {len(paths)} models x {len(columns)} columns")
+    if args.turntable:
+        frames = [compose(g, tile, caption) for g in grids]
+        buf = io.BytesIO()
+        frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=120, loop=0)
+        atomic_write_bytes(turntable_path(out), buf.getvalue())
+        print(f"{turntable_path(out)}: {len(frames)} views")
+    if html_path is not None:
+        rel = Path(out).resolve()
+        try:
+            name = str(rel.relative_to(html_path.resolve().parent))
+        except ValueError:
+            name = rel.as_uri()
+        atomic_write_bytes(html_path, write_html(html_path, name, grids[0], caption))
+        print(f"{html_path}: metrics page")
+    return 0
+
+
+def check_output_html(path: Path, overwrite: bool) -> Path:
+    """Validate the --html path like any output."""
+    from .imageio import check_output
+
+    return check_output(path, overwrite=overwrite, extensions=(".html", ".htm"))
+
+
+class _NoProgress:
+    """Stand-in when there are few tiles."""
+
+    def update(self, n: int) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _progress(total: int):
+    """A tqdm bar on stderr when more than a few tiles are rendered."""
+    if total <= PROGRESS_MIN_TILES:
+        return _NoProgress()
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="compare", unit="tile", file=sys.stderr, leave=False)

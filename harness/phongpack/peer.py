@@ -1,0 +1,94 @@
+"""pyrender, the peer renderer: the same camera, lights and material mapped onto a pyrender scene.
+
+pyrender's light model differs from ours: it is physically based (metallic-roughness BRDF),
+point lights fall off as 1/r^2 with an intensity in candela, and it shades at most four point
+lights (pyrender.constants.MAX_N_LIGHTS). The mapping below matches what it can: positions
+and colours exactly, brightness at the model's centre, roughness from shininess.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from .frame import Frame
+from .meshes import LoadedMesh
+
+CAPTION = ("pyrender: physically based shading, inverse-square falloff, at most 4 point lights; "
+           "the light model differs from phongpack's by design")
+
+_OFFSCREEN = None
+
+
+def _pyrender():
+    """Import pyrender on EGL (it reads PYOPENGL_PLATFORM at import)."""
+    os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+    import pyrender
+
+    return pyrender
+
+
+def offscreen(width: int, height: int):
+    """The process's one pyrender OffscreenRenderer, resized to ``width`` x ``height``.
+
+    It is never deleted: pyrender's delete() calls eglTerminate on the EGL display it shares
+    with phongpack's own contexts, which would invalidate them.
+    """
+    global _OFFSCREEN
+    pyrender = _pyrender()
+    if _OFFSCREEN is None:
+        _OFFSCREEN = pyrender.OffscreenRenderer(width, height)
+    elif (_OFFSCREEN.viewport_width, _OFFSCREEN.viewport_height) != (width, height):
+        _OFFSCREEN.viewport_width, _OFFSCREEN.viewport_height = width, height
+    return _OFFSCREEN
+
+
+def pyrender_scene(loaded: LoadedMesh, frame: Frame):
+    """A pyrender.Scene with the frame's camera, model matrix, material and point lights."""
+    from .camera import bounding_sphere
+
+    pyrender = _pyrender()
+    m = frame.material
+    world = loaded.positions @ frame.model[:3, :3].T + frame.model[:3, 3]
+    centre, _ = bounding_sphere(world)
+    # Ambient: pyrender multiplies ambient_light by the base colour; ours is m_amb * sum(s_amb).
+    amb = sum((light.ambient for light in frame.lights), np.zeros(3))
+    ratio = float(np.mean(m.ambient) / max(np.mean(m.diffuse), 1e-6))
+    scene = pyrender.Scene(bg_color=[*frame.background, 0.0], ambient_light=np.clip(amb * ratio, 0, None))
+    roughness = math.sqrt(2.0 / (m.shininess + 2.0))  # Blinn-Phong exponent to GGX roughness
+    material = pyrender.MetallicRoughnessMaterial(
+        baseColorFactor=[*np.clip(m.diffuse, 0, 1), 1.0], metallicFactor=0.0, roughnessFactor=roughness,
+        emissiveFactor=np.clip(m.emission, 0, 1))
+    import trimesh
+
+    mesh = trimesh.Trimesh(loaded.positions, loaded.faces, vertex_normals=loaded.normals, process=False)
+    scene.add(pyrender.Mesh.from_trimesh(mesh, material=material, smooth=True), pose=frame.model)
+    cam = frame.camera
+    scene.add(pyrender.PerspectiveCamera(yfov=math.radians(cam.fov_y), znear=cam.near, zfar=cam.far,
+                                         aspectRatio=frame.width / frame.height), pose=np.linalg.inv(frame.view))
+    for light in frame.lights:
+        r = float(np.linalg.norm(light.position - centre))
+        sc, sl, sq = light.attenuation
+        brightness = float(np.max(light.diffuse))
+        colour = light.diffuse / brightness if brightness > 0 else np.ones(3)
+        # Same irradiance at the model's centre: pi * I / r^2 == s_diff / (s_c + s_l r + s_q r^2).
+        intensity = brightness * r * r / max(sc + sl * r + sq * r * r, 1e-6) * math.pi
+        pose = np.eye(4)
+        pose[:3, 3] = light.position
+        scene.add(pyrender.PointLight(color=colour, intensity=intensity), pose=pose)
+    return scene
+
+
+def render(loaded: LoadedMesh, frame: Frame, *, linear: bool = True) -> np.ndarray:
+    """pyrender's image of the frame: (H, W, 3) uint8.
+
+    pyrender's shader ends with pow(colour, 1/2.2); with ``linear`` that is undone, so the tile
+    sits beside phongpack's linear (clamped) tiles like for like.
+    """
+    colour, _ = offscreen(frame.width, frame.height).render(pyrender_scene(loaded, frame))
+    colour = colour[..., :3]
+    if linear:
+        colour = np.rint(255.0 * (colour / 255.0) ** 2.2).astype(np.uint8)
+    return np.ascontiguousarray(colour)

@@ -1,0 +1,135 @@
+"""`phongpack compare`: grid geometry, tiles equal to `render`, labels, pyrender, turntable, HTML, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from phongpack.cli import main
+from phongpack.compare import CAPTION_H, LABEL_H, LABEL_W, TILE_BG
+
+from conftest import MODELS
+
+TWO = [str(MODELS / "sphere_low.obj"), str(MODELS / "torus.obj")]
+
+
+def grid(tmp_path, *extra, models=TWO, name="g.png"):
+    out = tmp_path / name
+    code = main(["compare", *models, "--tile", "40x32", "-o", str(out), *extra])
+    return code, out
+
+
+def test_grid_size_and_tiles_equal_render(tmp_path, capsys):
+    code, out = grid(tmp_path)
+    assert code == 0
+    picture = np.asarray(Image.open(out).convert("RGB"))
+    assert picture.shape == (LABEL_H + 2 * 32 + CAPTION_H, LABEL_W + 3 * 40, 3)
+    for r, model in enumerate(TWO):
+        for c, variant in enumerate(["gouraud", "phong", "blinn-phong"]):
+            png = tmp_path / f"{r}{c}.png"
+            assert main(["render", model, "--shading", variant, "--size", "40x32", "-o", str(png)]) == 0
+            expected = np.asarray(Image.open(png))[..., :3]
+            tile = picture[LABEL_H + r * 32:LABEL_H + (r + 1) * 32, LABEL_W + c * 40:LABEL_W + (c + 1) * 40]
+            np.testing.assert_array_equal(tile, expected)
+    capsys.readouterr()
+
+
+def test_all_columns_and_labels(tmp_path, capsys):
+    code, out = grid(tmp_path, "--oracle", "--diff", "--pyrender")
+    assert code == 0
+    picture = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    columns = 3 + 3 + 3 + 1
+    assert picture.shape[1] == LABEL_W + columns * 40
+    # Every column header and row label holds drawn text (pixels unlike the background).
+    for c in range(columns):
+        header = picture[:LABEL_H, LABEL_W + c * 40 + 2:LABEL_W + (c + 1) * 40]
+        assert (np.abs(header - TILE_BG).sum(axis=-1) > 100).any(), c
+    for r in range(2):
+        label = picture[LABEL_H + r * 32:LABEL_H + (r + 1) * 32, :LABEL_W]
+        assert (np.abs(label - TILE_BG).sum(axis=-1) > 100).any(), r
+    # The pyrender column is not empty, and the oracle tiles match the GPU tiles within 1/255.
+    for r in range(2):
+        row = picture[LABEL_H + r * 32:LABEL_H + (r + 1) * 32]
+        tile = lambda c: row[:, LABEL_W + c * 40:LABEL_W + (c + 1) * 40]  # noqa: E731
+        assert (tile(9).max(axis=-1) > 40).mean() > 0.1
+        for v in range(3):
+            assert np.abs(tile(v) - tile(3 + v)).max() <= 1
+            assert tile(6 + v).max() < 80  # heatmap: errors far below the tolerance are dark
+    assert "2 models x 10 columns" in capsys.readouterr().out
+
+
+def test_default_models_and_skipped_files(tmp_path, capsys):
+    out = tmp_path / "d.png"
+    assert main(["compare", "--tile", "16x16", "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "skipping" in err and "make_models.py: not a mesh file" in err
+    assert np.asarray(Image.open(out)).shape[0] == LABEL_H + 5 * 16 + CAPTION_H
+    out2 = tmp_path / "g.png"
+    assert main(["compare", *[str(p) for p in sorted(MODELS.iterdir())], "--tile", "16x16", "-o", str(out2)]) == 0
+    assert np.asarray(Image.open(out2)).shape == np.asarray(Image.open(out)).shape
+
+
+def test_turntable_and_html(tmp_path, capsys):
+    code, out = grid(tmp_path, "--turntable", "4", "--html", str(tmp_path / "g.html"), models=TWO[:1])
+    assert code == 0
+    gif = tmp_path / "g.turntable.gif"
+    with Image.open(gif) as anim:
+        assert anim.n_frames == 4
+        frames = []
+        for k in range(4):
+            anim.seek(k)
+            frames.append(np.asarray(anim.convert("RGB")).astype(int))
+    assert np.abs(frames[0] - frames[1]).sum() > 0  # the model turned
+    page = (tmp_path / "g.html").read_text()
+    assert '<img src="g.png"' in page
+    assert page.count("<tr>") == 1 + 3  # header + one row per tile
+    assert "max_abs" in page and "e-0" in page
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--shading", "toon"], "--shading: expected all or a comma-separated list"),
+    (["--tile", "0x10"], "expected WxH with positive integers"),
+    (["--tile", "9000x9000"], "above the limit of 16384; use a smaller --tile"),
+    (["--tile", "20000x16"], "--size width: expected an integer from 1 to 16384"),
+    (["--turntable", "1"], "--turntable: expected at least 2 views"),
+])
+def test_bad_options(tmp_path, capsys, args, message):
+    out = tmp_path / "g.png"
+    try:
+        code = main(["compare", *TWO, "-o", str(out), *args])
+    except SystemExit as exc:
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and err.strip().count("\n") == 0
+    assert not out.exists()
+
+
+def test_bad_models_leave_no_picture(tmp_path, capsys):
+    bad = tmp_path / "broken.ply"
+    bad.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n")
+    for models, message in (([str(tmp_path / "nope.obj")], "nope.obj: model file not found"),
+                            ([TWO[0], str(bad)], "broken.ply"),
+                            ([str(tmp_path / "README.md")], "no models to draw")):
+        (tmp_path / "README.md").write_text("not a mesh")
+        out = tmp_path / "g.png"
+        assert main(["compare", *models, "-o", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert message in err and err.strip().splitlines()[-1].startswith("phongpack: error:")
+        assert not out.exists()
+
+
+@pytest.mark.parametrize("name,message", [("g.xyz", "unknown output extension '.xyz'"),
+                                          ("missing/g.png", "does not exist")])
+def test_bad_output(tmp_path, capsys, name, message):
+    assert main(["compare", *TWO, "-o", str(tmp_path / name)]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_other_pillow_formats_and_no_overwrite(tmp_path, capsys):
+    code, out = grid(tmp_path, name="g.webp")
+    assert code == 0 and Image.open(out).format == "WEBP"
+    before = out.read_bytes()
+    assert main(["compare", *TWO, "--tile", "8x8", "-o", str(out)]) == 2
+    assert "already exists; pass --overwrite" in capsys.readouterr().err
+    assert out.read_bytes() == before
