@@ -11,6 +11,8 @@ import phongpack
 from phongpack.context import create_context
 from phongpack.errors import BackendError
 
+pytest_plugins = ["pytester"]
+
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models"
 GLSL = ROOT / "glsl"

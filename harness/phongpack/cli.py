@@ -1,4 +1,4 @@
-"""The ``phongpack`` command line: ``render``, ``check``, ``compare``, ``info`` and ``dist``.
+"""The ``phongpack`` command line: ``render``, ``check``, ``compare``, ``regress``, ``info`` and ``dist``.
 
 Every bad input ends with one line on stderr (``phongpack: error: ...``), exit status 2, no
 traceback and no output file. Outputs are validated before anything is rendered.
@@ -121,6 +121,17 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     compare.set_defaults(func=cmd_compare)
 
+    regress = sub.add_parser("regress", help="render the cases of a cases file and compare with baselines")
+    regress.add_argument("cases", type=Path, metavar="CASES", help="cases file (TOML)")
+    regress.add_argument("--baselines", type=Path, metavar="DIR", help="baseline folder (default: CASES' folder/baselines)")
+    regress.add_argument("--update", action="store_true", help="write baselines for the cases that failed or had none")
+    regress.add_argument("--report", type=Path, metavar="DIR", help="write an HTML report here")
+    regress.add_argument("--glsl-dir", type=Path, default=None, help="shader sources to test")
+    regress.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None)
+    regress.add_argument("--max-lights", type=int, default=DEFAULT_MAX_LIGHTS, metavar="N")
+    regress.add_argument("-j", "--jobs", type=int, default=1, metavar="N", help="render with N processes")
+    regress.set_defaults(func=cmd_regress)
+
     info = sub.add_parser("info", help="show each backend's status and GL limits")
     info.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None, help="probe only this backend")
     info.set_defaults(func=cmd_info)
@@ -195,6 +206,13 @@ def cmd_check(args: argparse.Namespace) -> int:
 def cmd_compare(args: argparse.Namespace) -> int:
     """``phongpack compare``: the labelled grid of models x variants."""
     from .compare import run
+
+    return run(args)
+
+
+def cmd_regress(args: argparse.Namespace) -> int:
+    """``phongpack regress``: baselines, one row per case; 0 all pass, 1 any fails."""
+    from .regress import run
 
     return run(args)
 

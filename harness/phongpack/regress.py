@@ -1,0 +1,268 @@
+"""``phongpack regress``: render every case of a cases file and compare it with its baseline.
+
+A cases file (TOML) holds ``[[cases]]`` tables (``name``, ``model``, optional ``scene``,
+``shading``, ``specular``, ``size`` and tolerance overrides) and an optional ``[defaults]``
+table of tolerances and size. Paths are relative to the cases file. Nothing is created or
+replaced without ``--update``, which writes only the cases that failed or had no baseline.
+"""
+
+from __future__ import annotations
+
+import datetime
+import difflib
+import os
+import sys
+import tomllib
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import baselines as bl
+from .errors import PhongpackError
+from .report import Entry, write_report
+from .shaders import DEFAULT_MAX_LIGHTS, VARIANTS, program_sources, variant_defines
+
+CASE_KEYS = {"name", "model", "scene", "shading", "specular", "size"} | set(bl.Tolerances.KEYS)
+DEFAULT_KEYS = {"size"} | set(bl.Tolerances.KEYS)
+REPORT_MARK = "phongpack regression report"
+
+
+@dataclass(frozen=True)
+class Case:
+    """One regression case."""
+
+    name: str
+    model: Path
+    scene: Path | None = None
+    shading: str = "phong"
+    specular: str | None = None
+    size: tuple[int, int] | None = None
+    tolerances: bl.Tolerances = field(default_factory=bl.Tolerances)
+
+
+def _unknown(key: str, allowed: set[str], where: str) -> PhongpackError:
+    close = difflib.get_close_matches(key, sorted(allowed), n=1)
+    hint = f"; did you mean '{close[0]}'?" if close else f"; expected one of {', '.join(sorted(allowed))}"
+    return PhongpackError(f"{where}.{key}: unknown key{hint}")
+
+
+def _size(value, where: str) -> tuple[int, int]:
+    """``[W, H]`` or ``"WxH"`` with positive integers."""
+    if isinstance(value, str) and "x" in value:
+        parts = value.lower().split("x")
+        if len(parts) == 2 and all(p.strip().isdigit() for p in parts):
+            value = [int(p) for p in parts]
+    if (not isinstance(value, list) or len(value) != 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 16384 for v in value)):
+        raise PhongpackError(f"{where}: expected [W, H] or \"WxH\" with integers from 1 to 16384; got {value!r}")
+    return value[0], value[1]
+
+
+def load_cases(path: str | Path) -> list[Case]:
+    """Parse and validate a cases file; every error names the case and field."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise PhongpackError(f"{path}: cases file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PhongpackError(f"{path}: cannot read cases file ({getattr(exc, 'strerror', None) or exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise PhongpackError(f"{path}: not valid TOML: {exc}") from None
+    for key in data:
+        if key not in ("cases", "defaults"):
+            raise _unknown(key, {"cases", "defaults"}, str(path))
+    defaults = data.get("defaults", {})
+    if not isinstance(defaults, dict):
+        raise PhongpackError(f"{path}: defaults: expected a table")
+    for key in defaults:
+        if key not in DEFAULT_KEYS:
+            raise _unknown(key, DEFAULT_KEYS, f"{path}: defaults")
+    base_tol = bl.Tolerances().with_overrides({k: v for k, v in defaults.items() if k != "size"}, f"{path}: defaults")
+    base_size = _size(defaults["size"], f"{path}: defaults.size") if "size" in defaults else None
+    raw = data.get("cases")
+    if not isinstance(raw, list) or not raw:
+        raise PhongpackError(f"{path}: expected at least one [[cases]] table")
+    cases, seen = [], {}
+    for i, item in enumerate(raw):
+        where = f"{path}: cases[{i}]"
+        if not isinstance(item, dict):
+            raise PhongpackError(f"{where}: expected a table")
+        for key in item:
+            if key not in CASE_KEYS:
+                raise _unknown(key, CASE_KEYS, where)
+        name = item.get("name")
+        if not isinstance(name, str) or not bl.NAME_RE.match(name):
+            raise PhongpackError(f"{where}.name: expected a name of letters, digits, '.', '_' or '-'; got {name!r}")
+        where = f"{path}: case {name!r}"
+        if name in seen:
+            raise PhongpackError(f"{where}: duplicate name (cases[{seen[name]}] and cases[{i}])")
+        seen[name] = i
+        if not isinstance(item.get("model"), str):
+            raise PhongpackError(f"{where}.model: required (a mesh path relative to the cases file)")
+        model = path.parent / item["model"]
+        if not model.is_file():
+            raise PhongpackError(f"{where}.model: {model} not found")
+        scene = None
+        if "scene" in item:
+            if not isinstance(item["scene"], str):
+                raise PhongpackError(f"{where}.scene: expected a path string")
+            scene = path.parent / item["scene"]
+            if not scene.is_file():
+                raise PhongpackError(f"{where}.scene: {scene} not found")
+        shading = item.get("shading", "phong")
+        if shading not in VARIANTS:
+            raise PhongpackError(f"{where}.shading: expected one of {', '.join(VARIANTS)}; got {shading!r}")
+        specular = item.get("specular")
+        if specular not in (None, "phong", "blinn"):
+            raise PhongpackError(f"{where}.specular: expected phong or blinn; got {specular!r}")
+        size = _size(item["size"], f"{where}.size") if "size" in item else base_size
+        tol = base_tol.with_overrides({k: v for k, v in item.items() if k in bl.Tolerances.KEYS}, where)
+        cases.append(Case(name=name, model=model, scene=scene, shading=shading, specular=specular, size=size,
+                          tolerances=tol))
+    return cases
+
+
+# --- rendering, in this process or in workers (one GL context each) ----------------------------
+
+_WORKER = None  # (renderer, glsl_dir) of a worker process
+
+
+def _init_worker(backend: str | None, glsl_dir: str | None, max_lights: int) -> None:
+    """Process-pool initialiser: one Renderer per worker."""
+    global _WORKER
+    from .renderer import Renderer
+
+    _WORKER = Renderer(backend=backend, glsl_dir=glsl_dir, max_lights=max_lights)
+
+
+def render_case(renderer, case: Case) -> tuple[np.ndarray, dict]:
+    """Render one case: the image and the facts its baseline records."""
+    from .scene import Scene, load_scene
+
+    scene = load_scene(case.scene) if case.scene else Scene()
+    if case.size:
+        scene = scene.with_size(*case.size)
+    image = renderer.render(case.model, scene, shading=case.shading, specular=case.specular)
+    defines = variant_defines(case.shading, case.specular, renderer.max_lights)
+    vertex, fragment = program_sources(renderer.glsl_dir, case.shading, defines)
+    facts = {"gl_renderer": renderer.info["GL_RENDERER"], "gl_version": renderer.info["GL_VERSION"],
+             "shader_hash": bl.source_hash([vertex.text, fragment.text]), "glsl_dir": str(renderer.glsl_dir)}
+    return image, facts
+
+
+def _render_in_worker(case: Case) -> tuple[np.ndarray, dict]:
+    """Worker entry point."""
+    return render_case(_WORKER, case)
+
+
+def render_all(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Path | None,
+               max_lights: int = DEFAULT_MAX_LIGHTS) -> list[tuple[np.ndarray, dict]]:
+    """Every case's (image, facts), in order; ``jobs`` > 1 uses that many worker processes."""
+    if jobs <= 1 or len(cases) <= 1:
+        from .renderer import Renderer
+
+        with Renderer(backend=backend, glsl_dir=glsl_dir, max_lights=max_lights) as renderer:
+            return [render_case(renderer, c) for c in cases]
+    import multiprocessing
+
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_init_worker,
+                             initargs=(backend, str(glsl_dir) if glsl_dir else None, max_lights)) as pool:
+        return list(pool.map(_render_in_worker, cases))
+
+
+# --- the command ---------------------------------------------------------------------------------
+
+def check_report_folder(folder: Path) -> Path:
+    """--report DIR: absent, empty, or holding an earlier phongpack report (which it replaces)."""
+    from .check import check_report_dir
+
+    folder = Path(folder)
+    index = folder / "index.html"
+    earlier = index.is_file() and REPORT_MARK in index.read_text(errors="replace")[:2000]
+    return check_report_dir(folder, overwrite=earlier)
+
+
+def meta_for(case: Case, facts: dict) -> dict:
+    """The metadata stored with a baseline."""
+    from . import __version__
+
+    return {**{k: v for k, v in facts.items() if k != "glsl_dir"}, "phongpack": __version__,
+            "tolerances": asdict(case.tolerances),
+            "case": {"model": case.model.name, "scene": case.scene.name if case.scene else None,
+                     "shading": case.shading, "specular": case.specular, "size": case.size},
+            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
+
+
+def run(args) -> int:
+    """The ``regress`` subcommand; returns the exit status."""
+    cases = load_cases(args.cases)
+    folder = Path(args.baselines) if args.baselines else Path(args.cases).parent / "baselines"
+    if args.update:
+        bl.check_writable(folder)
+    report = check_report_folder(args.report) if args.report else None
+    if args.jobs < 1:
+        raise PhongpackError(f"-j: expected at least 1; got {args.jobs}")
+    stored: dict[str, tuple[np.ndarray, dict] | None] = {}
+    for case in cases:
+        try:
+            stored[case.name] = bl.load(folder, case.name)
+        except bl.BaselineError:
+            if not args.update:
+                raise
+            stored[case.name] = None  # corrupt: --update replaces it
+            print(f"phongpack regress: {bl.paths(folder, case.name)[0]} is corrupt; --update replaces it", file=sys.stderr)
+    results = render_all(cases, args.jobs, args.backend, args.glsl_dir, args.max_lights)
+    entries, outcomes = [], []
+    for case, (image, facts) in zip(cases, results):
+        base = stored[case.name]
+        if base is None:
+            outcome = bl.Outcome(passed=False, missing=True, reasons=[
+                f"no baseline at {bl.paths(folder, case.name)[0]}; run with --update to create it"])
+        else:
+            outcome = bl.evaluate(image, base[0], case.tolerances)
+            if base[1].get("gl_renderer") not in (None, facts["gl_renderer"]):
+                outcome.renderer_changed = base[1]["gl_renderer"]
+        notes = []
+        if outcome.renderer_changed:
+            notes.append(f"GL renderer changed: baseline from {outcome.renderer_changed!r}, now {facts['gl_renderer']!r}")
+        if base is not None and base[1].get("shader_hash") not in (None, facts["shader_hash"]):
+            notes.append(f"shader sources changed since the baseline (hash {base[1]['shader_hash']} -> {facts['shader_hash']})")
+        outcomes.append(outcome)
+        entries.append(Entry(name=case.name, passed=outcome.passed, reasons=outcome.reasons, metrics=outcome.metrics,
+                             notes=notes, baseline=None if base is None else base[0], image=image))
+    print(format_rows(entries, outcomes))
+    passed = sum(o.passed for o in outcomes)
+    print(f"{passed} passed, {len(outcomes) - passed} failed")
+    if report is not None:
+        context = {"cases file": args.cases, "baselines": folder, "GL renderer": results[0][1]["gl_renderer"],
+                   "shaders": results[0][1]["glsl_dir"]}
+        page = write_report(report, entries, context=context)
+        print(f"report: {page}")
+    if not args.update:
+        return 0 if passed == len(outcomes) else 1
+    to_write = [(c, r) for c, r, o in zip(cases, results, outcomes) if not o.passed]
+    if not to_write:
+        print("--update: every case passed; no baseline written")
+        return 0
+    folder.mkdir(parents=True, exist_ok=True)
+    for case, (image, facts) in to_write:
+        bl.save(folder, case.name, image, meta_for(case, facts))
+    print(f"--update: wrote {len(to_write)} baseline(s): {', '.join(c.name for c, _ in to_write)}")
+    return 0
+
+
+def format_rows(entries: list[Entry], outcomes: list[bl.Outcome]) -> str:
+    """One row per case."""
+    width = max([len(e.name) for e in entries] + [4])
+    lines = [f"{'case':<{width}}  result  {'max_abs':>9} {'mean_abs':>9} {'over':>8}  why"]
+    for e, o in zip(entries, outcomes):
+        m = o.metrics
+        nums = (f"{m['max_abs']:>9.2e} {m['mean_abs']:>9.2e} {100 * m['over_fraction']:>7.3f}%" if m
+                else f"{'-':>9} {'-':>9} {'-':>8}")
+        why = "; ".join(o.reasons + e.notes)
+        lines.append(f"{e.name:<{width}}  {'pass' if o.passed else 'FAIL':<6}  {nums}  {why}")
+    return "\n".join(lines)

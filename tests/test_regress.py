@@ -1,0 +1,230 @@
+"""`phongpack regress`: the whole baseline cycle, bad input, -j, FLIP, and the HTML report in a browser."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from phongpack import baselines as bl
+from phongpack.cli import main
+
+from conftest import GLSL, MODELS
+from mutants import make_mutant
+
+CASES = f"""
+[defaults]
+size = "40x32"
+
+[[cases]]
+name = "torus-phong"
+model = "{MODELS / 'torus.obj'}"
+shading = "phong"
+
+[[cases]]
+name = "sphere-blinn"
+model = "{MODELS / 'sphere_low.obj'}"
+shading = "blinn-phong"
+
+[[cases]]
+name = "cube-gouraud"
+model = "{MODELS / 'cube.obj'}"
+shading = "gouraud"
+scene = "scene.toml"
+max_abs = 0.01
+"""
+
+
+@pytest.fixture
+def project(tmp_path):
+    (tmp_path / "scene.toml").write_text("[material]\nemission = [0.05, 0.02, 0.0]\n")
+    (tmp_path / "cases.toml").write_text(CASES)
+    return tmp_path
+
+
+def regress(project: Path, *args: str) -> int:
+    return main(["regress", str(project / "cases.toml"), *args])
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())} if folder.exists() else {}
+
+
+def test_full_cycle(project, capsys):
+    base = project / "baselines"
+    # 1. No baseline: every case fails, says how to create it, and nothing is written.
+    assert regress(project) == 1
+    out = capsys.readouterr().out
+    assert out.count("run with --update to create it") == 3 and "0 passed, 3 failed" in out
+    assert not base.exists()
+    # 2. --update creates them, and says which.
+    assert regress(project, "--update") == 0
+    out = capsys.readouterr().out
+    assert "--update: wrote 3 baseline(s): torus-phong, sphere-blinn, cube-gouraud" in out
+    assert sorted(p.name for p in base.iterdir()) == sorted(
+        f"{n}.{e}" for n in ("torus-phong", "sphere-blinn", "cube-gouraud") for e in ("npz", "png"))
+    image, meta = bl.load(base, "torus-phong")
+    assert image.shape == (32, 40, 4) and meta["gl_renderer"] and meta["shader_hash"] and meta["phongpack"]
+    assert meta["tolerances"]["max_abs"] == 2e-3
+    assert bl.load(base, "cube-gouraud")[1]["tolerances"]["max_abs"] == 0.01
+    # 3. A rerun passes.
+    assert regress(project) == 0
+    assert "3 passed, 0 failed" in capsys.readouterr().out
+    stored = snapshot(base)
+    # 4. A mutated shader fails with a diff picture in the report; baselines stay byte-identical.
+    glsl = make_mutant(GLSL, project / "glsl", "blinn-h-not-normalised")
+    report = project / "report"
+    assert regress(project, "--glsl-dir", str(glsl), "--report", str(report)) == 1
+    out = capsys.readouterr().out
+    assert "1 passed, 2 failed" in out and "shader sources changed since the baseline" in out
+    assert (report / "img" / "sphere-blinn.diff.png").stat().st_size > 0
+    assert snapshot(base) == stored
+    # 5. --update writes only the failing cases (Phong has no half vector: it still passes).
+    assert regress(project, "--glsl-dir", str(glsl), "--update") == 0
+    out = capsys.readouterr().out
+    assert "--update: wrote 2 baseline(s): sphere-blinn, cube-gouraud" in out
+    after = snapshot(base)
+    assert after["torus-phong.npz"] == stored["torus-phong.npz"]
+    assert after["sphere-blinn.npz"] != stored["sphere-blinn.npz"]
+    # 6. The mutated shaders now pass against their accepted baselines.
+    assert regress(project, "--glsl-dir", str(glsl)) == 0
+
+
+def test_jobs_give_the_same_result(project, capsys):
+    assert regress(project, "--update") == 0
+    assert regress(project, "-j", "2") == 0
+    assert "3 passed, 0 failed" in capsys.readouterr().out
+
+
+def test_renderer_change_is_reported(project, capsys):
+    assert regress(project, "--update") == 0
+    base = project / "baselines"
+    image, meta = bl.load(base, "torus-phong")
+    meta["gl_renderer"] = "Some Other GPU/PCIe/SSE2"
+    bl.save(base, "torus-phong", image, meta)
+    assert regress(project, "--report", str(project / "r")) == 0
+    out = capsys.readouterr().out
+    assert "GL renderer changed: baseline from 'Some Other GPU/PCIe/SSE2'" in out
+    assert "GL renderer changed" in (project / "r" / "index.html").read_text()
+
+
+def test_flip_gate(project, capsys):
+    assert bl.flip_available()
+    text = (project / "cases.toml").read_text().replace('shading = "phong"\n', 'shading = "phong"\nflip = 0.05\n', 1)
+    (project / "cases.toml").write_text(text)
+    assert regress(project, "--update") == 0
+    image, _ = bl.load(project / "baselines", "torus-phong")
+    outcome = bl.evaluate(image, image, bl.Tolerances(flip=0.05))
+    assert outcome.passed and outcome.metrics["flip"] == 0.0
+    darker = image.copy()
+    darker[..., :3] *= 0.5
+    failed = bl.evaluate(darker, image, bl.Tolerances(max_abs=1, mean_abs=1, max_over_fraction=1, flip=0.05))
+    assert not failed.passed and failed.reasons[0].startswith("mean FLIP")
+
+
+BAD_CASES = [
+    ("syntax", "[[cases]\n", "not valid TOML"),
+    ("no-cases", "[defaults]\nsize = \"8x8\"\n", "expected at least one [[cases]] table"),
+    ("duplicate", '[[cases]]\nname = "a"\nmodel = "m.obj"\n[[cases]]\nname = "a"\nmodel = "m.obj"\n',
+     "case 'a': duplicate name (cases[0] and cases[1])"),
+    ("missing-model", '[[cases]]\nname = "a"\nmodel = "nope.obj"\n', "case 'a'.model:"),
+    ("missing-scene", '[[cases]]\nname = "a"\nmodel = "m.obj"\nscene = "nope.toml"\n', "case 'a'.scene:"),
+    ("unknown-key", '[[cases]]\nname = "a"\nmodel = "m.obj"\nshadng = "phong"\n', "unknown key; did you mean 'shading'?"),
+    ("bad-name", '[[cases]]\nname = "a/b"\nmodel = "m.obj"\n', "cases[0].name: expected a name"),
+    ("bad-tolerance", '[[cases]]\nname = "a"\nmodel = "m.obj"\nmax_abs = -1\n', "case 'a'.max_abs: expected a finite number >= 0"),
+    ("bad-size", '[[cases]]\nname = "a"\nmodel = "m.obj"\nsize = "0x4"\n', "case 'a'.size: expected [W, H]"),
+    ("bad-variant", '[[cases]]\nname = "a"\nmodel = "m.obj"\nshading = "toon"\n', "case 'a'.shading: expected one of"),
+]
+
+
+@pytest.mark.parametrize("name,text,message", BAD_CASES, ids=[c[0] for c in BAD_CASES])
+def test_bad_cases_file(tmp_path, capsys, name, text, message):
+    shutil.copy(MODELS / "cube.obj", tmp_path / "m.obj")
+    (tmp_path / "cases.toml").write_text(text)
+    assert main(["regress", str(tmp_path / "cases.toml"), "--update"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+    assert not (tmp_path / "baselines").exists()
+
+
+def test_missing_cases_file(tmp_path, capsys):
+    assert main(["regress", str(tmp_path / "nope.toml")]) == 2
+    assert "cases file not found" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage", "no-image"])
+def test_corrupt_baseline(project, capsys, damage):
+    assert regress(project, "--update") == 0
+    capsys.readouterr()
+    npz = project / "baselines" / "sphere-blinn.npz"
+    if damage == "truncate":
+        npz.write_bytes(npz.read_bytes()[:100])
+    elif damage == "garbage":
+        npz.write_bytes(b"not a zip at all")
+    else:
+        with zipfile.ZipFile(npz, "w") as z:
+            z.writestr("other.npy", b"")
+    damaged = npz.read_bytes()
+    assert regress(project) == 2
+    err = capsys.readouterr().err
+    assert f"{npz}: baseline is corrupt or truncated" in err and err.count("\n") == 1
+    assert npz.read_bytes() == damaged  # not overwritten without --update
+    assert regress(project, "--update") == 0
+    assert "--update: wrote 1 baseline(s): sphere-blinn" in capsys.readouterr().out
+    assert bl.load(project / "baselines", "sphere-blinn")[0].shape == (32, 40, 4)
+
+
+def test_unwritable_baselines_under_update(project, capsys, monkeypatch):
+    (project / "baselines").mkdir()
+    real_access = os.access
+    # chmod does not stop root (CI runs as root), so the permission answer is simulated.
+    monkeypatch.setattr(os, "access", lambda p, mode: False if Path(p) == project / "baselines" else real_access(p, mode))
+    assert regress(project, "--update") == 2
+    err = capsys.readouterr().err
+    assert "is not writable (needed by --update)" in err and err.count("\n") == 1
+    assert list((project / "baselines").iterdir()) == []
+
+
+def test_report_folder_is_not_clobbered(project, capsys):
+    folder = project / "mine"
+    folder.mkdir()
+    (folder / "notes.txt").write_text("keep")
+    assert regress(project, "--report", str(folder)) == 2
+    assert "folder is not empty" in capsys.readouterr().err
+    assert (folder / "notes.txt").read_text() == "keep"
+
+
+def test_report_in_a_browser(project, capsys):
+    from playwright.sync_api import sync_playwright
+
+    assert regress(project, "--update") == 0
+    glsl = make_mutant(GLSL, project / "glsl", "blinn-h-not-normalised")
+    report = project / "report"
+    assert regress(project, "--glsl-dir", str(glsl), "--report", str(report)) == 1
+    capsys.readouterr()
+    chromium = shutil.which("chromium") or "/usr/bin/chromium"
+    assert Path(chromium).exists(), "make test installs Debian's chromium"
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium, args=[
+            "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+            "--no-first-run"])
+        try:
+            page = browser.new_page()
+            page.goto((report / "index.html").as_uri())
+            images = page.eval_on_selector_all("img", "els => els.map(e => [e.complete, e.naturalWidth, e.src])")
+            assert len(images) == 3 * 4  # per case: baseline and new (the swap), new, diff
+            assert all(done and width > 0 for done, width, _ in images), images
+            assert page.inner_text("#passed") == "1" and page.inner_text("#failed") == "2"
+            rows = page.eval_on_selector_all("tr[data-case]", "els => els.map(e => [e.dataset.case, e.className])")
+            assert [c for _, c in rows] == ["fail", "fail", "pass"]  # failures first
+            swap = page.locator("tr[data-case='sphere-blinn'] .swap")
+            assert swap.locator("img.old").is_visible() and not swap.locator("img.new").is_visible()
+            swap.click()
+            assert swap.locator("img.new").is_visible() and not swap.locator("img.old").is_visible()
+        finally:
+            browser.close()
