@@ -228,3 +228,11 @@ def test_report_in_a_browser(project, capsys):
             assert swap.locator("img.new").is_visible() and not swap.locator("img.old").is_visible()
         finally:
             browser.close()
+
+
+def test_example_cases_file_runs(tmp_path, capsys):
+    example = Path(__file__).resolve().parents[1] / "examples" / "regression" / "cases.toml"
+    args = ["regress", str(example), "--baselines", str(tmp_path / "b")]
+    assert main(args + ["--update", "-j", "2"]) == 0
+    assert main(args) == 0
+    assert "4 passed, 0 failed" in capsys.readouterr().out
