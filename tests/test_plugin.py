@@ -49,7 +49,7 @@ def test_cycle_through_the_plugin(user_suite):
     result.assert_outcomes(failed=2)
     text = result.stdout.str()
     assert "phongpack baseline 'torus': max_abs" in text and '"max_abs":' in text
-    pictures = re.findall(r"diff picture: (\S+\.diff\.png)", text)
+    pictures = set(re.findall(r"diff picture: (\S+\.diff\.png)", text))  # the short summary may repeat them
     assert len(pictures) == 2 and all(Path(x).stat().st_size > 0 for x in pictures)
     assert (baselines / "torus.npz").read_bytes() == stored
 
