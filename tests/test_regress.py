@@ -208,7 +208,7 @@ def test_report_in_a_browser(project, capsys):
     assert regress(project, "--glsl-dir", str(glsl), "--report", str(report)) == 1
     capsys.readouterr()
     chromium = shutil.which("chromium") or "/usr/bin/chromium"
-    assert Path(chromium).exists(), "make test installs Debian's chromium"
+    assert Path(chromium).is_file() is True, "make test installs Debian's chromium"
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=chromium, args=[
             "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",

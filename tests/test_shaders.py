@@ -46,7 +46,7 @@ def test_drift_is_detected(tmp_path):
 @pytest.mark.parametrize("path", sorted((GLSL / "dist").glob("*/*")), ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_glslang_validator_accepts_every_copy(path):
     exe = shutil.which("glslangValidator")
-    assert exe, "glslangValidator missing: make test installs glslang-tools"
+    assert exe is not None, "glslangValidator missing: make test installs glslang-tools"
     result = subprocess.run([exe, str(path)], capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
 
