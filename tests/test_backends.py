@@ -85,6 +85,7 @@ def test_info_prints_each_backend(capsys, osmesa_renderer):
 
 def test_info_reports_a_missing_backend(monkeypatch, capsys):
     monkeypatch.setenv("PHONGPACK_OSMESA_LIBRARY", "/nonexistent/libOSMesa.so")
-    assert main(["info", "--backend", "osmesa"]) == 1
+    got = main(["info", "--backend", "osmesa"])
+    assert got == 1
     out = capsys.readouterr().out
     assert "backend osmesa: unavailable: osmesa: libOSMesa not found" in out and "libosmesa6" in out

@@ -61,7 +61,8 @@ def test_all_columns_and_labels(tmp_path, capsys):
 
 def test_default_models_and_skipped_files(tmp_path, capsys):
     out = tmp_path / "d.png"
-    assert main(["compare", "--tile", "16x16", "-o", str(out)]) == 0
+    got = main(["compare", "--tile", "16x16", "-o", str(out)])
+    assert got == 0
     err = capsys.readouterr().err
     assert "skipping" in err and "make_models.py: not a mesh file" in err
     assert np.asarray(Image.open(out)).shape[0] == LABEL_H + 5 * 16 + CAPTION_H

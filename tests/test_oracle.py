@@ -210,7 +210,8 @@ def test_check_command_and_report(tmp_path, capsys):
     metrics = json.loads((report / "metrics.json").read_text())
     assert set(metrics["variants"]) == set(VARIANTS)
     for entry in metrics["variants"].values():
-        assert {"max_abs", "mean_abs", "rmse", "psnr", "over_tol_fraction", "coverage_mismatch", "pass"} <= set(entry)
+        wanted = {"max_abs", "mean_abs", "rmse", "psnr", "over_tol_fraction", "coverage_mismatch", "pass"}
+        assert wanted <= set(entry)
         assert entry["pass"] is True
     for variant in VARIANTS:
         names = sorted(p.name for p in (report / variant).iterdir())

@@ -63,7 +63,8 @@ def test_full_cycle(project, capsys):
     assert out.count("run with --update to create it") == 3 and "0 passed, 3 failed" in out
     assert not base.exists()
     # 2. --update creates them, and says which.
-    assert regress(project, "--update") == 0
+    got = regress(project, "--update")
+    assert got == 0
     out = capsys.readouterr().out
     assert "--update: wrote 3 baseline(s): torus-phong, sphere-blinn, cube-gouraud" in out
     assert sorted(p.name for p in base.iterdir()) == sorted(
@@ -71,7 +72,8 @@ def test_full_cycle(project, capsys):
     image, meta = bl.load(base, "torus-phong")
     assert image.shape == (32, 40, 4) and meta["gl_renderer"] and meta["shader_hash"] and meta["phongpack"]
     assert meta["tolerances"]["max_abs"] == 2e-3
-    assert bl.load(base, "cube-gouraud")[1]["tolerances"]["max_abs"] == 0.01
+    cube_meta = bl.load(base, "cube-gouraud")[1]
+    assert cube_meta["tolerances"]["max_abs"] == 0.01
     # 3. A rerun passes.
     assert regress(project) == 0
     assert "3 passed, 0 failed" in capsys.readouterr().out
@@ -79,35 +81,42 @@ def test_full_cycle(project, capsys):
     # 4. A mutated shader fails with a diff picture in the report; baselines stay byte-identical.
     glsl = make_mutant(GLSL, project / "glsl", "blinn-h-not-normalised")
     report = project / "report"
-    assert regress(project, "--glsl-dir", str(glsl), "--report", str(report)) == 1
+    got = regress(project, "--glsl-dir", str(glsl), "--report", str(report))
+    assert got == 1
     out = capsys.readouterr().out
     assert "1 passed, 2 failed" in out and "shader sources changed since the baseline" in out
     assert (report / "img" / "sphere-blinn.diff.png").stat().st_size > 0
     assert snapshot(base) == stored
     # 5. --update writes only the failing cases (Phong has no half vector: it still passes).
-    assert regress(project, "--glsl-dir", str(glsl), "--update") == 0
+    got = regress(project, "--glsl-dir", str(glsl), "--update")
+    assert got == 0
     out = capsys.readouterr().out
     assert "--update: wrote 2 baseline(s): sphere-blinn, cube-gouraud" in out
     after = snapshot(base)
     assert after["torus-phong.npz"] == stored["torus-phong.npz"]
     assert after["sphere-blinn.npz"] != stored["sphere-blinn.npz"]
     # 6. The mutated shaders now pass against their accepted baselines.
-    assert regress(project, "--glsl-dir", str(glsl)) == 0
+    got = regress(project, "--glsl-dir", str(glsl))
+    assert got == 0
 
 
 def test_jobs_give_the_same_result(project, capsys):
-    assert regress(project, "--update") == 0
-    assert regress(project, "-j", "2") == 0
+    got = regress(project, "--update")
+    assert got == 0
+    got = regress(project, "-j", "2")
+    assert got == 0
     assert "3 passed, 0 failed" in capsys.readouterr().out
 
 
 def test_renderer_change_is_reported(project, capsys):
-    assert regress(project, "--update") == 0
+    got = regress(project, "--update")
+    assert got == 0
     base = project / "baselines"
     image, meta = bl.load(base, "torus-phong")
     meta["gl_renderer"] = "Some Other GPU/PCIe/SSE2"
     bl.save(base, "torus-phong", image, meta)
-    assert regress(project, "--report", str(project / "r")) == 0
+    got = regress(project, "--report", str(project / "r"))
+    assert got == 0
     out = capsys.readouterr().out
     assert "GL renderer changed: baseline from 'Some Other GPU/PCIe/SSE2'" in out
     assert "GL renderer changed" in (project / "r" / "index.html").read_text()
@@ -117,7 +126,8 @@ def test_flip_gate(project, capsys):
     assert bl.flip_available()
     text = (project / "cases.toml").read_text().replace('shading = "phong"\n', 'shading = "phong"\nflip = 0.05\n', 1)
     (project / "cases.toml").write_text(text)
-    assert regress(project, "--update") == 0
+    got = regress(project, "--update")
+    assert got == 0
     image, _ = bl.load(project / "baselines", "torus-phong")
     outcome = bl.evaluate(image, image, bl.Tolerances(flip=0.05))
     assert outcome.passed and outcome.metrics["flip"] == 0.0
@@ -159,7 +169,8 @@ def test_missing_cases_file(tmp_path, capsys):
 
 @pytest.mark.parametrize("damage", ["truncate", "garbage", "no-image"])
 def test_corrupt_baseline(project, capsys, damage):
-    assert regress(project, "--update") == 0
+    got = regress(project, "--update")
+    assert got == 0
     capsys.readouterr()
     npz = project / "baselines" / "sphere-blinn.npz"
     if damage == "truncate":
@@ -174,9 +185,11 @@ def test_corrupt_baseline(project, capsys, damage):
     err = capsys.readouterr().err
     assert f"{npz}: baseline is corrupt or truncated" in err and err.count("\n") == 1
     assert npz.read_bytes() == damaged  # not overwritten without --update
-    assert regress(project, "--update") == 0
+    got = regress(project, "--update")
+    assert got == 0
     assert "--update: wrote 1 baseline(s): sphere-blinn" in capsys.readouterr().out
-    assert bl.load(project / "baselines", "sphere-blinn")[0].shape == (32, 40, 4)
+    replaced = bl.load(project / "baselines", "sphere-blinn")[0]
+    assert replaced.shape == (32, 40, 4)
 
 
 def test_unwritable_baselines_under_update(project, capsys, monkeypatch):
@@ -184,7 +197,8 @@ def test_unwritable_baselines_under_update(project, capsys, monkeypatch):
     real_access = os.access
     # chmod does not stop root (CI runs as root), so the permission answer is simulated.
     monkeypatch.setattr(os, "access", lambda p, mode: False if Path(p) == project / "baselines" else real_access(p, mode))
-    assert regress(project, "--update") == 2
+    got = regress(project, "--update")
+    assert got == 2
     err = capsys.readouterr().err
     assert "is not writable (needed by --update)" in err and err.count("\n") == 1
     assert list((project / "baselines").iterdir()) == []
@@ -194,7 +208,8 @@ def test_report_folder_is_not_clobbered(project, capsys):
     folder = project / "mine"
     folder.mkdir()
     (folder / "notes.txt").write_text("keep")
-    assert regress(project, "--report", str(folder)) == 2
+    got = regress(project, "--report", str(folder))
+    assert got == 2
     assert "folder is not empty" in capsys.readouterr().err
     assert (folder / "notes.txt").read_text() == "keep"
 
@@ -202,10 +217,12 @@ def test_report_folder_is_not_clobbered(project, capsys):
 def test_report_in_a_browser(project, capsys):
     from playwright.sync_api import sync_playwright
 
-    assert regress(project, "--update") == 0
+    got = regress(project, "--update")
+    assert got == 0
     glsl = make_mutant(GLSL, project / "glsl", "blinn-h-not-normalised")
     report = project / "report"
-    assert regress(project, "--glsl-dir", str(glsl), "--report", str(report)) == 1
+    got = regress(project, "--glsl-dir", str(glsl), "--report", str(report))
+    assert got == 1
     capsys.readouterr()
     chromium = shutil.which("chromium") or "/usr/bin/chromium"
     assert Path(chromium).is_file() is True, "make test installs Debian's chromium"
@@ -233,6 +250,7 @@ def test_report_in_a_browser(project, capsys):
 def test_example_cases_file_runs(tmp_path, capsys):
     example = Path(__file__).resolve().parents[1] / "examples" / "regression" / "cases.toml"
     args = ["regress", str(example), "--baselines", str(tmp_path / "b")]
-    assert main(args + ["--update", "-j", "2"]) == 0
+    got = main(args + ["--update", "-j", "2"])
+    assert got == 0
     assert main(args) == 0
     assert "4 passed, 0 failed" in capsys.readouterr().out

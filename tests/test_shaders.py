@@ -114,7 +114,8 @@ def test_defines_override_existing_lines_only():
 
 def test_variant_defines():
     assert variant_defines("gouraud", None, 16) == {"PP_SPECULAR_BLINN": 1, "MAX_LIGHTS": 16}
-    assert variant_defines("gouraud", "phong", 16)["PP_SPECULAR_BLINN"] == 0
+    phong_highlight = variant_defines("gouraud", "phong", 16)
+    assert phong_highlight["PP_SPECULAR_BLINN"] == 0
     assert variant_defines("phong", None, 4)["PP_SPECULAR_BLINN"] == 0
     assert variant_defines("blinn-phong", None, 4)["PP_SPECULAR_BLINN"] == 1
     v, f = program_sources(GLSL, "phong", variant_defines("phong", None, 24))
