@@ -8,8 +8,6 @@ from pathlib import Path
 import pytest
 
 import phongpack
-from phongpack.context import create_context
-from phongpack.errors import BackendError
 
 pytest_plugins = ["pytester"]
 

@@ -10,7 +10,6 @@ import sys
 
 import numpy as np
 import pytest
-import trimesh
 
 from phongpack import Light, Material, Scene, load_mesh, load_scene, oracle
 from phongpack.check import run_check

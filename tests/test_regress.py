@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import zipfile
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from phongpack import baselines as bl

@@ -7,7 +7,6 @@ traceback and no output file. Outputs are validated before anything is rendered.
 from __future__ import annotations
 
 import argparse
-import os
 import re
 import sys
 from pathlib import Path

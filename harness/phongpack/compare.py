@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import html
 import io
-import json
 import math
 import sys
 from dataclasses import dataclass, field, replace
@@ -254,8 +253,6 @@ td,th{{border:1px solid #444;padding:2px 8px;text-align:right}}img{{max-width:10
 
 def run(args) -> int:
     """The ``compare`` subcommand (``args`` from the CLI parser)."""
-    from PIL import Image
-
     from .check import parse_variants
     from .cli import make_renderer
     from .scene import load_scene

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import datetime
 import difflib
-import os
 import sys
 import tomllib
 from concurrent.futures import ProcessPoolExecutor

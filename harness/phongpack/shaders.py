@@ -36,7 +36,6 @@ REQUIRED_FILES = ("gouraud.vert", "gouraud.frag", "phong.vert", "phong.frag")
 MAX_INCLUDE_DEPTH = 8
 
 _INCLUDE_RE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
-_VERSION_RE = re.compile(r"^\s*#\s*version\b")
 
 
 def default_glsl_dir() -> Path:
