@@ -59,7 +59,7 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
                   visibility_source: str, tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
                   max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH, vis=None) -> VariantResult:
     """Render ``variant`` on the GPU and with the oracle and compare them."""
-    gpu = renderer.render_frame(loaded, frame, renderer.program(variant, specular))
+    gpu = renderer.render_frame(loaded, frame, renderer.program(variant, specular, lights=len(frame.lights)))
     if vis is None:
         vis = compute_visibility(visibility_source, loaded, frame, renderer)
     oracle, jump = shade_visibility(loaded, frame, vis, variant, specular, gate_jump=True)
@@ -77,7 +77,7 @@ def run_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: li
               max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH) -> list[VariantResult]:
     """Every variant in ``variants``; visibility is computed once and shared."""
     for variant in variants:
-        renderer.program(variant, specular)  # compile every variant first: a bad shader fails fast
+        renderer.program(variant, specular, lights=len(frame.lights))  # compile first: a bad shader fails fast
     vis = compute_visibility(visibility_source, loaded, frame, renderer)
     return [check_variant(renderer, loaded, frame, v, specular, visibility_source, tol, max_over,
                           max_coverage_mismatch, vis=vis) for v in variants]

@@ -128,7 +128,8 @@ def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column]
         if column.kind in ("gpu", "diff") or (need_oracle and v is not None):
             if v not in gpu_images:
                 t0 = time.perf_counter()
-                gpu_images[v] = renderer.render_frame(loaded, frame, renderer.program(v, specular))
+                program = renderer.program(v, specular, lights=len(frame.lights))
+                gpu_images[v] = renderer.render_frame(loaded, frame, program)
                 seconds[v] = time.perf_counter() - t0
         if column.kind in ("oracle", "diff") or (need_oracle and v is not None):
             if v not in oracle_images:
@@ -290,9 +291,10 @@ def run(args) -> int:
         caption.append(CAPTION)
     with make_renderer(args) as renderer:
         check_grid_size(len(paths), len(columns), tile, renderer.max_size)
-        for v in variants:
-            renderer.program(v, args.specular)
         resolved = [renderer.resolve(loaded, scene) for _, loaded in meshes]
+        for v in variants:  # compile first: a bad shader fails before any tile is drawn
+            for count in {len(frame.lights) for _, frame in resolved}:
+                renderer.program(v, args.specular, lights=count)
         caption[0] += f"; {renderer.info['GL_RENDERER']}"
         views = args.turntable or 1
         total = len(paths) * len(columns) * views

@@ -144,8 +144,11 @@ def render_case(renderer, case: Case) -> tuple[np.ndarray, dict]:
     scene = load_scene(case.scene) if case.scene else Scene()
     if case.size:
         scene = scene.with_size(*case.size)
-    image = renderer.render(case.model, scene, shading=case.shading, specular=case.specular)
-    defines = variant_defines(case.shading, case.specular, renderer.max_lights)
+    loaded, frame = renderer.resolve(case.model, scene)
+    lights = len(frame.lights)
+    image = renderer.render_frame(loaded, frame, renderer.program(case.shading, case.specular, lights=lights))
+    # The hash covers exactly the sources of the program that drew the image.
+    defines = variant_defines(case.shading, case.specular, renderer.light_capacity(lights))
     vertex, fragment = program_sources(renderer.glsl_dir, case.shading, defines)
     facts = {"gl_renderer": renderer.info["GL_RENDERER"], "gl_version": renderer.info["GL_VERSION"],
              "shader_hash": bl.source_hash([vertex.text, fragment.text]), "glsl_dir": str(renderer.glsl_dir)}
