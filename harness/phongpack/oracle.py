@@ -176,15 +176,20 @@ def shade_visibility(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading:
     covered = vis.covered
     if not covered.any():
         return (image, jump_image) if gate_jump else image
-    corners = loaded.faces[vis.triangle[covered]]  # (N, 3) vertex indices
-    weights = np.ascontiguousarray(vis.barycentric[covered].T).T  # (N, 3), columns contiguous
+    pixels = np.flatnonzero(covered)  # 1-D indices: cheaper to gather and scatter than a 2-D mask
+    faces = loaded.faces[vis.triangle.reshape(-1)[pixels]]  # (N, 3) vertex indices
+    corners = [np.ascontiguousarray(faces[:, k]) for k in range(3)]
+    flat_bary = vis.barycentric.reshape(-1, 3)
+    weights = np.stack([flat_bary[:, k][pixels] for k in range(3)])  # (3, N): one row per corner
     positions = world_positions(loaded, frame)
     normals = world_normals(loaded, frame)
+
     def interpolate(columns: np.ndarray) -> np.ndarray:
-        """(3, V) per-vertex columns -> (3, N) at the pixels: sum over k of b_k * value[corner k]."""
-        out = columns[:, corners[:, 0]] * weights[:, 0]
-        out += columns[:, corners[:, 1]] * weights[:, 1]
-        out += columns[:, corners[:, 2]] * weights[:, 2]
+        """(C, V) per-vertex rows -> (C, N) at the pixels: sum over k of b_k * value[corner k].
+        One 1-D gather per row and corner: several times faster than gathering columns."""
+        out = np.empty((columns.shape[0], weights.shape[1]))
+        for j, row in enumerate(columns):
+            out[j] = row[corners[0]] * weights[0] + row[corners[1]] * weights[1] + row[corners[2]] * weights[2]
         return out
 
     if shading == "gouraud":
@@ -196,9 +201,11 @@ def shade_visibility(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading:
         p = interpolate(np.ascontiguousarray(positions.T))
         n = interpolate(np.ascontiguousarray(normals.T))
         colour, jump = shade_columns(p, n, eye, frame.material, frame.lights, blinn, gate_jump=True)
-    image[covered, :3] = colour.T
-    image[covered, 3] = 1.0
-    jump_image[covered] = jump
+    flat = image.reshape(-1, 4)
+    for c in range(3):
+        flat[pixels, c] = colour[c]
+    flat[pixels, 3] = 1.0
+    jump_image.reshape(-1)[pixels] = jump
     return (image, jump_image) if gate_jump else image
 
 
