@@ -119,25 +119,22 @@ def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column]
 
     gpu_images: dict[str, np.ndarray] = {}
     oracle_images: dict[str, np.ndarray] = {}
-    seconds: dict[str, float] = {}
+    metrics: dict[str, Metrics] = {}
+    render_seconds: dict[str, float] = {}
     vis = None
     tiles = []
     for column in columns:
         start = time.perf_counter()
         v = column.variant
-        if column.kind in ("gpu", "diff") or (need_oracle and v is not None):
-            if v not in gpu_images:
-                t0 = time.perf_counter()
-                program = renderer.program(v, specular, lights=len(frame.lights))
-                gpu_images[v] = renderer.render_frame(loaded, frame, program)
-                seconds[v] = time.perf_counter() - t0
-        if column.kind in ("oracle", "diff") or (need_oracle and v is not None):
-            if v not in oracle_images:
-                vis = vis or gpu_visibility(renderer, loaded, frame)
-                oracle_images[v] = shade_visibility(loaded, frame, vis, v, specular)
-        metrics = None
-        if v is not None and v in gpu_images and v in oracle_images:
-            metrics = compare_images(gpu_images[v], oracle_images[v], 1e-3)
+        if v is not None and v not in gpu_images and (column.kind in ("gpu", "diff") or need_oracle):
+            program = renderer.program(v, specular, lights=len(frame.lights))
+            gpu_images[v] = renderer.render_frame(loaded, frame, program)
+            render_seconds[v] = time.perf_counter() - start
+        if v is not None and v not in oracle_images and (column.kind in ("oracle", "diff") or need_oracle):
+            vis = vis or gpu_visibility(renderer, loaded, frame)
+            oracle_images[v] = shade_visibility(loaded, frame, vis, v, specular)
+        if v in gpu_images and v in oracle_images and v not in metrics:
+            metrics[v] = compare_images(gpu_images[v], oracle_images[v], 1e-3)
         if column.kind == "gpu":
             rgb = to_rgba8(gpu_images[v], srgb=srgb)[..., :3]
         elif column.kind == "oracle":
@@ -146,8 +143,9 @@ def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column]
             rgb = heatmap_rgb(gpu_images[v], oracle_images[v], SCALE_LOW, SCALE_TOP)
         else:
             rgb = peer.render(loaded, frame, linear=not srgb)
-        elapsed = seconds.get(v, time.perf_counter() - start) if column.kind == "gpu" else time.perf_counter() - start
-        tiles.append(Tile(rgb=rgb, metrics=metrics, seconds=elapsed))
+        # A GPU tile's time is its render alone; other tiles take what their column cost.
+        seconds = render_seconds[v] if column.kind == "gpu" else time.perf_counter() - start
+        tiles.append(Tile(rgb=rgb, metrics=metrics.get(v), seconds=seconds))
         progress.update(1)
     return tiles
 

@@ -105,7 +105,6 @@ class Renderer:
         self.programs = ProgramCache(self.ctx)
         self._meshes: dict[int, tuple[int, _GpuMesh]] = {}
         self._graveyard: list[_GpuMesh] = []  # buffers of dead meshes, released at the next upload
-        self._id_program: moderngl.Program | None = None  # visibility's ID pass, compiled on first use
         self._targets: dict[tuple[int, int], moderngl.Framebuffer] = {}
 
     @property
@@ -180,6 +179,30 @@ class Renderer:
             self._targets[(width, height)] = fbo
         return fbo
 
+    def draw(self, vao: moderngl.VertexArray, width: int, height: int, clear: tuple[float, ...]) -> np.ndarray:
+        """Draw ``vao`` into the float32 target (depth test <, no culling) and read it back.
+
+        The caller holds the context current (``with renderer.ctx``). Both the shaded image and
+        the visibility ID pass draw through here, so they share one rasterisation set-up.
+
+        Returns
+        -------
+        (H, W, 4) float32, row 0 at the top.
+        """
+        fbo = self._target(width, height)
+        fbo.use()
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.disable(moderngl.CULL_FACE)
+        self.ctx.depth_func = "<"
+        fbo.clear(*clear, depth=1.0)
+        vao.render(moderngl.TRIANGLES)
+        data = fbo.read(components=4, dtype="f4")
+        return np.frombuffer(data, dtype=np.float32).reshape(height, width, 4)[::-1].copy()  # GL's row 0 is the bottom
+
+    def cached_program(self, key: str, vertex: str, fragment: str) -> moderngl.Program:
+        """An internal program from literal sources (the ID pass), compiled once, released with the rest."""
+        return self.programs.get_literal(key, vertex, fragment)
+
     def resolve(self, mesh_or_path: "LoadedMesh | trimesh.Trimesh | str | Path | None",
                 scene: "Scene | str | Path | None" = None) -> tuple[LoadedMesh, Frame]:
         """Load the mesh and scene as needed and resolve the frame (camera, lights, material)."""
@@ -216,15 +239,8 @@ class Renderer:
         gpu = self._gpu_mesh(loaded)
         with self.ctx:
             self._set_uniforms(program, frame)
-            fbo = self._target(frame.width, frame.height)
-            fbo.use()
-            self.ctx.enable(moderngl.DEPTH_TEST)
-            self.ctx.disable(moderngl.CULL_FACE)
-            fbo.clear(*(float(c) for c in frame.background), 0.0, depth=1.0)
-            gpu.vao(self.ctx, program).render(moderngl.TRIANGLES)
-            data = fbo.read(components=4, dtype="f4")
-        image = np.frombuffer(data, dtype=np.float32).reshape(frame.height, frame.width, 4)
-        return image[::-1].copy()  # GL's row 0 is the bottom
+            clear = (*(float(c) for c in frame.background), 0.0)
+            return self.draw(gpu.vao(self.ctx, program), frame.width, frame.height, clear)
 
     def _set_uniforms(self, program: moderngl.Program, frame: Frame) -> None:
         """Upload the frame's matrices, material and lights (arrays padded to MAX_LIGHTS)."""
@@ -280,8 +296,6 @@ class Renderer:
                 fbo.release()
             self._targets.clear()
             self.programs.clear()
-            if self._id_program is not None:
-                self._id_program.release()
         self.gl.release()
 
     def __enter__(self) -> "Renderer":

@@ -232,6 +232,16 @@ class ProgramCache:
             self._programs[key] = program
         return program
 
+    def get_literal(self, key: str, vertex: str, fragment: str) -> "moderngl.Program":
+        """A program from literal source texts (internal passes), cached under ``key``."""
+        program = self._programs.get(("literal", key))
+        if program is None:
+            with self.ctx:
+                program = compile_program(self.ctx, Source(vertex, [Path(f"<{key}.vert>")]),
+                                          Source(fragment, [Path(f"<{key}.frag>")]))
+            self._programs[("literal", key)] = program
+        return program
+
     def clear(self) -> None:
         """Release every cached program; the caller holds the context current (``with ctx``)."""
         for program in self._programs.values():

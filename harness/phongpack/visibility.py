@@ -72,8 +72,6 @@ MAX_ID_TRIANGLES = 1 << 24
 
 def gpu_visibility(renderer: "Renderer", loaded: LoadedMesh, frame: Frame) -> Visibility:
     """Visibility from an ID pass on ``renderer``'s context (same matrices, depth test <)."""
-    import moderngl
-
     from .renderer import _mat4
 
     faces = loaded.faces
@@ -82,12 +80,9 @@ def gpu_visibility(renderer: "Renderer", loaded: LoadedMesh, frame: Frame) -> Vi
     positions = loaded.positions[faces].reshape(-1, 3).astype(np.float32)
     bary = np.tile(np.eye(3, dtype=np.float32), (len(faces), 1))
     tri = np.repeat(np.arange(len(faces), dtype=np.float32), 3)
+    program = renderer.cached_program("id-pass", _ID_VERTEX, _ID_FRAGMENT)
     ctx = renderer.ctx
     with ctx:
-        program = renderer._id_program
-        if program is None:
-            program = ctx.program(vertex_shader=_ID_VERTEX, fragment_shader=_ID_FRAGMENT)
-            renderer._id_program = program
         buffers = [ctx.buffer(positions.tobytes()), ctx.buffer(bary.tobytes()), ctx.buffer(tri.tobytes())]
         vao = ctx.vertex_array(program, [(buffers[0], "3f", "a_position"), (buffers[1], "3f", "a_barycentric"),
                                          (buffers[2], "1f", "a_triangle")])
@@ -95,19 +90,11 @@ def gpu_visibility(renderer: "Renderer", loaded: LoadedMesh, frame: Frame) -> Vi
             program["u_model"].write(_mat4(frame.model))
             program["u_view"].write(_mat4(frame.view))
             program["u_projection"].write(_mat4(frame.projection))
-            fbo = renderer._target(frame.width, frame.height)
-            fbo.use()
-            ctx.enable(moderngl.DEPTH_TEST)
-            ctx.disable(moderngl.CULL_FACE)
-            ctx.depth_func = "<"
-            fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-            vao.render(moderngl.TRIANGLES)
-            data = fbo.read(components=4, dtype="f4")
+            ids = renderer.draw(vao, frame.width, frame.height, (0.0, 0.0, 0.0, 0.0))
         finally:
             vao.release()
             for buf in buffers:
                 buf.release()
-    ids = np.frombuffer(data, dtype=np.float32).reshape(frame.height, frame.width, 4)[::-1]
     triangle = np.rint(ids[..., 2]).astype(np.int64) - 1
     b0 = ids[..., 0].astype(np.float64)
     b1 = ids[..., 1].astype(np.float64)
