@@ -38,8 +38,10 @@ def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
     Material precedence: the scene's, else the model file's (OBJ/MTL), else the grey default.
     """
     model = scene.model_matrix
-    world = loaded.positions @ model[:3, :3].T + model[:3, 3]
-    camera, lights = resolve_view(scene, world)
+    if scene.camera is not None and scene.lights is not None:
+        camera, lights = scene.camera, scene.lights  # nothing automatic: skip the bounding sphere
+    else:
+        camera, lights = resolve_view(scene, loaded.positions @ model[:3, :3].T + model[:3, 3])
     if len(lights) > max_lights:
         raise SceneError(
             f"lights: {len(lights)} lights given but MAX_LIGHTS is {max_lights}; raise it with "
