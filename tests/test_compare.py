@@ -7,7 +7,8 @@ import pytest
 from PIL import Image
 
 from phongpack.cli import main
-from phongpack.compare import CAPTION_H, LABEL_H, LABEL_W, TILE_BG
+from phongpack.compare import CAPTION_H, LABEL_H, LABEL_W, SCALE_LOW, SCALE_TOP, TILE_BG
+from phongpack.metrics import heatmap_rgb
 
 from conftest import MODELS
 
@@ -49,13 +50,17 @@ def test_all_columns_and_labels(tmp_path, capsys):
         label = picture[LABEL_H + r * 32:LABEL_H + (r + 1) * 32, :LABEL_W]
         assert (np.abs(label - TILE_BG).sum(axis=-1) > 100).any(), r
     # The pyrender column is not empty, and the oracle tiles match the GPU tiles within 1/255.
+    # Heatmap: float32 rounding (~1e-6..1e-5) stays below a 3e-5 error's red (red rises with the error).
+    patch = np.zeros((1, 1, 4))
+    patch[..., 3] = 1.0
+    red = int(heatmap_rgb(patch + [3e-5, 0, 0, 0], patch, SCALE_LOW, SCALE_TOP)[0, 0, 0])
     for r in range(2):
         row = picture[LABEL_H + r * 32:LABEL_H + (r + 1) * 32]
         tile = lambda c: row[:, LABEL_W + c * 40:LABEL_W + (c + 1) * 40]  # noqa: E731
         assert (tile(9).max(axis=-1) > 40).mean() > 0.1
         for v in range(3):
             assert np.abs(tile(v) - tile(3 + v)).max() <= 1
-            assert tile(6 + v).max() < 80  # heatmap: errors far below the tolerance are dark
+            assert tile(6 + v)[..., 0].max() < red
     assert "2 models x 10 columns" in capsys.readouterr().out
 
 

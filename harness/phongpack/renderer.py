@@ -45,6 +45,13 @@ def _mat4(m: np.ndarray) -> bytes:
     return np.ascontiguousarray(m.T, dtype=np.float32).tobytes()
 
 
+def front_face(model: np.ndarray) -> str:
+    """GL's front-face winding of a mesh drawn with ``model``: counter-clockwise triangles (seen
+    from outside) stay counter-clockwise on screen unless the model matrix mirrors them
+    (negative determinant)."""
+    return "cw" if np.linalg.det(model[:3, :3]) < 0 else "ccw"
+
+
 def _mat3(m: np.ndarray) -> bytes:
     """A row-major (3, 3) matrix as GL's column-major float32 bytes."""
     return np.ascontiguousarray(m.T, dtype=np.float32).tobytes()
@@ -106,6 +113,7 @@ class Renderer:
         self._meshes: dict[int, tuple[int, _GpuMesh]] = {}
         self._graveyard: list[_GpuMesh] = []  # buffers of dead meshes, released at the next upload
         self._targets: dict[tuple[int, int], moderngl.Framebuffer] = {}
+        self._staging: dict[tuple[int, int], np.ndarray] = {}  # read-back buffers, one per size
 
     @property
     def backend(self) -> str:
@@ -179,11 +187,19 @@ class Renderer:
             self._targets[(width, height)] = fbo
         return fbo
 
-    def draw(self, vao: moderngl.VertexArray, width: int, height: int, clear: tuple[float, ...]) -> np.ndarray:
-        """Draw ``vao`` into the float32 target (depth test <, no culling) and read it back.
+    def draw(self, vao: moderngl.VertexArray, width: int, height: int, clear: tuple[float, ...],
+             winding: str = "ccw") -> np.ndarray:
+        """Draw every triangle of ``vao`` into the float32 target (depth test <) and read it back.
 
         The caller holds the context current (``with renderer.ctx``). Both the shaded image and
         the visibility ID pass draw through here, so they share one rasterisation set-up.
+
+        Front and back faces are all drawn, in two draws: the triangles facing the camera
+        (``winding``, see :func:`front_face`) first, the others second. The depth test then
+        rejects the back of a closed mesh before its fragments are shaded, which takes about a
+        third off the shading time on a CPU rasteriser (llvmpipe). The image is the one a single
+        draw gives, except that a front face wins an exact depth tie with a back face.
+        gl_FrontFacing, gl_FragCoord and derivatives mean what they mean in a plain draw.
 
         Returns
         -------
@@ -191,13 +207,24 @@ class Renderer:
         """
         fbo = self._target(width, height)
         fbo.use()
-        self.ctx.enable(moderngl.DEPTH_TEST)
-        self.ctx.disable(moderngl.CULL_FACE)
-        self.ctx.depth_func = "<"
+        ctx = self.ctx
+        ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        ctx.depth_func = "<"
+        ctx.front_face = winding
         fbo.clear(*clear, depth=1.0)
-        vao.render(moderngl.TRIANGLES)
-        data = fbo.read(components=4, dtype="f4")
-        return np.frombuffer(data, dtype=np.float32).reshape(height, width, 4)[::-1].copy()  # GL's row 0 is the bottom
+        for culled in ("back", "front"):
+            ctx.cull_face = culled
+            vao.render(moderngl.TRIANGLES)
+        ctx.disable(moderngl.CULL_FACE)
+        ctx.front_face = "ccw"
+        ctx.cull_face = "back"
+        # Read into a buffer kept per size (its pages stay mapped), then one copy turns GL's
+        # bottom-up rows into the top-down image the caller owns.
+        staging = self._staging.get((width, height))
+        if staging is None:
+            staging = self._staging[(width, height)] = np.empty((height, width, 4), dtype=np.float32)
+        fbo.read_into(staging, components=4, dtype="f4")
+        return staging[::-1].copy()
 
     def cached_program(self, key: str, vertex: str, fragment: str) -> moderngl.Program:
         """An internal program from literal sources (the ID pass), compiled once, released with the rest."""
@@ -240,7 +267,7 @@ class Renderer:
         with self.ctx:
             self._set_uniforms(program, frame)
             clear = (*(float(c) for c in frame.background), 0.0)
-            return self.draw(gpu.vao(self.ctx, program), frame.width, frame.height, clear)
+            return self.draw(gpu.vao(self.ctx, program), frame.width, frame.height, clear, front_face(frame.model))
 
     def _set_uniforms(self, program: moderngl.Program, frame: Frame) -> None:
         """Upload the frame's matrices, material and lights (arrays padded to MAX_LIGHTS)."""
@@ -295,6 +322,7 @@ class Renderer:
                     rb.release()
                 fbo.release()
             self._targets.clear()
+            self._staging.clear()
             self.programs.clear()
         self.gl.release()
 

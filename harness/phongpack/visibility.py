@@ -72,7 +72,7 @@ MAX_ID_TRIANGLES = 1 << 24
 
 def gpu_visibility(renderer: "Renderer", loaded: LoadedMesh, frame: Frame) -> Visibility:
     """Visibility from an ID pass on ``renderer``'s context (same matrices, depth test <)."""
-    from .renderer import _mat4
+    from .renderer import _mat4, front_face
 
     faces = loaded.faces
     if len(faces) >= MAX_ID_TRIANGLES:
@@ -90,7 +90,7 @@ def gpu_visibility(renderer: "Renderer", loaded: LoadedMesh, frame: Frame) -> Vi
             program["u_model"].write(_mat4(frame.model))
             program["u_view"].write(_mat4(frame.view))
             program["u_projection"].write(_mat4(frame.projection))
-            ids = renderer.draw(vao, frame.width, frame.height, (0.0, 0.0, 0.0, 0.0))
+            ids = renderer.draw(vao, frame.width, frame.height, (0.0, 0.0, 0.0, 0.0), front_face(frame.model))
         finally:
             vao.release()
             for buf in buffers:
