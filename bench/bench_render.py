@@ -41,6 +41,32 @@ def lights_for(centre: np.ndarray, radius: float, count: int) -> tuple[Light, ..
     return tuple(out)
 
 
+def bound_program(renderer, count: int):
+    """A lower bound for any per-fragment light loop on this GL: phong.vert as shipped, and a
+    fragment stage that reads each light's position and diffuse colour once and takes one dot
+    product (constant indices, no normalisation, no highlight, no attenuation). No correct
+    shading of ``count`` lights does less work per fragment. Not a shader to use: a yardstick."""
+    from phongpack.shaders import program_sources, variant_defines
+
+    vertex, _ = program_sources(renderer.glsl_dir, "phong", variant_defines("phong", None, renderer.max_lights))
+    terms = "\n".join(f"    c += u_light_diffuse[{k}] * dot(n, u_light_position[{k}] - v_world_position);"
+                       for k in range(count))
+    fragment = f"""#version 330 core
+uniform vec3 u_light_position[{max(count, 1)}];
+uniform vec3 u_light_diffuse[{max(count, 1)}];
+in vec3 v_world_position;
+in vec3 v_world_normal;
+layout(location = 0) out vec4 o_color;
+void main() {{
+    vec3 n = v_world_normal;
+    vec3 c = vec3(0.0);
+{terms}
+    o_color = vec4(c, 1.0);
+}}
+"""
+    return renderer.cached_program(f"bench-bound-{count}", vertex.text, fragment)
+
+
 def timed(fn, seconds: float, warmup: int = 2) -> float:
     """Frames per second of ``fn`` over at least ``seconds`` (and at least 3 frames)."""
     for _ in range(warmup):
@@ -91,6 +117,7 @@ def main() -> int:
           f"{os.cpu_count()} CPUs; {args.seconds:g} s per figure")
     print(f"{'size':>9} {'lights':>6} {'variant':>12} {'phongpack fps':>14} {'pyrender fps':>13} {'ratio':>7}")
     ratios = []
+    bounds = []
     for size in args.sizes:
         # phongpack.peer keeps one pyrender renderer: its delete() terminates the shared EGL display.
         offscreen = peer.offscreen(size, size)
@@ -103,7 +130,14 @@ def main() -> int:
                 fps = timed(lambda: ours.render(loaded, scene, shading=variant), args.seconds)
                 ratios.append(fps / peer_fps)
                 print(f"{size:>4}x{size:<4} {count:>6} {variant:>12} {fps:>14.1f} {peer_fps:>13.1f} {fps / peer_fps:>6.2f}x")
+            loaded_, frame = ours.resolve(loaded, scene)
+            program = bound_program(ours, count)
+            bound_fps = timed(lambda: ours.render_frame(loaded_, frame, program), args.seconds)
+            bounds.append((size, count, bound_fps, peer_fps))
     ours.release()
+    print("lower bound for per-fragment shading on this GL (one dot product per light, see bound_program):")
+    for size, count, bound_fps, peer_fps in bounds:
+        print(f"{size:>4}x{size:<4} {count:>6} {'bound':>12} {bound_fps:>14.1f} {peer_fps:>13.1f} {bound_fps / peer_fps:>6.2f}x")
     print(f"ratio phongpack/pyrender: min {min(ratios):.2f}x, geometric mean {np.exp(np.mean(np.log(ratios))):.2f}x")
     from pyrender.constants import MAX_N_LIGHTS
 
