@@ -5,7 +5,7 @@ each frame includes the readback to a NumPy array. Prints frames per second for 
 ratio, and the time to the first frame (context creation, shader compilation, first render).
 A benchmark, not a test: nothing here asserts on time.
 
-    python bench/bench_render.py [--model models/sphere_high.obj] [--seconds 1.0]
+    python bench/bench_render.py [--model models/sphere_high.obj] [--seconds 1.5] [--rounds 5]
 """
 
 from __future__ import annotations
@@ -67,6 +67,19 @@ void main() {{
     return renderer.cached_program(f"bench-bound-{count}", vertex.text, fragment)
 
 
+VARIANTS = ("gouraud", "phong", "blinn-phong")
+
+
+def interleaved(contenders: dict, seconds: float, rounds: int) -> dict[str, float]:
+    """Median frames per second of each contender over ``rounds`` rounds that take turns, so a
+    slow spell of the machine (a shared VM) hits them all alike rather than one of them."""
+    samples: dict[str, list[float]] = {name: [] for name in contenders}
+    for _ in range(rounds):
+        for name, fn in contenders.items():
+            samples[name].append(timed(fn, seconds / rounds))
+    return {name: float(np.median(values)) for name, values in samples.items()}
+
+
 def timed(fn, seconds: float, warmup: int = 2) -> float:
     """Frames per second of ``fn`` over at least ``seconds`` (and at least 3 frames)."""
     for _ in range(warmup):
@@ -103,7 +116,8 @@ def first_frame_pyrender(model: Path, size: int) -> float:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", type=Path, default=ROOT / "models" / "sphere_high.obj")
-    parser.add_argument("--seconds", type=float, default=1.0, help="time per measurement")
+    parser.add_argument("--seconds", type=float, default=1.5, help="time per figure, split over the rounds")
+    parser.add_argument("--rounds", type=int, default=5, help="rounds the contenders take turns in")
     parser.add_argument("--sizes", type=int, nargs="+", default=[512, 1024])
     parser.add_argument("--lights", type=int, nargs="+", default=[1, 4, 16])
     args = parser.parse_args()
@@ -114,7 +128,7 @@ def main() -> int:
     centre, radius = bounding_sphere(loaded.positions)
     ours = phongpack.Renderer(backend="egl")
     print(f"model: {args.model.name} ({len(loaded.faces)} faces); GL: {ours.info['GL_RENDERER']}; "
-          f"{os.cpu_count()} CPUs; {args.seconds:g} s per figure")
+          f"{os.cpu_count()} CPUs; {args.seconds:g} s per figure, median of {args.rounds} interleaved rounds")
     print(f"{'size':>9} {'lights':>6} {'variant':>12} {'phongpack fps':>14} {'pyrender fps':>13} {'ratio':>7}")
     ratios = []
     bounds = []
@@ -125,15 +139,20 @@ def main() -> int:
             scene = Scene(camera=frame_camera(centre, radius, 1.0), lights=lights_for(centre, radius, count),
                           width=size, height=size)
             pr_scene = peer.pyrender_scene(*ours.resolve(loaded, scene))  # same camera, lights, material
-            peer_fps = timed(lambda: offscreen.render(pr_scene), args.seconds)
-            for variant in ("gouraud", "phong", "blinn-phong"):
-                fps = timed(lambda: ours.render(loaded, scene, shading=variant), args.seconds)
-                ratios.append(fps / peer_fps)
-                print(f"{size:>4}x{size:<4} {count:>6} {variant:>12} {fps:>14.1f} {peer_fps:>13.1f} {fps / peer_fps:>6.2f}x")
-            loaded_, frame = ours.resolve(loaded, scene)
-            program = bound_program(ours, count)
-            bound_fps = timed(lambda: ours.render_frame(loaded_, frame, program), args.seconds)
-            bounds.append((size, count, bound_fps, peer_fps))
+            resolved, frame = ours.resolve(loaded, scene)
+            bound = bound_program(ours, count)
+            contenders = {
+                "pyrender": lambda: offscreen.render(pr_scene),
+                **{v: (lambda v=v: ours.render(loaded, scene, shading=v)) for v in VARIANTS},
+                "bound": lambda: ours.render_frame(resolved, frame, bound),
+            }
+            fps = interleaved(contenders, args.seconds, args.rounds)
+            peer_fps = fps["pyrender"]
+            for variant in VARIANTS:
+                ratios.append(fps[variant] / peer_fps)
+                print(f"{size:>4}x{size:<4} {count:>6} {variant:>12} {fps[variant]:>14.1f} {peer_fps:>13.1f} "
+                      f"{fps[variant] / peer_fps:>6.2f}x")
+            bounds.append((size, count, fps["bound"], peer_fps))
     ours.release()
     print("lower bound for per-fragment shading on this GL (one dot product per light, see bound_program):")
     for size, count, bound_fps, peer_fps in bounds:

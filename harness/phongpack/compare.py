@@ -271,8 +271,9 @@ def run(args) -> int:
     tile = args.tile or (256, 256)
     scene = load_scene(args.scene) if args.scene else Scene()
     scene = scene.with_size(*tile)
-    default_dir = Path(__file__).resolve().parents[2] / "models"
-    paths, notes = mesh_paths(args.models, default_dir)
+    from .resources import models_dir
+
+    paths, notes = mesh_paths(args.models, models_dir())
     for note in notes:
         print(f"phongpack compare: {note}", file=sys.stderr)
     # Load every model before rendering anything: one bad file must not leave a misleading picture.

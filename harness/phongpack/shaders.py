@@ -43,7 +43,9 @@ def default_glsl_dir() -> Path:
     env = os.environ.get("PHONGPACK_GLSL_DIR")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[2] / "glsl"
+    from .resources import glsl_dir
+
+    return glsl_dir()
 
 
 def check_glsl_dir(glsl_dir: str | os.PathLike[str]) -> Path:
