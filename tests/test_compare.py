@@ -68,11 +68,12 @@ def test_default_models_and_skipped_files(tmp_path, capsys):
     out = tmp_path / "d.png"
     got = main(["compare", "--tile", "16x16", "-o", str(out)])
     assert got == 0
-    err = capsys.readouterr().err
-    assert "skipping" in err and "make_models.py: not a mesh file" in err
+    assert "skipping" not in capsys.readouterr().err  # the bundled folder's generator script goes unmentioned
     assert np.asarray(Image.open(out)).shape[0] == LABEL_H + 5 * 16 + CAPTION_H
     out2 = tmp_path / "g.png"
+    # A shell glob (models/*) brings the script too: it is skipped with a note.
     assert main(["compare", *[str(p) for p in sorted(MODELS.iterdir())], "--tile", "16x16", "-o", str(out2)]) == 0
+    assert "make_models.py: not a mesh file" in capsys.readouterr().err
     assert np.asarray(Image.open(out2)).shape == np.asarray(Image.open(out)).shape
 
 

@@ -64,11 +64,15 @@ class Grid:
 def mesh_paths(args: list[Path], default_dir: Path) -> tuple[list[Path], list[str]]:
     """The models to draw and the notes about skipped files.
 
-    No argument: every mesh in ``default_dir``. Files without a mesh extension (as a shell glob
-    like ``models/*`` brings) are skipped with a note; a missing file is an error.
+    No argument: every mesh in ``default_dir`` (its other files, the generator script, are not
+    mentioned). Files without a mesh extension among the arguments (as a shell glob like
+    ``models/*`` brings) are skipped with a note; a missing file is an error.
     """
     notes: list[str] = []
-    candidates = list(args) if args else sorted(default_dir.glob("*"))
+    if args:
+        candidates = list(args)
+    else:
+        candidates = sorted(p for p in default_dir.glob("*") if p.suffix.lower() in MESH_EXTENSIONS)
     paths = []
     for path in candidates:
         if path.is_dir():
