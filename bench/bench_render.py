@@ -2,8 +2,9 @@
 
 Both render the same mesh, camera and point lights at the same resolution through EGL, and
 each frame includes the readback to a NumPy array. Prints frames per second for each, the
-ratio, and the time to the first frame (context creation, shader compilation, first render).
-A benchmark, not a test: nothing here asserts on time.
+ratio, the same for a lower-bound program (see bound_program: what no correct per-fragment
+shading can beat on this GL), and the time to the first frame (context creation, shader
+compilation, first render). A benchmark, not a test: nothing here asserts on time.
 
     python bench/bench_render.py [--model models/sphere_high.obj] [--seconds 1.5] [--rounds 5]
 """
