@@ -2,7 +2,7 @@
 
 Both render the same mesh, camera and point lights at the same resolution through EGL, and
 each frame includes the readback to a NumPy array. Prints frames per second for each, the
-ratio, the same for a lower-bound program (see bound_program: what no correct per-fragment
+ratio, the same for two lower-bound programs (see bound_program: what no correct per-fragment
 shading can beat on this GL), and the time to the first frame (context creation, shader
 compilation, first render). A benchmark, not a test: nothing here asserts on time.
 
@@ -42,19 +42,29 @@ def lights_for(centre: np.ndarray, radius: float, count: int) -> tuple[Light, ..
     return tuple(out)
 
 
-def bound_program(renderer, count: int):
-    """A lower bound for any per-fragment light loop on this GL: phong.vert as shipped, and a
-    fragment stage that reads each light's position and diffuse colour once and takes one dot
-    product (constant indices, no normalisation, no highlight, no attenuation). No correct
-    shading of ``count`` lights does less work per fragment. Not a shader to use: a yardstick."""
+#: The light arrays a lower-bound program reads: what any light model needs (a position and a
+#: colour), and every light uniform of phongpack's interface (docs/shaders.md).
+BOUNDS = {
+    "bound-any": ("u_light_diffuse",),
+    "bound-ours": ("u_light_diffuse", "u_light_ambient", "u_light_specular", "u_light_attenuation"),
+}
+
+
+def bound_program(renderer, count: int, colours: tuple[str, ...]):
+    """A lower bound for per-fragment shading of ``count`` lights on this GL: phong.vert as
+    shipped, and a fragment stage that reads u_light_position and the ``colours`` arrays of each
+    light once (constant indices) and takes one dot product: no normalisation, no highlight, no
+    attenuation. A correct shading that needs those uniforms does more work per fragment. Not a
+    shader to use: a yardstick."""
     from phongpack.shaders import program_sources, variant_defines
 
     vertex, _ = program_sources(renderer.glsl_dir, "phong", variant_defines("phong", None, renderer.max_lights))
-    terms = "\n".join(f"    c += u_light_diffuse[{k}] * dot(n, u_light_position[{k}] - v_world_position);"
-                       for k in range(count))
+    size = max(count, 1)
+    declarations = "\n".join(f"uniform vec3 {name}[{size}];" for name in ("u_light_position", *colours))
+    terms = "\n".join(f"    c += ({' + '.join(f'{name}[{k}]' for name in colours)})"
+                       f" * dot(n, u_light_position[{k}] - v_world_position);" for k in range(count))
     fragment = f"""#version 330 core
-uniform vec3 u_light_position[{max(count, 1)}];
-uniform vec3 u_light_diffuse[{max(count, 1)}];
+{declarations}
 in vec3 v_world_position;
 in vec3 v_world_normal;
 layout(location = 0) out vec4 o_color;
@@ -65,7 +75,7 @@ void main() {{
     o_color = vec4(c, 1.0);
 }}
 """
-    return renderer.cached_program(f"bench-bound-{count}", vertex.text, fragment)
+    return renderer.cached_program(f"bench-bound-{count}-{len(colours)}", vertex.text, fragment)
 
 
 VARIANTS = ("gouraud", "phong", "blinn-phong")
@@ -141,11 +151,11 @@ def main() -> int:
                           width=size, height=size)
             pr_scene = peer.pyrender_scene(*ours.resolve(loaded, scene))  # same camera, lights, material
             resolved, frame = ours.resolve(loaded, scene)
-            bound = bound_program(ours, count)
+            bounds_here = {name: bound_program(ours, count, colours) for name, colours in BOUNDS.items()}
             contenders = {
                 "pyrender": lambda: offscreen.render(pr_scene),
                 **{v: (lambda v=v: ours.render(loaded, scene, shading=v)) for v in VARIANTS},
-                "bound": lambda: ours.render_frame(resolved, frame, bound),
+                **{name: (lambda p=p: ours.render_frame(resolved, frame, p)) for name, p in bounds_here.items()},
             }
             fps = interleaved(contenders, args.seconds, args.rounds)
             peer_fps = fps["pyrender"]
@@ -153,11 +163,12 @@ def main() -> int:
                 ratios.append(fps[variant] / peer_fps)
                 print(f"{size:>4}x{size:<4} {count:>6} {variant:>12} {fps[variant]:>14.1f} {peer_fps:>13.1f} "
                       f"{fps[variant] / peer_fps:>6.2f}x")
-            bounds.append((size, count, fps["bound"], peer_fps))
+            bounds.extend((size, count, name, fps[name], peer_fps) for name in BOUNDS)
     ours.release()
-    print("lower bound for per-fragment shading on this GL (one dot product per light, see bound_program):")
-    for size, count, bound_fps, peer_fps in bounds:
-        print(f"{size:>4}x{size:<4} {count:>6} {'bound':>12} {bound_fps:>14.1f} {peer_fps:>13.1f} {bound_fps / peer_fps:>6.2f}x")
+    print("lower bounds for per-fragment shading on this GL (one dot product per light, see bound_program): "
+          "bound-any reads each light's position and one colour, bound-ours every light uniform phongpack has")
+    for size, count, name, bound_fps, peer_fps in bounds:
+        print(f"{size:>4}x{size:<4} {count:>6} {name:>12} {bound_fps:>14.1f} {peer_fps:>13.1f} {bound_fps / peer_fps:>6.2f}x")
     print(f"ratio phongpack/pyrender: min {min(ratios):.2f}x, geometric mean {np.exp(np.mean(np.log(ratios))):.2f}x")
     from pyrender.constants import MAX_N_LIGHTS
 
