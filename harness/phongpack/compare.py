@@ -23,6 +23,7 @@ from .frame import Frame
 from .imageio import atomic_write_bytes, to_rgba8
 from .meshes import LoadedMesh, load_mesh
 from .metrics import Metrics, compare as compare_images, draw_scale, heatmap_rgb
+from .resources import models_dir
 from .scene import Scene
 
 #: File extensions taken as meshes when MODEL arguments are filtered (others are skipped with a note).
@@ -275,8 +276,6 @@ def run(args) -> int:
     tile = args.tile or (256, 256)
     scene = load_scene(args.scene) if args.scene else Scene()
     scene = scene.with_size(*tile)
-    from .resources import models_dir
-
     paths, notes = mesh_paths(args.models, models_dir())
     for note in notes:
         print(f"phongpack compare: {note}", file=sys.stderr)

@@ -215,6 +215,7 @@ class Renderer:
         for culled in ("back", "front"):
             ctx.cull_face = culled
             vao.render(moderngl.TRIANGLES)
+        # Back to GL's defaults: the pytest plugin hands this renderer, context included, to users' code.
         ctx.disable(moderngl.CULL_FACE)
         ctx.front_face = "ccw"
         ctx.cull_face = "back"

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .errors import ShaderError
+from .resources import glsl_dir as _packaged_glsl_dir
 
 if TYPE_CHECKING:  # pragma: no cover
     import moderngl
@@ -43,9 +44,7 @@ def default_glsl_dir() -> Path:
     env = os.environ.get("PHONGPACK_GLSL_DIR")
     if env:
         return Path(env)
-    from .resources import glsl_dir
-
-    return glsl_dir()
+    return _packaged_glsl_dir()
 
 
 def check_glsl_dir(glsl_dir: str | os.PathLike[str]) -> Path:
