@@ -44,10 +44,10 @@ $(STAMP): pyproject.toml
 
 ## dist: regenerate the self-contained shaders in glsl/dist (checked in)
 dist: venv
-	$(BIN)/python -m phongpack.dist
+	$(BIN)/python -m phongpack.gl.dist
 
 dist-check: venv
-	$(BIN)/python -m phongpack.dist --check
+	$(BIN)/python -m phongpack.gl.dist --check
 
 ## models: regenerate the bundled meshes
 models: venv

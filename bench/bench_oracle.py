@@ -25,10 +25,11 @@ sys.path.insert(0, str(ROOT / "harness"))
 
 import phongpack  # noqa: E402
 from phongpack import Light, Material, Scene, oracle  # noqa: E402
-from phongpack.camera import bounding_sphere  # noqa: E402
+from phongpack.model.camera import bounding_sphere  # noqa: E402
 from phongpack.cli import main as cli_main  # noqa: E402
-from phongpack.metrics import compare  # noqa: E402
-from phongpack.visibility import gpu_visibility, raycast_visibility  # noqa: E402
+from phongpack.verify.metrics import compare  # noqa: E402
+from phongpack.gl.idpass import gpu_visibility  # noqa: E402
+from phongpack.reference.visibility import raycast_visibility  # noqa: E402
 
 VARIANTS = ("gouraud", "phong", "blinn-phong")
 

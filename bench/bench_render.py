@@ -26,8 +26,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "harness"))
 
 import phongpack  # noqa: E402
-from phongpack.camera import bounding_sphere, frame_camera  # noqa: E402
-from phongpack.scene import Light, Scene  # noqa: E402
+from phongpack.model.camera import bounding_sphere, frame_camera  # noqa: E402
+from phongpack.model.scene import Light, Scene  # noqa: E402
 
 
 def lights_for(centre: np.ndarray, radius: float, count: int) -> tuple[Light, ...]:
@@ -56,7 +56,7 @@ def bound_program(renderer, count: int, colours: tuple[str, ...]):
     light once (constant indices) and takes one dot product: no normalisation, no highlight, no
     attenuation. A correct shading that needs those uniforms does more work per fragment. Not a
     shader to use: a yardstick."""
-    from phongpack.shaders import program_sources, variant_defines
+    from phongpack.gl.shaders import program_sources, variant_defines
 
     vertex, _ = program_sources(renderer.glsl_dir, "phong", variant_defines("phong", None, renderer.max_lights))
     size = max(count, 1)
@@ -133,7 +133,7 @@ def main() -> int:
     parser.add_argument("--lights", type=int, nargs="+", default=[1, 4, 16])
     args = parser.parse_args()
 
-    from phongpack import peer
+    from phongpack.verify import peer
 
     loaded = phongpack.load_mesh(args.model)
     centre, radius = bounding_sphere(loaded.positions)
@@ -144,7 +144,7 @@ def main() -> int:
     ratios = []
     bounds = []
     for size in args.sizes:
-        # phongpack.peer keeps one pyrender renderer: its delete() terminates the shared EGL display.
+        # phongpack.verify.peer keeps one pyrender renderer: its delete() terminates the shared EGL display.
         offscreen = peer.offscreen(size, size)
         for count in args.lights:
             scene = Scene(camera=frame_camera(centre, radius, 1.0), lights=lights_for(centre, radius, count),

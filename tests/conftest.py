@@ -28,7 +28,7 @@ def renderer() -> phongpack.Renderer:
 @pytest.fixture(scope="session")
 def osmesa_renderer() -> phongpack.Renderer:
     """An OSMesa renderer; skipped only where libOSMesa itself cannot be loaded."""
-    from phongpack.osmesa import find_library
+    from phongpack.gl.osmesa import find_library
 
     try:
         find_library()

@@ -2,7 +2,7 @@
 
 For a plane every pixel's surface point is known exactly: the camera ray through the pixel
 centre meets the plane at one point, and the perspective-correct barycentrics of that point
-are its 3D barycentrics in the triangle. The lighting equation of design section 1 is written
+are its 3D barycentrics in the triangle. The lighting equation (docs/equation.md) is written
 out here again, per pixel, in float64.
 """
 
@@ -29,7 +29,7 @@ def rays(eye, target, up, fov_y, width, height):
 
 
 def shade(p, n, eye, material, lights, blinn):
-    """Equation of design section 1 at points p (..., 3) with unit normals n (..., 3)."""
+    """The lighting equation at points p (..., 3) with unit normals n (..., 3)."""
     v = eye - p
     v /= np.linalg.norm(v, axis=-1, keepdims=True)
     out = np.broadcast_to(np.asarray(material["emission"], float), p.shape).copy()

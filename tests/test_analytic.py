@@ -14,7 +14,7 @@ import pytest
 import trimesh
 
 from phongpack import Light, Material, Scene
-from phongpack.scene import Camera
+from phongpack.model.scene import Camera
 
 from conftest import MODELS
 from planar import QUAD, quad_image

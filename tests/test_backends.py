@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from phongpack import Renderer, Scene
-from phongpack import context as context_mod
+from phongpack.gl import context as context_mod
 from phongpack.cli import main
 from phongpack.errors import BackendError
 

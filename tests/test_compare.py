@@ -7,8 +7,8 @@ import pytest
 from PIL import Image
 
 from phongpack.cli import main
-from phongpack.compare import CAPTION_H, LABEL_H, LABEL_W, SCALE_LOW, SCALE_TOP, TILE_BG
-from phongpack.metrics import heatmap_rgb
+from phongpack.verify.compare import CAPTION_H, LABEL_H, LABEL_W, SCALE_LOW, SCALE_TOP, TILE_BG
+from phongpack.verify.metrics import heatmap_rgb
 
 from conftest import MODELS
 

@@ -8,7 +8,7 @@ import pytest
 import trimesh
 
 from phongpack import Scene, load_mesh
-from phongpack.renderer import _mat4, front_face
+from phongpack.gl.renderer import _mat4, front_face
 
 from conftest import MODELS
 
@@ -104,7 +104,7 @@ def test_fragment_builtins_keep_their_gl_meaning(tmp_path):
     import shutil
 
     from phongpack import Renderer
-    from phongpack.scene import Camera
+    from phongpack.model.scene import Camera
 
     from conftest import GLSL
 

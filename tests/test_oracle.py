@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 
 from phongpack import Light, Material, Scene, load_mesh, load_scene, oracle
-from phongpack.check import run_check
+from phongpack.verify.check import run_check
 from phongpack.cli import main
-from phongpack.metrics import compare
-from phongpack.scene import Camera
-from phongpack.shaders import DEFAULT_MAX_LIGHTS
-from phongpack.visibility import Visibility, gpu_visibility, raycast_visibility
+from phongpack.verify.metrics import compare
+from phongpack.model.scene import Camera
+from phongpack.gl.shaders import DEFAULT_MAX_LIGHTS
+from phongpack.gl.idpass import gpu_visibility
+from phongpack.reference.visibility import Visibility, raycast_visibility
 
 from conftest import BUNDLED, GLSL, MODELS, ROOT
 from mutants import MUTANTS, make_mutant
@@ -61,7 +62,7 @@ def test_oracle_shading_matches_closed_form_exactly():
     lights = ring_lights(5, seed=3)
     scene = Scene(camera=cam, material=material, lights=lights, width=12, height=10)
     loaded = load_mesh(MODELS / "quad.obj")
-    from phongpack.frame import resolve_frame
+    from phongpack.model.frame import resolve_frame
 
     frame = resolve_frame(loaded, scene, 16)
     c = {"eye": cam.eye, "target": cam.target, "up": cam.up, "fov_y": fov}

@@ -52,7 +52,7 @@ def test_wheel_carries_the_shaders_and_models(installed):
 
 
 def test_installed_package_finds_its_own_files(installed, tmp_path):
-    code = ("import phongpack, phongpack.resources as r, phongpack.shaders as s; "
+    code = ("import phongpack, phongpack.resources as r, phongpack.gl.shaders as s; "
             "print(phongpack.__file__); print(r.glsl_dir()); print(r.models_dir()); print(s.default_glsl_dir())")
     result = run_installed(installed, tmp_path, "-c", code)
     assert result.returncode == 0, result.stderr

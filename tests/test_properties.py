@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from phongpack import LoadedMesh
-from phongpack.scene import scene_from_dict
+from phongpack.model.scene import scene_from_dict
 
 from conftest import MODELS
 

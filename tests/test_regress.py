@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from phongpack import baselines as bl
+from phongpack.verify import baselines as bl
 from phongpack.cli import main
 
 from conftest import GLSL, MODELS

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from phongpack import Material, Scene, load_mesh, load_scene
-from phongpack.camera import bounding_sphere, default_lights, frame_camera, look_at, normal_matrix, perspective
+from phongpack.model.camera import bounding_sphere, default_lights, frame_camera, look_at, normal_matrix, perspective
 from phongpack.errors import SceneError
-from phongpack.frame import resolve_frame
-from phongpack.scene import scene_from_dict
+from phongpack.model.frame import resolve_frame
+from phongpack.model.scene import scene_from_dict
 
 from conftest import MODELS
 

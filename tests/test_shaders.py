@@ -11,9 +11,9 @@ import pytest
 import trimesh
 
 from phongpack import Renderer, Scene
-from phongpack.dist import build, drift
+from phongpack.gl.dist import build, drift
 from phongpack.errors import ShaderError
-from phongpack.shaders import (DEFAULT_MAX_LIGHTS, VARIANTS, apply_defines, check_glsl_dir, program_sources,
+from phongpack.gl.shaders import (DEFAULT_MAX_LIGHTS, VARIANTS, apply_defines, check_glsl_dir, program_sources,
                                resolve_includes, variant_defines)
 
 from conftest import GLSL, MODELS, ROOT

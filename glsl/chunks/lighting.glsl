@@ -1,9 +1,9 @@
-// lighting.glsl: the lighting equation of design section 1, written once.
+// lighting.glsl: the lighting equation (docs/equation.md), written once.
 // Included by the stage that shades: gouraud.vert (per vertex) and phong.frag (per fragment).
-// Every constant and branch here has a float64 twin in harness/phongpack/oracle.py; keep them in sync.
+// Every constant and branch here has a float64 twin in harness/phongpack/reference/oracle.py; keep them in sync.
 
 // Capacity of the light arrays; the live count is u_light_count. Keep in sync with
-// phongpack.shaders.DEFAULT_MAX_LIGHTS. The harness overrides this line, never inserts one.
+// phongpack.model.variants.DEFAULT_MAX_LIGHTS. The harness overrides this line, never inserts one.
 #ifndef MAX_LIGHTS
 #define MAX_LIGHTS 16
 #endif

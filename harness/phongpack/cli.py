@@ -14,7 +14,7 @@ from typing import NoReturn, Sequence
 
 from . import __version__
 from .errors import PhongpackError
-from .shaders import DEFAULT_MAX_LIGHTS, VARIANTS
+from .gl.shaders import DEFAULT_MAX_LIGHTS, VARIANTS
 
 EXIT_BAD_INPUT = 2
 
@@ -143,8 +143,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def load_inputs(args: argparse.Namespace):
     """Scene (with --size applied) and mesh from the arguments; raises PhongpackError."""
-    from .meshes import load_mesh
-    from .scene import Scene, load_scene
+    from .model.meshes import load_mesh
+    from .model.scene import Scene, load_scene
 
     scene = load_scene(args.scene) if args.scene else Scene()
     if args.size:
@@ -154,7 +154,7 @@ def load_inputs(args: argparse.Namespace):
 
 def make_renderer(args: argparse.Namespace):
     """A Renderer from --backend, --glsl-dir and --max-lights."""
-    from .renderer import Renderer
+    from .gl.renderer import Renderer
 
     return Renderer(backend=args.backend, glsl_dir=args.glsl_dir, max_lights=args.max_lights)
 
@@ -176,7 +176,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 def cmd_check(args: argparse.Namespace) -> int:
     """``phongpack check``: GPU versus oracle, one row per variant; 0 all pass, 1 any fails."""
     from . import __version__ as version
-    from .check import (DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, DEFAULT_TOL, check_report_dir,
+    from .verify.check import (DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, DEFAULT_TOL, check_report_dir,
                         format_table, parse_variants, run_check, write_report)
 
     variants = parse_variants(args.shading)
@@ -204,22 +204,22 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """``phongpack compare``: the labelled grid of models x variants."""
-    from .compare import run
+    from .verify.compare import run
 
     return run(args)
 
 
 def cmd_regress(args: argparse.Namespace) -> int:
     """``phongpack regress``: baselines, one row per case; 0 all pass, 1 any fails."""
-    from .regress import run
+    from .verify.regress import run
 
     return run(args)
 
 
 def cmd_info(args: argparse.Namespace) -> int:
     """``phongpack info``: each backend's status, GL strings and the limits on lights and size."""
-    from .context import BACKENDS, probe, resolve_backend
-    from .renderer import light_limit, size_limit
+    from .gl.context import BACKENDS, probe, resolve_backend
+    from .gl.renderer import light_limit, size_limit
 
     chosen = resolve_backend(args.backend)
     print(f"phongpack {__version__}")
@@ -247,7 +247,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 def cmd_dist(args: argparse.Namespace) -> int:
     """``phongpack dist``: the self-contained shader copies."""
-    from .dist import main as dist_main
+    from .gl.dist import main as dist_main
 
     return dist_main(["--check"] if args.check else [])
 

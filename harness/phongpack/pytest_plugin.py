@@ -8,7 +8,7 @@ phongpack_renderer
 phongpack_baseline
     ``phongpack_baseline.check(name, image, **tolerances)`` compares ``image`` ((H, W, 4)
     float) with the stored baseline ``name`` and fails the test with the metrics and the path
-    of a diff picture. Tolerances are those of :class:`phongpack.baselines.Tolerances`.
+    of a diff picture. Tolerances are those of :class:`phongpack.verify.baselines.Tolerances`.
 
 Options: ``--phongpack-baselines DIR`` (default ``<rootdir>/baselines``), ``--phongpack-update``
 (write the baselines of the checks that fail or have none), ``--phongpack-report DIR`` (one
@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from . import baselines as bl
-from .metrics import diff_heatmap, png_bytes
-from .report import Entry, write_report
+from .verify import baselines as bl
+from .verify.metrics import diff_heatmap, png_bytes
+from .verify.report import Entry, write_report
 
 PARTS = ".parts"  # where xdist workers leave their entries for the controller to merge
 
@@ -71,7 +71,7 @@ def pytest_configure(config: pytest.Config) -> None:
 @pytest.fixture(scope="session")
 def phongpack_renderer():
     """One Renderer for the session (per xdist worker); honours PHONGPACK_GLSL_DIR."""
-    from .renderer import Renderer
+    from .gl.renderer import Renderer
 
     renderer = Renderer()
     yield renderer

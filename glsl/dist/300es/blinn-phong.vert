@@ -7,9 +7,9 @@ precision highp int;
 // phong.vert: per-fragment shading (Phong and Blinn-Phong); passes world position and normal on.
 // begin chunks/common.glsl
 // common.glsl: the numerical-policy threshold and the safe normalisation both stages use.
-// Twins in harness/phongpack/oracle.py (EPS, safe_normalize); keep them in sync.
+// Twins in harness/phongpack/reference/oracle.py (EPS, safe_normalize); keep them in sync.
 
-// Below this a length counts as zero (design section 1, numerical policy).
+// Below this a length counts as zero (the numerical policy, docs/equation.md).
 const float PP_EPS = 1e-6;
 
 // v / |v|, or the zero vector when |v| < PP_EPS (degenerate normals shade as n = 0).

@@ -26,12 +26,12 @@ vec4 pp_clip_position(vec4 world) {
 }
 // end chunks/transform.glsl
 // begin chunks/lighting.glsl
-// lighting.glsl: the lighting equation of design section 1, written once.
+// lighting.glsl: the lighting equation (docs/equation.md), written once.
 // Included by the stage that shades: gouraud.vert (per vertex) and phong.frag (per fragment).
-// Every constant and branch here has a float64 twin in harness/phongpack/oracle.py; keep them in sync.
+// Every constant and branch here has a float64 twin in harness/phongpack/reference/oracle.py; keep them in sync.
 
 // Capacity of the light arrays; the live count is u_light_count. Keep in sync with
-// phongpack.shaders.DEFAULT_MAX_LIGHTS. The harness overrides this line, never inserts one.
+// phongpack.model.variants.DEFAULT_MAX_LIGHTS. The harness overrides this line, never inserts one.
 #ifndef MAX_LIGHTS
 #define MAX_LIGHTS 16
 #endif
@@ -43,9 +43,9 @@ vec4 pp_clip_position(vec4 world) {
 
 // begin common.glsl
 // common.glsl: the numerical-policy threshold and the safe normalisation both stages use.
-// Twins in harness/phongpack/oracle.py (EPS, safe_normalize); keep them in sync.
+// Twins in harness/phongpack/reference/oracle.py (EPS, safe_normalize); keep them in sync.
 
-// Below this a length counts as zero (design section 1, numerical policy).
+// Below this a length counts as zero (the numerical policy, docs/equation.md).
 const float PP_EPS = 1e-6;
 
 // v / |v|, or the zero vector when |v| < PP_EPS (degenerate normals shade as n = 0).

@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import PhongpackError
-from .imageio import atomic_write_bytes, encode
+from ..errors import PhongpackError
+from ..imageio import atomic_write_bytes, encode
 from .metrics import compare
 
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")

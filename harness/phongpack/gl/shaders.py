@@ -15,21 +15,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .errors import ShaderError
-from .resources import glsl_dir as _packaged_glsl_dir
+from ..errors import ShaderError
+from ..model.variants import DEFAULT_MAX_LIGHTS, VARIANTS, variant_defines  # noqa: F401 (re-exported)
+from ..resources import glsl_dir as _packaged_glsl_dir
 
 if TYPE_CHECKING:  # pragma: no cover
     import moderngl
-
-#: Capacity of the light arrays when nothing overrides it; keep in sync with glsl/chunks/lighting.glsl.
-DEFAULT_MAX_LIGHTS = 16
-
-#: Variant name -> (vertex file, fragment file, whether its default highlight is Blinn's).
-VARIANTS: dict[str, tuple[str, str, bool]] = {
-    "gouraud": ("gouraud.vert", "gouraud.frag", True),
-    "phong": ("phong.vert", "phong.frag", False),
-    "blinn-phong": ("phong.vert", "phong.frag", True),
-}
 
 #: Files a folder given as --glsl-dir must hold.
 REQUIRED_FILES = ("gouraud.vert", "gouraud.frag", "phong.vert", "phong.frag")
@@ -137,18 +128,6 @@ def apply_defines(text: str, defines: dict[str, object], *, origin: str = "shade
         if count == 0:
             raise ShaderError(f"{origin}: no '#define {name} ...' line to override")
     return text
-
-
-def variant_defines(shading: str, specular: str | None, max_lights: int) -> dict[str, object]:
-    """The define overrides for a variant: PP_SPECULAR_BLINN and MAX_LIGHTS."""
-    if shading not in VARIANTS:
-        raise ShaderError(f"shading: expected one of {', '.join(VARIANTS)}; got {shading!r}")
-    blinn = VARIANTS[shading][2]
-    if specular is not None:
-        if specular not in ("phong", "blinn"):
-            raise ShaderError(f"specular: expected phong or blinn; got {specular!r}")
-        blinn = specular == "blinn"
-    return {"PP_SPECULAR_BLINN": int(blinn), "MAX_LIGHTS": int(max_lights)}
 
 
 def program_sources(

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from .errors import MeshError
+from ..errors import MeshError
 from .scene import Material
 
 

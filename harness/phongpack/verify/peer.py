@@ -13,8 +13,8 @@ import os
 
 import numpy as np
 
-from .frame import Frame
-from .meshes import LoadedMesh
+from ..model.frame import Frame
+from ..model.meshes import LoadedMesh
 
 CAPTION = ("pyrender: physically based shading, inverse-square falloff, at most 4 point lights; "
            "the light model differs from phongpack's by design")
@@ -47,7 +47,7 @@ def offscreen(width: int, height: int):
 
 def pyrender_scene(loaded: LoadedMesh, frame: Frame):
     """A pyrender.Scene with the frame's camera, model matrix, material and point lights."""
-    from .camera import bounding_sphere
+    from ..model.camera import bounding_sphere
 
     pyrender = _pyrender()
     m = frame.material

@@ -14,7 +14,7 @@ from typing import Any, Callable
 
 import moderngl
 
-from .errors import BackendError
+from ..errors import BackendError
 
 BACKENDS = ("egl", "osmesa")
 REQUIRED_GL = 330

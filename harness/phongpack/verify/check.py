@@ -13,14 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import PhongpackError
-from .frame import Frame
-from .meshes import LoadedMesh
+from ..errors import PhongpackError
+from ..model.frame import Frame
+from ..model.meshes import LoadedMesh
 from .metrics import Metrics, compare, diff_heatmap, png_bytes, side_by_side
-from .oracle import shade_visibility
-from .renderer import Renderer
-from .shaders import VARIANTS
-from .visibility import visibility as compute_visibility
+from ..reference.oracle import shade_visibility
+from ..gl.renderer import Renderer
+from ..model.variants import VARIANTS
+from ..reference.visibility import Visibility, raycast_visibility
 
 #: Per-channel tolerance on linear colour: 0.3% of mid-grey is 1.5e-3; float32 errors measured
 #: up to 5e-4 (shininess 2000), typically under 5e-5 (docs/oracle.md).
@@ -33,6 +33,15 @@ DEFAULT_MAX_COVERAGE_MISMATCH = 1e-3
 #: Pixels allowed on top of the shares: on a small image one stray silhouette or edge pixel of
 #: raycast visibility is more than 0.1% (GPU visibility measured zero everywhere).
 SLACK_PIXELS = 2
+
+
+def compute_visibility(source: str, loaded: LoadedMesh, frame: Frame, renderer: Renderer) -> Visibility:
+    """Visibility from ``source``: "raycast" (CPU, GL-independent) or "gpu" (the renderer's ID pass)."""
+    if source == "raycast":
+        return raycast_visibility(loaded, frame)
+    if source == "gpu":
+        return renderer.id_pass(loaded, frame)
+    raise PhongpackError(f"visibility: expected gpu or raycast; got {source!r}")
 
 
 @dataclass
@@ -120,7 +129,7 @@ def write_report(path: Path, results: list[VariantResult], context: dict) -> Non
     """
     import io
 
-    from .imageio import atomic_write_bytes
+    from ..imageio import atomic_write_bytes
 
     files: dict[Path, bytes] = {}
     for r in results:

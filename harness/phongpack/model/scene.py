@@ -1,8 +1,8 @@
-"""Scene files: loading TOML or JSON and validating every field (design section 4).
+"""Scene files: loading TOML or JSON and validating every field (keys: docs/harness.md).
 
 A scene is camera, material, lights, model and render settings. Any of camera, material and
 lights may be left out; the renderer then frames the model, takes the model file's material
-(OBJ/MTL) or a grey default, and uses a three-light rig (see :mod:`phongpack.camera`).
+(OBJ/MTL) or a grey default, and uses a three-light rig (see :mod:`phongpack.model.camera`).
 
 Every rejected value raises :class:`~phongpack.errors.SceneError` whose message starts with
 the field's path, e.g. ``lights[2].attenuation: expected 3 numbers >= 0, not all zero; got [-1, 0, 0]``.
@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import SceneError
+from ..errors import SceneError
 
 # Largest framebuffer side accepted before the GL limit is known; the renderer checks GL's own.
 MAX_SIZE = 16384

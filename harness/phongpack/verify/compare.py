@@ -18,13 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import PhongpackError
-from .frame import Frame
-from .imageio import atomic_write_bytes, to_rgba8
-from .meshes import LoadedMesh, load_mesh
+from ..errors import PhongpackError
+from ..model.frame import Frame
+from ..imageio import atomic_write_bytes, to_rgba8
+from ..model.meshes import LoadedMesh, load_mesh
 from .metrics import Metrics, compare as compare_images, draw_scale, heatmap_rgb
-from .resources import models_dir
-from .scene import Scene
+from ..resources import models_dir
+from ..model.scene import Scene
 
 #: File extensions taken as meshes when MODEL arguments are filtered (others are skipped with a note).
 MESH_EXTENSIONS = {".obj", ".ply", ".stl", ".off", ".glb", ".gltf", ".dae", ".3mf", ".xaml", ".stl_ascii"}
@@ -119,8 +119,8 @@ def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column]
     import time
 
     from . import peer
-    from .oracle import shade_visibility
-    from .visibility import gpu_visibility
+    from ..reference.oracle import shade_visibility
+    from ..gl.idpass import gpu_visibility
 
     gpu_images: dict[str, np.ndarray] = {}
     oracle_images: dict[str, np.ndarray] = {}
@@ -208,7 +208,7 @@ def check_picture_output(path: Path, overwrite: bool) -> Path:
     """OUT must have an extension Pillow can write, an existing folder, and no file in the way."""
     from PIL import Image
 
-    from .imageio import check_output
+    from ..imageio import check_output
 
     exts = Image.registered_extensions()
     writable = tuple(sorted(e for e, fmt in exts.items() if fmt in Image.SAVE))
@@ -258,9 +258,9 @@ td,th{{border:1px solid #444;padding:2px 8px;text-align:right}}img{{max-width:10
 def run(args) -> int:
     """The ``compare`` subcommand (``args`` from the CLI parser)."""
     from .check import parse_variants
-    from .cli import make_renderer
-    from .scene import load_scene
-    from .shaders import VARIANTS
+    from ..cli import make_renderer
+    from ..model.scene import load_scene
+    from ..gl.shaders import VARIANTS
 
     variants = parse_variants(args.shading) if args.shading else list(VARIANTS)
     out = check_picture_output(args.output, args.overwrite)
@@ -270,7 +270,7 @@ def run(args) -> int:
     if args.turntable is not None:
         if args.turntable < 2:
             raise PhongpackError(f"--turntable: expected at least 2 views; got {args.turntable}")
-        from .imageio import check_output
+        from ..imageio import check_output
 
         check_output(turntable_path(out), overwrite=args.overwrite, extensions=(".gif",))
     tile = args.tile or (256, 256)
@@ -307,7 +307,7 @@ def run(args) -> int:
                 grid = Grid(rows=[p.stem for p in paths], columns=columns)
                 for loaded, frame in resolved:
                     if k:
-                        from .camera import bounding_sphere
+                        from ..model.camera import bounding_sphere
 
                         centre, _ = bounding_sphere(loaded.positions @ frame.model[:3, :3].T + frame.model[:3, 3])
                         turned = rotated(replace(scene, camera=frame.camera, lights=frame.lights), centre, 360.0 * k / views)
@@ -339,7 +339,7 @@ def run(args) -> int:
 
 def check_output_html(path: Path, overwrite: bool) -> Path:
     """Validate the --html path like any output."""
-    from .imageio import check_output
+    from ..imageio import check_output
 
     return check_output(path, overwrite=overwrite, extensions=(".html", ".htm"))
 

@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 
 from . import baselines as bl
-from .errors import PhongpackError
+from ..errors import PhongpackError
 from .report import Entry, write_report
-from .shaders import DEFAULT_MAX_LIGHTS, VARIANTS, program_sources, variant_defines
+from ..gl.shaders import DEFAULT_MAX_LIGHTS, VARIANTS, program_sources, variant_defines
 
 CASE_KEYS = {"name", "model", "scene", "shading", "specular", "size"} | set(bl.Tolerances.KEYS)
 DEFAULT_KEYS = {"size"} | set(bl.Tolerances.KEYS)
@@ -132,14 +132,14 @@ _WORKER = None  # (renderer, glsl_dir) of a worker process
 def _init_worker(backend: str | None, glsl_dir: str | None, max_lights: int) -> None:
     """Process-pool initialiser: one Renderer per worker."""
     global _WORKER
-    from .renderer import Renderer
+    from ..gl.renderer import Renderer
 
     _WORKER = Renderer(backend=backend, glsl_dir=glsl_dir, max_lights=max_lights)
 
 
 def render_case(renderer, case: Case) -> tuple[np.ndarray, dict]:
     """Render one case: the image and the facts its baseline records."""
-    from .scene import Scene, load_scene
+    from ..model.scene import Scene, load_scene
 
     scene = load_scene(case.scene) if case.scene else Scene()
     if case.size:
@@ -164,7 +164,7 @@ def render_all(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Path
                max_lights: int = DEFAULT_MAX_LIGHTS) -> list[tuple[np.ndarray, dict]]:
     """Every case's (image, facts), in order; ``jobs`` > 1 uses that many worker processes."""
     if jobs <= 1 or len(cases) <= 1:
-        from .renderer import Renderer
+        from ..gl.renderer import Renderer
 
         with Renderer(backend=backend, glsl_dir=glsl_dir, max_lights=max_lights) as renderer:
             return [render_case(renderer, c) for c in cases]
@@ -190,7 +190,7 @@ def check_report_folder(folder: Path) -> Path:
 
 def meta_for(case: Case, facts: dict) -> dict:
     """The metadata stored with a baseline."""
-    from . import __version__
+    from .. import __version__
 
     return {**{k: v for k, v in facts.items() if k != "glsl_dir"}, "phongpack": __version__,
             "tolerances": asdict(case.tolerances),

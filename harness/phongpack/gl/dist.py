@@ -1,6 +1,6 @@
 """Self-contained shader copies: every program, include-free, for ``330 core`` and ``300 es``.
 
-``python -m phongpack.dist`` (or ``make dist``) writes ``glsl/dist/<target>/<variant>.<stage>``;
+``python -m phongpack.gl.dist`` (or ``make dist``) writes ``glsl/dist/<target>/<variant>.<stage>``;
 ``--check`` exits 1 and names the files whose checked-in copy differs from a fresh build.
 """
 
@@ -63,7 +63,7 @@ def drift(glsl_dir: Path, out_dir: Path) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     """Command line: regenerate glsl/dist, or check it with --check."""
-    parser = argparse.ArgumentParser(prog="python -m phongpack.dist", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m phongpack.gl.dist", description=__doc__.splitlines()[0])
     parser.add_argument("--glsl-dir", type=Path, default=None, help="shader sources (default: the pack's glsl/)")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default: GLSL_DIR/dist)")
     parser.add_argument("--check", action="store_true", help="exit 1 if the checked-in copies drifted")

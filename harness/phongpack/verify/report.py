@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .imageio import atomic_write_bytes, encode
+from ..imageio import atomic_write_bytes, encode
 from .metrics import diff_heatmap, png_bytes
 
 

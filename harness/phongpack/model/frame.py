@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .camera import look_at, normal_matrix, perspective, resolve_view
-from .errors import SceneError
+from ..errors import SceneError
 from .meshes import LoadedMesh
 from .scene import Camera, Light, Material, Scene
 

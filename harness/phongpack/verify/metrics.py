@@ -135,7 +135,7 @@ def side_by_side(image: np.ndarray, reference: np.ndarray, tol: float, labels=("
     """A PIL image: tested image, reference, and the diff heatmap, labelled, 8-bit clamped."""
     from PIL import Image, ImageDraw
 
-    from .imageio import to_rgba8
+    from ..imageio import to_rgba8
 
     tiles = [Image.fromarray(to_rgba8(image)[..., :3]), Image.fromarray(to_rgba8(reference)[..., :3]),
              diff_heatmap(image, reference, tol)]

@@ -15,10 +15,11 @@ import numpy as np
 import trimesh
 
 from .context import GLContext, create_context
-from .errors import PhongpackError, SceneError
-from .frame import Frame, resolve_frame
-from .meshes import LoadedMesh, as_loaded
-from .scene import Scene, load_scene
+from ..errors import PhongpackError, SceneError
+from ..model.frame import Frame, resolve_frame
+from ..model.meshes import LoadedMesh, as_loaded
+from ..model.scene import Scene, load_scene
+from ..reference.visibility import Visibility
 from .shaders import DEFAULT_MAX_LIGHTS, ProgramCache, check_glsl_dir, default_glsl_dir, variant_defines
 
 # Uniform components one light takes: five vec3 arrays, each element padded to a vec4 slot.
@@ -226,6 +227,12 @@ class Renderer:
             staging = self._staging[(width, height)] = np.empty((height, width, 4), dtype=np.float32)
         fbo.read_into(staging, components=4, dtype="f4")
         return staging[::-1].copy()
+
+    def id_pass(self, loaded: LoadedMesh, frame: Frame) -> "Visibility":
+        """Which triangle covers each pixel centre, from the GPU (see :mod:`phongpack.gl.idpass`)."""
+        from .idpass import gpu_visibility
+
+        return gpu_visibility(self, loaded, frame)
 
     def cached_program(self, key: str, vertex: str, fragment: str) -> moderngl.Program:
         """An internal program from literal sources (the ID pass), compiled once, released with the rest."""

@@ -1,4 +1,4 @@
-"""The CPU oracle: design section 1 evaluated in float64 NumPy from the mesh and a visibility.
+"""The CPU oracle: the lighting equation (docs/equation.md) evaluated in float64 NumPy from the mesh and a visibility.
 
 The float64 twin of glsl/chunks/lighting.glsl and common.glsl: the same equation and the same
 numerical policy (EPS, safe normalisation, pow(0, 0) never evaluated, Blinn's vanishing half
@@ -15,14 +15,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 import trimesh
 
-from .frame import Frame
-from .meshes import LoadedMesh, as_loaded
-from .scene import Light, Material, Scene, load_scene
-from .shaders import DEFAULT_MAX_LIGHTS, variant_defines
-from .visibility import Visibility, visibility as compute_visibility, world_positions
+from ..errors import PhongpackError
+from ..model.frame import Frame, resolve_frame
+from ..model.meshes import LoadedMesh, as_loaded
+from ..model.scene import Light, Material, Scene, load_scene
+from ..model.variants import DEFAULT_MAX_LIGHTS, variant_defines
+from .visibility import Visibility, raycast_visibility, world_positions
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .renderer import Renderer
+    from ..gl.renderer import Renderer
 
 #: Twin of PP_EPS in glsl/chunks/common.glsl; keep them in sync.
 EPS = 1e-6
@@ -216,13 +217,18 @@ def render(mesh: "LoadedMesh | trimesh.Trimesh | str | Path", scene: "Scene | st
 
     ``visibility="raycast"`` needs no GL at all; ``"gpu"`` takes the ID pass of ``renderer``.
     """
-    from .frame import resolve_frame
-
     loaded = as_loaded(mesh)
     if scene is None:
         scene = Scene()
     elif not isinstance(scene, Scene):
         scene = load_scene(scene)
     frame = resolve_frame(loaded, scene, renderer.max_lights if renderer is not None else max_lights)
-    vis = compute_visibility(visibility, loaded, frame, renderer)
+    if visibility == "raycast":
+        vis = raycast_visibility(loaded, frame)
+    elif visibility == "gpu":
+        if renderer is None:
+            raise PhongpackError("visibility gpu: needs a Renderer (a GL context)")
+        vis = renderer.id_pass(loaded, frame)
+    else:
+        raise PhongpackError(f"visibility: expected gpu or raycast; got {visibility!r}")
     return shade_visibility(loaded, frame, vis, shading, specular)

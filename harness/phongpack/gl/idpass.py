@@ -1,0 +1,71 @@
+"""The GPU half of visibility: an ID pass with the same matrices and depth test as the shaded image.
+
+Each triangle's vertices carry barycentric attributes (1,0,0), (0,1,0), (0,0,1), so GL's
+perspective-correct interpolation yields the barycentrics of the pixel centre; a flat attribute
+carries the triangle's index. The vertex stage includes the pack's ``chunks/transform.glsl``,
+the same code that places every shaded vertex.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import PhongpackError
+from ..model.frame import Frame
+from ..model.meshes import LoadedMesh
+from ..reference.visibility import Visibility
+from ..resources import glsl_dir
+from .shaders import resolve_includes
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .renderer import Renderer
+
+# float32 holds every integer up to 2^24 exactly: the ID pass's limit on triangle count.
+MAX_ID_TRIANGLES = 1 << 24
+
+_HERE = Path(__file__).resolve().parent
+
+
+@lru_cache(maxsize=1)
+def _sources() -> tuple[str, str]:
+    """The ID pass's vertex and fragment texts, includes resolved from the pack's shader folder."""
+    root = glsl_dir()
+    return tuple(resolve_includes(_HERE / name, line_directives=False, root=root).text
+                 for name in ("idpass.vert", "idpass.frag"))
+
+
+def gpu_visibility(renderer: "Renderer", loaded: LoadedMesh, frame: Frame) -> Visibility:
+    """Visibility from an ID pass on ``renderer``'s context (same matrices, depth test <)."""
+    from .renderer import _mat4, front_face
+
+    faces = loaded.faces
+    if len(faces) >= MAX_ID_TRIANGLES:
+        raise PhongpackError(f"visibility gpu: at most {MAX_ID_TRIANGLES - 1} triangles; got {len(faces)}")
+    positions = loaded.positions[faces].reshape(-1, 3).astype(np.float32)
+    bary = np.tile(np.eye(3, dtype=np.float32), (len(faces), 1))
+    tri = np.repeat(np.arange(len(faces), dtype=np.float32), 3)
+    program = renderer.cached_program("id-pass", *_sources())
+    ctx = renderer.ctx
+    with ctx:
+        buffers = [ctx.buffer(positions.tobytes()), ctx.buffer(bary.tobytes()), ctx.buffer(tri.tobytes())]
+        vao = ctx.vertex_array(program, [(buffers[0], "3f", "a_position"), (buffers[1], "3f", "a_barycentric"),
+                                         (buffers[2], "1f", "a_triangle")])
+        try:
+            program["u_model"].write(_mat4(frame.model))
+            program["u_view"].write(_mat4(frame.view))
+            program["u_projection"].write(_mat4(frame.projection))
+            ids = renderer.draw(vao, frame.width, frame.height, (0.0, 0.0, 0.0, 0.0), front_face(frame.model))
+        finally:
+            vao.release()
+            for buf in buffers:
+                buf.release()
+    triangle = np.rint(ids[..., 2]).astype(np.int64) - 1
+    b0 = ids[..., 0].astype(np.float64)
+    b1 = ids[..., 1].astype(np.float64)
+    barycentric = np.stack([b0, b1, 1.0 - b0 - b1], axis=-1)
+    barycentric[triangle < 0] = 0.0
+    return Visibility(triangle=triangle, barycentric=barycentric, source="gpu")

@@ -1,0 +1,1 @@
+"""Scenes, meshes, cameras and resolved frames: what is drawn, independent of how."""

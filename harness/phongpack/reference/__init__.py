@@ -1,0 +1,1 @@
+"""The GL-independent half: visibility by ray casting and the float64 oracle."""

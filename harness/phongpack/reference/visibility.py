@@ -1,0 +1,85 @@
+"""Visibility: which triangle covers each pixel centre, and where (perspective-correct barycentrics).
+
+Two independent sources, the first half of the lecture's split of rendering:
+
+- the GPU's ID pass (:mod:`phongpack.gl.idpass`), with the same matrices and depth test as the
+  shaded image, returning the same :class:`Visibility`;
+- :func:`raycast_visibility`: camera rays through the pixel centres cast on the CPU with
+  trimesh's ray module over Embree (embreex), wholly independent of GL.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import PhongpackError
+from ..model.frame import Frame
+from ..model.meshes import LoadedMesh
+
+SOURCES = ("gpu", "raycast")
+
+
+@dataclass(frozen=True)
+class Visibility:
+    """Per pixel centre: the covering triangle and its barycentrics. Row 0 is the top."""
+
+    triangle: np.ndarray  # (H, W) int64, -1 where nothing covers the pixel centre
+    barycentric: np.ndarray  # (H, W, 3) float64, weights of the triangle's vertices 0, 1, 2
+    source: str
+
+    @property
+    def covered(self) -> np.ndarray:
+        """(H, W) bool: a surface covers the pixel centre."""
+        return self.triangle >= 0
+
+
+def pixel_rays(frame: Frame) -> tuple[np.ndarray, np.ndarray]:
+    """World-space origin (3,) and unit directions (H, W, 3) through every pixel centre."""
+    w, h = frame.width, frame.height
+    x = (np.arange(w) + 0.5) / w * 2.0 - 1.0
+    y = 1.0 - (np.arange(h) + 0.5) / h * 2.0
+    ndc = np.stack(np.broadcast_arrays(x[None, :], y[:, None], np.ones((h, w))), axis=-1)
+    inverse = np.linalg.inv(frame.projection @ frame.view)
+    far = np.concatenate([ndc, np.ones((h, w, 1))], axis=-1) @ inverse.T
+    far = far[..., :3] / far[..., 3:]
+    eye = np.asarray(frame.camera.eye, dtype=np.float64)
+    directions = far - eye
+    directions /= np.linalg.norm(directions, axis=-1, keepdims=True)
+    return eye, directions
+
+
+def world_positions(loaded: LoadedMesh, frame: Frame) -> np.ndarray:
+    """(V, 3) float64 vertex positions in world space."""
+    return loaded.positions @ frame.model[:3, :3].T + frame.model[:3, 3]
+
+
+def raycast_visibility(loaded: LoadedMesh, frame: Frame) -> Visibility:
+    """Visibility from CPU rays (trimesh + Embree); hits outside [near, far] count as misses."""
+    import trimesh
+
+    if not trimesh.ray.has_embree:
+        raise PhongpackError("visibility raycast: needs embreex (pip install embreex)")
+    from trimesh.ray.ray_pyembree import RayMeshIntersector
+
+    world = world_positions(loaded, frame)
+    mesh = trimesh.Trimesh(world, loaded.faces, process=False, validate=False)
+    eye, directions = pixel_rays(frame)
+    h, w = frame.height, frame.width
+    flat = directions.reshape(-1, 3)
+    origins = np.broadcast_to(eye, flat.shape)
+    index_tri, index_ray, locations = RayMeshIntersector(mesh).intersects_id(
+        origins, flat, multiple_hits=False, return_locations=True)
+    # The GPU clips at the near and far planes: depth along the view axis must lie between them.
+    forward = frame.view[2, :3] * -1.0
+    depth = (locations - eye) @ forward
+    keep = (depth >= frame.camera.near) & (depth <= frame.camera.far)
+    index_tri, index_ray, locations = index_tri[keep], index_ray[keep], locations[keep]
+    triangle = np.full(h * w, -1, dtype=np.int64)
+    barycentric = np.zeros((h * w, 3))
+    triangle[index_ray] = index_tri
+    if len(index_tri):
+        corners = world[loaded.faces[index_tri]]
+        barycentric[index_ray] = trimesh.triangles.points_to_barycentric(corners, locations)
+    return Visibility(triangle=triangle.reshape(h, w), barycentric=barycentric.reshape(h, w, 3), source="raycast")

@@ -1,0 +1,1 @@
+"""Comparing images: metrics and pictures, check, baselines, regress, compare, reports."""
