@@ -115,6 +115,7 @@ class Renderer:
         self._graveyard: list[_GpuMesh] = []  # buffers of dead meshes, released at the next upload
         self._targets: dict[tuple[int, int], moderngl.Framebuffer] = {}
         self._staging: dict[tuple[int, int], np.ndarray] = {}  # read-back buffers, one per size
+        self.last_program: moderngl.Program | None = None  # what render_frame drew with last
 
     @property
     def backend(self) -> str:
@@ -228,6 +229,14 @@ class Renderer:
         fbo.read_into(staging, components=4, dtype="f4")
         return staging[::-1].copy()
 
+    def facts(self, program: moderngl.Program | None = None) -> dict[str, str]:
+        """What made an image, for a baseline's metadata: GL renderer and version, and the
+        program's label and source hash (``program`` defaults to the one drawn last)."""
+        program = program or self.last_program
+        info = self.programs.info.get(program.glo) if program is not None else None
+        return {"gl_renderer": self.info["GL_RENDERER"], "gl_version": self.info["GL_VERSION"],
+                "shader_hash": info.shader_hash if info else "", "program": info.label if info else ""}
+
     def id_pass(self, loaded: LoadedMesh, frame: Frame) -> "Visibility":
         """Which triangle covers each pixel centre, from the GPU (see :mod:`phongpack.gl.idpass`)."""
         from .idpass import gpu_visibility
@@ -272,6 +281,7 @@ class Renderer:
     def render_frame(self, loaded: LoadedMesh, frame: Frame, program: moderngl.Program) -> np.ndarray:
         """Draw an already resolved frame with ``program``; see :meth:`render` for the layout."""
         gpu = self._gpu_mesh(loaded)
+        self.last_program = program
         with self.ctx:
             self._set_uniforms(program, frame)
             clear = (*(float(c) for c in frame.background), 0.0)

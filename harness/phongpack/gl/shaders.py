@@ -9,6 +9,7 @@ rewritten by text substitution.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 from dataclasses import dataclass, field
@@ -193,12 +194,31 @@ def compile_program(ctx: "moderngl.Context", vertex: Source, fragment: Source) -
         ) from None
 
 
+def source_hash(texts: list[str]) -> str:
+    """SHA-256 (first 16 hex digits) of the resolved shader sources of a program."""
+    digest = hashlib.sha256()
+    for text in texts:
+        digest.update(text.encode())
+        digest.update(b"\0")
+    return digest.hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class ProgramInfo:
+    """What a linked program was built from: for baselines' metadata and the unread-file warning."""
+
+    label: str  # e.g. "phong from /path/glsl" or "lit.vert + lit.frag"
+    shader_hash: str  # source_hash of the exact texts compiled
+    files: tuple[Path, ...]  # every file read, includes too
+
+
 class ProgramCache:
     """Linked programs of one GL context, keyed by (shader folder, variant files, sorted defines)."""
 
     def __init__(self, ctx: "moderngl.Context") -> None:
         self.ctx = ctx
         self._programs: dict[tuple, "moderngl.Program"] = {}
+        self.info: dict[int, ProgramInfo] = {}  # by program.glo
 
     def get(self, glsl_dir: Path, shading: str, defines: dict[str, object]) -> "moderngl.Program":
         """The program for ``shading`` from ``glsl_dir`` with ``defines``, compiled on first use."""
@@ -210,6 +230,9 @@ class ProgramCache:
             with self.ctx:  # make this context current: another backend's may be
                 program = compile_program(self.ctx, vertex, fragment)
             self._programs[key] = program
+            self.info[program.glo] = ProgramInfo(
+                label=f"{shading} from {glsl_dir}", shader_hash=source_hash([vertex.text, fragment.text]),
+                files=tuple(dict.fromkeys([*vertex.files, *fragment.files])))
         return program
 
     def get_literal(self, key: str, vertex: str, fragment: str) -> "moderngl.Program":
@@ -220,6 +243,8 @@ class ProgramCache:
                 program = compile_program(self.ctx, Source(vertex, [Path(f"<{key}.vert>")]),
                                           Source(fragment, [Path(f"<{key}.frag>")]))
             self._programs[("literal", key)] = program
+            self.info[program.glo] = ProgramInfo(label=f"<{key}>", shader_hash=source_hash([vertex, fragment]),
+                                                 files=())
         return program
 
     def clear(self) -> None:
@@ -227,3 +252,4 @@ class ProgramCache:
         for program in self._programs.values():
             program.release()
         self._programs.clear()
+        self.info.clear()

@@ -8,7 +8,6 @@ only when asked (``--update`` / ``--phongpack-update``).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -108,15 +107,6 @@ def evaluate(image: np.ndarray, baseline: np.ndarray, tol: Tolerances) -> Outcom
         if metrics["flip"] > tol.flip:
             reasons.append(f"mean FLIP {metrics['flip']:.3g} > {tol.flip:g}")
     return Outcome(passed=not reasons, reasons=reasons, metrics=metrics)
-
-
-def source_hash(texts: list[str]) -> str:
-    """SHA-256 (first 16 hex digits) of the resolved shader sources a render used."""
-    digest = hashlib.sha256()
-    for text in texts:
-        digest.update(text.encode())
-        digest.update(b"\0")
-    return digest.hexdigest()[:16]
 
 
 def paths(folder: Path, name: str) -> tuple[Path, Path]:

@@ -18,7 +18,7 @@ from . import baselines as bl
 from .cases import Case, load_cases
 from ..errors import PhongpackError
 from .report import Entry, write_report
-from ..gl.shaders import DEFAULT_MAX_LIGHTS, program_sources, variant_defines
+from ..model.variants import DEFAULT_MAX_LIGHTS
 
 REPORT_MARK = "phongpack regression report"
 
@@ -45,12 +45,10 @@ def render_case(renderer, case: Case) -> tuple[np.ndarray, dict]:
         scene = scene.with_size(*case.size)
     loaded, frame = renderer.resolve(case.model, scene)
     lights = len(frame.lights)
-    image = renderer.render_frame(loaded, frame, renderer.program(case.shading, case.specular, lights=lights))
+    program = renderer.program(case.shading, case.specular, lights=lights)
+    image = renderer.render_frame(loaded, frame, program)
     # The hash covers exactly the sources of the program that drew the image.
-    defines = variant_defines(case.shading, case.specular, renderer.light_capacity(lights))
-    vertex, fragment = program_sources(renderer.glsl_dir, case.shading, defines)
-    facts = {"gl_renderer": renderer.info["GL_RENDERER"], "gl_version": renderer.info["GL_VERSION"],
-             "shader_hash": bl.source_hash([vertex.text, fragment.text]), "glsl_dir": str(renderer.glsl_dir)}
+    facts = {**renderer.facts(program), "glsl_dir": str(renderer.glsl_dir)}
     return image, facts
 
 
