@@ -70,6 +70,25 @@ def _common(parser: argparse.ArgumentParser) -> None:
                         help=f"MAX_LIGHTS define, the light arrays' capacity (default {DEFAULT_MAX_LIGHTS})")
 
 
+def _assignment(text: str) -> tuple[str, str]:
+    """``NAME=VALUE`` -> (NAME, VALUE)."""
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip() or not value.strip():
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE; got {text!r}")
+    return name.strip(), value.strip()
+
+
+def _program_options(parser: argparse.ArgumentParser) -> None:
+    """Options that name a program by its files and set its interface."""
+    parser.add_argument("--vertex", type=Path, metavar="F", help="your vertex shader file (with --fragment), "
+                        "compiled as it is, instead of a variant of --glsl-dir")
+    parser.add_argument("--fragment", type=Path, metavar="F", help="your fragment shader file (with --vertex)")
+    parser.add_argument("--rename", type=_assignment, action="append", default=[], metavar="OURS=YOURS",
+                        help="your name for one of our uniforms or attributes, e.g. u_eye=uCameraPos (repeatable)")
+    parser.add_argument("--uniform", type=_assignment, action="append", default=[], metavar="NAME=VALUE",
+                        help="value of a uniform of your own, e.g. u_time=0.5 or u_tint=1,0.9,0.8 (repeatable)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     parser = _Parser(prog="phongpack", description="GLSL lighting shaders and a headless harness that proves them.")
@@ -80,15 +99,20 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("model", type=Path, metavar="MODEL", help="mesh file (anything trimesh loads)")
     _common(render)
     render.add_argument("--shading", choices=tuple(VARIANTS), default="phong")
+    _program_options(render)
     render.add_argument("--srgb", action="store_true", help="sRGB-encode the 8-bit PNG")
     render.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", help=".png (RGBA8) or .npy (float32)")
     render.add_argument("--overwrite", action="store_true", help="replace OUT if it exists")
     render.set_defaults(func=cmd_render)
 
-    check = sub.add_parser("check", help="render every variant on the GPU and with the oracle, compare")
-    check.add_argument("model", type=Path, metavar="MODEL", help="mesh file (anything trimesh loads)")
+    check = sub.add_parser("check", help="render every variant (or every case of a cases file) on the GPU and with "
+                           "the oracle, compare")
+    check.add_argument("model", type=Path, metavar="MODEL|CASES",
+                       help="mesh file (anything trimesh loads), or a cases file (.toml) as regress reads")
     _common(check)
-    check.add_argument("--shading", default="all", help="all, or a comma-separated list of variants")
+    check.add_argument("--shading", default=None, help="all (default), or a comma-separated list of variants; "
+                       "with --vertex/--fragment, the one variant the files implement")
+    _program_options(check)
     check.add_argument("--visibility", choices=("gpu", "raycast"), default="raycast",
                        help="who decides which triangle covers each pixel for the oracle (default raycast)")
     check.add_argument("--tol", type=_positive, default=None, metavar="T",
@@ -154,9 +178,49 @@ def load_inputs(args: argparse.Namespace):
 
 def make_renderer(args: argparse.Namespace):
     """A Renderer from --backend, --glsl-dir and --max-lights."""
-    from .gl.renderer import Renderer
+    return renderer_options(args).create()
 
-    return Renderer(backend=args.backend, glsl_dir=args.glsl_dir, max_lights=args.max_lights)
+
+def renderer_options(args: argparse.Namespace):
+    """The typed renderer settings of --backend, --glsl-dir and --max-lights."""
+    from .gl.renderer import RendererOptions
+
+    return RendererOptions(backend=args.backend, glsl_dir=args.glsl_dir, max_lights=args.max_lights)
+
+
+def _number_list(text: str, flag: str) -> float | int | tuple:
+    """``0.5`` -> 0.5, ``3`` -> 3, ``1,0.9,0.8`` -> (1, 0.9, 0.8)."""
+    values = []
+    for part in text.split(","):
+        try:
+            values.append(int(part) if part.strip().lstrip("+-").isdigit() else float(part))
+        except ValueError:
+            raise PhongpackError(f"{flag}: expected numbers separated by commas; got {text!r}") from None
+    return values[0] if len(values) == 1 else tuple(values)
+
+
+def program_spec(args: argparse.Namespace, shading: str | None):
+    """The ProgramSpec of --vertex/--fragment (or the variant ``shading``), --rename and --uniform."""
+    from .model.program import OUR_ATTRIBUTES, ProgramSpec, files_spec, parse_interface, parse_uniform_values
+
+    renames: dict[str, dict[str, str]] = {"uniforms": {}, "attributes": {}}
+    for ours, theirs in args.rename:
+        renames["attributes" if ours in OUR_ATTRIBUTES else "uniforms"][ours] = theirs
+    interface = parse_interface(renames, "--rename")
+    uniforms = parse_uniform_values({name: list(v) if isinstance(v, tuple) else v
+                                     for name, v in ((n, _number_list(x, f"--uniform {n}")) for n, x in args.uniform)},
+                                    "--uniform")
+    if (args.vertex is None) != (args.fragment is None):
+        raise PhongpackError(f"--{'fragment' if args.fragment is None else 'vertex'}: required with "
+                             f"--{'vertex' if args.fragment is None else 'fragment'} (a program is two files)")
+    if args.vertex is not None:
+        for flag, path in (("--vertex", args.vertex), ("--fragment", args.fragment)):
+            if not path.is_file():
+                raise PhongpackError(f"{flag} {path}: file not found")
+        if args.specular:
+            raise PhongpackError("--specular: a program given by --vertex/--fragment fixes its own highlight")
+        return files_spec(args.vertex, args.fragment, shading=shading, interface=interface, uniforms=uniforms)
+    return ProgramSpec(shading=shading, specular=args.specular, interface=interface, uniforms=uniforms)
 
 
 def cmd_render(args: argparse.Namespace) -> int:
@@ -165,41 +229,129 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     check_output(args.output, overwrite=args.overwrite)
     scene, loaded = load_inputs(args)
+    spec = program_spec(args, args.shading)
     with make_renderer(args) as renderer:
-        image = renderer.render(loaded, scene, shading=args.shading, specular=args.specular)
+        loaded, frame = renderer.resolve(loaded, scene)
+        image = renderer.render_spec(loaded, frame, spec)
+        notes = renderer.program_notes(renderer.last_program, spec.interface)
         backend = renderer.backend
+    for note in notes:
+        print(f"note: {note}")
     write_image(args.output, image, srgb=args.srgb, overwrite=args.overwrite)
-    print(f"{args.output}: {image.shape[1]}x{image.shape[0]} {args.shading} on {backend}")
+    print(f"{args.output}: {image.shape[1]}x{image.shape[0]} {spec.label} on {backend}")
     return 0
 
 
-def cmd_check(args: argparse.Namespace) -> int:
-    """``phongpack check``: GPU versus oracle, one row per variant; 0 all pass, 1 any fails."""
-    from . import __version__ as version
-    from .verify.check import (DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, DEFAULT_TOL, check_report_dir,
-                        format_table, parse_variants, run_check, write_report)
+def _check_gates(args: argparse.Namespace):
+    """The gates of --tol, --max-over and --max-coverage-mismatch (defaults from docs/oracle.md)."""
+    from .verify.check_cases import CheckGates
 
-    variants = parse_variants(args.shading)
+    defaults = CheckGates()
+    return CheckGates(tol=args.tol or defaults.tol,
+                      max_over=defaults.max_over if args.max_over is None else args.max_over,
+                      max_coverage_mismatch=(defaults.max_coverage_mismatch if args.max_coverage_mismatch is None
+                                             else args.max_coverage_mismatch))
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    """``phongpack check``: GPU versus oracle, one row per variant (or per case); 0 all pass, 1 any fails."""
+    from .verify.check_cases import is_cases_file
+
+    if is_cases_file(args.model):
+        return _check_cases(args)
+    from . import __version__ as version
+    from .verify.check import check_report_dir, format_table, parse_variants, run_check, write_report
+
+    files = args.vertex is not None or args.fragment is not None
+    if files:
+        from .model.program import infer_shading
+
+        shading = args.shading or (infer_shading(args.fragment) if args.fragment else None)
+        if shading is None or "," in shading or shading == "all":
+            raise PhongpackError("--shading: with --vertex/--fragment, name the one variant the files implement "
+                                 "(gouraud, phong or blinn-phong)")
+        variants = parse_variants(shading)
+    else:
+        variants = parse_variants(args.shading or "all")
+    spec = program_spec(args, variants[0])
     report = check_report_dir(args.report, args.overwrite) if args.report else None
-    tol = args.tol or DEFAULT_TOL
-    max_over = DEFAULT_MAX_OVER if args.max_over is None else args.max_over
-    max_cov = DEFAULT_MAX_COVERAGE_MISMATCH if args.max_coverage_mismatch is None else args.max_coverage_mismatch
+    gates = _check_gates(args)
     scene, loaded = load_inputs(args)
     with make_renderer(args) as renderer:
         loaded, frame = renderer.resolve(loaded, scene)
-        results = run_check(renderer, loaded, frame, variants, args.specular, args.visibility, tol, max_over, max_cov)
+        results = run_check(renderer, loaded, frame, variants, args.specular, args.visibility, gates.tol,
+                            gates.max_over, gates.max_coverage_mismatch, spec=spec)
+        notes = renderer.program_notes(renderer.last_program, spec.interface)
         context = {"model": str(args.model), "scene": str(args.scene) if args.scene else None,
                    "visibility": args.visibility, "size": [frame.width, frame.height], "lights": len(frame.lights),
                    "backend": renderer.backend, "gl_renderer": renderer.info["GL_RENDERER"],
-                   "gl_version": renderer.info["GL_VERSION"], "phongpack": version, "glsl_dir": str(renderer.glsl_dir),
-                   "tol": tol, "max_over": max_over, "max_coverage_mismatch": max_cov}
+                   "gl_version": renderer.info["GL_VERSION"], "phongpack": version,
+                   "program": spec.label if files else str(renderer.glsl_dir),
+                   "tol": gates.tol, "max_over": gates.max_over, "max_coverage_mismatch": gates.max_coverage_mismatch}
+    for note in notes:
+        print(f"note: {note}")
     print(f"{args.model}: {frame.width}x{frame.height}, {len(frame.lights)} lights, visibility {args.visibility}, "
-          f"tol {tol:g}, on {context['backend']}")
+          f"tol {gates.tol:g}, on {context['backend']}" + (f", program {spec.label}" if files else ""))
     print(format_table(results))
     if report is not None:
         write_report(report, results, context)
         print(f"report: {report}")
     return 0 if all(r.passed for r in results) else 1
+
+
+def _not_for_cases(args: argparse.Namespace, command: str) -> None:
+    """Flags that name one model's inputs do not apply to a cases file: each case names its own."""
+    given = [flag for flag, value in (("--scene", args.scene), ("--size", args.size), ("--shading", args.shading),
+                                      ("--specular", args.specular), ("--vertex", args.vertex),
+                                      ("--fragment", args.fragment), ("--rename", args.rename),
+                                      ("--uniform", args.uniform)) if value]
+    if given:
+        raise PhongpackError(f"{given[0]}: does not apply to {command} of a cases file (each case names its own "
+                             f"model, scene, size and program; the file's [program] table holds renames)")
+
+
+def warn_unread(command: str, args: argparse.Namespace, folder, read: set) -> None:
+    """One warning line naming the files of --glsl-dir that no case read (so a bug there would pass)."""
+    if args.glsl_dir is None:
+        return
+    unread = [f for f in folder.shader_files() if f not in read]
+    if unread:
+        names = ", ".join(str(f.relative_to(folder.path)) for f in unread)
+        print(f"phongpack {command}: warning: --glsl-dir {args.glsl_dir}: no case reads {names}", file=sys.stderr)
+
+
+def _check_cases(args: argparse.Namespace) -> int:
+    """``phongpack check CASES.toml``: every case against the oracle, with regress's rows and report."""
+    from .verify.cases import load_cases
+    from .verify.check import check_report_dir
+    from .verify.check_cases import check_all
+    from .verify.regress import format_rows
+    from .verify.report import write_report
+
+    _not_for_cases(args, "check")
+    cases = load_cases(args.model)
+    report = check_report_dir(args.report, args.overwrite) if args.report else None
+    gates = _check_gates(args)
+    with make_renderer(args) as renderer:
+        results = check_all(renderer, cases, args.visibility, gates)
+        read = renderer.files_read()
+        folder = renderer.shaders
+        gl_renderer = renderer.info["GL_RENDERER"]
+    for note in dict.fromkeys(n for r in results for n in r.facts["notes"]):
+        print(f"note: {note}")
+    entries = [r.entry() for r in results]
+    outcomes = [r.outcome() for r in results]
+    print(f"{args.model}: {len(cases)} cases against the oracle, visibility {args.visibility}, tol {gates.tol:g}")
+    print(format_rows(entries, outcomes))
+    passed = sum(o.passed for o in outcomes)
+    print(f"{passed} passed, {len(outcomes) - passed} failed")
+    warn_unread("check", args, folder, read)
+    if report is not None:
+        context = {"cases file": args.model, "reference": f"the float64 oracle, visibility {args.visibility}",
+                   "GL renderer": gl_renderer, "shaders": str(folder.path)}
+        page = write_report(report, entries, title="phongpack check report", context=context, tol=gates.tol)
+        print(f"report: {page}")
+    return 0 if passed == len(outcomes) else 1
 
 
 def cmd_compare(args: argparse.Namespace) -> int:

@@ -7,8 +7,9 @@ by (shader folder, variant, defines), mesh buffers by mesh, and framebuffers by 
 from __future__ import annotations
 
 import weakref
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import moderngl
 import numpy as np
@@ -20,7 +21,10 @@ from ..model.frame import Frame, resolve_frame
 from ..model.meshes import LoadedMesh, as_loaded
 from ..model.scene import Scene, load_scene
 from ..reference.visibility import Visibility
-from .shaders import DEFAULT_MAX_LIGHTS, ProgramCache, check_glsl_dir, default_glsl_dir, variant_defines
+from ..errors import ShaderError
+from ..model.program import OUR_ATTRIBUTES, OUR_UNIFORMS, Interface, ProgramSpec
+from ..model.variants import VARIANTS
+from .shaders import DEFAULT_MAX_LIGHTS, ProgramCache, default_glsl_dir, open_shader_folder, variant_defines
 
 # Uniform components one light takes: five vec3 arrays, each element padded to a vec4 slot.
 COMPONENTS_PER_LIGHT = 20
@@ -58,6 +62,58 @@ def _mat3(m: np.ndarray) -> bytes:
     return np.ascontiguousarray(m.T, dtype=np.float32).tobytes()
 
 
+#: GL type enum -> GLSL type name, for messages about users' uniforms.
+GLSL_TYPES = {
+    0x1406: "float", 0x8B50: "vec2", 0x8B51: "vec3", 0x8B52: "vec4",
+    0x1404: "int", 0x8B53: "ivec2", 0x8B54: "ivec3", 0x8B55: "ivec4",
+    0x1405: "uint", 0x8DC6: "uvec2", 0x8DC7: "uvec3", 0x8DC8: "uvec4",
+    0x8B56: "bool", 0x8B57: "bvec2", 0x8B58: "bvec3", 0x8B59: "bvec4",
+    0x8B5A: "mat2", 0x8B5B: "mat3", 0x8B5C: "mat4",
+}
+
+
+def _declared(uniform: Any) -> str:
+    """A uniform's declaration as GLSL writes it, e.g. ``vec3 u_tint`` or ``vec2 u_arr[3]``."""
+    kind = GLSL_TYPES.get(uniform.gl_type, f"type 0x{uniform.gl_type:04X}")
+    return f"{kind} {uniform.name}" + (f"[{uniform.array_length}]" if uniform.array_length > 1 else "")
+
+
+def check_extra_uniforms(program: moderngl.Program, values: Mapping[str, Any],
+                         interface: Interface | None = None) -> dict[str, bytes]:
+    """The bytes of each user uniform, after checking it against the program's active uniforms.
+
+    Raises PhongpackError naming ``uniforms.<name>`` and what the program declares when the
+    program has no such active uniform, or the value's type or length differs.
+    """
+    interface = interface or Interface()
+    ours = {interface.uniform(name) for name in OUR_UNIFORMS}
+    out: dict[str, bytes] = {}
+    for name, value in values.items():
+        if name in ours:
+            raise PhongpackError(f"uniforms.{name}: set by phongpack from the scene; give your own uniforms only")
+        if name not in program or not isinstance(program[name], moderngl.Uniform):
+            own = sorted(n for n in program if isinstance(program[n], moderngl.Uniform) and n not in ours)
+            declared = (f"its own active uniforms are {', '.join(_declared(program[n]) for n in own)}" if own
+                        else "it has no active uniform besides phongpack's")
+            raise PhongpackError(f"uniforms.{name}: the program has no active uniform {name} ({declared})")
+        uniform = program[name]
+        kind = GLSL_TYPES.get(uniform.gl_type)
+        items = list(value) if isinstance(value, (list, tuple)) else [value]
+        want = uniform.dimension * uniform.array_length
+        if kind is None:
+            raise PhongpackError(f"uniforms.{name}: the program declares {_declared(uniform)}, which the harness "
+                                 f"cannot set from a number list")
+        integral = kind.startswith(("int", "ivec", "uint", "uvec", "bool", "bvec"))
+        if len(items) != want or (integral and not all(float(v).is_integer() for v in items)):
+            what = ("integer" if integral else "number") + ("s" if want > 1 else "")
+            got = list(value) if isinstance(value, tuple) else value
+            raise PhongpackError(f"uniforms.{name}: the program declares {_declared(uniform)}, which takes {want} "
+                                 f"{what}; got {got!r}")
+        dtype = {"f": np.float32, "i": np.int32, "I": np.uint32, "u": np.uint32}.get(uniform.fmt[-1], np.float32)
+        out[name] = np.asarray(items, dtype=dtype).tobytes()
+    return out
+
+
 class _GpuMesh:
     """Vertex and index buffers of one mesh, plus a vertex array per program."""
 
@@ -65,16 +121,21 @@ class _GpuMesh:
         self.positions = ctx.buffer(loaded.positions.astype(np.float32).tobytes())
         self.normals = ctx.buffer(loaded.normals.astype(np.float32).tobytes())
         self.indices = ctx.buffer(loaded.faces.astype(np.uint32).tobytes())
-        self.vaos: dict[int, moderngl.VertexArray] = {}
+        self.vaos: dict[tuple, moderngl.VertexArray] = {}
 
-    def vao(self, ctx: moderngl.Context, program: moderngl.Program) -> moderngl.VertexArray:
-        """The vertex array binding this mesh to ``program``'s active attributes."""
-        vao = self.vaos.get(program.glo)
+    def vao(self, ctx: moderngl.Context, program: moderngl.Program,
+            interface: Interface | None = None) -> moderngl.VertexArray:
+        """The vertex array binding this mesh to ``program``'s active attributes (by the
+        program's names for a_position and a_normal)."""
+        interface = interface or Interface()
+        names = (interface.attribute("a_position"), interface.attribute("a_normal"))
+        key = (program.glo, names)
+        vao = self.vaos.get(key)
         if vao is None:
-            content = [(buf, "3f", name) for buf, name in ((self.positions, "a_position"), (self.normals, "a_normal"))
+            content = [(buf, "3f", name) for buf, name in zip((self.positions, self.normals), names)
                        if name in program]
             vao = ctx.vertex_array(program, content, self.indices, index_element_size=4)
-            self.vaos[program.glo] = vao
+            self.vaos[key] = vao
         return vao
 
     def release(self) -> None:
@@ -85,6 +146,19 @@ class _GpuMesh:
             buf.release()
 
 
+@dataclass(frozen=True)
+class RendererOptions:
+    """How to make a :class:`Renderer`: the settings every rendering tool takes."""
+
+    backend: str | None = None  # "auto", "egl", "osmesa"; None: PHONGPACK_BACKEND or auto
+    glsl_dir: Path | None = None  # None: PHONGPACK_GLSL_DIR or the pack's glsl/
+    max_lights: int = DEFAULT_MAX_LIGHTS
+
+    def create(self) -> "Renderer":
+        """A new Renderer (one GL context) with these settings."""
+        return Renderer(backend=self.backend, glsl_dir=self.glsl_dir, max_lights=self.max_lights)
+
+
 class Renderer:
     """Renders meshes with the phongpack shaders on one reusable GL context.
 
@@ -93,14 +167,17 @@ class Renderer:
     backend : {"auto", "egl", "osmesa"}
         Context backend; auto tries EGL, then OSMesa. PHONGPACK_BACKEND applies when None.
     glsl_dir : path, optional
-        Folder holding the shader sources; default PHONGPACK_GLSL_DIR or the pack's ``glsl/``.
+        Shader folder: the pack's source layout (``glsl/``) or the drop-in layout of
+        ``glsl/dist/330``; default PHONGPACK_GLSL_DIR or the pack's ``glsl/``. Programs named
+        by files (``vertex=``, ``fragment=``) need no folder.
     max_lights : int
         Capacity of the light arrays (the MAX_LIGHTS define), 1 to the context's limit.
     """
 
     def __init__(self, backend: str | None = "auto", glsl_dir: str | Path | None = None,
                  max_lights: int = DEFAULT_MAX_LIGHTS) -> None:
-        self.glsl_dir = check_glsl_dir(glsl_dir if glsl_dir is not None else default_glsl_dir())
+        self.shaders = open_shader_folder(glsl_dir if glsl_dir is not None else default_glsl_dir())
+        self.glsl_dir = self.shaders.path
         self.gl: GLContext = create_context(backend)
         self.ctx = self.gl.ctx
         self.info = dict(self.ctx.info)
@@ -138,7 +215,34 @@ class Renderer:
         the full capacity ``max_lights``, the program of the drop-in files.
         """
         capacity = self.max_lights if lights is None else self.light_capacity(lights)
-        return self.programs.get(self.glsl_dir, shading, variant_defines(shading, specular, capacity))
+        defines = variant_defines(shading, specular, capacity)
+        if self.shaders.layout == "drop-in" and specular is not None and specular != ("blinn" if VARIANTS[shading][2] else "phong"):
+            raise ShaderError(f"specular: {self.shaders.path} holds drop-in files, compiled as they are; "
+                              f"its {shading} files fix their highlight, so {specular} cannot be chosen")
+        return self.programs.get(self.shaders, shading, defines)
+
+    def program_for(self, spec: ProgramSpec, lights: int | None = None) -> moderngl.Program:
+        """The program a :class:`~phongpack.model.program.ProgramSpec` names: its two files as they
+        are, or a variant of this renderer's shader folder (see :meth:`program`)."""
+        if spec.from_files:
+            return self.programs.get_files(spec.vertex, spec.fragment)
+        return self.program(spec.shading, spec.specular, lights=lights)
+
+    def program_notes(self, program: moderngl.Program, interface: Interface | None = None) -> list[str]:
+        """Our uniforms and attributes that ``program`` does not use (never set): a note, not an error."""
+        interface = interface or Interface()
+        unused = [f"{ours}" + (f" ({interface.uniform(ours)})" if interface.uniform(ours) != ours else "")
+                  for ours in OUR_UNIFORMS if interface.uniform(ours) not in program]
+        unused += [f"{ours}" + (f" ({interface.attribute(ours)})" if interface.attribute(ours) != ours else "")
+                   for ours in OUR_ATTRIBUTES if interface.attribute(ours) not in program]
+        if not unused:
+            return []
+        info = self.programs.info.get(program.glo)
+        return [f"{info.label if info else 'program'} does not use {', '.join(unused)} (never set)"]
+
+    def files_read(self) -> set[Path]:
+        """Every shader file a program of this renderer was compiled from (includes too)."""
+        return {f for info in self.programs.info.values() for f in info.files}
 
     def _gpu_mesh(self, loaded: LoadedMesh) -> _GpuMesh:
         """Buffers for ``loaded.mesh``, uploaded once and reused until the mesh changes or dies."""
@@ -266,8 +370,15 @@ class Renderer:
 
     def render(self, mesh_or_path: "LoadedMesh | trimesh.Trimesh | str | Path | None",
                scene: "Scene | str | Path | None" = None, shading: str = "phong",
-               specular: str | None = None) -> np.ndarray:
+               specular: str | None = None, *, vertex: "str | Path | None" = None,
+               fragment: "str | Path | None" = None, interface: Interface | None = None,
+               uniforms: Mapping[str, Any] | None = None) -> np.ndarray:
         """Render and read back the image.
+
+        ``shading`` (and ``specular``) pick a variant of the shader folder; ``vertex`` and
+        ``fragment`` instead name two files compiled as they are (the files you ship).
+        ``interface`` maps our uniform and attribute names to the program's, and ``uniforms``
+        sets uniforms of the program's own (checked against its active uniforms).
 
         Returns
         -------
@@ -275,26 +386,47 @@ class Renderer:
             Unclamped linear RGB; alpha 1 where a surface covers the pixel centre, 0 on the
             background; row 0 is the top of the image.
         """
+        if vertex is not None or fragment is not None:
+            spec = ProgramSpec(shading=None, vertex=None if vertex is None else Path(vertex),
+                               fragment=None if fragment is None else Path(fragment),
+                               interface=interface or Interface(), uniforms=dict(uniforms or {}))
+        else:
+            spec = ProgramSpec(shading=shading, specular=specular, interface=interface or Interface(),
+                               uniforms=dict(uniforms or {}))
         loaded, frame = self.resolve(mesh_or_path, scene)
-        return self.render_frame(loaded, frame, self.program(shading, specular, lights=len(frame.lights)))
+        return self.render_spec(loaded, frame, spec)
 
-    def render_frame(self, loaded: LoadedMesh, frame: Frame, program: moderngl.Program) -> np.ndarray:
+    def render_spec(self, loaded: LoadedMesh, frame: Frame, spec: ProgramSpec) -> np.ndarray:
+        """Draw an already resolved frame with the program ``spec`` names."""
+        program = self.program_for(spec, lights=len(frame.lights))
+        return self.render_frame(loaded, frame, program, interface=spec.interface, uniforms=spec.uniforms)
+
+    def render_frame(self, loaded: LoadedMesh, frame: Frame, program: moderngl.Program,
+                     interface: Interface | None = None, uniforms: Mapping[str, Any] | None = None) -> np.ndarray:
         """Draw an already resolved frame with ``program``; see :meth:`render` for the layout."""
+        interface = interface or Interface()
+        extra = check_extra_uniforms(program, uniforms or {}, interface)
         gpu = self._gpu_mesh(loaded)
         self.last_program = program
         with self.ctx:
-            self._set_uniforms(program, frame)
+            self._set_uniforms(program, frame, interface)
+            for name, data in extra.items():
+                program[name].write(data)
             clear = (*(float(c) for c in frame.background), 0.0)
-            return self.draw(gpu.vao(self.ctx, program), frame.width, frame.height, clear, front_face(frame.model))
+            return self.draw(gpu.vao(self.ctx, program, interface), frame.width, frame.height, clear,
+                             front_face(frame.model))
 
-    def _set_uniforms(self, program: moderngl.Program, frame: Frame) -> None:
-        """Upload the frame's matrices, material and lights (arrays padded to MAX_LIGHTS)."""
+    def _set_uniforms(self, program: moderngl.Program, frame: Frame, interface: Interface) -> None:
+        """Upload the frame's matrices, material and lights (arrays padded to MAX_LIGHTS), each
+        under the program's name for it."""
         count = len(frame.lights)
         # Arrays are as long as this program's MAX_LIGHTS (the uniform's array length).
-        n = max((program[name].array_length for name in ("u_light_position", "u_light_diffuse") if name in program),
-                default=self.max_lights)
+        arrays = [interface.uniform(ours) for ours in ("u_light_position", "u_light_diffuse")]
+        n = max((program[name].array_length for name in arrays if name in program), default=self.max_lights)
         if count > n:
-            raise SceneError(f"lights: {count} lights given but this program holds {n} (MAX_LIGHTS)")
+            info = self.programs.info.get(program.glo)
+            raise SceneError(f"lights: {count} lights given but {info.label if info else 'this program'} "
+                             f"holds {n} (its MAX_LIGHTS)")
 
         def array(attr: str) -> bytes:
             values = np.zeros((n, 3), dtype=np.float32)
@@ -321,8 +453,9 @@ class Renderer:
             "u_light_specular": array("specular"),
             "u_light_attenuation": array("attenuation"),
         }
-        for name, data in values.items():
+        for ours, data in values.items():
             # GL drops uniforms a program never reads (an edited shader may); skip only those.
+            name = interface.uniform(ours)
             if name in program:
                 program[name].write(data)
 

@@ -23,12 +23,16 @@ from ..resources import glsl_dir as _packaged_glsl_dir
 if TYPE_CHECKING:  # pragma: no cover
     import moderngl
 
-#: Files a folder given as --glsl-dir must hold.
+#: Files of the pack's source layout (``glsl/``: includes, defines overridden per variant).
 REQUIRED_FILES = ("gouraud.vert", "gouraud.frag", "phong.vert", "phong.frag")
+#: Variant -> its two files in the drop-in layout (``glsl/dist/330``: self-contained, compiled as they are).
+DROP_IN_FILES = {v: (f"{v}.vert", f"{v}.frag") for v in VARIANTS}
 
 MAX_INCLUDE_DEPTH = 8
 
 _INCLUDE_RE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
+_VERSION_RE = re.compile(r"^\s*#\s*version\s+(\d+)(?:\s+(\w+))?", re.MULTILINE)
+_SHADER_SUFFIXES = (".vert", ".frag", ".glsl")
 
 
 def default_glsl_dir() -> Path:
@@ -39,17 +43,83 @@ def default_glsl_dir() -> Path:
     return _packaged_glsl_dir()
 
 
-def check_glsl_dir(glsl_dir: str | os.PathLike[str]) -> Path:
-    """Return ``glsl_dir`` as a resolved Path, or raise ShaderError naming what is missing."""
+def _has_include(path: Path) -> bool:
+    """Whether a shader file has an ``#include`` line (only the source layout uses them)."""
+    try:
+        return any(_INCLUDE_RE.match(line) for line in path.read_text(encoding="utf-8", errors="replace").splitlines())
+    except OSError:
+        return False
+
+
+@dataclass(frozen=True)
+class ShaderFolder:
+    """A folder of shaders in one of the two layouts the harness reads.
+
+    ``source``: the pack's ``glsl/`` (gouraud.vert/.frag and phong.vert/.frag with ``#include``
+    chunks); each variant is its files with ``PP_SPECULAR_BLINN`` and ``MAX_LIGHTS`` set.
+    ``drop-in``: the self-contained files of ``glsl/dist/330`` (gouraud, phong, blinn-phong, each
+    ``.vert`` and ``.frag``); each variant is rendered from its own two files, as they are.
+    """
+
+    path: Path
+    layout: str  # "source" or "drop-in"
+
+    def variant_files(self, shading: str) -> tuple[Path, Path]:
+        """The (vertex, fragment) files that draw ``shading``."""
+        names = VARIANTS[shading][:2] if self.layout == "source" else DROP_IN_FILES[shading]
+        files = (self.path / names[0], self.path / names[1])
+        missing = [f.name for f in files if not f.is_file()]
+        if missing:
+            raise ShaderError(f"shader folder {self.path}: no {' or '.join(missing)}, which draws {shading}")
+        return files
+
+    def shader_files(self) -> list[Path]:
+        """Every shader file a user would expect to be tested: the folder's own (and chunks/ of
+        the source layout), not sub-folders such as dist/."""
+        folders = [self.path] + ([self.path / "chunks"] if self.layout == "source" else [])
+        return sorted(p.resolve() for folder in folders if folder.is_dir() for p in folder.iterdir()
+                      if p.is_file() and p.suffix in _SHADER_SUFFIXES)
+
+
+def open_shader_folder(glsl_dir: str | os.PathLike[str]) -> ShaderFolder:
+    """Recognise the layout of ``glsl_dir``; ShaderError (one line) when it is neither."""
     path = Path(glsl_dir)
     if not path.is_dir():
-        raise ShaderError(f"--glsl-dir {path}: not a folder")
-    missing = [name for name in REQUIRED_FILES if not (path / name).is_file()]
-    if missing:
+        raise ShaderError(f"shader folder {path}: not a folder")
+    pairs = [v for v, names in DROP_IN_FILES.items() if all((path / n).is_file() for n in names)]
+    sources = [n for n in REQUIRED_FILES if (path / n).is_file()]
+    includes = any(_has_include(path / n) for n in sources)
+    if len(sources) == len(REQUIRED_FILES) and includes:
+        return ShaderFolder(path.resolve(), "source")
+    if pairs and not includes:
+        return ShaderFolder(path.resolve(), "drop-in")
+    raise ShaderError(
+        f"shader folder {path}: neither layout the harness reads: the pack's source layout "
+        f"({', '.join(REQUIRED_FILES)} with #include chunks) or the drop-in layout of glsl/dist/330 "
+        f"(self-contained {', '.join(n for names in DROP_IN_FILES.values() for n in names)})"
+        + (f"; missing {', '.join(n for n in REQUIRED_FILES if n not in sources)}" if not pairs else ""))
+
+
+def check_glsl_dir(glsl_dir: str | os.PathLike[str]) -> Path:
+    """``glsl_dir`` resolved, after :func:`open_shader_folder` accepted it."""
+    return open_shader_folder(glsl_dir).path
+
+
+def glsl_version(text: str) -> tuple[int, str]:
+    """The (number, profile) of a source's ``#version`` line, e.g. (330, "core"), (300, "es")."""
+    match = _VERSION_RE.search(text)
+    return (int(match.group(1)), match.group(2) or "") if match else (110, "")
+
+
+def check_desktop_glsl(source: "Source") -> None:
+    """Raise ShaderError for an OpenGL ES shader: the harness makes desktop GL contexts only, and
+    a shipped file is compiled as it is, never rewritten to another version."""
+    number, profile = glsl_version(source.text)
+    if profile == "es":
         raise ShaderError(
-            f"--glsl-dir {path}: missing {', '.join(missing)} (expected {', '.join(REQUIRED_FILES)})"
-        )
-    return path.resolve()
+            f"{source.describe(0)}: #version {number} es is OpenGL ES GLSL; the harness has no OpenGL ES "
+            f"context yet and never rewrites a file's #version, so it cannot run this file as it is "
+            f"(test its desktop twin, e.g. the glsl/dist/330 copy)")
 
 
 @dataclass
@@ -149,6 +219,15 @@ def program_sources(
     return stages[0], stages[1]
 
 
+def file_sources(vertex: Path, fragment: Path) -> tuple[Source, Source]:
+    """The two files of a user's program, compiled as they are: only ``#include`` lines (if any)
+    are resolved, beside each file; no define is changed."""
+    stages = (resolve_includes(vertex), resolve_includes(fragment))
+    for stage in stages:
+        check_desktop_glsl(stage)
+    return stages
+
+
 # Compiler log locations: Mesa "0:12(5):", NVIDIA "0(12) :", glslang/ANGLE "ERROR: 0:12:".
 _LOG_PATTERNS = (
     re.compile(r"(?m)^(?P<pre>\s*(?:ERROR|WARNING):\s*)?(?P<s>\d+):(?P<l>\d+)(?P<post>\(\d+\)|:)"),
@@ -213,26 +292,47 @@ class ProgramInfo:
 
 
 class ProgramCache:
-    """Linked programs of one GL context, keyed by (shader folder, variant files, sorted defines)."""
+    """Linked programs of one GL context, keyed by what they were built from (files, defines)."""
 
     def __init__(self, ctx: "moderngl.Context") -> None:
         self.ctx = ctx
         self._programs: dict[tuple, "moderngl.Program"] = {}
         self.info: dict[int, ProgramInfo] = {}  # by program.glo
 
-    def get(self, glsl_dir: Path, shading: str, defines: dict[str, object]) -> "moderngl.Program":
-        """The program for ``shading`` from ``glsl_dir`` with ``defines``, compiled on first use."""
-        vert_name, frag_name, _ = VARIANTS[shading]
-        key = (str(glsl_dir), vert_name, frag_name, tuple(sorted(defines.items())))
+    def get(self, folder: "ShaderFolder | Path", shading: str, defines: dict[str, object]) -> "moderngl.Program":
+        """The program of ``shading`` from a shader folder, compiled on first use.
+
+        Source layout: the variant's files with ``defines`` set. Drop-in layout: the variant's own
+        two files as they are (``defines`` are not applied: the files fix their own).
+        """
+        if not isinstance(folder, ShaderFolder):
+            folder = ShaderFolder(Path(folder), "source")
+        if folder.layout == "drop-in":
+            return self.get_files(*folder.variant_files(shading), label=f"{shading} from {folder.path}")
+        key = (str(folder.path), shading, tuple(sorted(defines.items())))
         program = self._programs.get(key)
         if program is None:
-            vertex, fragment = program_sources(glsl_dir, shading, defines)
-            with self.ctx:  # make this context current: another backend's may be
-                program = compile_program(self.ctx, vertex, fragment)
-            self._programs[key] = program
-            self.info[program.glo] = ProgramInfo(
-                label=f"{shading} from {glsl_dir}", shader_hash=source_hash([vertex.text, fragment.text]),
-                files=tuple(dict.fromkeys([*vertex.files, *fragment.files])))
+            vertex, fragment = program_sources(folder.path, shading, defines)
+            program = self._link(key, vertex, fragment, f"{shading} from {folder.path}")
+        return program
+
+    def get_files(self, vertex: Path, fragment: Path, label: str | None = None) -> "moderngl.Program":
+        """The program of two files as they are; recompiled when either file's text changes."""
+        sources = file_sources(Path(vertex), Path(fragment))
+        key = ("files", *(str(s.files[0]) for s in sources), source_hash([s.text for s in sources]))
+        program = self._programs.get(key)
+        if program is None:
+            label = label or f"{Path(vertex).name} + {Path(fragment).name}"
+            program = self._link(key, *sources, label)
+        return program
+
+    def _link(self, key: tuple, vertex: Source, fragment: Source, label: str) -> "moderngl.Program":
+        """Compile, link, cache and describe a program."""
+        with self.ctx:  # make this context current: another backend's may be
+            program = compile_program(self.ctx, vertex, fragment)
+        self._programs[key] = program
+        self.info[program.glo] = ProgramInfo(label=label, shader_hash=source_hash([vertex.text, fragment.text]),
+                                             files=tuple(dict.fromkeys([*vertex.files, *fragment.files])))
         return program
 
     def get_literal(self, key: str, vertex: str, fragment: str) -> "moderngl.Program":

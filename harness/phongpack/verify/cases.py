@@ -1,9 +1,12 @@
 """Cases files: the TOML that lists what ``regress`` and ``check`` render.
 
-A cases file holds ``[[cases]]`` tables (``name``, ``model``, optional ``scene``, ``shading``,
-``specular``, ``size`` and tolerance overrides) and an optional ``[defaults]`` table of
-tolerances and size. Paths are relative to the cases file. Every error names the file, the case
-and the field.
+A cases file holds ``[[cases]]`` tables (``name``, ``model``, optional ``scene``, ``size``,
+tolerance overrides, and the program: ``shading`` and ``specular`` for a variant of the shader
+folder, or ``vertex`` and ``fragment`` files of your own, with ``uniforms`` of your own), an
+optional ``[defaults]`` table with the same keys but ``name`` and ``model``, and an optional
+``[program]`` table (``[program.uniforms]``, ``[program.attributes]``) with your names for our
+uniforms and attributes. Paths are relative to the cases file. Every error names the file, the
+case and the field.
 """
 
 from __future__ import annotations
@@ -14,24 +17,37 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import PhongpackError
+from ..model.program import ProgramSpec, infer_shading, parse_interface, parse_uniform_values
 from ..model.variants import VARIANTS
 from . import baselines as bl
 
-CASE_KEYS = {"name", "model", "scene", "shading", "specular", "size"} | set(bl.Tolerances.KEYS)
-DEFAULT_KEYS = {"size"} | set(bl.Tolerances.KEYS)
+#: Keys that choose the program (a case's, or the defaults' for every case).
+PROGRAM_KEYS = {"shading", "specular", "vertex", "fragment", "uniforms"}
+CASE_KEYS = {"name", "model", "scene", "size"} | PROGRAM_KEYS | set(bl.Tolerances.KEYS)
+DEFAULT_KEYS = {"size", "scene"} | PROGRAM_KEYS | set(bl.Tolerances.KEYS)
+TOP_KEYS = {"cases", "defaults", "program"}
 
 
 @dataclass(frozen=True)
 class Case:
-    """One regression case."""
+    """One case of a cases file: a model, a scene, a size, the program and the tolerances."""
 
     name: str
     model: Path
     scene: Path | None = None
-    shading: str = "phong"
-    specular: str | None = None
+    program: ProgramSpec = field(default_factory=ProgramSpec)
     size: tuple[int, int] | None = None
     tolerances: bl.Tolerances = field(default_factory=bl.Tolerances)
+
+    @property
+    def shading(self) -> str | None:
+        """The variant drawn, or the equation the case's files implement (None: not said)."""
+        return self.program.shading
+
+    @property
+    def specular(self) -> str | None:
+        """The highlight override of a variant (None: the variant's own)."""
+        return self.program.specular
 
 
 def _unknown(key: str, allowed: set[str], where: str) -> PhongpackError:
@@ -64,16 +80,20 @@ def load_cases(path: str | Path) -> list[Case]:
     except tomllib.TOMLDecodeError as exc:
         raise PhongpackError(f"{path}: not valid TOML: {exc}") from None
     for key in data:
-        if key not in ("cases", "defaults"):
-            raise _unknown(key, {"cases", "defaults"}, str(path))
+        if key not in TOP_KEYS:
+            raise _unknown(key, TOP_KEYS, str(path))
+    interface = parse_interface(data.get("program"), f"{path}: program")
     defaults = data.get("defaults", {})
     if not isinstance(defaults, dict):
         raise PhongpackError(f"{path}: defaults: expected a table")
     for key in defaults:
         if key not in DEFAULT_KEYS:
             raise _unknown(key, DEFAULT_KEYS, f"{path}: defaults")
-    base_tol = bl.Tolerances().with_overrides({k: v for k, v in defaults.items() if k != "size"}, f"{path}: defaults")
+    tol_keys = set(bl.Tolerances.KEYS)
+    base_tol = bl.Tolerances().with_overrides({k: v for k, v in defaults.items() if k in tol_keys}, f"{path}: defaults")
     base_size = _size(defaults["size"], f"{path}: defaults.size") if "size" in defaults else None
+    base_scene = _file(path, defaults, "scene", f"{path}: defaults") if "scene" in defaults else None
+    base_uniforms = parse_uniform_values(defaults.get("uniforms"), f"{path}: defaults.uniforms")
     raw = data.get("cases")
     if not isinstance(raw, list) or not raw:
         raise PhongpackError(f"{path}: expected at least one [[cases]] table")
@@ -94,24 +114,48 @@ def load_cases(path: str | Path) -> list[Case]:
         seen[name] = i
         if not isinstance(item.get("model"), str):
             raise PhongpackError(f"{where}.model: required (a mesh path relative to the cases file)")
-        model = path.parent / item["model"]
-        if not model.is_file():
-            raise PhongpackError(f"{where}.model: {model} not found")
-        scene = None
-        if "scene" in item:
-            if not isinstance(item["scene"], str):
-                raise PhongpackError(f"{where}.scene: expected a path string")
-            scene = path.parent / item["scene"]
-            if not scene.is_file():
-                raise PhongpackError(f"{where}.scene: {scene} not found")
-        shading = item.get("shading", "phong")
-        if shading not in VARIANTS:
-            raise PhongpackError(f"{where}.shading: expected one of {', '.join(VARIANTS)}; got {shading!r}")
-        specular = item.get("specular")
-        if specular not in (None, "phong", "blinn"):
-            raise PhongpackError(f"{where}.specular: expected phong or blinn; got {specular!r}")
+        model = _file(path, item, "model", where)
+        scene = _file(path, item, "scene", where) if "scene" in item else base_scene
+        uniforms = {**base_uniforms, **parse_uniform_values(item.get("uniforms"), f"{where}.uniforms")}
+        program = _program(path, {**defaults, **item}, "vertex" in item or "fragment" in item, interface,
+                           uniforms, where)
         size = _size(item["size"], f"{where}.size") if "size" in item else base_size
-        tol = base_tol.with_overrides({k: v for k, v in item.items() if k in bl.Tolerances.KEYS}, where)
-        cases.append(Case(name=name, model=model, scene=scene, shading=shading, specular=specular, size=size,
-                          tolerances=tol))
+        tol = base_tol.with_overrides({k: v for k, v in item.items() if k in tol_keys}, where)
+        cases.append(Case(name=name, model=model, scene=scene, program=program, size=size, tolerances=tol))
     return cases
+
+
+def _file(cases_file: Path, table: dict, key: str, where: str) -> Path:
+    """``table[key]``, a path relative to the cases file that must exist."""
+    value = table[key]
+    if not isinstance(value, str) or not value:
+        raise PhongpackError(f"{where}.{key}: expected a path string (relative to the cases file)")
+    target = cases_file.parent / value
+    if not target.is_file():
+        raise PhongpackError(f"{where}.{key}: {target} not found")
+    return target
+
+
+def _program(cases_file: Path, merged: dict, own_files: bool, interface, uniforms: dict,
+             where: str) -> ProgramSpec:
+    """The case's program from its keys over the defaults': files when either names them."""
+    shading = merged.get("shading")
+    if shading is not None and shading not in VARIANTS:
+        raise PhongpackError(f"{where}.shading: expected one of {', '.join(VARIANTS)}; got {shading!r}")
+    specular = merged.get("specular")
+    if specular not in (None, "phong", "blinn"):
+        raise PhongpackError(f"{where}.specular: expected phong or blinn; got {specular!r}")
+    if "vertex" in merged or "fragment" in merged:
+        origin = where if own_files else f"{cases_file}: defaults"
+        for key in ("vertex", "fragment"):
+            if key not in merged:
+                other = "fragment" if key == "vertex" else "vertex"
+                raise PhongpackError(f"{origin}.{key}: required with {other} (a program is two files)")
+        vertex = _file(cases_file, merged, "vertex", origin)
+        fragment = _file(cases_file, merged, "fragment", origin)
+        if specular is not None:
+            raise PhongpackError(f"{where}.specular: a program given by files fixes its own highlight; "
+                                 f"say which equation it implements with shading")
+        return ProgramSpec(shading=shading or infer_shading(fragment), vertex=vertex, fragment=fragment,
+                           interface=interface, uniforms=uniforms)
+    return ProgramSpec(shading=shading or "phong", specular=specular, interface=interface, uniforms=uniforms)

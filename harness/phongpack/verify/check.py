@@ -19,6 +19,7 @@ from ..model.meshes import LoadedMesh
 from .metrics import Metrics, compare, diff_heatmap, png_bytes, side_by_side
 from ..reference.oracle import shade_visibility
 from ..gl.renderer import Renderer
+from ..model.program import ProgramSpec
 from ..model.variants import VARIANTS
 from ..reference.visibility import Visibility, raycast_visibility
 
@@ -66,9 +67,15 @@ class VariantResult:
 
 def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant: str, specular: str | None,
                   visibility_source: str, tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
-                  max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH, vis=None) -> VariantResult:
-    """Render ``variant`` on the GPU and with the oracle and compare them."""
-    gpu = renderer.render_frame(loaded, frame, renderer.program(variant, specular, lights=len(frame.lights)))
+                  max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH, vis=None,
+                  spec: ProgramSpec | None = None) -> VariantResult:
+    """Render ``variant`` on the GPU and with the oracle and compare them.
+
+    ``spec`` draws the GPU image with another program (a user's files) that implements
+    ``variant``'s equation; by default the variant of the renderer's shader folder draws it.
+    """
+    spec = spec or ProgramSpec(shading=variant, specular=specular)
+    gpu = renderer.render_spec(loaded, frame, spec)
     if vis is None:
         vis = compute_visibility(visibility_source, loaded, frame, renderer)
     oracle, jump = shade_visibility(loaded, frame, vis, variant, specular, gate_jump=True)
@@ -83,13 +90,20 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
 
 def run_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: list[str], specular: str | None = None,
               visibility_source: str = "raycast", tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
-              max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH) -> list[VariantResult]:
-    """Every variant in ``variants``; visibility is computed once and shared."""
+              max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH,
+              spec: ProgramSpec | None = None) -> list[VariantResult]:
+    """Every variant in ``variants``; visibility is computed once and shared.
+
+    ``spec`` naming files draws the GPU image of the (single) variant from them.
+    """
+    specs = {v: spec if spec is not None and spec.from_files else ProgramSpec(shading=v, specular=specular,
+             interface=spec.interface if spec else ProgramSpec().interface, uniforms=spec.uniforms if spec else {})
+             for v in variants}
     for variant in variants:
-        renderer.program(variant, specular, lights=len(frame.lights))  # compile first: a bad shader fails fast
+        renderer.program_for(specs[variant], lights=len(frame.lights))  # compile first: a bad shader fails fast
     vis = compute_visibility(visibility_source, loaded, frame, renderer)
     return [check_variant(renderer, loaded, frame, v, specular, visibility_source, tol, max_over,
-                          max_coverage_mismatch, vis=vis) for v in variants]
+                          max_coverage_mismatch, vis=vis, spec=specs[v]) for v in variants]
 
 
 def format_table(results: list[VariantResult]) -> str:

@@ -45,10 +45,16 @@ def render_case(renderer, case: Case) -> tuple[np.ndarray, dict]:
         scene = scene.with_size(*case.size)
     loaded, frame = renderer.resolve(case.model, scene)
     lights = len(frame.lights)
-    program = renderer.program(case.shading, case.specular, lights=lights)
-    image = renderer.render_frame(loaded, frame, program)
+    try:
+        program = renderer.program_for(case.program, lights=lights)
+        image = renderer.render_frame(loaded, frame, program, interface=case.program.interface,
+                                      uniforms=case.program.uniforms)
+    except PhongpackError as exc:
+        raise type(exc)(f"case {case.name!r}: {exc}") from None
     # The hash covers exactly the sources of the program that drew the image.
-    facts = {**renderer.facts(program), "glsl_dir": str(renderer.glsl_dir)}
+    facts = {**renderer.facts(program), "glsl_dir": str(renderer.glsl_dir),
+             "notes": renderer.program_notes(program, case.program.interface),
+             "files": sorted(str(f) for f in renderer.programs.info[program.glo].files)}
     return image, facts
 
 
@@ -89,10 +95,12 @@ def meta_for(case: Case, facts: dict) -> dict:
     """The metadata stored with a baseline."""
     from .. import __version__
 
-    return {**{k: v for k, v in facts.items() if k != "glsl_dir"}, "phongpack": __version__,
+    return {**{k: v for k, v in facts.items() if k not in ("glsl_dir", "notes", "files")}, "phongpack": __version__,
             "tolerances": asdict(case.tolerances),
             "case": {"model": case.model.name, "scene": case.scene.name if case.scene else None,
-                     "shading": case.shading, "specular": case.specular, "size": case.size},
+                     "shading": case.shading, "specular": case.specular, "size": case.size,
+                     "vertex": case.program.vertex.name if case.program.from_files else None,
+                     "fragment": case.program.fragment.name if case.program.from_files else None},
             "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
 
 

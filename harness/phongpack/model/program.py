@@ -1,0 +1,158 @@
+"""What a render draws with: a variant of a shader folder, or a vertex and fragment file of your own.
+
+A :class:`ProgramSpec` names the program without touching GL: either ``shading`` (a variant of
+the renderer's shader folder) or ``vertex`` + ``fragment`` (two files compiled as they are, the
+files a user ships), plus the user's names for our uniforms and attributes (:class:`Interface`)
+and values for uniforms of the user's own. With files, ``shading`` says which equation they
+implement, for the oracle; it is None when nobody said and the file names do not tell.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from ..errors import PhongpackError
+from .variants import VARIANTS
+
+#: The uniforms the harness sets, by their names in the pack's shaders (docs/shaders.md).
+OUR_UNIFORMS = (
+    "u_model", "u_view", "u_projection", "u_normal_matrix", "u_eye",
+    "u_material_ambient", "u_material_diffuse", "u_material_specular", "u_material_shininess",
+    "u_material_emission", "u_light_count", "u_light_position", "u_light_ambient", "u_light_diffuse",
+    "u_light_specular", "u_light_attenuation",
+)
+#: The vertex attributes the harness feeds.
+OUR_ATTRIBUTES = ("a_position", "a_normal")
+
+_IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+@dataclass(frozen=True)
+class Interface:
+    """The user's names for our uniforms and attributes; a name not mapped keeps ours."""
+
+    uniforms: Mapping[str, str] = field(default_factory=dict)  # ours -> theirs
+    attributes: Mapping[str, str] = field(default_factory=dict)  # ours -> theirs
+
+    def uniform(self, ours: str) -> str:
+        """The program's name for our uniform ``ours``."""
+        return self.uniforms.get(ours, ours)
+
+    def attribute(self, ours: str) -> str:
+        """The program's name for our attribute ``ours``."""
+        return self.attributes.get(ours, ours)
+
+    def key(self) -> tuple:
+        """Hashable form (for caches)."""
+        return tuple(sorted(self.uniforms.items())), tuple(sorted(self.attributes.items()))
+
+
+def parse_interface(data: Any, where: str) -> Interface:
+    """``{"uniforms": {ours: theirs}, "attributes": {ours: theirs}}``, validated; ``where`` prefixes errors."""
+    if data is None:
+        return Interface()
+    if not isinstance(data, Mapping):
+        raise PhongpackError(f"{where}: expected a table with uniforms and/or attributes")
+    tables: dict[str, dict[str, str]] = {}
+    for kind, ours in (("uniforms", OUR_UNIFORMS), ("attributes", OUR_ATTRIBUTES)):
+        table = data.get(kind, {})
+        if not isinstance(table, Mapping):
+            raise PhongpackError(f"{where}.{kind}: expected a table of our name = your name")
+        for name, theirs in table.items():
+            if name not in ours:
+                raise PhongpackError(f"{where}.{kind}.{name}: not a phongpack {kind[:-1]}; expected one of "
+                                     f"{', '.join(ours)}")
+            if not isinstance(theirs, str) or not _IDENTIFIER.match(theirs) or theirs.startswith("gl_"):
+                raise PhongpackError(f"{where}.{kind}.{name}: expected a GLSL identifier; got {theirs!r}")
+        seen: dict[str, str] = {}
+        for name, theirs in table.items():
+            if theirs in seen:
+                raise PhongpackError(f"{where}.{kind}: {seen[theirs]} and {name} both map to {theirs!r}")
+            seen[theirs] = name
+        tables[kind] = dict(table)
+    extra = sorted(set(data) - {"uniforms", "attributes"})
+    if extra:
+        raise PhongpackError(f"{where}.{extra[0]}: unknown key; expected uniforms or attributes")
+    return Interface(uniforms=tables["uniforms"], attributes=tables["attributes"])
+
+
+def parse_uniform_values(data: Any, where: str) -> dict[str, float | int | bool | tuple]:
+    """Values for uniforms of the user's own: a number, a boolean, or a flat list of numbers.
+
+    The types and lengths are checked against the linked program when it is known
+    (:func:`phongpack.gl.renderer.check_extra_uniforms`); here only the shape of the file's values.
+    """
+    if data is None:
+        return {}
+    if not isinstance(data, Mapping):
+        raise PhongpackError(f"{where}: expected a table of uniform name = value")
+    out: dict[str, float | int | bool | tuple] = {}
+    for name, value in data.items():
+        if not _IDENTIFIER.match(name):
+            raise PhongpackError(f"{where}.{name}: not a GLSL identifier")
+        if name in OUR_UNIFORMS:
+            raise PhongpackError(f"{where}.{name}: set by phongpack from the scene; give your own uniforms only")
+        items = value if isinstance(value, list) else [value]
+        if not items or not all(isinstance(v, (int, float)) and (isinstance(v, bool) or math.isfinite(v))
+                                for v in items):
+            raise PhongpackError(f"{where}.{name}: expected a finite number, a boolean or a list of numbers; "
+                                 f"got {value!r}")
+        out[name] = tuple(items) if isinstance(value, list) else value
+    return out
+
+
+def infer_shading(fragment: Path) -> str | None:
+    """The variant a file is named after (``phong.frag`` -> phong), else None."""
+    stem = fragment.name.split(".")[0]
+    return stem if stem in VARIANTS else None
+
+
+@dataclass(frozen=True)
+class ProgramSpec:
+    """A variant of the shader folder (``shading``), or two files of your own (``vertex``, ``fragment``).
+
+    ``specular`` overrides a variant's highlight; files fix their own. ``uniforms`` are values
+    for the program's own uniforms, set on every draw.
+    """
+
+    shading: str | None = "phong"
+    specular: str | None = None
+    vertex: Path | None = None
+    fragment: Path | None = None
+    interface: Interface = field(default_factory=Interface)
+    uniforms: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if (self.vertex is None) != (self.fragment is None):
+            raise PhongpackError("program: vertex and fragment files go together; got only "
+                                 f"{'vertex' if self.fragment is None else 'fragment'}")
+        if self.vertex is None and self.shading not in VARIANTS:
+            raise PhongpackError(f"shading: expected one of {', '.join(VARIANTS)}; got {self.shading!r}")
+        if self.shading is not None and self.shading not in VARIANTS:
+            raise PhongpackError(f"shading: expected one of {', '.join(VARIANTS)}; got {self.shading!r}")
+        if self.specular not in (None, "phong", "blinn"):
+            raise PhongpackError(f"specular: expected phong or blinn; got {self.specular!r}")
+
+    @property
+    def from_files(self) -> bool:
+        """True when the program is the user's two files."""
+        return self.vertex is not None
+
+    @property
+    def label(self) -> str:
+        """``phong`` or ``lit.vert + lit.frag``: what a report row shows."""
+        if self.from_files:
+            return f"{self.vertex.name} + {self.fragment.name}"
+        return self.shading + (f" ({self.specular} highlight)" if self.specular else "")
+
+
+def files_spec(vertex: str | Path, fragment: str | Path, *, shading: str | None = None,
+               interface: Interface | None = None, uniforms: Mapping[str, Any] | None = None) -> ProgramSpec:
+    """A spec for two files; ``shading`` defaults to the variant the fragment file is named after."""
+    vertex, fragment = Path(vertex), Path(fragment)
+    return ProgramSpec(shading=shading or infer_shading(fragment), vertex=vertex, fragment=fragment,
+                       interface=interface or Interface(), uniforms=dict(uniforms or {}))

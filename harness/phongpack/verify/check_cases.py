@@ -1,0 +1,89 @@
+"""``phongpack check CASES.toml``: every case of a cases file against the oracle, in one process.
+
+The cases are those ``regress`` reads (:mod:`phongpack.verify.cases`); no baselines are needed:
+each case's GPU image is compared with the float64 oracle of the equation its program
+implements (``shading``), through :func:`phongpack.verify.check.check_variant` and its gates.
+The rows, the exit status and the HTML report are those of ``regress``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import PhongpackError
+from ..model.scene import Scene, load_scene
+from .baselines import Outcome
+from .cases import Case
+from .check import DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, DEFAULT_TOL, VariantResult, check_variant
+from .report import Entry
+
+
+@dataclass(frozen=True)
+class CheckGates:
+    """What a GPU image may differ from the oracle by (see :mod:`phongpack.verify.check`)."""
+
+    tol: float = DEFAULT_TOL
+    max_over: float = DEFAULT_MAX_OVER
+    max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH
+
+
+@dataclass
+class CaseResult:
+    """One case checked: its result and the row, outcome and report entry regress would show."""
+
+    case: Case
+    result: VariantResult
+    lights: int
+    facts: dict
+
+    def outcome(self) -> Outcome:
+        """The verdict in regress's terms (the same rows and report)."""
+        m = self.result.metrics
+        reasons = []
+        if not self.result.passed:
+            if m.over_tol_pixels:
+                reasons.append(f"{m.over_tol_pixels} pixels ({100 * m.over_tol_fraction:.3g}%) over {m.tol:g} "
+                               f"against the oracle")
+            if m.coverage_mismatch:
+                reasons.append(f"coverage differs from the oracle's in {m.coverage_mismatch} pixels")
+        metrics = {"max_abs": m.max_abs, "mean_abs": m.mean_abs, "rmse": m.rmse,
+                   "psnr": 999.0 if m.psnr == float("inf") else m.psnr, "over_fraction": m.over_tol_fraction,
+                   "coverage_mismatch": m.coverage_mismatch, "excused": m.excused}
+        return Outcome(passed=self.result.passed, reasons=reasons or ([] if self.result.passed else ["failed"]),
+                       metrics=metrics)
+
+    def entry(self) -> Entry:
+        """The report's row: the oracle stands where regress shows the baseline."""
+        o = self.outcome()
+        return Entry(name=self.case.name, passed=o.passed, reasons=o.reasons, metrics=o.metrics,
+                     notes=list(self.facts.get("notes", [])), baseline=self.result.oracle, image=self.result.gpu)
+
+
+def check_case(renderer, case: Case, visibility: str, gates: CheckGates) -> CaseResult:
+    """Render one case on the GPU and with the oracle, and compare them."""
+    if case.shading is None:
+        raise PhongpackError(f"case {case.name!r}.shading: required for check with vertex/fragment files: "
+                             f"the equation they implement (gouraud, phong or blinn-phong)")
+    scene = load_scene(case.scene) if case.scene else Scene()
+    if case.size:
+        scene = scene.with_size(*case.size)
+    loaded, frame = renderer.resolve(case.model, scene)
+    try:
+        result = check_variant(renderer, loaded, frame, case.shading, case.specular, visibility, gates.tol,
+                               gates.max_over, gates.max_coverage_mismatch, spec=case.program)
+    except PhongpackError as exc:
+        raise type(exc)(f"case {case.name!r}: {exc}") from None
+    program = renderer.last_program
+    facts = {**renderer.facts(program), "notes": renderer.program_notes(program, case.program.interface)}
+    return CaseResult(case=case, result=result, lights=len(frame.lights), facts=facts)
+
+
+def check_all(renderer, cases: list[Case], visibility: str, gates: CheckGates) -> list[CaseResult]:
+    """Every case, in order, on one renderer."""
+    return [check_case(renderer, case, visibility, gates) for case in cases]
+
+
+def is_cases_file(path: Path) -> bool:
+    """Whether ``check``'s argument is a cases file (TOML) rather than a mesh."""
+    return Path(path).suffix.lower() == ".toml"
