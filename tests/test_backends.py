@@ -32,8 +32,25 @@ def test_osmesa_renders_what_egl_renders(renderer, osmesa_renderer):
 def test_backends_interleave_in_one_process(renderer, osmesa_renderer):
     scene = Scene(width=8, height=8)
     first = renderer.render(MODELS / "sphere_low.obj", scene)
+    expected = {v: renderer.render(MODELS / "cube.obj", Scene(width=24, height=16), shading=v)
+                for v in ("gouraud", "phong")}
     osmesa_renderer.render(MODELS / "cube.obj", scene)
     np.testing.assert_array_equal(renderer.render(MODELS / "sphere_low.obj", scene), first)
+    # OSMesa and EGL share Mesa's GL dispatch: after an OSMesa draw, the EGL renderer's calls
+    # must still reach its own context (new buffers, cached programs), not OSMesa's.
+    for v, image in expected.items():
+        np.testing.assert_array_equal(renderer.render(MODELS / "cube.obj", Scene(width=24, height=16), shading=v),
+                                      image)
+    osmesa_renderer.render(MODELS / "torus.obj", scene, shading="blinn-phong")
+    with phongpack_renderer_egl() as fresh:
+        reference = fresh.render(MODELS / "torus.obj", Scene(width=24, height=16), shading="blinn-phong")
+    np.testing.assert_array_equal(renderer.render(MODELS / "torus.obj", Scene(width=24, height=16),
+                                                  shading="blinn-phong"), reference)
+
+
+def phongpack_renderer_egl():
+    """A second EGL renderer (its own context)."""
+    return Renderer(backend="egl")
 
 
 def test_auto_falls_back_to_osmesa(monkeypatch, osmesa_renderer):

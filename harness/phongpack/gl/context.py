@@ -77,6 +77,7 @@ def _create_osmesa() -> GLContext:
     if ctx.version_code < REQUIRED_GL:
         ctx.release()
         raise RuntimeError(f"OSMesa gave OpenGL {ctx.version_code}, need {REQUIRED_GL}")
+    loader.leave()  # creating it made it current: an EGL context of this process gets its GL back
     return GLContext(ctx=ctx, backend="osmesa", get_proc=loader.load_opengl_function, loader=loader)
 
 

@@ -43,6 +43,42 @@ def find_library() -> ctypes.CDLL:
     raise OSError("libOSMesa not found (" + "; ".join(dict.fromkeys(errors)) + ")")
 
 
+EGL_DRAW, EGL_READ = 0x3059, 0x305A
+
+
+class _EglBinding:
+    """The calling thread's current EGL context, saved on entering OSMesa and bound again on leaving.
+
+    OSMesa and Mesa's EGL share one GL dispatch: making an OSMesa context current re-points it
+    without EGL knowing, and EGL then skips binding a context it believes is still current, so
+    the next "EGL" GL call would land in the OSMesa context. Unbinding and binding again makes
+    EGL re-point the dispatch.
+    """
+
+    def __init__(self) -> None:
+        try:
+            egl = ctypes.CDLL("libEGL.so.1")
+        except OSError:
+            self.context = None
+            return
+        for name in ("eglGetCurrentDisplay", "eglGetCurrentContext", "eglGetCurrentSurface"):
+            getattr(egl, name).restype = ctypes.c_void_p
+        egl.eglGetCurrentSurface.argtypes = [ctypes.c_int]
+        egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+        egl.eglMakeCurrent.restype = ctypes.c_uint
+        self.egl = egl
+        self.context = egl.eglGetCurrentContext()
+        self.display = egl.eglGetCurrentDisplay()
+        self.surfaces = (egl.eglGetCurrentSurface(EGL_DRAW), egl.eglGetCurrentSurface(EGL_READ))
+
+    def restore(self) -> None:
+        """Bind the saved EGL context again (nothing when none was current)."""
+        if not self.context:
+            return
+        self.egl.eglMakeCurrent(self.display, None, None, None)
+        self.egl.eglMakeCurrent(self.display, *self.surfaces, self.context)
+
+
 class OSMesaLoader:
     """An OSMesa 3.3 core context made current on a tiny buffer; moderngl loads GL through it.
 
@@ -76,6 +112,7 @@ class OSMesaLoader:
         self._handle = handle
         self._size = 4
         self._buffer = (ctypes.c_ubyte * (self._size * self._size * 4))()
+        self._egl = _EglBinding()
         self.make_current()
 
     def make_current(self) -> None:
@@ -89,10 +126,15 @@ class OSMesaLoader:
         return self._lib.OSMesaGetProcAddress(name.encode("ascii")) or 0
 
     def __enter__(self) -> None:
+        self._egl = _EglBinding()
         self.make_current()
 
     def __exit__(self, *args: object) -> None:
-        pass
+        self.leave()
+
+    def leave(self) -> None:
+        """Give the GL dispatch back to the EGL context that was current before OSMesa's."""
+        self._egl.restore()
 
     def release(self) -> None:
         """Destroy the OSMesa context."""
