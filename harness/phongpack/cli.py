@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import NoReturn, Sequence
 
 from . import __version__
-from .errors import PhongpackError
+from .errors import PhongpackError, spell
 from .gl.shaders import DEFAULT_MAX_LIGHTS, VARIANTS
 
 EXIT_BAD_INPUT = 2
@@ -199,6 +199,13 @@ def _number_list(text: str, flag: str) -> float | int | tuple:
     return values[0] if len(values) == 1 else tuple(values)
 
 
+def require_pair(args: argparse.Namespace) -> None:
+    """--vertex and --fragment come together."""
+    if (args.vertex is None) != (args.fragment is None):
+        raise PhongpackError(f"--{'fragment' if args.fragment is None else 'vertex'}: required with "
+                             f"--{'vertex' if args.fragment is None else 'fragment'} (a program is two files)")
+
+
 def program_spec(args: argparse.Namespace, shading: str | None):
     """The ProgramSpec of --vertex/--fragment (or the variant ``shading``), --rename and --uniform."""
     from .model.program import OUR_ATTRIBUTES, ProgramSpec, files_spec, parse_interface, parse_uniform_values
@@ -210,9 +217,7 @@ def program_spec(args: argparse.Namespace, shading: str | None):
     uniforms = parse_uniform_values({name: list(v) if isinstance(v, tuple) else v
                                      for name, v in ((n, _number_list(x, f"--uniform {n}")) for n, x in args.uniform)},
                                     "--uniform")
-    if (args.vertex is None) != (args.fragment is None):
-        raise PhongpackError(f"--{'fragment' if args.fragment is None else 'vertex'}: required with "
-                             f"--{'vertex' if args.fragment is None else 'fragment'} (a program is two files)")
+    require_pair(args)
     if args.vertex is not None:
         for flag, path in (("--vertex", args.vertex), ("--fragment", args.fragment)):
             if not path.is_file():
@@ -262,7 +267,8 @@ def cmd_check(args: argparse.Namespace) -> int:
     from . import __version__ as version
     from .verify.check import check_report_dir, format_table, parse_variants, run_check, write_report
 
-    files = args.vertex is not None or args.fragment is not None
+    require_pair(args)
+    files = args.vertex is not None
     if files:
         from .model.program import infer_shading
 
@@ -310,14 +316,13 @@ def _not_for_cases(args: argparse.Namespace, command: str) -> None:
                              f"model, scene, size and program; the file's [program] table holds renames)")
 
 
-def warn_unread(command: str, args: argparse.Namespace, folder, read: set) -> None:
-    """One warning line naming the files of --glsl-dir that no case read (so a bug there would pass)."""
-    if args.glsl_dir is None:
-        return
-    unread = [f for f in folder.shader_files() if f not in read]
-    if unread:
-        names = ", ".join(str(f.relative_to(folder.path)) for f in unread)
-        print(f"phongpack {command}: warning: --glsl-dir {args.glsl_dir}: no case reads {names}", file=sys.stderr)
+def warn_unread(command: str, args: argparse.Namespace, read: set) -> None:
+    """One warning line naming the files of --glsl-dir that no case read."""
+    from .gl.shaders import unread_warning
+
+    warning = unread_warning(args.glsl_dir, read) if args.glsl_dir is not None else None
+    if warning:
+        print(f"phongpack {command}: {spell(warning)}", file=sys.stderr)
 
 
 def _check_cases(args: argparse.Namespace) -> int:
@@ -345,7 +350,7 @@ def _check_cases(args: argparse.Namespace) -> int:
     print(format_rows(entries, outcomes))
     passed = sum(o.passed for o in outcomes)
     print(f"{passed} passed, {len(outcomes) - passed} failed")
-    warn_unread("check", args, folder, read)
+    warn_unread("check", args, read)
     if report is not None:
         context = {"cases file": args.model, "reference": f"the float64 oracle, visibility {args.visibility}",
                    "GL renderer": gl_renderer, "shaders": str(folder.path)}
@@ -404,9 +409,20 @@ def cmd_dist(args: argparse.Namespace) -> int:
     return dist_main(["--check"] if args.check else [])
 
 
+def flag_spelling(parser: argparse.ArgumentParser, command: str) -> dict[str, str]:
+    """Option field -> the flag that sets it in ``command`` (its long form), for messages."""
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[command]
+    return {a.dest: next((s for s in a.option_strings if s.startswith("--")), a.option_strings[0])
+            for a in sub._actions if a.option_strings}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
-    args = build_parser().parse_args(argv)
+    from .errors import SPELLING
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    token = SPELLING.set(flag_spelling(parser, args.command))
     try:
         return args.func(args)
     except PhongpackError as exc:
@@ -415,6 +431,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         return 130
+    finally:
+        SPELLING.reset(token)
 
 
 if __name__ == "__main__":

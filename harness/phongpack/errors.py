@@ -7,9 +7,16 @@ and exits with status 2. Anything else is a bug and keeps its traceback.
 
 from __future__ import annotations
 
+import re
+from contextvars import ContextVar
+from typing import Mapping
+
 
 class PhongpackError(ValueError):
     """Bad input: the message names the field or file and what was expected."""
+
+    def __str__(self) -> str:
+        return spell(super().__str__())
 
 
 class SceneError(PhongpackError):
@@ -26,3 +33,26 @@ class ShaderError(PhongpackError):
 
 class BackendError(PhongpackError):
     """No OpenGL context could be created with the requested backend(s)."""
+
+
+# --- naming options without wording a command-line flag ------------------------------------------
+# Lower layers name an option by its field (``opt("glsl_dir")``); how a user spells it depends on
+# who called: the command line sets SPELLING to its flags (``--glsl-dir``), the Python API leaves
+# it empty and the field name stands (``glsl_dir``). So no module below cli.py words a flag, and
+# every hint names a flag the running command really has.
+
+_OPTION_RE = re.compile(r"\{opt:([A-Za-z_][A-Za-z0-9_]*)\}")
+
+#: Field name -> how the current caller spells it; set by the command line for one command.
+SPELLING: ContextVar[Mapping[str, str]] = ContextVar("phongpack_spelling", default={})
+
+
+def opt(field: str) -> str:
+    """A marker for option ``field`` inside a message; :func:`spell` turns it into the caller's word."""
+    return "{opt:%s}" % field
+
+
+def spell(text: str) -> str:
+    """``text`` with every :func:`opt` marker spelled as the current caller spells it."""
+    spelling = SPELLING.get()
+    return _OPTION_RE.sub(lambda m: spelling.get(m.group(1), m.group(1)), text)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..errors import ShaderError
+from ..errors import ShaderError, opt
 from ..model.variants import DEFAULT_MAX_LIGHTS, VARIANTS, variant_defines  # noqa: F401 (re-exported)
 from ..resources import glsl_dir as _packaged_glsl_dir
 
@@ -70,7 +70,7 @@ class ShaderFolder:
         files = (self.path / names[0], self.path / names[1])
         missing = [f.name for f in files if not f.is_file()]
         if missing:
-            raise ShaderError(f"shader folder {self.path}: no {' or '.join(missing)}, which draws {shading}")
+            raise ShaderError(f"{opt('glsl_dir')} {self.path}: no {' or '.join(missing)}, which draws {shading}")
         return files
 
     def shader_files(self) -> list[Path]:
@@ -81,11 +81,22 @@ class ShaderFolder:
                       if p.is_file() and p.suffix in _SHADER_SUFFIXES)
 
 
+def unread_warning(glsl_dir: str | os.PathLike[str], read: "set[Path] | list[str]") -> str | None:
+    """One line naming the shader files of ``glsl_dir`` that no program read (a bug there would
+    pass unseen), or None when every one was read."""
+    folder = open_shader_folder(glsl_dir)
+    done = {Path(f).resolve() for f in read}
+    unread = [str(f.relative_to(folder.path)) for f in folder.shader_files() if f not in done]
+    if not unread:
+        return None
+    return f"warning: {opt('glsl_dir')} {glsl_dir}: no case reads {', '.join(unread)}"
+
+
 def open_shader_folder(glsl_dir: str | os.PathLike[str]) -> ShaderFolder:
     """Recognise the layout of ``glsl_dir``; ShaderError (one line) when it is neither."""
     path = Path(glsl_dir)
     if not path.is_dir():
-        raise ShaderError(f"shader folder {path}: not a folder")
+        raise ShaderError(f"{opt('glsl_dir')} {path}: not a folder")
     pairs = [v for v, names in DROP_IN_FILES.items() if all((path / n).is_file() for n in names)]
     sources = [n for n in REQUIRED_FILES if (path / n).is_file()]
     includes = any(_has_include(path / n) for n in sources)
@@ -94,7 +105,7 @@ def open_shader_folder(glsl_dir: str | os.PathLike[str]) -> ShaderFolder:
     if pairs and not includes:
         return ShaderFolder(path.resolve(), "drop-in")
     raise ShaderError(
-        f"shader folder {path}: neither layout the harness reads: the pack's source layout "
+        f"{opt('glsl_dir')} {path}: neither layout the harness reads: the pack's source layout "
         f"({', '.join(REQUIRED_FILES)} with #include chunks) or the drop-in layout of glsl/dist/330 "
         f"(self-contained {', '.join(n for names in DROP_IN_FILES.values() for n in names)})"
         + (f"; missing {', '.join(n for n in REQUIRED_FILES if n not in sources)}" if not pairs else ""))

@@ -16,7 +16,8 @@ import numpy as np
 
 from . import baselines as bl
 from .cases import Case, load_cases
-from ..errors import PhongpackError
+from ..errors import PhongpackError, spell
+from ..gl.shaders import unread_warning
 from .report import Entry, write_report
 from ..model.variants import DEFAULT_MAX_LIGHTS
 
@@ -141,9 +142,15 @@ def run(args) -> int:
         outcomes.append(outcome)
         entries.append(Entry(name=case.name, passed=outcome.passed, reasons=outcome.reasons, metrics=outcome.metrics,
                              notes=notes, baseline=None if base is None else base[0], image=image))
+    for note in dict.fromkeys(n for _, facts in results for n in facts.get("notes", [])):
+        print(f"note: {note}")
     print(format_rows(entries, outcomes))
     passed = sum(o.passed for o in outcomes)
     print(f"{passed} passed, {len(outcomes) - passed} failed")
+    if args.glsl_dir is not None:
+        warning = unread_warning(args.glsl_dir, [f for _, facts in results for f in facts.get("files", [])])
+        if warning:
+            print(f"phongpack regress: {spell(warning)}", file=sys.stderr)
     if report is not None:
         context = {"cases file": args.cases, "baselines": folder, "GL renderer": results[0][1]["gl_renderer"],
                    "shaders": results[0][1]["glsl_dir"]}

@@ -1,0 +1,312 @@
+"""Programs as the files a user ships: the drop-in layout, vertex/fragment pairs, renamed
+interfaces, users' own uniforms, and `check` over a whole cases file."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from phongpack import Scene
+from phongpack.cli import main
+from phongpack.errors import PhongpackError, ShaderError
+from phongpack.gl.shaders import open_shader_folder
+from phongpack.model.program import OUR_ATTRIBUTES, OUR_UNIFORMS, Interface, ProgramSpec
+from phongpack.model.variants import VARIANTS
+
+from conftest import GLSL, MODELS
+
+DIST = GLSL / "dist" / "330"
+SMALL = Scene(width=40, height=32)
+# A subtle bug in one of the six drop-in files only: Blinn's half vector left unnormalised.
+BLINN_BUG = ("dot(n, hv / len)", "dot(n, hv)")
+
+
+def plant(path: Path, old: str, new: str) -> None:
+    """Replace the one occurrence of ``old`` in ``path``."""
+    text = path.read_text()
+    assert text.count(old) == 1, (path, old)
+    path.write_text(text.replace(old, new))
+
+
+def renamed_copy(target: Path) -> Path:
+    """glsl/dist/330 with u_eye and a_normal renamed and a uniform of the user's own (uExposure)."""
+    shutil.copytree(DIST, target)
+    for f in target.iterdir():
+        text = f.read_text().replace("u_eye", "uCameraPos").replace("a_normal", "aNormal")
+        if f.suffix == ".frag":
+            text = text.replace("layout(location = 0) out vec4 o_color;",
+                                "layout(location = 0) out vec4 o_color;\nuniform float uExposure;")
+            text = text.replace("o_color = vec4(v_color, 1.0);", "o_color = vec4(v_color * uExposure, 1.0);")
+            text = text.replace("o_color = vec4(pp_shade(v_world_position, v_world_normal), 1.0);",
+                                "o_color = vec4(pp_shade(v_world_position, v_world_normal) * uExposure, 1.0);")
+            assert "uExposure, 1.0)" in text, f
+        f.write_text(text)
+    return target
+
+
+RENAMES = """
+[program.uniforms]
+u_eye = "uCameraPos"
+
+[program.attributes]
+a_normal = "aNormal"
+"""
+
+
+def cases_file(folder: Path, body: str, header: str = "") -> Path:
+    path = folder / "cases.toml"
+    path.write_text(header + '\n[defaults]\nsize = "40x32"\n' + body)
+    return path
+
+
+def variant_cases(files_dir: str | None = None, uniforms: str = "") -> str:
+    """One case per variant on the torus; with ``files_dir``, by files of that folder."""
+    out = []
+    for v in VARIANTS:
+        program = (f'vertex = "{files_dir}/{v}.vert"\nfragment = "{files_dir}/{v}.frag"\n' if files_dir
+                   else f'shading = "{v}"\n')
+        out.append(f'[[cases]]\nname = "torus-{v}"\nmodel = "{MODELS / "torus.obj"}"\n{program}{uniforms}')
+    return "\n".join(out)
+
+
+# --- layouts --------------------------------------------------------------------------------------
+
+def test_layouts_are_recognised(tmp_path):
+    assert open_shader_folder(GLSL).layout == "source"
+    assert open_shader_folder(DIST).layout == "drop-in"
+    (tmp_path / "notes.txt").write_text("x")
+    with pytest.raises(ShaderError, match="neither layout"):
+        open_shader_folder(tmp_path)
+
+
+def test_drop_in_files_draw_what_the_sources_draw(renderer):
+    """Each variant of the drop-in folder, compiled as it is, gives the source layout's image."""
+    from phongpack import Renderer
+
+    with Renderer(backend="egl", glsl_dir=DIST) as dist:
+        for v in VARIANTS:
+            source = renderer.render(MODELS / "torus.obj", SMALL, shading=v)
+            copied = dist.render(MODELS / "torus.obj", SMALL, shading=v)
+            assert dist.facts()["program"] == f"{v} from {DIST.resolve()}"
+            np.testing.assert_array_equal(copied, source)
+            by_files = renderer.render(MODELS / "torus.obj", SMALL, vertex=DIST / f"{v}.vert",
+                                       fragment=DIST / f"{v}.frag")
+            np.testing.assert_array_equal(by_files, source)
+
+
+def test_a_bug_in_one_drop_in_file_fails_regress_and_check(tmp_path, capsys):
+    """The reported escape: a bug in the user's blinn-phong.frag must not pass."""
+    shaders = tmp_path / "shaders"
+    shutil.copytree(DIST, shaders)
+    cases = cases_file(tmp_path, variant_cases())
+    args = ["--glsl-dir", str(shaders)]
+    assert main(["regress", str(cases), "--update", *args]) == 0
+    assert main(["check", str(cases), *args]) == 0
+    capsys.readouterr()
+    plant(shaders / "blinn-phong.frag", *BLINN_BUG)
+    assert main(["regress", str(cases), *args]) == 1
+    rows = {line.split()[0]: line.split()[1] for line in capsys.readouterr().out.splitlines()[1:4]}
+    assert rows == {"torus-gouraud": "pass", "torus-phong": "pass", "torus-blinn-phong": "FAIL"}
+    for visibility in ("gpu", "raycast"):
+        assert main(["check", str(cases), "--visibility", visibility, *args]) == 1
+        out = capsys.readouterr().out
+        assert "torus-blinn-phong  FAIL" in out and "2 passed, 1 failed" in out
+
+
+def test_files_no_case_reads_are_named_in_one_warning(tmp_path, capsys):
+    shaders = tmp_path / "shaders"
+    shutil.copytree(DIST, shaders)
+    body = f'[[cases]]\nname = "p"\nmodel = "{MODELS / "sphere_low.obj"}"\nshading = "phong"\n'
+    cases = cases_file(tmp_path, body)
+    for command in ("regress", "check"):
+        main([command, str(cases), "--glsl-dir", str(shaders), "--update"][:5 if command == "regress" else 4])
+        err = capsys.readouterr().err
+        warnings = [line for line in err.splitlines() if "warning" in line]
+        assert len(warnings) == 1, err
+        assert warnings[0].endswith("no case reads blinn-phong.frag, blinn-phong.vert, gouraud.frag, gouraud.vert")
+        assert f"--glsl-dir {shaders}" in warnings[0]
+
+
+def test_a_folder_of_neither_layout_is_one_line(tmp_path, capsys):
+    folder = tmp_path / "shaders"
+    folder.mkdir()
+    (folder / "phong.vert").write_text("#version 330 core\nvoid main() {}\n")
+    cases = cases_file(tmp_path, variant_cases())
+    for argv in (["regress", str(cases)], ["check", str(cases)],
+                 ["render", str(MODELS / "quad.obj"), "-o", str(tmp_path / "o.png")]):
+        assert main([*argv, "--glsl-dir", str(folder)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "neither layout" in err and "Traceback" not in err
+    assert not (tmp_path / "o.png").exists() and not (tmp_path / "baselines").exists()
+
+
+def test_es_files_are_refused_in_one_line_never_rewritten(tmp_path, capsys):
+    es = GLSL / "dist" / "300es"
+    before = {f.name: f.read_bytes() for f in es.iterdir()}
+    assert main(["render", str(MODELS / "quad.obj"), "--vertex", str(es / "phong.vert"), "--fragment",
+                 str(es / "phong.frag"), "-o", str(tmp_path / "o.png")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "#version 300 es" in err and "OpenGL ES" in err
+    assert {f.name: f.read_bytes() for f in es.iterdir()} == before
+
+
+# --- programs by files in a cases file -----------------------------------------------------------
+
+def test_cases_name_programs_by_files_relative_to_the_cases_file(tmp_path, capsys):
+    shutil.copytree(DIST, tmp_path / "app" / "glsl")
+    cases = cases_file(tmp_path, variant_cases("app/glsl"))
+    assert main(["regress", str(cases), "--update"]) == 0
+    capsys.readouterr()
+    assert main(["regress", str(cases)]) == 0
+    assert main(["check", str(cases), "--visibility", "gpu"]) == 0
+    out = capsys.readouterr().out
+    assert out.count(" pass ") == 6 and out.count("3 passed, 0 failed") == 2
+    plant(tmp_path / "app" / "glsl" / "gouraud.frag", "vec4(v_color, 1.0)", "vec4(v_color * 1.01, 1.0)")
+    assert main(["regress", str(cases)]) == 1
+    assert main(["check", str(cases), "--visibility", "gpu"]) == 1
+    out = capsys.readouterr().out
+    assert out.count("torus-gouraud      FAIL") == 2 and out.count("2 passed, 1 failed") == 2
+
+
+@pytest.mark.parametrize("body, message", [
+    ('vertex = "nope.vert"\nfragment = "nope.frag"', r"case 'c'\.vertex: .*nope\.vert not found"),
+    (f'vertex = "{DIST}/phong.vert"', r"case 'c'\.fragment: required with vertex"),
+    (f'vertex = "{DIST}/phong.vert"\nfragment = "{DIST}/phong.frag"\nspecular = "blinn"',
+     r"case 'c'\.specular: a program given by files fixes its own highlight"),
+    ('uniforms = { u_eye = [0, 0, 1] }', r"case 'c'\.uniforms\.u_eye: set by phongpack from the scene"),
+    ('uniforms = { uTime = "soon" }', r"case 'c'\.uniforms\.uTime: expected a finite number"),
+])
+def test_bad_program_keys_are_one_line(tmp_path, capsys, body, message):
+    cases = cases_file(tmp_path, f'[[cases]]\nname = "c"\nmodel = "{MODELS / "quad.obj"}"\n{body}\n')
+    assert main(["regress", str(cases)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    import re
+
+    assert re.search(message, err), err
+
+
+@pytest.mark.parametrize("table, message", [
+    ('[program.uniforms]\nu_eyes = "uCam"\n', r"program\.uniforms\.u_eyes: not a phongpack uniform; expected one of u_model"),
+    ('[program.uniforms]\nu_eye = "1cam"\n', r"program\.uniforms\.u_eye: expected a GLSL identifier"),
+    ('[program.attributes]\na_normal = "n"\na_position = "n"\n', r"program\.attributes: a_normal and a_position both map to 'n'"),
+    ('[program.shaders]\nx = "y"\n', r"program\.shaders: unknown key"),
+])
+def test_bad_interface_tables_are_one_line(tmp_path, capsys, table, message):
+    import re
+
+    cases = cases_file(tmp_path, f'[[cases]]\nname = "c"\nmodel = "{MODELS / "quad.obj"}"\n', header=table)
+    assert main(["check", str(cases)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and re.search(message, err), err
+
+
+# --- renamed interface and the user's own uniforms ------------------------------------------------
+
+def test_renamed_interface_and_own_uniform_render_the_same_picture(tmp_path, capsys):
+    shaders = renamed_copy(tmp_path / "shaders")
+    cases = cases_file(tmp_path, variant_cases("shaders", "uniforms = { uExposure = 1.0 }\n"), header=RENAMES)
+    assert main(["check", str(cases), "--visibility", "gpu"]) == 0
+    out = capsys.readouterr().out
+    assert "3 passed, 0 failed" in out and "note:" not in out
+    # A uniform of the user's own really reaches the program: exposure 0.5 halves every pixel.
+    from phongpack import Renderer
+
+    interface = Interface(uniforms={"u_eye": "uCameraPos"}, attributes={"a_normal": "aNormal"})
+    with Renderer(backend="egl") as r:
+        for v in VARIANTS:
+            files = dict(vertex=shaders / f"{v}.vert", fragment=shaders / f"{v}.frag", interface=interface)
+            one = r.render(MODELS / "torus.obj", SMALL, **files, uniforms={"uExposure": 1.0})
+            half = r.render(MODELS / "torus.obj", SMALL, **files, uniforms={"uExposure": 0.5})
+            ours = r.render(MODELS / "torus.obj", SMALL, shading=v)
+            np.testing.assert_array_equal(one, ours)
+            np.testing.assert_array_equal(half[..., :3], 0.5 * one[..., :3])
+
+
+def test_without_the_rename_the_unused_uniform_is_a_note_and_the_picture_differs(tmp_path, capsys):
+    renamed_copy(tmp_path / "shaders")
+    cases = cases_file(tmp_path, variant_cases("shaders", "uniforms = { uExposure = 1.0 }\n"),
+                       header='[program.attributes]\na_normal = "aNormal"\n')
+    assert main(["check", str(cases), "--visibility", "gpu"]) == 1
+    out = capsys.readouterr().out
+    notes = [line for line in out.splitlines() if line.startswith("note:")]
+    # Said once per program (three programs), naming our uniform it does not use.
+    assert len(notes) == 3 and all(line.endswith("does not use u_eye (never set)") for line in notes)
+    assert "0 passed, 3 failed" in out
+
+
+@pytest.mark.parametrize("uniforms, message", [
+    ("{ uExposure = [1.0, 2.0] }", r"case 'torus-phong': uniforms\.uExposure: the program declares float uExposure, "
+                                   r"which takes 1 number; got \[1\.0, 2\.0\]"),
+    ("{ uExposur = 1.0 }", r"case 'torus-phong': uniforms\.uExposur: the program has no active uniform uExposur "
+                           r"\(its own active uniforms are float uExposure\)"),
+])
+def test_own_uniforms_are_checked_against_the_program(tmp_path, capsys, uniforms, message):
+    import re
+
+    renamed_copy(tmp_path / "shaders")
+    body = (f'[[cases]]\nname = "torus-phong"\nmodel = "{MODELS / "torus.obj"}"\n'
+            f'vertex = "shaders/phong.vert"\nfragment = "shaders/phong.frag"\nuniforms = {uniforms}\n')
+    cases = cases_file(tmp_path, body, header=RENAMES)
+    for command in ("regress", "check"):
+        assert main([command, str(cases)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and re.search(message, err), err
+
+
+def test_render_and_check_take_files_renames_and_uniforms_as_flags(tmp_path, capsys):
+    shaders = renamed_copy(tmp_path / "shaders")
+    out = tmp_path / "o.npy"
+    flags = ["--vertex", str(shaders / "phong.vert"), "--fragment", str(shaders / "phong.frag"),
+             "--rename", "u_eye=uCameraPos", "--rename", "a_normal=aNormal", "--uniform", "uExposure=0.5"]
+    assert main(["render", str(MODELS / "torus.obj"), "--size", "40x32", *flags, "-o", str(out)]) == 0
+    from phongpack import Renderer
+
+    with Renderer(backend="egl") as r:
+        ours = r.render(MODELS / "torus.obj", SMALL, shading="phong")
+    np.testing.assert_array_equal(np.load(out)[..., :3], 0.5 * ours[..., :3])
+    capsys.readouterr()
+    flags[-1] = "uExposure=1"
+    assert main(["check", str(MODELS / "torus.obj"), "--size", "40x32", "--visibility", "gpu", *flags]) == 0
+    assert "phong " in capsys.readouterr().out
+    assert main(["check", str(MODELS / "torus.obj"), "--vertex", str(shaders / "phong.vert")]) == 2
+    assert "--fragment: required with --vertex" in capsys.readouterr().err
+
+
+def test_a_cases_file_refuses_one_models_flags(tmp_path, capsys):
+    cases = cases_file(tmp_path, variant_cases())
+    assert main(["check", str(cases), "--size", "8x8"]) == 2
+    assert "--size: does not apply to check of a cases file" in capsys.readouterr().err
+
+
+def test_check_of_a_cases_file_writes_regress_style_report(tmp_path, capsys):
+    cases = cases_file(tmp_path, variant_cases())
+    report = tmp_path / "report"
+    assert main(["check", str(cases), "--report", str(report)]) == 0
+    out = capsys.readouterr().out
+    assert out.splitlines()[1].split() == ["case", "result", "max_abs", "mean_abs", "over", "why"]
+    page = (report / "index.html").read_text()
+    assert '<span id="passed">3</span>' in page and page.count("<tr class=") == 3
+    assert sorted(p.name for p in (report / "img").iterdir()) == sorted(
+        f"torus-{v}.{k}.png" for v in VARIANTS for k in ("baseline", "new", "diff"))
+
+
+# --- the interface constants are the shaders' own --------------------------------------------------
+
+def test_interface_constants_are_the_programs_active_names(renderer):
+    names = set()
+    for v in VARIANTS:
+        program = renderer.program(v)
+        names |= {n for n in program}
+    assert names == set(OUR_UNIFORMS) | set(OUR_ATTRIBUTES)
+
+
+def test_program_spec_validation():
+    with pytest.raises(PhongpackError, match="vertex and fragment files go together"):
+        ProgramSpec(vertex=Path("a.vert"))
+    with pytest.raises(PhongpackError, match="shading: expected one of"):
+        ProgramSpec(shading="toon")
+    assert ProgramSpec(shading="gouraud", specular="phong").label == "gouraud (phong highlight)"
