@@ -14,7 +14,7 @@ from typing import NoReturn, Sequence
 
 from . import __version__
 from .errors import PhongpackError
-from .gl.shaders import DEFAULT_MAX_LIGHTS, VARIANTS
+from .model.variants import DEFAULT_MAX_LIGHTS, VARIANTS  # pure Python: --help loads no GL or NumPy
 
 EXIT_BAD_INPUT = 2
 

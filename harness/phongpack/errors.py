@@ -26,3 +26,18 @@ class ShaderError(PhongpackError):
 
 class BackendError(PhongpackError):
     """No OpenGL context could be created with the requested backend(s)."""
+
+
+class WriteError(PhongpackError):
+    """The operating system refused to write an output (full disk, read-only or pseudo file system,
+    a path under a regular file, a name too long, permission denied); the message names the path."""
+
+    def __init__(self, path: object, reason: str) -> None:
+        super().__init__(f"{path}: cannot write ({reason})")
+        self.path = path
+        self.reason = reason
+
+    @classmethod
+    def from_os(cls, path: object, exc: OSError) -> "WriteError":
+        """The error for ``path`` from the OSError that refused it (its strerror is the reason)."""
+        return cls(path, exc.strerror or type(exc).__name__)

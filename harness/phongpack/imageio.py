@@ -6,14 +6,17 @@ file in the same folder, then renamed over the target, so a failure never leaves
 
 from __future__ import annotations
 
+import errno
 import io
 import os
+import secrets
 import tempfile
 from pathlib import Path
+from typing import Mapping
 
 import numpy as np
 
-from .errors import PhongpackError
+from .errors import PhongpackError, WriteError
 
 EXTENSIONS = (".png", ".npy")
 
@@ -23,8 +26,11 @@ def check_output(path: str | Path, *, overwrite: bool = False, extensions: tuple
     path = Path(path)
     if path.suffix.lower() not in extensions:
         raise PhongpackError(f"{path}: unknown output extension {path.suffix or '(none)'!r}; expected {' or '.join(extensions)}")
-    folder = path.parent if str(path.parent) else Path(".")
+    check_name_length(path)
+    folder = path.parent
     if not folder.is_dir():
+        if os.path.lexists(folder) or not os.path.isdir(_existing_ancestor(folder)):
+            raise WriteError(path, f"{folder} is not a folder")  # a path under a regular file
         raise PhongpackError(f"{path}: output folder {folder} does not exist")
     if not os.access(folder, os.W_OK):
         raise PhongpackError(f"{path}: output folder {folder} is not writable")
@@ -32,7 +38,31 @@ def check_output(path: str | Path, *, overwrite: bool = False, extensions: tuple
         raise PhongpackError(f"{path}: is a folder, expected a file name")
     if path.exists() and not overwrite:
         raise PhongpackError(f"{path}: already exists; pass --overwrite to replace it")
+    check_folder_writable(folder, path)
     return path
+
+
+def _existing_ancestor(path: Path) -> Path:
+    """The nearest of ``path``'s ancestors that exists (as anything)."""
+    for parent in Path(path).parents:
+        if os.path.lexists(parent):
+            return parent
+    return Path(".")
+
+
+def check_name_length(path: Path) -> None:
+    """Raise :class:`WriteError` naming ``path`` when a part of it is longer than the file system allows.
+
+    Checked before anything else looks at ``path``: even ``Path.exists`` raises on such a name.
+    """
+    try:
+        limit = os.pathconf(_existing_ancestor(path), "PC_NAME_MAX")
+    except (OSError, ValueError):
+        limit = 255  # what every common file system allows
+    for part in Path(path).parts:
+        size = len(os.fsencode(part))
+        if size > limit:
+            raise WriteError(path, f"{os.strerror(errno.ENAMETOOLONG)}: a name of {size} bytes, the limit is {limit}")
 
 
 def linear_to_srgb(rgb: np.ndarray) -> np.ndarray:
@@ -48,28 +78,167 @@ def to_rgba8(image: np.ndarray, *, srgb: bool = False) -> np.ndarray:
     return np.rint(out * 255.0).astype(np.uint8)
 
 
-def atomic_write_bytes(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to a temporary file beside ``path`` and rename it into place."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent if str(path.parent) else ".")
+def _default_mode() -> int:
+    """The permission bits a plain ``open(path, "w")`` would give a new file (0o666 less the umask)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+def _stage(path: Path, data: bytes, mode: int) -> str:
+    """Write ``data`` to a new temporary file beside ``path`` and return its name; nothing is renamed.
+
+    The bytes go through ``os.write`` and ``os.fsync`` so a full disk is reported here, before any
+    target is touched (some file systems only report it when the data is flushed).
+    """
+    # The temporary name adds about 14 characters to a prefix of the target's name: cut the prefix
+    # so a target name close to the file system's limit does not fail only because of its temp name.
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:64]}.", suffix=".tmp", dir=path.parent)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
+        os.fsync(fd)
+        os.close(fd)
+        fd = -1
         # mkstemp makes the file 0600; give it the mode a plain open() would (or the old file's).
         try:
             mode = path.stat().st_mode & 0o777
-        except FileNotFoundError:
-            umask = os.umask(0)
-            os.umask(umask)
-            mode = 0o666 & ~umask
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
+        except OSError:
             pass
+        os.chmod(tmp, mode)
+    except BaseException:
+        if fd >= 0:
+            os.close(fd)
+        _remove(tmp)
         raise
+    return tmp
+
+
+def _remove(path: str | Path) -> None:
+    """Delete a file if it is there; errors while cleaning up are not the user's problem."""
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def _keep_old(path: Path) -> str | None:
+    """A hard link to the file about to be replaced at ``path``, so a failed commit can put it back.
+
+    None when there is no file there, or the file system has no hard links (that file is then
+    replaced without a way back; the rename itself is still atomic).
+    """
+    if not os.path.lexists(path):
+        return None
+    backup = f"{path.parent / ('.' + path.name[:64])}.{os.getpid()}.{secrets.token_hex(4)}.old"
+    try:
+        os.link(path, backup, follow_symlinks=False)
+    except OSError as exc:
+        if exc.errno in (errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EMLINK, errno.EXDEV, errno.ENOSYS):
+            return None
+        raise
+    return backup
+
+
+def _make_folders(folder: Path, created: list[Path]) -> None:
+    """``mkdir -p folder``, appending each folder it makes (outermost first) to ``created``.
+
+    Raises :class:`WriteError` naming the folder the system refused to make.
+    """
+    missing = []
+    while not os.path.lexists(folder) and folder != folder.parent:
+        missing.append(folder)
+        folder = folder.parent
+    for path in reversed(missing):
+        try:
+            os.mkdir(path)
+        except OSError as exc:
+            raise WriteError.from_os(path, exc) from None
+        created.append(path)
+
+
+def write_files(root: str | Path, files: Mapping[str | Path, bytes], *, make_folders: bool = True) -> list[Path]:
+    """Write every file of ``files`` (paths relative to ``root``, or absolute) as one unit.
+
+    Every file is first written in full to a temporary file beside its target; only when all of
+    them are on disk are they renamed into place. The folders they need are made (``root``
+    included) unless ``make_folders`` is false. On any failure nothing is left behind: temporary
+    files are deleted, files already renamed are put back as they were (or deleted, if new), and
+    the folders this call made are removed, so the tree is as the call found it. An OSError becomes
+    a :class:`WriteError` naming the path the system refused and why; returns the targets.
+    """
+    targets = [(Path(root) / rel, data) for rel, data in files.items()]
+    mode = _default_mode()
+    created: list[Path] = []
+    staged: list[tuple[Path, str]] = []
+    backups: list[str | None] = []
+    replaced: list[tuple[Path, str | None]] = []
+    current: Path = Path(root)
+    try:
+        for target, data in targets:
+            current = target.parent
+            if make_folders:
+                _make_folders(target.parent, created)
+            current = target
+            staged.append((target, _stage(target, data, mode)))
+        for target, _ in staged:
+            current = target
+            backups.append(_keep_old(target))
+        for (target, tmp), backup in zip(staged, backups):
+            current = target
+            os.replace(tmp, target)
+            replaced.append((target, backup))
+    except BaseException as exc:
+        for target, backup in reversed(replaced):
+            try:
+                if backup is None:
+                    os.unlink(target)
+                else:
+                    os.replace(backup, target)
+            except OSError:
+                pass
+        for _, tmp in staged:
+            _remove(tmp)
+        for backup in backups:
+            if backup is not None:
+                _remove(backup)
+        for folder in reversed(created):
+            try:
+                os.rmdir(folder)
+            except OSError:
+                pass
+        if isinstance(exc, OSError):
+            raise WriteError.from_os(current, exc) from None
+        raise
+    for backup in backups:
+        if backup is not None:
+            _remove(backup)
+    return [target for target, _ in targets]
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to a temporary file beside ``path`` and rename it into place.
+
+    The folder must exist. Raises :class:`WriteError` (naming ``path``) when the system refuses,
+    and leaves neither a temporary file nor a changed ``path`` behind.
+    """
+    write_files(Path(), {Path(path): data}, make_folders=False)
+
+
+def check_folder_writable(folder: str | Path, name: str | Path) -> None:
+    """Raise :class:`WriteError` naming ``name`` unless a file can be created in ``folder``.
+
+    ``os.access`` says yes to root everywhere and to pseudo file systems such as /proc and /sys,
+    so this creates (and deletes) an empty file there: the only question the system answers truly.
+    A full disk still passes (an empty file needs no space); the write itself reports that.
+    """
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".phongpack-probe.", dir=folder)
+    except OSError as exc:
+        raise WriteError.from_os(name, exc) from None
+    os.close(fd)
+    _remove(tmp)
 
 
 def encode(image: np.ndarray, suffix: str, *, srgb: bool = False) -> bytes:

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PhongpackError
-from ..imageio import atomic_write_bytes, encode
+from ..imageio import check_folder_writable, check_name_length, encode, write_files
 from .metrics import compare
 
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
@@ -132,24 +132,29 @@ def load(folder: Path, name: str) -> tuple[np.ndarray, dict] | None:
     return image, meta
 
 
-def save(folder: Path, name: str, image: np.ndarray, meta: dict) -> tuple[Path, Path]:
-    """Write baseline ``name`` (npz, then the PNG preview), each atomically."""
+def baseline_files(name: str, image: np.ndarray, meta: dict) -> dict[str, bytes]:
+    """The files of baseline ``name`` (image: (H, W, 4) float32), by name: the .npz and its PNG preview."""
     import io
 
-    npz, png = paths(folder, name)
     buf = io.BytesIO()
     np.savez_compressed(buf, image=np.asarray(image, dtype=np.float32), meta=np.array(json.dumps(meta, sort_keys=True)))
-    atomic_write_bytes(npz, buf.getvalue())
-    atomic_write_bytes(png, encode(image, ".png"))
-    return npz, png
+    return {f"{name}.npz": buf.getvalue(), f"{name}.png": encode(image, ".png")}
+
+
+def save(folder: Path, name: str, image: np.ndarray, meta: dict) -> tuple[Path, Path]:
+    """Write baseline ``name`` (npz and PNG preview together, all or nothing; ``folder`` made if needed)."""
+    write_files(folder, baseline_files(name, image, meta))
+    return paths(folder, name)
 
 
 def check_writable(folder: Path) -> None:
     """Raise PhongpackError unless ``folder`` (or, if absent, its parent) can be written."""
+    check_name_length(folder)  # before anything stats it: a name too long makes even exists() raise
     target = folder if folder.exists() else folder.parent
     if folder.exists() and not folder.is_dir():
         raise PhongpackError(f"baselines {folder}: exists and is not a folder")
     if not target.is_dir():
-        raise PhongpackError(f"baselines {folder}: parent folder {target} does not exist")
+        raise PhongpackError(f"baselines {folder}: parent folder {target} does not exist or is not a folder")
     if not os.access(target, os.W_OK | os.X_OK):
         raise PhongpackError(f"baselines {folder}: folder {target} is not writable (needed by --update)")
+    check_folder_writable(target, folder)  # /proc, /sys, read-only mounts: os.access says yes there

@@ -109,7 +109,10 @@ def check_report_dir(path: Path, overwrite: bool) -> Path:
     """Validate ``--report DIR`` before any work: creatable/writable, and not holding an old report."""
     import os
 
+    from ..imageio import check_folder_writable, check_name_length
+
     path = Path(path)
+    check_name_length(path)  # before anything stats it: a name too long makes even exists() raise
     if path.exists() and not path.is_dir():
         raise PhongpackError(f"--report {path}: exists and is not a folder")
     parent = path if path.exists() else path.parent
@@ -117,6 +120,7 @@ def check_report_dir(path: Path, overwrite: bool) -> Path:
         raise PhongpackError(f"--report {path}: parent folder {parent} does not exist or is not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise PhongpackError(f"--report {path}: folder {parent} is not writable")
+    check_folder_writable(parent, path)  # /proc, /sys, read-only mounts: os.access says yes there
     if path.exists() and any(path.iterdir()) and not overwrite:
         raise PhongpackError(f"--report {path}: folder is not empty; pass --overwrite to replace its report")
     return path
@@ -125,15 +129,15 @@ def check_report_dir(path: Path, overwrite: bool) -> Path:
 def write_report(path: Path, results: list[VariantResult], context: dict) -> None:
     """Write gpu.npy, oracle.npy, diff.png, side_by_side.png per variant and one metrics.json.
 
-    Everything is encoded in memory first and each file lands by an atomic rename.
+    Everything is encoded in memory first and the files land together (see ``imageio.write_files``).
     """
     import io
 
-    from ..imageio import atomic_write_bytes
+    from ..imageio import write_files
 
     files: dict[Path, bytes] = {}
     for r in results:
-        folder = path / r.variant
+        folder = Path(r.variant)  # relative to the report folder
         for name, array in (("gpu.npy", r.gpu.astype(np.float32)), ("oracle.npy", r.oracle)):
             buf = io.BytesIO()
             np.save(buf, array)
@@ -141,12 +145,8 @@ def write_report(path: Path, results: list[VariantResult], context: dict) -> Non
         files[folder / "diff.png"] = png_bytes(diff_heatmap(r.gpu, r.oracle, r.metrics.tol))
         files[folder / "side_by_side.png"] = png_bytes(side_by_side(r.gpu, r.oracle, r.metrics.tol))
     summary = dict(context, variants={r.variant: r.as_dict() for r in results})
-    files[path / "metrics.json"] = (json.dumps(summary, indent=2) + "\n").encode()
-    path.mkdir(exist_ok=True)
-    for r in results:
-        (path / r.variant).mkdir(exist_ok=True)
-    for target, data in files.items():
-        atomic_write_bytes(target, data)
+    files[Path("metrics.json")] = (json.dumps(summary, indent=2) + "\n").encode()
+    write_files(path, files)
 
 
 def parse_variants(text: str) -> list[str]:

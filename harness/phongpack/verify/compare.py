@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import PhongpackError
 from ..model.frame import Frame
-from ..imageio import atomic_write_bytes, to_rgba8
+from ..imageio import to_rgba8, write_files
 from ..model.meshes import LoadedMesh, load_mesh
 from .metrics import Metrics, compare as compare_images, draw_scale, heatmap_rgb
 from ..resources import models_dir
@@ -318,22 +318,25 @@ def run(args) -> int:
         finally:
             progress.close()
     picture = compose(grids[0], tile, caption)
-    atomic_write_bytes(out, encode_picture(picture, out.suffix))
-    print(f"{out}: {picture.width}x{picture.height}, {len(paths)} models x {len(columns)} columns")
+    # Every output is encoded first and they land together: a refused write leaves none of them.
+    outputs = {out: encode_picture(picture, out.suffix)}
+    lines = [f"{out}: {picture.width}x{picture.height}, {len(paths)} models x {len(columns)} columns"]
     if args.turntable:
         frames = [compose(g, tile, caption) for g in grids]
         buf = io.BytesIO()
         frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=120, loop=0)
-        atomic_write_bytes(turntable_path(out), buf.getvalue())
-        print(f"{turntable_path(out)}: {len(frames)} views")
+        outputs[turntable_path(out)] = buf.getvalue()
+        lines.append(f"{turntable_path(out)}: {len(frames)} views")
     if html_path is not None:
         rel = Path(out).resolve()
         try:
             name = str(rel.relative_to(html_path.resolve().parent))
         except ValueError:
             name = rel.as_uri()
-        atomic_write_bytes(html_path, write_html(html_path, name, grids[0], caption))
-        print(f"{html_path}: metrics page")
+        outputs[html_path] = write_html(html_path, name, grids[0], caption)
+        lines.append(f"{html_path}: metrics page")
+    write_files(Path(), outputs, make_folders=False)
+    print("\n".join(lines))
     return 0
 
 

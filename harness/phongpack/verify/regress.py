@@ -17,6 +17,7 @@ import numpy as np
 from . import baselines as bl
 from .cases import Case, load_cases
 from ..errors import PhongpackError
+from ..imageio import check_name_length, write_files
 from .report import Entry, write_report
 from ..model.variants import DEFAULT_MAX_LIGHTS
 
@@ -80,6 +81,7 @@ def check_report_folder(folder: Path) -> Path:
     from .check import check_report_dir
 
     folder = Path(folder)
+    check_name_length(folder)  # before anything stats it: a name too long makes even is_file() raise
     index = folder / "index.html"
     earlier = index.is_file() and REPORT_MARK in index.read_text(errors="replace")[:2000]
     return check_report_dir(folder, overwrite=earlier)
@@ -147,9 +149,9 @@ def run(args) -> int:
     if not to_write:
         print("--update: every case passed; no baseline written")
         return 0
-    folder.mkdir(parents=True, exist_ok=True)
-    for case, (image, facts) in to_write:
-        bl.save(folder, case.name, image, meta_for(case, facts))
+    # Every baseline lands together: a write failing midway leaves the old ones as they were.
+    write_files(folder, {rel: data for case, (image, facts) in to_write
+                         for rel, data in bl.baseline_files(case.name, image, meta_for(case, facts)).items()})
     print(f"--update: wrote {len(to_write)} baseline(s): {', '.join(c.name for c, _ in to_write)}")
     return 0
 

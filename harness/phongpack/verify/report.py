@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..imageio import atomic_write_bytes, encode
+from ..imageio import encode, write_files
 from .metrics import diff_heatmap, png_bytes
 
 
@@ -93,12 +93,10 @@ def render_html(entries: list[Entry], title: str, context: dict) -> str:
 
 def write_report(folder: Path, entries: list[Entry], title: str = "phongpack regression report",
                  context: dict | None = None, tol: float = 1e-3) -> Path:
-    """Write ``folder/index.html`` and its images (each file atomically); returns the page."""
+    """Write ``folder/index.html`` and its images (all or nothing, see ``imageio.write_files``); returns the page."""
     files: dict[str, bytes] = {}
     for e in entries:
         files.update(entry_files(e, tol))
     files["index.html"] = render_html(entries, title, context or {}).encode()
-    (folder / "img").mkdir(parents=True, exist_ok=True)
-    for rel, data in files.items():
-        atomic_write_bytes(folder / rel, data)
+    write_files(folder, files)
     return folder / "index.html"
