@@ -263,11 +263,20 @@ def test_write_files_makes_and_removes_only_its_own_folders(tmp_path, monkeypatc
 
 def test_write_files_without_hard_links(tmp_path, monkeypatch):
     # File systems without hard links (FAT, some network mounts) still get their files replaced.
-    (tmp_path / "a.bin").write_bytes(b"old")
-    monkeypatch.setattr(os, "link", lambda *a, **k: (_ for _ in ()).throw(OSError(errno.EPERM, "no links")))
-    write_files(tmp_path, {"a.bin": b"new"})
-    assert (tmp_path / "a.bin").read_bytes() == b"new"
-    assert [p.name for p in tmp_path.iterdir()] == ["a.bin"]
+    (tmp_path / "a.bin").write_bytes(b"old a")
+    (tmp_path / "b.bin").write_bytes(b"old b")
+
+    def link(*args, **kwargs):
+        raise OSError(errno.EPERM, os.strerror(errno.EPERM))
+
+    monkeypatch.setattr(os, "link", link)
+    write_files(tmp_path, {"a.bin": b"new a"})
+    assert snapshot(tmp_path) == {"a.bin": b"new a", "b.bin": b"old b"}
+    # Without a link there is no way back for a.bin once renamed, but a failure must not delete it.
+    rename_fails(monkeypatch, "b.bin")
+    with pytest.raises(WriteError):
+        write_files(tmp_path, {"a.bin": b"newer a", "b.bin": b"new b"})
+    assert snapshot(tmp_path) == {"a.bin": b"newer a", "b.bin": b"old b"}
 
 
 def test_refused_folder_is_named(tmp_path):

@@ -1,7 +1,11 @@
-"""Writing images: 8-bit PNG (clamped, optional sRGB) and float32 .npy, always atomically.
+"""Writing outputs: 8-bit PNG (clamped, optional sRGB) and float32 .npy images, and any set of
+files, always atomically.
 
-An output is checked before any rendering (:func:`check_output`) and written to a temporary
-file in the same folder, then renamed over the target, so a failure never leaves half a file.
+An output is checked before any rendering (:func:`check_output`, :func:`check_folder_writable`,
+:func:`check_name_length`). Then each file is written in full to a temporary file in its folder
+and renamed over its target; :func:`write_files` does this for a set of files as one unit. A
+write the system refuses raises :class:`WriteError` naming the path and the reason, and leaves
+no half-written file, no temporary file and no folder it made.
 """
 
 from __future__ import annotations
@@ -123,22 +127,23 @@ def _remove(path: str | Path) -> None:
         pass
 
 
-def _keep_old(path: Path) -> str | None:
-    """A hard link to the file about to be replaced at ``path``, so a failed commit can put it back.
+def _keep_old(path: Path) -> tuple[bool, str | None]:
+    """(was there a file at ``path``, a hard link to it) before it is replaced, so a failed commit
+    can put it back.
 
-    None when there is no file there, or the file system has no hard links (that file is then
-    replaced without a way back; the rename itself is still atomic).
+    The link is None when the file system has no hard links: that file is then replaced without a
+    way back (the rename itself is still atomic) and a failed commit leaves it replaced.
     """
     if not os.path.lexists(path):
-        return None
+        return False, None
     backup = f"{path.parent / ('.' + path.name[:64])}.{os.getpid()}.{secrets.token_hex(4)}.old"
     try:
         os.link(path, backup, follow_symlinks=False)
     except OSError as exc:
         if exc.errno in (errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EMLINK, errno.EXDEV, errno.ENOSYS):
-            return None
+            return True, None
         raise
-    return backup
+    return True, backup
 
 
 def _make_folders(folder: Path, created: list[Path]) -> None:
@@ -172,8 +177,8 @@ def write_files(root: str | Path, files: Mapping[str | Path, bytes], *, make_fol
     mode = _default_mode()
     created: list[Path] = []
     staged: list[tuple[Path, str]] = []
-    backups: list[str | None] = []
-    replaced: list[tuple[Path, str | None]] = []
+    backups: list[tuple[bool, str | None]] = []  # (a file was there, a link to it), per staged file
+    replaced: list[tuple[Path, tuple[bool, str | None]]] = []
     current: Path = Path(root)
     try:
         for target, data in targets:
@@ -190,17 +195,17 @@ def write_files(root: str | Path, files: Mapping[str | Path, bytes], *, make_fol
             os.replace(tmp, target)
             replaced.append((target, backup))
     except BaseException as exc:
-        for target, backup in reversed(replaced):
+        for target, (existed, backup) in reversed(replaced):
             try:
-                if backup is None:
-                    os.unlink(target)
-                else:
+                if backup is not None:
                     os.replace(backup, target)
+                elif not existed:
+                    os.unlink(target)
             except OSError:
                 pass
         for _, tmp in staged:
             _remove(tmp)
-        for backup in backups:
+        for _, backup in backups:
             if backup is not None:
                 _remove(backup)
         for folder in reversed(created):
@@ -211,7 +216,7 @@ def write_files(root: str | Path, files: Mapping[str | Path, bytes], *, make_fol
         if isinstance(exc, OSError):
             raise WriteError.from_os(current, exc) from None
         raise
-    for backup in backups:
+    for _, backup in backups:
         if backup is not None:
             _remove(backup)
     return [target for target, _ in targets]
