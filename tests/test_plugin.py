@@ -65,10 +65,14 @@ def test_xdist_two_workers_one_merged_report(user_suite):
     result.assert_outcomes(failed=2)
     assert "2 workers" in result.stdout.str() or "gw1" in result.stdout.str()
     page = (report / "index.html").read_text()
-    assert '<span id="failed">2</span>' in page and page.count("<tr class=") == 2
+    assert '<span id="failed">2</span>' in page and page.count('<tr class="fail" data-case=') == 2
     assert not (report / ".parts").exists()
     assert sorted(x.name for x in (report / "img").iterdir()) == sorted(
-        f"{m}.{k}.png" for m in ("torus", "sphere_low") for k in ("baseline", "new", "diff"))
+        f"{m}.{k}.png" for m in ("torus", "sphere_low")
+        for k in ("baseline", "new", "baseline.srgb", "new.srgb", "diff", "over"))
+    # What the workers knew survives their .npz parts: size, the tolerances and threshold applied.
+    assert page.count('<span data-fact="size">size: 32x24</span>') == 2
+    assert page.count('data-metric="max_abs"><td>max |diff|</td>') == 2 and page.count('<td class="v">0.002</td>') == 2
 
 
 def test_unwritable_baselines_are_a_usage_error(user_suite):

@@ -1,4 +1,4 @@
-"""`phongpack regress`: the whole baseline cycle, bad input, -j, FLIP, and the HTML report in a browser."""
+"""`phongpack regress`: the whole baseline cycle, bad input, -j, FLIP (the HTML report in a browser: test_report.py)."""
 
 from __future__ import annotations
 
@@ -210,39 +210,6 @@ def test_report_folder_is_not_clobbered(project, capsys):
     assert got == 2
     assert "folder is not empty" in capsys.readouterr().err
     assert (folder / "notes.txt").read_text() == "keep"
-
-
-def test_report_in_a_browser(project, capsys):
-    from playwright.sync_api import sync_playwright
-
-    got = regress(project, "--update")
-    assert got == 0
-    glsl = make_mutant(GLSL, project / "glsl", "blinn-h-not-normalised")
-    report = project / "report"
-    got = regress(project, "--glsl-dir", str(glsl), "--report", str(report))
-    assert got == 1
-    capsys.readouterr()
-    chromium = shutil.which("chromium") or "/usr/bin/chromium"
-    assert Path(chromium).is_file() is True, "make test installs Debian's chromium"
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium, args=[
-            "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-            "--no-first-run"])
-        try:
-            page = browser.new_page()
-            page.goto((report / "index.html").as_uri())
-            images = page.eval_on_selector_all("img", "els => els.map(e => [e.complete, e.naturalWidth, e.src])")
-            assert len(images) == 3 * 4  # per case: baseline and new (the swap), new, diff
-            assert all(done and width > 0 for done, width, _ in images), images
-            assert page.inner_text("#passed") == "1" and page.inner_text("#failed") == "2"
-            rows = page.eval_on_selector_all("tr[data-case]", "els => els.map(e => [e.dataset.case, e.className])")
-            assert [c for _, c in rows] == ["fail", "fail", "pass"]  # failures first
-            swap = page.locator("tr[data-case='sphere-blinn'] .swap")
-            assert swap.locator("img.old").is_visible() and not swap.locator("img.new").is_visible()
-            swap.click()
-            assert swap.locator("img.new").is_visible() and not swap.locator("img.old").is_visible()
-        finally:
-            browser.close()
 
 
 def test_example_cases_file_runs(tmp_path, capsys):

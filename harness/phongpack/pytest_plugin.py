@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from dataclasses import asdict, fields
 from pathlib import Path
 
 import numpy as np
@@ -106,7 +107,9 @@ class BaselineChecker:
             outcome = bl.evaluate(image, stored[0], tol)
         self.config._phongpack_entries.append(Entry(name=name, passed=outcome.passed, reasons=outcome.reasons,
                                                     metrics=outcome.metrics,
-                                                    baseline=None if stored is None else stored[0], image=image))
+                                                    baseline=None if stored is None else stored[0], image=image,
+                                                    size=(image.shape[1], image.shape[0]), tolerances=asdict(tol),
+                                                    threshold=tol.threshold))
         if outcome.passed:
             return outcome
         if self.update:
@@ -135,7 +138,7 @@ def _save_parts(folder: Path, worker: str, entries: list[Entry]) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     for i, e in enumerate(entries):
         arrays = {k: v for k, v in (("image", e.image), ("baseline", e.baseline)) if v is not None}
-        meta = {"name": e.name, "passed": e.passed, "reasons": e.reasons, "metrics": e.metrics, "notes": e.notes}
+        meta = {f.name: getattr(e, f.name) for f in fields(Entry) if f.name not in ("image", "baseline")}
         np.savez_compressed(folder / f"{worker}-{i}.npz", meta=np.array(json.dumps(meta)), **arrays)
 
 

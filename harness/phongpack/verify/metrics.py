@@ -77,9 +77,40 @@ def error_map(image: np.ndarray, reference: np.ndarray) -> np.ndarray:
     return err
 
 
+def worst_pixel(image: np.ndarray, reference: np.ndarray) -> tuple[int, int, float] | None:
+    """(x, y, |difference|) of the pixel with the largest max-channel |difference| among the
+    pixels both images cover (the first in row order on ties); None when no pixel differs."""
+    err = error_map(image, reference)
+    err[~np.isfinite(err)] = 0.0  # coverage mismatches are counted apart, not "worst"
+    flat = int(np.argmax(err))
+    y, x = divmod(flat, err.shape[1])
+    return (x, y, float(err[y, x])) if err[y, x] > 0 else None
+
+
+def over_mask(image: np.ndarray, reference: np.ndarray, threshold: float) -> np.ndarray:
+    """(H, W) bool: pixels both cover with some channel off by more than ``threshold``
+    (the pixels :func:`compare` counts in ``over_tol_pixels``)."""
+    err = error_map(image, reference)
+    return np.isfinite(err) & (err > threshold)
+
+
+def heatmap_range(image: np.ndarray, reference: np.ndarray, tol: float,
+                  scale_max: float | None = None) -> tuple[float, float]:
+    """(low, top) of the heatmap's log scale: tol/100 up to ``scale_max`` (default
+    max(10 tol, the largest finite error))."""
+    err = error_map(image, reference)
+    finite = err[np.isfinite(err)]
+    top = scale_max or max(10 * tol, float(finite.max()) if finite.size else 0.0)
+    return tol / 100, top
+
+
+# The heatmap's colour ramp, black-blue-red-yellow-white, evenly spaced over [0, 1].
+RAMP_STOPS = ((0, 0, 0), (40, 40, 160), (200, 30, 30), (250, 200, 40), (255, 255, 255))
+
+
 def _colormap(t: np.ndarray) -> np.ndarray:
-    """(...,) values in [0, 1] -> (..., 3) uint8 on a black-blue-red-yellow-white ramp."""
-    stops = np.array([[0, 0, 0], [40, 40, 160], [200, 30, 30], [250, 200, 40], [255, 255, 255]], dtype=np.float64)
+    """(...,) values in [0, 1] -> (..., 3) uint8 on :data:`RAMP_STOPS`."""
+    stops = np.array(RAMP_STOPS, dtype=np.float64)
     x = np.clip(t, 0, 1) * (len(stops) - 1)
     i = np.minimum(x.astype(int), len(stops) - 2)
     f = (x - i)[..., None]
@@ -119,12 +150,9 @@ def diff_heatmap(image: np.ndarray, reference: np.ndarray, tol: float, scale_max
     """
     from PIL import Image
 
-    err = error_map(image, reference)
-    finite = err[np.isfinite(err)]
-    top = scale_max or max(10 * tol, float(finite.max()) if finite.size else 0.0)
-    low = tol / 100
+    low, top = heatmap_range(image, reference, tol, scale_max)
     rgb = heatmap_rgb(image, reference, low, top)
-    h, w = err.shape
+    h, w = rgb.shape[:2]
     canvas = Image.new("RGB", (max(w, 240), h + 34), (20, 20, 20))
     canvas.paste(Image.fromarray(rgb), (0, 0))
     draw_scale(canvas, 10, h + 4, canvas.width - 20, low, top, tol)

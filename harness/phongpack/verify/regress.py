@@ -17,7 +17,7 @@ import numpy as np
 from . import baselines as bl
 from .cases import Case, load_cases
 from ..errors import PhongpackError
-from .report import Entry, write_report
+from .report import Entry, percent, write_report
 from ..model.variants import DEFAULT_MAX_LIGHTS
 
 REPORT_MARK = "phongpack regression report"
@@ -48,7 +48,7 @@ def render_case(renderer, case: Case) -> tuple[np.ndarray, dict]:
     program = renderer.program(case.shading, case.specular, lights=lights)
     image = renderer.render_frame(loaded, frame, program)
     # The hash covers exactly the sources of the program that drew the image.
-    facts = {**renderer.facts(program), "glsl_dir": str(renderer.glsl_dir)}
+    facts = {**renderer.facts(program), "glsl_dir": str(renderer.glsl_dir), "lights": lights}
     return image, facts
 
 
@@ -132,7 +132,10 @@ def run(args) -> int:
             notes.append(f"shader sources changed since the baseline (hash {base[1]['shader_hash']} -> {facts['shader_hash']})")
         outcomes.append(outcome)
         entries.append(Entry(name=case.name, passed=outcome.passed, reasons=outcome.reasons, metrics=outcome.metrics,
-                             notes=notes, baseline=None if base is None else base[0], image=image))
+                             notes=notes, baseline=None if base is None else base[0], image=image,
+                             model=case.model.name, program=facts.get("program", "").split(" from ")[0] or case.shading,
+                             lights=facts.get("lights"), size=(image.shape[1], image.shape[0]),
+                             tolerances=asdict(case.tolerances), threshold=case.tolerances.threshold))
     print(format_rows(entries, outcomes))
     passed = sum(o.passed for o in outcomes)
     print(f"{passed} passed, {len(outcomes) - passed} failed")
@@ -155,12 +158,12 @@ def run(args) -> int:
 
 
 def format_rows(entries: list[Entry], outcomes: list[bl.Outcome]) -> str:
-    """One row per case."""
+    """One row per case; the share of pixels over the threshold as a percentage, as the report shows it."""
     width = max([len(e.name) for e in entries] + [4])
     lines = [f"{'case':<{width}}  result  {'max_abs':>9} {'mean_abs':>9} {'over':>8}  why"]
     for e, o in zip(entries, outcomes):
         m = o.metrics
-        nums = (f"{m['max_abs']:>9.2e} {m['mean_abs']:>9.2e} {100 * m['over_fraction']:>7.3f}%" if m
+        nums = (f"{m['max_abs']:>9.2e} {m['mean_abs']:>9.2e} {percent(m['over_fraction']):>8}" if m
                 else f"{'-':>9} {'-':>9} {'-':>8}")
         why = "; ".join(o.reasons + e.notes)
         lines.append(f"{e.name:<{width}}  {'pass' if o.passed else 'FAIL':<6}  {nums}  {why}")

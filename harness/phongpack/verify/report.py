@@ -1,26 +1,40 @@
 """The HTML regression report: one row per case, failures first, images beside each other.
 
-The report is a self-contained folder (``index.html`` and ``img/``) that opens from disk: for
-each case the baseline, the new image and the diff heatmap, side by side; hovering over or
-clicking the baseline swaps in the new image to blink between them.
+The report is a self-contained folder (``index.html`` and ``img/``) that opens from disk, with
+no network and no server. For each case: the baseline, the new image and the diff heatmap, each
+scaled up by a whole factor without smoothing (at least :data:`MIN_LONG_SIDE` px on the long
+side) so single pixels can be seen; a ring over the worst pixel (largest |difference| among the
+pixels both images cover) on all three; hovering over or clicking the baseline swaps in the new
+image. Two page-wide toggles: the pixels over the case's threshold painted over the pictures,
+and an sRGB-encoded preview of the images (metrics are always of the linear values). Shares
+are percentages everywhere on the page (and in ``regress``'s table, through :func:`percent`).
+
+Files per case in ``img/``: ``<name>.{baseline,new}.png`` (linear, clamped, 8-bit),
+``<name>.{baseline,new}.srgb.png`` (sRGB-encoded), ``<name>.diff.png`` (the heatmap, one
+pixel per image pixel) and, when some pixel is over the threshold, ``<name>.over.png`` (those
+pixels opaque :data:`OVER_RGB`, the rest transparent).
 """
 
 from __future__ import annotations
 
 import html
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..imageio import atomic_write_bytes, encode
-from .metrics import diff_heatmap, png_bytes
+from .metrics import RAMP_STOPS, heatmap_range, heatmap_rgb, over_mask, png_bytes, worst_pixel
+
+MIN_LONG_SIDE = 384  # px: the least long side a picture is shown at
+OVER_RGB = (0, 255, 255)  # the over-threshold overlay: cyan is on neither the heatmap ramp nor its marks
 
 
 @dataclass
 class Entry:
-    """One case as the report shows it."""
+    """One case as the report shows it. Every field but ``name`` and ``passed`` is optional."""
 
     name: str
     passed: bool
@@ -29,75 +43,259 @@ class Entry:
     notes: list[str] = field(default_factory=list)
     baseline: np.ndarray | None = None  # (H, W, 4) float
     image: np.ndarray | None = None  # (H, W, 4) float
+    model: str = ""  # the model's file name
+    program: str = ""  # a variant name ("phong") or the program's files ("lit.vert + lit.frag")
+    lights: int | None = None  # point lights in the scene
+    size: tuple[int, int] | None = None  # (W, H) rendered
+    tolerances: dict = field(default_factory=dict)  # the gates applied (Tolerances fields)
+    threshold: float | None = None  # a pixel is "over" above this; None: tolerances' or the report's
+
+
+def percent(share: float) -> str:
+    """A share in [0, 1] as a percentage, 3 significant digits: 0.338 -> '33.8%'."""
+    return f"{100 * share:.3g}%"
+
+
+def display_scale(height: int, width: int) -> int:
+    """The whole factor a (height, width) picture is scaled up by: its long side >= MIN_LONG_SIDE."""
+    return max(1, math.ceil(MIN_LONG_SIDE / max(height, width, 1)))
+
+
+def threshold_of(entry: Entry, default: float) -> float:
+    """The over-threshold of ``entry``: its own, else its tolerances', else ``default``."""
+    if entry.threshold is not None:
+        return float(entry.threshold)
+    return float(entry.tolerances.get("threshold", default))
+
+
+def _comparable(entry: Entry) -> bool:
+    return entry.image is not None and entry.baseline is not None and entry.image.shape == entry.baseline.shape
+
+
+def _over_png(mask: np.ndarray) -> bytes:
+    """(H, W) bool -> RGBA PNG: masked pixels opaque OVER_RGB, the rest transparent."""
+    from PIL import Image
+
+    rgba = np.zeros(mask.shape + (4,), dtype=np.uint8)
+    rgba[mask] = (*OVER_RGB, 255)
+    return png_bytes(Image.fromarray(rgba, mode="RGBA"))
 
 
 def entry_files(entry: Entry, tol: float) -> dict[str, bytes]:
-    """The image files of one entry: img/<name>.{baseline,new,diff}.png."""
+    """The image files of one entry (relative path -> bytes); ``tol``: the threshold when the
+    entry has none of its own."""
+    from PIL import Image
+
     files: dict[str, bytes] = {}
-    if entry.image is not None:
-        files[f"img/{entry.name}.new.png"] = encode(entry.image, ".png")
-    if entry.baseline is not None:
-        files[f"img/{entry.name}.baseline.png"] = encode(entry.baseline, ".png")
-        if entry.image is not None and entry.image.shape == entry.baseline.shape:
-            files[f"img/{entry.name}.diff.png"] = png_bytes(diff_heatmap(entry.image, entry.baseline, tol))
+    for kind, array in (("new", entry.image), ("baseline", entry.baseline)):
+        if array is not None:
+            files[f"img/{entry.name}.{kind}.png"] = encode(array, ".png")
+            files[f"img/{entry.name}.{kind}.srgb.png"] = encode(array, ".png", srgb=True)
+    if _comparable(entry):
+        thr = threshold_of(entry, tol)
+        low, top = heatmap_range(entry.image, entry.baseline, thr)
+        files[f"img/{entry.name}.diff.png"] = png_bytes(Image.fromarray(heatmap_rgb(entry.image, entry.baseline, low, top)))
+        mask = over_mask(entry.image, entry.baseline, thr)
+        if mask.any():
+            files[f"img/{entry.name}.over.png"] = _over_png(mask)
     return files
 
 
 _STYLE = """body{font-family:sans-serif;background:#18181c;color:#ddd;margin:1.5em}
 table{border-collapse:collapse}td,th{border:1px solid #444;padding:4px 8px;vertical-align:top}
 tr.fail td.status{color:#ff6b6b;font-weight:bold}tr.pass td.status{color:#6bdc8b}
-.swap{position:relative;display:inline-block;cursor:pointer}.swap img.new{display:none}
-.swap:hover img.new,.swap.flipped img.new{display:inline}.swap:hover img.old,.swap.flipped img.old{display:none}
-.none{display:inline-block;padding:2em;border:1px dashed #666;color:#999}small{color:#aaa}"""
+#toggles label{margin-right:1.5em;cursor:pointer}
+.pic{position:relative;display:inline-block;line-height:0}
+.pic img{display:block;image-rendering:pixelated;image-rendering:crisp-edges}
+.pic img.over{position:absolute;left:0;top:0;display:none;pointer-events:none}
+body.show-over .pic img.over{display:block}
+.swap{cursor:pointer}.swap>img.new{display:none}
+.swap:hover>img.new,.swap.flipped>img.new{display:block}.swap:hover>img.old,.swap.flipped>img.old{display:none}
+.marker{position:absolute;transform:translate(-50%,-50%);border:2px solid #3f3;border-radius:50%;
+box-shadow:0 0 0 1px #000,inset 0 0 0 1px #000;pointer-events:none;box-sizing:border-box}
+.legend{position:relative;height:10px;margin-top:4px}
+.legend .tick{position:absolute;top:-3px;width:2px;height:16px;background:#0f0}
+.legend-labels{display:flex;justify-content:space-between;font-size:11px;color:#aaa;margin-top:3px}
+.none{display:inline-block;padding:2em;border:1px dashed #666;color:#999}small{color:#aaa}
+table.m td,table.m th{border:none;padding:1px 6px;font-size:12px;text-align:left}
+table.m td.v{text-align:right;font-family:monospace}table.m tr.bad td{color:#ff6b6b}"""
+
+# The toggles act on the whole page; their state is re-applied on load (browsers keep a
+# checkbox's state across reloads).
+_SCRIPT = """(function(){
+var srgb=document.getElementById('toggle-srgb'),over=document.getElementById('toggle-over');
+function applySrgb(){var on=srgb.checked;document.body.classList.toggle('srgb',on);
+document.querySelectorAll('img[data-srgb]').forEach(function(im){im.src=on?im.dataset.srgb:im.dataset.linear;});}
+function applyOver(){document.body.classList.toggle('show-over',over.checked);}
+srgb.addEventListener('change',applySrgb);over.addEventListener('change',applyOver);applySrgb();applyOver();
+})();"""
 
 
-def _img(path: str | None, alt: str, cls: str = "") -> str:
-    """An <img> tag, or a placeholder when there is no image."""
-    if path is None:
-        return f'<span class="none">no {html.escape(alt)}</span>'
-    return f'<img class="{cls}" src="{html.escape(path)}" alt="{html.escape(alt)}">'
+def _esc(value) -> str:
+    return html.escape(str(value), quote=True)
 
 
-def render_html(entries: list[Entry], title: str, context: dict) -> str:
-    """The page (failures first, then by name)."""
+def _num(value) -> str:
+    return f"{value:.3g}" if isinstance(value, float) else str(value)
+
+
+def _picture(entry: Entry, kind: str, array: np.ndarray | None, cls: str = "") -> str:
+    """One <img> of the linear picture, carrying both sources for the sRGB toggle."""
+    h, w = array.shape[:2]
+    k = display_scale(h, w)
+    linear = f"img/{entry.name}.{kind}.png"
+    srgb = f"img/{entry.name}.{kind}.srgb.png"
+    return (f'<img class="main {cls}" src="{_esc(linear)}" data-linear="{_esc(linear)}" data-srgb="{_esc(srgb)}" '
+            f'width="{w * k}" height="{h * k}" alt="{_esc(kind)}">')
+
+
+def _marks(entry: Entry, worst: tuple[int, int, float] | None, has_over: bool, k: int) -> str:
+    """The overlay image and the worst-pixel ring laid over one picture (pixel centre = (x + 0.5) k)."""
+    h, w = entry.image.shape[:2]
+    out = ""
+    if has_over:
+        out += f'<img class="over" src="img/{_esc(entry.name)}.over.png" width="{w * k}" height="{h * k}" alt="over threshold">'
+    if worst is not None:
+        x, y, err = worst
+        d = max(3 * k, 14)
+        out += (f'<span class="marker" data-x="{x}" data-y="{y}" data-err="{err:.6g}" title="worst pixel ({x}, {y}): {err:.3g}" '
+                f'style="left:{(x + 0.5) * k}px;top:{(y + 0.5) * k}px;width:{d}px;height:{d}px"></span>')
+    return out
+
+
+def _legend(entry: Entry, low: float, top: float, thr: float, width: int) -> str:
+    """The heatmap's colour bar in CSS: the ramp is linear in log10(error) from ``low`` to ``top``."""
+    stops = ",".join(f"rgb{tuple(c)} {100 * i / (len(RAMP_STOPS) - 1):g}%" for i, c in enumerate(RAMP_STOPS))
+    span = max(math.log10(top) - math.log10(low), 1e-12)
+    at = min(max((math.log10(thr) - math.log10(low)) / span, 0.0), 1.0)
+    return (f'<div class="legend" style="width:{width}px;background:linear-gradient(to right,{stops})">'
+            f'<span class="tick" style="left:{100 * at:.3f}%"></span></div>'
+            f'<div class="legend-labels" style="width:{width}px"><span>{low:.0e}</span>'
+            f'<span style="color:#0f0">threshold {thr:g}</span><span>{top:.0e}</span></div>'
+            f'<small>black: no difference; magenta: covered by one image only; grey: background</small>')
+
+
+# (metric key, label, tolerance key or None); shares are shown as percentages.
+_METRICS = (("max_abs", "max |diff|", "max_abs"), ("mean_abs", "mean |diff|", "mean_abs"),
+            ("over_fraction", "over threshold", "max_over_fraction"),
+            ("coverage_mismatch", "coverage mismatch (px)", "max_coverage_mismatch"),
+            ("flip", "mean FLIP", "flip"), ("rmse", "RMSE", None), ("psnr", "PSNR (dB)", None))
+
+
+def _fmt(key: str, value) -> str:
+    if value is None:
+        return "off"
+    return percent(value) if key.endswith("fraction") else _num(value)
+
+
+def _metrics_table(entry: Entry, thr: float, over_pixels: int | None) -> str:
+    """Metric | value | limit, one unit per quantity; the threshold itself on its own line."""
+    tol, m = entry.tolerances, entry.metrics
+    rows = ['<tr><th>metric</th><th>value</th><th>limit</th></tr>']
+    known = {k for k, _, _ in _METRICS}
+    for key, label, gate in _METRICS:
+        if key not in m and (gate is None or gate not in tol or (key == "flip" and tol.get(gate) is None)):
+            continue
+        value = m.get(key)
+        shown = "-" if value is None else _fmt(key, value)
+        if key == "over_fraction" and value is not None and over_pixels is not None:
+            shown += f" ({over_pixels} px)"
+        limit = _fmt(gate, tol[gate]) if gate in tol else ""
+        bad = value is not None and gate in tol and tol[gate] is not None and value > tol[gate]
+        rows.append(f'<tr class="{"bad" if bad else ""}" data-metric="{_esc(key)}"><td>{_esc(label)}</td>'
+                    f'<td class="v">{_esc(shown)}</td><td class="v">{_esc(limit)}</td></tr>')
+    for key, value in m.items():
+        if key not in known:
+            rows.append(f'<tr data-metric="{_esc(key)}"><td>{_esc(key)}</td><td class="v">{_esc(_fmt(key, value))}</td><td></td></tr>')
+    rows.append(f'<tr data-metric="threshold"><td>threshold (a pixel is over above it)</td>'
+                f'<td class="v"></td><td class="v">{thr:g}</td></tr>')
+    return f'<table class="m">{"".join(rows)}</table>'
+
+
+def _row(entry: Entry, tol: float) -> str:
+    """One case's <tr>."""
+    thr = threshold_of(entry, tol)
+    new, old = entry.image, entry.baseline
+    worst, has_over, over_pixels = None, False, None
+    if _comparable(entry):
+        worst = worst_pixel(new, old)
+        mask = over_mask(new, old, thr)
+        has_over, over_pixels = bool(mask.any()), int(mask.sum())
+    if old is not None and new is not None:
+        k = display_scale(*old.shape[:2])
+        marks = _marks(entry, worst, has_over, k) if _comparable(entry) else ""
+        base_cell = (f'<div class="pic swap" data-kind="baseline" data-scale="{k}" title="hover or click: new image" '
+                     f'onclick="this.classList.toggle(\'flipped\')">{_picture(entry, "baseline", old, "old")}'
+                     f'{_picture(entry, "new", new, "new")}{marks}</div>')
+    elif old is not None:
+        base_cell = f'<div class="pic" data-kind="baseline" data-scale="{display_scale(*old.shape[:2])}">{_picture(entry, "baseline", old)}</div>'
+    else:
+        base_cell = '<span class="none">no baseline</span>'
+    if new is not None:
+        k = display_scale(*new.shape[:2])
+        marks = _marks(entry, worst, has_over, k) if _comparable(entry) else ""
+        new_cell = f'<div class="pic" data-kind="new" data-scale="{k}">{_picture(entry, "new", new)}{marks}</div>'
+    else:
+        new_cell = '<span class="none">no new image</span>'
+    if _comparable(entry):
+        h, w = new.shape[:2]
+        k = display_scale(h, w)
+        low, top = heatmap_range(new, old, thr)
+        diff_cell = (f'<div class="pic" data-kind="diff" data-scale="{k}"><img class="diff" src="img/{_esc(entry.name)}.diff.png" '
+                     f'width="{w * k}" height="{h * k}" alt="diff">{_marks(entry, worst, has_over, k)}</div>'
+                     f'{_legend(entry, low, top, thr, max(w * k, 240))}')
+    else:
+        diff_cell = '<span class="none">no diff</span>'
+    size = entry.size or (None if new is None else (new.shape[1], new.shape[0]))
+    facts = [("model", entry.model), ("program", entry.program),
+             ("lights", "" if entry.lights is None else entry.lights),
+             ("size", "" if size is None else f"{size[0]}x{size[1]}")]
+    about = "<br>".join(f'<span data-fact="{k}">{k}: {_esc(v)}</span>' for k, v in facts if v != "")
+    worst_text = "" if worst is None else f"<br>worst pixel ({worst[0]}, {worst[1]}): {worst[2]:.3g}"
+    detail = "<br>".join(_esc(r) for r in entry.reasons + entry.notes)
+    return (f'<tr class="{"pass" if entry.passed else "fail"}" data-case="{_esc(entry.name)}">'
+            f'<td><b>{_esc(entry.name)}</b><br><small>{about}</small></td>'
+            f'<td class="status">{"pass" if entry.passed else "FAIL"}</td>'
+            f"<td>{base_cell}</td><td>{new_cell}</td><td>{diff_cell}</td>"
+            f"<td>{_metrics_table(entry, thr, over_pixels)}<small>{worst_text}</small></td>"
+            f"<td><small>{detail}</small></td></tr>")
+
+
+def render_html(entries: list[Entry], title: str, context: dict, tol: float = 1e-3) -> str:
+    """The page (failures first, then by name); ``tol``: the threshold of entries without one."""
     ordered = sorted(entries, key=lambda e: (e.passed, e.name))
     passed = sum(e.passed for e in entries)
     failed = len(entries) - passed
-    rows = []
-    for e in ordered:
-        new = f"img/{e.name}.new.png" if e.image is not None else None
-        old = f"img/{e.name}.baseline.png" if e.baseline is not None else None
-        diff = f"img/{e.name}.diff.png" if old and new and e.image.shape == e.baseline.shape else None
-        swap = (f'<div class="swap" title="hover or click: new image" onclick="this.classList.toggle(\'flipped\')">'
-                f'{_img(old, "baseline", "old")}{_img(new, "new image", "new")}</div>') if old and new else _img(old, "baseline")
-        metrics = "<br>".join(f"{html.escape(k)}: {v:.3g}" if isinstance(v, float) else f"{html.escape(k)}: {v}"
-                              for k, v in e.metrics.items())
-        detail = "<br>".join(html.escape(r) for r in e.reasons + e.notes)
-        rows.append(f'<tr class="{"pass" if e.passed else "fail"}" data-case="{html.escape(e.name)}">'
-                    f'<td>{html.escape(e.name)}</td><td class="status">{"pass" if e.passed else "FAIL"}</td>'
-                    f"<td>{swap}</td><td>{_img(new, 'new image')}</td><td>{_img(diff, 'diff')}</td>"
-                    f"<td><small>{metrics}</small></td><td><small>{detail}</small></td></tr>")
-    ctx = "".join(f"<li>{html.escape(str(k))}: {html.escape(str(v))}</li>" for k, v in context.items())
+    rows = [_row(e, tol) for e in ordered]
+    ctx = "".join(f"<li>{_esc(k)}: {_esc(v)}</li>" for k, v in context.items())
     return f"""<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title><style>{_STYLE}</style></head>
-<body><h1>{html.escape(title)}</h1>
+<html lang="en"><head><meta charset="utf-8"><title>{_esc(title)}</title><style>{_STYLE}</style></head>
+<body><h1>{_esc(title)}</h1>
 <p id="summary"><span id="passed">{passed}</span> passed, <span id="failed">{failed}</span> failed</p>
 <ul>{ctx}</ul>
-<table><tr><th>case</th><th>result</th><th>baseline (hover: new)</th><th>new</th><th>diff</th><th>metrics</th><th>why</th></tr>
+<p id="toggles"><label><input type="checkbox" id="toggle-over"> show pixels over each case's threshold
+<span style="color:rgb{OVER_RGB}">(this colour)</span></label>
+<label><input type="checkbox" id="toggle-srgb"> sRGB preview (default: linear values, clamped; metrics are always linear)</label>
+<small>pictures are scaled up without smoothing; the ring marks each case's worst pixel</small></p>
+<table><tr><th>case</th><th>result</th><th>baseline (hover: new)</th><th>new</th><th>|diff| heatmap</th><th>metrics</th><th>why</th></tr>
 {chr(10).join(rows)}
 </table>
-<script>document.body.dataset.cases = {json.dumps(len(entries))};</script>
+<script>document.body.dataset.cases = {json.dumps(len(entries))};
+{_SCRIPT}</script>
 </body></html>
 """
 
 
 def write_report(folder: Path, entries: list[Entry], title: str = "phongpack regression report",
                  context: dict | None = None, tol: float = 1e-3) -> Path:
-    """Write ``folder/index.html`` and its images (each file atomically); returns the page."""
+    """Write ``folder/index.html`` and its images (each file atomically); returns the page.
+
+    ``tol`` is the over-threshold of entries that carry none (see :func:`threshold_of`).
+    """
     files: dict[str, bytes] = {}
     for e in entries:
         files.update(entry_files(e, tol))
-    files["index.html"] = render_html(entries, title, context or {}).encode()
+    files["index.html"] = render_html(entries, title, context or {}, tol).encode()
     (folder / "img").mkdir(parents=True, exist_ok=True)
     for rel, data in files.items():
         atomic_write_bytes(folder / rel, data)

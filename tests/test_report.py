@@ -1,0 +1,274 @@
+"""The HTML regression report: files, per-case thresholds, units, and the page in a real browser
+(Debian's chromium driven by Playwright): images load, the worst pixel is ringed, the toggles
+work, a three-pixel failure can be found, and the counts match the run."""
+
+from __future__ import annotations
+
+import io
+import re
+import shutil
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from phongpack.cli import main
+from phongpack.imageio import to_rgba8
+from phongpack.verify import baselines as bl
+from phongpack.verify.metrics import heatmap_rgb, over_mask, worst_pixel
+from phongpack.verify.regress import format_rows
+from phongpack.verify.report import OVER_RGB, Entry, display_scale, percent, write_report
+
+from conftest import GLSL, MODELS
+from mutants import make_mutant
+from test_regress import CASES
+
+H, W = 32, 40
+CHANGED = [(10, 12), (20, 30), (15, 7)]  # (y, x): the three pixels of the small failure
+STEP = 5e-3  # what they change by: over the default threshold (1e-3), under a 1e-2 one
+
+
+def pair() -> tuple[np.ndarray, np.ndarray]:
+    """(baseline, new) (H, W, 4) float32: a covered rectangle of random colours on empty
+    background, and the same with CHANGED raised by STEP in green."""
+    rng = np.random.default_rng(7)
+    base = np.zeros((H, W, 4), np.float32)
+    base[4:28, 5:35, :3] = rng.uniform(0.1, 0.8, (24, 30, 3))
+    base[4:28, 5:35, 3] = 1
+    new = base.copy()
+    for y, x in CHANGED:
+        new[y, x, 1] += STEP
+    return base, new
+
+
+def entry(name: str, base, new, tol: bl.Tolerances = bl.Tolerances()) -> Entry:
+    """An Entry as regress builds it."""
+    out = bl.evaluate(new, base, tol) if base is not None else bl.Outcome(passed=False, reasons=["no baseline"])
+    return Entry(name=name, passed=out.passed, reasons=out.reasons, metrics=out.metrics, baseline=base, image=new,
+                 model="torus.obj", program="phong", lights=3, size=(W, H), tolerances=asdict(tol),
+                 threshold=tol.threshold)
+
+
+def expected_worst(base: np.ndarray, new: np.ndarray) -> tuple[int, int]:
+    """(x, y) of the largest max-channel |difference| over pixels both cover, computed here."""
+    both = (base[..., 3] > 0.5) & (new[..., 3] > 0.5)
+    err = np.where(both, np.abs(new[..., :3].astype(np.float64) - base[..., :3]).max(axis=-1), 0.0)
+    y, x = np.unravel_index(np.argmax(err), err.shape)
+    return int(x), int(y)
+
+
+def changed_mask() -> np.ndarray:
+    mask = np.zeros((H, W), bool)
+    for y, x in CHANGED:
+        mask[y, x] = True
+    return mask
+
+
+def png(path: Path) -> np.ndarray:
+    return np.asarray(Image.open(path).convert("RGBA"))
+
+
+# --- helpers and files, no browser ---------------------------------------------------------------
+
+def test_worst_pixel_and_over_mask():
+    base, new = pair()
+    assert worst_pixel(base, base) is None
+    x, y, err = worst_pixel(new, base)
+    assert (y, x) in CHANGED and (x, y) == expected_worst(base, new) and err == pytest.approx(STEP, rel=1e-4)
+    # A pixel covered by one image only is counted apart (coverage), never the "worst".
+    new[0, 0] = (1, 1, 1, 1)
+    assert worst_pixel(new, base)[:2] == (x, y)
+    assert np.array_equal(over_mask(new, base, 1e-3), changed_mask())
+    assert not over_mask(new, base, 1e-2).any()
+
+
+def test_display_scale_and_percent():
+    assert display_scale(32, 40) == 10 and display_scale(1000, 10) == 1 and display_scale(384, 2) == 1
+    assert min(display_scale(h, w) * max(h, w) for h, w in [(1, 1), (7, 5), (32, 40), (383, 200)]) >= 384
+    assert percent(0.338) == "33.8%" and percent(3 / 720) == "0.417%" and percent(1e-3) == "0.1%"
+
+
+def test_files_and_each_cases_own_threshold(tmp_path):
+    base, new = pair()
+    loose = bl.Tolerances(threshold=1e-2, max_abs=1e-2, max_over_fraction=1)
+    entries = [entry("tiny", base, new), entry("loose", base, new, loose), entry("nobase", None, new)]
+    assert [e.passed for e in entries] == [False, True, False]
+    write_report(tmp_path, entries)
+    img = tmp_path / "img"
+    assert sorted(p.name for p in img.iterdir()) == sorted(
+        [f"{n}.{k}.png" for n in ("tiny", "loose") for k in ("baseline", "new", "baseline.srgb", "new.srgb", "diff")]
+        + ["tiny.over.png", "nobase.new.png", "nobase.new.srgb.png"])
+    over = png(img / "tiny.over.png")
+    assert np.array_equal(over[..., 3] > 0, changed_mask())
+    assert (over[changed_mask()][:, :3] == OVER_RGB).all()
+    # Each heatmap runs from its own threshold / 100, one pixel per image pixel.
+    for name, thr in (("tiny", 1e-3), ("loose", 1e-2)):
+        diff = png(img / f"{name}.diff.png")[..., :3]
+        assert diff.shape == (H, W, 3)
+        assert np.array_equal(diff, heatmap_rgb(new, base, thr / 100, 10 * thr))
+    assert not np.array_equal(png(img / "tiny.diff.png"), png(img / "loose.diff.png"))
+    assert np.array_equal(png(img / "tiny.new.srgb.png"), to_rgba8(new, srgb=True))
+    assert np.array_equal(png(img / "tiny.new.png"), to_rgba8(new))
+
+
+def test_shares_are_percent_everywhere(tmp_path):
+    base, _ = pair()
+    new = base.copy()
+    new[4:28, 5:15, 0] += 0.1  # 240 of the 720 covered pixels: a third
+    e = entry("third", base, new)
+    share = e.metrics["over_fraction"]
+    assert share == pytest.approx(1 / 3)
+    rows = format_rows([e], [bl.Outcome(passed=e.passed, reasons=e.reasons, metrics=e.metrics)])
+    assert "33.3%" in rows and f"{share:.3g}" not in rows
+    page = (write_report(tmp_path, [e])).read_text()
+    over_row = re.search(r'<tr class="bad" data-metric="over_fraction">.*?</tr>', page).group(0)
+    assert "33.3% (240 px)" in over_row and ">0.1%<" in over_row
+    assert f"{share:.3g}" not in page
+
+
+# --- in a browser --------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    chromium = shutil.which("chromium") or "/usr/bin/chromium"
+    assert Path(chromium).is_file() is True, "make test installs Debian's chromium"
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=chromium, args=[
+            "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+            "--no-first-run", "--force-color-profile=srgb"])  # screenshots compare pixel values: no colour management
+        try:
+            yield b
+        finally:
+            b.close()
+
+
+def open_report(browser, index: Path):
+    page = browser.new_page(viewport={"width": 2400, "height": 1600})
+    page.goto(index.as_uri())
+    images = page.eval_on_selector_all("img", "els => els.map(e => [e.complete, e.naturalWidth, e.src])")
+    assert images and all(done and width > 0 for done, width, _ in images), images
+    return page
+
+
+def samples(page, locator, k: int) -> np.ndarray:
+    """(H, W, 3) uint8: the on-screen colour at each image pixel's centre, from a screenshot of
+    the page (the picture may sit at a fractional position)."""
+    locator.scroll_into_view_if_needed()
+    box = locator.bounding_box()
+    assert (box["width"], box["height"]) == (W * k, H * k)
+    shot = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"))
+    centres = [shot[np.floor(box["y"] + (np.arange(H) + fy) * k).astype(int)][:, np.floor(box["x"] + (np.arange(W) + fx) * k).astype(int)]
+               for fy, fx in ((0.5, 0.5), (0.2, 0.2), (0.8, 0.8), (0.2, 0.8))]
+    # Scaled up without smoothing: every screen pixel of an image pixel's square has its colour.
+    assert all(np.array_equal(centres[0], c) for c in centres[1:])
+    return centres[0]
+
+
+def test_a_three_pixel_failure_is_findable(browser, tmp_path):
+    base, new = pair()
+    loose = bl.Tolerances(threshold=1e-2, max_abs=1e-2, max_over_fraction=1)
+    entries = [entry("tiny", base, new), entry("loose", base, new, loose), entry("same", base, base.copy()),
+               entry("nobase", None, new)]
+    page = open_report(browser, write_report(tmp_path, entries))
+    try:
+        assert page.inner_text("#passed") == "2" and page.inner_text("#failed") == "2"
+        rows = page.eval_on_selector_all("tr[data-case]", "els => els.map(e => [e.dataset.case, e.className])")
+        assert rows == [["nobase", "fail"], ["tiny", "fail"], ["loose", "pass"], ["same", "pass"]]
+        tiny = page.locator("tr[data-case='tiny']")
+        assert tiny.locator("[data-fact]").all_inner_texts() == ["model: torus.obj", "program: phong", "lights: 3",
+                                                                  "size: 40x32"]
+        # The ring: at the worst pixel on all three pictures, in its data and on screen.
+        wx, wy = expected_worst(base, new)
+        k = display_scale(H, W)
+        pics = {"baseline": "img.old", "new": "img.main", "diff": "img.diff"}
+        for kind, img_sel in pics.items():
+            pic = tiny.locator(f".pic[data-kind='{kind}']")
+            marker = pic.locator(".marker")
+            assert (int(marker.get_attribute("data-x")), int(marker.get_attribute("data-y"))) == (wx, wy)
+            box, mbox = pic.locator(img_sel).bounding_box(), marker.bounding_box()
+            natural = pic.locator(img_sel).evaluate("e => e.naturalWidth")
+            scale = box["width"] / natural
+            assert scale == k and box["width"] >= 384
+            cx, cy = mbox["x"] + mbox["width"] / 2 - box["x"], mbox["y"] + mbox["height"] / 2 - box["y"]
+            assert (int(cx // scale), int(cy // scale)) == (wx, wy)
+        assert page.locator("tr[data-case='same'] .marker").count() == 0  # identical: nothing to ring
+        assert page.locator("tr[data-case='loose'] img.over").count() == 0  # under its own threshold
+        # Pixel sampling below is of the pictures themselves: the rings are hidden for it.
+        page.add_style_tag(content=".marker{display:none}")
+        # Over-threshold overlay: hidden, then exactly the three pixels, on every picture.
+        overlays = tiny.locator("img.over")
+        assert overlays.count() == 3 and not any(overlays.nth(i).is_visible() for i in range(3))
+        before = {kind: samples(page, tiny.locator(f".pic[data-kind='{kind}']"), k) for kind in pics}
+        assert not any((s == OVER_RGB).all(axis=-1).any() for s in before.values())
+        page.check("#toggle-over")
+        assert all(overlays.nth(i).is_visible() for i in range(3))
+        for kind in pics:
+            shown = samples(page, tiny.locator(f".pic[data-kind='{kind}']"), k)
+            assert np.array_equal((shown == OVER_RGB).all(axis=-1), changed_mask()), kind
+        page.uncheck("#toggle-over")
+        assert not overlays.nth(0).is_visible()
+        # sRGB preview: sources switch, and the pixels on screen are the sRGB encoding.
+        covered = new[..., 3] > 0.5
+        img = tiny.locator(".pic[data-kind='new'] img.main")
+        assert img.get_attribute("src").endswith("tiny.new.png")
+        linear = before["new"]
+        assert np.abs(linear[covered].astype(int) - to_rgba8(new)[..., :3][covered]).max() <= 1
+        page.check("#toggle-srgb")
+        page.wait_for_function("() => [...document.images].every(e => e.complete && e.naturalWidth > 0)")
+        assert img.get_attribute("src").endswith("tiny.new.srgb.png") and "srgb" in page.eval_on_selector(
+            "body", "b => b.className")
+        assert page.locator("img[src$='.srgb.png']").count() == 3 * 3 + 1  # 3 cases: the swap's two and the new; nobase: the new
+        srgb = samples(page, tiny.locator(".pic[data-kind='new']"), k)
+        assert np.abs(srgb[covered].astype(int) - to_rgba8(new, srgb=True)[..., :3][covered]).max() <= 1
+        assert np.abs(srgb[covered].astype(int) - linear[covered]).mean() > 20
+        page.uncheck("#toggle-srgb")
+        assert img.get_attribute("src").endswith("tiny.new.png")
+    finally:
+        page.close()
+
+
+@pytest.fixture
+def project(tmp_path):
+    (tmp_path / "scene.toml").write_text("[material]\nemission = [0.05, 0.02, 0.0]\n")
+    (tmp_path / "cases.toml").write_text(CASES)
+    return tmp_path
+
+
+def test_regress_report_in_a_browser(project, capsys, browser, renderer):
+    from phongpack.model.scene import Scene
+
+    cases = ["regress", str(project / "cases.toml")]
+    assert main(cases + ["--update"]) == 0
+    glsl = make_mutant(GLSL, project / "glsl", "blinn-h-not-normalised")
+    report = project / "report"
+    capsys.readouterr()
+    assert main(cases + ["--glsl-dir", str(glsl), "--report", str(report)]) == 1
+    out = capsys.readouterr().out
+    passed, failed = map(int, re.search(r"(\d+) passed, (\d+) failed", out).groups())
+    table = [line for line in out.splitlines() if re.match(r"\S+\s+(pass|FAIL)\s", line)]
+    page = open_report(browser, report / "index.html")
+    try:
+        assert (page.inner_text("#passed"), page.inner_text("#failed")) == (str(passed), str(failed)) == ("1", "2")
+        rows = page.eval_on_selector_all("tr[data-case]", "els => els.map(e => [e.dataset.case, e.className])")
+        assert len(rows) == len(table) == 3
+        assert [c for _, c in rows] == ["fail", "fail", "pass"]  # failures first
+        lights = len(renderer.resolve(MODELS / "torus.obj", Scene().with_size(40, 32))[1].lights)
+        facts = page.locator("tr[data-case='torus-phong'] [data-fact]").all_inner_texts()
+        assert facts == ["model: torus.obj", "program: phong", f"lights: {lights}", "size: 40x32"]
+        limit = page.locator("tr[data-case='cube-gouraud'] tr[data-metric='max_abs'] td").all_inner_texts()
+        assert limit[2] == "0.01"  # the case's own tolerance, from the cases file
+        # The ring of a failed case carries the largest difference, the max_abs the run measured.
+        sphere = page.locator("tr[data-case='sphere-blinn']")
+        err = float(sphere.locator(".pic[data-kind='diff'] .marker").get_attribute("data-err"))
+        shown = sphere.locator("tr[data-metric='max_abs'] td").all_inner_texts()[1]
+        assert f"{err:.3g}" == shown and err > 2e-3
+        swap = sphere.locator(".swap")
+        assert swap.locator("img.old").is_visible() and not swap.locator("img.new").is_visible()
+        swap.click()
+        assert swap.locator("img.new").is_visible() and not swap.locator("img.old").is_visible()
+    finally:
+        page.close()
