@@ -80,6 +80,9 @@ def test_worst_pixel_and_over_mask():
     # A pixel covered by one image only is counted apart (coverage), never the "worst".
     new[0, 0] = (1, 1, 1, 1)
     assert worst_pixel(new, base)[:2] == (x, y)
+    nan = new.copy()
+    nan[30 - 4, 20, 2] = np.nan  # covered by both: a NaN is the worst there is
+    assert worst_pixel(nan, base) == (20, 26, np.inf)
     assert np.array_equal(over_mask(new, base, 1e-3), changed_mask())
     assert not over_mask(new, base, 1e-2).any()
 

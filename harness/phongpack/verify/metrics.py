@@ -79,9 +79,11 @@ def error_map(image: np.ndarray, reference: np.ndarray) -> np.ndarray:
 
 def worst_pixel(image: np.ndarray, reference: np.ndarray) -> tuple[int, int, float] | None:
     """(x, y, |difference|) of the pixel with the largest max-channel |difference| among the
-    pixels both images cover (the first in row order on ties); None when no pixel differs."""
-    err = error_map(image, reference)
-    err[~np.isfinite(err)] = 0.0  # coverage mismatches are counted apart, not "worst"
+    pixels both images cover (the first in row order on ties; a NaN counts as inf); None when
+    no pixel differs. Coverage mismatches are counted apart, never the worst pixel."""
+    both = (image[..., 3] > 0.5) & (reference[..., 3] > 0.5)
+    err = np.abs(image[..., :3].astype(np.float64) - reference[..., :3].astype(np.float64)).max(axis=-1)
+    err = np.where(both, np.nan_to_num(err, nan=np.inf, posinf=np.inf), 0.0)
     flat = int(np.argmax(err))
     y, x = divmod(flat, err.shape[1])
     return (x, y, float(err[y, x])) if err[y, x] > 0 else None
