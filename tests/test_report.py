@@ -163,8 +163,11 @@ def samples(page, locator, k: int) -> np.ndarray:
     locator.scroll_into_view_if_needed()
     box = locator.bounding_box()
     assert (box["width"], box["height"]) == (W * k, H * k)
-    shot = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"))
-    centres = [shot[np.floor(box["y"] + (np.arange(H) + fy) * k).astype(int)][:, np.floor(box["x"] + (np.arange(W) + fx) * k).astype(int)]
+    x0, y0 = int(box["x"]), int(box["y"])
+    clip = {"x": x0, "y": y0, "width": W * k + 2, "height": H * k + 2}
+    shot = np.asarray(Image.open(io.BytesIO(page.screenshot(clip=clip))).convert("RGB"))
+    centres = [shot[np.floor(box["y"] - y0 + (np.arange(H) + fy) * k).astype(int)]
+               [:, np.floor(box["x"] - x0 + (np.arange(W) + fx) * k).astype(int)]
                for fy, fx in ((0.5, 0.5), (0.2, 0.2), (0.8, 0.8), (0.2, 0.8))]
     # Scaled up without smoothing: every screen pixel of an image pixel's square has its colour.
     assert all(np.array_equal(centres[0], c) for c in centres[1:])
