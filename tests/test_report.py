@@ -278,3 +278,22 @@ def test_regress_report_in_a_browser(project, capsys, browser, renderer):
         assert swap.locator("img.new").is_visible() and not swap.locator("img.old").is_visible()
     finally:
         page.close()
+
+
+def test_regress_report_names_program_files(tmp_path, capsys):
+    dist = GLSL / "dist" / "330"
+    (tmp_path / "cases.toml").write_text(f'''[[cases]]
+name = "files"
+model = "{MODELS / 'cube.obj'}"
+vertex = "{dist / 'phong.vert'}"
+fragment = "{dist / 'phong.frag'}"
+size = [24, 16]
+threshold = 5e-3
+''')
+    cases = ["regress", str(tmp_path / "cases.toml")]
+    assert main(cases + ["--update"]) == 0
+    assert main(cases + ["--report", str(tmp_path / "r")]) == 0
+    page = (tmp_path / "r" / "index.html").read_text()
+    assert '<span data-fact="program">program: phong.vert + phong.frag</span>' in page
+    assert '<span data-fact="size">size: 24x16</span>' in page and '<span data-fact="model">model: cube.obj</span>' in page
+    assert '<tr data-metric="threshold"><td>threshold (a pixel is over above it)</td><td class="v"></td><td class="v">0.005</td>' in page
