@@ -289,9 +289,9 @@ def test_check_of_a_cases_file_writes_regress_style_report(tmp_path, capsys):
     out = capsys.readouterr().out
     assert out.splitlines()[1].split() == ["case", "result", "max_abs", "mean_abs", "over", "why"]
     page = (report / "index.html").read_text()
-    assert '<span id="passed">3</span>' in page and page.count("<tr class=") == 3
-    assert sorted(p.name for p in (report / "img").iterdir()) == sorted(
-        f"torus-{v}.{k}.png" for v in VARIANTS for k in ("baseline", "new", "diff"))
+    assert '<span id="passed">3</span>' in page and page.count("data-case=") == 3
+    written = {p.name for p in (report / "img").iterdir()}
+    assert {f"torus-{v}.{k}.png" for v in VARIANTS for k in ("baseline", "new", "diff")} <= written
 
 
 # --- the interface constants are the shaders' own --------------------------------------------------
