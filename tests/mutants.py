@@ -24,6 +24,19 @@ MUTANTS = {
     "output-scaled-1.003": [("gouraud.frag", "vec4(v_color, 1.0)", "vec4(1.003 * v_color, 1.0)"),
                             ("phong.frag", "vec4(pp_shade(v_world_position, v_world_normal), 1.0)",
                              "vec4(1.003 * pp_shade(v_world_position, v_world_normal), 1.0)")],
+    # Below the over-tolerance share's reach: every pixel off by 0.1% of its value.
+    "output-brightened-0.1pct": [("gouraud.frag", "o_color = vec4(v_color, 1.0);",
+                                  "o_color = vec4(v_color, 1.0);\n    o_color.rgb *= 1.001;"),
+                                 ("phong.frag", "o_color = vec4(pp_shade(v_world_position, v_world_normal), 1.0);",
+                                  "o_color = vec4(pp_shade(v_world_position, v_world_normal), 1.0);\n"
+                                  "    o_color.rgb *= 1.001;")],
+    # A few grazing pixels only (about 0.01% of an image): the surface shows just its emission
+    # where the view is within 0.6 degrees of tangent.
+    "emission-where-nv-below-0.01": [("phong.frag", "o_color = vec4(pp_shade(v_world_position, v_world_normal), 1.0);",
+                                      "vec3 n_m = pp_safe_normalize(v_world_normal);\n"
+                                      "    vec3 v_m = pp_safe_normalize(u_eye - v_world_position);\n"
+                                      "    o_color = vec4(dot(n_m, v_m) < 0.01 ? u_material_emission\n"
+                                      "                   : pp_shade(v_world_position, v_world_normal), 1.0);")],
 }
 
 

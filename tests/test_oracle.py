@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from phongpack import Light, Material, Scene, load_mesh, load_scene, oracle
-from phongpack.verify.check import run_check
+from phongpack.verify.check import (DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, SLACK_PIXELS, default_max_abs,
+                                    run_check)
 from phongpack.cli import main
 from phongpack.verify.metrics import compare
 from phongpack.model.scene import Camera
@@ -145,8 +146,12 @@ def test_raycast_and_gpu_visibility_differ_only_on_edges(renderer, model):
     np.testing.assert_allclose(gpu.barycentric[same], ray.barycentric[same], atol=2e-3)
 
 
+#: Mutants below the over-tolerance share's reach, held by the max-abs gate (tests below).
+GATE_MUTANTS = ("output-brightened-0.1pct", "emission-where-nv-below-0.01")
+
+
 @pytest.mark.parametrize("source", ["gpu", "raycast"])
-@pytest.mark.parametrize("name", list(MUTANTS))
+@pytest.mark.parametrize("name", [m for m in MUTANTS if m not in GATE_MUTANTS])
 def test_every_mutant_fails_the_check(tmp_path, name, source):
     from phongpack import Renderer
 
@@ -159,6 +164,93 @@ def test_every_mutant_fails_the_check(tmp_path, name, source):
             assert not all(res.passed for res in results), (name, model)
             if name == "blinn-h-not-normalised":  # Phong has no half vector: it still passes
                 assert [res.passed for res in results] == [False, True, False]
+
+
+def old_gates_pass(result) -> bool:
+    """The over-tolerance share and coverage gates alone (what check had before max-abs)."""
+    m = result.metrics
+    return (m.over_tol_pixels <= DEFAULT_MAX_OVER * m.pixels + SLACK_PIXELS
+            and m.coverage_mismatch <= DEFAULT_MAX_COVERAGE_MISMATCH * (m.pixels + m.coverage_mismatch) + SLACK_PIXELS)
+
+
+@pytest.mark.parametrize("source", ["gpu", "raycast"])
+def test_output_brightened_by_0_1_percent_fails_the_max_abs_gate(tmp_path, source):
+    from phongpack import Renderer
+
+    glsl = make_mutant(GLSL, tmp_path / "glsl", "output-brightened-0.1pct")
+    with Renderer(backend="egl", glsl_dir=glsl) as r:
+        for model in ("sphere_high", "torus"):
+            loaded, frame = r.resolve(MODELS / f"{model}.obj", load_scene(CHECK_SCENE))
+            for res in run_check(r, loaded, frame, VARIANTS, visibility_source=source):
+                assert old_gates_pass(res), (model, res.variant)  # no pixel is off by 1e-3
+                assert not res.passed and res.over_max_abs_pixels > 100, (model, res.variant)
+                assert res.max_abs_gate == default_max_abs(source, 12.0)
+
+
+@pytest.mark.parametrize("source", ["gpu", "raycast"])
+def test_emission_at_grazing_view_fails_the_max_abs_gate(tmp_path, source):
+    # 8 of 23,000 sphere pixels have n.v < 0.01 at 256x256: under the 0.1% share, over the gate.
+    from phongpack import Renderer
+
+    glsl = make_mutant(GLSL, tmp_path / "glsl", "emission-where-nv-below-0.01")
+    with Renderer(backend="egl", glsl_dir=glsl) as r:
+        loaded, frame = r.resolve(MODELS / "sphere_high.obj", load_scene(CHECK_SCENE).with_size(256, 256))
+        results = {res.variant: res for res in run_check(r, loaded, frame, VARIANTS, visibility_source=source)}
+    assert results["gouraud"].passed  # gouraud.frag is not mutated
+    for variant in ("phong", "blinn-phong"):
+        res = results[variant]
+        assert old_gates_pass(res), variant
+        assert not res.passed and res.over_max_abs_pixels > SLACK_PIXELS and res.gated_max_abs > 0.05, variant
+
+
+@pytest.mark.parametrize("source", ["gpu", "raycast"])
+@pytest.mark.parametrize("model", BUNDLED, ids=[p.stem for p in BUNDLED])
+def test_clean_shaders_pass_the_max_abs_gate_on_every_bundled_model(renderer, model, source):
+    for scene in (Scene(width=64, height=64), load_scene(CHECK_SCENE)):
+        loaded, frame = renderer.resolve(model, scene)
+        for res in run_check(renderer, loaded, frame, VARIANTS, visibility_source=source):
+            assert res.passed, (model.name, res.variant, res.gated_max_abs, res.over_max_abs_pixels)
+            assert res.max_abs_gate == default_max_abs(source, frame.material.shininess)
+            assert res.over_max_abs_pixels <= SLACK_PIXELS
+
+
+def test_raycast_admits_the_triangle_across_a_split_edge(renderer):
+    # The cube's faces share no vertices (split normals): where a ray and the rasteriser split
+    # a pixel centre on an edge differently the colours differ by ~0.2. The edge neighbours
+    # (rays moved by EDGE_OFFSET_PX) make the other face admissible there, and nothing else.
+    from phongpack.verify.check import check_variant, edge_neighbours
+
+    loaded, frame = renderer.resolve(MODELS / "cube.obj", Scene(width=128, height=128))
+    vis = raycast_visibility(loaded, frame)
+    neighbours = edge_neighbours(loaded, frame, vis)
+    assert 0 < sum(int(n.covered.sum()) for n in neighbours) < 100
+    for variant in VARIANTS:
+        with_edges = check_variant(renderer, loaded, frame, variant, None, "raycast", vis=vis, neighbours=neighbours)
+        without = check_variant(renderer, loaded, frame, variant, None, "raycast", vis=vis, neighbours=[])
+        assert with_edges.passed and with_edges.gated_max_abs < 1e-4, variant
+        assert without.gated_max_abs > 0.1, variant
+
+
+def test_max_abs_override_and_report_fields(renderer):
+    loaded, frame = renderer.resolve(MODELS / "torus.obj", load_scene(CHECK_SCENE))
+    tight = run_check(renderer, loaded, frame, ["phong"], visibility_source="gpu", max_abs=1e-9)[0]
+    assert not tight.passed and tight.max_abs_gate == 1e-9 and tight.over_max_abs_pixels > SLACK_PIXELS
+    loose = run_check(renderer, loaded, frame, ["phong"], visibility_source="gpu", max_abs=1.0)[0]
+    assert loose.passed and loose.over_max_abs_pixels == 0
+    entry = tight.as_dict()
+    assert entry["max_abs_gate"] == 1e-9 and entry["gated_max_abs"] == tight.gated_max_abs > 1e-9
+    assert entry["over_max_abs_pixels"] == tight.over_max_abs_pixels and entry["pass"] is False
+
+
+def test_max_abs_flag(capsys):
+    args = ["check", str(MODELS / "torus.obj"), "--scene", str(CHECK_SCENE), "--shading", "phong", "--visibility", "gpu"]
+    assert main(args + ["--max-abs", "1e-9"]) == 1
+    assert "1.00e-09" in capsys.readouterr().out
+    assert main(args) == 0
+    assert f"{default_max_abs('gpu', 12.0):.2e}" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exc:
+        main(args + ["--max-abs", "-1"])
+    assert exc.value.code == 2 and "--max-abs" in capsys.readouterr().err
 
 
 def test_unmutated_shaders_pass_the_mutation_scene(renderer):

@@ -97,6 +97,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="share of pixels allowed over --tol (default 0.001)")
     check.add_argument("--max-coverage-mismatch", type=_fraction, default=None, metavar="F",
                        help="share of pixels allowed to differ in coverage (default 0.001)")
+    check.add_argument("--max-abs", type=_positive, default=None, metavar="A",
+                       help="largest error allowed on all but 2 compared pixels "
+                            "(default: per --visibility, growing with the shininess; docs/oracle.md)")
     check.add_argument("--report", type=Path, metavar="DIR", help="write images, diffs and metrics.json here")
     check.add_argument("--overwrite", action="store_true", help="replace an existing report in DIR")
     check.set_defaults(func=cmd_check)
@@ -187,12 +190,14 @@ def cmd_check(args: argparse.Namespace) -> int:
     scene, loaded = load_inputs(args)
     with make_renderer(args) as renderer:
         loaded, frame = renderer.resolve(loaded, scene)
-        results = run_check(renderer, loaded, frame, variants, args.specular, args.visibility, tol, max_over, max_cov)
+        results = run_check(renderer, loaded, frame, variants, args.specular, args.visibility, tol, max_over, max_cov,
+                            max_abs=args.max_abs)
         context = {"model": str(args.model), "scene": str(args.scene) if args.scene else None,
                    "visibility": args.visibility, "size": [frame.width, frame.height], "lights": len(frame.lights),
                    "backend": renderer.backend, "gl_renderer": renderer.info["GL_RENDERER"],
                    "gl_version": renderer.info["GL_VERSION"], "phongpack": version, "glsl_dir": str(renderer.glsl_dir),
-                   "tol": tol, "max_over": max_over, "max_coverage_mismatch": max_cov}
+                   "tol": tol, "max_over": max_over, "max_coverage_mismatch": max_cov,
+                   "max_abs": results[0].max_abs_gate if results else args.max_abs}
     print(f"{args.model}: {frame.width}x{frame.height}, {len(frame.lights)} lights, visibility {args.visibility}, "
           f"tol {tol:g}, on {context['backend']}")
     print(format_table(results))

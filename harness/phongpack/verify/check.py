@@ -1,14 +1,19 @@
 """``phongpack check``: each variant rendered on the GPU and by the oracle, compared pixel by pixel.
 
 A variant passes when the pixels off by more than ``tol`` in some channel are at most
-``max_over`` of the commonly covered pixels plus SLACK_PIXELS, and the pixels only one side
-covers are at most ``max_coverage_mismatch`` of the pixels either covers plus SLACK_PIXELS. The defaults and the measurements behind them are in docs/oracle.md.
+``max_over`` of the commonly covered pixels plus SLACK_PIXELS, the pixels only one side
+covers are at most ``max_coverage_mismatch`` of the pixels either covers plus SLACK_PIXELS,
+and at most SLACK_PIXELS compared pixels are off by more than ``max_abs`` (default:
+:func:`default_max_abs`). With
+raycast visibility a pixel whose centre lies within EDGE_OFFSET_PX of a triangle edge may match
+the triangle across that edge instead (:func:`edge_neighbours`). The defaults and the
+measurements behind them are in docs/oracle.md.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +38,23 @@ DEFAULT_MAX_COVERAGE_MISMATCH = 1e-3
 #: Pixels allowed on top of the shares: on a small image one stray silhouette or edge pixel of
 #: raycast visibility is more than 0.1% (GPU visibility measured zero everywhere).
 SLACK_PIXELS = 2
+#: Max-abs gate per visibility source, (a, b): a + b * shininess. float32 rounding of the
+#: highlight's base is multiplied by the shininess (worst clean error +1.7e-7 per unit from 512
+#: to 2000); a covers the worst clean error at low shininess (gpu 1.2e-4, raycast 1.9e-4): about
+#: twice bench/measure_check_error.py's worst at every shininess (docs/oracle.md). Raycast is
+#: looser: the rasteriser shades points up to its sub-pixel snapping away from the rays'.
+DEFAULT_MAX_ABS: dict[str, tuple[float, float]] = {"gpu": (2.5e-4, 2e-7), "raycast": (4e-4, 2e-7)}
+#: Raycast: a pixel centre this close (pixels) to an edge of its triangle may be rasterised into
+#: the triangle across it (the rasteriser snaps vertices to a sub-pixel grid, 1/256 px on llvmpipe).
+EDGE_OFFSET_PX = 1 / 64
+
+
+def default_max_abs(visibility_source: str, shininess: float) -> float:
+    """The max-abs gate for ``visibility_source`` ("gpu" or "raycast") at ``shininess``."""
+    if visibility_source not in DEFAULT_MAX_ABS:
+        raise PhongpackError(f"visibility: expected gpu or raycast; got {visibility_source!r}")
+    a, b = DEFAULT_MAX_ABS[visibility_source]
+    return a + b * float(shininess)
 
 
 def compute_visibility(source: str, loaded: LoadedMesh, frame: Frame, renderer: Renderer) -> Visibility:
@@ -44,6 +66,41 @@ def compute_visibility(source: str, loaded: LoadedMesh, frame: Frame, renderer: 
     raise PhongpackError(f"visibility: expected gpu or raycast; got {source!r}")
 
 
+def edge_neighbours(loaded: LoadedMesh, frame: Frame, vis: Visibility) -> list[Visibility]:
+    """Raycast visibilities of the triangles across nearby edges, one per offset direction.
+
+    Each is a raycast with the pixel centres moved by EDGE_OFFSET_PX left, right, up or down,
+    kept only where both rays hit and the moved ray hits another triangle than ``vis``
+    (triangle -1 elsewhere): the candidates the rasteriser may rightly have chosen instead.
+    Found by rays alone, so raycast visibility stays independent of GL.
+    """
+    out = []
+    for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        shift = np.eye(4)
+        shift[0, 3] = 2.0 * dx * EDGE_OFFSET_PX / frame.width  # NDC units per pixel: 2 / size
+        shift[1, 3] = 2.0 * dy * EDGE_OFFSET_PX / frame.height
+        moved = raycast_visibility(loaded, replace(frame, projection=shift @ frame.projection))
+        other = vis.covered & moved.covered & (moved.triangle != vis.triangle)
+        out.append(Visibility(triangle=np.where(other, moved.triangle, -1), barycentric=moved.barycentric,
+                              source="raycast"))
+    return out
+
+
+def gated_error(gpu: np.ndarray, oracle: np.ndarray, alternatives: list[np.ndarray], excuse: np.ndarray) -> np.ndarray:
+    """(H, W) float64: the max-channel |gpu - oracle| the max-abs gate judges; 0 where not compared.
+
+    ``gpu`` (H, W, 4), ``oracle`` (H, W, 4); ``alternatives`` are (H, W, 4) oracle images of
+    other admissible triangles (alpha 0 where there is none): a pixel's error is the smallest
+    over the oracle and the alternatives covering it. ``excuse`` (H, W) bool leaves pixels out.
+    """
+    compared = (gpu[..., 3] > 0.5) & (oracle[..., 3] > 0.5) & ~excuse
+    err = np.abs(gpu[..., :3].astype(np.float64) - oracle[..., :3]).max(axis=-1)
+    for alt in alternatives:
+        alt_err = np.abs(gpu[..., :3].astype(np.float64) - alt[..., :3]).max(axis=-1)
+        err = np.where(alt[..., 3] > 0.5, np.minimum(err, alt_err), err)
+    return np.where(compared, err, 0.0)
+
+
 @dataclass
 class VariantResult:
     """One variant's images and metrics."""
@@ -53,6 +110,9 @@ class VariantResult:
     oracle: np.ndarray  # (H, W, 4) float64
     metrics: Metrics
     passed: bool
+    max_abs_gate: float = float("inf")  # the max-abs limit
+    gated_max_abs: float = 0.0  # largest compared error, the edge's other side allowed (raycast)
+    over_max_abs_pixels: int = 0  # compared pixels whose error exceeds max_abs_gate
 
     def as_dict(self) -> dict:
         """metrics.json entry: the metrics the issue names, plus pass."""
@@ -60,48 +120,79 @@ class VariantResult:
         keys = ("max_abs", "mean_abs", "rmse", "psnr", "over_tol_fraction", "coverage_mismatch")
         out = {k: m[k] for k in keys}
         out.update(over_tol_pixels=m["over_tol_pixels"], excused_pixels=m["excused"], coverage_mismatch_fraction=m["coverage_mismatch_fraction"], tol=m["tol"], pixels=m["pixels"],
-                   **{"pass": self.passed})
+                   max_abs_gate=self.max_abs_gate, gated_max_abs=self.gated_max_abs,
+                   over_max_abs_pixels=self.over_max_abs_pixels, **{"pass": self.passed})
         return out
 
 
 def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant: str, specular: str | None,
                   visibility_source: str, tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
-                  max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH, vis=None) -> VariantResult:
-    """Render ``variant`` on the GPU and with the oracle and compare them."""
+                  max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH, vis=None,
+                  max_abs: float | None = None, neighbours: list[Visibility] | None = None) -> VariantResult:
+    """Render ``variant`` on the GPU and with the oracle and compare them.
+
+    ``max_abs`` None takes :func:`default_max_abs` of the source and the material's shininess.
+    ``vis`` and, for raycast, ``neighbours`` (:func:`edge_neighbours`) may be passed precomputed.
+    """
     gpu = renderer.render_frame(loaded, frame, renderer.program(variant, specular, lights=len(frame.lights)))
     if vis is None:
         vis = compute_visibility(visibility_source, loaded, frame, renderer)
+    if max_abs is not None and not 0 < max_abs < float("inf"):
+        raise PhongpackError(f"max_abs: expected a positive number; got {max_abs!r}")
+    gate = default_max_abs(visibility_source, frame.material.shininess) if max_abs is None else float(max_abs)
     oracle, jump = shade_visibility(loaded, frame, vis, variant, specular, gate_jump=True)
     # Where |n.l| is within float32 rounding of 0 and the highlight there is larger than tol,
     # the equation itself jumps (the n.l gate): the GPU may rightly land on either side.
-    metrics = compare(gpu, oracle, tol, excuse=jump > tol)
+    excuse = jump > tol
+    metrics = compare(gpu, oracle, tol, excuse=excuse)
+    alternatives = []
+    if visibility_source == "raycast":
+        # A ray and the rasteriser may split a pixel centre on an edge differently: there the
+        # triangle across the edge is admissible too (with split normals its colour differs).
+        if neighbours is None:
+            neighbours = edge_neighbours(loaded, frame, vis)
+        alternatives = [shade_visibility(loaded, frame, n, variant, specular) for n in neighbours if n.covered.any()]
+    errors = gated_error(gpu, oracle, alternatives, excuse)
+    over_gate = int(np.count_nonzero(errors > gate))
     either = metrics.pixels + metrics.coverage_mismatch
+    # The max-abs gate has the slack in pixels but no share: a bug on a few dozen pixels of a
+    # large image fails it; an isolated pixel (a sliver triangle's extrapolated barycentrics, two
+    # surfaces fighting for depth) does not.
     passed = (metrics.over_tol_pixels <= max_over * metrics.pixels + SLACK_PIXELS
-              and metrics.coverage_mismatch <= max_coverage_mismatch * either + SLACK_PIXELS)
-    return VariantResult(variant=variant, gpu=gpu, oracle=oracle, metrics=metrics, passed=passed)
+              and metrics.coverage_mismatch <= max_coverage_mismatch * either + SLACK_PIXELS
+              and over_gate <= SLACK_PIXELS)
+    return VariantResult(variant=variant, gpu=gpu, oracle=oracle, metrics=metrics, passed=passed,
+                         max_abs_gate=gate, gated_max_abs=float(errors.max()), over_max_abs_pixels=over_gate)
 
 
 def run_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: list[str], specular: str | None = None,
               visibility_source: str = "raycast", tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
-              max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH) -> list[VariantResult]:
-    """Every variant in ``variants``; visibility is computed once and shared."""
+              max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH,
+              max_abs: float | None = None) -> list[VariantResult]:
+    """Every variant in ``variants``; visibility (and raycast's edge neighbours) computed once and shared.
+
+    ``max_abs`` None takes :func:`default_max_abs` of the source and the material's shininess.
+    """
     for variant in variants:
         renderer.program(variant, specular, lights=len(frame.lights))  # compile first: a bad shader fails fast
     vis = compute_visibility(visibility_source, loaded, frame, renderer)
+    neighbours = edge_neighbours(loaded, frame, vis) if visibility_source == "raycast" else None
     return [check_variant(renderer, loaded, frame, v, specular, visibility_source, tol, max_over,
-                          max_coverage_mismatch, vis=vis) for v in variants]
+                          max_coverage_mismatch, vis=vis, max_abs=max_abs, neighbours=neighbours) for v in variants]
 
 
 def format_table(results: list[VariantResult]) -> str:
     """One row per variant."""
     head = (f"{'variant':<12} {'max_abs':>9} {'mean_abs':>9} {'rmse':>9} {'psnr':>7} {'over_tol':>9} "
-            f"{'coverage':>9} {'excused':>8}  result")
+            f"{'coverage':>9} {'excused':>8} {'gated':>9} {'max_abs<':>9} {'over':>5}  result")
     rows = [head]
     for r in results:
         m = r.metrics
         psnr = "inf" if m.psnr == float("inf") else f"{m.psnr:.1f}"
         rows.append(f"{r.variant:<12} {m.max_abs:>9.2e} {m.mean_abs:>9.2e} {m.rmse:>9.2e} {psnr:>7} "
-                    f"{100 * m.over_tol_fraction:>8.3f}% {m.coverage_mismatch:>9d} {m.excused:>8d}  {'pass' if r.passed else 'FAIL'}")
+                    f"{100 * m.over_tol_fraction:>8.3f}% {m.coverage_mismatch:>9d} {m.excused:>8d} "
+                    f"{r.gated_max_abs:>9.2e} {r.max_abs_gate:>9.2e} {r.over_max_abs_pixels:>5d}  "
+                    f"{'pass' if r.passed else 'FAIL'}")
     return "\n".join(rows)
 
 

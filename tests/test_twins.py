@@ -1,0 +1,350 @@
+"""The GLSL sources and the float64 oracle are twins: these tests hold them together.
+
+Three layers:
+
+1. The policy constants read from the GLSL text (PP_EPS, the MAX_LIGHTS default, each variant's
+   PP_SPECULAR_BLINN, in the sources and the dist copies) equal the oracle's and the variant table's.
+2. Each EPS-guarded branch rendered on the GPU just below and just above EPS (a head-on quad,
+   3x3 pixels, centre pixel at p = 0): compared with the oracle and with values worked by hand,
+   so moving PP_EPS (or the oracle's EPS alone) fails.
+3. A plain scalar float64 transcription of glsl/chunks/lighting.glsl and common.glsl, line by
+   line in the shader's names and order, compared with the oracle's vectorised shade() under
+   hypothesis, degenerate inputs included.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import HealthCheck, assume, example, given, settings
+from hypothesis import strategies as st
+
+from phongpack import Light, Material, Scene, oracle
+from phongpack.model.scene import Camera
+from phongpack.model.variants import DEFAULT_MAX_LIGHTS, VARIANTS
+from phongpack.reference.oracle import EPS
+
+from conftest import GLSL, MODELS
+
+DIST = [GLSL / "dist" / "330", GLSL / "dist" / "300es"]
+NUMBER = r"([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)"
+
+
+def read(path) -> str:
+    return path.read_text()
+
+
+def pp_eps_values(text: str) -> list[float]:
+    return [float(x) for x in re.findall(r"const\s+float\s+PP_EPS\s*=\s*" + NUMBER + r"\s*;", text)]
+
+
+def max_lights_defaults(text: str) -> list[int]:
+    return [int(x) for x in re.findall(r"#ifndef\s+MAX_LIGHTS\s*\n\s*#define\s+MAX_LIGHTS\s+(\d+)", text)]
+
+
+def blinn_defines(text: str) -> list[int]:
+    return [int(x) for x in re.findall(r"#define\s+PP_SPECULAR_BLINN\s+(\d+)", text)]
+
+
+#: PP_EPS as the GLSL states it: the line-by-line transcription below uses this, not the oracle's.
+GLSL_EPS = pp_eps_values(read(GLSL / "chunks" / "common.glsl"))[0]
+
+
+# --- 1. constants --------------------------------------------------------------------------
+
+
+def test_pp_eps_equals_the_oracles_eps():
+    values = pp_eps_values(read(GLSL / "chunks" / "common.glsl"))
+    assert values == [EPS]
+    for folder in DIST:
+        for path in sorted(folder.glob("*")):
+            text = read(path)
+            found = pp_eps_values(text)
+            assert found == ([EPS] if "PP_EPS" in text else []), path
+            if "pp_shade" in text or "pp_safe_normalize(" in text:
+                assert found == [EPS], path
+
+
+def test_max_lights_default_equals_the_variant_table():
+    assert max_lights_defaults(read(GLSL / "chunks" / "lighting.glsl")) == [DEFAULT_MAX_LIGHTS]
+    for folder in DIST:
+        for name in VARIANTS:
+            stage = "gouraud.vert" if name == "gouraud" else f"{name}.frag"
+            assert max_lights_defaults(read(folder / stage)) == [DEFAULT_MAX_LIGHTS], folder / stage
+
+
+def test_specular_model_per_variant_file_equals_the_variant_table():
+    # The stage that includes lighting.glsl defines PP_SPECULAR_BLINN before the include; the
+    # chunk's own #ifndef default is the second occurrence and must not contradict it.
+    for name, (vert, frag, blinn) in VARIANTS.items():
+        assert (GLSL / vert).is_file() and (GLSL / frag).is_file()
+        shading_stage = vert if name == "gouraud" else frag
+        if name != "blinn-phong":  # blinn-phong is phong.frag with the define overridden by the harness
+            assert blinn_defines(read(GLSL / shading_stage)) == [int(blinn)], shading_stage
+        for folder in DIST:
+            stage = f"{name}.vert" if name == "gouraud" else f"{name}.frag"
+            assert set(blinn_defines(read(folder / stage))) == {int(blinn)}, folder / stage
+    assert VARIANTS["blinn-phong"][:2] == VARIANTS["phong"][:2]
+    assert VARIANTS["gouraud"][2] is True and VARIANTS["phong"][2] is False and VARIANTS["blinn-phong"][2] is True
+
+
+# --- 2. the EPS branches on the GPU ----------------------------------------------------------
+
+FOV = math.degrees(2 * math.atan(0.2))  # window half-width 0.4 at distance 2: the centre pixel sees p = 0
+CAMERA = Camera(eye=np.array([0.0, 0.0, 2.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0]), fov_y=FOV,
+                near=0.1, far=10.0)
+# Shininess 0: every highlight that exists is exactly 1, so the hand values are exact.
+MAT = Material(ambient=np.array([0.1, 0.2, 0.3]), diffuse=np.array([0.6, 0.5, 0.4]), specular=np.array([0.3, 0.3, 0.3]),
+               shininess=0.0, emission=np.array([0.05, 0.0, 0.02]))
+S_AMB = np.array([0.2, 0.2, 0.2])
+EMI_AMB = MAT.emission + MAT.ambient * S_AMB  # (0.07, 0.04, 0.08): what is left when a light adds nothing
+KD = MAT.diffuse * 1.0  # m_diff * s_diff (s_diff = 1)
+KS = MAT.specular * 0.8  # m_spec * s_spec (s_spec = 0.8)
+TOL = 1e-4
+PER_FRAGMENT = ["phong", "blinn-phong"]
+
+
+@pytest.fixture(scope="module")
+def quad():
+    return trimesh.load(MODELS / "quad.obj", force="mesh")
+
+
+def light(position, attenuation=(1.0, 0.0, 0.0), scale=1.0) -> Light:
+    return Light(position=np.array(position, float), ambient=S_AMB, diffuse=np.full(3, 1.0 * scale),
+                 specular=np.full(3, 0.8 * scale), attenuation=np.array(attenuation, float))
+
+
+def render_both(renderer, quad, shading, lights, model=np.eye(4)):
+    """GPU image and oracle image (raycast: no GL in the reference) of the 3x3 quad scene."""
+    scene = Scene(camera=CAMERA, material=MAT, lights=tuple(lights), model_matrix=model, width=3, height=3)
+    gpu = renderer.render(quad, scene, shading=shading)
+    ref = oracle.render(quad, scene, shading=shading, visibility="raycast")
+    assert gpu[..., 3].all() and ref[..., 3].all()  # the quad covers every pixel
+    np.testing.assert_allclose(gpu, ref, atol=TOL)
+    return gpu, ref
+
+
+@pytest.mark.parametrize("shading", PER_FRAGMENT)
+@pytest.mark.parametrize("factor", [0.5, 2.0], ids=["below", "above"])
+def test_light_on_the_surface(renderer, quad, shading, factor):
+    # The light sits r = factor * EPS beneath p = 0 (the side away from n = +z).
+    # r < EPS: l = n, so n.l = 1, the highlight is 1 (Phong: refl = n, refl.v = 1; Blinn: h = n);
+    #   attenuation 1/(1 + 0 + 0) = 1: i = emi + amb + kd + ks.
+    # r > EPS: l = -n, n.l = -1: no diffuse, no highlight (the gate): i = emi + amb.
+    r = factor * EPS
+    gpu, ref = render_both(renderer, quad, shading, [light([0.0, 0.0, -r])])
+    expected = EMI_AMB + KD + KS if factor < 1 else EMI_AMB
+    np.testing.assert_allclose(gpu[1, 1, :3], expected, atol=TOL)
+    np.testing.assert_allclose(ref[1, 1, :3], expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("shading", PER_FRAGMENT)
+@pytest.mark.parametrize("factor", [0.5, 2.0], ids=["below", "above"])
+def test_half_vector_vanishing(renderer, quad, shading, factor):
+    # The quad turned round (normal -z) and seen from behind: v = +z, n = -z. The light at
+    # (d, 0, -1) is behind p = 0, so l = (d, 0, -1)/sqrt(1 + d^2): n.l ~ 1 (lit), and
+    # l + v = (d, 0, 1 - 1/sqrt(1 + d^2)) has length d (to d^2/2).
+    # Blinn: |l + v| < EPS -> highlight 0: i = emi + amb + kd; above EPS the highlight is
+    #   pp_pow(., 0) = 1: i = emi + amb + kd + ks.
+    # Phong has no half vector: refl = 2(n.l)n - l, refl.v = 1 (to d^2), pp_pow(1, 0) = 1 both times.
+    d = factor * EPS
+    turned = np.diag([-1.0, 1.0, -1.0, 1.0])
+    gpu, ref = render_both(renderer, quad, shading, [light([d, 0.0, -1.0])], model=turned)
+    highlight = 1.0 if shading == "phong" or factor > 1 else 0.0
+    expected = EMI_AMB + KD + highlight * KS
+    np.testing.assert_allclose(gpu[1, 1, :3], expected, atol=TOL)
+    np.testing.assert_allclose(ref[1, 1, :3], expected, atol=1e-9)
+
+
+@pytest.mark.parametrize("shading", ["gouraud"] + PER_FRAGMENT)
+@pytest.mark.parametrize("factor", [0.5, 2.0], ids=["below", "above"])
+def test_normal_length(renderer, quad, shading, factor):
+    # Model diag(1, 1, s) leaves the quad (z = 0) where it is but the normal matrix diag(1, 1, 1/s)
+    # shrinks the normal to length 1/s = factor * EPS.
+    # Below EPS: n = 0 everywhere, n.l = 0: no diffuse, no highlight: i = emi + amb, every pixel.
+    # Above EPS: n = +z; the centre pixel has l = v = n: i = emi + amb + kd + ks (attenuation 1).
+    s = 1.0 / (factor * EPS)
+    gpu, ref = render_both(renderer, quad, shading, [light([0.0, 0.0, 1.0])], model=np.diag([1.0, 1.0, s, 1.0]))
+    if factor < 1:
+        np.testing.assert_allclose(gpu[..., :3], np.broadcast_to(EMI_AMB, (3, 3, 3)), atol=TOL)
+    else:
+        assert (gpu[..., :3] > EMI_AMB + 0.1).all()  # lit everywhere
+        if shading != "gouraud":
+            np.testing.assert_allclose(gpu[1, 1, :3], EMI_AMB + KD + KS, atol=TOL)
+            np.testing.assert_allclose(ref[1, 1, :3], EMI_AMB + KD + KS, atol=1e-9)
+
+
+@pytest.mark.parametrize("shading", ["gouraud"] + PER_FRAGMENT)
+def test_attenuation_floor(renderer, quad, shading):
+    # Attenuation (c, 0, 0): the denominator is c wherever the light is, floored at EPS.
+    # Light colours scaled by 1e-6 keep the image near 1. c = EPS/2 -> 1/EPS = 1e6;
+    # c = 2 EPS -> 1/(2 EPS) = 5e5. So the lit part (image - emi - amb) halves from below to
+    # above, for every variant and pixel (Gouraud interpolates colours that all halve).
+    # Centre pixel (per fragment; l = v = n): below i = emi + amb + kd + ks, above half of kd + ks.
+    images = {}
+    for factor in (0.5, 2.0):
+        lit = light([0.0, 0.0, 1.0], attenuation=(factor * EPS, 0.0, 0.0), scale=1e-6)
+        images[factor], ref = render_both(renderer, quad, shading, [lit])
+        if shading != "gouraud":
+            expected = EMI_AMB + (KD + KS) * (1.0 if factor < 1 else 0.5)
+            np.testing.assert_allclose(images[factor][1, 1, :3], expected, atol=TOL)
+            np.testing.assert_allclose(ref[1, 1, :3], expected, atol=1e-9)
+    below, above = (images[f][..., :3] - EMI_AMB for f in (0.5, 2.0))
+    assert (below > 0.1).all()
+    np.testing.assert_allclose(below, 2.0 * above, atol=2 * TOL)
+
+
+# --- 3. a line-by-line float64 transcription, against the fast oracle -------------------------
+# Names and order follow glsl/chunks/common.glsl and lighting.glsl; PP_EPS is read from the GLSL.
+
+PP_EPS = GLSL_EPS
+
+
+def length(v) -> float:
+    return math.sqrt(float(np.dot(v, v)))
+
+
+def pp_safe_normalize(v):
+    ln = length(v)
+    return np.zeros(3) if ln < PP_EPS else v / ln
+
+
+def pp_pow(base: float, e: float) -> float:
+    if e == 0.0:
+        return 1.0
+    return base**e if base > 0.0 else 0.0
+
+
+def pp_attenuation(k, r: float) -> float:
+    return 1.0 / max(k[0] + k[1] * r + k[2] * r * r, PP_EPS)
+
+
+def pp_specular_phong(n, l, v, shininess: float) -> float:
+    refl = 2.0 * np.dot(n, l) * n - l
+    return pp_pow(max(float(np.dot(refl, v)), 0.0), shininess)
+
+
+def pp_specular_blinn(n, l, v, shininess: float) -> float:
+    hv = l + v
+    ln = length(hv)
+    if ln < PP_EPS:
+        return 0.0
+    return pp_pow(max(float(np.dot(n, hv / ln)), 0.0), shininess)
+
+
+def pp_specular(n, l, v, shininess: float, blinn: bool) -> float:
+    return pp_specular_blinn(n, l, v, shininess) if blinn else pp_specular_phong(n, l, v, shininess)
+
+
+def pp_shade(p, n_in, eye, material: Material, lights, blinn: bool):
+    n = pp_safe_normalize(n_in)
+    v = pp_safe_normalize(eye - p)
+    color = material.emission.astype(float).copy()
+    for light_i in lights:
+        to_light = light_i.position - p
+        r = length(to_light)
+        l = n if r < PP_EPS else to_light / r  # light on the surface: l = n
+        ndotl = float(np.dot(n, l))
+        f = 1.0 if ndotl > 0.0 else 0.0  # no highlight on a side turned away
+        spec = f * pp_specular(n, l, v, material.shininess, blinn)
+        direct = max(ndotl, 0.0) * material.diffuse * light_i.diffuse + spec * material.specular * light_i.specular
+        # The per-light ambient stands outside the attenuation fraction.
+        color += material.ambient * light_i.ambient + direct * pp_attenuation(light_i.attenuation, r)
+    return color
+
+
+def near_a_branch(p, n_in, eye, lights, blinn: bool) -> bool:
+    """True where float64 rounding could put the two implementations on different sides of a
+    discontinuous branch (lengths within rounding of PP_EPS, n.l within rounding of 0)."""
+    def close(x, threshold, rel):
+        return x != threshold and abs(x - threshold) <= rel * abs(threshold)
+
+    if close(length(n_in), PP_EPS, 1e-9) or close(length(eye - p), PP_EPS, 1e-9):
+        return True
+    n, v = pp_safe_normalize(n_in), pp_safe_normalize(eye - p)
+    for light_i in lights:
+        to_light = light_i.position - p
+        r = length(to_light)
+        if close(r, PP_EPS, 1e-9):
+            return True
+        l = n if r < PP_EPS else to_light / r
+        scale = 1.0 + (length(light_i.position) + length(p)) / max(r, PP_EPS)
+        ndotl = float(np.dot(n, l))
+        if ndotl != 0.0 and abs(ndotl) < 1e-12 * scale:
+            return True
+        # The oracle takes |l + v| as sqrt(l.l + 2 l.v + v.v): about 1e-8 absolute rounding.
+        if blinn and abs(length(l + v) - PP_EPS) < 1e-2 * PP_EPS:
+            return True
+    return False
+
+
+finite = st.floats(-10.0, 10.0, allow_nan=False, allow_infinity=False)
+vec = st.tuples(finite, finite, finite).map(np.array)
+huge = st.tuples(finite, finite, finite).map(lambda t: np.array(t) * 1e6)
+axis = st.sampled_from([np.array(a, float) for a in ([1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 0, -1], [-1, 0, 0])])
+normals = st.one_of(vec, axis, st.just(np.zeros(3)), vec.map(lambda t: t * 1e-8), huge)
+colour = st.tuples(*[st.floats(0.0, 2.0)] * 3).map(np.array)
+attenuation = st.one_of(st.just(np.array([1.0, 0.0, 0.0])), st.just(np.array([0.0, 0.0, 1.0])),
+                        st.just(np.array([0.0, 1.0, 0.0])), st.just(np.array([1e-9, 0.0, 0.0])),
+                        st.tuples(*[st.floats(0.0, 5.0)] * 3).map(np.array).filter(lambda k: k.sum() > 0),
+                        st.tuples(*[st.floats(0.0, 5.0)] * 3).map(lambda t: np.array(t) * 1e6 + 1.0))
+shininess = st.one_of(st.just(0.0), st.just(1.0), st.floats(0.0, 2000.0), st.sampled_from([0.5, 128.0, 2000.0]))
+
+
+@st.composite
+def cases(draw):
+    """(p, n_in, eye, material, lights): positions, lights placed generally or degenerately."""
+    p = draw(st.one_of(vec, huge, st.just(np.zeros(3))))
+    eye = draw(st.one_of(vec, huge, st.just(p.copy())))  # eye == p: v = 0
+    n_in = draw(normals)
+    lights = []
+    for _ in range(draw(st.integers(0, 3))):
+        where = draw(st.sampled_from(["free", "on-surface", "opposite-viewer", "huge", "tangent"]))
+        if where == "free":
+            pos = draw(vec)
+        elif where == "on-surface":
+            pos = p.copy()
+        elif where == "opposite-viewer":  # l = -v exactly in direction: |l + v| ~ rounding
+            pos = p - draw(st.floats(0.5, 4.0)) * (eye - p)
+        elif where == "huge":
+            pos = draw(huge)
+        else:  # in the plane through p spanned by axes when n is an axis: n.l = 0 exactly
+            pos = p + np.cross(n_in, draw(axis)) * draw(st.floats(0.5, 4.0))
+        lights.append(Light(position=pos, ambient=draw(colour), diffuse=draw(colour), specular=draw(colour),
+                            attenuation=draw(attenuation)))
+    material = Material(ambient=draw(colour), diffuse=draw(colour), specular=draw(colour),
+                        shininess=draw(shininess), emission=draw(colour))
+    return p, n_in, eye, material, tuple(lights)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(case=cases(), blinn=st.booleans())
+@example(case=(np.zeros(3), np.zeros(3), np.array([0.0, 0.0, 2.0]), MAT,
+               (light([0.0, 0.0, 1.0]),)), blinn=True)  # zero normal
+@example(case=(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 2.0]), MAT,
+               (light([0.0, 0.0, 0.0]),)), blinn=False)  # light on the surface
+@example(case=(np.zeros(3), np.array([0.0, 0.0, -1.0]), np.array([0.0, 0.0, 2.0]), MAT,
+               (light([0.0, 0.0, -1.0]),)), blinn=True)  # light opposite the viewer, lit side
+@example(case=(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 2.0]), MAT,
+               (light([1.0, 0.0, 0.0]),)), blinn=False)  # n.l = 0 exactly, shininess 0: gate closed
+@example(case=(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 2.0]), MAT,
+               (light([0.0, 0.0, 1.0], attenuation=(0.0, 0.0, 1e-9)),)), blinn=True)  # only s_q, floored
+def test_line_by_line_reference_equals_the_oracle(case, blinn):
+    p, n_in, eye, material, lights = case
+    assume(not near_a_branch(p, n_in, eye, lights, blinn))
+    expected = pp_shade(p, n_in, eye, material, lights, blinn)
+    got = oracle.shade(p[None], n_in[None], eye, material, lights, blinn)[0]
+    # The oracle expands n.l = (n.s - n.p)/r: with coordinates of 1e6 that cancels about 1e-10.
+    np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-9 * (1.0 + np.abs(expected).max()))
+
+
+def test_reference_reads_the_glsl_eps():
+    assert PP_EPS == EPS
+    # One exact value from the transcription: light on the surface, l = n = v, attenuation 1.
+    out = pp_shade(np.zeros(3), np.array([0.0, 0.0, 2.0]), np.array([0.0, 0.0, 1.0]), MAT,
+                   (light([0.0, 0.0, 0.5 * EPS]),), blinn=True)
+    np.testing.assert_allclose(out, EMI_AMB + KD + KS, atol=1e-12)
