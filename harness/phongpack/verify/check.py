@@ -24,6 +24,7 @@ from ..model.meshes import LoadedMesh
 from .metrics import Metrics, compare, diff_heatmap, png_bytes, side_by_side
 from ..reference.oracle import shade_visibility
 from ..gl.renderer import Renderer
+from ..model.program import ProgramSpec
 from ..model.variants import VARIANTS
 from ..reference.visibility import Visibility, raycast_visibility
 
@@ -128,13 +129,17 @@ class VariantResult:
 def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant: str, specular: str | None,
                   visibility_source: str, tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
                   max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH, vis=None,
-                  max_abs: float | None = None, neighbours: list[Visibility] | None = None) -> VariantResult:
+                  spec: ProgramSpec | None = None, max_abs: float | None = None,
+                  neighbours: list[Visibility] | None = None) -> VariantResult:
     """Render ``variant`` on the GPU and with the oracle and compare them.
 
+    ``spec`` draws the GPU image with another program (a user's files) that implements
+    ``variant``'s equation; by default the variant of the renderer's shader folder draws it.
     ``max_abs`` None takes :func:`default_max_abs` of the source and the material's shininess.
     ``vis`` and, for raycast, ``neighbours`` (:func:`edge_neighbours`) may be passed precomputed.
     """
-    gpu = renderer.render_frame(loaded, frame, renderer.program(variant, specular, lights=len(frame.lights)))
+    spec = spec or ProgramSpec(shading=variant, specular=specular)
+    gpu = renderer.render_spec(loaded, frame, spec)
     if vis is None:
         vis = compute_visibility(visibility_source, loaded, frame, renderer)
     if max_abs is not None and not 0 < max_abs < float("inf"):
@@ -168,17 +173,22 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
 def run_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: list[str], specular: str | None = None,
               visibility_source: str = "raycast", tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
               max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH,
-              max_abs: float | None = None) -> list[VariantResult]:
+              spec: ProgramSpec | None = None, max_abs: float | None = None) -> list[VariantResult]:
     """Every variant in ``variants``; visibility (and raycast's edge neighbours) computed once and shared.
 
-    ``max_abs`` None takes :func:`default_max_abs` of the source and the material's shininess.
+    ``spec`` naming files draws the GPU image of the (single) variant from them. ``max_abs``
+    None takes :func:`default_max_abs` of the source and the material's shininess.
     """
+    specs = {v: spec if spec is not None and spec.from_files else ProgramSpec(shading=v, specular=specular,
+             interface=spec.interface if spec else ProgramSpec().interface, uniforms=spec.uniforms if spec else {})
+             for v in variants}
     for variant in variants:
-        renderer.program(variant, specular, lights=len(frame.lights))  # compile first: a bad shader fails fast
+        renderer.program_for(specs[variant], lights=len(frame.lights))  # compile first: a bad shader fails fast
     vis = compute_visibility(visibility_source, loaded, frame, renderer)
     neighbours = edge_neighbours(loaded, frame, vis) if visibility_source == "raycast" else None
     return [check_variant(renderer, loaded, frame, v, specular, visibility_source, tol, max_over,
-                          max_coverage_mismatch, vis=vis, max_abs=max_abs, neighbours=neighbours) for v in variants]
+                          max_coverage_mismatch, vis=vis, spec=specs[v], max_abs=max_abs, neighbours=neighbours)
+            for v in variants]
 
 
 def format_table(results: list[VariantResult]) -> str:
