@@ -68,7 +68,8 @@ def judged_error(renderer, loaded, frame, variant, source, vis, neighbours) -> f
                       neighbours=neighbours)
     _, jump = shade_visibility(loaded, frame, vis, variant, None, gate_jump=True)
     alternatives = [shade_visibility(loaded, frame, n, variant, None) for n in neighbours or [] if n.covered.any()]
-    errors = np.sort(gated_error(r.gpu, r.oracle, alternatives, jump > DEFAULT_TOL).ravel())
+    excuse = jump > min(DEFAULT_TOL, default_max_abs(source, frame.material.shininess))  # as check_variant
+    errors = np.sort(gated_error(r.gpu, r.oracle, alternatives, excuse).ravel())
     return float(errors[-1 - SLACK_PIXELS])
 
 
@@ -118,17 +119,18 @@ def mutants() -> None:
     from mutants import make_mutant
 
     scene = load_scene(ROOT / "tests" / "data" / "check_scene.toml")
-    print("\nmutants on tests/data/check_scene.toml (shininess 12): gated error / gate, pass?")
+    print("\nmutants on tests/data/check_scene.toml (shininess 12): gated error/gate, pixels over the gate")
     for name in ("output-brightened-0.1pct", "emission-where-nv-below-0.01"):
         glsl = make_mutant(ROOT / "glsl", Path(tempfile.mkdtemp()) / "glsl", name)
         with phongpack.Renderer(backend="egl", glsl_dir=glsl) as r:
             for model in ("sphere_high", "torus"):
-                for source in SOURCES:
-                    loaded, frame = r.resolve(ROOT / "models" / f"{model}.obj", scene)
-                    res = run_check(r, loaded, frame, list(VARIANTS), visibility_source=source)
-                    cells = " ".join(f"{x.variant}={x.gated_max_abs:.1e}/{x.max_abs_gate:.1e}"
-                                     f"{'' if x.passed else '(FAIL)'} over={x.metrics.over_tol_pixels}" for x in res)
-                    print(f"  {name:<30} {model:<12} {source:<8} {cells}")
+                for size in (64, 256):
+                    for source in SOURCES:
+                        loaded, frame = r.resolve(ROOT / "models" / f"{model}.obj", scene.with_size(size, size))
+                        res = run_check(r, loaded, frame, list(VARIANTS), visibility_source=source)
+                        cells = " ".join(f"{x.variant}={x.gated_max_abs:.1e}/{x.max_abs_gate:.1e} "
+                                         f"{x.over_max_abs_pixels}px{'' if x.passed else ' FAIL'}" for x in res)
+                        print(f"  {name[:16]:<16} {model:<11} {size:>3} {source:<7} {cells}")
 
 
 def main() -> None:

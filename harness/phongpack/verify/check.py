@@ -116,7 +116,7 @@ class VariantResult:
     over_max_abs_pixels: int = 0  # compared pixels whose error exceeds max_abs_gate
 
     def as_dict(self) -> dict:
-        """metrics.json entry: the metrics the issue names, plus pass."""
+        """metrics.json entry: the error metrics, each gate's value, plus pass."""
         m = self.metrics.as_dict()
         keys = ("max_abs", "mean_abs", "rmse", "psnr", "over_tol_fraction", "coverage_mismatch")
         out = {k: m[k] for k in keys}
@@ -157,12 +157,13 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
         if neighbours is None:
             neighbours = edge_neighbours(loaded, frame, vis)
         alternatives = [shade_visibility(loaded, frame, n, variant, specular) for n in neighbours if n.covered.any()]
-    errors = gated_error(gpu, oracle, alternatives, excuse)
+    # The same n.l jump, judged against the max-abs gate when that is the tighter of the two.
+    errors = gated_error(gpu, oracle, alternatives, jump > min(tol, gate))
     over_gate = int(np.count_nonzero(errors > gate))
     either = metrics.pixels + metrics.coverage_mismatch
     # The max-abs gate has the slack in pixels but no share: a bug on a few dozen pixels of a
-    # large image fails it; an isolated pixel (a sliver triangle's extrapolated barycentrics, two
-    # surfaces fighting for depth) does not.
+    # large image fails it; an isolated pixel (a sliver triangle's extrapolated barycentrics)
+    # does not.
     passed = (metrics.over_tol_pixels <= max_over * metrics.pixels + SLACK_PIXELS
               and metrics.coverage_mismatch <= max_coverage_mismatch * either + SLACK_PIXELS
               and over_gate <= SLACK_PIXELS)
