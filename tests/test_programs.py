@@ -310,3 +310,22 @@ def test_program_spec_validation():
     with pytest.raises(PhongpackError, match="shading: expected one of"):
         ProgramSpec(shading="toon")
     assert ProgramSpec(shading="gouraud", specular="phong").label == "gouraud (phong highlight)"
+
+
+def test_check_of_a_cases_file_catches_a_bug_on_a_handful_of_pixels(tmp_path, capsys):
+    """Emission returned where n.v < 0.01: a few silhouette pixels, caught by the max-abs gate."""
+    from mutants import make_mutant
+
+    glsl = make_mutant(GLSL, tmp_path / "glsl", "emission-where-nv-below-0.01")
+    body = (f'[[cases]]\nname = "sphere"\nmodel = "{MODELS / "sphere_high.obj"}"\nscene = "{Path(__file__).parent}'
+            f'/data/check_scene.toml"\nshading = "phong"\nsize = "256x256"\n')
+    cases = cases_file(tmp_path, body)
+    for visibility in ("gpu", "raycast"):
+        assert main(["check", str(cases), "--visibility", visibility]) == 0
+        capsys.readouterr()
+        assert main(["check", str(cases), "--visibility", visibility, "--glsl-dir", str(glsl)]) == 1
+        out = capsys.readouterr().out
+        row = next(line for line in out.splitlines() if line.startswith("sphere "))
+        assert "FAIL" in row and "off the oracle by more than max_abs" in row, out
+    # The gate is the command's: a looser --max-abs lets the same bug through.
+    assert main(["check", str(cases), "--visibility", "gpu", "--max-abs", "0.5", "--glsl-dir", str(glsl)]) == 0

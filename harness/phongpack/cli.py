@@ -255,7 +255,7 @@ def _check_gates(args: argparse.Namespace):
     from .verify.check_cases import CheckGates
 
     defaults = CheckGates()
-    return CheckGates(tol=args.tol or defaults.tol,
+    return CheckGates(tol=args.tol or defaults.tol, max_abs=args.max_abs,
                       max_over=defaults.max_over if args.max_over is None else args.max_over,
                       max_coverage_mismatch=(defaults.max_coverage_mismatch if args.max_coverage_mismatch is None
                                              else args.max_coverage_mismatch))
@@ -289,7 +289,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     with make_renderer(args) as renderer:
         loaded, frame = renderer.resolve(loaded, scene)
         results = run_check(renderer, loaded, frame, variants, args.specular, args.visibility, gates.tol,
-                            gates.max_over, gates.max_coverage_mismatch, spec=spec, max_abs=args.max_abs)
+                            gates.max_over, gates.max_coverage_mismatch, spec=spec, max_abs=gates.max_abs)
         notes = renderer.program_notes(renderer.last_program, spec.interface)
         context = {"model": str(args.model), "scene": str(args.scene) if args.scene else None,
                    "visibility": args.visibility, "size": [frame.width, frame.height], "lights": len(frame.lights),

@@ -15,8 +15,9 @@ from ..errors import PhongpackError
 from ..model.scene import Scene, load_scene
 from .baselines import Outcome
 from .cases import Case
-from .check import DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, DEFAULT_TOL, VariantResult, check_variant
-from .report import Entry
+from .check import (DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, DEFAULT_TOL, SLACK_PIXELS, VariantResult,
+                    check_variant)
+from .report import Entry, percent
 
 
 @dataclass(frozen=True)
@@ -26,6 +27,12 @@ class CheckGates:
     tol: float = DEFAULT_TOL
     max_over: float = DEFAULT_MAX_OVER
     max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH
+    max_abs: float | None = None  # None: the default of the visibility source and shininess
+
+    def as_dict(self) -> dict:
+        """The gates as a report row shows them (shares as fractions)."""
+        return {"threshold": self.tol, "max_over_fraction": self.max_over,
+                "max_coverage_mismatch_fraction": self.max_coverage_mismatch, "max_abs": self.max_abs}
 
 
 @dataclass
@@ -36,28 +43,38 @@ class CaseResult:
     result: VariantResult
     lights: int
     facts: dict
+    gates: dict
 
     def outcome(self) -> Outcome:
         """The verdict in regress's terms (the same rows and report)."""
-        m = self.result.metrics
+        r = self.result
+        m = r.metrics
         reasons = []
-        if not self.result.passed:
+        if not r.passed:
+            if r.over_max_abs_pixels > SLACK_PIXELS:
+                reasons.append(f"{r.over_max_abs_pixels} pixels off the oracle by more than max_abs "
+                               f"{r.max_abs_gate:.3g} (largest {r.gated_max_abs:.3g})")
             if m.over_tol_pixels:
-                reasons.append(f"{m.over_tol_pixels} pixels ({100 * m.over_tol_fraction:.3g}%) over {m.tol:g} "
+                reasons.append(f"{m.over_tol_pixels} pixels ({percent(m.over_tol_fraction)}) over {m.tol:g} "
                                f"against the oracle")
             if m.coverage_mismatch:
                 reasons.append(f"coverage differs from the oracle's in {m.coverage_mismatch} pixels")
         metrics = {"max_abs": m.max_abs, "mean_abs": m.mean_abs, "rmse": m.rmse,
                    "psnr": 999.0 if m.psnr == float("inf") else m.psnr, "over_fraction": m.over_tol_fraction,
-                   "coverage_mismatch": m.coverage_mismatch, "excused": m.excused}
-        return Outcome(passed=self.result.passed, reasons=reasons or ([] if self.result.passed else ["failed"]),
+                   "coverage_mismatch": m.coverage_mismatch, "excused": m.excused,
+                   "gated_max_abs": r.gated_max_abs, "over_max_abs_pixels": r.over_max_abs_pixels}
+        return Outcome(passed=r.passed, reasons=reasons,
                        metrics=metrics)
 
     def entry(self) -> Entry:
         """The report's row: the oracle stands where regress shows the baseline."""
         o = self.outcome()
+        gpu = self.result.gpu
         return Entry(name=self.case.name, passed=o.passed, reasons=o.reasons, metrics=o.metrics,
-                     notes=list(self.facts.get("notes", [])), baseline=self.result.oracle, image=self.result.gpu)
+                     notes=list(self.facts.get("notes", [])), baseline=self.result.oracle, image=gpu,
+                     model=self.case.model.name, program=self.case.program.label, lights=self.lights,
+                     size=(gpu.shape[1], gpu.shape[0]),
+                     tolerances={**self.gates, "max_abs": self.result.max_abs_gate}, threshold=self.result.metrics.tol)
 
 
 def check_case(renderer, case: Case, visibility: str, gates: CheckGates) -> CaseResult:
@@ -71,12 +88,13 @@ def check_case(renderer, case: Case, visibility: str, gates: CheckGates) -> Case
     loaded, frame = renderer.resolve(case.model, scene)
     try:
         result = check_variant(renderer, loaded, frame, case.shading, case.specular, visibility, gates.tol,
-                               gates.max_over, gates.max_coverage_mismatch, spec=case.program)
+                               gates.max_over, gates.max_coverage_mismatch, spec=case.program,
+                               max_abs=gates.max_abs)
     except PhongpackError as exc:
         raise type(exc)(f"case {case.name!r}: {exc}") from None
     program = renderer.last_program
     facts = {**renderer.facts(program), "notes": renderer.program_notes(program, case.program.interface)}
-    return CaseResult(case=case, result=result, lights=len(frame.lights), facts=facts)
+    return CaseResult(case=case, result=result, lights=len(frame.lights), facts=facts, gates=gates.as_dict())
 
 
 def check_all(renderer, cases: list[Case], visibility: str, gates: CheckGates) -> list[CaseResult]:
