@@ -9,7 +9,10 @@ from pathlib import Path
 
 import pytest
 
+import numpy as np
+
 from phongpack.cli import main
+from phongpack.errors import PhongpackError
 
 from conftest import GLSL, MODELS, ROOT
 
@@ -222,3 +225,39 @@ def test_real_process_prints_one_line_and_no_traceback(tmp_path):
     assert result.stderr == ("phongpack: error: " + str(bad) + ": lights[0].attenuation: expected 3 numbers >= 0, "
                              "not all zero; got [-1, 0, 0]\n")
     assert "Traceback" not in result.stderr and not (tmp_path / "o.png").exists()
+
+
+def test_lower_layers_name_fields_and_the_command_line_spells_flags(capsys):
+    """No module below cli.py words a flag: the same error reads as a keyword from Python and
+    as the command's own flag from the command line."""
+    import re
+
+    from phongpack import Renderer, Scene
+    from phongpack.model.scene import Light
+
+    lights = tuple(Light(position=np.array([float(i), 1.0, 2.0])) for i in range(17))
+    with Renderer(backend="egl") as r:
+        with pytest.raises(PhongpackError, match=r"raise it with max_lights=17$"):
+            r.render(QUAD, Scene(lights=lights, width=8, height=8))
+    assert flag_words_below_cli() == []
+
+
+def flag_words_below_cli() -> list[str]:
+    """file:line of every string literal (docstrings aside) below cli.py that words a flag."""
+    import io
+    import re
+    import tokenize
+
+    root = Path(__file__).resolve().parents[1] / "harness" / "phongpack"
+    # cli.py is the command line; the plugin's flags are pytest's; dist.py parses its own arguments.
+    own = {"cli.py", "pytest_plugin.py", "dist.py"}
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        if path.name in own:
+            continue
+        for tok in tokenize.generate_tokens(io.StringIO(path.read_text()).readline):
+            text = tok.string
+            if tok.type == tokenize.STRING and not text.lstrip("rbfRBF").startswith(('"""', "'''")) \
+                    and re.search(r"(^|[\s'\"(])--[a-z]", text):
+                found.append(f"{path.relative_to(root)}:{tok.start[0]}: {text[:60]}")
+    return found

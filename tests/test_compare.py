@@ -98,7 +98,7 @@ def test_turntable_and_html(tmp_path, capsys):
     (["--shading", "toon"], "--shading: expected all or a comma-separated list"),
     (["--tile", "0x10"], "expected WxH with positive integers"),
     (["--tile", "9000x9000"], "above the limit of 16384; use a smaller --tile"),
-    (["--tile", "20000x16"], "--size width: expected an integer from 1 to 16384"),
+    (["--tile", "20000x16"], "--tile: expected at most 16384x16384; got 20000x16"),
     (["--turntable", "1"], "--turntable: expected at least 2 views"),
 ])
 def test_bad_options(tmp_path, capsys, args, message):

@@ -152,7 +152,7 @@ def test_max_lights_raised_beyond_default(renderer):
     quad = trimesh.load(MODELS / "quad.obj", force="mesh")
     lights = tuple(Light(position=np.array([0.0, 0.0, 1.0 + i]), attenuation=np.array([1.0, 0.0, 0.0])) for i in range(20))
     scene = Scene(lights=lights, width=4, height=4)
-    with pytest.raises(Exception, match=r"20 lights given but MAX_LIGHTS is 16; raise it with --max-lights 20"):
+    with pytest.raises(Exception, match=r"20 lights given but MAX_LIGHTS is 16; raise it with max_lights=20"):
         renderer.render(quad, scene)
     big = Renderer(backend="egl", max_lights=24)
     try:

@@ -365,9 +365,12 @@ def _check_cases(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """``phongpack compare``: the labelled grid of models x variants."""
-    from .verify.compare import run
+    from .verify.compare import CompareOptions, run
 
-    return run(args)
+    return run(CompareOptions(
+        output=args.output, models=list(args.models), scene=args.scene, shading=args.shading, specular=args.specular,
+        oracle=args.oracle, diff=args.diff, pyrender=args.pyrender, tile=args.tile, turntable=args.turntable,
+        srgb=args.srgb, html=args.html, overwrite=args.overwrite, renderer=renderer_options(args)))
 
 
 def cmd_regress(args: argparse.Namespace) -> int:

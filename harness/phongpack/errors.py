@@ -56,18 +56,28 @@ class WriteError(PhongpackError):
 # it empty and the field name stands (``glsl_dir``). So no module below cli.py words a flag, and
 # every hint names a flag the running command really has.
 
-_OPTION_RE = re.compile(r"\{opt:([A-Za-z_][A-Za-z0-9_]*)\}")
+_OPTION_RE = re.compile(r"\{opt:([A-Za-z_][A-Za-z0-9_]*)(?:=([^{}]*))?\}")
 
 #: Field name -> how the current caller spells it; set by the command line for one command.
 SPELLING: ContextVar[Mapping[str, str]] = ContextVar("phongpack_spelling", default={})
 
 
-def opt(field: str) -> str:
-    """A marker for option ``field`` inside a message; :func:`spell` turns it into the caller's word."""
-    return "{opt:%s}" % field
+def opt(field: str, value: object = None) -> str:
+    """A marker for option ``field`` (set to ``value``, if given) inside a message; :func:`spell`
+    writes it as the caller spells it: ``--max-lights 20`` on the command line, ``max_lights=20``
+    from Python."""
+    return "{opt:%s}" % field if value is None else "{opt:%s=%s}" % (field, value)
 
 
 def spell(text: str) -> str:
     """``text`` with every :func:`opt` marker spelled as the current caller spells it."""
     spelling = SPELLING.get()
-    return _OPTION_RE.sub(lambda m: spelling.get(m.group(1), m.group(1)), text)
+
+    def word(m: re.Match[str]) -> str:
+        name, value = m.group(1), m.group(2)
+        flag = spelling.get(name)
+        if value is None:
+            return flag or name
+        return f"{flag} {value}" if flag else f"{name}={value}"
+
+    return _OPTION_RE.sub(word, text)

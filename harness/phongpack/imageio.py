@@ -20,7 +20,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .errors import PhongpackError, WriteError
+from .errors import PhongpackError, WriteError, opt
 
 EXTENSIONS = (".png", ".npy")
 
@@ -41,7 +41,7 @@ def check_output(path: str | Path, *, overwrite: bool = False, extensions: tuple
     if path.is_dir():
         raise PhongpackError(f"{path}: is a folder, expected a file name")
     if path.exists() and not overwrite:
-        raise PhongpackError(f"{path}: already exists; pass --overwrite to replace it")
+        raise PhongpackError(f"{path}: already exists; pass {opt('overwrite')} to replace it")
     check_folder_writable(folder, path)
     return path
 

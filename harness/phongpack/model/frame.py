@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .camera import look_at, normal_matrix, perspective, resolve_view
-from ..errors import SceneError
+from ..errors import SceneError, opt
 from .meshes import LoadedMesh
 from .scene import Camera, Light, Material, Scene
 
@@ -45,7 +45,7 @@ def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
     if len(lights) > max_lights:
         raise SceneError(
             f"lights: {len(lights)} lights given but MAX_LIGHTS is {max_lights}; raise it with "
-            f"--max-lights {len(lights)} (Python: Renderer(max_lights={len(lights)}))"
+            f"{opt('max_lights', len(lights))}"
         )
     material = scene.material or loaded.material or Material()
     return Frame(

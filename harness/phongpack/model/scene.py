@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import SceneError
+from ..errors import SceneError, opt
 
 # Largest framebuffer side accepted before the GL limit is known; the renderer checks GL's own.
 MAX_SIZE = 16384
@@ -76,7 +76,7 @@ class Scene:
 
     def with_size(self, width: int, height: int) -> "Scene":
         """A copy rendering at ``width`` x ``height`` (validated like the file's values)."""
-        return replace(self, width=_size(width, "--size width"), height=_size(height, "--size height"))
+        return replace(self, width=_size(width, f"{opt('size')} width"), height=_size(height, f"{opt('size')} height"))
 
 
 _SECTIONS = {"camera", "material", "lights", "model", "render"}

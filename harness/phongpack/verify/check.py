@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PhongpackError
+from ..errors import PhongpackError, opt
 from ..model.frame import Frame
 from ..model.meshes import LoadedMesh
 from .metrics import Metrics, compare, diff_heatmap, png_bytes, side_by_side
@@ -216,15 +216,15 @@ def check_report_dir(path: Path, overwrite: bool) -> Path:
     path = Path(path)
     check_name_length(path)  # before anything stats it: a name too long makes even exists() raise
     if path.exists() and not path.is_dir():
-        raise PhongpackError(f"--report {path}: exists and is not a folder")
+        raise PhongpackError(f"{opt('report')} {path}: exists and is not a folder")
     parent = path if path.exists() else path.parent
     if not parent.is_dir():
-        raise PhongpackError(f"--report {path}: parent folder {parent} does not exist or is not a folder")
+        raise PhongpackError(f"{opt('report')} {path}: parent folder {parent} does not exist or is not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise PhongpackError(f"--report {path}: folder {parent} is not writable")
+        raise PhongpackError(f"{opt('report')} {path}: folder {parent} is not writable")
     check_folder_writable(parent, path)  # /proc, /sys, read-only mounts: os.access says yes there
     if path.exists() and any(path.iterdir()) and not overwrite:
-        raise PhongpackError(f"--report {path}: folder is not empty; pass --overwrite to replace its report")
+        raise PhongpackError(f"{opt('report')} {path}: folder is not empty; pass {opt('overwrite')} to replace its report")
     return path
 
 
@@ -258,5 +258,5 @@ def parse_variants(text: str) -> list[str]:
     names = [v.strip() for v in text.split(",") if v.strip()]
     bad = [v for v in names if v not in VARIANTS]
     if bad or not names:
-        raise PhongpackError(f"--shading: expected all or a comma-separated list of {', '.join(VARIANTS)}; got {text!r}")
+        raise PhongpackError(f"{opt('shading')}: expected all or a comma-separated list of {', '.join(VARIANTS)}; got {text!r}")
     return list(dict.fromkeys(names))

@@ -18,13 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PhongpackError
+from ..errors import PhongpackError, opt
+from ..gl.renderer import RendererOptions
 from ..model.frame import Frame
 from ..imageio import to_rgba8, write_files
 from ..model.meshes import LoadedMesh, load_mesh
 from .metrics import Metrics, compare as compare_images, draw_scale, heatmap_rgb
 from ..resources import models_dir
-from ..model.scene import Scene
+from ..model.scene import MAX_SIZE, Scene
 
 #: File extensions taken as meshes when MODEL arguments are filtered (others are skipped with a note).
 MESH_EXTENSIONS = {".obj", ".ply", ".stl", ".off", ".glb", ".gltf", ".dae", ".3mf", ".xaml", ".stl_ascii"}
@@ -106,11 +107,11 @@ def check_grid_size(rows: int, columns: int, tile: tuple[int, int], limit: int) 
     """Reject a tile or a grid larger than the GL limit (so it can be rendered and viewed)."""
     w, h = tile
     if w > limit or h > limit:
-        raise PhongpackError(f"--tile: expected at most {limit}x{limit} (this GL's limit); got {w}x{h}")
+        raise PhongpackError(f"{opt('tile')}: expected at most {limit}x{limit} (this GL's limit); got {w}x{h}")
     gw, gh = LABEL_W + columns * w, LABEL_H + rows * h + CAPTION_H
     if gw > limit or gh > limit:
-        raise PhongpackError(f"--tile {w}x{h}: the grid of {rows} rows x {columns} columns would be {gw}x{gh} pixels, "
-                             f"above the limit of {limit}; use a smaller --tile")
+        raise PhongpackError(f"{opt('tile')} {w}x{h}: the grid of {rows} rows x {columns} columns would be {gw}x{gh} "
+                             f"pixels, above the limit of {limit}; use a smaller {opt('tile')}")
 
 
 def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column], specular: str | None,
@@ -255,50 +256,71 @@ td,th{{border:1px solid #444;padding:2px 8px;text-align:right}}img{{max-width:10
 """.encode()
 
 
-def run(args) -> int:
-    """The ``compare`` subcommand (``args`` from the CLI parser)."""
-    from .check import parse_variants
-    from ..cli import make_renderer
-    from ..model.scene import load_scene
-    from ..gl.shaders import VARIANTS
+@dataclass(frozen=True)
+class CompareOptions:
+    """Everything ``compare`` takes (the command line fills it from its flags)."""
 
-    variants = parse_variants(args.shading) if args.shading else list(VARIANTS)
-    out = check_picture_output(args.output, args.overwrite)
-    if args.html and Path(args.html).suffix.lower() not in (".html", ".htm"):
-        raise PhongpackError(f"--html {args.html}: expected a .html file")
-    html_path = check_output_html(args.html, args.overwrite) if args.html else None
-    if args.turntable is not None:
-        if args.turntable < 2:
-            raise PhongpackError(f"--turntable: expected at least 2 views; got {args.turntable}")
+    output: Path  # the picture (.png, .jpg, .webp, ...)
+    models: list[Path] = field(default_factory=list)  # meshes or globs; empty: the bundled models
+    scene: Path | None = None
+    shading: str | None = None  # comma-separated variants; None: all three
+    specular: str | None = None
+    oracle: bool = False  # add each variant's oracle image
+    diff: bool = False  # add each variant's |GPU - oracle| heatmap
+    pyrender: bool = False  # add pyrender's render
+    tile: tuple[int, int] | None = None  # (W, H); None: 256x256
+    turntable: int | None = None  # views around each model, written as a GIF beside the picture
+    srgb: bool = False
+    html: Path | None = None  # a page with the grid and each tile's metrics
+    overwrite: bool = False
+    renderer: RendererOptions = field(default_factory=RendererOptions)
+
+
+def run(options: "CompareOptions") -> int:
+    """The ``compare`` tool: the grid, its turntable and its page; returns the exit status."""
+    from .check import parse_variants
+    from ..model.scene import load_scene
+    from ..model.variants import VARIANTS
+
+    variants = parse_variants(options.shading) if options.shading else list(VARIANTS)
+    out = check_picture_output(options.output, options.overwrite)
+    if options.html and Path(options.html).suffix.lower() not in (".html", ".htm"):
+        raise PhongpackError(f"{opt('html')} {options.html}: expected a .html file")
+    html_path = check_output_html(options.html, options.overwrite) if options.html else None
+    if options.turntable is not None:
+        if options.turntable < 2:
+            raise PhongpackError(f"{opt('turntable')}: expected at least 2 views; got {options.turntable}")
         from ..imageio import check_output
 
-        check_output(turntable_path(out), overwrite=args.overwrite, extensions=(".gif",))
-    tile = args.tile or (256, 256)
-    scene = load_scene(args.scene) if args.scene else Scene()
+        check_output(turntable_path(out), overwrite=options.overwrite, extensions=(".gif",))
+    tile = options.tile or (256, 256)
+    if max(tile) > MAX_SIZE:
+        raise PhongpackError(f"{opt('tile')}: expected at most {MAX_SIZE}x{MAX_SIZE}; got {tile[0]}x{tile[1]}")
+    scene = load_scene(options.scene) if options.scene else Scene()
     scene = scene.with_size(*tile)
-    paths, notes = mesh_paths(args.models, models_dir())
+    paths, notes = mesh_paths(options.models, models_dir())
     for note in notes:
         print(f"phongpack compare: {note}", file=sys.stderr)
     # Load every model before rendering anything: one bad file must not leave a misleading picture.
     meshes = [(path, load_mesh(path)) for path in paths]
-    columns = build_columns(variants, args.specular, args.oracle, args.diff, args.pyrender)
-    need_oracle = bool(args.html)
+    columns = build_columns(variants, options.specular, options.oracle, options.diff, options.pyrender)
+    need_oracle = bool(options.html)
     framing = ("camera from the scene" if scene.camera is not None else "each tile framed on its model")
     rig = "lights from the scene" if scene.lights is not None else "the default three-light rig"
     caption = [f"{len(paths)} models x {len(columns)} columns; tiles {tile[0]}x{tile[1]}; "
-               + (f"scene {args.scene}; " if args.scene else "") + f"{framing}, {rig}"]
-    if args.pyrender:
+               + (f"scene {options.scene}; " if options.scene else "") + f"{framing}, {rig}"]
+    if options.pyrender:
         from .peer import CAPTION
 
         caption.append(CAPTION)
-    with make_renderer(args) as renderer:
+    with options.renderer.create() as renderer:
         check_grid_size(len(paths), len(columns), tile, renderer.max_size)
         resolved = [renderer.resolve(loaded, scene) for _, loaded in meshes]
         for v in variants:  # compile first: a bad shader fails before any tile is drawn
             for count in {len(frame.lights) for _, frame in resolved}:
-                renderer.program(v, args.specular, lights=count)
+                renderer.program(v, options.specular, lights=count)
         caption[0] += f"; {renderer.info['GL_RENDERER']}"
-        views = args.turntable or 1
+        views = options.turntable or 1
         total = len(paths) * len(columns) * views
         progress = _progress(total)
         grids = []
@@ -312,7 +334,7 @@ def run(args) -> int:
                         centre, _ = bounding_sphere(loaded.positions @ frame.model[:3, :3].T + frame.model[:3, 3])
                         turned = rotated(replace(scene, camera=frame.camera, lights=frame.lights), centre, 360.0 * k / views)
                         _, frame = renderer.resolve(loaded, turned)
-                    grid.tiles.append(render_row(renderer, loaded, frame, columns, args.specular, args.srgb,
+                    grid.tiles.append(render_row(renderer, loaded, frame, columns, options.specular, options.srgb,
                                                  need_oracle and k == 0, progress))
                 grids.append(grid)
         finally:
@@ -321,7 +343,7 @@ def run(args) -> int:
     # Every output is encoded first and they land together: a refused write leaves none of them.
     outputs = {out: encode_picture(picture, out.suffix)}
     lines = [f"{out}: {picture.width}x{picture.height}, {len(paths)} models x {len(columns)} columns"]
-    if args.turntable:
+    if options.turntable:
         frames = [compose(g, tile, caption) for g in grids]
         buf = io.BytesIO()
         frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=120, loop=0)
@@ -341,7 +363,7 @@ def run(args) -> int:
 
 
 def check_output_html(path: Path, overwrite: bool) -> Path:
-    """Validate the --html path like any output."""
+    """Validate the page's path like any output."""
     from ..imageio import check_output
 
     return check_output(path, overwrite=overwrite, extensions=(".html", ".htm"))
