@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
+
+from phongpack.verify import baselines as bl
 
 from conftest import GLSL, MODELS
 from mutants import make_mutant
@@ -40,8 +44,18 @@ def test_cycle_through_the_plugin(user_suite):
     result.assert_outcomes(failed=2)
     result.stdout.fnmatch_lines(["*no baseline at*torus.npz; run pytest with --phongpack-update to create it*"])
     assert not baselines.exists()
-    run(p, "--phongpack-baselines", str(baselines), "--phongpack-update").assert_outcomes(passed=2)
+    result = run(p, "--phongpack-baselines", str(baselines), "--phongpack-update")
+    result.assert_outcomes(passed=2)
+    # The terminal summary lists every baseline written, with the test that wrote it.
+    result.stdout.fnmatch_lines(["*--phongpack-update=all: wrote 2 baseline(s) in *baselines",
+                                 "  torus  (test_user.py::test_model[[]torus[]])",
+                                 "  sphere_low  (test_user.py::test_model[[]sphere_low[]])"])
     assert sorted(x.name for x in baselines.iterdir()) == ["sphere_low.npz", "sphere_low.png", "torus.npz", "torus.png"]
+    # The same metadata as regress's, facts from the session's phongpack_renderer.
+    meta = bl.load(baselines, "torus")[1]
+    assert meta["gl_renderer"] and meta["gl_version"] and re.fullmatch(r"[0-9a-f]{16}", meta["shader_hash"])
+    assert meta["program"].startswith("blinn-phong") and meta["tolerances"]["max_abs"] == 2e-3
+    assert meta["phongpack"] and meta["created"] and meta["test"] == "test_user.py::test_model[torus]"
     run(p, "--phongpack-baselines", str(baselines)).assert_outcomes(passed=2)
     stored = (baselines / "torus.npz").read_bytes()
     glsl = make_mutant(GLSL, p.path / "mutant", "blinn-h-not-normalised")
@@ -49,9 +63,49 @@ def test_cycle_through_the_plugin(user_suite):
     result.assert_outcomes(failed=2)
     text = result.stdout.str()
     assert "phongpack baseline 'torus': max_abs" in text and '"max_abs":' in text
+    assert f"shader sources changed since the baseline (hash {meta['shader_hash']} -> " in text
     pictures = set(re.findall(r"diff picture: (\S+\.diff\.png)", text))  # the short summary may repeat them
     assert len(pictures) == 2 and all(Path(x).stat().st_size > 0 for x in pictures)
     assert (baselines / "torus.npz").read_bytes() == stored
+    # =missing, written before test paths: only the new test's baseline is created; the others still fail.
+    p.makepyfile(test_new=USER_TESTS.replace('["torus", "sphere_low"]', '["cube"]'))
+    result = run(p, "--phongpack-baselines", str(baselines), "--phongpack-update=missing", "test_user.py", "test_new.py",
+                 PHONGPACK_GLSL_DIR=str(glsl))
+    result.assert_outcomes(passed=1, failed=2)
+    result.stdout.fnmatch_lines(["*--phongpack-update=missing: wrote 1 baseline(s) in *", "  cube  (test_new.py::*)"])
+    assert (baselines / "torus.npz").read_bytes() == stored and (baselines / "cube.npz").is_file()
+    # A plain --phongpack-update followed by a path is refused, with the form that works.
+    result = run(p, "--phongpack-update", "test_user.py")
+    assert result.ret == 4
+    result.stderr.fnmatch_lines(["*--phongpack-update: expected 'all' or 'missing'; got 'test_user.py' "
+                                 "(before a test path, write --phongpack-update=all)*"])
+
+
+DUPLICATE_TESTS = '''
+import numpy as np
+
+def test_one(phongpack_baseline):
+    phongpack_baseline.check("torus", np.zeros((12, 16, 4), np.float32))  # not from phongpack_renderer
+
+def test_other(phongpack_baseline):
+    phongpack_baseline.check("torus", np.zeros((12, 16, 4), np.float32))
+'''
+
+
+def test_duplicate_names_and_a_foreign_file(pytester):
+    p = pytester
+    p.makepyfile(test_user=DUPLICATE_TESTS)
+    baselines = p.path / "baselines"
+    baselines.mkdir()
+    (baselines / "torus.npz").write_bytes(b"\x80\x04not a baseline")
+    result = run(p, "--phongpack-baselines", str(baselines))
+    result.assert_outcomes(failed=2)
+    text = result.stdout.str()
+    assert (f"{baselines / 'torus.npz'}: not a phongpack baseline (not an .npz archive); "
+            "run pytest with --phongpack-update to replace it") in text
+    # Two checks of one name in one process: the second fails, naming both tests.
+    assert ("phongpack baseline 'torus': checked twice in this session, by test_user.py::test_one and "
+            "test_user.py::test_other; give each check its own name") in text
 
 
 def test_xdist_two_workers_one_merged_report(user_suite):
@@ -63,8 +117,9 @@ def test_xdist_two_workers_one_merged_report(user_suite):
     result = run(p, "--phongpack-baselines", str(baselines), "--phongpack-report", str(report), "-n", "2",
                  PHONGPACK_GLSL_DIR=str(glsl))
     result.assert_outcomes(failed=2)
-    assert "2 workers" in result.stdout.str() or "gw1" in result.stdout.str()
+    result.stdout.fnmatch_lines([f"phongpack report: {report / 'index.html'}"])
     page = (report / "index.html").read_text()
+    assert re.search(r"workers\W+2\b", page)  # the workers that reported, not an environment variable
     assert '<span id="failed">2</span>' in page and page.count("<tr class=") == 2
     assert not (report / ".parts").exists()
     assert sorted(x.name for x in (report / "img").iterdir()) == sorted(
@@ -77,4 +132,50 @@ def test_unwritable_baselines_are_a_usage_error(user_suite):
     afile.write_text("x")
     result = run(p, "--phongpack-baselines", str(afile / "baselines"), "--phongpack-update")
     assert result.ret == 4  # pytest's usage error
-    result.stderr.fnmatch_lines(["*baselines*does not exist*"])
+    result.stderr.fnmatch_lines([f"*--phongpack-baselines {afile / 'baselines'}: parent folder*does not exist*"])
+
+
+def test_duplicate_names_across_xdist_workers_fail_the_session(pytester):
+    pytester.makepyfile(test_user=DUPLICATE_TESTS.split("def test_other")[0])
+    # --dist each: every worker runs the test, so two processes check (and would write) one name.
+    result = run(pytester, "--phongpack-baselines", str(pytester.path / "b"), "--phongpack-update", "-n", "2",
+                 "--dist", "each")
+    result.assert_outcomes(passed=2)
+    assert result.ret == 1
+    result.stdout.fnmatch_lines(["FAILED: baseline 'torus' checked twice in this session, by test_user.py::test_one "
+                                 "(gw?) and test_user.py::test_one (gw?); give each check its own name"])
+    # Rendered without the phongpack_renderer fixture: what is known is recorded, no GL facts.
+    meta = bl.load(pytester.path / "b", "torus")[1]
+    assert "gl_renderer" not in meta and "shader_hash" not in meta and meta["test"] == "test_user.py::test_one"
+
+
+def test_report_folder_holding_other_files_is_a_usage_error(user_suite):
+    p = user_suite
+    mine = p.path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep")
+    result = run(p, "--phongpack-report", str(mine))
+    assert result.ret == 4
+    result.stderr.fnmatch_lines([f"*--phongpack-report {mine}: folder is not empty and holds no earlier phongpack "
+                                 "report; choose another --phongpack-report folder or empty it*"])
+    assert [x.name for x in mine.iterdir()] == ["notes.txt"]
+
+
+HEAVY = ("numpy", "moderngl", "trimesh", "PIL", "phongpack.verify", "phongpack.gl")
+
+
+def test_importing_the_plugin_loads_no_heavy_module():
+    code = f"import sys, phongpack.pytest_plugin; print([m for m in {HEAVY!r} if m in sys.modules])"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+def test_an_unrelated_session_loads_no_heavy_module(pytester):
+    pytester.makepyfile(test_plain=f"""
+import sys
+
+def test_plain(request):
+    assert request.config.pluginmanager.has_plugin("phongpack")
+    assert [m for m in {HEAVY!r} if m in sys.modules] == []
+""")
+    run(pytester).assert_outcomes(passed=1)

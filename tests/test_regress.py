@@ -69,6 +69,7 @@ def test_full_cycle(project, capsys):
         f"{n}.{e}" for n in ("torus-phong", "sphere-blinn", "cube-gouraud") for e in ("npz", "png"))
     image, meta = bl.load(base, "torus-phong")
     assert image.shape == (32, 40, 4) and meta["gl_renderer"] and meta["shader_hash"] and meta["phongpack"]
+    assert meta["gl_version"] and meta["program"] and meta["created"] and meta["case"]["shading"] == "phong"
     assert meta["tolerances"]["max_abs"] == 2e-3
     cube_meta = bl.load(base, "cube-gouraud")[1]
     assert cube_meta["tolerances"]["max_abs"] == 0.01
@@ -165,29 +166,136 @@ def test_missing_cases_file(tmp_path, capsys):
     assert "cases file not found" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("damage", ["truncate", "garbage", "no-image"])
-def test_corrupt_baseline(project, capsys, damage):
+def _damage(npz: Path, damage: str) -> None:
+    """Replace a good baseline with something broken, or with something that is no baseline."""
+    import pickle
+
+    import numpy as np
+
+    if damage == "truncate":
+        npz.write_bytes(npz.read_bytes()[:100])
+    elif damage == "garbage":
+        npz.write_bytes(bytes(range(256)) * 4)
+    elif damage == "no-image":
+        with zipfile.ZipFile(npz, "w") as z:
+            z.writestr("other.npy", b"")
+    elif damage == "pickle":
+        npz.write_bytes(pickle.dumps({"image": [1, 2, 3]}))
+    elif damage == "other-npz":
+        with open(npz, "wb") as fh:
+            np.savez(fh, weights=np.zeros(3))
+    elif damage == "object-array":
+        with open(npz, "wb") as fh:
+            np.savez(fh, image=np.array([{"a": 1}], dtype=object), meta=np.array("{}"))
+
+
+DAMAGES = {"truncate": "baseline is corrupt or truncated", "garbage": "not a phongpack baseline (not an .npz archive)",
+           "no-image": "not a phongpack baseline (no 'image' and 'meta' arrays", "pickle": "not a phongpack baseline",
+           "other-npz": "not a phongpack baseline (no 'image' and 'meta' arrays",
+           "object-array": "not a phongpack baseline ('image' is not a plain array)"}
+
+
+@pytest.mark.parametrize("damage", sorted(DAMAGES))
+def test_corrupt_baseline_fails_only_its_case(project, capsys, damage):
     got = regress(project, "--update")
     assert got == 0
     capsys.readouterr()
     npz = project / "baselines" / "sphere-blinn.npz"
-    if damage == "truncate":
-        npz.write_bytes(npz.read_bytes()[:100])
-    elif damage == "garbage":
-        npz.write_bytes(b"not a zip at all")
-    else:
-        with zipfile.ZipFile(npz, "w") as z:
-            z.writestr("other.npy", b"")
+    _damage(npz, damage)
     damaged = npz.read_bytes()
-    assert regress(project) == 2
-    err = capsys.readouterr().err
-    assert f"{npz}: baseline is corrupt or truncated" in err and err.count("\n") == 1
+    report = project / "report"
+    # Without --update: that case's row fails, naming the file; the others run, and so does the report.
+    got = regress(project, "--report", str(report))
+    assert got == 1
+    captured = capsys.readouterr()
+    rows = {line.split()[0]: line for line in captured.out.splitlines()[1:4]}
+    assert rows["sphere-blinn"].split()[1] == "FAIL" and f"{npz}: {DAMAGES[damage]}" in rows["sphere-blinn"]
+    assert rows["sphere-blinn"].endswith("run with --update to replace it")
+    assert rows["torus-phong"].split()[1] == "pass" and rows["cube-gouraud"].split()[1] == "pass"
+    assert "2 passed, 1 failed" in captured.out and captured.err == ""
+    assert "pickle" not in (captured.out + captured.err).lower()  # numpy's own wording never reaches the user
+    assert "not a phongpack baseline" in (report / "index.html").read_text() or damage == "truncate"
     assert npz.read_bytes() == damaged  # not overwritten without --update
+    # With --update it is replaced, alone.
     got = regress(project, "--update")
     assert got == 0
     assert "--update: wrote 1 baseline(s): sphere-blinn" in capsys.readouterr().out
     replaced = bl.load(project / "baselines", "sphere-blinn")[0]
     assert replaced.shape == (32, 40, 4)
+
+
+def test_preview_carries_the_image_hash(project):
+    from PIL import Image
+
+    assert regress(project, "--update") == 0
+    image, meta = bl.load(project / "baselines", "torus-phong")
+    with Image.open(project / "baselines" / "torus-phong.png") as im:
+        assert im.info[bl.HASH_KEY] == meta["image_sha256"] == bl.image_hash(image)
+
+
+def test_interrupted_update_says_what_it_wrote_and_leaves_no_mismatched_pair(project, capsys, monkeypatch):
+    assert regress(project, "--update") == 0
+    base = project / "baselines"
+    stored = snapshot(base)
+    capsys.readouterr()
+    real_write = bl.atomic_write_bytes
+    writes = []
+
+    def write(path, data):
+        writes.append(Path(path).name)
+        if Path(path).name == "cube-gouraud.npz":  # Ctrl-C between the second baseline's two files
+            raise KeyboardInterrupt
+        real_write(path, data)
+
+    monkeypatch.setattr(bl, "atomic_write_bytes", write)
+    glsl = make_mutant(GLSL, project / "glsl", "blinn-h-not-normalised")  # sphere-blinn and cube-gouraud fail
+    got = regress(project, "--glsl-dir", str(glsl), "--update")
+    assert got == 130
+    err = capsys.readouterr().err
+    assert "--update: interrupted; wrote 1 of 2 baseline(s): sphere-blinn" in err
+    assert writes == ["sphere-blinn.png", "sphere-blinn.npz", "cube-gouraud.png", "cube-gouraud.npz"]
+    after = snapshot(base)
+    assert after["cube-gouraud.npz"] == stored["cube-gouraud.npz"] and after["cube-gouraud.png"] != stored["cube-gouraud.png"]
+    assert sorted(p.name for p in base.iterdir() if p.name.startswith(".")) == []  # no temporary file left
+    monkeypatch.setattr(bl, "atomic_write_bytes", real_write)
+    # The new preview beside the old .npz is caught: that case fails, naming the preview.
+    got = regress(project, "--glsl-dir", str(glsl))
+    assert got == 1
+    out = capsys.readouterr().out
+    assert f"{base / 'cube-gouraud.png'}: preview does not match cube-gouraud.npz" in out
+    assert "1 failed" in out
+    assert regress(project, "--glsl-dir", str(glsl), "--update") == 0
+    assert "--update: wrote 1 baseline(s): cube-gouraud" in capsys.readouterr().out
+    assert regress(project, "--glsl-dir", str(glsl)) == 0
+
+
+def test_preview_without_npz_is_missing(project, capsys, monkeypatch):
+    real_write = bl.atomic_write_bytes
+
+    def write(path, data):
+        if Path(path).suffix == ".npz":
+            raise KeyboardInterrupt
+        real_write(path, data)
+
+    monkeypatch.setattr(bl, "atomic_write_bytes", write)
+    assert regress(project, "--update") == 130
+    assert "interrupted before any baseline was written" in capsys.readouterr().err
+    assert sorted(p.name for p in (project / "baselines").iterdir()) == ["torus-phong.png"]
+    monkeypatch.setattr(bl, "atomic_write_bytes", real_write)
+    assert regress(project) == 1
+    assert capsys.readouterr().out.count("run with --update to create it") == 3
+
+
+def test_interrupted_render_writes_nothing(project, capsys, monkeypatch):
+    from phongpack.verify import regress as regress_module
+
+    def render_all(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(regress_module, "render_all", render_all)
+    assert regress(project, "--update") == 130
+    assert capsys.readouterr().err == "interrupted before any baseline was written\n"
+    assert not (project / "baselines").exists()
 
 
 def test_unwritable_baselines_under_update(project, capsys, monkeypatch):
@@ -208,8 +316,20 @@ def test_report_folder_is_not_clobbered(project, capsys):
     (folder / "notes.txt").write_text("keep")
     got = regress(project, "--report", str(folder))
     assert got == 2
-    assert "folder is not empty" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert f"--report {folder}: folder is not empty and holds no earlier phongpack report" in err
+    assert "choose another --report folder or empty it" in err and "--overwrite" not in err
     assert (folder / "notes.txt").read_text() == "keep"
+
+
+def test_report_folder_with_an_earlier_report_is_replaced(project, capsys):
+    assert regress(project, "--update") == 0
+    report = project / "report"
+    assert regress(project, "--report", str(report)) == 0
+    first = (report / "index.html").read_text()
+    assert regress(project, "--report", str(report)) == 0
+    assert "report: " in capsys.readouterr().out
+    assert (report / "index.html").read_text().count("data-case=") == first.count("data-case=") == 3
 
 
 def test_report_in_a_browser(project, capsys):

@@ -7,37 +7,76 @@ phongpack_renderer
     loading shaders from PHONGPACK_GLSL_DIR when it is set.
 phongpack_baseline
     ``phongpack_baseline.check(name, image, **tolerances)`` compares ``image`` ((H, W, 4)
-    float) with the stored baseline ``name`` and fails the test with the metrics and the path
-    of a diff picture. Tolerances are those of :class:`phongpack.verify.baselines.Tolerances`.
+    float) with the stored baseline ``name`` and fails the test with the reasons, the notes
+    (shaders or GL renderer changed), the metrics and the path of a diff picture. Tolerances
+    are those of :class:`phongpack.verify.baselines.Tolerances`. Baselines are read, judged and
+    written by :class:`phongpack.verify.baselines.BaselineStore`, as ``phongpack regress`` does.
 
-Options: ``--phongpack-baselines DIR`` (default ``<rootdir>/baselines``), ``--phongpack-update``
-(write the baselines of the checks that fail or have none), ``--phongpack-report DIR`` (one
-HTML report, merged across xdist workers).
+Options: ``--phongpack-baselines DIR`` (default ``<rootdir>/baselines``),
+``--phongpack-update[=all|missing]`` (write the baselines of the checks that fail or have none;
+``=missing``: only those that have none), ``--phongpack-report DIR`` (one HTML report, merged
+across xdist workers).
+
+This module's top level imports only pytest and the standard library: an unrelated pytest
+session pays nothing for NumPy, OpenGL or the harness, which load when a fixture or an option
+of the plugin is used.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
-import os
 import shutil
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import pytest
 
-from .verify import baselines as bl
-from .verify.metrics import diff_heatmap, png_bytes
-from .verify.report import Entry, write_report
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
 
-PARTS = ".parts"  # where xdist workers leave their entries for the controller to merge
+    from .verify.baselines import Outcome
+
+PARTS = ".parts"  # where xdist workers leave their report entries for the controller to merge
+UPDATE_MODES = ("all", "missing")
+UPDATE_HINT = "run pytest with --phongpack-update"  # how a user asks for a baseline to be written
+WORKEROUTPUT_KEY = "phongpack"  # what a worker hands the controller: baselines written, names checked
+
+
+@dataclass
+class _State:
+    """What the plugin keeps for one pytest process (the controller, or one xdist worker)."""
+
+    entries: list = field(default_factory=list)  # report Entry objects recorded in this process
+    checks: dict[str, str] = field(default_factory=dict)  # baseline name -> test id that checked it
+    written: list[tuple[str, str]] = field(default_factory=list)  # (baseline name, test id), in order
+    renderer: Any = None  # the phongpack_renderer fixture's Renderer, once the session made it
+    workers: set[str] = field(default_factory=set)  # controller: the xdist workers that reported
+    seen: dict[str, tuple[str, str]] = field(default_factory=dict)  # controller: name -> (test id, worker)
+    duplicates: list[str] = field(default_factory=list)  # controller: names checked in two workers
+    report_page: Path | None = None
+
+
+STATE = pytest.StashKey[_State]()
+
+
+def _update_mode(text: str) -> str:
+    """``--phongpack-update=WHICH``: 'all' or 'missing'."""
+    if text not in UPDATE_MODES:
+        raise argparse.ArgumentTypeError(
+            f"expected 'all' or 'missing'; got {text!r} (before a test path, write --phongpack-update=all)")
+    return text
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
     group = parser.getgroup("phongpack", "phongpack shader baselines")
     group.addoption("--phongpack-baselines", metavar="DIR", default=None,
                     help="baseline folder (default: <rootdir>/baselines)")
-    group.addoption("--phongpack-update", action="store_true", default=False,
-                    help="write baselines for checks that fail or have none")
+    group.addoption("--phongpack-update", nargs="?", const="all", default=None, type=_update_mode,
+                    metavar="all|missing",
+                    help="write baselines for checks that fail or have none (=missing: only those that have none); "
+                         "before a test path write --phongpack-update=all")
     group.addoption("--phongpack-report", metavar="DIR", default=None, help="write an HTML report here")
 
 
@@ -57,69 +96,99 @@ def _worker_id(config: pytest.Config) -> str | None:
     return workerinput["workerid"] if workerinput else None
 
 
+def _store(config: pytest.Config):
+    from .verify.baselines import BaselineStore
+
+    return BaselineStore(_folder(config), update_hint=UPDATE_HINT)
+
+
 def pytest_configure(config: pytest.Config) -> None:
-    config._phongpack_entries = []  # Entry objects recorded in this process
-    if _worker_id(config) is None and _report(config) is not None:
-        shutil.rmtree(_report(config) / PARTS, ignore_errors=True)
-    if config.getoption("--phongpack-update") and _worker_id(config) is None:
+    config.stash[STATE] = _State()
+    if _worker_id(config) is not None:
+        return  # the controller has checked the folders
+    report = _report(config)
+    if report is not None:
+        from .errors import PhongpackError
+        from .verify.regress import check_report_folder
+
         try:
-            bl.check_writable(_folder(config))
-        except bl.PhongpackError as exc:
+            check_report_folder(report, "--phongpack-report")
+        except PhongpackError as exc:
+            raise pytest.UsageError(str(exc)) from None
+        shutil.rmtree(report / PARTS, ignore_errors=True)
+    if config.getoption("--phongpack-update"):
+        from .errors import PhongpackError
+        from .verify.baselines import check_writable
+
+        try:
+            check_writable(_folder(config), "--phongpack-baselines", "--phongpack-update")
+        except PhongpackError as exc:
             raise pytest.UsageError(str(exc)) from None
 
 
 @pytest.fixture(scope="session")
-def phongpack_renderer():
-    """One Renderer for the session (per xdist worker); honours PHONGPACK_GLSL_DIR."""
+def phongpack_renderer(pytestconfig: pytest.Config):
+    """One Renderer for the session (per xdist worker); honours PHONGPACK_GLSL_DIR.
+
+    The session remembers it: ``phongpack_baseline.check`` records its facts (GL renderer and
+    version, the label and shader hash of the program it drew last) with each baseline.
+    """
     from .gl.renderer import Renderer
 
     renderer = Renderer()
+    state = pytestconfig.stash[STATE]
+    state.renderer = renderer
     yield renderer
+    state.renderer = None
     renderer.release()
 
 
 class BaselineChecker:
     """What the ``phongpack_baseline`` fixture returns."""
 
-    def __init__(self, config: pytest.Config, scratch: Path) -> None:
+    def __init__(self, config: pytest.Config, nodeid: str, scratch: pytest.TempPathFactory) -> None:
         self.config = config
-        self.folder = _folder(config)
-        self.update = config.getoption("--phongpack-update")
-        self.scratch = scratch
+        self.nodeid = nodeid
+        self.store = _store(config)
+        self.update = config.getoption("--phongpack-update")  # None, "all" or "missing"
+        self._scratch = scratch
 
-    def check(self, name: str, image: np.ndarray, **tolerances) -> bl.Outcome:
-        """Compare ``image`` with baseline ``name``; fail the test unless every gate holds."""
+    def check(self, name: str, image: np.ndarray, **tolerances: float) -> Outcome:
+        """Compare ``image`` ((H, W, 4) float) with baseline ``name``; fail the test unless every
+        gate holds (or the update mode wrote it). Returns the :class:`Outcome`."""
+        import numpy as np
+
+        from .verify import baselines as bl
+        from .verify.report import Entry
+
         if not bl.NAME_RE.match(name):
-            raise ValueError(f"baseline name {name!r}: use letters, digits, '.', '_' or '-'")
+            raise ValueError(f"baseline name {name!r}: use letters, digits, '.', '_' or '-' (at most 128)")
         tol = bl.Tolerances().with_overrides(tolerances, f"check({name!r})")
+        state = self.config.stash[STATE]
+        if name in state.checks:
+            pytest.fail(f"phongpack baseline {name!r}: checked twice in this session, by {state.checks[name]} "
+                        f"and {self.nodeid}; give each check its own name", pytrace=False)
+        state.checks[name] = self.nodeid
         image = np.asarray(image, dtype=np.float32)
-        try:
-            stored = bl.load(self.folder, name)
-        except bl.BaselineError as exc:
-            if not self.update:
-                pytest.fail(str(exc), pytrace=False)
-            stored = None
-        if stored is None:
-            outcome = bl.Outcome(passed=False, missing=True, reasons=[
-                f"no baseline at {bl.paths(self.folder, name)[0]}; run pytest with --phongpack-update to create it"])
-        else:
-            outcome = bl.evaluate(image, stored[0], tol)
-        self.config._phongpack_entries.append(Entry(name=name, passed=outcome.passed, reasons=outcome.reasons,
-                                                    metrics=outcome.metrics,
-                                                    baseline=None if stored is None else stored[0], image=image))
+        # Facts of the fixture's renderer when the session made one; none when the image came
+        # from elsewhere (the baseline then records tolerances, version, date and test only).
+        facts = state.renderer.facts() if state.renderer is not None else {}
+        outcome = self.store.judge(name, image, tol, facts)
+        state.entries.append(Entry(name=name, passed=outcome.passed, reasons=outcome.reasons,
+                                   metrics=outcome.metrics, notes=outcome.notes, baseline=outcome.baseline,
+                                   image=image))
         if outcome.passed:
             return outcome
-        if self.update:
-            from . import __version__
-
-            self.folder.mkdir(parents=True, exist_ok=True)
-            bl.save(self.folder, name, image, {"phongpack": __version__, "tolerances": tol.__dict__,
-                                               "source": "pytest --phongpack-update"})
+        if self.update == "all" or (self.update == "missing" and outcome.state == bl.MISSING):
+            self.store.record(name, image, bl.baseline_meta(facts, tol, test=self.nodeid))
+            state.written.append((name, self.nodeid))
             return outcome
-        detail = "; ".join(outcome.reasons)
-        if stored is not None and stored[0].shape == image.shape:
-            picture = self.scratch / f"{name}.diff.png"
-            picture.write_bytes(png_bytes(diff_heatmap(image, stored[0], tol.threshold)))
+        detail = "; ".join(outcome.reasons + outcome.notes)
+        if outcome.baseline is not None and outcome.baseline.shape == image.shape:
+            from .verify.metrics import diff_heatmap, png_bytes
+
+            picture = self._scratch.mktemp("phongpack-diffs", numbered=True) / f"{name}.diff.png"
+            picture.write_bytes(png_bytes(diff_heatmap(image, outcome.baseline, tol.threshold)))
             detail += f"; metrics {json.dumps({k: round(v, 6) for k, v in outcome.metrics.items()})}; diff picture: {picture}"
         pytest.fail(f"phongpack baseline {name!r}: {detail}", pytrace=False)
 
@@ -127,11 +196,15 @@ class BaselineChecker:
 @pytest.fixture
 def phongpack_baseline(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> BaselineChecker:
     """Compare rendered images with stored baselines: ``phongpack_baseline.check(name, image)``."""
-    return BaselineChecker(request.config, tmp_path_factory.mktemp("phongpack-diffs", numbered=True))
+    return BaselineChecker(request.config, request.node.nodeid, tmp_path_factory)
 
 
-def _save_parts(folder: Path, worker: str, entries: list[Entry]) -> None:
-    """A worker's entries as one .npz each, for the controller to merge."""
+# --- the end of the session: xdist hand-over, the report, the summary --------------------------
+
+def _save_parts(folder: Path, worker: str, entries: list) -> None:
+    """A worker's report entries as one .npz each, for the controller to merge."""
+    import numpy as np
+
     folder.mkdir(parents=True, exist_ok=True)
     for i, e in enumerate(entries):
         arrays = {k: v for k, v in (("image", e.image), ("baseline", e.baseline)) if v is not None}
@@ -139,7 +212,11 @@ def _save_parts(folder: Path, worker: str, entries: list[Entry]) -> None:
         np.savez_compressed(folder / f"{worker}-{i}.npz", meta=np.array(json.dumps(meta)), **arrays)
 
 
-def _load_parts(folder: Path) -> list[Entry]:
+def _load_parts(folder: Path) -> list:
+    import numpy as np
+
+    from .verify.report import Entry
+
     entries = []
     for path in sorted(folder.glob("*.npz")):
         with np.load(path, allow_pickle=False) as data:
@@ -149,18 +226,67 @@ def _load_parts(folder: Path) -> list[Entry]:
     return entries
 
 
+@pytest.hookimpl(optionalhook=True)
+def pytest_testnodedown(node, error) -> None:
+    """xdist, in the controller: a worker finished; take what it wrote and which names it checked."""
+    state = node.config.stash[STATE]
+    worker = node.workerinput["workerid"]
+    state.workers.add(worker)
+    out = getattr(node, "workeroutput", {}).get(WORKEROUTPUT_KEY, {})
+    state.written.extend((name, test) for name, test in out.get("written", []))
+    for name, test in out.get("checks", {}).items():
+        if name in state.seen:  # the same name in two workers: they overwrite each other's baseline
+            first, where = state.seen[name]
+            state.duplicates.append(f"baseline {name!r} checked twice in this session, by {first} ({where}) "
+                                    f"and {test} ({worker}); give each check its own name")
+        else:
+            state.seen[name] = (test, worker)
+
+
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     config = session.config
+    state = config.stash.get(STATE, None)
+    if state is None:
+        return
+    worker = _worker_id(config)
     report = _report(config)
+    if worker is not None:
+        config.workeroutput[WORKEROUTPUT_KEY] = {"written": state.written, "checks": state.checks}
+        if report is not None:
+            _save_parts(report / PARTS, worker, state.entries)
+        return
+    if state.duplicates:
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
     if report is None:
         return
-    entries = config._phongpack_entries
-    worker = _worker_id(config)
-    if worker is not None:
-        _save_parts(report / PARTS, worker, entries)
-        return
-    entries = entries + _load_parts(report / PARTS)
+    entries = state.entries + _load_parts(report / PARTS)
     shutil.rmtree(report / PARTS, ignore_errors=True)
     if entries:
-        context = {"baselines": _folder(config), "workers": os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")}
-        write_report(report, entries, title="phongpack regression report", context=context)
+        from .verify.report import write_report
+
+        workers = len(state.workers) or 1  # the workers that reported; 1 without xdist
+        context = {"baselines": _folder(config), "workers": workers}
+        state.report_page = write_report(report, entries, title="phongpack regression report", context=context)
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:
+    """Every baseline written (with the test that wrote it), names checked twice, the report."""
+    state = config.stash.get(STATE, None)
+    if state is None or _worker_id(config) is not None:
+        return
+    update, report = config.getoption("--phongpack-update"), _report(config)
+    if not (update or report or state.duplicates):
+        return
+    terminalreporter.write_sep("-", "phongpack")
+    if update:
+        folder = _folder(config)
+        terminalreporter.write_line(f"--phongpack-update={update}: wrote {len(state.written)} baseline(s) in {folder}")
+        for name, test in state.written:
+            terminalreporter.write_line(f"  {name}  ({test})")
+    for line in state.duplicates:
+        terminalreporter.write_line(f"FAILED: {line}", red=True)
+    if report is not None:
+        if state.report_page is not None:
+            terminalreporter.write_line(f"phongpack report: {state.report_page}")
+        else:
+            terminalreporter.write_line(f"phongpack report: no baseline was checked; nothing written to {report}")

@@ -1,25 +1,38 @@
 """Golden images: lossless float baselines with metadata, gates, and safe writes.
 
-A baseline is ``<name>.npz`` (compressed: ``image`` (H, W, 4) float32 and ``meta``, a JSON
-string with the GL renderer and version, the phongpack version, a hash of the shader sources
-and the tolerances) plus ``<name>.png``, an 8-bit preview. Both are written atomically, and
-only when asked (``--update`` / ``--phongpack-update``).
+A baseline ``name`` in a folder is two files:
+
+- ``<name>.npz``: ``image``, (H, W, 4) float32, and ``meta``, a JSON object: the GL renderer and
+  version, the program's label and a hash of its shader sources (when known), the tolerances,
+  the phongpack version, the date, and ``image_sha256``, a hash of the image;
+- ``<name>.png``: an 8-bit preview for code review, carrying the same hash in a text chunk.
+
+:class:`BaselineStore` is the one place that reads, judges and writes them; ``regress`` and the
+pytest plugin both go through it. Nothing is written unless the caller asks (its update mode).
+Each file lands by a temporary file and a rename; the preview is written first and the ``.npz``
+last, so an interrupted write leaves either the old pair, or a new preview beside an old
+``.npz`` whose hashes differ: :meth:`BaselineStore.lookup` reports that pair as corrupt (never a
+silent mismatch), and a preview without its ``.npz`` counts as no baseline.
 """
 
 from __future__ import annotations
 
+import datetime
+import hashlib
+import io
 import json
 import math
 import os
 import re
 import zipfile
+import zlib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import PhongpackError
-from ..imageio import atomic_write_bytes, encode
+from ..imageio import atomic_write_bytes, to_rgba8
 from .metrics import compare
 
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
@@ -54,15 +67,33 @@ class Tolerances:
         return Tolerances(**data)
 
 
+STORED, MISSING, CORRUPT = "stored", "missing", "corrupt"  # what a lookup finds
+HASH_KEY = "phongpack-image-sha256"  # the preview's text chunk holding the image's hash
+
+
 @dataclass
 class Outcome:
-    """A comparison of a new image with its baseline."""
+    """A comparison of a new image with its baseline (or why there was none)."""
 
     passed: bool
     reasons: list[str] = field(default_factory=list)  # which gates failed, or why there was no comparison
     metrics: dict = field(default_factory=dict)
     missing: bool = False  # no baseline on disk
     renderer_changed: str | None = None  # the baseline's GL renderer when it differs from the current one
+    notes: list[str] = field(default_factory=list)  # what changed since the baseline (shaders, renderer)
+    state: str = STORED  # STORED, MISSING or CORRUPT: what the lookup found
+    baseline: np.ndarray | None = None  # (H, W, 4) float32, the stored image when there was one
+
+
+@dataclass(frozen=True)
+class Lookup:
+    """What the folder holds for one name."""
+
+    state: str  # STORED, MISSING or CORRUPT
+    path: Path  # the .npz
+    image: np.ndarray | None = None  # (H, W, 4) float32 when STORED
+    meta: dict = field(default_factory=dict)
+    problem: str | None = None  # when CORRUPT: one line naming the file and what is wrong
 
 
 def flip_available() -> bool:
@@ -109,47 +140,195 @@ def evaluate(image: np.ndarray, baseline: np.ndarray, tol: Tolerances) -> Outcom
     return Outcome(passed=not reasons, reasons=reasons, metrics=metrics)
 
 
-def paths(folder: Path, name: str) -> tuple[Path, Path]:
-    """The (.npz, .png) files of baseline ``name``."""
-    return folder / f"{name}.npz", folder / f"{name}.png"
+
+
+def image_hash(image: np.ndarray) -> str:
+    """sha256 of an (H, W, 4) image as float32, its shape included."""
+    data = np.ascontiguousarray(image, dtype=np.float32)
+    digest = hashlib.sha256(f"{data.shape}".encode())
+    digest.update(data.tobytes())
+    return digest.hexdigest()
+
+
+def baseline_meta(facts: dict, tolerances: Tolerances, **extra) -> dict:
+    """The metadata stored with a baseline: ``facts`` (``Renderer.facts()``: gl_renderer,
+    gl_version, shader_hash, program; whichever are known), the tolerances, the phongpack
+    version, the date, and ``extra`` (what made the image: a case, a test id)."""
+    from .. import __version__
+
+    known = {k: facts[k] for k in ("gl_renderer", "gl_version", "shader_hash", "program") if facts.get(k)}
+    return {**known, "tolerances": asdict(tolerances), "phongpack": __version__,
+            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"), **extra}
+
+
+def _not_ours(path: Path, why: str) -> BaselineError:
+    return BaselineError(f"{path}: not a phongpack baseline ({why})")
+
+
+def _corrupt(path: Path, why: str) -> BaselineError:
+    return BaselineError(f"{path}: baseline is corrupt or truncated ({why})")
+
+
+def _read_npz(npz: Path) -> tuple[np.ndarray, dict]:
+    """(image, meta) of one .npz, read without numpy's pickle paths; BaselineError when it is
+    damaged or is not a phongpack baseline at all (a pickle, another archive, random bytes)."""
+    try:
+        data = npz.read_bytes()
+    except OSError as exc:
+        raise BaselineError(f"{npz}: cannot be read ({exc.strerror or type(exc).__name__})") from None
+    if not data:
+        raise _corrupt(npz, "empty file")
+    if not data.startswith(b"PK"):  # every zip, so every .npz, starts so
+        raise _not_ours(npz, "not an .npz archive")
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as archive:
+            names = set(archive.namelist())
+            if not {"image.npy", "meta.npy"} <= names:
+                raise _not_ours(npz, "no 'image' and 'meta' arrays in it")
+            members = {k: archive.read(f"{k}.npy") for k in ("image", "meta")}
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as exc:
+        raise _corrupt(npz, " ".join(str(exc).split())[:120] or type(exc).__name__) from None
+    arrays = {}
+    for key, raw in members.items():
+        try:
+            # allow_pickle=False: an object array is refused here, and its error text not shown.
+            arrays[key] = np.lib.format.read_array(io.BytesIO(raw), allow_pickle=False)
+        except (ValueError, EOFError, OSError):
+            raise _not_ours(npz, f"'{key}' is not a plain array") from None
+    image, meta = arrays["image"], arrays["meta"]
+    if image.dtype.kind != "f" or image.ndim != 3 or image.shape[2] != 4:
+        raise _not_ours(npz, f"'image' is {image.dtype} {image.shape}, expected (H, W, 4) floats")
+    try:
+        meta = json.loads(str(meta)) if meta.dtype.kind == "U" and meta.ndim == 0 else None
+    except json.JSONDecodeError:
+        meta = None
+    if not isinstance(meta, dict):
+        raise _not_ours(npz, "'meta' is not a JSON object")
+    return image.astype(np.float32, copy=False), meta
+
+
+def _preview_hash(png: Path) -> str | None:
+    """The image hash a preview carries, None when it has none or cannot be read."""
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(png) as im:
+            value = im.info.get(HASH_KEY)  # a text chunk before the pixel data: no decode needed
+    except (OSError, UnidentifiedImageError, ValueError):
+        return None
+    return value if isinstance(value, str) else None
+
+
+def _preview_bytes(image: np.ndarray, digest: str) -> bytes:
+    """The 8-bit RGBA preview PNG of ``image`` ((H, W, 4) float), carrying its hash."""
+    from PIL import Image
+    from PIL.PngImagePlugin import PngInfo
+
+    info = PngInfo()
+    info.add_text(HASH_KEY, digest)
+    buf = io.BytesIO()
+    Image.fromarray(to_rgba8(image), mode="RGBA").save(buf, format="PNG", pnginfo=info)
+    return buf.getvalue()
+
+
+class BaselineStore:
+    """The baselines in one folder: look up, judge a new image against, and record.
+
+    ``update_hint`` is how the caller's user asks for baselines to be written (e.g. "run with
+    --update"); it ends the reasons of a missing or corrupt baseline.
+    """
+
+    def __init__(self, folder: str | Path, update_hint: str) -> None:
+        self.folder = Path(folder)
+        self.update_hint = update_hint
+
+    def paths(self, name: str) -> tuple[Path, Path]:
+        """The (.npz, .png) files of baseline ``name``."""
+        return self.folder / f"{name}.npz", self.folder / f"{name}.png"
+
+    def lookup(self, name: str) -> Lookup:
+        """What the folder holds for ``name``: STORED (image, meta), MISSING, or CORRUPT (why).
+
+        A preview (.png) without its .npz is MISSING; a pair whose hashes differ (an
+        interrupted write, a half-resolved merge) is CORRUPT.
+        """
+        npz, png = self.paths(name)
+        if not npz.exists():
+            return Lookup(MISSING, npz)
+        try:
+            image, meta = _read_npz(npz)
+        except BaselineError as exc:
+            return Lookup(CORRUPT, npz, problem=str(exc))
+        # Baselines written before the hash was kept carry none: nothing to compare then.
+        if meta.get("image_sha256") and png.exists() and _preview_hash(png) != meta["image_sha256"]:
+            return Lookup(CORRUPT, npz, problem=f"{png}: preview does not match {npz.name} "
+                                                f"(left by an interrupted write?)")
+        return Lookup(STORED, npz, image=image, meta=meta)
+
+    def judge(self, name: str, image: np.ndarray, tolerances: Tolerances, facts: dict) -> Outcome:
+        """Compare ``image`` ((H, W, 4) float) with baseline ``name`` under ``tolerances``.
+
+        ``facts`` (``Renderer.facts()``; may be empty when unknown) give the notes: shader
+        sources or GL renderer changed since the baseline.
+        """
+        found = self.lookup(name)
+        if found.state == MISSING:
+            return Outcome(passed=False, missing=True, state=MISSING,
+                           reasons=[f"no baseline at {found.path}; {self.update_hint} to create it"])
+        if found.state == CORRUPT:
+            return Outcome(passed=False, state=CORRUPT, reasons=[f"{found.problem}; {self.update_hint} to replace it"])
+        outcome = evaluate(np.asarray(image, dtype=np.float32), found.image, tolerances)
+        outcome.baseline = found.image
+        old, new = found.meta.get("gl_renderer"), facts.get("gl_renderer")
+        if old and new and old != new:
+            outcome.renderer_changed = old
+            outcome.notes.append(f"GL renderer changed: baseline from {old!r}, now {new!r}")
+        old, new = found.meta.get("shader_hash"), facts.get("shader_hash")
+        if old and new and old != new:
+            outcome.notes.append(f"shader sources changed since the baseline (hash {old} -> {new})")
+        return outcome
+
+    def record(self, name: str, image: np.ndarray, meta: dict) -> tuple[Path, Path]:
+        """Write baseline ``name``: ``image`` ((H, W, 4) float) and ``meta`` (see :func:`baseline_meta`).
+
+        Both files are encoded in memory first; the preview lands first and the .npz last (see
+        the module docstring for what an interruption leaves). Creates the folder if needed.
+        """
+        image = np.asarray(image, dtype=np.float32)
+        digest = image_hash(image)
+        npz, png = self.paths(name)
+        buf = io.BytesIO()
+        np.savez_compressed(buf, image=image, meta=np.array(json.dumps({**meta, "image_sha256": digest}, sort_keys=True)))
+        preview = _preview_bytes(image, digest)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        atomic_write_bytes(png, preview)
+        atomic_write_bytes(npz, buf.getvalue())
+        return npz, png
 
 
 def load(folder: Path, name: str) -> tuple[np.ndarray, dict] | None:
     """(image, metadata) of baseline ``name``, None when absent; BaselineError when unreadable."""
-    npz, _ = paths(folder, name)
-    if not npz.exists():
-        return None
-    try:
-        with np.load(npz, allow_pickle=False) as data:
-            image = np.asarray(data["image"], dtype=np.float32)
-            meta = json.loads(str(data["meta"]))
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
-        reason = " ".join(str(exc).split())[:120] or type(exc).__name__
-        raise BaselineError(f"{npz}: baseline is corrupt or truncated ({reason}); "
-                            f"fix or delete it, or replace it with --update") from None
-    if image.ndim != 3 or image.shape[2] != 4:
-        raise BaselineError(f"{npz}: baseline image has shape {image.shape}, expected (H, W, 4)")
-    return image, meta
+    found = BaselineStore(folder, update_hint="").lookup(name)
+    if found.state == CORRUPT:
+        raise BaselineError(found.problem)
+    return None if found.state == MISSING else (found.image, found.meta)
 
 
 def save(folder: Path, name: str, image: np.ndarray, meta: dict) -> tuple[Path, Path]:
-    """Write baseline ``name`` (npz, then the PNG preview), each atomically."""
-    import io
-
-    npz, png = paths(folder, name)
-    buf = io.BytesIO()
-    np.savez_compressed(buf, image=np.asarray(image, dtype=np.float32), meta=np.array(json.dumps(meta, sort_keys=True)))
-    atomic_write_bytes(npz, buf.getvalue())
-    atomic_write_bytes(png, encode(image, ".png"))
-    return npz, png
+    """Write baseline ``name``; see :meth:`BaselineStore.record`."""
+    return BaselineStore(folder, update_hint="").record(name, image, meta)
 
 
-def check_writable(folder: Path) -> None:
-    """Raise PhongpackError unless ``folder`` (or, if absent, its parent) can be written."""
+def check_writable(folder: Path, what: str, needed_by: str) -> None:
+    """Raise PhongpackError unless ``folder`` (or, if absent, its parent) can be written.
+
+    ``what`` names the folder's setting and ``needed_by`` the one that writes, in the message.
+    """
+    folder = Path(folder)
     target = folder if folder.exists() else folder.parent
     if folder.exists() and not folder.is_dir():
-        raise PhongpackError(f"baselines {folder}: exists and is not a folder")
+        raise PhongpackError(f"{what} {folder}: exists and is not a folder")
     if not target.is_dir():
-        raise PhongpackError(f"baselines {folder}: parent folder {target} does not exist")
+        raise PhongpackError(f"{what} {folder}: parent folder {target} does not exist")
     if not os.access(target, os.W_OK | os.X_OK):
-        raise PhongpackError(f"baselines {folder}: folder {target} is not writable (needed by --update)")
+        raise PhongpackError(f"{what} {folder}: folder {target} is not writable (needed by {needed_by})")

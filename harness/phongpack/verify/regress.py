@@ -1,15 +1,16 @@
 """``phongpack regress``: render every case of a cases file and compare it with its baseline.
 
-The cases file is read by :mod:`phongpack.verify.cases`. Nothing is created or replaced
-without ``--update``, which writes only the cases that failed or had no baseline.
+The cases file is read by :mod:`phongpack.verify.cases`; baselines are read, judged and written
+by :class:`phongpack.verify.baselines.BaselineStore`. Nothing is created or replaced without
+``--update``, which writes only the cases that failed, had no baseline, or had a corrupt one.
+A corrupt baseline fails its own case only. Ctrl-C ends the run with status 130, after saying
+which baselines were written.
 """
 
 from __future__ import annotations
 
-import datetime
 import sys
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -75,64 +76,66 @@ def render_all(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Path
 
 # --- the command ---------------------------------------------------------------------------------
 
-def check_report_folder(folder: Path) -> Path:
-    """--report DIR: absent, empty, or holding an earlier phongpack report (which it replaces)."""
-    from .check import check_report_dir
+def check_report_folder(folder: Path, flag: str = "--report") -> Path:
+    """A report folder must be absent (its parent writable), empty, or hold an earlier phongpack
+    report, which is replaced; ``flag`` names the option in the message. PhongpackError otherwise."""
+    import os
 
     folder = Path(folder)
-    index = folder / "index.html"
-    earlier = index.is_file() and REPORT_MARK in index.read_text(errors="replace")[:2000]
-    return check_report_dir(folder, overwrite=earlier)
+    if folder.exists() and not folder.is_dir():
+        raise PhongpackError(f"{flag} {folder}: exists and is not a folder")
+    parent = folder if folder.exists() else folder.parent
+    if not parent.is_dir():
+        raise PhongpackError(f"{flag} {folder}: parent folder {parent} does not exist or is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise PhongpackError(f"{flag} {folder}: folder {parent} is not writable")
+    if folder.exists():
+        index = folder / "index.html"
+        earlier = index.is_file() and REPORT_MARK in index.read_text(errors="replace")[:2000]
+        # ".parts" alone: the pytest plugin's workers left entries and the run stopped before merging.
+        others = [p for p in folder.iterdir() if p.name != ".parts"]
+        if others and not earlier:
+            raise PhongpackError(f"{flag} {folder}: folder is not empty and holds no earlier phongpack report; "
+                                 f"choose another {flag} folder or empty it")
+    return folder
 
 
 def meta_for(case: Case, facts: dict) -> dict:
-    """The metadata stored with a baseline."""
-    from .. import __version__
+    """The metadata stored with a case's baseline."""
+    return bl.baseline_meta(facts, case.tolerances, case={
+        "model": case.model.name, "scene": case.scene.name if case.scene else None,
+        "shading": case.shading, "specular": case.specular, "size": case.size})
 
-    return {**{k: v for k, v in facts.items() if k != "glsl_dir"}, "phongpack": __version__,
-            "tolerances": asdict(case.tolerances),
-            "case": {"model": case.model.name, "scene": case.scene.name if case.scene else None,
-                     "shading": case.shading, "specular": case.specular, "size": case.size},
-            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
+
+def _interrupted(written: list[str], total: int) -> int:
+    """Ctrl-C: say which baselines are on disk, for the next run to start from; status 130."""
+    if written:
+        print(f"--update: interrupted; wrote {len(written)} of {total} baseline(s): {', '.join(written)}", file=sys.stderr)
+    else:
+        print("interrupted before any baseline was written", file=sys.stderr)
+    return 130
 
 
 def run(args) -> int:
-    """The ``regress`` subcommand; returns the exit status."""
+    """The ``regress`` subcommand; returns the exit status (0 pass, 1 a case failed, 130 Ctrl-C)."""
     cases = load_cases(args.cases)
     folder = Path(args.baselines) if args.baselines else Path(args.cases).parent / "baselines"
     if args.update:
-        bl.check_writable(folder)
+        bl.check_writable(folder, "--baselines", "--update")
     report = check_report_folder(args.report) if args.report else None
     if args.jobs < 1:
         raise PhongpackError(f"-j: expected at least 1; got {args.jobs}")
-    stored: dict[str, tuple[np.ndarray, dict] | None] = {}
-    for case in cases:
-        try:
-            stored[case.name] = bl.load(folder, case.name)
-        except bl.BaselineError:
-            if not args.update:
-                raise
-            stored[case.name] = None  # corrupt: --update replaces it
-            print(f"phongpack regress: {bl.paths(folder, case.name)[0]} is corrupt; --update replaces it", file=sys.stderr)
-    results = render_all(cases, args.jobs, args.backend, args.glsl_dir, args.max_lights)
+    store = bl.BaselineStore(folder, update_hint="run with --update")
+    try:
+        results = render_all(cases, args.jobs, args.backend, args.glsl_dir, args.max_lights)
+    except KeyboardInterrupt:
+        return _interrupted([], 0)
     entries, outcomes = [], []
     for case, (image, facts) in zip(cases, results):
-        base = stored[case.name]
-        if base is None:
-            outcome = bl.Outcome(passed=False, missing=True, reasons=[
-                f"no baseline at {bl.paths(folder, case.name)[0]}; run with --update to create it"])
-        else:
-            outcome = bl.evaluate(image, base[0], case.tolerances)
-            if base[1].get("gl_renderer") not in (None, facts["gl_renderer"]):
-                outcome.renderer_changed = base[1]["gl_renderer"]
-        notes = []
-        if outcome.renderer_changed:
-            notes.append(f"GL renderer changed: baseline from {outcome.renderer_changed!r}, now {facts['gl_renderer']!r}")
-        if base is not None and base[1].get("shader_hash") not in (None, facts["shader_hash"]):
-            notes.append(f"shader sources changed since the baseline (hash {base[1]['shader_hash']} -> {facts['shader_hash']})")
+        outcome = store.judge(case.name, image, case.tolerances, facts)
         outcomes.append(outcome)
         entries.append(Entry(name=case.name, passed=outcome.passed, reasons=outcome.reasons, metrics=outcome.metrics,
-                             notes=notes, baseline=None if base is None else base[0], image=image))
+                             notes=outcome.notes, baseline=outcome.baseline, image=image))
     print(format_rows(entries, outcomes))
     passed = sum(o.passed for o in outcomes)
     print(f"{passed} passed, {len(outcomes) - passed} failed")
@@ -143,14 +146,19 @@ def run(args) -> int:
         print(f"report: {page}")
     if not args.update:
         return 0 if passed == len(outcomes) else 1
+    # Failing, missing and corrupt baselines alike: --update replaces whatever did not pass.
     to_write = [(c, r) for c, r, o in zip(cases, results, outcomes) if not o.passed]
     if not to_write:
         print("--update: every case passed; no baseline written")
         return 0
-    folder.mkdir(parents=True, exist_ok=True)
-    for case, (image, facts) in to_write:
-        bl.save(folder, case.name, image, meta_for(case, facts))
-    print(f"--update: wrote {len(to_write)} baseline(s): {', '.join(c.name for c, _ in to_write)}")
+    written: list[str] = []
+    try:
+        for case, (image, facts) in to_write:
+            store.record(case.name, image, meta_for(case, facts))
+            written.append(case.name)
+    except KeyboardInterrupt:
+        return _interrupted(written, len(to_write))
+    print(f"--update: wrote {len(written)} baseline(s): {', '.join(written)}")
     return 0
 
 
