@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from phongpack.verify import baselines as bl
@@ -98,9 +99,21 @@ def test_duplicate_names_and_a_foreign_file(pytester):
     baselines = p.path / "baselines"
     baselines.mkdir()
     (baselines / "torus.npz").write_bytes(b"\x80\x04not a baseline")
+    # A baseline made on another GL: the failure carries the same note as regress's rows.
+    p.makepyfile(test_moved='''
+import numpy as np
+
+def test_moved(phongpack_renderer, phongpack_baseline):
+    image = np.zeros((12, 16, 4), np.float32)
+    image[..., 3] = 1  # covered everywhere
+    phongpack_baseline.check("moved", image)
+''')
+    bl.save(baselines, "moved", np.full((12, 16, 4), [0.5, 0.5, 0.5, 1], np.float32), {"gl_renderer": "Other GPU/PCIe"})
     result = run(p, "--phongpack-baselines", str(baselines))
-    result.assert_outcomes(failed=2)
+    result.assert_outcomes(failed=3)
     text = result.stdout.str()
+    assert "phongpack baseline 'moved': max_abs 0.5 > 0.002" in text
+    assert "GL renderer changed: baseline from 'Other GPU/PCIe', now '" in text
     assert (f"{baselines / 'torus.npz'}: not a phongpack baseline (not an .npz archive); "
             "run pytest with --phongpack-update to replace it") in text
     # Two checks of one name in one process: the second fails, naming both tests.
@@ -114,8 +127,9 @@ def test_xdist_two_workers_one_merged_report(user_suite):
     run(p, "--phongpack-baselines", str(baselines), "--phongpack-update", "-n", "2").assert_outcomes(passed=2)
     glsl = make_mutant(GLSL, p.path / "mutant", "output-scaled-1.003")
     report = p.path / "report"
+    # A stale PYTEST_XDIST_WORKER_COUNT (this suite's own, under -n) must not reach the report.
     result = run(p, "--phongpack-baselines", str(baselines), "--phongpack-report", str(report), "-n", "2",
-                 PHONGPACK_GLSL_DIR=str(glsl))
+                 PHONGPACK_GLSL_DIR=str(glsl), PYTEST_XDIST_WORKER_COUNT="5")
     result.assert_outcomes(failed=2)
     result.stdout.fnmatch_lines([f"phongpack report: {report / 'index.html'}"])
     page = (report / "index.html").read_text()
