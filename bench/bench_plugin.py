@@ -106,7 +106,7 @@ def per_test(work: Path, env: dict, size: tuple[int, int], check: bool, count: i
         models=[str(m) for m in MODELS], repeat=count // len(MODELS) + 1, count=count,
         width=size[0], height=size[1], check=check))
     baselines = str(folder / "baselines")
-    session(folder, env, "--phongpack-baselines", baselines, "--phongpack-update=missing")
+    session(folder, env, "--phongpack-baselines", baselines, "--phongpack-update")  # all missing: creates them
     figures = []
     for _ in range(runs):
         session(folder, env, "--phongpack-baselines", baselines)

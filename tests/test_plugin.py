@@ -102,6 +102,15 @@ def test_duplicate_names_and_a_foreign_file(pytester):
     # A baseline made on another GL: the failure carries the same note as regress's rows.
     p.makepyfile(test_moved='''
 import numpy as np
+import pytest
+
+def test_no_report_keeps_no_images(request, phongpack_baseline):
+    from phongpack.pytest_plugin import STATE
+
+    with pytest.raises(pytest.fail.Exception, match="no baseline at"):
+        phongpack_baseline.check("kept", np.zeros((12, 16, 4), np.float32))
+    assert request.config.stash[STATE].entries == []  # without --phongpack-report no image is held
+
 
 def test_moved(phongpack_renderer, phongpack_baseline):
     image = np.zeros((12, 16, 4), np.float32)
@@ -110,7 +119,7 @@ def test_moved(phongpack_renderer, phongpack_baseline):
 ''')
     bl.save(baselines, "moved", np.full((12, 16, 4), [0.5, 0.5, 0.5, 1], np.float32), {"gl_renderer": "Other GPU/PCIe"})
     result = run(p, "--phongpack-baselines", str(baselines))
-    result.assert_outcomes(failed=3)
+    result.assert_outcomes(passed=1, failed=3)
     text = result.stdout.str()
     assert "phongpack baseline 'moved': max_abs 0.5 > 0.002" in text
     assert "GL renderer changed: baseline from 'Other GPU/PCIe', now '" in text

@@ -151,6 +151,7 @@ class BaselineChecker:
         self.nodeid = nodeid
         self.store = _store(config)
         self.update = config.getoption("--phongpack-update")  # None, "all" or "missing"
+        self.keep_entries = _report(config) is not None
         self._scratch = scratch
 
     def check(self, name: str, image: np.ndarray, **tolerances: float) -> Outcome:
@@ -159,7 +160,6 @@ class BaselineChecker:
         import numpy as np
 
         from .verify import baselines as bl
-        from .verify.report import Entry
 
         if not bl.NAME_RE.match(name):
             raise ValueError(f"baseline name {name!r}: use letters, digits, '.', '_' or '-' (at most 128)")
@@ -174,9 +174,12 @@ class BaselineChecker:
         # from elsewhere (the baseline then records tolerances, version, date and test only).
         facts = state.renderer.facts() if state.renderer is not None else {}
         outcome = self.store.judge(name, image, tol, facts)
-        state.entries.append(Entry(name=name, passed=outcome.passed, reasons=outcome.reasons,
-                                   metrics=outcome.metrics, notes=outcome.notes, baseline=outcome.baseline,
-                                   image=image))
+        if self.keep_entries:  # two images per check, held to the end of the session: only for a report
+            from .verify.report import Entry
+
+            state.entries.append(Entry(name=name, passed=outcome.passed, reasons=outcome.reasons,
+                                       metrics=outcome.metrics, notes=outcome.notes, baseline=outcome.baseline,
+                                       image=image))
         if outcome.passed:
             return outcome
         if self.update == "all" or (self.update == "missing" and outcome.state == bl.MISSING):
