@@ -170,8 +170,8 @@ def no_preflight(monkeypatch) -> None:
 
     monkeypatch.setattr(imageio, "check_output", lambda path, **kwargs: Path(path))
     monkeypatch.setattr(check, "check_report_dir", lambda path, overwrite: Path(path))
-    monkeypatch.setattr(regress, "check_report_folder", lambda folder: Path(folder))
-    monkeypatch.setattr(bl, "check_writable", lambda folder: None)
+    monkeypatch.setattr(regress, "check_report_folder", lambda folder, flag=None: Path(folder))
+    monkeypatch.setattr(bl, "check_writable", lambda folder, what, needed_by: None)
 
 
 # regress --update reads the baselines folder before writing it; with a name too long that read

@@ -374,10 +374,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_regress(args: argparse.Namespace) -> int:
-    """``phongpack regress``: baselines, one row per case; 0 all pass, 1 any fails."""
-    from .verify.regress import run
+    """``phongpack regress``: baselines, one row per case; 0 all pass, 1 any fails, 130 Ctrl-C."""
+    from .verify.regress import RegressOptions, run
 
-    return run(args)
+    return run(RegressOptions(cases=args.cases, baselines=args.baselines, update=args.update, report=args.report,
+                              jobs=args.jobs, renderer=renderer_options(args)))
 
 
 def cmd_info(args: argparse.Namespace) -> int:

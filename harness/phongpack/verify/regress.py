@@ -1,24 +1,27 @@
 """``phongpack regress``: render every case of a cases file and compare it with its baseline.
 
-The cases file is read by :mod:`phongpack.verify.cases`. Nothing is created or replaced
-without ``--update``, which writes only the cases that failed or had no baseline.
+The cases file is read by :mod:`phongpack.verify.cases`; baselines are read, judged and written
+by :class:`phongpack.verify.baselines.BaselineStore`. Nothing is created or replaced without
+``update``, which writes only the cases that failed, had no baseline, or had a corrupt one, all
+in one write that lands whole or not at all. A corrupt baseline fails its own case only.
+Ctrl-C ends the run with status 130, after saying which baselines were written.
 """
 
 from __future__ import annotations
 
-import datetime
 import sys
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from . import baselines as bl
 from .cases import Case, load_cases
-from ..errors import PhongpackError, spell
+from ..errors import PhongpackError, opt, spell
 from ..gl.shaders import unread_warning
-from ..imageio import check_name_length, write_files
+from ..gl.renderer import RendererOptions
+from ..imageio import check_folder_writable, check_name_length, write_files
 from .report import Entry, percent, write_report
 from ..model.variants import DEFAULT_MAX_LIGHTS
 
@@ -83,94 +86,120 @@ def render_all(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Path
 
 # --- the command ---------------------------------------------------------------------------------
 
-def check_report_folder(folder: Path) -> Path:
-    """--report DIR: absent, empty, or holding an earlier phongpack report (which it replaces)."""
-    from .check import check_report_dir
+@dataclass(frozen=True)
+class RegressOptions:
+    """Everything ``regress`` takes (the command line fills it from its flags)."""
+
+    cases: Path
+    baselines: Path | None = None  # None: the cases file's folder / "baselines"
+    update: bool = False  # write the baselines of the cases that did not pass
+    report: Path | None = None  # an HTML report folder
+    jobs: int = 1  # render with this many processes
+    renderer: RendererOptions = field(default_factory=RendererOptions)
+
+
+def check_report_folder(folder: Path, flag: str | None = None) -> Path:
+    """A report folder must be absent (its parent writable), empty, or hold an earlier phongpack
+    report, which is replaced; ``flag`` names the setting in the message (default: the report
+    option as the caller spells it). PhongpackError otherwise."""
+    import os
 
     folder = Path(folder)
-    check_name_length(folder)  # before anything stats it: a name too long makes even is_file() raise
-    index = folder / "index.html"
-    earlier = index.is_file() and REPORT_MARK in index.read_text(errors="replace")[:2000]
-    return check_report_dir(folder, overwrite=earlier)
+    flag = flag or opt("report")
+    check_name_length(folder)  # before anything stats it: a name too long makes even exists() raise
+    if folder.exists() and not folder.is_dir():
+        raise PhongpackError(f"{flag} {folder}: exists and is not a folder")
+    parent = folder if folder.exists() else folder.parent
+    if not parent.is_dir():
+        raise PhongpackError(f"{flag} {folder}: parent folder {parent} does not exist or is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise PhongpackError(f"{flag} {folder}: folder {parent} is not writable")
+    check_folder_writable(parent, folder)  # /proc, /sys, read-only mounts: os.access says yes there
+    if folder.exists():
+        index = folder / "index.html"
+        earlier = index.is_file() and REPORT_MARK in index.read_text(errors="replace")[:2000]
+        # ".parts" alone: the pytest plugin's workers left entries and the run stopped before merging.
+        others = [p for p in folder.iterdir() if p.name != ".parts"]
+        if others and not earlier:
+            raise PhongpackError(f"{flag} {folder}: folder is not empty and holds no earlier phongpack report; "
+                                 f"choose another {flag} folder or empty it")
+    return folder
 
 
 def meta_for(case: Case, facts: dict) -> dict:
-    """The metadata stored with a baseline."""
-    from .. import __version__
-
-    return {**{k: v for k, v in facts.items() if k not in ("glsl_dir", "notes", "files")}, "phongpack": __version__,
-            "tolerances": asdict(case.tolerances),
-            "case": {"model": case.model.name, "scene": case.scene.name if case.scene else None,
-                     "shading": case.shading, "specular": case.specular, "size": case.size,
-                     "vertex": case.program.vertex.name if case.program.from_files else None,
-                     "fragment": case.program.fragment.name if case.program.from_files else None},
-            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
+    """The metadata stored with a case's baseline."""
+    program = case.program
+    return bl.baseline_meta(facts, case.tolerances, case={
+        "model": case.model.name, "scene": case.scene.name if case.scene else None,
+        "shading": case.shading, "specular": case.specular, "size": case.size,
+        "vertex": program.vertex.name if program.from_files else None,
+        "fragment": program.fragment.name if program.from_files else None})
 
 
-def run(args) -> int:
-    """The ``regress`` subcommand; returns the exit status."""
-    cases = load_cases(args.cases)
-    folder = Path(args.baselines) if args.baselines else Path(args.cases).parent / "baselines"
-    if args.update:
-        bl.check_writable(folder)
-    report = check_report_folder(args.report) if args.report else None
-    if args.jobs < 1:
-        raise PhongpackError(f"-j: expected at least 1; got {args.jobs}")
-    stored: dict[str, tuple[np.ndarray, dict] | None] = {}
-    for case in cases:
-        try:
-            stored[case.name] = bl.load(folder, case.name)
-        except bl.BaselineError:
-            if not args.update:
-                raise
-            stored[case.name] = None  # corrupt: --update replaces it
-            print(f"phongpack regress: {bl.paths(folder, case.name)[0]} is corrupt; --update replaces it", file=sys.stderr)
-    results = render_all(cases, args.jobs, args.backend, args.glsl_dir, args.max_lights)
+def _interrupted(written: list[str], total: int) -> int:
+    """Ctrl-C: say which baselines are on disk, for the next run to start from; status 130."""
+    if written:
+        print(spell(f"{opt('update')}: interrupted; wrote {len(written)} of {total} baseline(s): "
+                    f"{', '.join(written)}"), file=sys.stderr)
+    else:
+        print("interrupted before any baseline was written", file=sys.stderr)
+    return 130
+
+
+def run(options: RegressOptions) -> int:
+    """The ``regress`` tool; returns the exit status (0 pass, 1 a case failed, 130 Ctrl-C)."""
+    cases = load_cases(options.cases)
+    folder = Path(options.baselines) if options.baselines else Path(options.cases).parent / "baselines"
+    if options.update:
+        bl.check_writable(folder, opt("baselines"), opt("update"))
+    report = check_report_folder(options.report) if options.report else None
+    if options.jobs < 1:
+        raise PhongpackError(f"{opt('jobs')}: expected at least 1; got {options.jobs}")
+    store = bl.BaselineStore(folder, update_hint=f"run with {opt('update')}")
+    settings = options.renderer
+    try:
+        results = render_all(cases, options.jobs, settings.backend, settings.glsl_dir, settings.max_lights)
+    except KeyboardInterrupt:
+        return _interrupted([], 0)
     entries, outcomes = [], []
     for case, (image, facts) in zip(cases, results):
-        base = stored[case.name]
-        if base is None:
-            outcome = bl.Outcome(passed=False, missing=True, reasons=[
-                f"no baseline at {bl.paths(folder, case.name)[0]}; run with --update to create it"])
-        else:
-            outcome = bl.evaluate(image, base[0], case.tolerances)
-            if base[1].get("gl_renderer") not in (None, facts["gl_renderer"]):
-                outcome.renderer_changed = base[1]["gl_renderer"]
-        notes = []
-        if outcome.renderer_changed:
-            notes.append(f"GL renderer changed: baseline from {outcome.renderer_changed!r}, now {facts['gl_renderer']!r}")
-        if base is not None and base[1].get("shader_hash") not in (None, facts["shader_hash"]):
-            notes.append(f"shader sources changed since the baseline (hash {base[1]['shader_hash']} -> {facts['shader_hash']})")
+        outcome = store.judge(case.name, image, case.tolerances, facts)
         outcomes.append(outcome)
+        outcome.reasons = [spell(r) for r in outcome.reasons]  # hints name the caller's flags
         entries.append(Entry(name=case.name, passed=outcome.passed, reasons=outcome.reasons, metrics=outcome.metrics,
-                             notes=notes, baseline=None if base is None else base[0], image=image,
-                             model=case.model.name, program=facts.get("program", "").split(" from ")[0] or (case.shading or ""),
-                             lights=facts.get("lights"), size=(image.shape[1], image.shape[0]),
-                             tolerances=asdict(case.tolerances), threshold=case.tolerances.threshold))
+                             notes=outcome.notes, baseline=outcome.baseline, image=image,
+                             model=case.model.name, program=case.program.label, lights=facts.get("lights"),
+                             size=(image.shape[1], image.shape[0]), tolerances=asdict(case.tolerances),
+                             threshold=case.tolerances.threshold))
     for note in dict.fromkeys(n for _, facts in results for n in facts.get("notes", [])):
         print(f"note: {note}")
     print(format_rows(entries, outcomes))
     passed = sum(o.passed for o in outcomes)
     print(f"{passed} passed, {len(outcomes) - passed} failed")
-    if args.glsl_dir is not None:
-        warning = unread_warning(args.glsl_dir, [f for _, facts in results for f in facts.get("files", [])])
+    if settings.glsl_dir is not None:
+        warning = unread_warning(settings.glsl_dir, [f for _, facts in results for f in facts.get("files", [])])
         if warning:
             print(f"phongpack regress: {spell(warning)}", file=sys.stderr)
     if report is not None:
-        context = {"cases file": args.cases, "baselines": folder, "GL renderer": results[0][1]["gl_renderer"],
+        context = {"cases file": options.cases, "baselines": folder, "GL renderer": results[0][1]["gl_renderer"],
                    "shaders": results[0][1]["glsl_dir"]}
         page = write_report(report, entries, context=context)
         print(f"report: {page}")
-    if not args.update:
+    if not options.update:
         return 0 if passed == len(outcomes) else 1
+    # Failing, missing and corrupt baselines alike: an update replaces whatever did not pass.
     to_write = [(c, r) for c, r, o in zip(cases, results, outcomes) if not o.passed]
     if not to_write:
-        print("--update: every case passed; no baseline written")
+        print(spell(f"{opt('update')}: every case passed; no baseline written"))
         return 0
-    # Every baseline lands together: a write failing midway leaves the old ones as they were.
-    write_files(folder, {rel: data for case, (image, facts) in to_write
-                         for rel, data in bl.baseline_files(case.name, image, meta_for(case, facts)).items()})
-    print(f"--update: wrote {len(to_write)} baseline(s): {', '.join(c.name for c, _ in to_write)}")
+    # One write for all of them: a refused write or Ctrl-C midway puts the old files back.
+    files = {rel: data for case, (image, facts) in to_write
+             for rel, data in store.files(case.name, image, meta_for(case, facts)).items()}
+    try:
+        write_files(folder, files)
+    except KeyboardInterrupt:
+        return _interrupted([], len(to_write))
+    print(spell(f"{opt('update')}: wrote {len(to_write)} baseline(s): {', '.join(c.name for c, _ in to_write)}"))
     return 0
 
 
