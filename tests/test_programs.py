@@ -290,6 +290,7 @@ def test_check_of_a_cases_file_writes_regress_style_report(tmp_path, capsys):
     assert out.splitlines()[1].split() == ["case", "result", "max_abs", "mean_abs", "over", "why"]
     page = (report / "index.html").read_text()
     assert '<span id="passed">3</span>' in page and page.count("data-case=") == 3
+    assert "<th>oracle (hover: new)</th>" in page and "phongpack check report" in page
     written = {p.name for p in (report / "img").iterdir()}
     assert {f"torus-{v}.{k}.png" for v in VARIANTS for k in ("baseline", "new", "diff")} <= written
 
@@ -329,3 +330,32 @@ def test_check_of_a_cases_file_catches_a_bug_on_a_handful_of_pixels(tmp_path, ca
         assert "FAIL" in row and "off the oracle by more than max_abs" in row, out
     # The gate is the command's: a looser --max-abs lets the same bug through.
     assert main(["check", str(cases), "--visibility", "gpu", "--max-abs", "0.5", "--glsl-dir", str(glsl)]) == 0
+
+
+def test_the_plugin_renderer_takes_files_renames_and_uniforms(pytester, tmp_path):
+    """A user's pytest test renders their own files through the plugin's renderer."""
+    shaders = renamed_copy(tmp_path / "shaders")
+    pytester.makepyfile(test_user=f"""
+import numpy as np
+from phongpack import Scene
+from phongpack.model.program import Interface
+
+FILES = dict(vertex=r"{shaders}/phong.vert", fragment=r"{shaders}/phong.frag",
+             interface=Interface(uniforms={{"u_eye": "uCameraPos"}}, attributes={{"a_normal": "aNormal"}}))
+
+def test_mine(phongpack_renderer, phongpack_baseline):
+    ours = phongpack_renderer.render(r"{MODELS}/torus.obj", Scene(width=32, height=24), shading="phong")
+    image = phongpack_renderer.render(r"{MODELS}/torus.obj", Scene(width=32, height=24), **FILES,
+                                      uniforms={{"uExposure": 1.0}})
+    assert np.array_equal(image, ours)
+    phongpack_baseline.check("mine", image)
+""")
+    baselines = pytester.path / "baselines"
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--phongpack-baselines", str(baselines),
+                                           "--phongpack-update")
+    result.assert_outcomes(passed=1)
+    import json
+
+    with np.load(baselines / "mine.npz") as data:
+        meta = json.loads(str(data["meta"]))
+    assert meta["program"] == "phong.vert + phong.frag"

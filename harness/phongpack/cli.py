@@ -358,7 +358,8 @@ def _check_cases(args: argparse.Namespace) -> int:
     if report is not None:
         context = {"cases file": args.model, "reference": f"the float64 oracle, visibility {args.visibility}",
                    "GL renderer": gl_renderer, "shaders": str(folder.path)}
-        page = write_report(report, entries, title="phongpack check report", context=context, tol=gates.tol)
+        page = write_report(report, entries, title="phongpack check report", context=context, tol=gates.tol,
+                            reference="oracle")
         print(f"report: {page}")
     return 0 if passed == len(outcomes) else 1
 

@@ -193,7 +193,11 @@ class BaselineChecker:
 
             picture = self._scratch.mktemp("phongpack-diffs", numbered=True) / f"{name}.diff.png"
             picture.write_bytes(png_bytes(diff_heatmap(image, outcome.baseline, tol.threshold)))
-            detail += f"; metrics {json.dumps({k: round(v, 6) for k, v in outcome.metrics.items()})}; diff picture: {picture}"
+            from .verify.report import percent
+
+            # Shares in percent, as the reasons, the regress rows and the report write them.
+            shown = {k: percent(v) if k == "over_fraction" else round(v, 6) for k, v in outcome.metrics.items()}
+            detail += f"; metrics {json.dumps(shown)}; diff picture: {picture}"
         pytest.fail(f"phongpack baseline {name!r}: {detail}", pytrace=False)
 
 

@@ -261,7 +261,8 @@ def _row(entry: Entry, tol: float) -> str:
             f"<td><small>{detail}</small></td></tr>")
 
 
-def render_html(entries: list[Entry], title: str, context: dict, tol: float = 1e-3) -> str:
+def render_html(entries: list[Entry], title: str, context: dict, tol: float = 1e-3,
+                reference: str = "baseline") -> str:
     """The page (failures first, then by name); ``tol``: the threshold of entries without one."""
     ordered = sorted(entries, key=lambda e: (e.passed, e.name))
     passed = sum(e.passed for e in entries)
@@ -277,7 +278,7 @@ def render_html(entries: list[Entry], title: str, context: dict, tol: float = 1e
 <span style="color:rgb{OVER_RGB}">(this colour)</span></label>
 <label><input type="checkbox" id="toggle-srgb"> sRGB preview (default: linear values, clamped; metrics are always linear)</label>
 <small>pictures are scaled up without smoothing; the ring marks each case's worst pixel</small></p>
-<table><tr><th>case</th><th>result</th><th>baseline (hover: new)</th><th>new</th><th>|diff| heatmap</th><th>metrics</th><th>why</th></tr>
+<table><tr><th>case</th><th>result</th><th>{html.escape(reference)} (hover: new)</th><th>new</th><th>|diff| heatmap</th><th>metrics</th><th>why</th></tr>
 {chr(10).join(rows)}
 </table>
 <script>document.body.dataset.cases = {json.dumps(len(entries))};
@@ -287,14 +288,15 @@ def render_html(entries: list[Entry], title: str, context: dict, tol: float = 1e
 
 
 def write_report(folder: Path, entries: list[Entry], title: str = "phongpack regression report",
-                 context: dict | None = None, tol: float = 1e-3) -> Path:
+                 context: dict | None = None, tol: float = 1e-3, reference: str = "baseline") -> Path:
     """Write ``folder/index.html`` and its images (all or nothing, see ``imageio.write_files``); returns the page.
 
-    ``tol`` is the over-threshold of entries that carry none (see :func:`threshold_of`).
+    ``tol`` is the over-threshold of entries that carry none (see :func:`threshold_of`);
+    ``reference`` names what the new image is compared with ("baseline", or "oracle" for check).
     """
     files: dict[str, bytes] = {}
     for e in entries:
         files.update(entry_files(e, tol))
-    files["index.html"] = render_html(entries, title, context or {}, tol).encode()
+    files["index.html"] = render_html(entries, title, context or {}, tol, reference).encode()
     write_files(folder, files)
     return folder / "index.html"
