@@ -261,3 +261,37 @@ def flag_words_below_cli() -> list[str]:
                     and re.search(r"(^|[\s'\"(])--[a-z]", text):
                 found.append(f"{path.relative_to(root)}:{tok.start[0]}: {text[:60]}")
     return found
+
+
+# Layers, lowest first: a module may import its own layer and those before it, never after.
+LAYERS = [{"errors", "resources", "imageio"}, {"model"}, {"reference"}, {"gl"}, {"verify"}, {"cli", "pytest_plugin"}]
+
+
+def test_layers_import_downward_only():
+    import ast
+
+    root = Path(__file__).resolve().parents[1] / "harness" / "phongpack"
+    rank = {name: i for i, layer in enumerate(LAYERS) for name in layer}
+    wrong = []
+    for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root).with_suffix("").parts
+        if rel[-1] in ("__init__", "__main__") and len(rel) == 1:
+            continue
+        here = rank[rel[0]]
+        tree = ast.parse(path.read_text())
+        # Names imported for type hints only (under `if TYPE_CHECKING:`) are no dependency at run time.
+        typing_only = {id(n) for block in ast.walk(tree) if isinstance(block, ast.If)
+                       and getattr(block.test, "id", None) == "TYPE_CHECKING" for n in ast.walk(block)}
+        for node in ast.walk(tree):
+            if id(node) in typing_only:
+                continue
+            if isinstance(node, ast.ImportFrom) and node.level:  # relative: within phongpack
+                # Resolve the relative import to phongpack's top-level name.
+                base = list(rel[:-1])[: len(rel) - node.level]
+                target = (base + (node.module.split(".") if node.module else []))[:1]
+                if not target:
+                    names = [a.name for a in node.names]
+                    target = names[:1]
+                if target and target[0] in rank and rank[target[0]] > here:
+                    wrong.append(f"{'/'.join(rel)} imports {target[0]}")
+    assert wrong == []
