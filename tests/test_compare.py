@@ -29,7 +29,8 @@ def test_grid_size_and_tiles_equal_render(tmp_path, capsys):
     for r, model in enumerate(TWO):
         for c, variant in enumerate(["gouraud", "phong", "blinn-phong"]):
             png = tmp_path / f"{r}{c}.png"
-            assert main(["render", model, "--shading", variant, "--size", "40x32", "-o", str(png)]) == 0
+            code = main(["render", model, "--shading", variant, "--size", "40x32", "-o", str(png)])
+            assert code == 0
             expected = np.asarray(Image.open(png))[..., :3]
             tile = picture[LABEL_H + r * 32:LABEL_H + (r + 1) * 32, LABEL_W + c * 40:LABEL_W + (c + 1) * 40]
             np.testing.assert_array_equal(tile, expected)
@@ -72,7 +73,8 @@ def test_default_models_and_skipped_files(tmp_path, capsys):
     assert np.asarray(Image.open(out)).shape[0] == LABEL_H + 5 * 16 + CAPTION_H
     out2 = tmp_path / "g.png"
     # A shell glob (models/*) brings the script too: it is skipped with a note.
-    assert main(["compare", *[str(p) for p in sorted(MODELS.iterdir())], "--tile", "16x16", "-o", str(out2)]) == 0
+    code = main(["compare", *[str(p) for p in sorted(MODELS.iterdir())], "--tile", "16x16", "-o", str(out2)])
+    assert code == 0
     assert "make_models.py: not a mesh file" in capsys.readouterr().err
     assert np.asarray(Image.open(out2)).shape == np.asarray(Image.open(out)).shape
 
@@ -120,7 +122,8 @@ def test_bad_models_leave_no_picture(tmp_path, capsys):
                             ([str(tmp_path / "README.md")], "no models to draw")):
         (tmp_path / "README.md").write_text("not a mesh")
         out = tmp_path / "g.png"
-        assert main(["compare", *models, "-o", str(out)]) == 2
+        code = main(["compare", *models, "-o", str(out)])
+        assert code == 2
         err = capsys.readouterr().err
         assert message in err and err.strip().splitlines()[-1].startswith("phongpack: error:")
         assert not out.exists()
@@ -129,7 +132,8 @@ def test_bad_models_leave_no_picture(tmp_path, capsys):
 @pytest.mark.parametrize("name,message", [("g.xyz", "unknown output extension '.xyz'"),
                                           ("missing/g.png", "does not exist")])
 def test_bad_output(tmp_path, capsys, name, message):
-    assert main(["compare", *TWO, "-o", str(tmp_path / name)]) == 2
+    code = main(["compare", *TWO, "-o", str(tmp_path / name)])
+    assert code == 2
     assert message in capsys.readouterr().err
 
 
@@ -137,6 +141,7 @@ def test_other_pillow_formats_and_no_overwrite(tmp_path, capsys):
     code, out = grid(tmp_path, name="g.webp")
     assert code == 0 and Image.open(out).format == "WEBP"
     before = out.read_bytes()
-    assert main(["compare", *TWO, "--tile", "8x8", "-o", str(out)]) == 2
+    code = main(["compare", *TWO, "--tile", "8x8", "-o", str(out)])
+    assert code == 2
     assert "already exists; pass --overwrite" in capsys.readouterr().err
     assert out.read_bytes() == before

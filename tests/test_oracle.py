@@ -244,7 +244,8 @@ def test_max_abs_override_and_report_fields(renderer):
 
 def test_max_abs_flag(capsys):
     args = ["check", str(MODELS / "torus.obj"), "--scene", str(CHECK_SCENE), "--shading", "phong", "--visibility", "gpu"]
-    assert main(args + ["--max-abs", "1e-9"]) == 1
+    code = main(args + ["--max-abs", "1e-9"])
+    assert code == 1
     assert "1.00e-09" in capsys.readouterr().out
     assert main(args) == 0
     assert f"{default_max_abs('gpu', 12.0):.2e}" in capsys.readouterr().out
@@ -311,7 +312,8 @@ def test_check_command_and_report(tmp_path, capsys):
         assert np.load(report / variant / "gpu.npy").shape == (24, 32, 4)
     # An existing report is kept unless --overwrite.
     before = (report / "metrics.json").read_bytes()
-    assert main(["check", str(MODELS / "torus.obj"), "--size", "8x8", "--report", str(report)]) == 2
+    code = main(["check", str(MODELS / "torus.obj"), "--size", "8x8", "--report", str(report)])
+    assert code == 2
     assert "not empty; pass --overwrite" in capsys.readouterr().err
     assert (report / "metrics.json").read_bytes() == before
 
@@ -344,9 +346,11 @@ def test_check_bad_arguments(capsys, args, message):
 def test_check_rejects_what_render_rejects(tmp_path, capsys):
     bad = tmp_path / "s.toml"
     bad.write_text("[material]\nshininess = -2\n")
-    assert main(["check", str(MODELS / "cube.obj"), "--scene", str(bad)]) == 2
+    code = main(["check", str(MODELS / "cube.obj"), "--scene", str(bad)])
+    assert code == 2
     assert "material.shininess: expected a finite number >= 0" in capsys.readouterr().err
-    assert main(["check", str(tmp_path / "nope.obj")]) == 2
+    code = main(["check", str(tmp_path / "nope.obj")])
+    assert code == 2
     assert "model file not found" in capsys.readouterr().err
 
 
@@ -358,11 +362,13 @@ def test_check_report_folder_not_writable(tmp_path, capsys, monkeypatch):
     real_access = os.access
     # chmod does not stop root (CI runs as root), so the permission answer is simulated.
     monkeypatch.setattr(os, "access", lambda p, mode: False if str(p) == str(parent) else real_access(p, mode))
-    assert main(["check", str(MODELS / "cube.obj"), "--size", "8x8", "--report", str(parent / "r")]) == 2
+    code = main(["check", str(MODELS / "cube.obj"), "--size", "8x8", "--report", str(parent / "r")])
+    assert code == 2
     err = capsys.readouterr().err
     assert "is not writable" in err and err.count("\n") == 1
     assert list(parent.iterdir()) == []
     afile = tmp_path / "file"
     afile.write_text("x")
-    assert main(["check", str(MODELS / "cube.obj"), "--report", str(afile / "r")]) == 2
+    code = main(["check", str(MODELS / "cube.obj"), "--report", str(afile / "r")])
+    assert code == 2
     assert "parent folder" in capsys.readouterr().err

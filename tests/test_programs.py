@@ -103,15 +103,19 @@ def test_a_bug_in_one_drop_in_file_fails_regress_and_check(tmp_path, capsys):
     shutil.copytree(DIST, shaders)
     cases = cases_file(tmp_path, variant_cases())
     args = ["--glsl-dir", str(shaders)]
-    assert main(["regress", str(cases), "--update", *args]) == 0
-    assert main(["check", str(cases), *args]) == 0
+    code = main(["regress", str(cases), "--update", *args])
+    assert code == 0
+    code = main(["check", str(cases), *args])
+    assert code == 0
     capsys.readouterr()
     plant(shaders / "blinn-phong.frag", *BLINN_BUG)
-    assert main(["regress", str(cases), *args]) == 1
+    code = main(["regress", str(cases), *args])
+    assert code == 1
     rows = {line.split()[0]: line.split()[1] for line in capsys.readouterr().out.splitlines()[1:4]}
     assert rows == {"torus-gouraud": "pass", "torus-phong": "pass", "torus-blinn-phong": "FAIL"}
     for visibility in ("gpu", "raycast"):
-        assert main(["check", str(cases), "--visibility", visibility, *args]) == 1
+        code = main(["check", str(cases), "--visibility", visibility, *args])
+        assert code == 1
         out = capsys.readouterr().out
         assert "torus-blinn-phong  FAIL" in out and "2 passed, 1 failed" in out
 
@@ -137,7 +141,8 @@ def test_a_folder_of_neither_layout_is_one_line(tmp_path, capsys):
     cases = cases_file(tmp_path, variant_cases())
     for argv in (["regress", str(cases)], ["check", str(cases)],
                  ["render", str(MODELS / "quad.obj"), "-o", str(tmp_path / "o.png")]):
-        assert main([*argv, "--glsl-dir", str(folder)]) == 2
+        code = main([*argv, "--glsl-dir", str(folder)])
+        assert code == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and "neither layout" in err and "Traceback" not in err
     assert not (tmp_path / "o.png").exists() and not (tmp_path / "baselines").exists()
@@ -158,15 +163,20 @@ def test_es_files_are_refused_in_one_line_never_rewritten(tmp_path, capsys):
 def test_cases_name_programs_by_files_relative_to_the_cases_file(tmp_path, capsys):
     shutil.copytree(DIST, tmp_path / "app" / "glsl")
     cases = cases_file(tmp_path, variant_cases("app/glsl"))
-    assert main(["regress", str(cases), "--update"]) == 0
+    code = main(["regress", str(cases), "--update"])
+    assert code == 0
     capsys.readouterr()
-    assert main(["regress", str(cases)]) == 0
-    assert main(["check", str(cases), "--visibility", "gpu"]) == 0
+    code = main(["regress", str(cases)])
+    assert code == 0
+    code = main(["check", str(cases), "--visibility", "gpu"])
+    assert code == 0
     out = capsys.readouterr().out
     assert out.count(" pass ") == 6 and out.count("3 passed, 0 failed") == 2
     plant(tmp_path / "app" / "glsl" / "gouraud.frag", "vec4(v_color, 1.0)", "vec4(v_color * 1.01, 1.0)")
-    assert main(["regress", str(cases)]) == 1
-    assert main(["check", str(cases), "--visibility", "gpu"]) == 1
+    code = main(["regress", str(cases)])
+    assert code == 1
+    code = main(["check", str(cases), "--visibility", "gpu"])
+    assert code == 1
     out = capsys.readouterr().out
     assert out.count("torus-gouraud      FAIL") == 2 and out.count("2 passed, 1 failed") == 2
 
@@ -181,7 +191,8 @@ def test_cases_name_programs_by_files_relative_to_the_cases_file(tmp_path, capsy
 ])
 def test_bad_program_keys_are_one_line(tmp_path, capsys, body, message):
     cases = cases_file(tmp_path, f'[[cases]]\nname = "c"\nmodel = "{MODELS / "quad.obj"}"\n{body}\n')
-    assert main(["regress", str(cases)]) == 2
+    code = main(["regress", str(cases)])
+    assert code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1
     import re
@@ -199,7 +210,8 @@ def test_bad_interface_tables_are_one_line(tmp_path, capsys, table, message):
     import re
 
     cases = cases_file(tmp_path, f'[[cases]]\nname = "c"\nmodel = "{MODELS / "quad.obj"}"\n', header=table)
-    assert main(["check", str(cases)]) == 2
+    code = main(["check", str(cases)])
+    assert code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and re.search(message, err), err
 
@@ -209,7 +221,8 @@ def test_bad_interface_tables_are_one_line(tmp_path, capsys, table, message):
 def test_renamed_interface_and_own_uniform_render_the_same_picture(tmp_path, capsys):
     shaders = renamed_copy(tmp_path / "shaders")
     cases = cases_file(tmp_path, variant_cases("shaders", "uniforms = { uExposure = 1.0 }\n"), header=RENAMES)
-    assert main(["check", str(cases), "--visibility", "gpu"]) == 0
+    code = main(["check", str(cases), "--visibility", "gpu"])
+    assert code == 0
     out = capsys.readouterr().out
     assert "3 passed, 0 failed" in out and "note:" not in out
     # A uniform of the user's own really reaches the program: exposure 0.5 halves every pixel.
@@ -230,7 +243,8 @@ def test_without_the_rename_the_unused_uniform_is_a_note_and_the_picture_differs
     renamed_copy(tmp_path / "shaders")
     cases = cases_file(tmp_path, variant_cases("shaders", "uniforms = { uExposure = 1.0 }\n"),
                        header='[program.attributes]\na_normal = "aNormal"\n')
-    assert main(["check", str(cases), "--visibility", "gpu"]) == 1
+    code = main(["check", str(cases), "--visibility", "gpu"])
+    assert code == 1
     out = capsys.readouterr().out
     notes = [line for line in out.splitlines() if line.startswith("note:")]
     # Said once per program (three programs), naming our uniform it does not use.
@@ -252,7 +266,8 @@ def test_own_uniforms_are_checked_against_the_program(tmp_path, capsys, uniforms
             f'vertex = "shaders/phong.vert"\nfragment = "shaders/phong.frag"\nuniforms = {uniforms}\n')
     cases = cases_file(tmp_path, body, header=RENAMES)
     for command in ("regress", "check"):
-        assert main([command, str(cases)]) == 2
+        code = main([command, str(cases)])
+        assert code == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and re.search(message, err), err
 
@@ -262,7 +277,8 @@ def test_render_and_check_take_files_renames_and_uniforms_as_flags(tmp_path, cap
     out = tmp_path / "o.npy"
     flags = ["--vertex", str(shaders / "phong.vert"), "--fragment", str(shaders / "phong.frag"),
              "--rename", "u_eye=uCameraPos", "--rename", "a_normal=aNormal", "--uniform", "uExposure=0.5"]
-    assert main(["render", str(MODELS / "torus.obj"), "--size", "40x32", *flags, "-o", str(out)]) == 0
+    code = main(["render", str(MODELS / "torus.obj"), "--size", "40x32", *flags, "-o", str(out)])
+    assert code == 0
     from phongpack import Renderer
 
     with Renderer(backend="egl") as r:
@@ -270,22 +286,26 @@ def test_render_and_check_take_files_renames_and_uniforms_as_flags(tmp_path, cap
     np.testing.assert_array_equal(np.load(out)[..., :3], 0.5 * ours[..., :3])
     capsys.readouterr()
     flags[-1] = "uExposure=1"
-    assert main(["check", str(MODELS / "torus.obj"), "--size", "40x32", "--visibility", "gpu", *flags]) == 0
+    code = main(["check", str(MODELS / "torus.obj"), "--size", "40x32", "--visibility", "gpu", *flags])
+    assert code == 0
     assert "phong " in capsys.readouterr().out
-    assert main(["check", str(MODELS / "torus.obj"), "--vertex", str(shaders / "phong.vert")]) == 2
+    code = main(["check", str(MODELS / "torus.obj"), "--vertex", str(shaders / "phong.vert")])
+    assert code == 2
     assert "--fragment: required with --vertex" in capsys.readouterr().err
 
 
 def test_a_cases_file_refuses_one_models_flags(tmp_path, capsys):
     cases = cases_file(tmp_path, variant_cases())
-    assert main(["check", str(cases), "--size", "8x8"]) == 2
+    code = main(["check", str(cases), "--size", "8x8"])
+    assert code == 2
     assert "--size: does not apply to check of a cases file" in capsys.readouterr().err
 
 
 def test_check_of_a_cases_file_writes_regress_style_report(tmp_path, capsys):
     cases = cases_file(tmp_path, variant_cases())
     report = tmp_path / "report"
-    assert main(["check", str(cases), "--report", str(report)]) == 0
+    code = main(["check", str(cases), "--report", str(report)])
+    assert code == 0
     out = capsys.readouterr().out
     assert out.splitlines()[1].split() == ["case", "result", "max_abs", "mean_abs", "over", "why"]
     page = (report / "index.html").read_text()
@@ -322,14 +342,17 @@ def test_check_of_a_cases_file_catches_a_bug_on_a_handful_of_pixels(tmp_path, ca
             f'/data/check_scene.toml"\nshading = "phong"\nsize = "256x256"\n')
     cases = cases_file(tmp_path, body)
     for visibility in ("gpu", "raycast"):
-        assert main(["check", str(cases), "--visibility", visibility]) == 0
+        code = main(["check", str(cases), "--visibility", visibility])
+        assert code == 0
         capsys.readouterr()
-        assert main(["check", str(cases), "--visibility", visibility, "--glsl-dir", str(glsl)]) == 1
+        code = main(["check", str(cases), "--visibility", visibility, "--glsl-dir", str(glsl)])
+        assert code == 1
         out = capsys.readouterr().out
         row = next(line for line in out.splitlines() if line.startswith("sphere "))
         assert "FAIL" in row and "off the oracle by more than max_abs" in row, out
     # The gate is the command's: a looser --max-abs lets the same bug through.
-    assert main(["check", str(cases), "--visibility", "gpu", "--max-abs", "0.5", "--glsl-dir", str(glsl)]) == 0
+    code = main(["check", str(cases), "--visibility", "gpu", "--max-abs", "0.5", "--glsl-dir", str(glsl)])
+    assert code == 0
 
 
 def test_the_plugin_renderer_takes_files_renames_and_uniforms(pytester, tmp_path):

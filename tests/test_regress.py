@@ -155,14 +155,16 @@ BAD_CASES = [
 def test_bad_cases_file(tmp_path, capsys, name, text, message):
     shutil.copy(MODELS / "cube.obj", tmp_path / "m.obj")
     (tmp_path / "cases.toml").write_text(text)
-    assert main(["regress", str(tmp_path / "cases.toml"), "--update"]) == 2
+    code = main(["regress", str(tmp_path / "cases.toml"), "--update"])
+    assert code == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
     assert not (tmp_path / "baselines").exists()
 
 
 def test_missing_cases_file(tmp_path, capsys):
-    assert main(["regress", str(tmp_path / "nope.toml")]) == 2
+    code = main(["regress", str(tmp_path / "nope.toml")])
+    assert code == 2
     assert "cases file not found" in capsys.readouterr().err
 
 
@@ -227,7 +229,8 @@ def test_corrupt_baseline_fails_only_its_case(project, capsys, damage):
 def test_preview_carries_the_image_hash(project):
     from PIL import Image
 
-    assert regress(project, "--update") == 0
+    code = regress(project, "--update")
+    assert code == 0
     image, meta = bl.load(project / "baselines", "torus-phong")
     with Image.open(project / "baselines" / "torus-phong.png") as im:
         assert im.info[bl.HASH_KEY] == meta["image_sha256"] == bl.image_hash(image)
@@ -239,7 +242,8 @@ def test_interrupted_update_puts_every_old_baseline_back(project, capsys, monkey
 
     from phongpack import imageio
 
-    assert regress(project, "--update") == 0
+    code = regress(project, "--update")
+    assert code == 0
     base = project / "baselines"
     stored = snapshot(base)
     capsys.readouterr()
@@ -254,31 +258,36 @@ def test_interrupted_update_puts_every_old_baseline_back(project, capsys, monkey
 
     monkeypatch.setattr(imageio.os, "replace", replace)
     glsl = make_mutant(GLSL, project / "glsl", "blinn-h-not-normalised")  # sphere-blinn and cube-gouraud fail
-    assert regress(project, "--glsl-dir", str(glsl), "--update") == 130
+    code = regress(project, "--glsl-dir", str(glsl), "--update")
+    assert code == 130
     assert capsys.readouterr().err.endswith("interrupted before any baseline was written\n")
     assert renamed[:3] == ["sphere-blinn.png", "sphere-blinn.npz", "cube-gouraud.png"]  # then put back
     monkeypatch.setattr(imageio.os, "replace", real_replace)
     assert snapshot(base) == stored  # no temporary file, no new preview beside an old .npz
-    assert regress(project, "--glsl-dir", str(glsl), "--update") == 0
+    code = regress(project, "--glsl-dir", str(glsl), "--update")
+    assert code == 0
     assert "--update: wrote 2 baseline(s): sphere-blinn, cube-gouraud" in capsys.readouterr().out
 
 
 def test_a_mismatched_pair_is_caught(project, capsys):
     """Should a process die between the two renames all the same, the hashes tell."""
-    assert regress(project, "--update") == 0
+    code = regress(project, "--update")
+    assert code == 0
     base = project / "baselines"
     (base / "cube-gouraud.png").write_bytes((base / "sphere-blinn.png").read_bytes())
     capsys.readouterr()
     assert regress(project) == 1
     out = capsys.readouterr().out
     assert f"{base / 'cube-gouraud.png'}: preview does not match cube-gouraud.npz" in out and "1 failed" in out
-    assert regress(project, "--update") == 0
+    code = regress(project, "--update")
+    assert code == 0
     assert "--update: wrote 1 baseline(s): cube-gouraud" in capsys.readouterr().out
     assert regress(project) == 0
 
 
 def test_preview_without_npz_is_missing(project, capsys):
-    assert regress(project, "--update") == 0
+    code = regress(project, "--update")
+    assert code == 0
     for name in ("sphere-blinn", "cube-gouraud"):
         (project / "baselines" / f"{name}.npz").unlink()
     capsys.readouterr()
@@ -293,7 +302,8 @@ def test_interrupted_render_writes_nothing(project, capsys, monkeypatch):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(regress_module, "render_all", render_all)
-    assert regress(project, "--update") == 130
+    code = regress(project, "--update")
+    assert code == 130
     assert capsys.readouterr().err == "interrupted before any baseline was written\n"
     assert not (project / "baselines").exists()
 
@@ -323,11 +333,14 @@ def test_report_folder_is_not_clobbered(project, capsys):
 
 
 def test_report_folder_with_an_earlier_report_is_replaced(project, capsys):
-    assert regress(project, "--update") == 0
+    code = regress(project, "--update")
+    assert code == 0
     report = project / "report"
-    assert regress(project, "--report", str(report)) == 0
+    code = regress(project, "--report", str(report))
+    assert code == 0
     first = (report / "index.html").read_text()
-    assert regress(project, "--report", str(report)) == 0
+    code = regress(project, "--report", str(report))
+    assert code == 0
     assert "report: " in capsys.readouterr().out
     assert (report / "index.html").read_text().count("data-case=") == first.count("data-case=") == 3
 

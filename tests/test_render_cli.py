@@ -24,8 +24,10 @@ def test_bundled_models_exist():
 def test_render_every_bundled_model(renderer, tmp_path, capsys, model, variant):
     npy = tmp_path / "o.npy"
     png = tmp_path / "o.png"
-    assert main(["render", str(model), "--shading", variant, "--size", "40x30", "-o", str(npy)]) == 0
-    assert main(["render", str(model), "--shading", variant, "--size", "40x30", "-o", str(png)]) == 0
+    code = main(["render", str(model), "--shading", variant, "--size", "40x30", "-o", str(npy)])
+    assert code == 0
+    code = main(["render", str(model), "--shading", variant, "--size", "40x30", "-o", str(png)])
+    assert code == 0
     image = np.load(npy)
     assert image.shape == (30, 40, 4) and image.dtype == np.float32
     expected = renderer.render(model, load_scene_default(40, 30), shading=variant)
@@ -49,7 +51,8 @@ def load_scene_default(width, height):
 def test_srgb_png(tmp_path):
     npy, png = tmp_path / "o.npy", tmp_path / "o.png"
     args = ["render", str(MODELS / "sphere_low.obj"), "--size", "16x16"]
-    assert main(args + ["-o", str(npy)]) == 0 and main(args + ["--srgb", "-o", str(png)]) == 0
+    code = main(args + ["-o", str(npy)]) == 0 and main(args + ["--srgb", "-o", str(png)])
+    assert code == 0
     image = np.load(npy)
     rgba = np.asarray(Image.open(png)).astype(float) / 255
     expected = linear_to_srgb(np.clip(image[..., :3], 0, 1))
@@ -75,7 +78,8 @@ def test_size_overrides_scene(tmp_path):
     scene = tmp_path / "s.json"
     scene.write_text('{"render": {"width": 64, "height": 64}}')
     out = tmp_path / "o.npy"
-    assert main(["render", str(MODELS / "cube.obj"), "--scene", str(scene), "--size", "12x7", "-o", str(out)]) == 0
+    code = main(["render", str(MODELS / "cube.obj"), "--scene", str(scene), "--size", "12x7", "-o", str(out)])
+    assert code == 0
     assert np.load(out).shape == (7, 12, 4)
 
 
@@ -90,7 +94,8 @@ def test_glsl_dir_edits_change_the_output(tmp_path, renderer):
     frag.write_text(frag.read_text().replace("vec4(pp_shade(v_world_position, v_world_normal), 1.0)",
                                              "vec4(0.5 * pp_shade(v_world_position, v_world_normal), 1.0)"))
     out = tmp_path / "o.npy"
-    assert main(["render", str(MODELS / "sphere_high.obj"), "--size", "16x16", "--glsl-dir", str(glsl), "-o", str(out)]) == 0
+    code = main(["render", str(MODELS / "sphere_high.obj"), "--size", "16x16", "--glsl-dir", str(glsl), "-o", str(out)])
+    assert code == 0
     edited = np.load(out)
     reference = renderer.render(MODELS / "sphere_high.obj", load_scene_default(16, 16))
     np.testing.assert_allclose(edited[..., :3], 0.5 * reference[..., :3], atol=1e-6)

@@ -252,7 +252,8 @@ def test_regress_report_in_a_browser(project, capsys, browser, renderer):
     glsl = make_mutant(GLSL, project / "glsl", "blinn-h-not-normalised")
     report = project / "report"
     capsys.readouterr()
-    assert main(cases + ["--glsl-dir", str(glsl), "--report", str(report)]) == 1
+    code = main(cases + ["--glsl-dir", str(glsl), "--report", str(report)])
+    assert code == 1
     out = capsys.readouterr().out
     passed, failed = map(int, re.search(r"(\d+) passed, (\d+) failed", out).groups())
     table = [line for line in out.splitlines() if re.match(r"\S+\s+(pass|FAIL)\s", line)]
@@ -292,7 +293,8 @@ threshold = 5e-3
 ''')
     cases = ["regress", str(tmp_path / "cases.toml")]
     assert main(cases + ["--update"]) == 0
-    assert main(cases + ["--report", str(tmp_path / "r")]) == 0
+    code = main(cases + ["--report", str(tmp_path / "r")])
+    assert code == 0
     page = (tmp_path / "r" / "index.html").read_text()
     assert '<span data-fact="program">program: phong.vert + phong.frag</span>' in page
     assert '<span data-fact="size">size: 24x16</span>' in page and '<span data-fact="model">model: cube.obj</span>' in page

@@ -244,7 +244,8 @@ def test_check_overwrite_failing_midway_keeps_the_old_report(tmp_path, capsys, m
 def test_name_near_the_limit_is_written(tmp_path, capsys):
     # The temporary file beside the target must not be what overflows the name limit.
     out = tmp_path / ("n" * 251 + ".png")
-    assert main(["render", QUAD, "--size", "8x8", "-o", str(out)]) == 0
+    code = main(["render", QUAD, "--size", "8x8", "-o", str(out)])
+    assert code == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == [out.name]
 
 

@@ -263,3 +263,20 @@ def write_image(path: str | Path, image: np.ndarray, *, srgb: bool = False, over
     path = check_output(path, overwrite=overwrite)
     atomic_write_bytes(path, encode(image, path.suffix.lower(), srgb=srgb))
     return path
+
+
+def check_output_folder(path: str | Path, flag: str) -> Path:
+    """Raise PhongpackError (naming ``flag``, the setting that gave it) unless ``path`` is a folder
+    that exists or can be made: not a file, its parent a writable folder. Whether an existing
+    folder's contents may be replaced is the caller's rule."""
+    path = Path(path)
+    check_name_length(path)  # before anything stats it: a name too long makes even exists() raise
+    if path.exists() and not path.is_dir():
+        raise PhongpackError(f"{flag} {path}: exists and is not a folder")
+    parent = path if path.exists() else path.parent
+    if not parent.is_dir():
+        raise PhongpackError(f"{flag} {path}: parent folder {parent} does not exist or is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise PhongpackError(f"{flag} {path}: folder {parent} is not writable")
+    check_folder_writable(parent, path)  # /proc, /sys, read-only mounts: os.access says yes there
+    return path

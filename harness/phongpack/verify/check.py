@@ -208,21 +208,10 @@ def format_table(results: list[VariantResult]) -> str:
 
 
 def check_report_dir(path: Path, overwrite: bool) -> Path:
-    """Validate ``--report DIR`` before any work: creatable/writable, and not holding an old report."""
-    import os
+    """Validate the report folder before any work: creatable/writable, and not holding an old report."""
+    from ..imageio import check_output_folder
 
-    from ..imageio import check_folder_writable, check_name_length
-
-    path = Path(path)
-    check_name_length(path)  # before anything stats it: a name too long makes even exists() raise
-    if path.exists() and not path.is_dir():
-        raise PhongpackError(f"{opt('report')} {path}: exists and is not a folder")
-    parent = path if path.exists() else path.parent
-    if not parent.is_dir():
-        raise PhongpackError(f"{opt('report')} {path}: parent folder {parent} does not exist or is not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise PhongpackError(f"{opt('report')} {path}: folder {parent} is not writable")
-    check_folder_writable(parent, path)  # /proc, /sys, read-only mounts: os.access says yes there
+    path = check_output_folder(path, opt("report"))
     if path.exists() and any(path.iterdir()) and not overwrite:
         raise PhongpackError(f"{opt('report')} {path}: folder is not empty; pass {opt('overwrite')} to replace its report")
     return path

@@ -21,7 +21,7 @@ from .cases import Case, load_cases
 from ..errors import PhongpackError, opt, spell
 from ..gl.shaders import unread_warning
 from ..gl.renderer import RendererOptions
-from ..imageio import check_folder_writable, check_name_length, write_files
+from ..imageio import check_output_folder, write_files
 from .report import Entry, percent, write_report
 from ..model.variants import DEFAULT_MAX_LIGHTS
 
@@ -102,19 +102,8 @@ def check_report_folder(folder: Path, flag: str | None = None) -> Path:
     """A report folder must be absent (its parent writable), empty, or hold an earlier phongpack
     report, which is replaced; ``flag`` names the setting in the message (default: the report
     option as the caller spells it). PhongpackError otherwise."""
-    import os
-
-    folder = Path(folder)
     flag = flag or opt("report")
-    check_name_length(folder)  # before anything stats it: a name too long makes even exists() raise
-    if folder.exists() and not folder.is_dir():
-        raise PhongpackError(f"{flag} {folder}: exists and is not a folder")
-    parent = folder if folder.exists() else folder.parent
-    if not parent.is_dir():
-        raise PhongpackError(f"{flag} {folder}: parent folder {parent} does not exist or is not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise PhongpackError(f"{flag} {folder}: folder {parent} is not writable")
-    check_folder_writable(parent, folder)  # /proc, /sys, read-only mounts: os.access says yes there
+    folder = check_output_folder(folder, flag)
     if folder.exists():
         index = folder / "index.html"
         earlier = index.is_file() and REPORT_MARK in index.read_text(errors="replace")[:2000]
