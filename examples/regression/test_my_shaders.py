@@ -1,9 +1,14 @@
-"""Baseline tests of shaders with the phongpack pytest plugin.
+"""Baseline tests of my shaders (shaders/, a renamed drop-in copy) with the phongpack pytest plugin.
 
-    .venv/bin/python -m pytest examples/regression --phongpack-baselines examples/regression/baselines
-    PHONGPACK_GLSL_DIR=my_glsl .venv/bin/python -m pytest examples/regression ...   # your shaders
-Add --phongpack-update to accept new baselines, --phongpack-report DIR for an HTML report,
--n 2 (pytest-xdist) to spread the tests over two processes.
+From the repository root (the repository's own pytest runs tests/ only, so name this file):
+
+    .venv/bin/python -m pytest examples/regression/test_my_shaders.py \
+        --phongpack-baselines examples/regression/baselines --phongpack-update
+    .venv/bin/python -m pytest examples/regression/test_my_shaders.py \
+        --phongpack-baselines examples/regression/baselines --phongpack-report out/pytest-report -n 2
+
+--phongpack-update accepts new baselines, --phongpack-report DIR writes an HTML report, -n 2
+(pytest-xdist) spreads the tests over two processes. docs/regression.md describes each.
 """
 
 from pathlib import Path
@@ -11,13 +16,31 @@ from pathlib import Path
 import pytest
 
 from phongpack import load_scene
+from phongpack.model.program import Interface
 
 HERE = Path(__file__).resolve().parent
 MODELS = HERE.parents[1] / "models"
+SHADERS = HERE / "shaders"
+#: Our uniform names -> the ones my shaders use (cases.toml's [program.uniforms]).
+MY_NAMES = Interface(uniforms={"u_eye": "uCameraPos", "u_light_count": "uNumLights"})
 
 
-@pytest.mark.parametrize("shading", ["gouraud", "phong", "blinn-phong"])
-def test_torus(phongpack_renderer, phongpack_baseline, shading):
+@pytest.mark.parametrize("model", ["torus", "sphere_high"])
+@pytest.mark.parametrize("variant", ["gouraud", "phong", "blinn-phong"])
+def test_my_shaders(phongpack_renderer, phongpack_baseline, model, variant):
     scene = load_scene(HERE / "scene.toml").with_size(96, 72)
-    image = phongpack_renderer.render(MODELS / "torus.obj", scene, shading=shading)
-    phongpack_baseline.check(f"pytest-torus-{shading}", image)
+    image = phongpack_renderer.render(MODELS / f"{model}.obj", scene,
+                                      vertex=SHADERS / f"{variant}.vert", fragment=SHADERS / f"{variant}.frag",
+                                      interface=MY_NAMES, uniforms={"uExposure": 1.0})
+    phongpack_baseline.check(f"pytest-{model}-{variant}", image)
+
+
+def test_exposure_scales_the_image(phongpack_renderer):
+    """My own uniform does what I mean: exposure 2 doubles every channel of the lit pixels."""
+    scene = load_scene(HERE / "scene.toml").with_size(48, 36)
+    files = dict(vertex=SHADERS / "phong.vert", fragment=SHADERS / "phong.frag", interface=MY_NAMES)
+    one = phongpack_renderer.render(MODELS / "torus.obj", scene, uniforms={"uExposure": 1.0}, **files)
+    two = phongpack_renderer.render(MODELS / "torus.obj", scene, uniforms={"uExposure": 2.0}, **files)
+    lit = one[..., 3] > 0
+    assert lit.sum() > 100
+    assert abs(two[lit, :3] - 2.0 * one[lit, :3]).max() < 1e-5
