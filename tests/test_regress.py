@@ -338,4 +338,4 @@ def test_example_cases_file_runs(tmp_path, capsys):
     got = main(args + ["--update", "-j", "2"])
     assert got == 0
     assert main(args) == 0
-    assert "4 passed, 0 failed" in capsys.readouterr().out
+    assert "5 passed, 0 failed" in capsys.readouterr().out
