@@ -4,7 +4,7 @@ The cases file is read by :mod:`phongpack.verify.cases`; baselines are read, jud
 by :class:`phongpack.verify.baselines.BaselineStore`. Nothing is created or replaced without
 ``update``, which writes only the cases that failed, had no baseline, or had a corrupt one, all
 in one write that lands whole or not at all. A corrupt baseline fails its own case only.
-Ctrl-C ends the run with status 130, after saying which baselines were written.
+Ctrl-C ends the run with status 130 and no baseline changed.
 """
 
 from __future__ import annotations
@@ -125,13 +125,9 @@ def meta_for(case: Case, facts: dict) -> dict:
         "fragment": program.fragment.name if program.from_files else None})
 
 
-def _interrupted(written: list[str], total: int) -> int:
-    """Ctrl-C: say which baselines are on disk, for the next run to start from; status 130."""
-    if written:
-        print(spell(f"{opt('update')}: interrupted; wrote {len(written)} of {total} baseline(s): "
-                    f"{', '.join(written)}"), file=sys.stderr)
-    else:
-        print("interrupted before any baseline was written", file=sys.stderr)
+def _interrupted() -> int:
+    """Ctrl-C: every write lands whole or not at all, so none was made; status 130."""
+    print("interrupted before any baseline was written", file=sys.stderr)
     return 130
 
 
@@ -149,7 +145,7 @@ def run(options: RegressOptions) -> int:
     try:
         results = render_all(cases, options.jobs, settings.backend, settings.glsl_dir, settings.max_lights)
     except KeyboardInterrupt:
-        return _interrupted([], 0)
+        return _interrupted()
     entries, outcomes = [], []
     for case, (image, facts) in zip(cases, results):
         outcome = store.judge(case.name, image, case.tolerances, facts)
@@ -187,7 +183,7 @@ def run(options: RegressOptions) -> int:
     try:
         write_files(folder, files)
     except KeyboardInterrupt:
-        return _interrupted([], len(to_write))
+        return _interrupted()
     print(spell(f"{opt('update')}: wrote {len(to_write)} baseline(s): {', '.join(c.name for c, _ in to_write)}"))
     return 0
 
