@@ -180,9 +180,11 @@ def run_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: li
     ``spec`` naming files draws the GPU image of the (single) variant from them. ``max_abs``
     None takes :func:`default_max_abs` of the source and the material's shininess.
     """
-    specs = {v: spec if spec is not None and spec.from_files else ProgramSpec(shading=v, specular=specular,
-             interface=spec.interface if spec else ProgramSpec().interface, uniforms=spec.uniforms if spec else {})
-             for v in variants}
+    if spec is not None and spec.from_files:
+        specs = {v: spec for v in variants}
+    else:  # each variant of the shader folder, with the caller's interface and uniforms if any
+        base = spec or ProgramSpec()
+        specs = {v: replace(base, shading=v, specular=specular) for v in variants}
     for variant in variants:
         renderer.program_for(specs[variant], lights=len(frame.lights))  # compile first: a bad shader fails fast
     vis = compute_visibility(visibility_source, loaded, frame, renderer)
