@@ -53,11 +53,14 @@ dist-check: venv
 models: venv
 	$(BIN)/python models/make_models.py
 
-## bench: phongpack vs pyrender frames per second; the oracle's throughput and error budget
+## bench: phongpack vs pyrender frames per second; the oracle's throughput; regress, check and plugin throughput; start-up
 bench: venv
 	$(BIN)/python bench/bench_render.py
 	$(BIN)/python bench/bench_oracle.py
 	$(BIN)/python bench/bench_compare.py
+	$(BIN)/python bench/bench_regress.py
+	$(BIN)/python bench/bench_plugin.py
+	$(BIN)/python bench/bench_startup.py
 
 ## figures: the pictures in README.md and docs/
 figures: venv

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import PhongpackError
+from ..model.meshes import load_mesh
 from ..model.scene import Scene, load_scene
 from .baselines import Outcome
 from .cases import Case
@@ -77,15 +78,21 @@ class CaseResult:
                      tolerances={**self.gates, "max_abs": self.result.max_abs_gate}, threshold=self.result.metrics.tol)
 
 
-def check_case(renderer, case: Case, visibility: str, gates: CheckGates) -> CaseResult:
-    """Render one case on the GPU and with the oracle, and compare them."""
+def check_case(renderer, case: Case, visibility: str, gates: CheckGates, meshes: dict | None = None) -> CaseResult:
+    """Render one case on the GPU and with the oracle, and compare them (``meshes``: as
+    :func:`phongpack.verify.regress.render_case` keeps them)."""
     if case.shading is None:
         raise PhongpackError(f"case {case.name!r}.shading: required for check with vertex/fragment files: "
                              f"the equation they implement (gouraud, phong or blinn-phong)")
     scene = load_scene(case.scene) if case.scene else Scene()
     if case.size:
         scene = scene.with_size(*case.size)
-    loaded, frame = renderer.resolve(case.model, scene)
+    mesh = case.model
+    if meshes is not None:
+        if case.model not in meshes:
+            meshes[case.model] = load_mesh(case.model)
+        mesh = meshes[case.model]
+    loaded, frame = renderer.resolve(mesh, scene)
     try:
         result = check_variant(renderer, loaded, frame, case.shading, case.specular, visibility, gates.tol,
                                gates.max_over, gates.max_coverage_mismatch, spec=case.program,
@@ -99,7 +106,8 @@ def check_case(renderer, case: Case, visibility: str, gates: CheckGates) -> Case
 
 def check_all(renderer, cases: list[Case], visibility: str, gates: CheckGates) -> list[CaseResult]:
     """Every case, in order, on one renderer."""
-    return [check_case(renderer, case, visibility, gates) for case in cases]
+    meshes: dict = {}
+    return [check_case(renderer, case, visibility, gates, meshes) for case in cases]
 
 
 def is_cases_file(path: Path) -> bool:

@@ -30,7 +30,8 @@ REPORT_MARK = "phongpack regression report"
 
 # --- rendering, in this process or in workers (one GL context each) ----------------------------
 
-_WORKER = None  # (renderer, glsl_dir) of a worker process
+_WORKER = None  # the Renderer of a worker process
+_WORKER_MESHES: dict = {}  # a worker's meshes, by path
 
 
 def _init_worker(backend: str | None, glsl_dir: str | None, max_lights: int) -> None:
@@ -41,14 +42,24 @@ def _init_worker(backend: str | None, glsl_dir: str | None, max_lights: int) -> 
     _WORKER = Renderer(backend=backend, glsl_dir=glsl_dir, max_lights=max_lights)
 
 
-def render_case(renderer, case: Case) -> tuple[np.ndarray, dict]:
-    """Render one case: the image and the facts its baseline records."""
+def render_case(renderer, case: Case, meshes: dict | None = None) -> tuple[np.ndarray, dict]:
+    """Render one case: the image and the facts its baseline records.
+
+    ``meshes`` (path -> LoadedMesh) keeps each model loaded, and its GPU buffers with it, for
+    the next case that draws it: a suite draws each model in several variants.
+    """
+    from ..model.meshes import load_mesh
     from ..model.scene import Scene, load_scene
 
     scene = load_scene(case.scene) if case.scene else Scene()
     if case.size:
         scene = scene.with_size(*case.size)
-    loaded, frame = renderer.resolve(case.model, scene)
+    mesh = case.model
+    if meshes is not None:
+        if case.model not in meshes:
+            meshes[case.model] = load_mesh(case.model)
+        mesh = meshes[case.model]
+    loaded, frame = renderer.resolve(mesh, scene)
     lights = len(frame.lights)
     try:
         program = renderer.program_for(case.program, lights=lights)
@@ -65,7 +76,7 @@ def render_case(renderer, case: Case) -> tuple[np.ndarray, dict]:
 
 def _render_in_worker(case: Case) -> tuple[np.ndarray, dict]:
     """Worker entry point."""
-    return render_case(_WORKER, case)
+    return render_case(_WORKER, case, _WORKER_MESHES)
 
 
 def render_all(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Path | None,
@@ -75,7 +86,8 @@ def render_all(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Path
         from ..gl.renderer import Renderer
 
         with Renderer(backend=backend, glsl_dir=glsl_dir, max_lights=max_lights) as renderer:
-            return [render_case(renderer, c) for c in cases]
+            meshes: dict = {}
+            return [render_case(renderer, c, meshes) for c in cases]
     import multiprocessing
 
     with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
