@@ -352,3 +352,46 @@ def test_example_cases_file_runs(tmp_path, capsys):
     assert got == 0
     assert main(args) == 0
     assert "5 passed, 0 failed" in capsys.readouterr().out
+
+
+def test_ctrl_c_that_a_library_swallowed_still_stops_the_update(project, capsys, monkeypatch):
+    """trimesh catches BaseException around its imports, so a Ctrl-C can vanish there; the
+    command line's SIGINT handler records it and regress writes nothing."""
+    from phongpack import errors
+    from phongpack.verify import regress as regress_module
+
+    real = regress_module.render_all
+
+    def render_all(*args, **kwargs):
+        results = real(*args, **kwargs)
+        errors.note_interrupt()  # what the handler does before the library swallows the exception
+        return results
+
+    monkeypatch.setattr(regress_module, "render_all", render_all)
+    code = regress(project, "--update")
+    assert code == 130
+    assert capsys.readouterr().err.endswith("interrupted before any baseline was written\n")
+    assert not (project / "baselines").exists()
+    monkeypatch.setattr(regress_module, "render_all", real)
+    code = regress(project, "--update")
+    assert code == 0  # the next command starts with no interrupt on record
+
+
+def test_settings_are_named_as_the_user_gave_them(project, capsys, monkeypatch, tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    code = regress(project, "--baselines", str(afile))
+    assert code == 2
+    assert capsys.readouterr().err == f"phongpack: error: --baselines {afile}: exists and is not a folder\n"
+    code = regress(project, "--report", "/proc/phongpack-report")
+    assert code == 2
+    assert capsys.readouterr().err.startswith("phongpack: error: --report /proc/phongpack-report: cannot write (")
+    monkeypatch.setenv("PHONGPACK_GLSL_DIR", str(tmp_path / "nowhere"))
+    code = regress(project)
+    assert code == 2
+    assert f"PHONGPACK_GLSL_DIR {tmp_path / 'nowhere'}: not a folder" in capsys.readouterr().err
+    monkeypatch.delenv("PHONGPACK_GLSL_DIR")
+    monkeypatch.setenv("PHONGPACK_BACKEND", "vulkan")
+    code = regress(project)
+    assert code == 2
+    assert "PHONGPACK_BACKEND: expected auto, egl or osmesa; got 'vulkan'" in capsys.readouterr().err

@@ -427,21 +427,45 @@ def flag_spelling(parser: argparse.ArgumentParser, command: str) -> dict[str, st
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
-    from .errors import SPELLING
+    import os
+    import signal
+    import threading
+
+    from .errors import SPELLING, clear_interrupt, interrupted, note_interrupt
 
     parser = build_parser()
     args = parser.parse_args(argv)
-    token = SPELLING.set(flag_spelling(parser, args.command))
+    spelling = flag_spelling(parser, args.command)
+    # A setting that came from the environment is named as the variable the user set.
+    for field, variable in (("glsl_dir", "PHONGPACK_GLSL_DIR"), ("backend", "PHONGPACK_BACKEND")):
+        if getattr(args, field, None) is None and os.environ.get(variable):
+            spelling[field] = variable
+    token = SPELLING.set(spelling)
+    clear_interrupt()
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        def on_sigint(signum, frame):  # noqa: ARG001 - the signal module's signature
+            note_interrupt()
+            raise KeyboardInterrupt
+
+        previous = signal.signal(signal.SIGINT, on_sigint)
     try:
-        return args.func(args)
+        status = args.func(args)
+        if interrupted() and status != 130:  # a library swallowed the KeyboardInterrupt
+            print(f"phongpack {args.command}: interrupted", file=sys.stderr)
+            return 130
+        return status
     except PhongpackError as exc:
         message = " ".join(str(exc).split()) if "\n" not in str(exc).strip() else str(exc).strip().replace("\n", " | ")
         print(f"phongpack: error: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
+        print(f"phongpack {args.command}: interrupted", file=sys.stderr)
         return 130
     finally:
         SPELLING.reset(token)
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
 
 
 if __name__ == "__main__":

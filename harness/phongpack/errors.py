@@ -81,3 +81,26 @@ def spell(text: str) -> str:
         return f"{flag} {value}" if flag else f"{name}={value}"
 
     return _OPTION_RE.sub(word, text)
+
+
+# --- Ctrl-C that a library swallowed --------------------------------------------------------------
+# Some libraries wrap their imports in ``except BaseException`` (trimesh does), so a Ctrl-C that
+# lands there never reaches us as KeyboardInterrupt. The command line's SIGINT handler records
+# it here too; a tool checks it before it writes anything a user keeps.
+
+_INTERRUPTED = [False]
+
+
+def note_interrupt() -> None:
+    """Record a Ctrl-C (the command line's SIGINT handler calls this, then raises KeyboardInterrupt)."""
+    _INTERRUPTED[0] = True
+
+
+def interrupted() -> bool:
+    """Whether Ctrl-C was pressed during this command, swallowed or not."""
+    return _INTERRUPTED[0]
+
+
+def clear_interrupt() -> None:
+    """Forget an earlier Ctrl-C (a new command starts)."""
+    _INTERRUPTED[0] = False

@@ -278,5 +278,8 @@ def check_output_folder(path: str | Path, flag: str) -> Path:
         raise PhongpackError(f"{flag} {path}: parent folder {parent} does not exist or is not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise PhongpackError(f"{flag} {path}: folder {parent} is not writable")
-    check_folder_writable(parent, path)  # /proc, /sys, read-only mounts: os.access says yes there
+    try:
+        check_folder_writable(parent, path)  # /proc, /sys, read-only mounts: os.access says yes there
+    except WriteError as exc:
+        raise WriteError(f"{flag} {path}", exc.reason) from None
     return path

@@ -14,7 +14,7 @@ from typing import Any, Callable
 
 import moderngl
 
-from ..errors import BackendError
+from ..errors import BackendError, opt
 
 BACKENDS = ("egl", "osmesa")
 REQUIRED_GL = 330
@@ -88,7 +88,7 @@ def resolve_backend(backend: str | None) -> str:
     """The backend to use: egl or osmesa when named; else PHONGPACK_BACKEND; else ``auto``."""
     name = backend if backend not in (None, "auto") else os.environ.get("PHONGPACK_BACKEND") or "auto"
     if name not in ("auto", *BACKENDS):
-        raise BackendError(f"backend: expected auto, egl or osmesa; got {name!r}")
+        raise BackendError(f"{opt('backend')}: expected auto, egl or osmesa; got {name!r}")
     return name
 
 

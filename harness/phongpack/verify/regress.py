@@ -18,10 +18,10 @@ import numpy as np
 
 from . import baselines as bl
 from .cases import Case, load_cases
-from ..errors import PhongpackError, opt, spell
+from ..errors import PhongpackError, interrupted, opt, spell
 from ..gl.shaders import unread_warning
 from ..gl.renderer import RendererOptions
-from ..imageio import check_output_folder, write_files
+from ..imageio import check_name_length, check_output_folder, write_files
 from .report import Entry, percent, write_report
 from ..model.variants import DEFAULT_MAX_LIGHTS
 
@@ -59,9 +59,9 @@ def render_case(renderer, case: Case, meshes: dict | None = None) -> tuple[np.nd
         if case.model not in meshes:
             meshes[case.model] = load_mesh(case.model)
         mesh = meshes[case.model]
-    loaded, frame = renderer.resolve(mesh, scene)
-    lights = len(frame.lights)
     try:
+        loaded, frame = renderer.resolve(mesh, scene)
+        lights = len(frame.lights)
         program = renderer.program_for(case.program, lights=lights)
         image = renderer.render_frame(loaded, frame, program, interface=case.program.interface,
                                       uniforms=case.program.uniforms)
@@ -147,17 +147,26 @@ def run(options: RegressOptions) -> int:
     """The ``regress`` tool; returns the exit status (0 pass, 1 a case failed, 130 Ctrl-C)."""
     cases = load_cases(options.cases)
     folder = Path(options.baselines) if options.baselines else Path(options.cases).parent / "baselines"
+    check_name_length(folder)  # before anything stats it: a name too long makes even exists() raise
+    if folder.exists() and not folder.is_dir():
+        raise PhongpackError(f"{opt('baselines')} {folder}: exists and is not a folder")
     if options.update:
         bl.check_writable(folder, opt("baselines"), opt("update"))
     report = check_report_folder(options.report) if options.report else None
     if options.jobs < 1:
         raise PhongpackError(f"{opt('jobs')}: expected at least 1; got {options.jobs}")
     store = bl.BaselineStore(folder, update_hint=f"run with {opt('update')}")
-    settings = options.renderer
     try:
-        results = render_all(cases, options.jobs, settings.backend, settings.glsl_dir, settings.max_lights)
+        return _judge_and_update(options, cases, folder, report, store)
     except KeyboardInterrupt:
         return _interrupted()
+
+
+def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, report: Path | None,
+                      store: bl.BaselineStore) -> int:
+    """Render, judge, print, report and (with update) write; Ctrl-C anywhere writes nothing."""
+    settings = options.renderer
+    results = render_all(cases, options.jobs, settings.backend, settings.glsl_dir, settings.max_lights)
     entries, outcomes = [], []
     for case, (image, facts) in zip(cases, results):
         outcome = store.judge(case.name, image, case.tolerances, facts)
@@ -179,7 +188,9 @@ def run(options: RegressOptions) -> int:
             print(f"phongpack regress: {spell(warning)}", file=sys.stderr)
     if report is not None:
         context = {"cases file": options.cases, "baselines": folder, "GL renderer": results[0][1]["gl_renderer"],
-                   "shaders": results[0][1]["glsl_dir"]}
+                   "programs": ", ".join(dict.fromkeys(c.program.label for c in cases))}
+        if any(not c.program.from_files for c in cases):
+            context["shader folder (variants)"] = results[0][1]["glsl_dir"]
         page = write_report(report, entries, context=context)
         print(f"report: {page}")
     if not options.update:
@@ -192,10 +203,9 @@ def run(options: RegressOptions) -> int:
     # One write for all of them: a refused write or Ctrl-C midway puts the old files back.
     files = {rel: data for case, (image, facts) in to_write
              for rel, data in store.files(case.name, image, meta_for(case, facts)).items()}
-    try:
-        write_files(folder, files)
-    except KeyboardInterrupt:
+    if interrupted():  # Ctrl-C that a library swallowed: the user asked to stop, so write nothing
         return _interrupted()
+    write_files(folder, files)
     print(spell(f"{opt('update')}: wrote {len(to_write)} baseline(s): {', '.join(c.name for c, _ in to_write)}"))
     return 0
 
