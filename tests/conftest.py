@@ -6,8 +6,15 @@ import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 import phongpack
+
+# CI runs the property tests on a fixed sequence of examples (a red CI then means a regression,
+# never a lucky draw); locally hypothesis explores new examples on every run.
+settings.register_profile("ci", derandomize=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 pytest_plugins = ["pytester"]
 

@@ -276,6 +276,10 @@ def near_a_branch(p, n_in, eye, lights, blinn: bool) -> bool:
         ndotl = float(np.dot(n, l))
         if ndotl != 0.0 and abs(ndotl) < 1e-12 * scale:
             return True
+        # The oracle expands n.l as (n.s - n.p) / r: exactly 0 here may round to either side there.
+        expanded = (float(np.dot(n, light_i.position)) - float(np.dot(n, p))) / max(r, PP_EPS)
+        if r >= PP_EPS and (ndotl > 0.0) != (expanded > 0.0):
+            return True
         # The oracle takes |l + v| as sqrt(l.l + 2 l.v + v.v): about 1e-8 absolute rounding.
         if blinn and abs(length(l + v) - PP_EPS) < 1e-2 * PP_EPS:
             return True

@@ -159,3 +159,26 @@ def _program(cases_file: Path, merged: dict, own_files: bool, interface, uniform
         return ProgramSpec(shading=shading or infer_shading(fragment), vertex=vertex, fragment=fragment,
                            interface=interface, uniforms=uniforms)
     return ProgramSpec(shading=shading or "phong", specular=specular, interface=interface, uniforms=uniforms)
+
+
+def resolve_case(renderer, case: Case, meshes: dict | None = None):
+    """The case's (LoadedMesh, Frame) on ``renderer``: its scene at its size, its model.
+
+    ``meshes`` (path -> LoadedMesh) keeps each model loaded, and its GPU buffers with it, for
+    the next case that draws it: a suite draws each model in several variants. Errors name the case.
+    """
+    from ..model.meshes import load_mesh
+    from ..model.scene import Scene, load_scene
+
+    try:
+        scene = load_scene(case.scene) if case.scene else Scene()
+        if case.size:
+            scene = scene.with_size(*case.size)
+        mesh = case.model
+        if meshes is not None:
+            if case.model not in meshes:
+                meshes[case.model] = load_mesh(case.model)
+            mesh = meshes[case.model]
+        return renderer.resolve(mesh, scene)
+    except PhongpackError as exc:
+        raise type(exc)(f"case {case.name!r}: {exc}") from None

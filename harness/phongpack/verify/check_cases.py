@@ -12,10 +12,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import PhongpackError
-from ..model.meshes import load_mesh
-from ..model.scene import Scene, load_scene
 from .baselines import Outcome
-from .cases import Case
+from .cases import Case, resolve_case
 from .check import (DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, DEFAULT_TOL, SLACK_PIXELS, VariantResult,
                     check_variant)
 from .report import Entry, percent
@@ -79,20 +77,12 @@ class CaseResult:
 
 
 def check_case(renderer, case: Case, visibility: str, gates: CheckGates, meshes: dict | None = None) -> CaseResult:
-    """Render one case on the GPU and with the oracle, and compare them (``meshes``: as
-    :func:`phongpack.verify.regress.render_case` keeps them)."""
+    """Render one case on the GPU and with the oracle, and compare them (``meshes``: see
+    :func:`phongpack.verify.cases.resolve_case`)."""
     if case.shading is None:
         raise PhongpackError(f"case {case.name!r}.shading: required for check with vertex/fragment files: "
                              f"the equation they implement (gouraud, phong or blinn-phong)")
-    scene = load_scene(case.scene) if case.scene else Scene()
-    if case.size:
-        scene = scene.with_size(*case.size)
-    mesh = case.model
-    if meshes is not None:
-        if case.model not in meshes:
-            meshes[case.model] = load_mesh(case.model)
-        mesh = meshes[case.model]
-    loaded, frame = renderer.resolve(mesh, scene)
+    loaded, frame = resolve_case(renderer, case, meshes)
     try:
         result = check_variant(renderer, loaded, frame, case.shading, case.specular, visibility, gates.tol,
                                gates.max_over, gates.max_coverage_mismatch, spec=case.program,

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import baselines as bl
-from .cases import Case, load_cases
+from .cases import Case, load_cases, resolve_case
 from ..errors import PhongpackError, interrupted, opt, spell
 from ..gl.shaders import unread_warning
 from ..gl.renderer import RendererOptions
@@ -43,24 +43,10 @@ def _init_worker(backend: str | None, glsl_dir: str | None, max_lights: int) -> 
 
 
 def render_case(renderer, case: Case, meshes: dict | None = None) -> tuple[np.ndarray, dict]:
-    """Render one case: the image and the facts its baseline records.
-
-    ``meshes`` (path -> LoadedMesh) keeps each model loaded, and its GPU buffers with it, for
-    the next case that draws it: a suite draws each model in several variants.
-    """
-    from ..model.meshes import load_mesh
-    from ..model.scene import Scene, load_scene
-
-    scene = load_scene(case.scene) if case.scene else Scene()
-    if case.size:
-        scene = scene.with_size(*case.size)
-    mesh = case.model
-    if meshes is not None:
-        if case.model not in meshes:
-            meshes[case.model] = load_mesh(case.model)
-        mesh = meshes[case.model]
+    """Render one case: the image and the facts its baseline records (``meshes``: see
+    :func:`phongpack.verify.cases.resolve_case`)."""
+    loaded, frame = resolve_case(renderer, case, meshes)
     try:
-        loaded, frame = renderer.resolve(mesh, scene)
         lights = len(frame.lights)
         program = renderer.program_for(case.program, lights=lights)
         image = renderer.render_frame(loaded, frame, program, interface=case.program.interface,
