@@ -205,7 +205,7 @@ def test_glsl_dir_shader_that_fails_to_compile(tmp_path, capsys):
 
 def test_max_lights_out_of_range(tmp_path, capsys):
     code, _, err = run(["render", QUAD, "--max-lights", "0", "-o", str(tmp_path / "o.png")], capsys)
-    assert code == 2 and "max_lights: expected an integer from 1 to" in err
+    assert code == 2 and "--max-lights: expected an integer from 1 to" in err
 
 
 def test_unknown_variant_is_a_usage_error(tmp_path, capsys):

@@ -203,7 +203,8 @@ def test_bad_program_keys_are_one_line(tmp_path, capsys, body, message):
 @pytest.mark.parametrize("table, message", [
     ('[program.uniforms]\nu_eyes = "uCam"\n', r"program\.uniforms\.u_eyes: not a phongpack uniform; expected one of u_model"),
     ('[program.uniforms]\nu_eye = "1cam"\n', r"program\.uniforms\.u_eye: expected a GLSL identifier"),
-    ('[program.attributes]\na_normal = "n"\na_position = "n"\n', r"program\.attributes: a_normal and a_position both map to 'n'"),
+    ('[program.attributes]\na_normal = "n"\na_position = "n"\n', r"program\.attributes: a_position and a_normal would both be set as 'n'"),
+    ('[program.uniforms]\nu_model = "u_view"\n', r"program\.uniforms: u_model and u_view would both be set as 'u_view'"),
     ('[program.shaders]\nx = "y"\n', r"program\.shaders: unknown key"),
 ])
 def test_bad_interface_tables_are_one_line(tmp_path, capsys, table, message):
@@ -382,3 +383,43 @@ def test_mine(phongpack_renderer, phongpack_baseline):
     with np.load(baselines / "mine.npz") as data:
         meta = json.loads(str(data["meta"]))
     assert meta["program"] == "phong.vert + phong.frag"
+
+
+def test_a_uniform_a_case_does_not_set_starts_from_the_programs_own_value(tmp_path, capsys):
+    """Uniforms keep their last value across draws: a case without uExposure must not inherit the
+    previous case's (its own initial value, 0 here, draws black), in whatever order cases run."""
+    renamed_copy(tmp_path / "shaders")
+    files = 'vertex = "shaders/phong.vert"\nfragment = "shaders/phong.frag"\n'
+    lit = f'[[cases]]\nname = "lit"\nmodel = "{MODELS / "torus.obj"}"\n{files}uniforms = {{ uExposure = 3.0 }}\n'
+    unset = f'[[cases]]\nname = "unset"\nmodel = "{MODELS / "torus.obj"}"\n{files}'
+    images = {}
+    for order in ((lit, unset), (unset, lit)):
+        cases = cases_file(tmp_path, "".join(order), header=RENAMES)
+        base = tmp_path / f"b{len(images)}"
+        code = main(["regress", str(cases), "--update", "--baselines", str(base)])
+        assert code == 0
+        with np.load(base / "unset.npz") as data:
+            images[len(images)] = data["image"]
+    np.testing.assert_array_equal(images[0], images[1])
+    assert images[0][..., :3].max() == 0.0 and images[0][..., 3].max() == 1.0  # covered, and black
+
+
+def test_an_edited_source_file_is_recompiled_in_one_renderer(tmp_path):
+    """The plugin's session renderer lives across edits: a changed file is another program."""
+    from phongpack import Renderer
+
+    glsl = tmp_path / "glsl"
+    shutil.copytree(GLSL, glsl, ignore=shutil.ignore_patterns("dist"))
+    with Renderer(backend="egl", glsl_dir=glsl) as r:
+        before = r.render(MODELS / "torus.obj", SMALL, shading="phong")
+        plant(glsl / "phong.frag", "vec4(pp_shade(v_world_position, v_world_normal), 1.0)",
+              "vec4(0.5 * pp_shade(v_world_position, v_world_normal), 1.0)")
+        after = r.render(MODELS / "torus.obj", SMALL, shading="phong")
+        np.testing.assert_array_equal(after[..., :3], 0.5 * before[..., :3])
+        copy = tmp_path / "phong.frag"
+        copy.write_text((DIST / "phong.frag").read_text())
+        one = r.render(MODELS / "torus.obj", SMALL, vertex=DIST / "phong.vert", fragment=copy)
+        plant(copy, "vec4(pp_shade(v_world_position, v_world_normal), 1.0)",
+              "vec4(0.5 * pp_shade(v_world_position, v_world_normal), 1.0)")
+        two = r.render(MODELS / "torus.obj", SMALL, vertex=DIST / "phong.vert", fragment=copy)
+        np.testing.assert_array_equal(two[..., :3], 0.5 * one[..., :3])

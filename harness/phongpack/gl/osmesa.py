@@ -8,6 +8,7 @@ for older systems; :func:`find_library` fails with a clear reason where libOSMes
 from __future__ import annotations
 
 import ctypes
+import functools
 import ctypes.util
 import os
 
@@ -46,6 +47,21 @@ def find_library() -> ctypes.CDLL:
 EGL_DRAW, EGL_READ = 0x3059, 0x305A
 
 
+@functools.lru_cache(maxsize=1)
+def _libegl() -> "ctypes.CDLL | None":
+    """libEGL with the few entry points _EglBinding calls typed, loaded once; None without EGL."""
+    try:
+        egl = ctypes.CDLL("libEGL.so.1")
+    except OSError:
+        return None
+    for name in ("eglGetCurrentDisplay", "eglGetCurrentContext", "eglGetCurrentSurface"):
+        getattr(egl, name).restype = ctypes.c_void_p
+    egl.eglGetCurrentSurface.argtypes = [ctypes.c_int]
+    egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+    egl.eglMakeCurrent.restype = ctypes.c_uint
+    return egl
+
+
 class _EglBinding:
     """The calling thread's current EGL context, saved on entering OSMesa and bound again on leaving.
 
@@ -56,16 +72,10 @@ class _EglBinding:
     """
 
     def __init__(self) -> None:
-        try:
-            egl = ctypes.CDLL("libEGL.so.1")
-        except OSError:
+        egl = _libegl()
+        if egl is None:
             self.context = None
             return
-        for name in ("eglGetCurrentDisplay", "eglGetCurrentContext", "eglGetCurrentSurface"):
-            getattr(egl, name).restype = ctypes.c_void_p
-        egl.eglGetCurrentSurface.argtypes = [ctypes.c_int]
-        egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
-        egl.eglMakeCurrent.restype = ctypes.c_uint
         self.egl = egl
         self.context = egl.eglGetCurrentContext()
         self.display = egl.eglGetCurrentDisplay()

@@ -16,12 +16,11 @@ import numpy as np
 import trimesh
 
 from .context import GLContext, create_context
-from ..errors import PhongpackError, SceneError
+from ..errors import PhongpackError, SceneError, ShaderError, opt
 from ..model.frame import Frame, resolve_frame
 from ..model.meshes import LoadedMesh, as_loaded
 from ..model.scene import Scene, load_scene
 from ..reference.visibility import Visibility
-from ..errors import ShaderError
 from ..model.program import OUR_ATTRIBUTES, OUR_UNIFORMS, Interface, ProgramSpec
 from ..model.variants import VARIANTS
 from .shaders import DEFAULT_MAX_LIGHTS, ProgramCache, default_glsl_dir, open_shader_folder, variant_defines
@@ -184,7 +183,7 @@ class Renderer:
         limit = light_limit(self.info)
         if not isinstance(max_lights, int) or isinstance(max_lights, bool) or not 1 <= max_lights <= limit:
             self.gl.release()
-            raise PhongpackError(f"max_lights: expected an integer from 1 to {limit} (this GL's uniform limit); got {max_lights!r}")
+            raise PhongpackError(f"{opt('max_lights')}: expected an integer from 1 to {limit} (this GL's uniform limit); got {max_lights!r}")
         self.max_lights = max_lights
         self.max_size = size_limit(self.info)
         self.programs = ProgramCache(self.ctx)
@@ -408,8 +407,15 @@ class Renderer:
         extra = check_extra_uniforms(program, uniforms or {}, interface)
         gpu = self._gpu_mesh(loaded)
         self.last_program = program
+        info = self.programs.info.get(program.glo)
+        ours = {interface.uniform(name) for name in OUR_UNIFORMS}
         with self.ctx:
             self._set_uniforms(program, frame, interface)
+            # The program's own uniforms: the given values, else its initial ones (never the
+            # value an earlier draw left behind, which would make results depend on order).
+            for name, data in (info.initial.items() if info else ()):
+                if name not in ours and name not in extra:
+                    program[name].write(data)
             for name, data in extra.items():
                 program[name].write(data)
             clear = (*(float(c) for c in frame.background), 0.0)

@@ -284,6 +284,18 @@ def compile_program(ctx: "moderngl.Context", vertex: Source, fragment: Source) -
         ) from None
 
 
+def _stamps(files) -> tuple:
+    """(path, mtime_ns, size) of each file, None for one that cannot be read now."""
+    out = []
+    for f in files:
+        try:
+            st = os.stat(f)
+            out.append((str(f), st.st_mtime_ns, st.st_size))
+        except OSError:
+            out.append((str(f), None, None))
+    return tuple(out)
+
+
 def source_hash(texts: list[str]) -> str:
     """SHA-256 (first 16 hex digits) of the resolved shader sources of a program."""
     digest = hashlib.sha256()
@@ -300,6 +312,7 @@ class ProgramInfo:
     label: str  # e.g. "phong from /path/glsl" or "lit.vert + lit.frag"
     shader_hash: str  # source_hash of the exact texts compiled
     files: tuple[Path, ...]  # every file read, includes too
+    initial: dict = field(default_factory=dict)  # uniform name -> its bytes right after linking
 
 
 class ProgramCache:
@@ -309,6 +322,18 @@ class ProgramCache:
         self.ctx = ctx
         self._programs: dict[tuple, "moderngl.Program"] = {}
         self.info: dict[int, ProgramInfo] = {}  # by program.glo
+        # What produced the sources of a build: (file, mtime_ns, size) of every file read, and the
+        # sources; a program is rebuilt when a file changed, and nothing is re-read per frame.
+        self._sources: dict[tuple, tuple[tuple, tuple[Source, Source]]] = {}
+
+    def _current_sources(self, build: tuple, make) -> tuple[Source, Source]:
+        """The sources of ``build``, re-made by ``make()`` only when one of their files changed."""
+        known = self._sources.get(build)
+        if known is not None and known[0] == _stamps(f for s in known[1] for f in s.files):
+            return known[1]
+        sources = make()
+        self._sources[build] = (_stamps(f for s in sources for f in s.files), sources)
+        return sources
 
     def get(self, folder: "ShaderFolder | Path", shading: str, defines: dict[str, object]) -> "moderngl.Program":
         """The program of ``shading`` from a shader folder, compiled on first use.
@@ -320,17 +345,19 @@ class ProgramCache:
             folder = ShaderFolder(Path(folder), "source")
         if folder.layout == "drop-in":
             return self.get_files(*folder.variant_files(shading), label=f"{shading} from {folder.path}")
-        key = (str(folder.path), shading, tuple(sorted(defines.items())))
+        build = (str(folder.path), shading, tuple(sorted(defines.items())))
+        sources = self._current_sources(build, lambda: program_sources(folder.path, shading, defines))
+        key = (*build, source_hash([s.text for s in sources]))  # an edited file is another program
         program = self._programs.get(key)
         if program is None:
-            vertex, fragment = program_sources(folder.path, shading, defines)
-            program = self._link(key, vertex, fragment, f"{shading} from {folder.path}")
+            program = self._link(key, *sources, f"{shading} from {folder.path}")
         return program
 
     def get_files(self, vertex: Path, fragment: Path, label: str | None = None) -> "moderngl.Program":
         """The program of two files as they are; recompiled when either file's text changes."""
-        sources = file_sources(Path(vertex), Path(fragment))
-        key = ("files", *(str(s.files[0]) for s in sources), source_hash([s.text for s in sources]))
+        build = ("files", str(Path(vertex).resolve()), str(Path(fragment).resolve()))
+        sources = self._current_sources(build, lambda: file_sources(Path(vertex), Path(fragment)))
+        key = (*build, source_hash([s.text for s in sources]))
         program = self._programs.get(key)
         if program is None:
             label = label or f"{Path(vertex).name} + {Path(fragment).name}"
@@ -339,11 +366,17 @@ class ProgramCache:
 
     def _link(self, key: tuple, vertex: Source, fragment: Source, label: str) -> "moderngl.Program":
         """Compile, link, cache and describe a program."""
+        import moderngl
+
         with self.ctx:  # make this context current: another backend's may be
             program = compile_program(self.ctx, vertex, fragment)
+            # A uniform keeps its last value across draws: the initial values let a draw that
+            # does not set one start from the program's own default, not the previous case's.
+            initial = {name: program[name].read() for name in program if isinstance(program[name], moderngl.Uniform)}
         self._programs[key] = program
         self.info[program.glo] = ProgramInfo(label=label, shader_hash=source_hash([vertex.text, fragment.text]),
-                                             files=tuple(dict.fromkeys([*vertex.files, *fragment.files])))
+                                             files=tuple(dict.fromkeys([*vertex.files, *fragment.files])),
+                                             initial=initial)
         return program
 
     def get_literal(self, key: str, vertex: str, fragment: str) -> "moderngl.Program":
@@ -364,3 +397,4 @@ class ProgramCache:
             program.release()
         self._programs.clear()
         self.info.clear()
+        self._sources.clear()

@@ -69,10 +69,11 @@ def parse_interface(data: Any, where: str) -> Interface:
             if not isinstance(theirs, str) or not _IDENTIFIER.match(theirs) or theirs.startswith("gl_"):
                 raise PhongpackError(f"{where}.{kind}.{name}: expected a GLSL identifier; got {theirs!r}")
         seen: dict[str, str] = {}
-        for name, theirs in table.items():
-            if theirs in seen:
-                raise PhongpackError(f"{where}.{kind}: {seen[theirs]} and {name} both map to {theirs!r}")
-            seen[theirs] = name
+        for name in ours:  # every name the program will be given, renamed or not, must be distinct
+            final = table.get(name, name)
+            if final in seen:
+                raise PhongpackError(f"{where}.{kind}: {seen[final]} and {name} would both be set as {final!r}")
+            seen[final] = name
         tables[kind] = dict(table)
     extra = sorted(set(data) - {"uniforms", "attributes"})
     if extra:
