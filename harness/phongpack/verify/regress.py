@@ -120,7 +120,9 @@ def meta_for(case: Case, facts: dict) -> dict:
         "model": case.model.name, "scene": case.scene.name if case.scene else None,
         "shading": case.shading, "specular": case.specular, "size": case.size,
         "vertex": program.vertex.name if program.from_files else None,
-        "fragment": program.fragment.name if program.from_files else None})
+        "fragment": program.fragment.name if program.from_files else None,
+        "uniforms": {k: list(v) if isinstance(v, tuple) else v for k, v in program.uniforms.items()},
+        "interface": {"uniforms": dict(program.interface.uniforms), "attributes": dict(program.interface.attributes)}})
 
 
 def _interrupted() -> int:
