@@ -13,7 +13,7 @@ import trimesh
 from phongpack import Renderer, Scene
 from phongpack.gl.dist import build, drift
 from phongpack.errors import ShaderError
-from phongpack.gl.shaders import (DEFAULT_MAX_LIGHTS, VARIANTS, apply_defines, check_glsl_dir, program_sources,
+from phongpack.gl.shaders import (DEFAULT_MAX_LIGHTS, VARIANTS, apply_defines, open_shader_folder, program_sources,
                                resolve_includes, variant_defines)
 
 from conftest import GLSL, MODELS, ROOT
@@ -169,4 +169,4 @@ def test_max_lights_raised_beyond_default(renderer):
 def test_glsl_dir_must_hold_the_programs(tmp_path):
     (tmp_path / "gouraud.vert").write_text("")
     with pytest.raises(ShaderError, match="missing gouraud.frag, phong.vert, phong.frag"):
-        check_glsl_dir(tmp_path)
+        open_shader_folder(tmp_path)

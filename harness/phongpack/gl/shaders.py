@@ -111,11 +111,6 @@ def open_shader_folder(glsl_dir: str | os.PathLike[str]) -> ShaderFolder:
         + (f"; missing {', '.join(n for n in REQUIRED_FILES if n not in sources)}" if not pairs else ""))
 
 
-def check_glsl_dir(glsl_dir: str | os.PathLike[str]) -> Path:
-    """``glsl_dir`` resolved, after :func:`open_shader_folder` accepted it."""
-    return open_shader_folder(glsl_dir).path
-
-
 def glsl_version(text: str) -> tuple[int, str]:
     """The (number, profile) of a source's ``#version`` line, e.g. (330, "core"), (300, "es")."""
     match = _VERSION_RE.search(text)
@@ -335,14 +330,12 @@ class ProgramCache:
         self._sources[build] = (_stamps(f for s in sources for f in s.files), sources)
         return sources
 
-    def get(self, folder: "ShaderFolder | Path", shading: str, defines: dict[str, object]) -> "moderngl.Program":
+    def get(self, folder: ShaderFolder, shading: str, defines: dict[str, object]) -> "moderngl.Program":
         """The program of ``shading`` from a shader folder, compiled on first use.
 
         Source layout: the variant's files with ``defines`` set. Drop-in layout: the variant's own
         two files as they are (``defines`` are not applied: the files fix their own).
         """
-        if not isinstance(folder, ShaderFolder):
-            folder = ShaderFolder(Path(folder), "source")
         if folder.layout == "drop-in":
             return self.get_files(*folder.variant_files(shading), label=f"{shading} from {folder.path}")
         build = (str(folder.path), shading, tuple(sorted(defines.items())))
