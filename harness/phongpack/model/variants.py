@@ -7,6 +7,8 @@ the same table, so the two halves cannot disagree about what a variant name mean
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from ..errors import ShaderError
 
 #: Capacity of the light arrays when nothing overrides it; keep in sync with glsl/chunks/lighting.glsl.
@@ -30,3 +32,34 @@ def variant_defines(shading: str, specular: str | None, max_lights: int) -> dict
             raise ShaderError(f"specular: expected phong or blinn; got {specular!r}")
         blinn = specular == "blinn"
     return {"PP_SPECULAR_BLINN": int(blinn), "MAX_LIGHTS": int(max_lights)}
+
+
+#: The opt-in surface options of the shaders, each a ``#define NAME 0`` line in
+#: glsl/chunks/common.glsl that the harness sets to 1 where a primitive needs it.
+OPTION_DEFINES = ("PP_VERTEX_COLOR", "PP_DIFFUSE_MAP", "PP_SPECULAR_MAP", "PP_EMISSION_MAP")
+
+
+@dataclass(frozen=True)
+class Features:
+    """Which per-vertex and texture inputs a primitive's program reads (docs/shaders.md).
+
+    ``vertex_color``: a_color multiplies m_amb and m_diff; ``diffuse_map``: u_diffuse_map
+    (unit 0) multiplies m_amb and m_diff; ``specular_map``: u_specular_map (unit 1) multiplies
+    m_spec; ``emission_map``: u_emission_map (unit 2) multiplies m_emi. Maps are sampled at
+    a_texcoord.
+    """
+
+    vertex_color: bool = False
+    diffuse_map: bool = False
+    specular_map: bool = False
+    emission_map: bool = False
+
+    @property
+    def any_map(self) -> bool:
+        """True when any texture is sampled (the program then needs a_texcoord)."""
+        return self.diffuse_map or self.specular_map or self.emission_map
+
+    def defines(self) -> dict[str, int]:
+        """The option defines, 0 or 1 each, in OPTION_DEFINES order."""
+        flags = (self.vertex_color, self.diffuse_map, self.specular_map, self.emission_map)
+        return {name: int(flag) for name, flag in zip(OPTION_DEFINES, flags)}
