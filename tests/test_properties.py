@@ -9,6 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from phongpack import LoadedMesh
+from phongpack.model.meshes import as_loaded
 from phongpack.model.scene import scene_from_dict
 
 from conftest import MODELS
@@ -42,7 +43,7 @@ def degenerate_normals() -> LoadedMesh:
     f = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6]])
     mesh = trimesh.Trimesh(v, f, process=False)
     mesh.vertex_normals = np.array([[0, 0, 1], [0, 0, -1], [0, 0, -1], [0, 0, 1], [0, 0, 0], [0, 0, 0], [0, 0, 0]], float)
-    return LoadedMesh(mesh=mesh)
+    return as_loaded(mesh)
 
 
 DEGENERATE = degenerate_normals()

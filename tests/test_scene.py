@@ -116,7 +116,12 @@ def test_mtl_material_is_used_when_the_scene_has_none(tmp_path):
     frame = resolve_frame(loaded, Scene(), 16)
     assert frame.material is loaded.material
     own = Material(shininess=3.0)
-    assert resolve_frame(loaded, Scene(material=own), 16).material is own
+    overridden = resolve_frame(loaded, Scene(material=own), 16).material
+    # A Material given in Python replaces every key of the file's material (maps and name stay).
+    for key in ("ambient", "diffuse", "specular", "emission"):
+        np.testing.assert_array_equal(getattr(overridden, key), getattr(own, key))
+    assert overridden.shininess == 3.0
+    assert overridden.name == "red"
 
 
 def test_camera_matrices():

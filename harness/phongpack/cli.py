@@ -68,6 +68,33 @@ def _common(parser: argparse.ArgumentParser) -> None:
                         help="load shader sources from this folder (default: PHONGPACK_GLSL_DIR or the pack's glsl/)")
     parser.add_argument("--max-lights", type=int, default=DEFAULT_MAX_LIGHTS, metavar="N",
                         help=f"MAX_LIGHTS define, the light arrays' capacity (default {DEFAULT_MAX_LIGHTS})")
+    _model_options(parser)
+
+
+def _model_options(parser: argparse.ArgumentParser) -> None:
+    """How a model file is read: its normals and its up axis (override [model] normals and up)."""
+    parser.add_argument("--normals", choices=("file", "smooth", "flat"), default=None,
+                        help="the file's own vertex normals (computed where it has none; default), always "
+                             "computed smooth ones, or flat (faceted) shading")
+    parser.add_argument("--up", choices=("auto", "y", "z"), default=None,
+                        help="the model's up axis: z turns a Z-up file upright; auto (default) is z for STL, else y")
+
+
+def apply_model_options(scene, args: argparse.Namespace):
+    """The scene with --normals and --up applied over its [model] keys."""
+    from dataclasses import replace
+
+    if getattr(args, "normals", None):
+        scene = replace(scene, normals=args.normals)
+    if getattr(args, "up", None):
+        scene = replace(scene, up=args.up)
+    return scene
+
+
+def print_warnings(command: str, loaded) -> None:
+    """The model's load warnings (a missing texture, a suspicious material), one line each."""
+    for warning in getattr(loaded, "warnings", ()):
+        print(f"phongpack {command}: warning: {warning}", file=sys.stderr)
 
 
 def _assignment(text: str) -> tuple[str, str]:
@@ -142,6 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None)
     compare.add_argument("--glsl-dir", type=Path, default=None)
     compare.add_argument("--max-lights", type=int, default=DEFAULT_MAX_LIGHTS, metavar="N")
+    _model_options(compare)
     compare.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", help="picture (.png, .jpg, .webp, ...)")
     compare.add_argument("--html", type=Path, metavar="OUT.html", help="also write a page with the grid and metrics")
     compare.add_argument("--overwrite", action="store_true", help="replace existing outputs")
@@ -176,7 +204,10 @@ def load_inputs(args: argparse.Namespace):
     scene = load_scene(args.scene) if args.scene else Scene()
     if args.size:
         scene = scene.with_size(*args.size)
-    return scene, load_mesh(args.model)
+    scene = apply_model_options(scene, args)
+    loaded = load_mesh(args.model, scene.normals)
+    print_warnings(args.command, loaded)
+    return scene, loaded
 
 
 def make_renderer(args: argparse.Namespace):
@@ -314,7 +345,8 @@ def _not_for_cases(args: argparse.Namespace, command: str) -> None:
     given = [flag for flag, value in (("--scene", args.scene), ("--size", args.size), ("--shading", args.shading),
                                       ("--specular", args.specular), ("--vertex", args.vertex),
                                       ("--fragment", args.fragment), ("--rename", args.rename),
-                                      ("--uniform", args.uniform)) if value]
+                                      ("--uniform", args.uniform), ("--normals", args.normals),
+                                      ("--up", args.up)) if value]
     if given:
         raise PhongpackError(f"{given[0]}: does not apply to {command} of a cases file (each case names its own "
                              f"model, scene, size and program; the file's [program] table holds renames)")

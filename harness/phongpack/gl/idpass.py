@@ -8,6 +8,7 @@ the same code that places every shaded vertex.
 
 from __future__ import annotations
 
+import functools
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -55,10 +56,15 @@ def gpu_visibility(renderer: "Renderer", loaded: LoadedMesh, frame: Frame) -> Vi
         vao = ctx.vertex_array(program, [(buffers[0], "3f", "a_position"), (buffers[1], "3f", "a_barycentric"),
                                          (buffers[2], "1f", "a_triangle")])
         try:
-            program["u_model"].write(_mat4(frame.model))
             program["u_view"].write(_mat4(frame.view))
             program["u_projection"].write(_mat4(frame.projection))
-            ids = renderer.draw(vao, frame.width, frame.height, (0.0, 0.0, 0.0, 0.0), front_face(frame.model))
+            # One draw per primitive, each with its own model matrix, as the shaded image draws them.
+            items = []
+            for i, prim in enumerate(loaded.primitives):
+                model = frame.primitive_model(i)
+                items.append((vao, 3 * prim.face_start, 3 * prim.face_count, front_face(model),
+                              functools.partial(program["u_model"].write, _mat4(model))))
+            ids = renderer.draw(items, frame.width, frame.height, (0.0, 0.0, 0.0, 0.0))
         finally:
             vao.release()
             for buf in buffers:

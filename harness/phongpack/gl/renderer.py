@@ -6,10 +6,11 @@ by (shader folder, variant, defines), mesh buffers by mesh, and framebuffers by 
 
 from __future__ import annotations
 
+import functools
 import weakref
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import moderngl
 import numpy as np
@@ -18,12 +19,16 @@ import trimesh
 from .context import GLContext, create_context
 from ..errors import PhongpackError, SceneError, ShaderError, opt
 from ..model.frame import Frame, resolve_frame
+from ..model.camera import normal_matrix
 from ..model.meshes import LoadedMesh, as_loaded
-from ..model.scene import Scene, load_scene
+from ..model.scene import Material, Scene, load_scene
+from ..model.textures import Texture
+from ..model.variants import Features
 from ..reference.visibility import Visibility
 from ..model.program import OUR_ATTRIBUTES, OUR_UNIFORMS, Interface, ProgramSpec
 from ..model.variants import VARIANTS
-from .shaders import DEFAULT_MAX_LIGHTS, ProgramCache, default_glsl_dir, open_shader_folder, variant_defines
+from .shaders import (DEFAULT_MAX_LIGHTS, ProgramCache, default_glsl_dir, open_shader_folder, source_hash,
+                      variant_defines)
 
 # Uniform components one light takes: five vec3 arrays, each element padded to a vec4 slot.
 COMPONENTS_PER_LIGHT = 20
@@ -54,6 +59,11 @@ def front_face(model: np.ndarray) -> str:
     from outside) stay counter-clockwise on screen unless the model matrix mirrors them
     (negative determinant)."""
     return "cw" if np.linalg.det(model[:3, :3]) < 0 else "ccw"
+
+
+#: One draw of :meth:`Renderer.draw`: vertex array, first index, index count (-1: all),
+#: front-face winding, and a callable run before the draw (sets its uniforms), or None.
+DrawItem = tuple[moderngl.VertexArray, int, int, str, "Callable[[], None] | None"]
 
 
 def _mat3(m: np.ndarray) -> bytes:
@@ -114,35 +124,56 @@ def check_extra_uniforms(program: moderngl.Program, values: Mapping[str, Any],
 
 
 class _GpuMesh:
-    """Vertex and index buffers of one mesh, plus a vertex array per program."""
+    """Vertex and index buffers of one model, its textures, and a vertex array per program."""
 
     def __init__(self, ctx: moderngl.Context, loaded: LoadedMesh) -> None:
         self.positions = ctx.buffer(loaded.positions.astype(np.float32).tobytes())
         self.normals = ctx.buffer(loaded.normals.astype(np.float32).tobytes())
+        self.texcoords = ctx.buffer(loaded.texcoords.astype(np.float32).tobytes())
+        self.colors = ctx.buffer(loaded.colors.astype(np.float32).tobytes())
         self.indices = ctx.buffer(loaded.faces.astype(np.uint32).tobytes())
         self.vaos: dict[tuple, moderngl.VertexArray] = {}
+        self.textures: dict[int, moderngl.Texture] = {}  # by id of the model's Texture
 
     def vao(self, ctx: moderngl.Context, program: moderngl.Program,
             interface: Interface | None = None) -> moderngl.VertexArray:
         """The vertex array binding this mesh to ``program``'s active attributes (by the
-        program's names for a_position and a_normal)."""
+        program's names for a_position, a_normal, a_texcoord and a_color)."""
         interface = interface or Interface()
-        names = (interface.attribute("a_position"), interface.attribute("a_normal"))
+        names = tuple(interface.attribute(n) for n in ("a_position", "a_normal", "a_texcoord", "a_color"))
         key = (program.glo, names)
         vao = self.vaos.get(key)
         if vao is None:
-            content = [(buf, "3f", name) for buf, name in zip((self.positions, self.normals), names)
-                       if name in program]
+            buffers = ((self.positions, "3f"), (self.normals, "3f"), (self.texcoords, "2f"), (self.colors, "3f"))
+            content = [(buf, fmt, name) for (buf, fmt), name in zip(buffers, names) if name in program]
             vao = ctx.vertex_array(program, content, self.indices, index_element_size=4)
             self.vaos[key] = vao
         return vao
+
+    def texture(self, ctx: moderngl.Context, texture: Texture | None) -> moderngl.Texture:
+        """The GL texture of one of the model's maps (uploaded once), or a white texel for None."""
+        from .textures import upload, white
+
+        if texture is None:
+            return white(ctx)
+        gl_texture = self.textures.get(id(texture))
+        if gl_texture is None:
+            gl_texture = self.textures[id(texture)] = upload(ctx, texture)
+        return gl_texture
 
     def release(self) -> None:
         """Free the GL objects."""
         for vao in self.vaos.values():
             vao.release()
-        for buf in (self.positions, self.normals, self.indices):
+        for texture in self.textures.values():
+            texture.release()
+        for buf in (self.positions, self.normals, self.texcoords, self.colors, self.indices):
             buf.release()
+
+
+#: Sampler uniform -> (texture unit, the Material attribute holding its map).
+SAMPLERS = {"u_diffuse_map": (0, "diffuse_map"), "u_specular_map": (1, "specular_map"),
+            "u_emission_map": (2, "emission_map")}
 
 
 @dataclass(frozen=True)
@@ -207,7 +238,8 @@ class Renderer:
             capacity *= 2
         return min(capacity, self.max_lights)
 
-    def program(self, shading: str, specular: str | None = None, lights: int | None = None) -> moderngl.Program:
+    def program(self, shading: str, specular: str | None = None, lights: int | None = None,
+                features: Features | None = None) -> moderngl.Program:
         """The cached program of a variant (compiled on first use).
 
         ``lights``: the number of lights it will draw (see :meth:`light_capacity`); None gives
@@ -218,6 +250,8 @@ class Renderer:
         if self.shaders.layout == "drop-in" and specular is not None and specular != ("blinn" if VARIANTS[shading][2] else "phong"):
             raise ShaderError(f"specular: {self.shaders.path} holds drop-in files, compiled as they are; "
                               f"its {shading} files fix their highlight, so {specular} cannot be chosen")
+        if features is not None and any(features.defines().values()):  # TEMP until the options land
+            defines = {**defines, **features.defines()}
         return self.programs.get(self.shaders, shading, defines)
 
     def program_for(self, spec: ProgramSpec, lights: int | None = None) -> moderngl.Program:
@@ -247,7 +281,7 @@ class Renderer:
         """Buffers for ``loaded.mesh``, uploaded once and reused until the mesh changes or dies."""
         mesh = loaded.mesh
         key = id(mesh)
-        fingerprint = hash(mesh)  # trimesh caches this until the arrays are modified
+        fingerprint = loaded.fingerprint()  # trimesh caches this until the arrays are modified
         entry = self._meshes.get(key)
         if entry is not None and entry[0] == fingerprint:
             return entry[1]
@@ -292,34 +326,40 @@ class Renderer:
             self._targets[(width, height)] = fbo
         return fbo
 
-    def draw(self, vao: moderngl.VertexArray, width: int, height: int, clear: tuple[float, ...],
-             winding: str = "ccw") -> np.ndarray:
-        """Draw every triangle of ``vao`` into the float32 target (depth test <) and read it back.
+    def draw(self, vao: "moderngl.VertexArray | list[DrawItem]", width: int, height: int,
+             clear: tuple[float, ...], winding: str = "ccw") -> np.ndarray:
+        """Draw every triangle of ``vao`` (or each of a list of :data:`DrawItem`) into the
+        float32 target (depth test <) and read it back.
 
         The caller holds the context current (``with renderer.ctx``). Both the shaded image and
         the visibility ID pass draw through here, so they share one rasterisation set-up.
 
-        Front and back faces are all drawn, in two draws: the triangles facing the camera
-        (``winding``, see :func:`front_face`) first, the others second. The depth test then
-        rejects the back of a closed mesh before its fragments are shaded, which takes about a
-        third off the shading time on a CPU rasteriser (llvmpipe). The image is the one a single
-        draw gives, except that a front face wins an exact depth tie with a back face.
-        gl_FrontFacing, gl_FragCoord and derivatives mean what they mean in a plain draw.
+        Front and back faces are all drawn, in two passes: the triangles facing the camera
+        (``winding``, see :func:`front_face`) first, the others second; each pass draws every
+        item in order. The depth test then rejects the back of a closed mesh before its
+        fragments are shaded, which takes about a third off the shading time on a CPU
+        rasteriser (llvmpipe). The image is the one a single draw gives, except that a front
+        face wins an exact depth tie with a back face. gl_FrontFacing, gl_FragCoord and
+        derivatives mean what they mean in a plain draw.
 
         Returns
         -------
         (H, W, 4) float32, row 0 at the top.
         """
+        items: list[DrawItem] = [(vao, 0, -1, winding, None)] if isinstance(vao, moderngl.VertexArray) else vao
         fbo = self._target(width, height)
         fbo.use()
         ctx = self.ctx
         ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         ctx.depth_func = "<"
-        ctx.front_face = winding
         fbo.clear(*clear, depth=1.0)
         for culled in ("back", "front"):
             ctx.cull_face = culled
-            vao.render(moderngl.TRIANGLES)
+            for item_vao, first, count, item_winding, prepare in items:
+                ctx.front_face = item_winding
+                if prepare is not None:
+                    prepare()
+                item_vao.render(moderngl.TRIANGLES, vertices=count, first=first)
         # Back to GL's defaults: the pytest plugin hands this renderer, context included, to users' code.
         ctx.disable(moderngl.CULL_FACE)
         ctx.front_face = "ccw"
@@ -332,13 +372,20 @@ class Renderer:
         fbo.read_into(staging, components=4, dtype="f4")
         return staging[::-1].copy()
 
-    def facts(self, program: moderngl.Program | None = None) -> dict[str, str]:
+    def facts(self, program: "moderngl.Program | Sequence[moderngl.Program] | None" = None) -> dict[str, str]:
         """What made an image, for a baseline's metadata: GL renderer and version, and the
-        program's label and source hash (``program`` defaults to the one drawn last)."""
+        program's label and source hash (``program`` defaults to the one drawn last). For the
+        several programs of a model's primitives, the hash covers all of them."""
         program = program or self.last_program
-        info = self.programs.info.get(program.glo) if program is not None else None
+        programs = list(dict.fromkeys(program)) if isinstance(program, (list, tuple)) else [program]
+        infos = [self.programs.info.get(p.glo) for p in programs if p is not None]
+        infos = [i for i in infos if i is not None]
+        if len(infos) > 1:
+            digest = source_hash([i.shader_hash for i in infos])
+        else:
+            digest = infos[0].shader_hash if infos else ""
         return {"gl_renderer": self.info["GL_RENDERER"], "gl_version": self.info["GL_VERSION"],
-                "shader_hash": info.shader_hash if info else "", "program": info.label if info else ""}
+                "shader_hash": digest, "program": infos[0].label if infos else ""}
 
     def id_pass(self, loaded: LoadedMesh, frame: Frame) -> "Visibility":
         """Which triangle covers each pixel centre, from the GPU (see :mod:`phongpack.gl.idpass`)."""
@@ -361,7 +408,7 @@ class Renderer:
             if scene.model_path is None:
                 raise SceneError("model: no model given and the scene has no model.path")
             mesh_or_path = scene.model_path
-        loaded = as_loaded(mesh_or_path)
+        loaded = as_loaded(mesh_or_path, scene.normals)
         for side, value in (("width", scene.width), ("height", scene.height)):
             if value > self.max_size:
                 raise SceneError(f"render.{side}: expected at most {self.max_size} (this GL's limit); got {value}")
@@ -395,36 +442,96 @@ class Renderer:
         loaded, frame = self.resolve(mesh_or_path, scene)
         return self.render_spec(loaded, frame, spec)
 
+    def programs_for(self, spec: ProgramSpec, loaded: LoadedMesh, lights: int) -> list[moderngl.Program]:
+        """One program per primitive: ``spec``'s two files for all, or the variant of the shader
+        folder with the options each primitive needs (``LoadedMesh.features``)."""
+        if spec.from_files:
+            program = self.program_for(spec, lights=lights)
+            return [program] * len(loaded.primitives)
+        cache: dict[Features, moderngl.Program] = {}
+        out = []
+        for i in range(len(loaded.primitives)):
+            features = loaded.features(i)
+            if features not in cache:
+                cache[features] = self.program(spec.shading, spec.specular, lights=lights, features=features)
+            out.append(cache[features])
+        return out
+
     def render_spec(self, loaded: LoadedMesh, frame: Frame, spec: ProgramSpec) -> np.ndarray:
         """Draw an already resolved frame with the program ``spec`` names."""
-        program = self.program_for(spec, lights=len(frame.lights))
-        return self.render_frame(loaded, frame, program, interface=spec.interface, uniforms=spec.uniforms)
+        return self.render_frame(loaded, frame, spec, interface=spec.interface, uniforms=spec.uniforms)
 
-    def render_frame(self, loaded: LoadedMesh, frame: Frame, program: moderngl.Program,
+    def render_frame(self, loaded: LoadedMesh, frame: Frame,
+                     program: "moderngl.Program | ProgramSpec | Sequence[moderngl.Program]",
                      interface: Interface | None = None, uniforms: Mapping[str, Any] | None = None) -> np.ndarray:
-        """Draw an already resolved frame with ``program``; see :meth:`render` for the layout."""
+        """Draw an already resolved frame, primitive by primitive, and read it back (see
+        :meth:`render` for the layout).
+
+        ``program``: one program for every primitive, one per primitive, or a ProgramSpec
+        (then each primitive gets the variant with the options it needs, :meth:`programs_for`).
+        """
+        if isinstance(program, ProgramSpec):
+            interface = interface or program.interface
+            programs = self.programs_for(program, loaded, len(frame.lights))
+        elif isinstance(program, moderngl.Program):
+            programs = [program] * len(loaded.primitives)
+        else:
+            programs = list(program)
         interface = interface or Interface()
-        extra = check_extra_uniforms(program, uniforms or {}, interface)
+        extras = {}
+        for prog in dict.fromkeys(programs):
+            extras[prog.glo] = check_extra_uniforms(prog, uniforms or {}, interface)
         gpu = self._gpu_mesh(loaded)
-        self.last_program = program
-        info = self.programs.info.get(program.glo)
+        self.last_program = programs[0]
         ours = {interface.uniform(name) for name in OUR_UNIFORMS}
         with self.ctx:
-            self._set_uniforms(program, frame, interface)
-            # The program's own uniforms: the given values, else its initial ones (never the
-            # value an earlier draw left behind, which would make results depend on order).
-            for name, data in (info.initial.items() if info else ()):
-                if name not in ours and name not in extra:
-                    program[name].write(data)
-            for name, data in extra.items():
-                program[name].write(data)
+            for prog in dict.fromkeys(programs):
+                self._set_frame_uniforms(prog, frame, interface)
+                info = self.programs.info.get(prog.glo)
+                # The program's own uniforms: the given values, else its initial ones (never the
+                # value an earlier draw left behind, which would make results depend on order).
+                extra = extras[prog.glo]
+                for name, data in (info.initial.items() if info else ()):
+                    if name not in ours and name not in extra:
+                        prog[name].write(data)
+                for name, data in extra.items():
+                    prog[name].write(data)
+            items: list[DrawItem] = []
+            for i, (prim, prog) in enumerate(zip(loaded.primitives, programs)):
+                model = frame.primitive_model(i)
+                prepare = functools.partial(self._prepare_primitive, prog, gpu, model,
+                                            frame.materials[prim.material], interface)
+                items.append((gpu.vao(self.ctx, prog, interface), 3 * prim.face_start, 3 * prim.face_count,
+                              front_face(model), prepare))
             clear = (*(float(c) for c in frame.background), 0.0)
-            return self.draw(gpu.vao(self.ctx, program, interface), frame.width, frame.height, clear,
-                             front_face(frame.model))
+            return self.draw(items, frame.width, frame.height, clear)
 
-    def _set_uniforms(self, program: moderngl.Program, frame: Frame, interface: Interface) -> None:
-        """Upload the frame's matrices, material and lights (arrays padded to MAX_LIGHTS), each
-        under the program's name for it."""
+    def _prepare_primitive(self, program: moderngl.Program, gpu: _GpuMesh, model: np.ndarray,
+                           material: Material, interface: Interface) -> None:
+        """Set one primitive's uniforms (its model and normal matrices, its material) and bind
+        its maps to their texture units; a sampler with no map gets a white texel."""
+        values = {
+            "u_model": _mat4(model),
+            "u_normal_matrix": _mat3(normal_matrix(model)),
+            "u_material_ambient": np.asarray(material.ambient, dtype=np.float32).tobytes(),
+            "u_material_diffuse": np.asarray(material.diffuse, dtype=np.float32).tobytes(),
+            "u_material_specular": np.asarray(material.specular, dtype=np.float32).tobytes(),
+            "u_material_shininess": np.float32(material.shininess).tobytes(),
+            "u_material_emission": np.asarray(material.emission, dtype=np.float32).tobytes(),
+        }
+        for ours, data in values.items():
+            name = interface.uniform(ours)
+            if name in program:
+                program[name].write(data)
+        for ours, (unit, attr) in SAMPLERS.items():
+            name = interface.uniform(ours)
+            if name in program:
+                program[name].value = unit
+                gpu.texture(self.ctx, getattr(material, attr)).use(location=unit)
+
+    def _set_frame_uniforms(self, program: moderngl.Program, frame: Frame, interface: Interface) -> None:
+        """Upload the frame's view, projection, eye and lights (arrays padded to MAX_LIGHTS),
+        each under the program's name for it."""
         count = len(frame.lights)
         # Arrays are as long as this program's MAX_LIGHTS (the uniform's array length).
         arrays = [interface.uniform(ours) for ours in ("u_light_position", "u_light_diffuse")]
@@ -440,18 +547,10 @@ class Renderer:
                 values[:count] = [getattr(light, attr) for light in frame.lights]
             return values.tobytes()
 
-        m = frame.material
         values: dict[str, bytes] = {
-            "u_model": _mat4(frame.model),
             "u_view": _mat4(frame.view),
             "u_projection": _mat4(frame.projection),
-            "u_normal_matrix": _mat3(frame.normal_matrix),
             "u_eye": np.asarray(frame.camera.eye, dtype=np.float32).tobytes(),
-            "u_material_ambient": np.asarray(m.ambient, dtype=np.float32).tobytes(),
-            "u_material_diffuse": np.asarray(m.diffuse, dtype=np.float32).tobytes(),
-            "u_material_specular": np.asarray(m.specular, dtype=np.float32).tobytes(),
-            "u_material_shininess": np.float32(m.shininess).tobytes(),
-            "u_material_emission": np.asarray(m.emission, dtype=np.float32).tobytes(),
             "u_light_count": np.int32(count).tobytes(),
             "u_light_position": array("position"),
             "u_light_ambient": array("ambient"),

@@ -6,14 +6,14 @@ the CPU oracle evaluates the equation from it, so they can only differ in the sh
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .camera import look_at, normal_matrix, perspective, resolve_view
 from ..errors import SceneError, opt
 from .meshes import LoadedMesh
-from .scene import Camera, Light, Material, Scene
+from .scene import MATERIAL_KEYS, Camera, Light, Material, Scene
 
 
 @dataclass(frozen=True)
@@ -25,38 +25,95 @@ class Frame:
     projection: np.ndarray  # (4, 4) eye -> clip
     normal_matrix: np.ndarray  # (3, 3) inverse-transpose of model[:3, :3]
     camera: Camera
-    material: Material
+    materials: tuple[Material, ...]  # one per LoadedMesh.materials, the scene's keys applied
     lights: tuple[Light, ...]
     width: int
     height: int
     background: np.ndarray  # (3,)
+    primitive_models: tuple[np.ndarray, ...] = ()  # (4, 4) per primitive: model @ its node transform
+
+    @property
+    def material(self) -> Material:
+        """The first material (the only one of a single-material model)."""
+        return self.materials[0]
+
+    def primitive_model(self, index: int) -> np.ndarray:
+        """(4, 4) object -> world matrix of primitive ``index``."""
+        return self.primitive_models[index] if self.primitive_models else self.model
+
+
+#: Object -> model rotation turning a Z-up file Y-up: (x, y, z) -> (x, z, -y).
+Z_UP = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+
+#: Formats that are Z-up by custom (CAD and 3D printing): ``up = "auto"`` turns them.
+Z_UP_SUFFIXES = (".stl",)
+
+
+def up_matrix(up: str, path: "object | None") -> np.ndarray:
+    """(4, 4) rotation applied before the scene's model matrix: Z_UP for ``up = "z"`` (and for
+    ``"auto"`` on an STL file), else the identity."""
+    suffix = str(getattr(path, "suffix", "") or "").lower()
+    if up == "z" or (up == "auto" and suffix in Z_UP_SUFFIXES):
+        return Z_UP.copy()
+    return np.eye(4)
+
+
+def world_points(loaded: LoadedMesh, models: "tuple[np.ndarray, ...]") -> np.ndarray:
+    """(V, 3) world positions of every vertex, each primitive through its own (4, 4) matrix."""
+    out = np.empty_like(loaded.positions)
+    for prim, matrix in zip(loaded.primitives, models):
+        block = loaded.positions[prim.vertex_start:prim.vertex_stop]
+        out[prim.vertex_start:prim.vertex_stop] = block @ matrix[:3, :3].T + matrix[:3, 3]
+    return out
+
+
+def world_vertex_normals(loaded: LoadedMesh, frame: "Frame") -> np.ndarray:
+    """(V, 3) vertex normals through each primitive's normal matrix (not normalised)."""
+    out = np.empty_like(loaded.normals)
+    for i, prim in enumerate(loaded.primitives):
+        matrix = normal_matrix(frame.primitive_model(i))
+        out[prim.vertex_start:prim.vertex_stop] = loaded.normals[prim.vertex_start:prim.vertex_stop] @ matrix.T
+    return out
+
+
+def resolve_materials(loaded: LoadedMesh, scene: Scene) -> tuple[Material, ...]:
+    """The file's materials (the grey default where it has none) with the scene's [material]
+    keys applied over each: a key the scene gives replaces that key only."""
+    materials = loaded.materials or (Material(),)
+    if scene.material is None:
+        return tuple(materials)
+    keys = MATERIAL_KEYS if scene.material_keys is None else tuple(k for k in MATERIAL_KEYS if k in scene.material_keys)
+    overrides = {key: getattr(scene.material, key) for key in keys}
+    return tuple(replace(m, **overrides) for m in materials)
 
 
 def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
     """Fill the scene's automatic parts from the mesh and check the light count.
 
-    Material precedence: the scene's, else the model file's (OBJ/MTL), else the grey default.
+    Materials: the model file's, each key the scene's [material] gives applied over them
+    (:func:`resolve_materials`). The model matrix is the scene's times the up-axis turn.
     """
-    model = scene.model_matrix
+    model = scene.model_matrix @ up_matrix(scene.up, loaded.path)
+    models = tuple(model @ prim.transform for prim in loaded.primitives)
     if scene.camera is not None and scene.lights is not None:
         camera, lights = scene.camera, scene.lights  # nothing automatic: skip the bounding sphere
     else:
-        camera, lights = resolve_view(scene, loaded.positions @ model[:3, :3].T + model[:3, 3])
+        camera, lights = resolve_view(scene, world_points(loaded, models))
     if len(lights) > max_lights:
         raise SceneError(
             f"lights: {len(lights)} lights given but MAX_LIGHTS is {max_lights}; raise it with "
             f"{opt('max_lights', len(lights))}"
         )
-    material = scene.material or loaded.material or Material()
     return Frame(
         model=model,
         view=look_at(camera.eye, camera.target, camera.up),
         projection=perspective(camera.fov_y, scene.width / scene.height, camera.near, camera.far),
         normal_matrix=normal_matrix(model),
         camera=camera,
-        material=material,
+        materials=resolve_materials(loaded, scene),
         lights=tuple(lights),
         width=scene.width,
         height=scene.height,
         background=scene.background,
+        primitive_models=models,
     )

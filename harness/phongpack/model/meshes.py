@@ -1,124 +1,548 @@
-"""Mesh loading with trimesh, and the material an OBJ's MTL file gives.
+"""Models as their authors made them: trimesh loads the file; this module keeps what it holds.
 
-``load_mesh`` returns a :class:`LoadedMesh`: a triangle mesh whose vertex normals are
-trimesh's ``vertex_normals`` (the file's own where it carries them) and, for OBJ files with an
-MTL library, the first material's Ka, Kd, Ks, Ns and Ke.
+``load_mesh`` returns a :class:`LoadedMesh`: every triangle primitive of the file (a glTF
+scene's meshes, an OBJ's ``usemtl`` groups) concatenated into one set of vertex arrays, each
+primitive remembering its face range, its node transform and its material, so the renderer
+draws it primitive by primitive and the oracle knows each triangle's material.
+
+- Normals: the file's own (OBJ ``vn``, PLY ``nx ny nz``, glTF NORMAL) with ``normals="file"``,
+  computed (angle-weighted over vertices welded by position) only where a primitive has none;
+  ``"smooth"`` always computes them, ``"flat"`` gives each face its own three vertices and
+  the face normal (faceted shading).
+- Materials: MTL through trimesh's own parser (Ka Kd Ks Ns Ke, illum, map_Kd, map_Ks,
+  map_Ke); glTF metallic-roughness mapped by :func:`pbr_material` (docs/equation.md).
+- Vertex colours: linear RGB; glTF's COLOR_0 is linear already, 8-bit colours of other
+  formats (PLY, OBJ) are sRGB-encoded and decoded here.
+
+The file is always loaded with ``process=False``: trimesh's processing merges vertices and
+recomputes normals, which would silently replace the file's own.
 """
 
 from __future__ import annotations
 
+import io
+import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import trimesh
 
 from ..errors import MeshError
 from .scene import Material
+from .textures import Texture
+from .variants import Features
+
+#: How vertex normals are chosen (docs/harness.md).
+NORMALS = ("file", "smooth", "flat")
+
+#: Formats whose 8-bit vertex colours are linear by specification (glTF); others are sRGB.
+LINEAR_COLOR_SUFFIXES = (".glb", ".gltf")
+
+#: Extensions of material libraries, as opposed to textures, among the files a model names.
+_LIBRARY_SUFFIXES = (".mtl",)
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
+class Primitive:
+    """One draw: a range of the concatenated faces with its material and node transform."""
+
+    name: str
+    vertex_start: int
+    vertex_stop: int
+    face_start: int
+    face_stop: int
+    material: int  # index into LoadedMesh.materials
+    transform: np.ndarray  # (4, 4) float64: the primitive's node -> the model's space
+    texcoords: bool = False  # the file gives texture coordinates
+    colors: bool = False  # the file gives vertex colours
+    normals: str = "file"  # where its normals came from: "file", "computed" or "flat"
+
+    @property
+    def face_count(self) -> int:
+        """Triangles in this primitive."""
+        return self.face_stop - self.face_start
+
+
+@dataclass(eq=False)
 class LoadedMesh:
-    """A validated triangle mesh ready to draw."""
+    """A validated model ready to draw: concatenated vertex arrays and the primitives over them.
 
-    mesh: trimesh.Trimesh
-    material: Material | None = None  # from the file (OBJ/MTL), else None
+    Attributes
+    ----------
+    positions : (V, 3) float64
+        Object-space vertex positions (each primitive in its own node's space).
+    normals : (V, 3) float64
+        Vertex normals, any length (see the module docstring for where they come from).
+    faces : (F, 3) int64
+        Vertex indices of each triangle, into the concatenated arrays.
+    texcoords : (V, 2) float64
+        OpenGL convention (v = 0 at the image bottom); zeros where a primitive has none.
+    colors : (V, 3) float64
+        Linear RGB vertex colours; ones where a primitive has none.
+    """
+
+    positions: np.ndarray
+    normals: np.ndarray
+    faces: np.ndarray
+    texcoords: np.ndarray
+    colors: np.ndarray
+    primitives: tuple[Primitive, ...]
+    materials: tuple[Material, ...]
     path: Path | None = None
+    warnings: tuple[str, ...] = ()
+    normals_mode: str = "file"  # how it was loaded: one of NORMALS
+    _mesh: trimesh.Trimesh | None = field(default=None, repr=False)
+    _face_primitive: np.ndarray | None = field(default=None, repr=False)
 
     @property
-    def positions(self) -> np.ndarray:
-        """(V, 3) float64 object-space vertex positions."""
-        return np.asarray(self.mesh.vertices, dtype=np.float64)
+    def mesh(self) -> trimesh.Trimesh:
+        """The concatenated triangles as one trimesh.Trimesh (object space, not processed)."""
+        if self._mesh is None:
+            self._mesh = trimesh.Trimesh(self.positions, self.faces, process=False, validate=False)
+        return self._mesh
 
     @property
-    def normals(self) -> np.ndarray:
-        """(V, 3) float64 vertex normals as trimesh gives them."""
-        return np.asarray(self.mesh.vertex_normals, dtype=np.float64)
+    def material(self) -> Material | None:
+        """The file's material when it has exactly one, else None (kept for single-mesh callers)."""
+        return self.materials[0] if len(self.materials) == 1 else None
 
     @property
-    def faces(self) -> np.ndarray:
-        """(F, 3) int64 vertex indices of each triangle."""
-        return np.asarray(self.mesh.faces, dtype=np.int64)
+    def face_primitive(self) -> np.ndarray:
+        """(F,) int64: the primitive each triangle belongs to."""
+        if self._face_primitive is None:
+            counts = [p.face_count for p in self.primitives]
+            self._face_primitive = np.repeat(np.arange(len(self.primitives)), counts)
+        return self._face_primitive
 
-
-def validate_mesh(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
-    """Reject meshes with no triangles or with non-finite vertices; ``name`` labels the error."""
-    if not isinstance(mesh, trimesh.Trimesh):
-        raise MeshError(f"{name}: expected a triangle mesh; got {type(mesh).__name__}")
-    if len(mesh.faces) == 0:
-        raise MeshError(f"{name}: the mesh has no faces (triangles)")
-    vertices = np.asarray(mesh.vertices)
-    if not np.all(np.isfinite(vertices)):
-        bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
-        raise MeshError(f"{name}: {bad} vertices have NaN or Inf coordinates")
-    faces = np.asarray(mesh.faces)
-    if faces.min() < 0 or faces.max() >= len(vertices):
-        raise MeshError(f"{name}: face indices out of range for {len(vertices)} vertices")
-    return mesh
-
-
-def _mtl_material(obj_path: Path) -> Material | None:
-    """The first material used by an OBJ, read from its ``mtllib`` (Ka Kd Ks Ns Ke), or None."""
-    libs: list[str] = []
-    used: str | None = None
-    try:
-        with obj_path.open(encoding="utf-8", errors="replace") as fh:
-            for line in fh:
-                if line.startswith("mtllib "):
-                    libs.append(line[7:].strip())
-                elif line.startswith("usemtl ") and used is None:
-                    used = line[7:].strip()
-    except OSError:
-        return None
-    for lib in libs:
-        path = obj_path.parent / lib
-        if not path.is_file():
-            continue
-        materials: dict[str, dict[str, list[float]]] = {}
-        current: dict[str, list[float]] | None = None
-        for raw in path.read_text(encoding="utf-8", errors="replace").splitlines():
-            parts = raw.split()
-            if not parts:
-                continue
-            if parts[0] == "newmtl":
-                current = materials.setdefault(" ".join(parts[1:]), {})
-            elif current is not None and parts[0] in ("Ka", "Kd", "Ks", "Ke", "Ns"):
-                try:
-                    current[parts[0]] = [float(v) for v in parts[1:]]
-                except ValueError:
-                    continue
-        chosen = materials.get(used) if used in materials else next(iter(materials.values()), None)
-        if not chosen:
-            continue
-        base = Material()
-
-        def colour(key: str, default: np.ndarray) -> np.ndarray:
-            vals = chosen.get(key)
-            if not vals:
-                return default
-            vals = (vals * 3)[:3] if len(vals) == 1 else vals[:3]
-            arr = np.asarray(vals, dtype=np.float64)
-            return arr if np.all(np.isfinite(arr)) and np.all(arr >= 0) else default
-
-        ns = chosen.get("Ns", [base.shininess])[0]
-        return Material(
-            ambient=colour("Ka", base.ambient),
-            diffuse=colour("Kd", base.diffuse),
-            specular=colour("Ks", base.specular),
-            shininess=float(ns) if np.isfinite(ns) and ns >= 0 else base.shininess,
-            emission=colour("Ke", base.emission),
+    def features(self, index: int) -> Features:
+        """What primitive ``index``'s program reads: vertex colours where the file gives them,
+        each map where its material has one and the primitive has texture coordinates. The
+        renderer and the oracle both ask this, so they cannot disagree."""
+        prim = self.primitives[index]
+        material = self.materials[prim.material]
+        return Features(
+            vertex_color=prim.colors,
+            diffuse_map=prim.texcoords and material.diffuse_map is not None,
+            specular_map=prim.texcoords and material.specular_map is not None,
+            emission_map=prim.texcoords and material.emission_map is not None,
         )
+
+    def fingerprint(self) -> int:
+        """Changes when the vertex or index data is modified in place (trimesh's cached hash)."""
+        return hash(self.mesh)
+
+
+# ---------------------------------------------------------------------------------- colours
+
+def srgb_to_linear(values: np.ndarray) -> np.ndarray:
+    """The sRGB transfer function's inverse (IEC 61966-2-1) on values in [0, 1], float64."""
+    values = np.asarray(values, dtype=np.float64)
+    return np.where(values <= 0.04045, values / 12.92, ((values + 0.055) / 1.055) ** 2.4)
+
+
+def _vertex_colors(geom: trimesh.Trimesh, linear: bool) -> np.ndarray | None:
+    """(V, 3) linear RGB vertex colours of a geometry, or None when it has none."""
+    visual = geom.visual
+    raw = None
+    if getattr(visual, "kind", None) == "vertex":
+        raw = np.asarray(visual.vertex_colors)
+    elif "color" in getattr(visual, "vertex_attributes", {}):
+        raw = np.asarray(visual.vertex_attributes["color"])  # glTF COLOR_0 beside a texture
+    if raw is None or raw.ndim != 2 or len(raw) != len(geom.vertices) or raw.shape[1] < 3:
+        return None
+    rgb = raw[:, :3].astype(np.float64)
+    if raw.dtype.kind in "ui":
+        rgb = rgb / 255.0
+    if not np.all(np.isfinite(rgb)):
+        bad = int(np.count_nonzero(~np.all(np.isfinite(rgb), axis=1)))
+        raise MeshError(f"vertex colours: {bad} are NaN or Inf; expected finite values in [0, 1]")
+    rgb = np.clip(rgb, 0.0, 1.0)
+    return rgb if linear else srgb_to_linear(rgb)
+
+
+# --------------------------------------------------------------------------------- materials
+
+def _texture(image: Any, source: str) -> Texture | None:
+    """A Texture from a PIL image trimesh loaded; None for trimesh's placeholder.
+
+    trimesh gives a texture-coordinate mesh with no image file (a PLY with ``s t``) a 2x2 grey
+    placeholder made in memory; only an image decoded from a file has a ``format``.
+    """
+    if image is None or getattr(image, "format", None) is None:
+        return None
+    pixels = np.asarray(image.convert("RGBA"), dtype=np.uint8)
+    return Texture(pixels=np.ascontiguousarray(pixels), source=source)
+
+
+def _floats(value: Any, count: int) -> np.ndarray | None:
+    """``count`` finite numbers >= 0 from an MTL value trimesh parsed (a number, a list of
+    numbers or of strings), a single number repeated; None when absent or malformed."""
+    if value is None:
+        return None
+    items = value if isinstance(value, (list, tuple, np.ndarray)) else [value]
+    try:
+        numbers = [float(v) for v in items]
+    except (TypeError, ValueError):
+        return None
+    if not numbers:
+        return None
+    numbers = (numbers * count)[:count] if len(numbers) == 1 else numbers[:count]
+    array = np.asarray(numbers, dtype=np.float64)
+    if len(array) != count or not np.all(np.isfinite(array)) or np.any(array < 0):
+        return None
+    return array
+
+
+def _mtl_map(kwargs: dict[str, Any], key: str, resolver: "_RecordingResolver | None") -> Texture | None:
+    """A map trimesh's MTL parser kept as raw words (``map_ks``, ``map_ke``): the image it names."""
+    words = kwargs.get(key)
+    if not words or resolver is None:
+        return None
+    name = " ".join(str(w) for w in words) if isinstance(words, (list, tuple)) else str(words)
+    data = resolver.fetch(name)
+    if data is None:
+        return None
+    from PIL import Image
+
+    image = Image.open(io.BytesIO(data))
+    image.load()
+    return _texture(image, name)
+
+
+def simple_material(material: Any, where: str, resolver: "_RecordingResolver | None" = None,
+                    notes: list[str] | None = None) -> Material:
+    """The seed material of an MTL material as trimesh's parser gives it (``SimpleMaterial``).
+
+    Ka, Kd, Ks, Ke and Ns map to m_amb, m_diff, m_spec, m_emi and m_shi; ``illum 0`` and
+    ``illum 1`` mean no highlight (m_spec = 0); map_Kd, map_Ks and map_Ke become the maps.
+    """
+    kwargs = dict(getattr(material, "kwargs", None) or {})
+    base = Material()
+    ambient = _floats(kwargs.get("ka"), 3)
+    diffuse = _floats(kwargs.get("kd"), 3)
+    specular = _floats(kwargs.get("ks"), 3)
+    emission = _floats(kwargs.get("ke"), 3)
+    ns = _floats(kwargs.get("ns"), 1)
+    illum = _floats(kwargs.get("illum"), 1)
+    name = getattr(material, "name", None) or "material"
+    if illum is not None and illum[0] in (0.0, 1.0):
+        specular = np.zeros(3)
+    result = Material(
+        ambient=base.ambient if ambient is None else ambient,
+        diffuse=base.diffuse if diffuse is None else diffuse,
+        specular=base.specular if specular is None else specular,
+        shininess=base.shininess if ns is None else float(ns[0]),
+        emission=base.emission if emission is None else emission,
+        diffuse_map=_texture(getattr(material, "image", None), f"{where}: {name} map_Kd"),
+        specular_map=_mtl_map(kwargs, "map_ks", resolver),
+        emission_map=_mtl_map(kwargs, "map_ke", resolver),
+        name=str(name),
+    )
+    if result.emission_map is not None and emission is None:
+        # MTL multiplies map_Ke by Ke; a file giving only the map means "glow as painted".
+        result = replace(result, emission=np.ones(3))
+    return result
+
+
+#: glTF's metallic-roughness defaults (glTF 2.0, material.pbrMetallicRoughness).
+GLTF_DEFAULT_METALLIC = 1.0
+GLTF_DEFAULT_ROUGHNESS = 1.0
+#: Reflectance of a dielectric at normal incidence (the glTF specification's 0.04).
+DIELECTRIC_SPECULAR = 0.04
+#: m_shi range the roughness mapping is held to (2/a^4 - 2 is 0 at roughness 1, infinite at 0).
+PBR_SHININESS = (1.0, 2048.0)
+
+
+def pbr_shininess(roughness: float) -> float:
+    """Blinn-Phong exponent of a glTF roughness: 2/alpha^2 - 2 with alpha = roughness^2,
+    held to PBR_SHININESS (docs/equation.md)."""
+    alpha = max(float(roughness), 0.0) ** 2
+    low, high = PBR_SHININESS
+    if alpha <= 0.0:
+        return high
+    return float(min(max(2.0 / alpha**2 - 2.0, low), high))
+
+
+def pbr_material(material: Any, where: str) -> Material:
+    """The seed material of a glTF metallic-roughness material (trimesh's ``PBRMaterial``).
+
+    With base colour b (baseColorFactor, linear), metallic m and roughness r:
+    m_diff = m_amb = b (1 - m), m_spec = 0.04 (1 - m) + b m, m_shi = pbr_shininess(r),
+    m_emi = emissiveFactor; baseColorTexture is the diffuse map, emissiveTexture the emission
+    map. Metallic-roughness, normal and occlusion textures are not used.
+    """
+    factor = getattr(material, "baseColorFactor", None)
+    base = np.ones(3) if factor is None else np.asarray(factor, dtype=np.float64)[:3]
+    if factor is not None and np.asarray(factor).dtype.kind in "ui":
+        base = base / 255.0  # trimesh stores the factor as 8-bit RGBA
+    metallic = getattr(material, "metallicFactor", None)
+    metallic = GLTF_DEFAULT_METALLIC if metallic is None else float(metallic)
+    roughness = getattr(material, "roughnessFactor", None)
+    roughness = GLTF_DEFAULT_ROUGHNESS if roughness is None else float(roughness)
+    emissive = getattr(material, "emissiveFactor", None)
+    emission = np.zeros(3) if emissive is None else np.asarray(emissive, dtype=np.float64)[:3]
+    name = getattr(material, "name", None) or "material"
+    metallic = min(max(metallic, 0.0), 1.0)
+    diffuse = base * (1.0 - metallic)
+    emission_map = _texture(getattr(material, "emissiveTexture", None), f"{where}: {name} emissiveTexture")
+    if emission_map is not None and emissive is None:
+        emission = np.ones(3)  # glTF's emissiveFactor defaults to 0, but a texture without it means "as painted"
+    return Material(
+        ambient=diffuse.copy(),
+        diffuse=diffuse,
+        specular=DIELECTRIC_SPECULAR * (1.0 - metallic) + base * metallic,
+        shininess=pbr_shininess(roughness),
+        emission=emission,
+        diffuse_map=_texture(getattr(material, "baseColorTexture", None), f"{where}: {name} baseColorTexture"),
+        emission_map=emission_map,
+        name=str(name),
+    )
+
+
+def suspicious(material: Material, where: str) -> str | None:
+    """A warning for a material the seed's policy draws badly, or None.
+
+    m_shi = 0 with a non-zero m_spec makes the highlight 1 wherever n.l > 0: the whole lit side
+    turns the specular colour (an MTL ``Ns 0`` with ``Ks 1`` renders white).
+    """
+    if material.shininess == 0.0 and np.any(material.specular > 0):
+        return (f"{where}: material '{material.name or 'material'}' has shininess 0 with specular "
+                f"{np.round(material.specular, 3).tolist()}, which lights its whole lit side with the specular "
+                f"colour; set its Ns (OBJ) or give [material] shininess in a scene file")
     return None
 
 
-def load_mesh(path: str | Path) -> LoadedMesh:
-    """Load ``path`` with ``trimesh.load(path, force="mesh")`` and validate it.
+# ---------------------------------------------------------------------------------- normals
+
+def computed_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(V, 3) angle-weighted vertex normals over vertices welded by exact position.
+
+    A file that splits vertices along texture seams (every OBJ with ``vt``) still gets one
+    smooth normal per position, as if the seam were not there.
+    """
+    unique, inverse = np.unique(positions, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    welded = trimesh.Trimesh(unique, inverse[faces], process=False, validate=False)
+    with np.errstate(all="ignore"):
+        normals = np.asarray(welded.vertex_normals, dtype=np.float64)
+    return normals[inverse]
+
+
+def _file_normals(geom: trimesh.Trimesh) -> np.ndarray | None:
+    """The normals the file stored, or None. trimesh keeps loaded normals in its cache and
+    computes them only on first access, so their presence there means the file had them."""
+    if "vertex_normals" not in geom._cache.cache:
+        return None
+    normals = np.asarray(geom._cache.cache["vertex_normals"], dtype=np.float64)
+    if normals.shape != (len(geom.vertices), 3):
+        return None
+    return normals
+
+
+def _flatten(positions: np.ndarray, faces: np.ndarray, *arrays: np.ndarray | None):
+    """Every face its own three vertices: ((3F, 3) positions, (F, 3) faces, each array per corner)."""
+    corners = faces.reshape(-1)
+    flat_faces = np.arange(len(corners), dtype=np.int64).reshape(-1, 3)
+    return positions[corners], flat_faces, [None if a is None else a[corners] for a in arrays]
+
+
+# ---------------------------------------------------------------------------------- loading
+
+class _RecordingResolver(trimesh.resolvers.FilePathResolver):
+    """trimesh's file resolver, remembering each file a model names and what became of it:
+    trimesh's MTL parser swallows a texture that is missing or not an image."""
+
+    def __init__(self, source: str) -> None:
+        super().__init__(source)
+        self.missing: list[str] = []
+        self.fetched: dict[str, bytes] = {}
+
+    def get(self, name: str) -> bytes:
+        try:
+            data = super().get(name)
+        except FileNotFoundError:
+            self.missing.append(name.strip())
+            raise
+        except (PermissionError, IsADirectoryError) as exc:
+            raise MeshError(f"{Path(self.parent) / name.strip()}: cannot read ({exc.strerror or exc})") from None
+        except ValueError as exc:  # a name escaping the model's folder
+            raise MeshError(f"{self.file_path}: {exc}") from None
+        self.fetched[name.strip()] = data
+        return data
+
+    def fetch(self, name: str) -> bytes | None:
+        """Bytes of a file the MTL names (recorded like :meth:`get`), None when missing."""
+        try:
+            return self.get(name)
+        except FileNotFoundError:
+            return None
+
+
+def _check_textures(resolver: _RecordingResolver, where: str) -> list[str]:
+    """Warnings for missing files a model names; MeshError for one that is not an image."""
+    from PIL import Image, UnidentifiedImageError
+
+    notes = []
+    for name in dict.fromkeys(resolver.missing):
+        kind = "material library" if name.lower().endswith(_LIBRARY_SUFFIXES) else "texture"
+        fallback = "the default grey material" if kind == "material library" else "the material's plain colour"
+        notes.append(f"{where}: {kind} '{name}' not found beside the model; drawn with {fallback}")
+    for name, data in resolver.fetched.items():
+        if name.lower().endswith(_LIBRARY_SUFFIXES):
+            continue
+        try:
+            with Image.open(io.BytesIO(data)) as image:
+                image.verify()
+        except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as exc:
+            raise MeshError(f"{Path(resolver.parent) / name}: texture is not an image "
+                            f"({' '.join(str(exc).split())[:120] or type(exc).__name__})") from None
+    return notes
+
+
+def _geometries(loaded: Any) -> list[tuple[str, trimesh.Trimesh, np.ndarray]]:
+    """(name, geometry, node transform) of every triangle geometry of a trimesh load, in the
+    scene graph's order; a Trimesh is one primitive with the identity transform."""
+    if isinstance(loaded, trimesh.Trimesh):
+        return [("mesh", loaded, np.eye(4))]
+    if not isinstance(loaded, trimesh.Scene):
+        raise MeshError(f"the file has no faces (triangles); trimesh read a {type(loaded).__name__}")
+    out = []
+    others = 0
+    for node in loaded.graph.nodes_geometry:
+        transform, name = loaded.graph[node]
+        geom = loaded.geometry.get(name)
+        if isinstance(geom, trimesh.Trimesh) and len(geom.faces):
+            out.append((str(node if node == name else f"{node}/{name}"), geom,
+                        np.asarray(transform, dtype=np.float64)))
+        else:
+            others += 1
+    if not out:
+        what = f"; it has {others} point or line primitives" if others else ""
+        raise MeshError(f"no triangle primitives (no faces{what})")
+    return out
+
+
+def _validate(positions: np.ndarray, faces: np.ndarray, name: str) -> None:
+    """Reject non-finite vertices and out-of-range indices of one geometry."""
+    if not np.all(np.isfinite(positions)):
+        bad = int(np.count_nonzero(~np.all(np.isfinite(positions), axis=1)))
+        raise MeshError(f"{name}: {bad} vertices have NaN or Inf coordinates")
+    if len(faces) and (faces.min() < 0 or faces.max() >= len(positions)):
+        raise MeshError(f"{name}: face indices out of range for {len(positions)} vertices")
+
+
+def from_trimesh(loaded: Any, where: str = "mesh", normals: str = "file", *, linear_colors: bool = False,
+                 resolver: _RecordingResolver | None = None, notes: list[str] | None = None,
+                 path: Path | None = None) -> LoadedMesh:
+    """A LoadedMesh from what trimesh loaded: a Trimesh or a Scene of primitives.
 
     Raises
     ------
     MeshError
-        Missing or unreadable file, a format trimesh cannot parse, no faces, non-finite vertices.
+        No triangles, non-finite vertices, normals, texture coordinates or colours.
+    """
+    if normals not in NORMALS:
+        raise MeshError(f"normals: expected one of {', '.join(NORMALS)}; got {normals!r}")
+    notes = list(notes or [])
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("positions", "normals", "faces", "texcoords", "colors")}
+    primitives: list[Primitive] = []
+    materials: list[Material] = []
+    material_index: dict[int, int] = {}
+    vertex_count = face_count = 0
+    for name, geom, transform in _geometries(loaded):
+        label = where if name == "mesh" else f"{where}: {name}"
+        positions = np.asarray(geom.vertices, dtype=np.float64)
+        faces = np.asarray(geom.faces, dtype=np.int64)
+        _validate(positions, faces, label)
+        if np.linalg.cond(transform[:3, :3]) > 1e12:
+            raise MeshError(f"{label}: node transform is not invertible (normals need its inverse)")
+        visual = geom.visual
+        uv = getattr(visual, "uv", None) if getattr(visual, "kind", None) == "texture" else None
+        texcoords = None
+        if uv is not None and len(uv) == len(positions):
+            texcoords = np.asarray(uv, dtype=np.float64)[:, :2]
+            if not np.all(np.isfinite(texcoords)):
+                bad = int(np.count_nonzero(~np.all(np.isfinite(texcoords), axis=1)))
+                raise MeshError(f"{label}: {bad} texture coordinates are NaN or Inf")
+        try:
+            colors = _vertex_colors(geom, linear_colors)
+        except MeshError as exc:
+            raise MeshError(f"{label}: {exc}") from None
+        file_normals = _file_normals(geom) if normals == "file" else None
+        if file_normals is not None and not np.all(np.isfinite(file_normals)):
+            bad = int(np.count_nonzero(~np.all(np.isfinite(file_normals), axis=1)))
+            raise MeshError(f"{label}: {bad} vertex normals are NaN or Inf")
+        if normals == "flat":
+            face_normals = np.asarray(trimesh.Trimesh(positions, faces, process=False, validate=False).face_normals)
+            positions, faces, (texcoords, colors) = _flatten(positions, faces, texcoords, colors)
+            vertex_normals, source = np.repeat(face_normals, 3, axis=0), "flat"
+        elif file_normals is not None:
+            vertex_normals, source = file_normals, "file"
+        else:
+            vertex_normals, source = computed_normals(positions, faces), "computed"
+        material = _material_of(geom, label, resolver, material_index, materials)
+        primitives.append(Primitive(
+            name=name, vertex_start=vertex_count, vertex_stop=vertex_count + len(positions),
+            face_start=face_count, face_stop=face_count + len(faces), material=material,
+            transform=transform, texcoords=texcoords is not None, colors=colors is not None, normals=source))
+        parts["positions"].append(positions)
+        parts["normals"].append(vertex_normals)
+        parts["faces"].append(faces + vertex_count)
+        parts["texcoords"].append(texcoords if texcoords is not None else np.zeros((len(positions), 2)))
+        parts["colors"].append(colors if colors is not None else np.ones((len(positions), 3)))
+        vertex_count += len(positions)
+        face_count += len(faces)
+    for material in materials:
+        warning = suspicious(material, where)
+        if warning:
+            notes.append(warning)
+    return LoadedMesh(
+        positions=np.concatenate(parts["positions"]), normals=np.concatenate(parts["normals"]),
+        faces=np.concatenate(parts["faces"]), texcoords=np.concatenate(parts["texcoords"]),
+        colors=np.concatenate(parts["colors"]), primitives=tuple(primitives), materials=tuple(materials),
+        path=path, warnings=tuple(notes), normals_mode=normals)
+
+
+def _material_of(geom: trimesh.Trimesh, label: str, resolver: _RecordingResolver | None,
+                 index: dict[int, int], materials: list[Material]) -> int:
+    """Index of the geometry's material in ``materials`` (added once per trimesh material)."""
+    source = getattr(geom.visual, "material", None) if getattr(geom.visual, "kind", None) != "vertex" else None
+    if source is None:
+        source_key = 0  # no material: the grey default, shared
+        if source_key not in index:
+            index[source_key] = len(materials)
+            materials.append(Material())
+        return index[source_key]
+    key = id(source)
+    if key not in index:
+        if isinstance(source, trimesh.visual.material.PBRMaterial):
+            material = pbr_material(source, label)
+        else:
+            material = simple_material(source, label, resolver)
+        index[key] = len(materials)
+        materials.append(material)
+    return index[key]
+
+
+def load_mesh(path: str | Path, normals: str = "file") -> LoadedMesh:
+    """Load a model file with trimesh (``process=False``) and keep what it holds.
+
+    Parameters
+    ----------
+    path : path
+        Any format trimesh reads (OBJ with MTL, PLY, STL, glTF/GLB, ...).
+    normals : {"file", "smooth", "flat"}
+        The file's own normals (computed where a primitive has none), always computed, or
+        faceted.
+
+    Raises
+    ------
+    MeshError
+        Missing or unreadable file, a format trimesh cannot parse, no triangle primitives,
+        non-finite data, a texture that is not an image.
     """
     path = Path(path)
     if not path.exists():
@@ -130,29 +554,45 @@ def load_mesh(path: str | Path) -> LoadedMesh:
             pass
     except OSError as exc:
         raise MeshError(f"{path}: cannot read model file ({exc.strerror or exc})") from None
+    resolver = _RecordingResolver(str(path))
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            # trimesh's processing silently drops non-finite vertices and their faces, so the
-            # raw file is checked first; the processed load is what the design prescribes.
-            raw = trimesh.load(str(path), force="mesh", process=False)
-            if isinstance(raw, trimesh.Trimesh):
-                validate_mesh(raw, str(path))
-            mesh = trimesh.load(str(path), force="mesh")
+            loaded = trimesh.load(str(path), process=False, resolver=resolver)
     except MeshError:
         raise
     except Exception as exc:  # trimesh raises many types for unparsable files; all mean "bad file"
         reason = " ".join(str(exc).split())[:200] or type(exc).__name__
         raise MeshError(f"{path}: trimesh cannot load it as a mesh ({reason})") from None
-    validate_mesh(mesh, str(path))
-    material = _mtl_material(path) if path.suffix.lower() == ".obj" else None
-    return LoadedMesh(mesh=mesh, material=material, path=path)
+    notes = _check_textures(resolver, str(path))
+    try:
+        result = from_trimesh(loaded, str(path), normals, linear_colors=path.suffix.lower() in LINEAR_COLOR_SUFFIXES,
+                              resolver=resolver, notes=notes, path=path)
+    except MeshError as exc:
+        message = str(exc)
+        raise MeshError(message if message.startswith(str(path)) else f"{path}: {message}") from None
+    return result
 
 
-def as_loaded(mesh_or_path: "LoadedMesh | trimesh.Trimesh | str | Path") -> LoadedMesh:
-    """Accept a path, a trimesh.Trimesh or a LoadedMesh and return a validated LoadedMesh."""
+def validate_mesh(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
+    """Reject meshes with no triangles or with non-finite vertices; ``name`` labels the error."""
+    if not isinstance(mesh, trimesh.Trimesh):
+        raise MeshError(f"{name}: expected a triangle mesh; got {type(mesh).__name__}")
+    if len(mesh.faces) == 0:
+        raise MeshError(f"{name}: the mesh has no faces (triangles)")
+    _validate(np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64), name)
+    return mesh
+
+
+def as_loaded(mesh_or_path: "LoadedMesh | trimesh.Trimesh | trimesh.Scene | str | Path",
+              normals: str = "file") -> LoadedMesh:
+    """Accept a path, a trimesh.Trimesh or Scene, or a LoadedMesh and return a validated LoadedMesh."""
     if isinstance(mesh_or_path, LoadedMesh):
+        if mesh_or_path.normals_mode != normals and mesh_or_path.path is not None:
+            return load_mesh(mesh_or_path.path, normals)  # the scene asks for other normals
         return mesh_or_path
     if isinstance(mesh_or_path, trimesh.Trimesh):
-        return LoadedMesh(mesh=validate_mesh(mesh_or_path, "mesh"))
-    return load_mesh(mesh_or_path)
+        return from_trimesh(validate_mesh(mesh_or_path, "mesh"), "mesh", normals)
+    if isinstance(mesh_or_path, trimesh.Scene):
+        return from_trimesh(mesh_or_path, "scene", normals)
+    return load_mesh(mesh_or_path, normals)

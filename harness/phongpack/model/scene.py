@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import SceneError, opt
+from .textures import Texture
 
 # Largest framebuffer side accepted before the GL limit is known; the renderer checks GL's own.
 MAX_SIZE = 16384
@@ -47,6 +48,15 @@ class Material:
     specular: np.ndarray = field(default_factory=lambda: np.full(3, 0.5))  # (3,) m_spec
     shininess: float = 32.0  # m_shi
     emission: np.ndarray = field(default_factory=lambda: np.zeros(3))  # (3,) m_emi
+    # Colour maps from the model file (docs/equation.md, colour material); None: no map.
+    diffuse_map: Texture | None = None  # multiplies m_amb and m_diff
+    specular_map: Texture | None = None  # multiplies m_spec
+    emission_map: Texture | None = None  # multiplies m_emi
+    name: str = ""  # the file's name for it, for messages
+
+
+#: The material keys a scene's [material] table may give (each overrides only itself).
+MATERIAL_KEYS = ("ambient", "diffuse", "specular", "shininess", "emission")
 
 
 @dataclass(frozen=True)
@@ -69,6 +79,10 @@ class Scene:
     lights: tuple[Light, ...] | None = None
     model_path: Path | None = None
     model_matrix: np.ndarray = field(default_factory=lambda: np.eye(4))  # (4, 4) row-major
+    up: str = "auto"  # the model file's up axis: "y", "z", or "auto" (z for STL, else y)
+    normals: str = "file"  # "file", "smooth" or "flat" (phongpack.model.meshes)
+    # The [material] keys the scene gives; None: all of them (a Material built in Python).
+    material_keys: frozenset[str] | None = None
     width: int = 512
     height: int = 512
     background: np.ndarray = field(default_factory=lambda: np.zeros(3))  # (3,) linear RGB
@@ -81,9 +95,12 @@ class Scene:
 
 _SECTIONS = {"camera", "material", "lights", "model", "render"}
 _CAMERA_KEYS = {"eye", "target", "up", "fov_y", "near", "far"}
-_MATERIAL_KEYS = {"ambient", "diffuse", "specular", "shininess", "emission"}
+_MATERIAL_KEYS = set(MATERIAL_KEYS)
 _LIGHT_KEYS = {"position", "ambient", "diffuse", "specular", "attenuation"}
-_MODEL_KEYS = {"path", "matrix"}
+_MODEL_KEYS = {"path", "matrix", "up", "normals"}
+#: Values of [model] up and normals.
+UP_AXES = ("auto", "y", "z")
+NORMAL_SOURCES = ("file", "smooth", "flat")
 _RENDER_KEYS = {"width", "height", "background"}
 
 
@@ -211,6 +228,13 @@ def parse_lights(data: Any, where: str = "lights") -> tuple[Light, ...]:
     return tuple(parse_light(item, f"{where}[{i}]") for i, item in enumerate(data))
 
 
+def parse_choice(value: Any, where: str, choices: tuple[str, ...]) -> str:
+    """One of ``choices`` (a string)."""
+    if not isinstance(value, str) or value not in choices:
+        raise SceneError(f"{where}: expected one of {', '.join(repr(c) for c in choices)}; got {_show(value)}")
+    return value
+
+
 def parse_matrix(data: Any, where: str = "model.matrix") -> np.ndarray:
     """A row-major affine 4x4 model matrix with an invertible upper 3x3."""
     what = "expected 4 rows of 4 finite numbers"
@@ -236,6 +260,7 @@ def scene_from_dict(data: Any, base_dir: Path | None = None, source: Path | None
         kwargs["camera"] = parse_camera(data["camera"])
     if "material" in data:
         kwargs["material"] = parse_material(data["material"])
+        kwargs["material_keys"] = frozenset(data["material"])
     if "lights" in data:
         kwargs["lights"] = parse_lights(data["lights"])
     if "model" in data:
@@ -247,6 +272,9 @@ def scene_from_dict(data: Any, base_dir: Path | None = None, source: Path | None
             kwargs["model_path"] = path if path.is_absolute() or base_dir is None else base_dir / path
         if "matrix" in model:
             kwargs["model_matrix"] = parse_matrix(model["matrix"])
+        for key, choices in (("up", UP_AXES), ("normals", NORMAL_SOURCES)):
+            if key in model:
+                kwargs[key] = parse_choice(model[key], f"model.{key}", choices)
     if "render" in data:
         render = _table(data["render"], "render", _RENDER_KEYS)
         if "width" in render:

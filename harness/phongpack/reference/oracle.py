@@ -16,10 +16,10 @@ import numpy as np
 import trimesh
 
 from ..errors import PhongpackError
-from ..model.frame import Frame, resolve_frame
+from ..model.frame import Frame, resolve_frame, world_vertex_normals
 from ..model.meshes import LoadedMesh, as_loaded
 from ..model.scene import Light, Material, Scene, load_scene
-from ..model.variants import DEFAULT_MAX_LIGHTS, variant_defines
+from ..model.variants import DEFAULT_MAX_LIGHTS, Features, variant_defines
 from .visibility import Visibility, raycast_visibility, world_positions
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -81,13 +81,25 @@ def shade_columns(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Ma
                   lights: tuple[Light, ...], blinn: bool, gate_jump: bool = False):
     """:func:`shade` on (3, N) columns (each component one contiguous array); returns
     ((3, N) colour, (N,) gate jump or None). Works in blocks of BLOCK pixels."""
+    ambient_diffuse, specular, jump = shade_parts(p, n_in, eye, material, lights, blinn, gate_jump)
+    ambient_diffuse += specular
+    ambient_diffuse += np.asarray(material.emission, dtype=np.float64)[:, None]
+    return ambient_diffuse, jump
+
+
+def shade_parts(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Material,
+                lights: tuple[Light, ...], blinn: bool, gate_jump: bool = False):
+    """The two lit parts of pp_light on (3, N) columns: ((3, N) ambient + diffuse,
+    (3, N) specular, (N,) gate jump or None); emission is left out. The colour-material
+    factors multiply these parts (docs/equation.md), so they are kept apart."""
     count = p.shape[1]
     if count > BLOCK:
         parts = [_shade_block(p[:, i:i + BLOCK], n_in[:, i:i + BLOCK], eye, material, lights, blinn, gate_jump)
                  for i in range(0, count, BLOCK)]
-        colour = np.concatenate([c for c, _ in parts], axis=1)
-        jump = np.concatenate([j for _, j in parts]) if gate_jump else None
-        return colour, jump
+        ad = np.concatenate([a for a, _, _ in parts], axis=1)
+        spec = np.concatenate([b for _, b, _ in parts], axis=1)
+        jump = np.concatenate([j for _, _, j in parts]) if gate_jump else None
+        return ad, spec, jump
     return _shade_block(p, n_in, eye, material, lights, blinn, gate_jump)
 
 
@@ -104,10 +116,10 @@ def _shade_block(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Mat
     v = _normalize_columns(np.asarray(eye, dtype=np.float64)[:, None] - p)
     count = p.shape[1]
     # The per-light ambient is outside the fraction, so its sum is one constant per image.
-    ambient = material.emission + sum((material.ambient * light.ambient for light in lights), np.zeros(3))
+    ambient = sum((material.ambient * light.ambient for light in lights), np.zeros(3))
     jump = np.zeros(count) if gate_jump else None
     if not lights:
-        return np.repeat(ambient[:, None], count, axis=1), jump
+        return np.repeat(ambient[:, None], count, axis=1), np.zeros((3, count)), jump
     shininess = float(material.shininess)
     nn, vv, nv = _dot(n, n), _dot(v, v), _dot(n, v)
     np_, vp = _dot(n, p), _dot(v, p)
@@ -147,19 +159,41 @@ def _shade_block(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Mat
         spec_rows[i] = spec
     kd = np.array([material.diffuse * light.diffuse for light in lights])  # (L, 3)
     ks = np.array([material.specular * light.specular for light in lights])
-    colour = kd.T @ diffuse_rows + ks.T @ spec_rows
-    colour += ambient[:, None]
-    return colour, jump
+    ambient_diffuse = kd.T @ diffuse_rows
+    ambient_diffuse += ambient[:, None]
+    return ambient_diffuse, ks.T @ spec_rows, jump
 
 
 def world_normals(loaded: LoadedMesh, frame: Frame) -> np.ndarray:
-    """(V, 3) unit world vertex normals (safe-normalised), as the vertex shaders compute them."""
-    return safe_normalize(loaded.normals @ frame.normal_matrix.T)
+    """(V, 3) unit world vertex normals (safe-normalised), as the vertex shaders compute them:
+    each primitive's through its own normal matrix."""
+    return safe_normalize(world_vertex_normals(loaded, frame))
+
+
+def _groups(loaded: LoadedMesh) -> tuple[np.ndarray, list[tuple[int, Features]]]:
+    """Primitives grouped by what shades them: ((P,) group of each primitive, per group its
+    material index and features). Each group is one material and one set of options."""
+    keys: dict[tuple[int, Features], int] = {}
+    of_primitive = np.empty(len(loaded.primitives), dtype=np.int64)
+    for i, prim in enumerate(loaded.primitives):
+        of_primitive[i] = keys.setdefault((prim.material, loaded.features(i)), len(keys))
+    return of_primitive, list(keys)
+
+
+def _vertex_ranges(loaded: LoadedMesh, group_of_primitive: np.ndarray, group: int) -> np.ndarray:
+    """(K,) indices of the vertices of every primitive in ``group``."""
+    ranges = [np.arange(p.vertex_start, p.vertex_stop) for i, p in enumerate(loaded.primitives)
+              if group_of_primitive[i] == group]
+    return np.concatenate(ranges) if ranges else np.zeros(0, dtype=np.int64)
 
 
 def shade_visibility(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: str,
                      specular: str | None = None, *, gate_jump: bool = False):
     """The oracle image for an already computed visibility.
+
+    Each pixel is shaded with the material of its triangle's primitive; vertex colours and
+    maps multiply the terms docs/equation.md names (colour material), maps sampled by
+    :func:`phongpack.reference.texture.sample` at the perspective-correct texture coordinates.
 
     Returns
     -------
@@ -178,12 +212,15 @@ def shade_visibility(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading:
     if not covered.any():
         return (image, jump_image) if gate_jump else image
     pixels = np.flatnonzero(covered)  # 1-D indices: cheaper to gather and scatter than a 2-D mask
-    faces = loaded.faces[vis.triangle.reshape(-1)[pixels]]  # (N, 3) vertex indices
+    triangles = vis.triangle.reshape(-1)[pixels]
+    faces = loaded.faces[triangles]  # (N, 3) vertex indices
     corners = [np.ascontiguousarray(faces[:, k]) for k in range(3)]
     flat_bary = vis.barycentric.reshape(-1, 3)
     weights = np.stack([flat_bary[:, k][pixels] for k in range(3)])  # (3, N): one row per corner
     positions = world_positions(loaded, frame)
     normals = world_normals(loaded, frame)
+    group_of_primitive, groups = _groups(loaded)
+    pixel_group = group_of_primitive[loaded.face_primitive[triangles]]
 
     def interpolate(columns: np.ndarray) -> np.ndarray:
         """(C, V) per-vertex rows -> (C, N) at the pixels: sum over k of b_k * value[corner k].
@@ -193,15 +230,53 @@ def shade_visibility(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading:
             out[j] = row[corners[0]] * weights[0] + row[corners[1]] * weights[1] + row[corners[2]] * weights[2]
         return out
 
+    any_color = any(f.vertex_color for _, f in groups)
+    any_map = any(f.any_map for _, f in groups)
+    texcoords = interpolate(np.ascontiguousarray(loaded.texcoords.T)) if any_map else None
+    colour = np.empty((3, len(pixels)))
+    jump = np.zeros(len(pixels))
     if shading == "gouraud":
-        vertex_colour, vertex_jump = shade_columns(positions.T.copy(), normals.T, eye, frame.material, frame.lights,
-                                                   blinn, gate_jump=True)
-        colour = interpolate(vertex_colour)
+        # The equation at the vertices (vertex colours applied there), then interpolated.
+        vertex_ad = np.empty((3, len(positions)))
+        vertex_spec = np.empty((3, len(positions)))
+        vertex_jump = np.zeros(len(positions))
+        for g, (material_index, features) in enumerate(groups):
+            verts = _vertex_ranges(loaded, group_of_primitive, g)
+            ad, spec, j = shade_parts(np.ascontiguousarray(positions[verts].T), np.ascontiguousarray(normals[verts].T),
+                                      eye, frame.materials[material_index], frame.lights, blinn, gate_jump=True)
+            if features.vertex_color:
+                ad *= loaded.colors[verts].T
+            vertex_ad[:, verts], vertex_spec[:, verts], vertex_jump[verts] = ad, spec, j
+        ad_all, spec_all = interpolate(vertex_ad), interpolate(vertex_spec)
         jump = interpolate(vertex_jump[None])[0]
     else:
-        p = interpolate(np.ascontiguousarray(positions.T))
-        n = interpolate(np.ascontiguousarray(normals.T))
-        colour, jump = shade_columns(p, n, eye, frame.material, frame.lights, blinn, gate_jump=True)
+        p_all = interpolate(np.ascontiguousarray(positions.T))
+        n_all = interpolate(np.ascontiguousarray(normals.T))
+        c_all = interpolate(np.ascontiguousarray(loaded.colors.T)) if any_color else None
+    for g, (material_index, features) in enumerate(groups):
+        idx = np.flatnonzero(pixel_group == g)
+        if not len(idx):
+            continue
+        material = frame.materials[material_index]
+        if shading == "gouraud":
+            ad, spec = ad_all[:, idx], spec_all[:, idx]
+        else:
+            ad, spec, jump[idx] = shade_parts(p_all[:, idx], n_all[:, idx], eye, material, frame.lights, blinn,
+                                              gate_jump=True)
+            if features.vertex_color:
+                ad *= c_all[:, idx]
+        emission = np.repeat(np.asarray(material.emission, dtype=np.float64)[:, None], len(idx), axis=1)
+        if features.any_map:
+            from .texture import sample
+
+            uv = texcoords[:, idx].T
+            if features.diffuse_map:
+                ad *= sample(material.diffuse_map, uv).T
+            if features.specular_map:
+                spec *= sample(material.specular_map, uv).T
+            if features.emission_map:
+                emission *= sample(material.emission_map, uv).T
+        colour[:, idx] = emission + ad + spec
     flat = image.reshape(-1, 4)
     for c in range(3):
         flat[pixels, c] = colour[c]
@@ -217,11 +292,11 @@ def render(mesh: "LoadedMesh | trimesh.Trimesh | str | Path", scene: "Scene | st
 
     ``visibility="raycast"`` needs no GL at all; ``"gpu"`` takes the ID pass of ``renderer``.
     """
-    loaded = as_loaded(mesh)
     if scene is None:
         scene = Scene()
     elif not isinstance(scene, Scene):
         scene = load_scene(scene)
+    loaded = as_loaded(mesh, scene.normals)
     frame = resolve_frame(loaded, scene, renderer.max_lights if renderer is not None else max_lights)
     if visibility == "raycast":
         vis = raycast_visibility(loaded, frame)

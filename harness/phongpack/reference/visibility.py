@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import PhongpackError
-from ..model.frame import Frame
+from ..model.frame import Frame, world_points
 from ..model.meshes import LoadedMesh
 
 SOURCES = ("gpu", "raycast")
@@ -51,8 +51,8 @@ def pixel_rays(frame: Frame) -> tuple[np.ndarray, np.ndarray]:
 
 
 def world_positions(loaded: LoadedMesh, frame: Frame) -> np.ndarray:
-    """(V, 3) float64 vertex positions in world space."""
-    return loaded.positions @ frame.model[:3, :3].T + frame.model[:3, 3]
+    """(V, 3) float64 vertex positions in world space, each primitive through its own matrix."""
+    return world_points(loaded, tuple(frame.primitive_model(i) for i in range(len(loaded.primitives))))
 
 
 def raycast_visibility(loaded: LoadedMesh, frame: Frame) -> Visibility:

@@ -176,9 +176,10 @@ def resolve_case(renderer, case: Case, meshes: dict | None = None):
             scene = scene.with_size(*case.size)
         mesh = case.model
         if meshes is not None:
-            if case.model not in meshes:
-                meshes[case.model] = load_mesh(case.model)
-            mesh = meshes[case.model]
+            key = (case.model, scene.normals)
+            if key not in meshes:
+                meshes[key] = load_mesh(case.model, scene.normals)
+            mesh = meshes[key]
         return renderer.resolve(mesh, scene)
     except PhongpackError as exc:
         raise type(exc)(f"case {case.name!r}: {exc}") from None

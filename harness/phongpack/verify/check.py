@@ -144,7 +144,8 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
         vis = compute_visibility(visibility_source, loaded, frame, renderer)
     if max_abs is not None and not 0 < max_abs < float("inf"):
         raise PhongpackError(f"max_abs: expected a positive number; got {max_abs!r}")
-    gate = default_max_abs(visibility_source, frame.material.shininess) if max_abs is None else float(max_abs)
+    shininess = max(m.shininess for m in frame.materials)
+    gate = default_max_abs(visibility_source, shininess) if max_abs is None else float(max_abs)
     oracle, jump = shade_visibility(loaded, frame, vis, variant, specular, gate_jump=True)
     # Where |n.l| is within float32 rounding of 0 and the highlight there is larger than tol,
     # the equation itself jumps (the n.l gate): the GPU may rightly land on either side.

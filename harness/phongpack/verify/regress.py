@@ -48,15 +48,16 @@ def render_case(renderer, case: Case, meshes: dict | None = None) -> tuple[np.nd
     loaded, frame = resolve_case(renderer, case, meshes)
     try:
         lights = len(frame.lights)
-        program = renderer.program_for(case.program, lights=lights)
-        image = renderer.render_frame(loaded, frame, program, interface=case.program.interface,
+        programs = renderer.programs_for(case.program, loaded, lights)
+        image = renderer.render_frame(loaded, frame, programs, interface=case.program.interface,
                                       uniforms=case.program.uniforms)
+        program = programs[0]
     except PhongpackError as exc:
         raise type(exc)(f"case {case.name!r}: {exc}") from None
     # The hash covers exactly the sources of the program that drew the image.
-    facts = {**renderer.facts(program), "glsl_dir": str(renderer.glsl_dir), "lights": lights,
+    facts = {**renderer.facts(programs), "glsl_dir": str(renderer.glsl_dir), "lights": lights,
              "notes": renderer.program_notes(program, case.program.interface),
-             "files": sorted(str(f) for f in renderer.programs.info[program.glo].files)}
+             "files": sorted({str(f) for p in programs for f in renderer.programs.info[p.glo].files})}
     return image, facts
 
 
