@@ -9,6 +9,7 @@ import pytest
 from hypothesis import settings
 
 import phongpack
+from phongpack.resources import SHADING_MODELS
 
 # CI runs the property tests on a fixed sequence of examples (a red CI then means a regression,
 # never a lucky draw); locally hypothesis explores new examples on every run.
@@ -21,7 +22,7 @@ pytest_plugins = ["pytester"]
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models"
 GLSL = ROOT / "glsl"
-BUNDLED = sorted(MODELS.glob("*.obj"))
+BUNDLED = [MODELS / name for name in SHADING_MODELS]
 
 
 @pytest.fixture(scope="session")

@@ -10,7 +10,7 @@ from phongpack.cli import main
 from phongpack.verify.compare import CAPTION_H, LABEL_H, LABEL_W, SCALE_LOW, SCALE_TOP, TILE_BG
 from phongpack.verify.metrics import heatmap_rgb
 
-from conftest import MODELS
+from conftest import BUNDLED, MODELS
 
 TWO = [str(MODELS / "sphere_low.obj"), str(MODELS / "torus.obj")]
 
@@ -72,10 +72,12 @@ def test_default_models_and_skipped_files(tmp_path, capsys):
     assert "skipping" not in capsys.readouterr().err  # the bundled folder's generator script goes unmentioned
     assert np.asarray(Image.open(out)).shape[0] == LABEL_H + 5 * 16 + CAPTION_H
     out2 = tmp_path / "g.png"
-    # A shell glob (models/*) brings the script too: it is skipped with a note.
-    code = main(["compare", *[str(p) for p in sorted(MODELS.iterdir())], "--tile", "16x16", "-o", str(out2)])
+    # A shell glob (models/*) brings the script and material files too: they are skipped with a note.
+    others = [MODELS / "make_models.py", MODELS / "checker.mtl", MODELS / "checker map.png"]
+    code = main(["compare", *[str(p) for p in [*BUNDLED, *others]], "--tile", "16x16", "-o", str(out2)])
     assert code == 0
-    assert "make_models.py: not a mesh file" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert all(f"{p.name}: not a mesh file" in err for p in others)
     assert np.asarray(Image.open(out2)).shape == np.asarray(Image.open(out)).shape
 
 

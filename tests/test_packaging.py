@@ -45,7 +45,7 @@ def test_wheel_carries_the_shaders_and_models(installed):
     package = installed / "phongpack"
     for folder, kind in ((GLSL, "glsl"), (MODELS, "models")):
         shipped = sorted(p.relative_to(folder) for p in folder.rglob("*")
-                         if p.is_file() and p.suffix in (".vert", ".frag", ".glsl", ".obj"))
+                         if p.is_file() and p.suffix in (".vert", ".frag", ".glsl", ".obj", ".mtl", ".ply", ".glb", ".png"))
         assert shipped
         for rel in shipped:
             assert (package / kind / rel).read_bytes() == (folder / rel).read_bytes(), rel

@@ -9,6 +9,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+# The bundled shading meshes (analytic normals, no materials): what ``compare`` draws by default.
+# models/ also holds assets with file normals, textures, materials and a node hierarchy, and
+# files that exercise loader errors; those are drawn only when named.
+SHADING_MODELS = ("cube.obj", "quad.obj", "sphere_high.obj", "sphere_low.obj", "torus.obj")
+
 _PACKAGE = Path(__file__).resolve().parent
 _CHECKOUT = _PACKAGE.parents[1]
 
@@ -25,5 +30,5 @@ def glsl_dir() -> Path:
 
 
 def models_dir() -> Path:
-    """The bundled meshes (sphere_low.obj, sphere_high.obj, torus.obj, cube.obj, quad.obj)."""
+    """The bundled models: ``SHADING_MODELS`` and the assets described in models/make_models.py."""
     return _locate("models", "sphere_low.obj")

@@ -24,7 +24,7 @@ from ..model.frame import Frame
 from ..imageio import to_rgba8, write_files
 from ..model.meshes import LoadedMesh, load_mesh
 from .metrics import Metrics, compare as compare_images, draw_scale, heatmap_rgb
-from ..resources import models_dir
+from ..resources import SHADING_MODELS, models_dir
 from ..model.scene import MAX_SIZE, Scene
 
 #: File extensions taken as meshes when MODEL arguments are filtered (others are skipped with a note).
@@ -66,15 +66,15 @@ class Grid:
 def mesh_paths(args: list[Path], default_dir: Path) -> tuple[list[Path], list[str]]:
     """The models to draw and the notes about skipped files.
 
-    No argument: every mesh in ``default_dir`` (its other files, the generator script, are not
-    mentioned). Files without a mesh extension among the arguments (as a shell glob like
+    No argument: the bundled shading meshes (``SHADING_MODELS``) in ``default_dir``; its other
+    files are not mentioned. Files without a mesh extension among the arguments (as a shell glob like
     ``models/*`` brings) are skipped with a note; a missing file is an error.
     """
     notes: list[str] = []
     if args:
         candidates = list(args)
     else:
-        candidates = sorted(p for p in default_dir.glob("*") if p.suffix.lower() in MESH_EXTENSIONS)
+        candidates = [default_dir / name for name in SHADING_MODELS]
     paths = []
     for path in candidates:
         if path.is_dir():
