@@ -311,7 +311,7 @@ def suspicious(material: Material, where: str) -> str | None:
     if material.shininess == 0.0 and np.any(material.specular > 0):
         return (f"{where}: material '{material.name or 'material'}' has shininess 0 with specular "
                 f"{np.round(material.specular, 3).tolist()}, which lights its whole lit side with the specular "
-                f"colour; set its Ns (OBJ) or give [material] shininess in a scene file")
+                f"colour; set its Ns in the material file, or give [material] shininess in a scene file")
     return None
 
 
@@ -396,9 +396,10 @@ def _check_textures(resolver: _RecordingResolver, where: str) -> list[str]:
         try:
             with Image.open(io.BytesIO(data)) as image:
                 image.verify()
-        except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as exc:
-            raise MeshError(f"{Path(resolver.parent) / name}: texture is not an image "
-                            f"({' '.join(str(exc).split())[:120] or type(exc).__name__})") from None
+        except (UnidentifiedImageError, OSError, SyntaxError, ValueError):
+            # Pillow's message names its in-memory stream, not the file: say what it means.
+            raise MeshError(f"{Path(resolver.parent) / name}: texture is not an image Pillow can read "
+                            f"(expected PNG, JPEG or another image format)") from None
     return notes
 
 
@@ -574,6 +575,33 @@ def load_mesh(path: str | Path, normals: str = "file") -> LoadedMesh:
     return result
 
 
+def check_arrays(loaded: LoadedMesh, name: str = "mesh") -> LoadedMesh:
+    """Check a LoadedMesh built by hand: array shapes agree and every value is finite.
+
+    Raises
+    ------
+    MeshError
+        Naming the array and how many rows are wrong.
+    """
+    count = len(loaded.positions)
+    for field_name, array, width in (("positions", loaded.positions, 3), ("normals", loaded.normals, 3),
+                                     ("texcoords", loaded.texcoords, 2), ("colors", loaded.colors, 3)):
+        array = np.asarray(array)
+        if array.shape != (count, width):
+            raise MeshError(f"{name}: {field_name}: expected shape ({count}, {width}); got {array.shape}")
+        if not np.all(np.isfinite(array)):
+            bad = int(np.count_nonzero(~np.all(np.isfinite(array), axis=1)))
+            what = {"colors": "vertex colours", "texcoords": "texture coordinates",
+                    "normals": "vertex normals", "positions": "vertices"}[field_name]
+            raise MeshError(f"{name}: {what}: {bad} are NaN or Inf; expected finite values")
+    faces = np.asarray(loaded.faces)
+    if faces.ndim != 2 or faces.shape[1] != 3 or (len(faces) and (faces.min() < 0 or faces.max() >= count)):
+        raise MeshError(f"{name}: faces: expected (F, 3) indices below {count}")
+    if not loaded.primitives or loaded.primitives[-1].face_stop != len(faces):
+        raise MeshError(f"{name}: primitives: expected face ranges covering all {len(faces)} faces")
+    return loaded
+
+
 def validate_mesh(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
     """Reject meshes with no triangles or with non-finite vertices; ``name`` labels the error."""
     if not isinstance(mesh, trimesh.Trimesh):
@@ -590,7 +618,7 @@ def as_loaded(mesh_or_path: "LoadedMesh | trimesh.Trimesh | trimesh.Scene | str 
     if isinstance(mesh_or_path, LoadedMesh):
         if mesh_or_path.normals_mode != normals and mesh_or_path.path is not None:
             return load_mesh(mesh_or_path.path, normals)  # the scene asks for other normals
-        return mesh_or_path
+        return check_arrays(mesh_or_path)
     if isinstance(mesh_or_path, trimesh.Trimesh):
         return from_trimesh(validate_mesh(mesh_or_path, "mesh"), "mesh", normals)
     if isinstance(mesh_or_path, trimesh.Scene):

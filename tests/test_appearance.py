@@ -1,0 +1,262 @@
+"""Models as their authors made them: file normals, materials per primitive, node transforms,
+vertex colours, maps, the up axis; each drawn by the GPU and proven against the oracle.
+
+The tilted-normals models carry normals turned 25 degrees away from the sphere's own; the
+expected images here are made from normals the test computes itself (not from the loader),
+so a loader that recomputed normals, or an oracle that used other normals than the GPU, fails.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from phongpack import Scene
+from phongpack.cli import main
+from phongpack.model.frame import Z_UP, resolve_frame
+from phongpack.model.meshes import LoadedMesh, Primitive, as_loaded, load_mesh, pbr_shininess
+from phongpack.model.scene import Material, scene_from_dict
+from phongpack.reference.oracle import shade_visibility
+from phongpack.verify.check import run_check
+
+from conftest import MODELS
+
+VARIANTS = ["gouraud", "phong", "blinn-phong"]
+TILTED = ["tilted_normals.obj", "tilted_normals.ply", "tilted_normals.glb"]
+SMALL = Scene(width=48, height=48)
+
+
+def rotation(axis: np.ndarray, degrees: float) -> np.ndarray:
+    """(3, 3) rotation about ``axis`` (Rodrigues)."""
+    axis = axis / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    a = np.radians(degrees)
+    return np.eye(3) + np.sin(a) * k + (1 - np.cos(a)) * k @ k
+
+
+def tilted_by_hand(loaded: LoadedMesh) -> LoadedMesh:
+    """The same vertices with the normals the generator wrote, computed here from the positions."""
+    turn = rotation(np.array([1.0, 1.0, 0.0]), 25.0)
+    unit = loaded.positions / np.linalg.norm(loaded.positions, axis=1, keepdims=True)
+    return LoadedMesh(positions=loaded.positions, normals=unit @ turn.T, faces=loaded.faces,
+                      texcoords=loaded.texcoords, colors=loaded.colors, primitives=loaded.primitives,
+                      materials=loaded.materials)
+
+
+@pytest.mark.parametrize("name", TILTED)
+def test_the_file_normals_are_the_ones_drawn_and_shaded(renderer, name):
+    loaded = load_mesh(MODELS / name)
+    expected = tilted_by_hand(loaded)
+    np.testing.assert_allclose(loaded.normals, expected.normals, atol=1e-6)
+    computed = load_mesh(MODELS / name, normals="smooth")
+    angle = np.degrees(np.arccos(np.clip(np.sum(computed.normals * expected.normals, axis=1), -1, 1)))
+    assert np.median(angle) > 15.0  # the file's normals are far from any computed ones
+    loaded, frame = renderer.resolve(loaded, SMALL)
+    vis = renderer.id_pass(loaded, frame)
+    for variant in VARIANTS:
+        gpu = renderer.render_frame(loaded, frame, renderer.program(variant))
+        by_hand = shade_visibility(expected, frame, vis, variant)
+        wrong = shade_visibility(computed, frame, vis, variant)
+        covered = by_hand[..., 3] > 0
+        assert np.abs(gpu - by_hand)[covered][:, :3].max() < 1e-3, variant
+        assert np.abs(gpu - wrong)[covered][:, :3].max() > 0.05, variant
+
+
+def test_smooth_and_flat_normals(renderer):
+    smooth = load_mesh(MODELS / "tilted_normals.obj", normals="smooth")
+    unit = smooth.positions / np.linalg.norm(smooth.positions, axis=1, keepdims=True)
+    assert np.min(np.sum(smooth.normals * unit, axis=1)) > 0.99  # an icosphere's computed normals
+    flat = load_mesh(MODELS / "tilted_normals.obj", normals="flat")
+    assert len(flat.positions) == 3 * len(flat.faces)
+    corners = flat.positions[flat.faces]
+    face_normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    face_normals /= np.linalg.norm(face_normals, axis=1, keepdims=True)
+    np.testing.assert_allclose(flat.normals[flat.faces[:, 0]], face_normals, atol=1e-9)
+    loaded, frame = renderer.resolve(flat, SMALL)
+    for source in ("gpu", "raycast"):
+        assert all(r.passed for r in run_check(renderer, loaded, frame, VARIANTS, visibility_source=source))
+    # Faceted: within one triangle, Phong's interpolated normal is constant.
+    vis = renderer.id_pass(loaded, frame)
+    tri = vis.triangle[vis.covered]
+    normals = flat.normals[flat.faces[tri, 0]]
+    assert len(np.unique(np.round(normals, 9), axis=0)) == len(np.unique(tri))
+
+
+def test_scene_key_and_flag_choose_the_normals(tmp_path, renderer):
+    scene = scene_from_dict({"model": {"normals": "flat"}, "render": {"width": 16, "height": 16}})
+    loaded, _ = renderer.resolve(MODELS / "sphere_low.obj", scene)
+    assert loaded.normals_mode == "flat" and len(loaded.positions) == 3 * len(loaded.faces)
+    out_file, out_flat = tmp_path / "file.npy", tmp_path / "flat.npy"
+    assert main(["render", str(MODELS / "sphere_low.obj"), "--size", "16x16", "-o", str(out_file)]) == 0
+    assert main(["render", str(MODELS / "sphere_low.obj"), "--size", "16x16", "--normals", "flat",
+                 "-o", str(out_flat)]) == 0
+    assert np.abs(np.load(out_file) - np.load(out_flat)).max() > 0.01
+
+
+def test_several_materials_are_drawn_each_with_its_own(renderer):
+    loaded = load_mesh(MODELS / "two_materials.obj")
+    names = {loaded.materials[p.material].name for p in loaded.primitives}
+    assert names == {"red", "blue"}
+    blue = next(m for m in loaded.materials if m.name == "blue")
+    np.testing.assert_array_equal(blue.specular, [0, 0, 0])  # illum 1: no highlight
+    loaded, frame = renderer.resolve(loaded, SMALL)
+    for source in ("gpu", "raycast"):
+        assert all(r.passed for r in run_check(renderer, loaded, frame, VARIANTS, visibility_source=source))
+    image = renderer.render_frame(loaded, frame, renderer.program("phong"))
+    vis = renderer.id_pass(loaded, frame)
+    primitive = loaded.face_primitive[vis.triangle[vis.covered]]
+    colours = image[vis.covered][:, :3]
+    for index, prim in enumerate(loaded.primitives):
+        mine = colours[primitive == index]
+        assert len(mine) > 20
+        if loaded.materials[prim.material].name == "red":
+            assert np.all(mine[:, 0] > mine[:, 2])
+        else:
+            assert np.all(mine[:, 2] > mine[:, 0])
+
+
+def test_one_material_drawn_for_all_would_fail_the_check(renderer):
+    loaded, frame = renderer.resolve(MODELS / "two_materials.obj", SMALL)
+    vis = renderer.id_pass(loaded, frame)
+    gpu = renderer.render_frame(loaded, frame, renderer.program("phong"))
+    merged = resolve_frame(loaded, SMALL, 16)
+    object.__setattr__(merged, "materials", (merged.materials[0],) * len(merged.materials))
+    wrong = shade_visibility(loaded, merged, vis, "phong")
+    assert np.abs(gpu - wrong)[vis.covered][:, :3].max() > 0.1
+
+
+def test_scene_material_overrides_only_the_keys_it_gives(renderer):
+    loaded = load_mesh(MODELS / "two_materials.obj")
+    scene = scene_from_dict({"material": {"shininess": 5.0}})
+    frame = resolve_frame(loaded, scene, 16)
+    for file_material, material in zip(loaded.materials, frame.materials):
+        assert material.shininess == 5.0
+        np.testing.assert_array_equal(material.diffuse, file_material.diffuse)
+        np.testing.assert_array_equal(material.specular, file_material.specular)
+
+
+def test_node_transforms_place_each_primitive(renderer):
+    loaded = load_mesh(MODELS / "scene.glb")
+    scene = trimesh.load(MODELS / "scene.glb", process=False)
+    for prim in loaded.primitives:
+        node = prim.name.split("/")[0]
+        np.testing.assert_allclose(prim.transform, scene.graph[node][0], atol=1e-12)
+    assert any(np.linalg.det(p.transform[:3, :3]) < 0 for p in loaded.primitives)  # the mirrored node
+    loaded, frame = renderer.resolve(loaded, Scene(width=64, height=48))
+    for source in ("gpu", "raycast"):
+        results = run_check(renderer, loaded, frame, VARIANTS, visibility_source=source)
+        assert all(r.passed for r in results), [(r.variant, r.metrics) for r in results]
+    vis = renderer.id_pass(loaded, frame)
+    drawn = set(np.unique(loaded.face_primitive[vis.triangle[vis.covered]]))
+    assert drawn == set(range(len(loaded.primitives)))
+
+
+def test_vertex_colours_are_drawn(renderer):
+    loaded = load_mesh(MODELS / "colored.ply")
+    raw = trimesh.load(MODELS / "colored.ply", process=False).visual.vertex_colors[:, :3] / 255.0
+    np.testing.assert_allclose(loaded.colors, np.where(raw <= 0.04045, raw / 12.92, ((raw + 0.055) / 1.055) ** 2.4))
+    loaded, frame = renderer.resolve(loaded, SMALL)
+    for source in ("gpu", "raycast"):
+        assert all(r.passed for r in run_check(renderer, loaded, frame, VARIANTS, visibility_source=source))
+    plain = as_loaded(trimesh.Trimesh(loaded.positions, loaded.faces, vertex_normals=loaded.normals, process=False))
+    vis = renderer.id_pass(loaded, frame)
+    gpu = renderer.render_frame(loaded, frame, renderer.program("phong", features=loaded.features(0)))
+    without = shade_visibility(plain, resolve_frame(plain, SMALL, 16), vis, "phong")
+    assert np.abs(gpu - without)[vis.covered][:, :3].max() > 0.1
+
+
+def test_up_axis_turns_a_z_up_model(tmp_path, renderer):
+    tall = trimesh.creation.box(extents=(0.2, 0.2, 2.0))  # tall along z, as CAD and STL files are
+    stl = tmp_path / "tall.stl"
+    tall.export(stl)
+    obj = tmp_path / "tall.obj"
+    tall.export(obj)
+    auto_stl = resolve_frame(load_mesh(stl), Scene(), 16)
+    np.testing.assert_array_equal(auto_stl.model, Z_UP)  # STL: Z-up by custom
+    auto_obj = resolve_frame(load_mesh(obj), Scene(), 16)
+    np.testing.assert_array_equal(auto_obj.model, np.eye(4))
+    turned = resolve_frame(load_mesh(obj), scene_from_dict({"model": {"up": "z"}}), 16)
+    np.testing.assert_array_equal(turned.model, Z_UP)
+    top = turned.model[:3, :3] @ np.array([0.0, 0.0, 1.0])
+    np.testing.assert_array_equal(top, [0.0, 1.0, 0.0])
+    # Drawn upright: the turned box covers more rows than columns.
+    for up, taller in (("z", True), ("y", False)):
+        out = tmp_path / f"{up}.npy"
+        assert main(["render", str(obj), "--up", up, "--size", "32x32", "-o", str(out)]) == 0
+        alpha = np.load(out)[..., 3] > 0
+        rows, cols = np.count_nonzero(alpha.any(axis=1)), np.count_nonzero(alpha.any(axis=0))
+        assert (rows > cols) == taller, (up, rows, cols)
+
+
+def test_a_thousand_primitives(renderer):
+    boxes = trimesh.Scene()
+    for i in range(1000):
+        box = trimesh.creation.box(extents=(0.08, 0.08, 0.08))
+        box.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.PBRMaterial(
+            baseColorFactor=[(i * 37) % 256, (i * 91) % 256, 200, 255], metallicFactor=0.0, roughnessFactor=0.6))
+        pose = np.eye(4)
+        pose[:3, 3] = [(i % 10) * 0.1, ((i // 10) % 10) * 0.1, (i // 100) * 0.1]
+        boxes.add_geometry(box, node_name=f"box{i}", transform=pose)
+    loaded = as_loaded(boxes)
+    assert len(loaded.primitives) == 1000 and len(loaded.materials) == 1000
+    loaded, frame = renderer.resolve(loaded, Scene(width=40, height=40))
+    results = run_check(renderer, loaded, frame, ["phong"], visibility_source="gpu")
+    assert results[0].passed, results[0].metrics
+
+
+def test_gltf_roughness_maps_to_shininess():
+    assert pbr_shininess(1.0) == 1.0  # 2/1 - 2 = 0, held to the floor
+    assert pbr_shininess(0.5) == pytest.approx(2 / 0.0625 - 2)
+    assert pbr_shininess(0.0) == 2048.0
+    loaded = load_mesh(MODELS / "scene.glb")
+    box = next(m for m in loaded.materials if m.name == "box_paint")
+    np.testing.assert_allclose(box.diffuse, np.array([204, 76, 26]) / 255)
+    np.testing.assert_allclose(box.ambient, box.diffuse)
+    np.testing.assert_allclose(box.specular, [0.04, 0.04, 0.04])
+    assert box.shininess == pytest.approx(30.0)
+
+
+def test_shininess_zero_with_a_highlight_is_named(tmp_path, capsys):
+    (tmp_path / "m.mtl").write_text("newmtl shiny\nKd 0.5 0.5 0.5\nKs 1 1 1\nNs 0\nillum 2\n")
+    (tmp_path / "q.obj").write_text("mtllib m.mtl\nusemtl shiny\n" + (MODELS / "quad.obj").read_text())
+    assert main(["render", str(tmp_path / "q.obj"), "--size", "8x8", "-o", str(tmp_path / "q.png")]) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "q.obj" in err and "'shiny' has shininess 0" in err and "Ns" in err
+
+
+@pytest.mark.parametrize("model,message", [
+    ("lines_only.glb", "no triangle primitives"),
+    ("bad_texture.obj", "not_an_image.png: texture is not an image"),
+])
+def test_bad_model_files_are_one_line_exit_2(tmp_path, capsys, model, message):
+    out = tmp_path / "out.png"
+    assert main(["render", str(MODELS / model), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_missing_texture_warns_and_draws_the_plain_colour(tmp_path, capsys, renderer):
+    out = tmp_path / "out.npy"
+    assert main(["render", str(MODELS / "empty_texture.obj"), "--size", "8x8", "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "texture 'missing.png' not found" in err
+    loaded = load_mesh(MODELS / "empty_texture.obj")
+    assert loaded.materials[0].diffuse_map is None and loaded.features(0).diffuse_map is False
+
+
+def test_nan_colours_are_refused(tmp_path):
+    mesh = trimesh.creation.icosphere(subdivisions=1)
+    colours = np.ones((len(mesh.vertices), 3))
+    colours[3] = np.nan
+    prim = Primitive(name="mesh", vertex_start=0, vertex_stop=len(mesh.vertices), face_start=0,
+                     face_stop=len(mesh.faces), material=0, transform=np.eye(4), colors=True)
+    from phongpack.model.meshes import check_arrays
+    from phongpack.errors import MeshError
+
+    with pytest.raises(MeshError, match="vertex colours: 1 are NaN"):
+        check_arrays(LoadedMesh(positions=np.asarray(mesh.vertices), normals=np.asarray(mesh.vertex_normals),
+                                faces=np.asarray(mesh.faces), texcoords=np.zeros((len(mesh.vertices), 2)),
+                                colors=colours, primitives=(prim,), materials=(Material(),)))
