@@ -4,7 +4,9 @@
 2. The time of one full `phongpack check` (three variants, raycast visibility, 512x512) of a
    16k-triangle model: the Stanford bunny from PHONGPACK_EXTRA_MODELS, else a generated
    icosphere of 20,480 triangles.
-3. The float32 (GPU) versus float64 (oracle) error budget: the largest |difference| per variant
+3. The texture sampler's throughput in samples per second: 1M random uv in [-2, 3] on a random
+   1024x1024 sRGB map, per wrap mode, and the one-off decode of the map to linear.
+4. The float32 (GPU) versus float64 (oracle) error budget: the largest |difference| per variant
    as the shininess grows, over the bundled meshes (and the shared ones when
    PHONGPACK_EXTRA_MODELS is set), GPU visibility, 256x256.
 
@@ -30,6 +32,8 @@ from phongpack.cli import main as cli_main  # noqa: E402
 from phongpack.verify.metrics import compare  # noqa: E402
 from phongpack.gl.idpass import gpu_visibility  # noqa: E402
 from phongpack.reference.visibility import raycast_visibility  # noqa: E402
+from phongpack.model.textures import WRAP_MODES, Texture  # noqa: E402
+from phongpack.reference.texture import decode, sample  # noqa: E402
 
 VARIANTS = ("gouraud", "phong", "blinn-phong")
 
@@ -63,6 +67,22 @@ def throughput(renderer: phongpack.Renderer) -> None:
         for variant in VARIANTS:
             t = best_of(lambda: oracle.shade_visibility(loaded, frame, vis, variant))
             print(f"{count:>6} {variant:>12} {shaded:>10} {t:>8.3f} {shaded * count / t / 1e6:>13.1f} {ray_t:>10.3f} {gpu_t:>10.3f}")
+
+
+def sampler_throughput() -> None:
+    """Samples per second of the oracle's texture sampler, 1M uv on a 1024x1024 map."""
+    rng = np.random.default_rng(0)
+    pixels = rng.integers(0, 256, (1024, 1024, 4), dtype=np.uint8)
+    uv = rng.uniform(-2.0, 3.0, (1 << 20, 2))
+    print("oracle texture sampler, 1,048,576 random uv in [-2, 3], random 1024x1024 sRGB map, float64:")
+    print(f"{'wrap':>7} {'decode s':>9} {'sample s':>9} {'Msamples/s':>11}")
+    for mode in WRAP_MODES:
+        # A fresh Texture per timing: the decode is cached per object, and is timed on its own.
+        decode_t = best_of(lambda: decode(Texture(pixels, mode, mode)), repeats=5)
+        texture = Texture(pixels, mode, mode)
+        decode(texture)
+        sample_t = best_of(lambda: sample(texture, uv), repeats=5)
+        print(f"{mode:>7} {decode_t:>9.3f} {sample_t:>9.3f} {len(uv) / sample_t / 1e6:>11.1f}")
 
 
 def full_check() -> None:
@@ -121,6 +141,7 @@ def main() -> int:
     with phongpack.Renderer(backend="egl") as renderer:
         print(f"GL: {renderer.info['GL_RENDERER']}; {os.cpu_count()} CPUs")
         throughput(renderer)
+        sampler_throughput()
         error_budget(renderer)
     full_check()
     return 0

@@ -10,6 +10,9 @@ largest |difference| in linear units, split in two:
   filter   GL versus the oracle's bilinear filter run on GL's own sRGB decode (GL's decode of the
            256 codes is read back first), i.e. what is left once the driver's sRGB approximation
            is taken out: coordinate and weight arithmetic.
+  uv32     the oracle at float64 uv versus the oracle at the same uv rounded to float32: the floor
+           of what a float32 texture coordinate costs before GL's own arithmetic (a real render's
+           interpolated uv differs by at least this much between GL and a float64 oracle).
 
 A measurement, not a test.   python bench/measure_texture_error.py [--quick]
 """
@@ -63,21 +66,25 @@ def main(argv: list[str]) -> int:
         worst = int(decode_error.argmax())
         print(f"GL's sRGB decode vs the exact EOTF: max |error| {decode_error.max():.4e} at code {worst} "
               f"({lut[worst]:.6f} vs {reference._LUT[worst]:.6f}); at code 1: {lut[1]:.4e} vs {reference._LUT[1]:.4e}")
-        print(f"{'size':>10} {'wrap':>7} {'uv range':>14} {'total':>10} {'filter':>10}")
-        overall = dict.fromkeys(("total", "filter"), 0.0)
+        print(f"{'size':>10} {'wrap':>7} {'uv range':>14} {'total':>10} {'filter':>10} {'uv32':>10}")
+        overall = dict.fromkeys(("total", "filter", "uv32"), 0.0)
         for width, height in SIZES:
             pixels = rng.integers(0, 256, (height, width, 4), dtype=np.uint8)
             for mode in WRAP_MODES:
                 texture = Texture(pixels, mode, mode)
                 for label, (low, high) in RANGES.items():
-                    uv = rng.uniform(low, high, (count, 2)).astype(np.float32)
+                    uv64 = rng.uniform(low, high, (count, 2))
+                    uv = uv64.astype(np.float32)
                     gl = gl_sample(renderer, texture, uv).astype(np.float64)
-                    total = float(np.abs(gl - reference.sample(texture, uv)).max())
-                    filt = float(np.abs(gl - sample_with(lut, texture, uv)).max())
-                    overall["total"] = max(overall["total"], total)
-                    overall["filter"] = max(overall["filter"], filt)
-                    print(f"{f'{width}x{height}':>10} {mode:>7} {label:>14} {total:>10.3e} {filt:>10.3e}")
-        print(f"largest: total {overall['total']:.4e}, filter {overall['filter']:.4e}")
+                    oracle = reference.sample(texture, uv)
+                    row = {"total": float(np.abs(gl - oracle).max()),
+                           "filter": float(np.abs(gl - sample_with(lut, texture, uv)).max()),
+                           "uv32": float(np.abs(reference.sample(texture, uv64) - oracle).max())}
+                    for key, value in row.items():
+                        overall[key] = max(overall[key], value)
+                    print(f"{f'{width}x{height}':>10} {mode:>7} {label:>14} "
+                          + " ".join(f"{row[key]:>10.3e}" for key in overall))
+        print("largest: " + ", ".join(f"{key} {value:.4e}" for key, value in overall.items()))
     return 0
 
 

@@ -14,6 +14,7 @@ owns and releases what :func:`upload` returns.
 from __future__ import annotations
 
 import ctypes
+from typing import Callable
 
 import moderngl
 import numpy as np
@@ -27,15 +28,19 @@ GL_TEXTURE_2D = 0x0DE1
 GL_TEXTURE_WRAP_S = 0x2802
 GL_TEXTURE_WRAP_T = 0x2803
 GL_MIRRORED_REPEAT = 0x8370
-GL_MAX_TEXTURE_SIZE = "GL_MAX_TEXTURE_SIZE"
 
 #: Attribute on a moderngl.Context holding its white texture: the cache lives exactly as long as
 #: the context (a module-level map would keep every context alive through the texture's .ctx).
 _WHITE_ATTR = "_phongpack_white"
 
 
-def _tex_parameteri(ctx: moderngl.Context):
-    """glTexParameteri of ``ctx``, from the loader moderngl itself loads GL through (EGL or OSMesa)."""
+def _tex_parameteri(ctx: moderngl.Context) -> Callable[[int, int, int], None]:
+    """glTexParameteri of ``ctx``, from the loader moderngl itself loads GL through (EGL or OSMesa).
+
+    moderngl 5 keeps that loader as ``ctx.mglo._context`` (glcontext's, or our OSMesaLoader);
+    taking the entry point from it, not from a library of our choosing, keeps the call in the
+    context's own GL dispatch.
+    """
     loader = getattr(getattr(ctx, "mglo", None), "_context", None)
     address = loader.load_opengl_function("glTexParameteri") if hasattr(loader, "load_opengl_function") else 0
     if not address:
@@ -73,7 +78,7 @@ def upload(ctx: moderngl.Context, texture: Texture) -> moderngl.Texture:
     """
     validate(texture)
     width, height = texture.size
-    limit = int(ctx.info[GL_MAX_TEXTURE_SIZE])
+    limit = int(ctx.info["GL_MAX_TEXTURE_SIZE"])
     if max(width, height) > limit:
         raise MeshError(f"{texture.source or 'texture'}: a {width}x{height} texture is larger than this "
                         f"OpenGL's GL_MAX_TEXTURE_SIZE ({limit})")

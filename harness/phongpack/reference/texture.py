@@ -29,7 +29,8 @@ import numpy as np
 from ..model.textures import WRAP_MODES, Texture
 
 #: Samples handled per pass. Each temporary is then 64 KB, small enough for the allocator to reuse
-#: it from pass to pass and for the cache to hold a pass's working set: twice as fast as 65,536.
+#: it from pass to pass and for the cache to hold a pass's working set (measured faster than 2^15
+#: or 2^16 samples a pass, which page-fault on fresh memory every pass).
 BLOCK = 1 << 13
 
 
