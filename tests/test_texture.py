@@ -9,7 +9,7 @@ import pytest
 from phongpack.errors import MeshError
 from phongpack.gl.textures import upload, white
 from phongpack.model.textures import WRAP_MODES, Texture
-from phongpack.reference.texture import decode, sample, srgb_to_linear
+from phongpack.reference.texture import DECODE_TOL, decode, sample, srgb_to_linear
 
 from texprobe import gl_sample
 
@@ -17,7 +17,7 @@ from texprobe import gl_sample
 #: 1.19e-3, all of it llvmpipe's sRGB decode (an approximation of the EOTF, worst at code 218:
 #: 0.699907 for 0.701102); a bilinear blend of texels cannot exceed its texels' worst decode
 #: error, and on 7x5 maps at |uv| <= 4 the filter adds under 1e-6. 25% margin.
-GL_TOL = 1.5e-3
+GL_TOL = DECODE_TOL  # the oracle's allowance for a map's term is this measured bound
 
 
 def row(codes) -> Texture:

@@ -9,6 +9,7 @@ renormalise, then shade. Vectorised over pixels; the only Python loop is over li
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -187,13 +188,24 @@ def _vertex_ranges(loaded: LoadedMesh, group_of_primitive: np.ndarray, group: in
     return np.concatenate(ranges) if ranges else np.zeros(0, dtype=np.int64)
 
 
+@dataclass(frozen=True)
+class OracleImage:
+    """The oracle's image of a visibility and what the GPU may rightly differ by, per pixel.
+
+    image : (H, W, 4) float64, the layout of ``Renderer.render``.
+    jump : (H, W) float64, the highlight the n.l gate may add or remove within float32 rounding.
+    slack : (H, W) float64, what a map's texel decode may move the pixel by: the largest
+        channel of the terms the maps multiply, times ``texture.DECODE_TOL`` (0 without maps).
+    """
+
+    image: np.ndarray
+    jump: np.ndarray
+    slack: np.ndarray
+
+
 def shade_visibility(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: str,
                      specular: str | None = None, *, gate_jump: bool = False):
-    """The oracle image for an already computed visibility.
-
-    Each pixel is shaded with the material of its triangle's primitive; vertex colours and
-    maps multiply the terms docs/equation.md names (colour material), maps sampled by
-    :func:`phongpack.reference.texture.sample` at the perspective-correct texture coordinates.
+    """The oracle image for an already computed visibility (see :func:`shade_details`).
 
     Returns
     -------
@@ -203,14 +215,28 @@ def shade_visibility(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading:
         Per pixel, how much the highlight could differ where the n.l gate is within float32
         rounding (see :func:`shade`); 0 elsewhere.
     """
+    details = shade_details(loaded, frame, vis, shading, specular)
+    return (details.image, details.jump) if gate_jump else details.image
+
+
+def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: str,
+                  specular: str | None = None) -> OracleImage:
+    """The oracle image for an already computed visibility.
+
+    Each pixel is shaded with the material of its triangle's primitive; vertex colours and
+    maps multiply the terms docs/equation.md names (colour material), maps sampled by
+    :func:`phongpack.reference.texture.sample` at the perspective-correct texture coordinates.
+
+    """
     blinn = bool(variant_defines(shading, specular, DEFAULT_MAX_LIGHTS)["PP_SPECULAR_BLINN"])
     eye = np.asarray(frame.camera.eye, dtype=np.float64)
     image = np.zeros((frame.height, frame.width, 4))
     image[..., :3] = frame.background
     jump_image = np.zeros((frame.height, frame.width))
+    slack_image = np.zeros((frame.height, frame.width))
     covered = vis.covered
     if not covered.any():
-        return (image, jump_image) if gate_jump else image
+        return OracleImage(image, jump_image, slack_image)
     pixels = np.flatnonzero(covered)  # 1-D indices: cheaper to gather and scatter than a 2-D mask
     triangles = vis.triangle.reshape(-1)[pixels]
     faces = loaded.faces[triangles]  # (N, 3) vertex indices
@@ -235,6 +261,7 @@ def shade_visibility(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading:
     texcoords = interpolate(np.ascontiguousarray(loaded.texcoords.T)) if any_map else None
     colour = np.empty((3, len(pixels)))
     jump = np.zeros(len(pixels))
+    slack = np.zeros(len(pixels))
     if shading == "gouraud":
         # The equation at the vertices (vertex colours applied there), then interpolated.
         vertex_ad = np.empty((3, len(positions)))
@@ -267,22 +294,28 @@ def shade_visibility(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading:
                 ad *= c_all[:, idx]
         emission = np.repeat(np.asarray(material.emission, dtype=np.float64)[:, None], len(idx), axis=1)
         if features.any_map:
-            from .texture import sample
+            from .texture import DECODE_TOL, sample
 
             uv = texcoords[:, idx].T
+            mapped = np.zeros((3, len(idx)))  # the terms a map multiplies, before it does
             if features.diffuse_map:
+                mapped += np.abs(ad)
                 ad *= sample(material.diffuse_map, uv).T
             if features.specular_map:
+                mapped += np.abs(spec)
                 spec *= sample(material.specular_map, uv).T
             if features.emission_map:
+                mapped += emission
                 emission *= sample(material.emission_map, uv).T
+            slack[idx] = DECODE_TOL * mapped.max(axis=0)
         colour[:, idx] = emission + ad + spec
     flat = image.reshape(-1, 4)
     for c in range(3):
         flat[pixels, c] = colour[c]
     flat[pixels, 3] = 1.0
     jump_image.reshape(-1)[pixels] = jump
-    return (image, jump_image) if gate_jump else image
+    slack_image.reshape(-1)[pixels] = slack
+    return OracleImage(image, jump_image, slack_image)
 
 
 def render(mesh: "LoadedMesh | trimesh.Trimesh | str | Path", scene: "Scene | str | Path | None" = None,

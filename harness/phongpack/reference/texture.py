@@ -33,6 +33,12 @@ from ..model.textures import WRAP_MODES, Texture
 #: or 2^16 samples a pass, which page-fault on fresh memory every pass).
 BLOCK = 1 << 13
 
+#: What a GL driver's sRGB texel decode may differ from the exact one by, in linear units: Mesa's
+#: llvmpipe decodes through its own table, off by up to 1.19e-3 (code 218), measured by
+#: bench/measure_texture_error.py; filtering adds under 1e-6. 1.5e-3 is that plus a quarter. The
+#: oracle allows a pixel this much of each term a map multiplies (docs/oracle.md).
+DECODE_TOL = 1.5e-3
+
 
 def srgb_to_linear(values: np.ndarray) -> np.ndarray:
     """The exact sRGB EOTF, any shape, float64: x/12.92 up to 0.04045, ((x + 0.055)/1.055)^2.4 above.

@@ -22,7 +22,7 @@ from ..errors import PhongpackError, opt
 from ..model.frame import Frame
 from ..model.meshes import LoadedMesh
 from .metrics import Metrics, compare, diff_heatmap, png_bytes, side_by_side
-from ..reference.oracle import shade_visibility
+from ..reference.oracle import shade_details, shade_visibility
 from ..gl.renderer import Renderer
 from ..model.program import ProgramSpec
 from ..model.variants import VARIANTS
@@ -87,18 +87,22 @@ def edge_neighbours(loaded: LoadedMesh, frame: Frame, vis: Visibility) -> list[V
     return out
 
 
-def gated_error(gpu: np.ndarray, oracle: np.ndarray, alternatives: list[np.ndarray], excuse: np.ndarray) -> np.ndarray:
+def gated_error(gpu: np.ndarray, oracle: np.ndarray, alternatives: list[np.ndarray], excuse: np.ndarray,
+                slack: np.ndarray | None = None) -> np.ndarray:
     """(H, W) float64: the max-channel |gpu - oracle| the max-abs gate judges; 0 where not compared.
 
     ``gpu`` (H, W, 4), ``oracle`` (H, W, 4); ``alternatives`` are (H, W, 4) oracle images of
     other admissible triangles (alpha 0 where there is none): a pixel's error is the smallest
     over the oracle and the alternatives covering it. ``excuse`` (H, W) bool leaves pixels out.
+    ``slack`` (H, W) is subtracted first (a map's decode allowance, floored at 0).
     """
     compared = (gpu[..., 3] > 0.5) & (oracle[..., 3] > 0.5) & ~excuse
     err = np.abs(gpu[..., :3].astype(np.float64) - oracle[..., :3]).max(axis=-1)
     for alt in alternatives:
         alt_err = np.abs(gpu[..., :3].astype(np.float64) - alt[..., :3]).max(axis=-1)
         err = np.where(alt[..., 3] > 0.5, np.minimum(err, alt_err), err)
+    if slack is not None:
+        err = np.maximum(err - slack, 0.0)
     return np.where(compared, err, 0.0)
 
 
@@ -146,11 +150,12 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
         raise PhongpackError(f"max_abs: expected a positive number; got {max_abs!r}")
     shininess = max(m.shininess for m in frame.materials)
     gate = default_max_abs(visibility_source, shininess) if max_abs is None else float(max_abs)
-    oracle, jump = shade_visibility(loaded, frame, vis, variant, specular, gate_jump=True)
+    details = shade_details(loaded, frame, vis, variant, specular)
+    oracle, jump, slack = details.image, details.jump, details.slack
     # Where |n.l| is within float32 rounding of 0 and the highlight there is larger than tol,
     # the equation itself jumps (the n.l gate): the GPU may rightly land on either side.
     excuse = jump > tol
-    metrics = compare(gpu, oracle, tol, excuse=excuse)
+    metrics = compare(gpu, oracle, tol, excuse=excuse, slack=slack)
     alternatives = []
     if visibility_source == "raycast":
         # A ray and the rasteriser may split a pixel centre on an edge differently: there the
@@ -159,7 +164,7 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
             neighbours = edge_neighbours(loaded, frame, vis)
         alternatives = [shade_visibility(loaded, frame, n, variant, specular) for n in neighbours if n.covered.any()]
     # The same n.l jump, judged against the max-abs gate when that is the tighter of the two.
-    errors = gated_error(gpu, oracle, alternatives, jump > min(tol, gate))
+    errors = gated_error(gpu, oracle, alternatives, jump > min(tol, gate), slack)
     over_gate = int(np.count_nonzero(errors > gate))
     either = metrics.pixels + metrics.coverage_mismatch
     # The max-abs gate has the slack in pixels but no share: a bug on a few dozen pixels of a

@@ -37,10 +37,12 @@ class Metrics:
         return out
 
 
-def compare(image: np.ndarray, reference: np.ndarray, tol: float, excuse: np.ndarray | None = None) -> Metrics:
+def compare(image: np.ndarray, reference: np.ndarray, tol: float, excuse: np.ndarray | None = None,
+            slack: np.ndarray | None = None) -> Metrics:
     """Metrics of ``image`` against ``reference``; both (H, W, 4), alpha = coverage.
 
     ``excuse`` ((H, W) bool) marks pixels left out of the error statistics (counted apart).
+    ``slack`` ((H, W) float) is added to ``tol`` per pixel (a map's decode allowance).
     """
     a_cov = image[..., 3] > 0.5
     b_cov = reference[..., 3] > 0.5
@@ -55,7 +57,8 @@ def compare(image: np.ndarray, reference: np.ndarray, tol: float, excuse: np.nda
     if diff.size:
         mse = float(np.mean(diff**2))
         max_abs, mean_abs = float(diff.max()), float(diff.mean())
-        over_pixels = int(np.count_nonzero(diff.max(axis=1) > tol))
+        limit = tol if slack is None else tol + slack[both]
+        over_pixels = int(np.count_nonzero(diff.max(axis=1) > limit))
     else:
         mse = max_abs = mean_abs = 0.0
         over_pixels = 0
