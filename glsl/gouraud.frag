@@ -1,10 +1,36 @@
 #version 330 core
-// gouraud.frag: writes the colour interpolated from the vertices.
+// gouraud.frag: writes the colour interpolated from the vertices; with a map on, the maps
+// multiply the interpolated sums here: m_emi*T_e + T_d*ambient_diffuse + T_s*specular.
+#include "chunks/common.glsl"
+#include "chunks/maps.glsl"
 
+#if PP_ANY_MAP
+in vec3 v_ambient_diffuse;            // interpolated sums of gouraud.vert (pp_light)
+in vec3 v_specular;
+uniform vec3 u_material_emission;     // m_emi (the vertex stage leaves emission out)
+#else
 in vec3 v_color;                      // perspective-correct interpolation of the vertex colours
+#endif
 layout(location = 0) out vec4 o_color;  // unclamped linear RGB, alpha 1 on the surface
 
-// Passes the interpolated colour through.
+// Passes the interpolated colour through (the maps applied first, when on).
 void main() {
-    o_color = vec4(v_color, 1.0);
+#if PP_ANY_MAP
+    vec3 emission = u_material_emission;
+    vec3 ambient_diffuse = v_ambient_diffuse;
+    vec3 specular = v_specular;
+#if PP_DIFFUSE_MAP
+    ambient_diffuse *= texture(u_diffuse_map, v_texcoord).rgb;
+#endif
+#if PP_SPECULAR_MAP
+    specular *= texture(u_specular_map, v_texcoord).rgb;
+#endif
+#if PP_EMISSION_MAP
+    emission *= texture(u_emission_map, v_texcoord).rgb;
+#endif
+    vec3 color = emission + ambient_diffuse + specular;
+#else
+    vec3 color = v_color;
+#endif
+    o_color = vec4(color, 1.0);
 }

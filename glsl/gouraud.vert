@@ -4,11 +4,32 @@
 #include "chunks/transform.glsl"
 #include "chunks/lighting.glsl"
 
+#if PP_VERTEX_COLOR
+layout(location = 3) in vec3 a_color;     // C: linear RGB, multiplies m_amb and m_diff at the vertex
+#endif
+#if PP_ANY_MAP
+layout(location = 2) in vec2 a_texcoord;  // where the maps are sampled (v = 0 at the image bottom)
+out vec2 v_texcoord;
+out vec3 v_ambient_diffuse;  // pp_light's two sums at this vertex; the maps multiply them per fragment
+out vec3 v_specular;
+#else
 out vec3 v_color;  // lit colour of this vertex, unclamped linear RGB
+#endif
 
 // Lights the vertex in world space and projects it.
 void main() {
     vec4 world = pp_world_position();
-    v_color = pp_shade(world.xyz, pp_safe_normalize(u_normal_matrix * a_normal));
+    vec3 normal = pp_safe_normalize(u_normal_matrix * a_normal);
+    PPMaterial m = pp_material();
+#if PP_VERTEX_COLOR
+    m = pp_color_material(m, a_color);
+#endif
+#if PP_ANY_MAP
+    // Emission is left to the fragment stage, where the emission map multiplies it.
+    pp_light(world.xyz, normal, m, v_ambient_diffuse, v_specular);
+    v_texcoord = a_texcoord;
+#else
+    v_color = pp_shade(world.xyz, normal, m);
+#endif
     gl_Position = pp_clip_position(world);
 }

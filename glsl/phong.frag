@@ -2,12 +2,34 @@
 // phong.frag: per-fragment shading; PP_SPECULAR_BLINN picks Phong (0) or Blinn-Phong (1).
 #define PP_SPECULAR_BLINN 0
 #include "chunks/lighting.glsl"
+#include "chunks/maps.glsl"
 
 in vec3 v_world_position;               // p
 in vec3 v_world_normal;                 // interpolated normal, renormalised by pp_shade
+#if PP_VERTEX_COLOR
+in vec3 v_vertex_color;                 // C, interpolated
+#endif
 layout(location = 0) out vec4 o_color;  // unclamped linear RGB, alpha 1 on the surface
+
+// The material at this fragment: the uniforms, times the vertex colour and the maps that are on.
+PPMaterial pp_surface_material() {
+    PPMaterial m = pp_material();
+#if PP_VERTEX_COLOR
+    m = pp_color_material(m, v_vertex_color);
+#endif
+#if PP_DIFFUSE_MAP
+    m = pp_color_material(m, texture(u_diffuse_map, v_texcoord).rgb);
+#endif
+#if PP_SPECULAR_MAP
+    m.specular *= texture(u_specular_map, v_texcoord).rgb;
+#endif
+#if PP_EMISSION_MAP
+    m.emission *= texture(u_emission_map, v_texcoord).rgb;
+#endif
+    return m;
+}
 
 // Shades the fragment with the interpolated position and normal.
 void main() {
-    o_color = vec4(pp_shade(v_world_position, v_world_normal), 1.0);
+    o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);
 }

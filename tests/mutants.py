@@ -13,30 +13,28 @@ MUTANTS = {
     "attenuation-r-not-r2": [("chunks/lighting.glsl", "k.z * r * r", "k.z * r")],
     "specular-without-ndotl-gate": [("chunks/lighting.glsl", "float f = ndotl > 0.0 ? 1.0 : 0.0;", "float f = 1.0;")],
     "ambient-attenuated": [("chunks/lighting.glsl",
-                            "        color += u_material_ambient * u_light_ambient[i]\n"
-                            "               + direct * pp_attenuation(u_light_attenuation[i], r);",
-                            "        color += (u_material_ambient * u_light_ambient[i] + direct)"
-                            " * pp_attenuation(u_light_attenuation[i], r);")],
-    "emission-dropped": [("chunks/lighting.glsl", "vec3 color = u_material_emission;", "vec3 color = vec3(0.0);")],
+                            "color += ambient + (diffuse + highlight) * attenuation;",
+                            "color += (ambient + diffuse + highlight) * attenuation;")],
+    "emission-dropped": [("chunks/lighting.glsl", "vec3 color = m.emission;", "vec3 color = vec3(0.0);")],
     "blinn-h-not-normalised": [("chunks/lighting.glsl", "dot(n, hv / len)", "dot(n, hv)")],
     "normal-matrix-left-out": [("gouraud.vert", "u_normal_matrix * a_normal", "a_normal"),
                                ("phong.vert", "u_normal_matrix * a_normal", "a_normal")],
-    "output-scaled-1.003": [("gouraud.frag", "vec4(v_color, 1.0)", "vec4(1.003 * v_color, 1.0)"),
-                            ("phong.frag", "vec4(pp_shade(v_world_position, v_world_normal), 1.0)",
-                             "vec4(1.003 * pp_shade(v_world_position, v_world_normal), 1.0)")],
+    "output-scaled-1.003": [("gouraud.frag", "vec4(color, 1.0)", "vec4(1.003 * color, 1.0)"),
+                            ("phong.frag", "vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0)",
+                             "vec4(1.003 * pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0)")],
     # Below the over-tolerance share's reach: every pixel off by 0.1% of its value.
-    "output-brightened-0.1pct": [("gouraud.frag", "o_color = vec4(v_color, 1.0);",
-                                  "o_color = vec4(v_color, 1.0);\n    o_color.rgb *= 1.001;"),
-                                 ("phong.frag", "o_color = vec4(pp_shade(v_world_position, v_world_normal), 1.0);",
-                                  "o_color = vec4(pp_shade(v_world_position, v_world_normal), 1.0);\n"
+    "output-brightened-0.1pct": [("gouraud.frag", "o_color = vec4(color, 1.0);",
+                                  "o_color = vec4(color, 1.0);\n    o_color.rgb *= 1.001;"),
+                                 ("phong.frag", "o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);",
+                                  "o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);\n"
                                   "    o_color.rgb *= 1.001;")],
     # A few grazing pixels only (about 0.01% of an image): the surface shows just its emission
     # where the view is within 0.6 degrees of tangent.
-    "emission-where-nv-below-0.01": [("phong.frag", "o_color = vec4(pp_shade(v_world_position, v_world_normal), 1.0);",
+    "emission-where-nv-below-0.01": [("phong.frag", "o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);",
                                       "vec3 n_m = pp_safe_normalize(v_world_normal);\n"
                                       "    vec3 v_m = pp_safe_normalize(u_eye - v_world_position);\n"
                                       "    o_color = vec4(dot(n_m, v_m) < 0.01 ? u_material_emission\n"
-                                      "                   : pp_shade(v_world_position, v_world_normal), 1.0);")],
+                                      "                   : pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);")],
 }
 
 

@@ -39,9 +39,9 @@ def renamed_copy(target: Path) -> Path:
         if f.suffix == ".frag":
             text = text.replace("layout(location = 0) out vec4 o_color;",
                                 "layout(location = 0) out vec4 o_color;\nuniform float uExposure;")
-            text = text.replace("o_color = vec4(v_color, 1.0);", "o_color = vec4(v_color * uExposure, 1.0);")
-            text = text.replace("o_color = vec4(pp_shade(v_world_position, v_world_normal), 1.0);",
-                                "o_color = vec4(pp_shade(v_world_position, v_world_normal) * uExposure, 1.0);")
+            text = text.replace("o_color = vec4(color, 1.0);", "o_color = vec4(color * uExposure, 1.0);")
+            text = text.replace("o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);",
+                                "o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()) * uExposure, 1.0);")
             assert "uExposure, 1.0)" in text, f
         f.write_text(text)
     return target
@@ -172,7 +172,7 @@ def test_cases_name_programs_by_files_relative_to_the_cases_file(tmp_path, capsy
     assert code == 0
     out = capsys.readouterr().out
     assert out.count(" pass ") == 6 and out.count("3 passed, 0 failed") == 2
-    plant(tmp_path / "app" / "glsl" / "gouraud.frag", "vec4(v_color, 1.0)", "vec4(v_color * 1.01, 1.0)")
+    plant(tmp_path / "app" / "glsl" / "gouraud.frag", "vec4(color, 1.0)", "vec4(color * 1.01, 1.0)")
     code = main(["regress", str(cases)])
     assert code == 1
     code = main(["check", str(cases), "--visibility", "gpu"])
@@ -319,11 +319,15 @@ def test_check_of_a_cases_file_writes_regress_style_report(tmp_path, capsys):
 # --- the interface constants are the shaders' own --------------------------------------------------
 
 def test_interface_constants_are_the_programs_active_names(renderer):
-    names = set()
+    from phongpack.model.program import OPTIONAL_NAMES
+    from phongpack.model.variants import Features
+
+    plain, full = set(), set()
     for v in VARIANTS:
-        program = renderer.program(v)
-        names |= {n for n in program}
-    assert names == set(OUR_UNIFORMS) | set(OUR_ATTRIBUTES)
+        plain |= set(renderer.program(v))
+        full |= set(renderer.program(v, features=Features(True, True, True, True)))
+    assert full == set(OUR_UNIFORMS) | set(OUR_ATTRIBUTES)
+    assert plain == full - set(OPTIONAL_NAMES)
 
 
 def test_program_spec_validation():
@@ -412,14 +416,14 @@ def test_an_edited_source_file_is_recompiled_in_one_renderer(tmp_path):
     shutil.copytree(GLSL, glsl, ignore=shutil.ignore_patterns("dist"))
     with Renderer(backend="egl", glsl_dir=glsl) as r:
         before = r.render(MODELS / "torus.obj", SMALL, shading="phong")
-        plant(glsl / "phong.frag", "vec4(pp_shade(v_world_position, v_world_normal), 1.0)",
-              "vec4(0.5 * pp_shade(v_world_position, v_world_normal), 1.0)")
+        plant(glsl / "phong.frag", "vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0)",
+              "vec4(0.5 * pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0)")
         after = r.render(MODELS / "torus.obj", SMALL, shading="phong")
         np.testing.assert_array_equal(after[..., :3], 0.5 * before[..., :3])
         copy = tmp_path / "phong.frag"
         copy.write_text((DIST / "phong.frag").read_text())
         one = r.render(MODELS / "torus.obj", SMALL, vertex=DIST / "phong.vert", fragment=copy)
-        plant(copy, "vec4(pp_shade(v_world_position, v_world_normal), 1.0)",
-              "vec4(0.5 * pp_shade(v_world_position, v_world_normal), 1.0)")
+        plant(copy, "vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0)",
+              "vec4(0.5 * pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0)")
         two = r.render(MODELS / "torus.obj", SMALL, vertex=DIST / "phong.vert", fragment=copy)
         np.testing.assert_array_equal(two[..., :3], 0.5 * one[..., :3])

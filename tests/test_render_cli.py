@@ -91,8 +91,8 @@ def test_glsl_dir_edits_change_the_output(tmp_path, renderer):
     glsl = tmp_path / "glsl"
     shutil.copytree(GLSL, glsl)
     frag = glsl / "phong.frag"
-    frag.write_text(frag.read_text().replace("vec4(pp_shade(v_world_position, v_world_normal), 1.0)",
-                                             "vec4(0.5 * pp_shade(v_world_position, v_world_normal), 1.0)"))
+    frag.write_text(frag.read_text().replace("vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0)",
+                                             "vec4(0.5 * pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0)"))
     out = tmp_path / "o.npy"
     code = main(["render", str(MODELS / "sphere_high.obj"), "--size", "16x16", "--glsl-dir", str(glsl), "-o", str(out)])
     assert code == 0

@@ -82,7 +82,7 @@ def test_program_interface_matches_docs(renderer, variant):
 def test_includes_are_resolved_once_with_line_directives():
     src = resolve_includes(GLSL / "gouraud.vert", root=GLSL)
     names = [p.name for p in src.files]
-    assert names == ["gouraud.vert", "transform.glsl", "lighting.glsl", "common.glsl"]
+    assert names == ["gouraud.vert", "transform.glsl", "lighting.glsl", "common.glsl", "material.glsl"]
     assert src.text.count("vec3 pp_safe_normalize(") == 1
     assert "#line 10001 1" in src.text and "#line 30001 3" in src.text
 
@@ -133,15 +133,15 @@ def test_compile_error_names_the_included_file_and_line(tmp_path):
     shutil.copytree(GLSL, glsl)
     lighting = glsl / "chunks" / "lighting.glsl"
     lines = lighting.read_text().splitlines()
-    target = next(i for i, line in enumerate(lines) if "vec3 color = u_material_emission;" in line)
-    lines[target] = lines[target].replace("u_material_emission", "u_material_emision")
+    target = next(i for i, line in enumerate(lines) if "vec3 color = m.emission;" in line)
+    lines[target] = lines[target].replace("m.emission", "m_emision")
     lighting.write_text("\n".join(lines) + "\n")
     r = Renderer(backend="egl", glsl_dir=glsl)
     try:
         with pytest.raises(ShaderError) as info:
             r.program("phong")
         assert f"{lighting.resolve()}:{target + 1}" in str(info.value)
-        assert "u_material_emision" in str(info.value)
+        assert "m_emision" in str(info.value)
     finally:
         r.release()
 

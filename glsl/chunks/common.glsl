@@ -1,5 +1,29 @@
-// common.glsl: the numerical-policy threshold and the safe normalisation both stages use.
-// Twins in harness/phongpack/reference/oracle.py (EPS, safe_normalize); keep them in sync.
+// common.glsl: the surface options, the numerical-policy threshold and the safe normalisation.
+// Included by every stage. Twins in harness/phongpack/reference/oracle.py (EPS, safe_normalize)
+// and phongpack.model.variants (OPTION_DEFINES); keep them in sync.
+
+// Opt-in surface options (docs/shaders.md), each 0 (off) unless turned on: uncomment its line
+// below in both files of a program, or put `#define PP_X 1` right after the #version line.
+// With every option off a program reads exactly the plain attributes and uniforms.
+// #define PP_VERTEX_COLOR 1  // a_color (location 3) multiplies m_amb and m_diff
+#ifndef PP_VERTEX_COLOR
+#define PP_VERTEX_COLOR 0
+#endif
+// #define PP_DIFFUSE_MAP 1  // u_diffuse_map (unit 0) at a_texcoord multiplies m_amb and m_diff
+#ifndef PP_DIFFUSE_MAP
+#define PP_DIFFUSE_MAP 0
+#endif
+// #define PP_SPECULAR_MAP 1  // u_specular_map (unit 1) at a_texcoord multiplies m_spec
+#ifndef PP_SPECULAR_MAP
+#define PP_SPECULAR_MAP 0
+#endif
+// #define PP_EMISSION_MAP 1  // u_emission_map (unit 2) at a_texcoord multiplies m_emi
+#ifndef PP_EMISSION_MAP
+#define PP_EMISSION_MAP 0
+#endif
+
+// 1 when any map is sampled: the program then reads a_texcoord (location 2).
+#define PP_ANY_MAP (PP_DIFFUSE_MAP || PP_SPECULAR_MAP || PP_EMISSION_MAP)
 
 // Below this a length counts as zero (the numerical policy, docs/equation.md).
 const float PP_EPS = 1e-6;

@@ -1,5 +1,6 @@
 // lighting.glsl: the lighting equation (docs/equation.md), written once.
-// Included by the stage that shades: gouraud.vert (per vertex) and phong.frag (per fragment).
+// Included by the stage that shades: gouraud.vert (per vertex) and phong.frag (per fragment),
+// which build the material (pp_material, then the surface options) and call pp_shade or pp_light.
 // Every constant and branch here has a float64 twin in harness/phongpack/reference/oracle.py; keep them in sync.
 
 // Capacity of the light arrays; the live count is u_light_count. Keep in sync with
@@ -14,14 +15,9 @@
 #endif
 
 #include "common.glsl"
+#include "material.glsl"
 
 uniform vec3 u_eye;                 // e: camera position, world space
-
-uniform vec3 u_material_ambient;    // m_amb
-uniform vec3 u_material_diffuse;    // m_diff
-uniform vec3 u_material_specular;   // m_spec
-uniform float u_material_shininess; // m_shi
-uniform vec3 u_material_emission;   // m_emi
 
 uniform int u_light_count;                      // N: lights in use, 0..MAX_LIGHTS
 uniform vec3 u_light_position[MAX_LIGHTS];      // s_pos_i, world space
@@ -64,24 +60,56 @@ float pp_specular(vec3 n, vec3 l, vec3 v, float shininess) {
 #endif
 }
 
-// Unclamped linear colour i at world point p with normal n_in (renormalised here), seen from u_eye.
-vec3 pp_shade(vec3 p, vec3 n_in) {
+// The terms of light i at world point p (unit normal n, unit view vector v), for the two sums
+// below: the ambient m_amb*s_amb_i (never attenuated), the diffuse max(n.l, 0) m_diff*s_diff_i and
+// the highlight f_i spec_i m_spec*s_spec_i (both still to be attenuated), and the attenuation.
+void pp_light_terms(int i, vec3 p, vec3 n, vec3 v, PPMaterial m,
+                    out vec3 ambient, out vec3 diffuse, out vec3 highlight, out float attenuation) {
+    vec3 to_light = u_light_position[i] - p;
+    float r = length(to_light);
+    vec3 l = r < PP_EPS ? n : to_light / r;       // light on the surface: l = n
+    float ndotl = dot(n, l);
+    float f = ndotl > 0.0 ? 1.0 : 0.0;           // no highlight on a side turned away
+    float spec = f * pp_specular(n, l, v, m.shininess);
+    ambient = m.ambient * u_light_ambient[i];
+    diffuse = max(ndotl, 0.0) * m.diffuse * u_light_diffuse[i];
+    highlight = spec * m.specular * u_light_specular[i];
+    attenuation = pp_attenuation(u_light_attenuation[i], r);
+}
+
+// The equation without emission, split where a map multiplies: ambient_diffuse =
+// sum_i m_amb*s_amb_i + max(n.l, 0) m_diff*s_diff_i att_i and specular = sum_i f_i spec_i
+// m_spec*s_spec_i att_i, at world point p with normal n_in (renormalised here), seen from u_eye.
+void pp_light(vec3 p, vec3 n_in, PPMaterial m, out vec3 ambient_diffuse, out vec3 specular) {
     vec3 n = pp_safe_normalize(n_in);
     vec3 v = pp_safe_normalize(u_eye - p);
-    vec3 color = u_material_emission;
+    ambient_diffuse = vec3(0.0);
+    specular = vec3(0.0);
     for (int i = 0; i < MAX_LIGHTS; ++i) {
         if (i >= u_light_count) break;
-        vec3 to_light = u_light_position[i] - p;
-        float r = length(to_light);
-        vec3 l = r < PP_EPS ? n : to_light / r;       // light on the surface: l = n
-        float ndotl = dot(n, l);
-        float f = ndotl > 0.0 ? 1.0 : 0.0;           // no highlight on a side turned away
-        float spec = f * pp_specular(n, l, v, u_material_shininess);
-        vec3 direct = max(ndotl, 0.0) * u_material_diffuse * u_light_diffuse[i]
-                    + spec * u_material_specular * u_light_specular[i];
+        vec3 ambient, diffuse, highlight;
+        float attenuation;
+        pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
         // The per-light ambient stands outside the attenuation fraction.
-        color += u_material_ambient * u_light_ambient[i]
-               + direct * pp_attenuation(u_light_attenuation[i], r);
+        ambient_diffuse += ambient + diffuse * attenuation;
+        specular += highlight * attenuation;
+    }
+}
+
+// Unclamped linear colour i = m.emission + ambient_diffuse + specular of pp_light, at world point p
+// with normal n_in (renormalised here), seen from u_eye. Summed light by light as
+// emission + (ambient + (diffuse + highlight) att): the plain programs' float rounding, kept.
+vec3 pp_shade(vec3 p, vec3 n_in, PPMaterial m) {
+    vec3 n = pp_safe_normalize(n_in);
+    vec3 v = pp_safe_normalize(u_eye - p);
+    vec3 color = m.emission;
+    for (int i = 0; i < MAX_LIGHTS; ++i) {
+        if (i >= u_light_count) break;
+        vec3 ambient, diffuse, highlight;
+        float attenuation;
+        pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
+        // The per-light ambient stands outside the attenuation fraction.
+        color += ambient + (diffuse + highlight) * attenuation;
     }
     return color;
 }

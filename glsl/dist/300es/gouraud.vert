@@ -3,7 +3,8 @@ precision highp float;
 precision highp int;
 // phongpack gouraud vertex shader, self-contained (300 es).
 // Generated from glsl/gouraud.vert by `make dist`; edit the sources, not this file.
-// Interface: docs/shaders.md. Raise MAX_LIGHTS by editing its #define below.
+// Interface: docs/shaders.md. Raise MAX_LIGHTS by editing its #define below;
+// turn a surface option on by uncommenting its #define PP_... 1 line below (in both files).
 // gouraud.vert: Gouraud shading; the equation runs per vertex and the colour is interpolated.
 #define PP_SPECULAR_BLINN 1
 // begin chunks/transform.glsl
@@ -29,7 +30,8 @@ vec4 pp_clip_position(vec4 world) {
 // end chunks/transform.glsl
 // begin chunks/lighting.glsl
 // lighting.glsl: the lighting equation (docs/equation.md), written once.
-// Included by the stage that shades: gouraud.vert (per vertex) and phong.frag (per fragment).
+// Included by the stage that shades: gouraud.vert (per vertex) and phong.frag (per fragment),
+// which build the material (pp_material, then the surface options) and call pp_shade or pp_light.
 // Every constant and branch here has a float64 twin in harness/phongpack/reference/oracle.py; keep them in sync.
 
 // Capacity of the light arrays; the live count is u_light_count. Keep in sync with
@@ -44,8 +46,32 @@ vec4 pp_clip_position(vec4 world) {
 #endif
 
 // begin common.glsl
-// common.glsl: the numerical-policy threshold and the safe normalisation both stages use.
-// Twins in harness/phongpack/reference/oracle.py (EPS, safe_normalize); keep them in sync.
+// common.glsl: the surface options, the numerical-policy threshold and the safe normalisation.
+// Included by every stage. Twins in harness/phongpack/reference/oracle.py (EPS, safe_normalize)
+// and phongpack.model.variants (OPTION_DEFINES); keep them in sync.
+
+// Opt-in surface options (docs/shaders.md), each 0 (off) unless turned on: uncomment its line
+// below in both files of a program, or put `#define PP_X 1` right after the #version line.
+// With every option off a program reads exactly the plain attributes and uniforms.
+// #define PP_VERTEX_COLOR 1  // a_color (location 3) multiplies m_amb and m_diff
+#ifndef PP_VERTEX_COLOR
+#define PP_VERTEX_COLOR 0
+#endif
+// #define PP_DIFFUSE_MAP 1  // u_diffuse_map (unit 0) at a_texcoord multiplies m_amb and m_diff
+#ifndef PP_DIFFUSE_MAP
+#define PP_DIFFUSE_MAP 0
+#endif
+// #define PP_SPECULAR_MAP 1  // u_specular_map (unit 1) at a_texcoord multiplies m_spec
+#ifndef PP_SPECULAR_MAP
+#define PP_SPECULAR_MAP 0
+#endif
+// #define PP_EMISSION_MAP 1  // u_emission_map (unit 2) at a_texcoord multiplies m_emi
+#ifndef PP_EMISSION_MAP
+#define PP_EMISSION_MAP 0
+#endif
+
+// 1 when any map is sampled: the program then reads a_texcoord (location 2).
+#define PP_ANY_MAP (PP_DIFFUSE_MAP || PP_SPECULAR_MAP || PP_EMISSION_MAP)
 
 // Below this a length counts as zero (the numerical policy, docs/equation.md).
 const float PP_EPS = 1e-6;
@@ -56,14 +82,40 @@ vec3 pp_safe_normalize(vec3 v) {
     return len < PP_EPS ? vec3(0.0) : v / len;
 }
 // end common.glsl
-
-uniform vec3 u_eye;                 // e: camera position, world space
+// begin material.glsl
+// material.glsl: the material uniforms and the material the equation is given (docs/equation.md).
+// Included by lighting.glsl; the stages apply the colour-material options to what pp_material returns.
 
 uniform vec3 u_material_ambient;    // m_amb
 uniform vec3 u_material_diffuse;    // m_diff
 uniform vec3 u_material_specular;   // m_spec
 uniform float u_material_shininess; // m_shi
 uniform vec3 u_material_emission;   // m_emi
+
+// The material terms of the equation at one point, after any vertex colour or map.
+struct PPMaterial {
+    vec3 ambient;     // m_amb
+    vec3 diffuse;     // m_diff
+    vec3 specular;    // m_spec
+    float shininess;  // m_shi
+    vec3 emission;    // m_emi
+};
+
+// The uniform material, as set by the application.
+PPMaterial pp_material() {
+    return PPMaterial(u_material_ambient, u_material_diffuse, u_material_specular, u_material_shininess,
+                      u_material_emission);
+}
+
+// Colour material (GL_AMBIENT_AND_DIFFUSE): c multiplies m_amb and m_diff, nothing else.
+PPMaterial pp_color_material(PPMaterial m, vec3 c) {
+    m.ambient *= c;
+    m.diffuse *= c;
+    return m;
+}
+// end material.glsl
+
+uniform vec3 u_eye;                 // e: camera position, world space
 
 uniform int u_light_count;                      // N: lights in use, 0..MAX_LIGHTS
 uniform vec3 u_light_position[MAX_LIGHTS];      // s_pos_i, world space
@@ -106,34 +158,87 @@ float pp_specular(vec3 n, vec3 l, vec3 v, float shininess) {
 #endif
 }
 
-// Unclamped linear colour i at world point p with normal n_in (renormalised here), seen from u_eye.
-vec3 pp_shade(vec3 p, vec3 n_in) {
+// The terms of light i at world point p (unit normal n, unit view vector v), for the two sums
+// below: the ambient m_amb*s_amb_i (never attenuated), the diffuse max(n.l, 0) m_diff*s_diff_i and
+// the highlight f_i spec_i m_spec*s_spec_i (both still to be attenuated), and the attenuation.
+void pp_light_terms(int i, vec3 p, vec3 n, vec3 v, PPMaterial m,
+                    out vec3 ambient, out vec3 diffuse, out vec3 highlight, out float attenuation) {
+    vec3 to_light = u_light_position[i] - p;
+    float r = length(to_light);
+    vec3 l = r < PP_EPS ? n : to_light / r;       // light on the surface: l = n
+    float ndotl = dot(n, l);
+    float f = ndotl > 0.0 ? 1.0 : 0.0;           // no highlight on a side turned away
+    float spec = f * pp_specular(n, l, v, m.shininess);
+    ambient = m.ambient * u_light_ambient[i];
+    diffuse = max(ndotl, 0.0) * m.diffuse * u_light_diffuse[i];
+    highlight = spec * m.specular * u_light_specular[i];
+    attenuation = pp_attenuation(u_light_attenuation[i], r);
+}
+
+// The equation without emission, split where a map multiplies: ambient_diffuse =
+// sum_i m_amb*s_amb_i + max(n.l, 0) m_diff*s_diff_i att_i and specular = sum_i f_i spec_i
+// m_spec*s_spec_i att_i, at world point p with normal n_in (renormalised here), seen from u_eye.
+void pp_light(vec3 p, vec3 n_in, PPMaterial m, out vec3 ambient_diffuse, out vec3 specular) {
     vec3 n = pp_safe_normalize(n_in);
     vec3 v = pp_safe_normalize(u_eye - p);
-    vec3 color = u_material_emission;
+    ambient_diffuse = vec3(0.0);
+    specular = vec3(0.0);
     for (int i = 0; i < MAX_LIGHTS; ++i) {
         if (i >= u_light_count) break;
-        vec3 to_light = u_light_position[i] - p;
-        float r = length(to_light);
-        vec3 l = r < PP_EPS ? n : to_light / r;       // light on the surface: l = n
-        float ndotl = dot(n, l);
-        float f = ndotl > 0.0 ? 1.0 : 0.0;           // no highlight on a side turned away
-        float spec = f * pp_specular(n, l, v, u_material_shininess);
-        vec3 direct = max(ndotl, 0.0) * u_material_diffuse * u_light_diffuse[i]
-                    + spec * u_material_specular * u_light_specular[i];
+        vec3 ambient, diffuse, highlight;
+        float attenuation;
+        pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
         // The per-light ambient stands outside the attenuation fraction.
-        color += u_material_ambient * u_light_ambient[i]
-               + direct * pp_attenuation(u_light_attenuation[i], r);
+        ambient_diffuse += ambient + diffuse * attenuation;
+        specular += highlight * attenuation;
+    }
+}
+
+// Unclamped linear colour i = m.emission + ambient_diffuse + specular of pp_light, at world point p
+// with normal n_in (renormalised here), seen from u_eye. Summed light by light as
+// emission + (ambient + (diffuse + highlight) att): the plain programs' float rounding, kept.
+vec3 pp_shade(vec3 p, vec3 n_in, PPMaterial m) {
+    vec3 n = pp_safe_normalize(n_in);
+    vec3 v = pp_safe_normalize(u_eye - p);
+    vec3 color = m.emission;
+    for (int i = 0; i < MAX_LIGHTS; ++i) {
+        if (i >= u_light_count) break;
+        vec3 ambient, diffuse, highlight;
+        float attenuation;
+        pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
+        // The per-light ambient stands outside the attenuation fraction.
+        color += ambient + (diffuse + highlight) * attenuation;
     }
     return color;
 }
 // end chunks/lighting.glsl
 
+#if PP_VERTEX_COLOR
+layout(location = 3) in vec3 a_color;     // C: linear RGB, multiplies m_amb and m_diff at the vertex
+#endif
+#if PP_ANY_MAP
+layout(location = 2) in vec2 a_texcoord;  // where the maps are sampled (v = 0 at the image bottom)
+out vec2 v_texcoord;
+out vec3 v_ambient_diffuse;  // pp_light's two sums at this vertex; the maps multiply them per fragment
+out vec3 v_specular;
+#else
 out vec3 v_color;  // lit colour of this vertex, unclamped linear RGB
+#endif
 
 // Lights the vertex in world space and projects it.
 void main() {
     vec4 world = pp_world_position();
-    v_color = pp_shade(world.xyz, pp_safe_normalize(u_normal_matrix * a_normal));
+    vec3 normal = pp_safe_normalize(u_normal_matrix * a_normal);
+    PPMaterial m = pp_material();
+#if PP_VERTEX_COLOR
+    m = pp_color_material(m, a_color);
+#endif
+#if PP_ANY_MAP
+    // Emission is left to the fragment stage, where the emission map multiplies it.
+    pp_light(world.xyz, normal, m, v_ambient_diffuse, v_specular);
+    v_texcoord = a_texcoord;
+#else
+    v_color = pp_shade(world.xyz, normal, m);
+#endif
     gl_Position = pp_clip_position(world);
 }

@@ -37,7 +37,8 @@ def build(glsl_dir: Path) -> dict[str, str]:
                     f"// phongpack {variant} {'vertex' if stage == 'vert' else 'fragment'} shader, "
                     f"self-contained ({version[9:]}).",
                     f"// Generated from glsl/{name} by `make dist`; edit the sources, not this file.",
-                    "// Interface: docs/shaders.md. Raise MAX_LIGHTS by editing its #define below.",
+                    "// Interface: docs/shaders.md. Raise MAX_LIGHTS by editing its #define below;",
+                    "// turn a surface option on by uncommenting its #define PP_... 1 line below (in both files).",
                 ]
                 files[f"{target}/{variant}.{stage}"] = "\n".join(header + body).rstrip() + "\n"
     return files

@@ -21,8 +21,8 @@ from ..model.frame import Frame, resolve_frame
 from ..model.meshes import LoadedMesh, as_loaded
 from ..model.scene import Scene, load_scene
 from ..reference.visibility import Visibility
-from ..model.program import OUR_ATTRIBUTES, OUR_UNIFORMS, Interface, ProgramSpec
-from ..model.variants import VARIANTS
+from ..model.program import OPTIONAL_NAMES, OUR_ATTRIBUTES, OUR_UNIFORMS, Interface, ProgramSpec
+from ..model.variants import VARIANTS, Features
 from .shaders import DEFAULT_MAX_LIGHTS, ProgramCache, default_glsl_dir, open_shader_folder, variant_defines
 
 # Uniform components one light takes: five vec3 arrays, each element padded to a vec4 slot.
@@ -207,14 +207,17 @@ class Renderer:
             capacity *= 2
         return min(capacity, self.max_lights)
 
-    def program(self, shading: str, specular: str | None = None, lights: int | None = None) -> moderngl.Program:
+    def program(self, shading: str, specular: str | None = None, lights: int | None = None,
+                features: Features = Features()) -> moderngl.Program:
         """The cached program of a variant (compiled on first use).
 
         ``lights``: the number of lights it will draw (see :meth:`light_capacity`); None gives
-        the full capacity ``max_lights``, the program of the drop-in files.
+        the full capacity ``max_lights``, the program of the drop-in files. ``features``: the
+        surface options it is compiled with (PP_VERTEX_COLOR ...); drop-in files get only the
+        options that are on, and a file without the option's ``#define`` line is refused.
         """
         capacity = self.max_lights if lights is None else self.light_capacity(lights)
-        defines = variant_defines(shading, specular, capacity)
+        defines = {**variant_defines(shading, specular, capacity), **features.defines()}
         if self.shaders.layout == "drop-in" and specular is not None and specular != ("blinn" if VARIANTS[shading][2] else "phong"):
             raise ShaderError(f"specular: {self.shaders.path} holds drop-in files, compiled as they are; "
                               f"its {shading} files fix their highlight, so {specular} cannot be chosen")
@@ -230,10 +233,12 @@ class Renderer:
     def program_notes(self, program: moderngl.Program, interface: Interface | None = None) -> list[str]:
         """Our uniforms and attributes that ``program`` does not use (never set): a note, not an error."""
         interface = interface or Interface()
+        # A program without a map or vertex colour has that option off, not a name missing.
         unused = [f"{ours}" + (f" ({interface.uniform(ours)})" if interface.uniform(ours) != ours else "")
-                  for ours in OUR_UNIFORMS if interface.uniform(ours) not in program]
+                  for ours in OUR_UNIFORMS if ours not in OPTIONAL_NAMES and interface.uniform(ours) not in program]
         unused += [f"{ours}" + (f" ({interface.attribute(ours)})" if interface.attribute(ours) != ours else "")
-                   for ours in OUR_ATTRIBUTES if interface.attribute(ours) not in program]
+                   for ours in OUR_ATTRIBUTES
+                   if ours not in OPTIONAL_NAMES and interface.attribute(ours) not in program]
         if not unused:
             return []
         info = self.programs.info.get(program.glo)

@@ -17,7 +17,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import ShaderError, opt
-from ..model.variants import DEFAULT_MAX_LIGHTS, VARIANTS, variant_defines  # noqa: F401 (re-exported)
+from ..model.variants import (DEFAULT_MAX_LIGHTS, OPTION_DEFINES, VARIANTS,  # noqa: F401 (re-exported)
+                              variant_defines)
 from ..resources import glsl_dir as _packaged_glsl_dir
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -58,7 +59,8 @@ class ShaderFolder:
     ``source``: the pack's ``glsl/`` (gouraud.vert/.frag and phong.vert/.frag with ``#include``
     chunks); each variant is its files with ``PP_SPECULAR_BLINN`` and ``MAX_LIGHTS`` set.
     ``drop-in``: the self-contained files of ``glsl/dist/330`` (gouraud, phong, blinn-phong, each
-    ``.vert`` and ``.frag``); each variant is rendered from its own two files, as they are.
+    ``.vert`` and ``.frag``); each variant is rendered from its own two files, as they are but for
+    the surface options a model turns on (their ``#define PP_... 0`` lines set to 1).
     """
 
     path: Path
@@ -225,12 +227,18 @@ def program_sources(
     return stages[0], stages[1]
 
 
-def file_sources(vertex: Path, fragment: Path) -> tuple[Source, Source]:
+def file_sources(vertex: Path, fragment: Path, defines: dict[str, object] | None = None) -> tuple[Source, Source]:
     """The two files of a user's program, compiled as they are: only ``#include`` lines (if any)
-    are resolved, beside each file; no define is changed."""
+    are resolved, beside each file, and ``defines`` (surface options turned on; none by default)
+    are given to existing ``#define`` lines, which each file must have."""
     stages = (resolve_includes(vertex), resolve_includes(fragment))
     for stage in stages:
         check_desktop_glsl(stage)
+        for name, value in (defines or {}).items():
+            if not re.search(rf"(?m)^\s*#\s*define\s+{re.escape(name)}\b", stage.text):
+                raise ShaderError(f"{stage.describe(0)}: no '#define {name} ...' line to set to {value} (the "
+                                  f"surface option this model needs; the pack's glsl/dist copies have one)")
+            stage.text = apply_defines(stage.text, {name: value}, origin=stage.describe(0))
     return stages
 
 
@@ -334,10 +342,13 @@ class ProgramCache:
         """The program of ``shading`` from a shader folder, compiled on first use.
 
         Source layout: the variant's files with ``defines`` set. Drop-in layout: the variant's own
-        two files as they are (``defines`` are not applied: the files fix their own).
+        two files as they are (the files fix their own MAX_LIGHTS and highlight), except that the
+        surface options of ``defines`` that are on (OPTION_DEFINES set to 1) are set in both files.
         """
         if folder.layout == "drop-in":
-            return self.get_files(*folder.variant_files(shading), label=f"{shading} from {folder.path}")
+            options = {k: v for k, v in defines.items() if k in OPTION_DEFINES and v}
+            return self.get_files(*folder.variant_files(shading), label=f"{shading} from {folder.path}",
+                                  defines=options)
         build = (str(folder.path), shading, tuple(sorted(defines.items())))
         sources = self._current_sources(build, lambda: program_sources(folder.path, shading, defines))
         key = (*build, source_hash([s.text for s in sources]))  # an edited file is another program
@@ -346,10 +357,13 @@ class ProgramCache:
             program = self._link(key, *sources, f"{shading} from {folder.path}")
         return program
 
-    def get_files(self, vertex: Path, fragment: Path, label: str | None = None) -> "moderngl.Program":
-        """The program of two files as they are; recompiled when either file's text changes."""
-        build = ("files", str(Path(vertex).resolve()), str(Path(fragment).resolve()))
-        sources = self._current_sources(build, lambda: file_sources(Path(vertex), Path(fragment)))
+    def get_files(self, vertex: Path, fragment: Path, label: str | None = None,
+                  defines: dict[str, object] | None = None) -> "moderngl.Program":
+        """The program of two files as they are (but for ``defines``, see :func:`file_sources`);
+        recompiled when either file's text changes."""
+        defines = dict(defines or {})
+        build = ("files", str(Path(vertex).resolve()), str(Path(fragment).resolve()), tuple(sorted(defines.items())))
+        sources = self._current_sources(build, lambda: file_sources(Path(vertex), Path(fragment), defines))
         key = (*build, source_hash([s.text for s in sources]))
         program = self._programs.get(key)
         if program is None:

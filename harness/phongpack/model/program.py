@@ -23,10 +23,13 @@ OUR_UNIFORMS = (
     "u_model", "u_view", "u_projection", "u_normal_matrix", "u_eye",
     "u_material_ambient", "u_material_diffuse", "u_material_specular", "u_material_shininess",
     "u_material_emission", "u_light_count", "u_light_position", "u_light_ambient", "u_light_diffuse",
-    "u_light_specular", "u_light_attenuation",
+    "u_light_specular", "u_light_attenuation", "u_diffuse_map", "u_specular_map", "u_emission_map",
 )
 #: The vertex attributes the harness feeds.
-OUR_ATTRIBUTES = ("a_position", "a_normal")
+OUR_ATTRIBUTES = ("a_position", "a_normal", "a_texcoord", "a_color")
+#: Those of ours that only a program with a surface option on declares (Features): a program
+#: without them simply has the option off, which is worth no note.
+OPTIONAL_NAMES = ("u_diffuse_map", "u_specular_map", "u_emission_map", "a_texcoord", "a_color")
 
 _IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
