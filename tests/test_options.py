@@ -30,7 +30,7 @@ from phongpack.errors import PhongpackError, ShaderError
 from phongpack.gl.dist import TARGETS
 from phongpack.gl.shaders import apply_defines
 from phongpack.model.program import OPTIONAL_NAMES, parse_interface
-from phongpack.model.variants import OPTION_DEFINES, VARIANTS, Features
+from phongpack.model.variants import VARIANTS, Features
 
 from conftest import GLSL, MODELS, ROOT
 
@@ -90,15 +90,6 @@ def test_each_combination_links_with_exactly_its_interface(renderer, variant):
         for name, location in (("a_texcoord", 2), ("a_color", 3)):
             if name in program:
                 assert program[name].location == location
-
-
-def test_option_defaults_are_off_in_every_file():
-    # The commented line is what a user uncomments; the #define 0 line is what the harness sets.
-    for path in [GLSL / "chunks" / "common.glsl", *sorted((GLSL / "dist").glob("*/*"))]:
-        text = path.read_text()
-        for name in OPTION_DEFINES:
-            assert text.count(f"\n#ifndef {name}\n#define {name} 0\n#endif\n") == 1, (path, name)
-            assert text.count(f"\n// #define {name} 1  // ") == 1, (path, name)
 
 
 # --- 2. each option multiplies exactly its terms ------------------------------------------------

@@ -18,7 +18,8 @@ from phongpack.gl.shaders import (DEFAULT_MAX_LIGHTS, VARIANTS, apply_defines, o
 
 from conftest import GLSL, MODELS, ROOT
 
-GL_TYPES = {"vec3": 0x8B51, "mat3": 0x8B5B, "mat4": 0x8B5C, "float": 0x1406, "int": 0x1404}
+GL_TYPES = {"vec2": 0x8B50, "vec3": 0x8B51, "mat3": 0x8B5B, "mat4": 0x8B5C, "float": 0x1406, "int": 0x1404,
+            "sampler2D": 0x8B5E}
 
 
 def test_checked_in_copies_match_sources():
@@ -61,11 +62,17 @@ def parse_interface_table() -> dict[str, tuple[str, int | None, str]]:
     return rows
 
 
+@pytest.mark.parametrize("options", ["off", "on"])
 @pytest.mark.parametrize("variant", list(VARIANTS))
-def test_program_interface_matches_docs(renderer, variant):
+def test_program_interface_matches_docs(renderer, variant, options):
+    from phongpack.model.program import OPTIONAL_NAMES
+    from phongpack.model.variants import Features
+
     table = parse_interface_table()
-    assert len(table) == 18
-    program = renderer.program(variant)
+    assert len(table) == 23 and set(OPTIONAL_NAMES) <= set(table)
+    if options == "off":  # the plain interface: the table without the options' names
+        table = {k: v for k, v in table.items() if k not in OPTIONAL_NAMES}
+    program = renderer.program(variant, features=Features(*[options == "on"] * 4))
     active = {}
     for name in program:
         member = program[name]

@@ -3,19 +3,21 @@
 Three layers:
 
 1. The policy constants read from the GLSL text (PP_EPS, the MAX_LIGHTS default, each variant's
-   PP_SPECULAR_BLINN, in the sources and the dist copies) equal the oracle's and the variant table's.
+   PP_SPECULAR_BLINN, the surface options' defaults, in the sources and the dist copies) equal the
+   oracle's and the variant table's.
 2. Each EPS-guarded branch rendered on the GPU just below and just above EPS (a head-on quad,
    3x3 pixels, centre pixel at p = 0): compared with the oracle and with values worked by hand,
    so moving PP_EPS (or the oracle's EPS alone) fails.
-3. A plain scalar float64 transcription of glsl/chunks/lighting.glsl and common.glsl, line by
-   line in the shader's names and order, compared with the oracle's vectorised shade() under
-   hypothesis, degenerate inputs included.
+3. A plain scalar float64 transcription of glsl/chunks/lighting.glsl, material.glsl and
+   common.glsl, line by line in the shader's names and order, compared with the oracle's
+   vectorised shade() under hypothesis, degenerate inputs included.
 """
 
 from __future__ import annotations
 
 import math
 import re
+from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -25,7 +27,7 @@ from hypothesis import strategies as st
 
 from phongpack import Light, Material, Scene, oracle
 from phongpack.model.scene import Camera
-from phongpack.model.variants import DEFAULT_MAX_LIGHTS, VARIANTS
+from phongpack.model.variants import DEFAULT_MAX_LIGHTS, OPTION_DEFINES, VARIANTS
 from phongpack.reference.oracle import EPS
 
 from conftest import GLSL, MODELS
@@ -48,6 +50,10 @@ def max_lights_defaults(text: str) -> list[int]:
 
 def blinn_defines(text: str) -> list[int]:
     return [int(x) for x in re.findall(r"#define\s+PP_SPECULAR_BLINN\s+(\d+)", text)]
+
+
+def option_defaults(text: str, name: str) -> list[int]:
+    return [int(x) for x in re.findall(rf"#ifndef\s+{name}\s*\n\s*#define\s+{name}\s+(\d+)", text)]
 
 
 #: PP_EPS as the GLSL states it: the line-by-line transcription below uses this, not the oracle's.
@@ -75,6 +81,21 @@ def test_max_lights_default_equals_the_variant_table():
         for name in VARIANTS:
             stage = "gouraud.vert" if name == "gouraud" else f"{name}.frag"
             assert max_lights_defaults(read(folder / stage)) == [DEFAULT_MAX_LIGHTS], folder / stage
+
+
+def test_surface_options_are_off_by_default_in_every_file():
+    # Each option the harness knows (OPTION_DEFINES) is one #ifndef-guarded #define 0 line, and
+    # the commented line a user uncomments turns it on.
+    files = [GLSL / "chunks" / "common.glsl"] + [path for folder in DIST for path in sorted(folder.glob("*"))]
+    assert len(files) == 13
+    for path in files:
+        text = read(path)
+        for name in OPTION_DEFINES:
+            assert option_defaults(text, name) == [0], (path, name)
+            assert len(re.findall(rf"(?m)^// #define {name} 1  // \S", text)) == 1, (path, name)
+    for name in VARIANTS.values():  # no stage file overrides an option
+        for stage in name[:2]:
+            assert not any(re.search(rf"#\s*define\s+{o}\b", read(GLSL / stage)) for o in OPTION_DEFINES), stage
 
 
 def test_specular_model_per_variant_file_equals_the_variant_table():
@@ -199,7 +220,8 @@ def test_attenuation_floor(renderer, quad, shading):
 
 
 # --- 3. a line-by-line float64 transcription, against the fast oracle -------------------------
-# Names and order follow glsl/chunks/common.glsl and lighting.glsl; PP_EPS is read from the GLSL.
+# Names and order follow glsl/chunks/common.glsl, material.glsl and lighting.glsl; PP_EPS is read
+# from the GLSL. Uniforms are arguments: eye (u_eye), lights (u_light_*), the material (u_material_*).
 
 PP_EPS = GLSL_EPS
 
@@ -240,20 +262,57 @@ def pp_specular(n, l, v, shininess: float, blinn: bool) -> float:
     return pp_specular_blinn(n, l, v, shininess) if blinn else pp_specular_phong(n, l, v, shininess)
 
 
-def pp_shade(p, n_in, eye, material: Material, lights, blinn: bool):
+class PPMaterial(NamedTuple):
+    ambient: np.ndarray
+    diffuse: np.ndarray
+    specular: np.ndarray
+    shininess: float
+    emission: np.ndarray
+
+
+def pp_material(material: Material) -> PPMaterial:
+    return PPMaterial(material.ambient, material.diffuse, material.specular, material.shininess, material.emission)
+
+
+def pp_color_material(m: PPMaterial, c) -> PPMaterial:
+    return m._replace(ambient=m.ambient * c, diffuse=m.diffuse * c)
+
+
+def pp_light_terms(light_i: Light, p, n, v, m: PPMaterial, blinn: bool):
+    to_light = light_i.position - p
+    r = length(to_light)
+    l = n if r < PP_EPS else to_light / r  # light on the surface: l = n
+    ndotl = float(np.dot(n, l))
+    f = 1.0 if ndotl > 0.0 else 0.0  # no highlight on a side turned away
+    spec = f * pp_specular(n, l, v, m.shininess, blinn)
+    ambient = m.ambient * light_i.ambient
+    diffuse = max(ndotl, 0.0) * m.diffuse * light_i.diffuse
+    highlight = spec * m.specular * light_i.specular
+    attenuation = pp_attenuation(light_i.attenuation, r)
+    return ambient, diffuse, highlight, attenuation
+
+
+def pp_light(p, n_in, eye, m: PPMaterial, lights, blinn: bool):
     n = pp_safe_normalize(n_in)
     v = pp_safe_normalize(eye - p)
-    color = material.emission.astype(float).copy()
+    ambient_diffuse = np.zeros(3)
+    specular = np.zeros(3)
     for light_i in lights:
-        to_light = light_i.position - p
-        r = length(to_light)
-        l = n if r < PP_EPS else to_light / r  # light on the surface: l = n
-        ndotl = float(np.dot(n, l))
-        f = 1.0 if ndotl > 0.0 else 0.0  # no highlight on a side turned away
-        spec = f * pp_specular(n, l, v, material.shininess, blinn)
-        direct = max(ndotl, 0.0) * material.diffuse * light_i.diffuse + spec * material.specular * light_i.specular
+        ambient, diffuse, highlight, attenuation = pp_light_terms(light_i, p, n, v, m, blinn)
         # The per-light ambient stands outside the attenuation fraction.
-        color += material.ambient * light_i.ambient + direct * pp_attenuation(light_i.attenuation, r)
+        ambient_diffuse = ambient_diffuse + ambient + diffuse * attenuation
+        specular = specular + highlight * attenuation
+    return ambient_diffuse, specular
+
+
+def pp_shade(p, n_in, eye, m: PPMaterial, lights, blinn: bool):
+    n = pp_safe_normalize(n_in)
+    v = pp_safe_normalize(eye - p)
+    color = m.emission.astype(float).copy()
+    for light_i in lights:
+        ambient, diffuse, highlight, attenuation = pp_light_terms(light_i, p, n, v, m, blinn)
+        # The per-light ambient stands outside the attenuation fraction.
+        color += ambient + (diffuse + highlight) * attenuation
     return color
 
 
@@ -340,15 +399,25 @@ def cases(draw):
 def test_line_by_line_reference_equals_the_oracle(case, blinn):
     p, n_in, eye, material, lights = case
     assume(not near_a_branch(p, n_in, eye, lights, blinn))
-    expected = pp_shade(p, n_in, eye, material, lights, blinn)
+    m = pp_material(material)
+    expected = pp_shade(p, n_in, eye, m, lights, blinn)
     got = oracle.shade(p[None], n_in[None], eye, material, lights, blinn)[0]
     # The oracle expands n.l = (n.s - n.p)/r: with coordinates of 1e6 that cancels about 1e-10.
     np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-9 * (1.0 + np.abs(expected).max()))
+    # pp_light's split (what the maps multiply) sums to the same colour.
+    ambient_diffuse, specular = pp_light(p, n_in, eye, m, lights, blinn)
+    np.testing.assert_allclose(m.emission + ambient_diffuse + specular, expected, rtol=1e-12,
+                               atol=1e-12 * (1.0 + np.abs(expected).max()))
 
 
 def test_reference_reads_the_glsl_eps():
     assert PP_EPS == EPS
     # One exact value from the transcription: light on the surface, l = n = v, attenuation 1.
-    out = pp_shade(np.zeros(3), np.array([0.0, 0.0, 2.0]), np.array([0.0, 0.0, 1.0]), MAT,
+    out = pp_shade(np.zeros(3), np.array([0.0, 0.0, 2.0]), np.array([0.0, 0.0, 1.0]), pp_material(MAT),
                    (light([0.0, 0.0, 0.5 * EPS]),), blinn=True)
     np.testing.assert_allclose(out, EMI_AMB + KD + KS, atol=1e-12)
+    # Colour material: c multiplies the ambient and diffuse terms only.
+    c = np.array([0.5, 0.25, 2.0])
+    out = pp_shade(np.zeros(3), np.array([0.0, 0.0, 2.0]), np.array([0.0, 0.0, 1.0]),
+                   pp_color_material(pp_material(MAT), c), (light([0.0, 0.0, 0.5 * EPS]),), blinn=True)
+    np.testing.assert_allclose(out, MAT.emission + (MAT.ambient * S_AMB + KD) * c + KS, atol=1e-12)
