@@ -373,3 +373,25 @@ def test_renames_accept_the_new_names_and_notes_skip_them(renderer):
     assert renderer.program_notes(renderer.program("phong", features=Features(diffuse_map=True))) == []
     notes = renderer.program_notes(renderer.program("phong"), parse_interface({"uniforms": {"u_eye": "uE"}}, "p"))
     assert len(notes) == 1 and "u_eye (uE)" in notes[0] and "u_diffuse_map" not in notes[0]
+
+
+def test_a_source_folder_without_the_options_draws_plain_and_refuses_an_option(renderer, tmp_path):
+    # A source-layout folder from before the options: each file #includes the old self-contained text.
+    (tmp_path / "chunks").mkdir()
+    for name in ("gouraud.vert", "gouraud.frag", "phong.vert", "phong.frag"):
+        lines = (PLAIN / name).read_text().splitlines()
+        (tmp_path / "chunks" / f"{name}.glsl").write_text("\n".join(lines[1:]) + "\n")
+        (tmp_path / name).write_text(f'{lines[0]}\n#include "chunks/{name}.glsl"\n')
+    r = Renderer(backend="egl", glsl_dir=tmp_path)
+    try:
+        assert r.shaders.layout == "source"
+        scene = Scene(width=16, height=16)
+        for shading in VARIANTS:
+            image = r.render(MODELS / "torus.obj", scene, shading=shading)
+            assert np.array_equal(image, renderer.render(MODELS / "torus.obj", scene, shading=shading)), shading
+        with pytest.raises(ShaderError) as info:
+            r.program("phong", features=Features(vertex_color=True))
+    finally:
+        r.release()
+    message = str(info.value)
+    assert "\n" not in message and f"{tmp_path.resolve() / 'phong.vert'}: no '#define PP_VERTEX_COLOR ...' line" in message

@@ -209,19 +209,33 @@ def apply_defines(text: str, defines: dict[str, object], *, origin: str = "shade
     return text
 
 
+def _has_define(text: str, name: str) -> bool:
+    """Whether ``text`` has a ``#define NAME`` line (not a commented one)."""
+    return re.search(rf"(?m)^\s*#\s*define\s+{re.escape(name)}\b", text) is not None
+
+
 def program_sources(
     glsl_dir: Path, shading: str, defines: dict[str, object], *, line_directives: bool = True
 ) -> tuple[Source, Source]:
-    """Resolved (vertex, fragment) sources of a variant with ``defines`` applied to both stages."""
+    """Resolved (vertex, fragment) sources of a variant with ``defines`` applied to both stages.
+
+    A surface option (OPTION_DEFINES) that is on must have its ``#define`` line in both stages,
+    which must agree on what passes between them; one that is off is set where its line is and
+    needs none (a folder from before the options still draws the plain programs).
+    """
     vert_name, frag_name, _ = VARIANTS[shading]
     stages = []
     for name in (vert_name, frag_name):
         src = resolve_includes(glsl_dir / name, line_directives=line_directives, root=glsl_dir)
+        lacking = [k for k, v in defines.items() if k in OPTION_DEFINES and v and not _has_define(src.text, k)]
+        if lacking:
+            raise ShaderError(f"{glsl_dir / name}: no '#define {lacking[0]} ...' line (or in its includes) to set "
+                              f"to {defines[lacking[0]]}; the pack's chunks/common.glsl has one")
         # A define only one stage declares (MAX_LIGHTS lives in lighting.glsl) is skipped there.
-        present = {k: v for k, v in defines.items() if re.search(rf"#\s*define\s+{k}\b", src.text)}
+        present = {k: v for k, v in defines.items() if _has_define(src.text, k)}
         src.text = apply_defines(src.text, present, origin=str(glsl_dir / name))
         stages.append(src)
-    missing = [k for k in defines if not any(re.search(rf"#\s*define\s+{k}\b", s.text) for s in stages)]
+    missing = [k for k in defines if k not in OPTION_DEFINES and not any(_has_define(s.text, k) for s in stages)]
     if missing:
         raise ShaderError(f"{glsl_dir}: no '#define {missing[0]} ...' line in {vert_name} or {frag_name}")
     return stages[0], stages[1]
@@ -235,7 +249,7 @@ def file_sources(vertex: Path, fragment: Path, defines: dict[str, object] | None
     for stage in stages:
         check_desktop_glsl(stage)
         for name, value in (defines or {}).items():
-            if not re.search(rf"(?m)^\s*#\s*define\s+{re.escape(name)}\b", stage.text):
+            if not _has_define(stage.text, name):
                 raise ShaderError(f"{stage.describe(0)}: no '#define {name} ...' line to set to {value} (the "
                                   f"surface option this model needs; the pack's glsl/dist copies have one)")
             stage.text = apply_defines(stage.text, {name: value}, origin=stage.describe(0))
