@@ -18,7 +18,8 @@ from phongpack.gl.shaders import (DEFAULT_MAX_LIGHTS, VARIANTS, apply_defines, o
 
 from conftest import GLSL, MODELS, ROOT
 
-GL_TYPES = {"vec3": 0x8B51, "mat3": 0x8B5B, "mat4": 0x8B5C, "float": 0x1406, "int": 0x1404}
+GL_TYPES = {"vec2": 0x8B50, "vec3": 0x8B51, "mat3": 0x8B5B, "mat4": 0x8B5C, "float": 0x1406, "int": 0x1404,
+            "sampler2D": 0x8B5E}
 
 
 def test_checked_in_copies_match_sources():
@@ -61,11 +62,17 @@ def parse_interface_table() -> dict[str, tuple[str, int | None, str]]:
     return rows
 
 
+@pytest.mark.parametrize("options", ["off", "on"])
 @pytest.mark.parametrize("variant", list(VARIANTS))
-def test_program_interface_matches_docs(renderer, variant):
+def test_program_interface_matches_docs(renderer, variant, options):
+    from phongpack.model.program import OPTIONAL_NAMES
+    from phongpack.model.variants import Features
+
     table = parse_interface_table()
-    assert len(table) == 18
-    program = renderer.program(variant)
+    assert len(table) == 23 and set(OPTIONAL_NAMES) <= set(table)
+    if options == "off":  # the plain interface: the table without the options' names
+        table = {k: v for k, v in table.items() if k not in OPTIONAL_NAMES}
+    program = renderer.program(variant, features=Features(*[options == "on"] * 4))
     active = {}
     for name in program:
         member = program[name]
@@ -82,7 +89,7 @@ def test_program_interface_matches_docs(renderer, variant):
 def test_includes_are_resolved_once_with_line_directives():
     src = resolve_includes(GLSL / "gouraud.vert", root=GLSL)
     names = [p.name for p in src.files]
-    assert names == ["gouraud.vert", "transform.glsl", "lighting.glsl", "common.glsl"]
+    assert names == ["gouraud.vert", "transform.glsl", "lighting.glsl", "common.glsl", "material.glsl"]
     assert src.text.count("vec3 pp_safe_normalize(") == 1
     assert "#line 10001 1" in src.text and "#line 30001 3" in src.text
 
@@ -133,15 +140,15 @@ def test_compile_error_names_the_included_file_and_line(tmp_path):
     shutil.copytree(GLSL, glsl)
     lighting = glsl / "chunks" / "lighting.glsl"
     lines = lighting.read_text().splitlines()
-    target = next(i for i, line in enumerate(lines) if "vec3 color = u_material_emission;" in line)
-    lines[target] = lines[target].replace("u_material_emission", "u_material_emision")
+    target = next(i for i, line in enumerate(lines) if "vec3 color = m.emission;" in line)
+    lines[target] = lines[target].replace("m.emission", "m_emision")
     lighting.write_text("\n".join(lines) + "\n")
     r = Renderer(backend="egl", glsl_dir=glsl)
     try:
         with pytest.raises(ShaderError) as info:
             r.program("phong")
         assert f"{lighting.resolve()}:{target + 1}" in str(info.value)
-        assert "u_material_emision" in str(info.value)
+        assert "m_emision" in str(info.value)
     finally:
         r.release()
 

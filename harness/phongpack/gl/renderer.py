@@ -25,7 +25,7 @@ from ..model.scene import Material, Scene, load_scene
 from ..model.textures import Texture
 from ..model.variants import Features
 from ..reference.visibility import Visibility
-from ..model.program import OUR_ATTRIBUTES, OUR_UNIFORMS, Interface, ProgramSpec
+from ..model.program import OPTIONAL_NAMES, OUR_ATTRIBUTES, OUR_UNIFORMS, Interface, ProgramSpec
 from ..model.variants import VARIANTS
 from .shaders import (DEFAULT_MAX_LIGHTS, ProgramCache, default_glsl_dir, open_shader_folder, source_hash,
                       variant_defines)
@@ -239,19 +239,19 @@ class Renderer:
         return min(capacity, self.max_lights)
 
     def program(self, shading: str, specular: str | None = None, lights: int | None = None,
-                features: Features | None = None) -> moderngl.Program:
+                features: Features = Features()) -> moderngl.Program:
         """The cached program of a variant (compiled on first use).
 
         ``lights``: the number of lights it will draw (see :meth:`light_capacity`); None gives
-        the full capacity ``max_lights``, the program of the drop-in files.
+        the full capacity ``max_lights``, the program of the drop-in files. ``features``: the
+        surface options it is compiled with (PP_VERTEX_COLOR ...); drop-in files get only the
+        options that are on, and a file without the option's ``#define`` line is refused.
         """
         capacity = self.max_lights if lights is None else self.light_capacity(lights)
-        defines = variant_defines(shading, specular, capacity)
+        defines = {**variant_defines(shading, specular, capacity), **features.defines()}
         if self.shaders.layout == "drop-in" and specular is not None and specular != ("blinn" if VARIANTS[shading][2] else "phong"):
             raise ShaderError(f"specular: {self.shaders.path} holds drop-in files, compiled as they are; "
                               f"its {shading} files fix their highlight, so {specular} cannot be chosen")
-        if features is not None and any(features.defines().values()):  # TEMP until the options land
-            defines = {**defines, **features.defines()}
         return self.programs.get(self.shaders, shading, defines)
 
     def program_for(self, spec: ProgramSpec, lights: int | None = None) -> moderngl.Program:
@@ -264,10 +264,12 @@ class Renderer:
     def program_notes(self, program: moderngl.Program, interface: Interface | None = None) -> list[str]:
         """Our uniforms and attributes that ``program`` does not use (never set): a note, not an error."""
         interface = interface or Interface()
+        # A program without a map or vertex colour has that option off, not a name missing.
         unused = [f"{ours}" + (f" ({interface.uniform(ours)})" if interface.uniform(ours) != ours else "")
-                  for ours in OUR_UNIFORMS if interface.uniform(ours) not in program]
+                  for ours in OUR_UNIFORMS if ours not in OPTIONAL_NAMES and interface.uniform(ours) not in program]
         unused += [f"{ours}" + (f" ({interface.attribute(ours)})" if interface.attribute(ours) != ours else "")
-                   for ours in OUR_ATTRIBUTES if interface.attribute(ours) not in program]
+                   for ours in OUR_ATTRIBUTES
+                   if ours not in OPTIONAL_NAMES and interface.attribute(ours) not in program]
         if not unused:
             return []
         info = self.programs.info.get(program.glo)

@@ -17,7 +17,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import ShaderError, opt
-from ..model.variants import DEFAULT_MAX_LIGHTS, VARIANTS, variant_defines  # noqa: F401 (re-exported)
+from ..model.variants import (DEFAULT_MAX_LIGHTS, OPTION_DEFINES, VARIANTS,  # noqa: F401 (re-exported)
+                              variant_defines)
 from ..resources import glsl_dir as _packaged_glsl_dir
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -58,7 +59,8 @@ class ShaderFolder:
     ``source``: the pack's ``glsl/`` (gouraud.vert/.frag and phong.vert/.frag with ``#include``
     chunks); each variant is its files with ``PP_SPECULAR_BLINN`` and ``MAX_LIGHTS`` set.
     ``drop-in``: the self-contained files of ``glsl/dist/330`` (gouraud, phong, blinn-phong, each
-    ``.vert`` and ``.frag``); each variant is rendered from its own two files, as they are.
+    ``.vert`` and ``.frag``); each variant is rendered from its own two files, as they are but for
+    the surface options a model turns on (their ``#define PP_... 0`` lines set to 1).
     """
 
     path: Path
@@ -207,30 +209,50 @@ def apply_defines(text: str, defines: dict[str, object], *, origin: str = "shade
     return text
 
 
+def _has_define(text: str, name: str) -> bool:
+    """Whether ``text`` has a ``#define NAME`` line (not a commented one)."""
+    return re.search(rf"(?m)^\s*#\s*define\s+{re.escape(name)}\b", text) is not None
+
+
 def program_sources(
     glsl_dir: Path, shading: str, defines: dict[str, object], *, line_directives: bool = True
 ) -> tuple[Source, Source]:
-    """Resolved (vertex, fragment) sources of a variant with ``defines`` applied to both stages."""
+    """Resolved (vertex, fragment) sources of a variant with ``defines`` applied to both stages.
+
+    A surface option (OPTION_DEFINES) that is on must have its ``#define`` line in both stages,
+    which must agree on what passes between them; one that is off is set where its line is and
+    needs none (a folder from before the options still draws the plain programs).
+    """
     vert_name, frag_name, _ = VARIANTS[shading]
     stages = []
     for name in (vert_name, frag_name):
         src = resolve_includes(glsl_dir / name, line_directives=line_directives, root=glsl_dir)
+        lacking = [k for k, v in defines.items() if k in OPTION_DEFINES and v and not _has_define(src.text, k)]
+        if lacking:
+            raise ShaderError(f"{glsl_dir / name}: no '#define {lacking[0]} ...' line (or in its includes) to set "
+                              f"to {defines[lacking[0]]}; the pack's chunks/common.glsl has one")
         # A define only one stage declares (MAX_LIGHTS lives in lighting.glsl) is skipped there.
-        present = {k: v for k, v in defines.items() if re.search(rf"#\s*define\s+{k}\b", src.text)}
+        present = {k: v for k, v in defines.items() if _has_define(src.text, k)}
         src.text = apply_defines(src.text, present, origin=str(glsl_dir / name))
         stages.append(src)
-    missing = [k for k in defines if not any(re.search(rf"#\s*define\s+{k}\b", s.text) for s in stages)]
+    missing = [k for k in defines if k not in OPTION_DEFINES and not any(_has_define(s.text, k) for s in stages)]
     if missing:
         raise ShaderError(f"{glsl_dir}: no '#define {missing[0]} ...' line in {vert_name} or {frag_name}")
     return stages[0], stages[1]
 
 
-def file_sources(vertex: Path, fragment: Path) -> tuple[Source, Source]:
+def file_sources(vertex: Path, fragment: Path, defines: dict[str, object] | None = None) -> tuple[Source, Source]:
     """The two files of a user's program, compiled as they are: only ``#include`` lines (if any)
-    are resolved, beside each file; no define is changed."""
+    are resolved, beside each file, and ``defines`` (surface options turned on; none by default)
+    are given to existing ``#define`` lines, which each file must have."""
     stages = (resolve_includes(vertex), resolve_includes(fragment))
     for stage in stages:
         check_desktop_glsl(stage)
+        for name, value in (defines or {}).items():
+            if not _has_define(stage.text, name):
+                raise ShaderError(f"{stage.describe(0)}: no '#define {name} ...' line to set to {value} (the "
+                                  f"surface option this model needs; the pack's glsl/dist copies have one)")
+            stage.text = apply_defines(stage.text, {name: value}, origin=stage.describe(0))
     return stages
 
 
@@ -334,10 +356,13 @@ class ProgramCache:
         """The program of ``shading`` from a shader folder, compiled on first use.
 
         Source layout: the variant's files with ``defines`` set. Drop-in layout: the variant's own
-        two files as they are (``defines`` are not applied: the files fix their own).
+        two files as they are (the files fix their own MAX_LIGHTS and highlight), except that the
+        surface options of ``defines`` that are on (OPTION_DEFINES set to 1) are set in both files.
         """
         if folder.layout == "drop-in":
-            return self.get_files(*folder.variant_files(shading), label=f"{shading} from {folder.path}")
+            options = {k: v for k, v in defines.items() if k in OPTION_DEFINES and v}
+            return self.get_files(*folder.variant_files(shading), label=f"{shading} from {folder.path}",
+                                  defines=options)
         build = (str(folder.path), shading, tuple(sorted(defines.items())))
         sources = self._current_sources(build, lambda: program_sources(folder.path, shading, defines))
         key = (*build, source_hash([s.text for s in sources]))  # an edited file is another program
@@ -346,10 +371,13 @@ class ProgramCache:
             program = self._link(key, *sources, f"{shading} from {folder.path}")
         return program
 
-    def get_files(self, vertex: Path, fragment: Path, label: str | None = None) -> "moderngl.Program":
-        """The program of two files as they are; recompiled when either file's text changes."""
-        build = ("files", str(Path(vertex).resolve()), str(Path(fragment).resolve()))
-        sources = self._current_sources(build, lambda: file_sources(Path(vertex), Path(fragment)))
+    def get_files(self, vertex: Path, fragment: Path, label: str | None = None,
+                  defines: dict[str, object] | None = None) -> "moderngl.Program":
+        """The program of two files as they are (but for ``defines``, see :func:`file_sources`);
+        recompiled when either file's text changes."""
+        defines = dict(defines or {})
+        build = ("files", str(Path(vertex).resolve()), str(Path(fragment).resolve()), tuple(sorted(defines.items())))
+        sources = self._current_sources(build, lambda: file_sources(Path(vertex), Path(fragment), defines))
         key = (*build, source_hash([s.text for s in sources]))
         program = self._programs.get(key)
         if program is None:
