@@ -147,7 +147,7 @@ def main() -> int:
         # phongpack.verify.peer keeps one pyrender renderer: its delete() terminates the shared EGL display.
         offscreen = peer.offscreen(size, size)
         for count in args.lights:
-            scene = Scene(camera=frame_camera(centre, radius, 1.0), lights=lights_for(centre, radius, count),
+            scene = Scene(camera=frame_camera(loaded.positions, size, size), lights=lights_for(centre, radius, count),
                           width=size, height=size)
             pr_scene = peer.pyrender_scene(*ours.resolve(loaded, scene))  # same camera, lights, material
             resolved, frame = ours.resolve(loaded, scene)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from phongpack import Material, Scene, load_mesh, load_scene
-from phongpack.model.camera import bounding_sphere, default_lights, frame_camera, look_at, normal_matrix, perspective
+from phongpack.model.camera import bounding_sphere, default_lights, look_at, normal_matrix, perspective
 from phongpack.errors import SceneError
 from phongpack.model.frame import resolve_frame
 from phongpack.model.scene import scene_from_dict
@@ -130,11 +130,11 @@ def test_camera_matrices():
     np.testing.assert_allclose(normal_matrix(np.diag([2.0, 4.0, 1.0, 1.0])), np.diag([0.5, 0.25, 1.0]))
 
 
-def test_frame_camera_fits_sphere_for_any_aspect():
+def test_bounding_sphere_and_default_rig():
+    """The rig stays on the bounding sphere (the camera frames the points: test_framing.py)."""
     centre, radius = bounding_sphere(np.array([[-1.0, -1, -1], [1, 1, 1]]))
     assert radius == pytest.approx(3**0.5)
-    for aspect in (0.25, 1.0, 4.0):
-        cam = frame_camera(centre, radius, aspect)
-        assert np.linalg.norm(cam.eye - centre) > radius
-        assert cam.near < np.linalg.norm(cam.eye - centre) - radius < cam.far
-    assert len(default_lights(centre, radius)) == 3
+    np.testing.assert_allclose(centre, 0.0)
+    lights = default_lights(centre, radius)
+    assert len(lights) == 3
+    np.testing.assert_allclose(lights[0].position, radius * np.array([2.0, 2.5, 3.5]))
