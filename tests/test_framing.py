@@ -179,7 +179,8 @@ def test_rod_nearly_end_on_backs_off_to_the_nearest_depth_floor():
     camera = frame_camera(rod, 64, 64)
     off_x, off_y, fill = framing(camera, rod, 64, 64)
     _, _, depth = project(camera, rod, 64, 64)
-    half_diagonal = np.linalg.norm(np.ptp(rod @ look_at(FRAME_DIRECTION, np.zeros(3), [0.0, 1.0, 0.0])[:3, :3].T, axis=0)) / 2
+    in_view_axes = rod @ look_at(FRAME_DIRECTION, np.zeros(3), np.array([0.0, 1.0, 0.0]))[:3, :3].T
+    half_diagonal = np.linalg.norm(np.ptp(in_view_axes, axis=0)) / 2
     assert depth.min() == pytest.approx(MIN_NEAREST_DEPTH * half_diagonal, rel=1e-6)
     assert abs(off_x) < 1e-3 and abs(off_y) < 1e-3 and 0 < fill < FRAME_FILL
 
@@ -189,6 +190,8 @@ def test_bad_points_are_refused():
         frame_camera(np.zeros((0, 3)), 8, 8)
     with pytest.raises(ValueError, match="points"):
         frame_camera(np.zeros((4, 2)), 8, 8)
+    with pytest.raises(ValueError, match="points: expected finite"):
+        frame_camera(np.array([[0.0, 0.0, 0.0], [1.0, np.nan, 0.0]]), 8, 8)
 
 
 def test_million_points_framed_exactly():

@@ -220,7 +220,15 @@ def test_raycast_admits_the_triangle_across_a_split_edge(renderer):
     # (rays moved by EDGE_OFFSET_PX) make the other face admissible there, and nothing else.
     from phongpack.verify.check import check_variant, edge_neighbours
 
-    loaded, frame = renderer.resolve(MODELS / "cube.obj", Scene(width=128, height=128))
+    # A view where pixel centres fall on face edges: the cube on its bounding sphere (radius
+    # sqrt(0.75)) from FRAME_DIRECTION at 1.05x the fitting distance. Pinned, as it is a
+    # coincidence of this view, not of the automatic framing.
+    from phongpack.model.camera import FRAME_DIRECTION
+
+    distance = math.sqrt(0.75) / math.sin(math.radians(22.5)) * 1.05
+    camera = Camera(eye=FRAME_DIRECTION * distance, target=np.zeros(3), up=np.array([0.0, 1.0, 0.0]),
+                    near=distance - 1.3, far=distance + 1.3)
+    loaded, frame = renderer.resolve(MODELS / "cube.obj", Scene(camera=camera, width=128, height=128))
     vis = raycast_visibility(loaded, frame)
     neighbours = edge_neighbours(loaded, frame, vis)
     assert 0 < sum(int(n.covered.sum()) for n in neighbours) < 100

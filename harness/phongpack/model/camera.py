@@ -89,7 +89,7 @@ def _centre_axis(lateral: np.ndarray, inv_depth: np.ndarray, lo: float, hi: floa
             hi = e
         step = (scaled[i] + scaled[j]) / (inv_depth[i] + inv_depth[j])
         nxt = step if lo < step < hi else 0.5 * (lo + hi)
-        if nxt == e or not lo <= nxt <= hi:
+        if nxt == e:  # the bracket has shrunk to one float
             return e
         e = nxt
     return e
@@ -118,11 +118,13 @@ def frame_camera(points: np.ndarray, width: int, height: int, fov_y: float = 45.
         raise ValueError(f"points: expected an (N, 3) array with N >= 1; got shape {pts.shape}")
     if width <= 0 or height <= 0:
         raise ValueError(f"width, height: expected positive sizes; got {width}x{height}")
-    # (N,) side, up and back coordinates (depth = ez - Z), each contiguous: reductions over an
-    # (N, 3) array's axis 0 are an order of magnitude slower than over three vectors.
-    x, y, z = (pts @ axis for axis in _FRAME_ROTATION)
+    # (N,) side, up and back coordinates (depth = ez - Z), the contiguous rows of one (3, N)
+    # product: reductions over an (N, 3) array's axis 0 are an order of magnitude slower.
+    x, y, z = _FRAME_ROTATION @ pts.T
     lo = np.array([x.min(), y.min(), z.min()])
     hi = np.array([x.max(), y.max(), z.max()])
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()):  # min/max carry any NaN or inf through
+        raise ValueError("points: expected finite coordinates; got NaN or infinity")
     # Size scale for the nearest-depth floor: the half-diagonal, floored at what float64 still
     # resolves at these coordinates (a single point has none, and 1e6-scale offsets lose bits).
     half_diagonal = float(np.linalg.norm(hi - lo)) / 2.0
@@ -130,8 +132,11 @@ def frame_camera(points: np.ndarray, width: int, height: int, fov_y: float = 45.
     slope_y = FRAME_FILL * np.tan(np.radians(fov_y) / 2.0)  # NDC y = +-FRAME_FILL at |Y / depth| = slope_y
     slope_x = slope_y * width / height
 
+    work = np.empty_like(z)  # one scratch vector for the four half-space sums
+
     def tight_eye(lateral: np.ndarray, slope: float) -> tuple[float, float]:
-        top, bottom = float(np.max(lateral + slope * z)), float(np.min(lateral - slope * z))
+        top = float(np.add(lateral, np.multiply(z, slope, out=work), out=work).max())
+        bottom = float(np.subtract(lateral, np.multiply(z, slope, out=work), out=work).min())
         return (top + bottom) / 2.0, (top - bottom) / (2.0 * slope)
 
     ex, ez_x = tight_eye(x, slope_x)
