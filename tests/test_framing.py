@@ -8,6 +8,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from phongpack import Scene, load_mesh
 from phongpack.model.camera import (FRAME_DIRECTION, FRAME_FILL, MIN_NEAREST_DEPTH, frame_camera, look_at,
@@ -80,6 +82,12 @@ def assert_bracketed(camera, points: np.ndarray, width: int, height: int) -> Non
     assert 0 < camera.near <= 0.6 * depth.min() and depth.max() * 1.4 <= camera.far
     # depth precision: near is a fair share of the nearest depth, not a token epsilon
     assert camera.near >= 0.4 * depth.min()
+
+
+def _half_diagonal(points: np.ndarray) -> float:
+    """Half the diagonal of the points' bounding box in the automatic view's axes."""
+    in_view_axes = points @ look_at(FRAME_DIRECTION, np.zeros(3), np.array([0.0, 1.0, 0.0]))[:3, :3].T
+    return float(np.linalg.norm(np.ptp(in_view_axes, axis=0))) / 2
 
 
 @pytest.mark.parametrize("size", SIZES, ids=lambda s: f"{s[0]}x{s[1]}")
@@ -179,10 +187,32 @@ def test_rod_nearly_end_on_backs_off_to_the_nearest_depth_floor():
     camera = frame_camera(rod, 64, 64)
     off_x, off_y, fill = framing(camera, rod, 64, 64)
     _, _, depth = project(camera, rod, 64, 64)
-    in_view_axes = rod @ look_at(FRAME_DIRECTION, np.zeros(3), np.array([0.0, 1.0, 0.0]))[:3, :3].T
-    half_diagonal = np.linalg.norm(np.ptp(in_view_axes, axis=0)) / 2
-    assert depth.min() == pytest.approx(MIN_NEAREST_DEPTH * half_diagonal, rel=1e-6)
+    assert depth.min() == pytest.approx(MIN_NEAREST_DEPTH * _half_diagonal(rod), rel=1e-6)
     assert abs(off_x) < 1e-3 and abs(off_y) < 1e-3 and 0 < fill < FRAME_FILL
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), count=st.integers(2, 300), width=st.integers(1, 2000),
+       height=st.integers(1, 2000), log_scales=st.tuples(*[st.floats(-3, 3)] * 3), log_offset=st.floats(-2, 4),
+       flat_axis=st.sampled_from([None, 0, 1, 2]))
+def test_any_cloud_is_framed_or_at_the_depth_floor(seed, count, width, height, log_scales, log_offset, flat_axis):
+    """Random clouds, proportions up to 1e6:1, any size: always centred and bracketed, and the fill
+    is FRAME_FILL unless the camera sits at the nearest-depth floor (a thin model near end-on),
+    where it is less."""
+    rng = np.random.default_rng(seed)
+    points = rng.normal(size=(count, 3)) * 10.0 ** np.array(log_scales)
+    if flat_axis is not None:
+        points[:, flat_axis] = 0.0
+    points = points @ _rotation(seed).T + rng.normal(size=3) * 10.0**log_offset
+    camera = frame_camera(points, width, height)
+    off_x, off_y, fill = framing(camera, points, width, height)
+    _, _, depth = project(camera, points, width, height)
+    assert abs(off_x) < 1e-6 and abs(off_y) < 1e-6
+    assert 0.4 * depth.min() <= camera.near <= 0.6 * depth.min() and depth.max() * 1.4 <= camera.far
+    if depth.min() > MIN_NEAREST_DEPTH * _half_diagonal(points) * (1 + 1e-6):
+        assert fill == pytest.approx(FRAME_FILL, rel=1e-6)
+    else:
+        assert fill <= FRAME_FILL * (1 + 1e-6)
 
 
 def test_bad_points_are_refused():
