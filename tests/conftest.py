@@ -9,7 +9,7 @@ import pytest
 from hypothesis import settings
 
 import phongpack
-from phongpack.resources import SHADING_MODELS
+from phongpack.resources import APPEARANCE_MODELS, SHADING_MODELS
 
 # CI runs the property tests on a fixed sequence of examples (a red CI then means a regression,
 # never a lucky draw); locally hypothesis explores new examples on every run.
@@ -23,6 +23,8 @@ ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models"
 GLSL = ROOT / "glsl"
 BUNDLED = [MODELS / name for name in SHADING_MODELS]
+#: The bundled models with textures, vertex colours, several materials and node transforms.
+APPEARANCE = [MODELS / name for name in APPEARANCE_MODELS]
 
 
 @pytest.fixture(scope="session")

@@ -10,6 +10,8 @@ from phongpack.cli import main
 from phongpack.verify.compare import CAPTION_H, LABEL_H, LABEL_W, SCALE_LOW, SCALE_TOP, TILE_BG
 from phongpack.verify.metrics import heatmap_rgb
 
+from phongpack.resources import DEMO_MODELS
+
 from conftest import BUNDLED, MODELS
 
 TWO = [str(MODELS / "sphere_low.obj"), str(MODELS / "torus.obj")]
@@ -70,11 +72,12 @@ def test_default_models_and_skipped_files(tmp_path, capsys):
     got = main(["compare", "--tile", "16x16", "-o", str(out)])
     assert got == 0
     assert "skipping" not in capsys.readouterr().err  # the bundled folder's generator script goes unmentioned
-    assert np.asarray(Image.open(out)).shape[0] == LABEL_H + 5 * 16 + CAPTION_H
+    assert np.asarray(Image.open(out)).shape[0] == LABEL_H + len(DEMO_MODELS) * 16 + CAPTION_H
     out2 = tmp_path / "g.png"
     # A shell glob (models/*) brings the script and material files too: they are skipped with a note.
     others = [MODELS / "make_models.py", MODELS / "checker.mtl", MODELS / "checker map.png"]
-    code = main(["compare", *[str(p) for p in [*BUNDLED, *others]], "--tile", "16x16", "-o", str(out2)])
+    demo = [MODELS / name for name in DEMO_MODELS]
+    code = main(["compare", *[str(p) for p in [*demo, *others]], "--tile", "16x16", "-o", str(out2)])
     assert code == 0
     err = capsys.readouterr().err
     assert all(f"{p.name}: not a mesh file" in err for p in others)

@@ -21,7 +21,7 @@ from phongpack.gl.shaders import DEFAULT_MAX_LIGHTS
 from phongpack.gl.idpass import gpu_visibility
 from phongpack.reference.visibility import Visibility, raycast_visibility
 
-from conftest import BUNDLED, GLSL, MODELS, ROOT
+from conftest import APPEARANCE, BUNDLED, GLSL, MODELS, ROOT
 from mutants import MUTANTS, make_mutant
 from planar import QUAD_FACES, quad_image
 
@@ -38,7 +38,7 @@ def ring_lights(count: int, seed: int) -> tuple[Light, ...]:
 
 @pytest.mark.parametrize("source", ["gpu", "raycast"])
 @pytest.mark.parametrize("count", [1, 4, DEFAULT_MAX_LIGHTS])
-@pytest.mark.parametrize("model", BUNDLED, ids=lambda p: p.stem)
+@pytest.mark.parametrize("model", BUNDLED + APPEARANCE, ids=lambda p: p.stem)
 def test_gpu_matches_oracle(renderer, model, count, source):
     material = Material(emission=np.array([0.02, 0.01, 0.0]), shininess=24.0)
     scene = Scene(material=material, lights=ring_lights(count, seed=count), width=48, height=40)
@@ -48,8 +48,9 @@ def test_gpu_matches_oracle(renderer, model, count, source):
         assert r.passed, (r.variant, r.metrics)
         assert r.metrics.pixels > 200
         if source == "gpu":
-            # Same rasteriser decides coverage: identical, and float32-versus-float64 only.
-            assert r.metrics.coverage_mismatch == 0 and r.metrics.max_abs < 1e-4
+            # Same rasteriser decides coverage: identical, and float32-versus-float64 only
+            # (beyond a map's decode allowance, for a textured model).
+            assert r.metrics.coverage_mismatch == 0 and r.gated_max_abs < 1e-4
         else:
             assert r.metrics.coverage_mismatch <= 1e-3 * r.metrics.pixels + 2 and r.metrics.over_tol_pixels <= 1e-3 * r.metrics.pixels + 2
 
@@ -204,13 +205,13 @@ def test_emission_at_grazing_view_fails_the_max_abs_gate(tmp_path, source):
 
 
 @pytest.mark.parametrize("source", ["gpu", "raycast"])
-@pytest.mark.parametrize("model", BUNDLED, ids=[p.stem for p in BUNDLED])
+@pytest.mark.parametrize("model", BUNDLED + APPEARANCE, ids=[p.stem for p in BUNDLED + APPEARANCE])
 def test_clean_shaders_pass_the_max_abs_gate_on_every_bundled_model(renderer, model, source):
     for scene in (Scene(width=64, height=64), load_scene(CHECK_SCENE)):
         loaded, frame = renderer.resolve(model, scene)
         for res in run_check(renderer, loaded, frame, VARIANTS, visibility_source=source):
             assert res.passed, (model.name, res.variant, res.gated_max_abs, res.over_max_abs_pixels)
-            assert res.max_abs_gate == default_max_abs(source, frame.material.shininess)
+            assert res.max_abs_gate == default_max_abs(source, max(m.shininess for m in frame.materials))
             assert res.over_max_abs_pixels <= SLACK_PIXELS
 
 

@@ -403,7 +403,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return run(CompareOptions(
         output=args.output, models=list(args.models), scene=args.scene, shading=args.shading, specular=args.specular,
         oracle=args.oracle, diff=args.diff, pyrender=args.pyrender, tile=args.tile, turntable=args.turntable,
-        srgb=args.srgb, html=args.html, overwrite=args.overwrite, renderer=renderer_options(args)))
+        srgb=args.srgb, html=args.html, overwrite=args.overwrite, renderer=renderer_options(args),
+        normals=args.normals, up=args.up))
 
 
 def cmd_regress(args: argparse.Namespace) -> int:

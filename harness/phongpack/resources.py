@@ -9,10 +9,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-# The bundled shading meshes (analytic normals, no materials): what ``compare`` draws by default.
-# models/ also holds assets with file normals, textures, materials and a node hierarchy, and
-# files that exercise loader errors; those are drawn only when named.
+# The bundled shading meshes (analytic normals, no materials).
 SHADING_MODELS = ("cube.obj", "quad.obj", "sphere_high.obj", "sphere_low.obj", "torus.obj")
+# The bundled assets that look as their files say: a texture, vertex colours, two MTL
+# materials, a glTF node hierarchy with maps (models/make_models.py describes each).
+APPEARANCE_MODELS = ("checker.obj", "colored.ply", "two_materials.obj", "scene.glb")
+# What ``compare`` and ``make demo`` draw by default. models/ also holds files that exercise
+# the loader's errors and warnings; those are drawn only when named.
+DEMO_MODELS = SHADING_MODELS + APPEARANCE_MODELS
 
 _PACKAGE = Path(__file__).resolve().parent
 _CHECKOUT = _PACKAGE.parents[1]

@@ -23,8 +23,9 @@ from ..gl.renderer import RendererOptions
 from ..model.frame import Frame
 from ..imageio import to_rgba8, write_files
 from ..model.meshes import LoadedMesh, load_mesh
+from ..model.program import ProgramSpec
 from .metrics import Metrics, compare as compare_images, draw_scale, heatmap_rgb
-from ..resources import SHADING_MODELS, models_dir
+from ..resources import DEMO_MODELS, models_dir
 from ..model.scene import MAX_SIZE, Scene
 
 #: File extensions taken as meshes when MODEL arguments are filtered (others are skipped with a note).
@@ -66,7 +67,7 @@ class Grid:
 def mesh_paths(args: list[Path], default_dir: Path) -> tuple[list[Path], list[str]]:
     """The models to draw and the notes about skipped files.
 
-    No argument: the bundled shading meshes (``SHADING_MODELS``) in ``default_dir``; its other
+    No argument: the bundled demo models (``DEMO_MODELS``) in ``default_dir``; its other
     files are not mentioned. Files without a mesh extension among the arguments (as a shell glob like
     ``models/*`` brings) are skipped with a note; a missing file is an error.
     """
@@ -74,7 +75,7 @@ def mesh_paths(args: list[Path], default_dir: Path) -> tuple[list[Path], list[st
     if args:
         candidates = list(args)
     else:
-        candidates = [default_dir / name for name in SHADING_MODELS]
+        candidates = [default_dir / name for name in DEMO_MODELS]
     paths = []
     for path in candidates:
         if path.is_dir():
@@ -133,8 +134,7 @@ def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column]
         start = time.perf_counter()
         v = column.variant
         if v is not None and v not in gpu_images and (column.kind in ("gpu", "diff") or need_oracle):
-            program = renderer.program(v, specular, lights=len(frame.lights))
-            gpu_images[v] = renderer.render_frame(loaded, frame, program)
+            gpu_images[v] = renderer.render_frame(loaded, frame, ProgramSpec(shading=v, specular=specular))
             render_seconds[v] = time.perf_counter() - start
         if v is not None and v not in oracle_images and (column.kind in ("oracle", "diff") or need_oracle):
             vis = vis or gpu_visibility(renderer, loaded, frame)
@@ -274,6 +274,8 @@ class CompareOptions:
     html: Path | None = None  # a page with the grid and each tile's metrics
     overwrite: bool = False
     renderer: RendererOptions = field(default_factory=RendererOptions)
+    normals: str | None = None  # "file", "smooth" or "flat"; None: the scene's (default file)
+    up: str | None = None  # "auto", "y" or "z"; None: the scene's (default auto)
 
 
 def run(options: "CompareOptions") -> int:
@@ -302,7 +304,11 @@ def run(options: "CompareOptions") -> int:
     for note in notes:
         print(f"phongpack compare: {note}", file=sys.stderr)
     # Load every model before rendering anything: one bad file must not leave a misleading picture.
-    meshes = [(path, load_mesh(path)) for path in paths]
+    scene = replace(scene, **{k: v for k, v in (("normals", options.normals), ("up", options.up)) if v})
+    meshes = [(path, load_mesh(path, scene.normals)) for path in paths]
+    for _, loaded in meshes:
+        for warning in loaded.warnings:
+            print(f"phongpack compare: warning: {warning}", file=sys.stderr)
     columns = build_columns(variants, options.specular, options.oracle, options.diff, options.pyrender)
     need_oracle = bool(options.html)
     framing = ("camera from the scene" if scene.camera is not None else "each tile framed on its model")
@@ -317,8 +323,8 @@ def run(options: "CompareOptions") -> int:
         check_grid_size(len(paths), len(columns), tile, renderer.max_size)
         resolved = [renderer.resolve(loaded, scene) for _, loaded in meshes]
         for v in variants:  # compile first: a bad shader fails before any tile is drawn
-            for count in {len(frame.lights) for _, frame in resolved}:
-                renderer.program(v, options.specular, lights=count)
+            for loaded, frame in resolved:
+                renderer.programs_for(ProgramSpec(shading=v, specular=options.specular), loaded, len(frame.lights))
         caption[0] += f"; {renderer.info['GL_RENDERER']}"
         views = options.turntable or 1
         total = len(paths) * len(columns) * views
@@ -330,8 +336,9 @@ def run(options: "CompareOptions") -> int:
                 for loaded, frame in resolved:
                     if k:
                         from ..model.camera import bounding_sphere
+                        from ..reference.visibility import world_positions
 
-                        centre, _ = bounding_sphere(loaded.positions @ frame.model[:3, :3].T + frame.model[:3, 3])
+                        centre, _ = bounding_sphere(world_positions(loaded, frame))
                         turned = rotated(replace(scene, camera=frame.camera, lights=frame.lights), centre, 360.0 * k / views)
                         _, frame = renderer.resolve(loaded, turned)
                     grid.tiles.append(render_row(renderer, loaded, frame, columns, options.specular, options.srgb,

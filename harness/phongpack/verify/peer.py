@@ -45,26 +45,49 @@ def offscreen(width: int, height: int):
     return _OFFSCREEN
 
 
-def pyrender_scene(loaded: LoadedMesh, frame: Frame):
-    """A pyrender.Scene with the frame's camera, model matrix, material and point lights."""
-    from ..model.camera import bounding_sphere
+def _pyrender_material(pyrender, m, ambient_ratio: list[float]):
+    """pyrender's metallic-roughness material nearest to one of ours (diffuse map included)."""
+    from PIL import Image
 
-    pyrender = _pyrender()
-    m = frame.material
-    world = loaded.positions @ frame.model[:3, :3].T + frame.model[:3, 3]
-    centre, _ = bounding_sphere(world)
-    # Ambient: pyrender multiplies ambient_light by the base colour; ours is m_amb * sum(s_amb).
-    amb = sum((light.ambient for light in frame.lights), np.zeros(3))
-    ratio = float(np.mean(m.ambient) / max(np.mean(m.diffuse), 1e-6))
-    scene = pyrender.Scene(bg_color=[*frame.background, 0.0], ambient_light=np.clip(amb * ratio, 0, None))
     roughness = math.sqrt(2.0 / (m.shininess + 2.0))  # Blinn-Phong exponent to GGX roughness
-    material = pyrender.MetallicRoughnessMaterial(
+    texture = None
+    if m.diffuse_map is not None:
+        texture = pyrender.Texture(source=Image.fromarray(m.diffuse_map.pixels), source_channels="RGBA")
+    ambient_ratio.append(float(np.mean(m.ambient) / max(np.mean(m.diffuse), 1e-6)))
+    return pyrender.MetallicRoughnessMaterial(
         baseColorFactor=[*np.clip(m.diffuse, 0, 1), 1.0], metallicFactor=0.0, roughnessFactor=roughness,
-        emissiveFactor=np.clip(m.emission, 0, 1))
+        emissiveFactor=np.clip(m.emission, 0, 1), baseColorTexture=texture)
+
+
+def pyrender_scene(loaded: LoadedMesh, frame: Frame):
+    """A pyrender.Scene with the frame's camera, each primitive with its material and node
+    transform, and the point lights. Vertex colours and the diffuse map go across; specular and
+    emission maps have no pyrender counterpart here."""
     import trimesh
 
-    mesh = trimesh.Trimesh(loaded.positions, loaded.faces, vertex_normals=loaded.normals, process=False)
-    scene.add(pyrender.Mesh.from_trimesh(mesh, material=material, smooth=True), pose=frame.model)
+    from ..model.camera import bounding_sphere
+    from ..reference.visibility import world_positions
+
+    pyrender = _pyrender()
+    centre, _ = bounding_sphere(world_positions(loaded, frame))
+    ratios: list[float] = []
+    materials = [_pyrender_material(pyrender, m, ratios) for m in frame.materials]
+    # Ambient: pyrender multiplies ambient_light by the base colour; ours is m_amb * sum(s_amb).
+    amb = sum((light.ambient for light in frame.lights), np.zeros(3))
+    ratio = float(np.mean(ratios)) if ratios else 0.0
+    scene = pyrender.Scene(bg_color=[*frame.background, 0.0], ambient_light=np.clip(amb * ratio, 0, None))
+    for i, prim in enumerate(loaded.primitives):
+        verts = slice(prim.vertex_start, prim.vertex_stop)
+        faces = loaded.faces[prim.face_start:prim.face_stop] - prim.vertex_start
+        mesh = trimesh.Trimesh(loaded.positions[verts], faces, vertex_normals=loaded.normals[verts], process=False)
+        features = loaded.features(i)
+        if features.diffuse_map:
+            mesh.visual = trimesh.visual.TextureVisuals(uv=loaded.texcoords[verts])
+        elif features.vertex_color:
+            mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=np.rint(
+                255 * loaded.colors[verts] ** (1 / 2.2)).astype(np.uint8))
+        scene.add(pyrender.Mesh.from_trimesh(mesh, material=materials[prim.material], smooth=True),
+                  pose=frame.primitive_model(i))
     cam = frame.camera
     scene.add(pyrender.PerspectiveCamera(yfov=math.radians(cam.fov_y), znear=cam.near, zfar=cam.far,
                                          aspectRatio=frame.width / frame.height), pose=np.linalg.inv(frame.view))
