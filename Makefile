@@ -7,7 +7,11 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 OUT ?= out
 SIZE ?= 256x256
-MODELS := $(wildcard models/*.obj)
+# The bundled demo models (phongpack.resources.DEMO_MODELS; a test keeps the two lists equal).
+MODELS := models/cube.obj models/quad.obj models/sphere_high.obj models/sphere_low.obj models/torus.obj \
+          models/checker.obj models/colored.ply models/two_materials.obj models/scene.glb
+# Real models nobody here made, for `make figures` (the README's first picture); unset: skipped.
+PHONGPACK_EXTRA_MODELS ?=
 VARIANTS := gouraud phong blinn-phong
 
 .PHONY: demo test system-deps venv dist dist-check models bench figures clean
@@ -17,11 +21,11 @@ VARIANTS := gouraud phong blinn-phong
 demo: venv
 	$(BIN)/phongpack info
 	mkdir -p $(OUT)
-	@for m in $(MODELS); do for v in $(VARIANTS); do \
-	  $(BIN)/phongpack render $$m --shading $$v --size $(SIZE) --overwrite -o $(OUT)/$$(basename $$m .obj)-$$v.png || exit 1; \
+	@for m in $(MODELS); do n=$$(basename $$m); n=$${n%.*}; for v in $(VARIANTS); do \
+	  $(BIN)/phongpack render $$m --shading $$v --size $(SIZE) --overwrite -o $(OUT)/$$n-$$v.png || exit 1; \
 	done; done
-	@for m in $(MODELS); do \
-	  $(BIN)/phongpack check $$m --size $(SIZE) --report $(OUT)/check-$$(basename $$m .obj) --overwrite || exit 1; \
+	@for m in $(MODELS); do n=$$(basename $$m); n=$${n%.*}; \
+	  $(BIN)/phongpack check $$m --size $(SIZE) --report $(OUT)/check-$$n --overwrite || exit 1; \
 	done
 	$(BIN)/phongpack compare --scene docs/figure_scene.toml --diff --pyrender --tile 200x200 \
 	  -o $(OUT)/compare.png --html $(OUT)/compare.html --overwrite
@@ -62,11 +66,18 @@ bench: venv
 	$(BIN)/python bench/bench_plugin.py
 	$(BIN)/python bench/bench_startup.py
 
-## figures: the pictures in README.md and docs/
+## figures: the pictures in README.md and docs/ (the real-models grid needs PHONGPACK_EXTRA_MODELS=DIR)
 figures: venv
 	mkdir -p docs/img
 	$(BIN)/phongpack compare --scene docs/figure_scene.toml --diff --pyrender --tile 200x200 \
 	  -o docs/img/compare.png --overwrite
+	@if [ -n "$(PHONGPACK_EXTRA_MODELS)" ]; then \
+	  $(BIN)/phongpack compare $(PHONGPACK_EXTRA_MODELS)/*.glb $(PHONGPACK_EXTRA_MODELS)/*.obj \
+	    $(PHONGPACK_EXTRA_MODELS)/*.ply $(PHONGPACK_EXTRA_MODELS)/*.stl --diff --tile 200x200 \
+	    -o docs/img/real-models.png --overwrite && \
+	  $(BIN)/phongpack render $(PHONGPACK_EXTRA_MODELS)/fuze.obj --scene docs/fuze_shininess.toml \
+	    --size 200x200 --overwrite -o docs/img/fuze-shininess.png; \
+	else echo "figures: PHONGPACK_EXTRA_MODELS unset, docs/img/real-models.png left as it is"; fi
 
 clean:
 	rm -rf $(OUT) .pytest_cache

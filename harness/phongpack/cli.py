@@ -91,9 +91,11 @@ def apply_model_options(scene, args: argparse.Namespace):
     return scene
 
 
-def print_warnings(command: str, loaded) -> None:
+def print_warnings(command: str, loaded, scene) -> None:
     """The model's load warnings (a missing texture, a suspicious material), one line each."""
-    for warning in getattr(loaded, "warnings", ()):
+    from .model.frame import load_warnings
+
+    for warning in load_warnings(loaded, scene):
         print(f"phongpack {command}: warning: {warning}", file=sys.stderr)
 
 
@@ -206,7 +208,7 @@ def load_inputs(args: argparse.Namespace):
         scene = scene.with_size(*args.size)
     scene = apply_model_options(scene, args)
     loaded = load_mesh(args.model, scene.normals)
-    print_warnings(args.command, loaded)
+    print_warnings(args.command, loaded, scene)
     return scene, loaded
 
 

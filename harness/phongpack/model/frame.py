@@ -12,7 +12,7 @@ import numpy as np
 
 from .camera import look_at, normal_matrix, perspective, resolve_view
 from ..errors import SceneError, opt
-from .meshes import LoadedMesh
+from .meshes import LoadedMesh, suspicious
 from .scene import MATERIAL_KEYS, Camera, Light, Material, Scene
 
 
@@ -74,6 +74,14 @@ def world_vertex_normals(loaded: LoadedMesh, frame: "Frame") -> np.ndarray:
         matrix = normal_matrix(frame.primitive_model(i))
         out[prim.vertex_start:prim.vertex_stop] = loaded.normals[prim.vertex_start:prim.vertex_stop] @ matrix.T
     return out
+
+
+def load_warnings(loaded: LoadedMesh, scene: Scene) -> list[str]:
+    """The model's load warnings (a missing texture) and one per material that the scene's
+    keys leave suspicious (:func:`phongpack.model.meshes.suspicious`): what a tool prints."""
+    where = str(loaded.path) if loaded.path is not None else "mesh"
+    found = [suspicious(m, where) for m in resolve_materials(loaded, scene)]
+    return [*loaded.warnings, *(w for w in dict.fromkeys(found) if w)]
 
 
 def resolve_materials(loaded: LoadedMesh, scene: Scene) -> tuple[Material, ...]:

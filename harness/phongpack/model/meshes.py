@@ -496,10 +496,6 @@ def from_trimesh(loaded: Any, where: str = "mesh", normals: str = "file", *, lin
         parts["colors"].append(colors if colors is not None else np.ones((len(positions), 3)))
         vertex_count += len(positions)
         face_count += len(faces)
-    for material in materials:
-        warning = suspicious(material, where)
-        if warning:
-            notes.append(warning)
     return LoadedMesh(
         positions=np.concatenate(parts["positions"]), normals=np.concatenate(parts["normals"]),
         faces=np.concatenate(parts["faces"]), texcoords=np.concatenate(parts["texcoords"]),

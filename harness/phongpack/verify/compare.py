@@ -306,8 +306,10 @@ def run(options: "CompareOptions") -> int:
     # Load every model before rendering anything: one bad file must not leave a misleading picture.
     scene = replace(scene, **{k: v for k, v in (("normals", options.normals), ("up", options.up)) if v})
     meshes = [(path, load_mesh(path, scene.normals)) for path in paths]
+    from ..model.frame import load_warnings
+
     for _, loaded in meshes:
-        for warning in loaded.warnings:
+        for warning in load_warnings(loaded, scene):
             print(f"phongpack compare: warning: {warning}", file=sys.stderr)
     columns = build_columns(variants, options.specular, options.oracle, options.diff, options.pyrender)
     need_oracle = bool(options.html)
