@@ -27,7 +27,7 @@ demo: venv
 	@for m in $(MODELS); do n=$$(basename $$m); n=$${n%.*}; \
 	  $(BIN)/phongpack check $$m --size $(SIZE) --report $(OUT)/check-$$n --overwrite || exit 1; \
 	done
-	$(BIN)/phongpack compare --scene docs/figure_scene.toml --diff --pyrender --tile 200x200 \
+	$(BIN)/phongpack compare --diff --pyrender --tile 200x200 \
 	  -o $(OUT)/compare.png --html $(OUT)/compare.html --overwrite
 
 ## test: the whole test suite (what .ci/run calls)
@@ -69,7 +69,7 @@ bench: venv
 ## figures: the pictures in README.md and docs/ (the real-models grid needs PHONGPACK_EXTRA_MODELS=DIR)
 figures: venv
 	mkdir -p docs/img
-	$(BIN)/phongpack compare --scene docs/figure_scene.toml --diff --pyrender --tile 200x200 \
+	$(BIN)/phongpack compare --diff --pyrender --tile 200x200 \
 	  -o docs/img/compare.png --overwrite
 	@if [ -n "$(PHONGPACK_EXTRA_MODELS)" ]; then \
 	  $(BIN)/phongpack compare $(PHONGPACK_EXTRA_MODELS)/*.glb $(PHONGPACK_EXTRA_MODELS)/*.obj \

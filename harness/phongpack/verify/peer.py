@@ -83,11 +83,12 @@ def pyrender_scene(loaded: LoadedMesh, frame: Frame):
         features = loaded.features(i)
         if features.diffuse_map:
             mesh.visual = trimesh.visual.TextureVisuals(uv=loaded.texcoords[verts])
-        elif features.vertex_color:
-            mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=np.rint(
-                255 * loaded.colors[verts] ** (1 / 2.2)).astype(np.uint8))
-        scene.add(pyrender.Mesh.from_trimesh(mesh, material=materials[prim.material], smooth=True),
-                  pose=frame.primitive_model(i))
+        peer_mesh = pyrender.Mesh.from_trimesh(mesh, material=materials[prim.material], smooth=True)
+        if features.vertex_color:
+            # pyrender reads vertex colours only without a material; set its COLOR_0 (linear) directly.
+            rgba = np.concatenate([loaded.colors[verts], np.ones((len(mesh.vertices), 1))], axis=1)
+            peer_mesh.primitives[0].color_0 = rgba.astype(np.float32)
+        scene.add(peer_mesh, pose=frame.primitive_model(i))
     cam = frame.camera
     scene.add(pyrender.PerspectiveCamera(yfov=math.radians(cam.fov_y), znear=cam.near, zfar=cam.far,
                                          aspectRatio=frame.width / frame.height), pose=np.linalg.inv(frame.view))
