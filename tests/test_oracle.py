@@ -381,3 +381,26 @@ def test_check_report_folder_not_writable(tmp_path, capsys, monkeypatch):
     code = main(["check", str(MODELS / "cube.obj"), "--report", str(afile / "r")])
     assert code == 2
     assert "parent folder" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("model", ["cube.obj", "two_materials.obj", "scene.glb", "torus.obj"])
+def test_edge_neighbours_cast_only_boundary_pixels_and_miss_none(renderer, model):
+    # edge_neighbours casts its moved rays only at pixels whose 4-neighbourhood holds another
+    # triangle; casting every pixel must find exactly the same admissible triangles.
+    from dataclasses import replace as replace_frame
+
+    from phongpack.verify.check import EDGE_OFFSET_PX, edge_neighbours
+
+    loaded, frame = renderer.resolve(MODELS / model, Scene(width=96, height=80))
+    vis = raycast_visibility(loaded, frame)
+    fast = edge_neighbours(loaded, frame, vis)
+    found = 0
+    for (dx, dy), got in zip(((1, 0), (-1, 0), (0, 1), (0, -1)), fast):
+        shift = np.eye(4)
+        shift[0, 3] = 2.0 * dx * EDGE_OFFSET_PX / frame.width
+        shift[1, 3] = 2.0 * dy * EDGE_OFFSET_PX / frame.height
+        moved = raycast_visibility(loaded, replace_frame(frame, projection=shift @ frame.projection))
+        other = vis.covered & moved.covered & (moved.triangle != vis.triangle)
+        np.testing.assert_array_equal(got.triangle, np.where(other, moved.triangle, -1))
+        found += int(other.sum())
+    assert found > 0

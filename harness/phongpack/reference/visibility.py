@@ -35,14 +35,21 @@ class Visibility:
         return self.triangle >= 0
 
 
-def pixel_rays(frame: Frame) -> tuple[np.ndarray, np.ndarray]:
-    """World-space origin (3,) and unit directions (H, W, 3) through every pixel centre."""
+def pixel_rays(frame: Frame, pixels: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """World-space origin (3,) and unit directions (H, W, 3) through every pixel centre, or
+    (K, 3) through the pixels of the flat indices ``pixels``."""
     w, h = frame.width, frame.height
-    x = (np.arange(w) + 0.5) / w * 2.0 - 1.0
-    y = 1.0 - (np.arange(h) + 0.5) / h * 2.0
-    ndc = np.stack(np.broadcast_arrays(x[None, :], y[:, None], np.ones((h, w))), axis=-1)
+    if pixels is None:
+        x = (np.arange(w) + 0.5) / w * 2.0 - 1.0
+        y = 1.0 - (np.arange(h) + 0.5) / h * 2.0
+        x, y = np.broadcast_arrays(x[None, :], y[:, None])
+    else:
+        rows, cols = np.divmod(np.asarray(pixels), w)
+        x = (cols + 0.5) / w * 2.0 - 1.0
+        y = 1.0 - (rows + 0.5) / h * 2.0
+    ndc = np.stack([x, y, np.ones(x.shape), np.ones(x.shape)], axis=-1)
     inverse = np.linalg.inv(frame.projection @ frame.view)
-    far = np.concatenate([ndc, np.ones((h, w, 1))], axis=-1) @ inverse.T
+    far = ndc @ inverse.T
     far = far[..., :3] / far[..., 3:]
     eye = np.asarray(frame.camera.eye, dtype=np.float64)
     directions = far - eye
@@ -55,8 +62,12 @@ def world_positions(loaded: LoadedMesh, frame: Frame) -> np.ndarray:
     return world_points(loaded, tuple(frame.primitive_model(i) for i in range(len(loaded.primitives))))
 
 
-def raycast_visibility(loaded: LoadedMesh, frame: Frame) -> Visibility:
-    """Visibility from CPU rays (trimesh + Embree); hits outside [near, far] count as misses."""
+def raycast_visibility(loaded: LoadedMesh, frame: Frame, pixels: np.ndarray | None = None) -> Visibility:
+    """Visibility from CPU rays (trimesh + Embree); hits outside [near, far] count as misses.
+
+    ``pixels``: (K,) flat pixel indices (row-major, row 0 at the top) to cast; the others are
+    left uncovered. None casts every pixel.
+    """
     import trimesh
 
     if not trimesh.ray.has_embree:
@@ -65,12 +76,14 @@ def raycast_visibility(loaded: LoadedMesh, frame: Frame) -> Visibility:
 
     world = world_positions(loaded, frame)
     mesh = trimesh.Trimesh(world, loaded.faces, process=False, validate=False)
-    eye, directions = pixel_rays(frame)
+    eye, directions = pixel_rays(frame, pixels)
     h, w = frame.height, frame.width
     flat = directions.reshape(-1, 3)
     origins = np.broadcast_to(eye, flat.shape)
     index_tri, index_ray, locations = RayMeshIntersector(mesh).intersects_id(
         origins, flat, multiple_hits=False, return_locations=True)
+    if pixels is not None:
+        index_ray = np.asarray(pixels)[index_ray]
     # The GPU clips at the near and far planes: depth along the view axis must lie between them.
     forward = frame.view[2, :3] * -1.0
     depth = (locations - eye) @ forward

@@ -74,13 +74,24 @@ def edge_neighbours(loaded: LoadedMesh, frame: Frame, vis: Visibility) -> list[V
     kept only where both rays hit and the moved ray hits another triangle than ``vis``
     (triangle -1 elsewhere): the candidates the rasteriser may rightly have chosen instead.
     Found by rays alone, so raycast visibility stays independent of GL.
+
+    Only pixels at a boundary of ``vis`` are cast: an edge within EDGE_OFFSET_PX of a pixel
+    centre puts at least one of its four neighbours' centres (1 px away) on the line's other
+    side, in another triangle or none.
     """
+    tri = vis.triangle
+    boundary = np.zeros(tri.shape, dtype=bool)
+    boundary[:, 1:] |= tri[:, 1:] != tri[:, :-1]
+    boundary[:, :-1] |= tri[:, 1:] != tri[:, :-1]
+    boundary[1:, :] |= tri[1:, :] != tri[:-1, :]
+    boundary[:-1, :] |= tri[1:, :] != tri[:-1, :]
+    candidates = np.flatnonzero(boundary & vis.covered)
     out = []
     for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
         shift = np.eye(4)
         shift[0, 3] = 2.0 * dx * EDGE_OFFSET_PX / frame.width  # NDC units per pixel: 2 / size
         shift[1, 3] = 2.0 * dy * EDGE_OFFSET_PX / frame.height
-        moved = raycast_visibility(loaded, replace(frame, projection=shift @ frame.projection))
+        moved = raycast_visibility(loaded, replace(frame, projection=shift @ frame.projection), candidates)
         other = vis.covered & moved.covered & (moved.triangle != vis.triangle)
         out.append(Visibility(triangle=np.where(other, moved.triangle, -1), barycentric=moved.barycentric,
                               source="raycast"))
@@ -96,14 +107,23 @@ def gated_error(gpu: np.ndarray, oracle: np.ndarray, alternatives: list[np.ndarr
     over the oracle and the alternatives covering it. ``excuse`` (H, W) bool leaves pixels out.
     ``slack`` (H, W) is subtracted first (a map's decode allowance, floored at 0).
     """
-    compared = (gpu[..., 3] > 0.5) & (oracle[..., 3] > 0.5) & ~excuse
-    err = np.abs(gpu[..., :3].astype(np.float64) - oracle[..., :3]).max(axis=-1)
+    h, w = gpu.shape[:2]
+    compared = np.flatnonzero((gpu[..., 3] > 0.5) & (oracle[..., 3] > 0.5) & ~excuse)
+    flat_gpu = gpu.reshape(-1, 4)
+    gpu_rgb = flat_gpu[compared, :3].astype(np.float64)
+    err = np.abs(gpu_rgb - oracle.reshape(-1, 4)[compared, :3]).max(axis=-1)
     for alt in alternatives:
-        alt_err = np.abs(gpu[..., :3].astype(np.float64) - alt[..., :3]).max(axis=-1)
-        err = np.where(alt[..., 3] > 0.5, np.minimum(err, alt_err), err)
+        # An alternative covers only the few pixels whose offset rays met another triangle.
+        flat_alt = alt.reshape(-1, 4)
+        where = np.flatnonzero(flat_alt[compared, 3] > 0.5)
+        if len(where):
+            alt_err = np.abs(gpu_rgb[where] - flat_alt[compared[where], :3]).max(axis=-1)
+            err[where] = np.minimum(err[where], alt_err)
     if slack is not None:
-        err = np.maximum(err - slack, 0.0)
-    return np.where(compared, err, 0.0)
+        err = np.maximum(err - slack.reshape(-1)[compared], 0.0)
+    out = np.zeros(h * w)
+    out[compared] = err
+    return out.reshape(h, w)
 
 
 @dataclass
