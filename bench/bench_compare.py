@@ -16,6 +16,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "harness"))
 
+from phongpack.resources import SHADING_MODELS  # noqa: E402
 from phongpack.cli import main as cli_main  # noqa: E402
 
 CASES = {
@@ -29,7 +30,7 @@ CASES = {
 
 def run(extra: list[str], out: Path) -> float:
     """Seconds of one compare (context creation and compilation included)."""
-    models = [str(p) for p in sorted((ROOT / "models").glob("*.obj"))]
+    models = [str(p) for p in [ROOT / "models" / name for name in SHADING_MODELS]]
     sink = io.StringIO()
     start = time.perf_counter()
     with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):

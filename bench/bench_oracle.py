@@ -25,6 +25,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "harness"))
 
+from phongpack.model.program import ProgramSpec  # noqa: E402
+from phongpack.resources import DEMO_MODELS  # noqa: E402
 import phongpack  # noqa: E402
 from phongpack import Light, Material, Scene, oracle  # noqa: E402
 from phongpack.model.camera import bounding_sphere  # noqa: E402
@@ -85,6 +87,49 @@ def sampler_throughput() -> None:
         print(f"{mode:>7} {decode_t:>9.3f} {sample_t:>9.3f} {len(uv) / sample_t / 1e6:>11.1f}")
 
 
+def textured_throughput(renderer: phongpack.Renderer) -> None:
+    """Pixel*lights per second of the oracle with and without a diffuse map (models/checker.obj)."""
+    from dataclasses import replace
+
+    textured = phongpack.load_mesh(ROOT / "models" / "checker.obj")
+    plain = replace(textured, materials=tuple(replace(m, diffuse_map=None) for m in textured.materials))
+    print("oracle with a texture, 512x512, checker.obj (576 triangles, a 64x64 map_Kd), 4 lights, float64:")
+    print(f"{'variant':>12} {'shaded px':>10} {'plain s':>8} {'textured s':>10} {'plain Mpx*L/s':>14} "
+          f"{'textured Mpx*L/s':>17} {'ratio':>6}")
+    rng = np.random.default_rng(4)
+    centre, radius = bounding_sphere(textured.positions)
+    lights = tuple(Light(position=centre + radius * rng.uniform(-3, 3, 3), attenuation=np.array([1.0, 0.1, 0.01]))
+                   for _ in range(4))
+    scene = Scene(lights=lights, width=512, height=512)
+    loaded, frame = renderer.resolve(textured, scene)
+    vis = raycast_visibility(loaded, frame)
+    shaded = int(vis.covered.sum())
+    for variant in VARIANTS:
+        t_plain = best_of(lambda: oracle.shade_visibility(plain, frame, vis, variant))
+        t_tex = best_of(lambda: oracle.shade_visibility(loaded, frame, vis, variant))
+        print(f"{variant:>12} {shaded:>10} {t_plain:>8.3f} {t_tex:>10.3f} {shaded * 4 / t_plain / 1e6:>14.1f} "
+              f"{shaded * 4 / t_tex / 1e6:>17.1f} {t_tex / t_plain:>6.2f}")
+
+
+def textured_check() -> None:
+    """Wall time of one `phongpack check` of a textured, several-material model at 1024x1024."""
+    extra = os.environ.get("PHONGPACK_EXTRA_MODELS")
+    truck = Path(extra) / "CesiumMilkTruck.glb" if extra else None
+    model = truck if truck is not None and truck.is_file() else ROOT / "models" / "scene.glb"
+    devnull = open(os.devnull, "w")
+    stdout, sys.stdout = sys.stdout, devnull
+    try:
+        start = time.perf_counter()
+        code = cli_main(["check", str(model), "--size", "1024x1024"])
+        elapsed = time.perf_counter() - start
+    finally:
+        sys.stdout = stdout
+    loaded = phongpack.load_mesh(model)
+    print(f"textured check: {model.name} ({len(loaded.faces)} triangles, {len(loaded.primitives)} primitives), "
+          f"3 variants, raycast, 1024x1024: {elapsed:.2f} s (exit {code}), including context creation, "
+          "shader compilation and texture upload")
+
+
 def full_check() -> None:
     """Wall time of one `phongpack check` of a 16k-triangle model."""
     extra = os.environ.get("PHONGPACK_EXTRA_MODELS")
@@ -111,14 +156,15 @@ def full_check() -> None:
 
 def error_budget(renderer: phongpack.Renderer) -> None:
     """Largest GPU-versus-oracle difference per variant and shininess."""
-    paths = sorted((ROOT / "models").glob("*.obj"))
+    paths = [ROOT / "models" / name for name in DEMO_MODELS]
     extra = os.environ.get("PHONGPACK_EXTRA_MODELS")
     if extra:
         paths += sorted(p for p in Path(extra).iterdir() if p.suffix.lower() in (".ply", ".stl", ".obj", ".glb"))
     print(f"float32 GPU vs float64 oracle: largest |difference| over {len(paths)} meshes "
           "(GPU visibility, 256x256, default rig, specular 1):")
     print("(pixels where the n.l gate is within float32 rounding and the highlight jumps by more than 1e-3 are")
-    print(" left out, as `check` does; 'excused' counts them over all meshes and variants)")
+    print(" left out, as `check` does; 'excused' counts them over all meshes and variants; on textured pixels")
+    print(" the error beyond the map's sRGB-decode allowance, as `check` judges it)")
     print(f"{'shininess':>9} " + " ".join(f"{v:>12}" for v in VARIANTS) + f" {'excused':>8} {'compared':>9}")
     for shininess in (0.0, 1.0, 8.0, 32.0, 128.0, 512.0, 2000.0):
         worst = dict.fromkeys(VARIANTS, 0.0)
@@ -128,9 +174,12 @@ def error_budget(renderer: phongpack.Renderer) -> None:
             loaded, frame = renderer.resolve(path, scene)
             vis = gpu_visibility(renderer, loaded, frame)
             for variant in VARIANTS:
-                gpu = renderer.render_frame(loaded, frame, renderer.program(variant))
-                ref, jump = oracle.shade_visibility(loaded, frame, vis, variant, gate_jump=True)
-                m = compare(gpu, ref, 1e-3, excuse=jump > 1e-3)
+                gpu = renderer.render_frame(loaded, frame, ProgramSpec(shading=variant))
+                details = oracle.shade_details(loaded, frame, vis, variant)
+                # Textured pixels: the error beyond the map's decode allowance, as check judges it.
+                gpu = np.where(details.image[..., 3:] > 0, details.image + np.sign(gpu - details.image) * np.maximum(
+                    np.abs(gpu - details.image) - details.slack[..., None], 0.0), gpu)
+                m = compare(gpu, details.image, 1e-3, excuse=details.jump > 1e-3)
                 worst[variant] = max(worst[variant], m.max_abs)
                 excused += m.excused
                 compared += m.pixels
@@ -142,8 +191,10 @@ def main() -> int:
         print(f"GL: {renderer.info['GL_RENDERER']}; {os.cpu_count()} CPUs")
         throughput(renderer)
         sampler_throughput()
+        textured_throughput(renderer)
         error_budget(renderer)
     full_check()
+    textured_check()
     return 0
 
 

@@ -31,7 +31,10 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-MODELS = sorted(p for p in (ROOT / "models").glob("*.obj"))
+sys.path.insert(0, str(ROOT / "harness"))
+from phongpack.resources import SHADING_MODELS  # noqa: E402
+
+MODELS = [ROOT / "models" / name for name in SHADING_MODELS]
 SIZES = ((160, 120), (1024, 768))
 
 UNRELATED = "def test_unrelated():\n    assert 1 + 1 == 2\n"

@@ -46,9 +46,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "harness"))
 
+from phongpack.resources import SHADING_MODELS  # noqa: E402
 from phongpack.cli import main as cli_main  # noqa: E402
 
-MODELS = sorted((ROOT / "models").glob("*.obj"))
+MODELS = [ROOT / "models" / name for name in SHADING_MODELS]
 DIST = ROOT / "glsl" / "dist" / "330"
 VARIANTS = ("gouraud", "phong", "blinn-phong")
 LAYOUTS = ("source", "files")

@@ -24,10 +24,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "harness"))
 sys.path.insert(0, str(ROOT / "tests"))
 
+from phongpack.resources import DEMO_MODELS  # noqa: E402
 import phongpack  # noqa: E402
 from phongpack import Light, Material, Scene, load_scene  # noqa: E402
 from phongpack.model.camera import bounding_sphere  # noqa: E402
-from phongpack.reference.oracle import shade_visibility  # noqa: E402
+from phongpack.reference.oracle import shade_details, shade_visibility  # noqa: E402
 from phongpack.verify.check import (SLACK_PIXELS, DEFAULT_TOL, check_variant, compute_visibility,  # noqa: E402
                                     default_max_abs, edge_neighbours, gated_error, run_check)
 from phongpack.model.variants import VARIANTS  # noqa: E402
@@ -40,7 +41,7 @@ SOURCES = ("gpu", "raycast")
 
 def meshes() -> list[Path]:
     """The bundled models, then the extra ones that exist."""
-    paths = sorted((ROOT / "models").glob("*.obj"))
+    paths = [ROOT / "models" / name for name in DEMO_MODELS]
     extra = os.environ.get("PHONGPACK_EXTRA_MODELS")
     if extra:
         paths += sorted(p for p in Path(extra).iterdir()
@@ -66,10 +67,11 @@ def judged_error(renderer, loaded, frame, variant, source, vis, neighbours) -> f
     """The error the max-abs gate must stay above: the (SLACK_PIXELS + 1)-th largest gated error."""
     r = check_variant(renderer, loaded, frame, variant, None, source, vis=vis, max_abs=1e30,
                       neighbours=neighbours)
-    _, jump = shade_visibility(loaded, frame, vis, variant, None, gate_jump=True)
+    details = shade_details(loaded, frame, vis, variant, None)
     alternatives = [shade_visibility(loaded, frame, n, variant, None) for n in neighbours or [] if n.covered.any()]
-    excuse = jump > min(DEFAULT_TOL, default_max_abs(source, frame.material.shininess))  # as check_variant
-    errors = np.sort(gated_error(r.gpu, r.oracle, alternatives, excuse).ravel())
+    shininess = max(m.shininess for m in frame.materials)
+    excuse = details.jump > min(DEFAULT_TOL, default_max_abs(source, shininess))  # as check_variant
+    errors = np.sort(gated_error(r.gpu, r.oracle, alternatives, excuse, details.slack).ravel())
     return float(errors[-1 - SLACK_PIXELS])
 
 
