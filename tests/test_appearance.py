@@ -260,3 +260,66 @@ def test_nan_colours_are_refused(tmp_path):
         check_arrays(LoadedMesh(positions=np.asarray(mesh.vertices), normals=np.asarray(mesh.vertex_normals),
                                 faces=np.asarray(mesh.faces), texcoords=np.zeros((len(mesh.vertices), 2)),
                                 colors=colours, primitives=(prim,), materials=(Material(),)))
+
+
+def test_specular_and_emission_maps_from_the_mtl(tmp_path, renderer):
+    import shutil
+
+    shutil.copy(MODELS / "checker map.png", tmp_path / "checker map.png")
+    shutil.copy(MODELS / "checker.obj", tmp_path / "checker.obj")
+    (tmp_path / "checker.mtl").write_text(
+        "newmtl checker\nKa 0.2 0.2 0.2\nKd 0.9 0.9 0.9\nKs 0.6 0.6 0.6\nNs 12\nKe 0.3 0.2 0.1\nillum 2\n"
+        "map_Ks checker map.png\nmap_Ke checker map.png\n")
+    loaded = load_mesh(tmp_path / "checker.obj")
+    material = loaded.materials[0]
+    assert material.diffuse_map is None
+    assert material.specular_map is not None and material.emission_map is not None
+    features = loaded.features(0)
+    assert features.specular_map and features.emission_map and not features.diffuse_map
+    loaded, frame = renderer.resolve(loaded, SMALL)
+    for source in ("gpu", "raycast"):
+        results = run_check(renderer, loaded, frame, VARIANTS, visibility_source=source)
+        assert all(r.passed for r in results), [(r.variant, r.gated_max_abs) for r in results]
+    # The maps change the picture: without them the highlight and the glow are uniform.
+    vis = renderer.id_pass(loaded, frame)
+    from dataclasses import replace
+
+    bare = (replace(material, specular_map=None, emission_map=None),)
+    plain, plain_frame = replace(loaded, materials=bare), replace(frame, materials=bare)
+    gpu = renderer.render_frame(loaded, frame, renderer.program("phong", features=features))
+    assert np.abs(gpu - shade_visibility(plain, plain_frame, vis, "phong"))[vis.covered][:, :3].max() > 0.05
+
+
+def test_a_texture_that_cannot_be_read_is_one_line(tmp_path, capsys):
+    (tmp_path / "m.mtl").write_text("newmtl paper\nKd 0.8 0.8 0.8\nmap_Kd folder.png\n")
+    (tmp_path / "folder.png").mkdir()
+    (tmp_path / "q.obj").write_text("mtllib m.mtl\nusemtl paper\nvt 0 0\nvt 1 0\nvt 1 1\n"
+                                    "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1/1 2/2 3/3\n")
+    assert main(["render", str(tmp_path / "q.obj"), "-o", str(tmp_path / "q.png")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "folder.png: cannot read" in err
+    assert not (tmp_path / "q.png").exists()
+
+
+def test_regress_and_check_a_suite_of_textured_models(tmp_path, capsys):
+    cases = tmp_path / "cases.toml"
+    cases.write_text(
+        "[defaults]\nsize = \"48x40\"\n"
+        + "".join(f"[[cases]]\nname = \"{m.split('.')[0]}-{v}\"\nmodel = \"{MODELS / m}\"\nshading = \"{v}\"\n"
+                  for m in ("scene.glb", "checker.obj", "colored.ply") for v in ("gouraud", "blinn-phong")))
+    assert main(["regress", str(cases), "--update"]) == 0
+    assert main(["regress", str(cases)]) == 0
+    assert main(["check", str(cases)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("pass") >= 12
+
+
+@pytest.mark.parametrize("key", ["map_Kd", "map_Ks", "map_Ke"])
+def test_each_map_that_is_not_an_image_is_one_line(tmp_path, capsys, key):
+    (tmp_path / "notes.png").write_text("not an image")
+    (tmp_path / "m.mtl").write_text(f"newmtl paper\nKd 0.8 0.8 0.8\n{key} notes.png\n")
+    (tmp_path / "q.obj").write_text("mtllib m.mtl\nusemtl paper\nvt 0 0\nvt 1 0\nvt 1 1\n"
+                                    "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1/1 2/2 3/3\n")
+    assert main(["render", str(tmp_path / "q.obj"), "-o", str(tmp_path / "q.png")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "notes.png: texture is not an image" in err

@@ -204,11 +204,14 @@ def _mtl_map(kwargs: dict[str, Any], key: str, resolver: "_RecordingResolver | N
     name = " ".join(str(w) for w in words) if isinstance(words, (list, tuple)) else str(words)
     data = resolver.fetch(name)
     if data is None:
-        return None
+        return None  # missing: a warning; unreadable: an error, both after the load
     from PIL import Image
 
-    image = Image.open(io.BytesIO(data))
-    image.load()
+    try:
+        image = Image.open(io.BytesIO(data))
+        image.load()
+    except Exception:  # not an image: _check_textures names the file once the load is done
+        return None
     return _texture(image, name)
 
 
@@ -358,6 +361,7 @@ class _RecordingResolver(trimesh.resolvers.FilePathResolver):
     def __init__(self, source: str) -> None:
         super().__init__(source)
         self.missing: list[str] = []
+        self.unreadable: dict[str, str] = {}  # name -> reason (raised after the load: trimesh swallows it)
         self.fetched: dict[str, bytes] = {}
 
     def get(self, name: str) -> bytes:
@@ -367,17 +371,19 @@ class _RecordingResolver(trimesh.resolvers.FilePathResolver):
             self.missing.append(name.strip())
             raise
         except (PermissionError, IsADirectoryError) as exc:
-            raise MeshError(f"{Path(self.parent) / name.strip()}: cannot read ({exc.strerror or exc})") from None
+            self.unreadable[name.strip()] = exc.strerror or str(exc)
+            raise
         except ValueError as exc:  # a name escaping the model's folder
             raise MeshError(f"{self.file_path}: {exc}") from None
         self.fetched[name.strip()] = data
         return data
 
     def fetch(self, name: str) -> bytes | None:
-        """Bytes of a file the MTL names (recorded like :meth:`get`), None when missing."""
+        """Bytes of a file the MTL names (recorded like :meth:`get`), None when missing or
+        unreadable."""
         try:
             return self.get(name)
-        except FileNotFoundError:
+        except OSError:
             return None
 
 
@@ -385,6 +391,8 @@ def _check_textures(resolver: _RecordingResolver, where: str) -> list[str]:
     """Warnings for missing files a model names; MeshError for one that is not an image."""
     from PIL import Image, UnidentifiedImageError
 
+    for name, reason in resolver.unreadable.items():
+        raise MeshError(f"{Path(resolver.parent) / name}: cannot read ({reason})")
     notes = []
     for name in dict.fromkeys(resolver.missing):
         kind = "material library" if name.lower().endswith(_LIBRARY_SUFFIXES) else "texture"
@@ -561,13 +569,14 @@ def load_mesh(path: str | Path, normals: str = "file") -> LoadedMesh:
     except Exception as exc:  # trimesh raises many types for unparsable files; all mean "bad file"
         reason = " ".join(str(exc).split())[:200] or type(exc).__name__
         raise MeshError(f"{path}: trimesh cannot load it as a mesh ({reason})") from None
-    notes = _check_textures(resolver, str(path))
     try:
         result = from_trimesh(loaded, str(path), normals, linear_colors=path.suffix.lower() in LINEAR_COLOR_SUFFIXES,
-                              resolver=resolver, notes=notes, path=path)
+                              resolver=resolver, path=path)
     except MeshError as exc:
         message = str(exc)
         raise MeshError(message if message.startswith(str(path)) else f"{path}: {message}") from None
+    # After from_trimesh: it fetches the maps trimesh's parser leaves as words (map_Ks, map_Ke).
+    result.warnings = tuple(_check_textures(resolver, str(path)))
     return result
 
 
