@@ -323,3 +323,26 @@ def test_each_map_that_is_not_an_image_is_one_line(tmp_path, capsys, key):
     assert main(["render", str(tmp_path / "q.obj"), "-o", str(tmp_path / "q.png")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "notes.png: texture is not an image" in err
+
+
+def test_your_files_without_the_map_option_get_a_note_and_fail_the_check(tmp_path, capsys):
+    from phongpack.resources import glsl_dir
+
+    dist = glsl_dir() / "dist" / "330"
+    args = ["check", str(MODELS / "checker.obj"), "--size", "32x32", "--visibility", "gpu",
+            "--vertex", str(dist / "phong.vert"), "--fragment", str(dist / "phong.frag")]
+    assert main(args) == 1  # the copy draws no texture; the oracle draws the file's
+    out = capsys.readouterr().out
+    assert "reads no u_diffuse_map" in out and "PP_DIFFUSE_MAP" in out
+    for stage in ("vert", "frag"):  # turn the option on in both files, as docs/shaders.md says
+        text = (dist / f"phong.{stage}").read_text()
+        text = text.replace("// #define PP_DIFFUSE_MAP 1", "#define PP_DIFFUSE_MAP 1", 1)
+        (tmp_path / f"phong.{stage}").write_text(text)
+    args[-3], args[-1] = str(tmp_path / "phong.vert"), str(tmp_path / "phong.frag")
+    assert main(args) == 0
+    assert "reads no" not in capsys.readouterr().out
+
+
+def test_no_feature_note_for_the_folder_variants_of_a_mixed_model(capsys):
+    assert main(["check", str(MODELS / "scene.glb"), "--size", "24x24", "--visibility", "gpu"]) == 0
+    assert "reads no" not in capsys.readouterr().out

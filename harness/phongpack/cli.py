@@ -274,7 +274,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     with make_renderer(args) as renderer:
         loaded, frame = renderer.resolve(loaded, scene)
         image = renderer.render_spec(loaded, frame, spec)
-        notes = renderer.program_notes(renderer.last_program, spec.interface)
+        notes = renderer.program_notes(renderer.last_program, spec.interface, loaded)
         backend = renderer.backend
     for note in notes:
         print(f"note: {note}")
@@ -323,7 +323,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         loaded, frame = renderer.resolve(loaded, scene)
         results = run_check(renderer, loaded, frame, variants, args.specular, args.visibility, gates.tol,
                             gates.max_over, gates.max_coverage_mismatch, spec=spec, max_abs=gates.max_abs)
-        notes = renderer.program_notes(renderer.last_program, spec.interface)
+        notes = renderer.program_notes(renderer.last_program, spec.interface, loaded)
         context = {"model": str(args.model), "scene": str(args.scene) if args.scene else None,
                    "visibility": args.visibility, "size": [frame.width, frame.height], "lights": len(frame.lights),
                    "backend": renderer.backend, "gl_renderer": renderer.info["GL_RENDERER"],

@@ -223,6 +223,7 @@ class Renderer:
         self._targets: dict[tuple[int, int], moderngl.Framebuffer] = {}
         self._staging: dict[tuple[int, int], np.ndarray] = {}  # read-back buffers, one per size
         self.last_program: moderngl.Program | None = None  # what render_frame drew with last
+        self.last_programs: list[moderngl.Program] = []  # ... per primitive
 
     @property
     def backend(self) -> str:
@@ -261,8 +262,10 @@ class Renderer:
             return self.programs.get_files(spec.vertex, spec.fragment)
         return self.program(spec.shading, spec.specular, lights=lights)
 
-    def program_notes(self, program: moderngl.Program, interface: Interface | None = None) -> list[str]:
-        """Our uniforms and attributes that ``program`` does not use (never set): a note, not an error."""
+    def program_notes(self, program: moderngl.Program, interface: Interface | None = None,
+                      loaded: LoadedMesh | None = None) -> list[str]:
+        """Our uniforms and attributes that ``program`` does not use (never set), and with
+        ``loaded`` what the model has that the program does not read: notes, not errors."""
         interface = interface or Interface()
         # A program without a map or vertex colour has that option off, not a name missing.
         unused = [f"{ours}" + (f" ({interface.uniform(ours)})" if interface.uniform(ours) != ours else "")
@@ -270,10 +273,38 @@ class Renderer:
         unused += [f"{ours}" + (f" ({interface.attribute(ours)})" if interface.attribute(ours) != ours else "")
                    for ours in OUR_ATTRIBUTES
                    if ours not in OPTIONAL_NAMES and interface.attribute(ours) not in program]
-        if not unused:
-            return []
         info = self.programs.info.get(program.glo)
-        return [f"{info.label if info else 'program'} does not use {', '.join(unused)} (never set)"]
+        label = info.label if info else "program"
+        notes = [f"{label} does not use {', '.join(unused)} (never set)"] if unused else []
+        if loaded is not None:
+            # The programs the last frame drew each primitive with, when it drew this model.
+            drawn = self.last_programs if len(self.last_programs) == len(loaded.primitives) else []
+            notes += self.feature_notes(drawn or [program] * len(loaded.primitives), loaded, interface, label)
+        return notes
+
+    @staticmethod
+    def feature_notes(programs: Sequence[moderngl.Program], loaded: LoadedMesh, interface: Interface,
+                      label: str) -> list[str]:
+        """What the model has that the program drawing a primitive does not read (a map, vertex
+        colours): drawn without it, while the oracle draws the model as its file says."""
+        needs = {"a_color": "vertex colours", "u_diffuse_map": "a diffuse map",
+                 "u_specular_map": "a specular map", "u_emission_map": "an emission map"}
+        option = {"a_color": "PP_VERTEX_COLOR", "u_diffuse_map": "PP_DIFFUSE_MAP",
+                  "u_specular_map": "PP_SPECULAR_MAP", "u_emission_map": "PP_EMISSION_MAP"}
+        lacking: set[str] = set()
+        for i, program in enumerate(programs):
+            f = loaded.features(i)
+            for ours, on in (("a_color", f.vertex_color), ("u_diffuse_map", f.diffuse_map),
+                             ("u_specular_map", f.specular_map), ("u_emission_map", f.emission_map)):
+                name = interface.attribute(ours) if ours.startswith("a_") else interface.uniform(ours)
+                if on and name not in program:
+                    lacking.add(ours)
+        missing = [ours for ours in needs if ours in lacking]
+        if not missing:
+            return []
+        return [f"{label} reads no {' and no '.join(ours for ours in missing)}, but the model has "
+                f"{' and '.join(needs[ours] for ours in missing)}: drawn without, while the oracle draws them "
+                f"(turn on {', '.join(option[ours] for ours in missing)} in both files)"]
 
     def files_read(self) -> set[Path]:
         """Every shader file a program of this renderer was compiled from (includes too)."""
@@ -485,6 +516,7 @@ class Renderer:
             extras[prog.glo] = check_extra_uniforms(prog, uniforms or {}, interface)
         gpu = self._gpu_mesh(loaded)
         self.last_program = programs[0]
+        self.last_programs = programs
         ours = {interface.uniform(name) for name in OUR_UNIFORMS}
         with self.ctx:
             for prog in dict.fromkeys(programs):

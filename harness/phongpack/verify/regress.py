@@ -56,7 +56,7 @@ def render_case(renderer, case: Case, meshes: dict | None = None) -> tuple[np.nd
         raise type(exc)(f"case {case.name!r}: {exc}") from None
     # The hash covers exactly the sources of the program that drew the image.
     facts = {**renderer.facts(programs), "glsl_dir": str(renderer.glsl_dir), "lights": lights,
-             "notes": renderer.program_notes(program, case.program.interface),
+             "notes": renderer.program_notes(program, case.program.interface, loaded),
              "files": sorted({str(f) for p in programs for f in renderer.programs.info[p.glo].files})}
     return image, facts
 
