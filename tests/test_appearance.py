@@ -346,3 +346,17 @@ def test_your_files_without_the_map_option_get_a_note_and_fail_the_check(tmp_pat
 def test_no_feature_note_for_the_folder_variants_of_a_mixed_model(capsys):
     assert main(["check", str(MODELS / "scene.glb"), "--size", "24x24", "--visibility", "gpu"]) == 0
     assert "reads no" not in capsys.readouterr().out
+
+
+def test_a_baseline_names_a_changed_camera(tmp_path, capsys):
+    scene = tmp_path / "scene.toml"
+    scene.write_text("[camera]\neye = [0.0, 0.5, 3.0]\n")
+    cases = tmp_path / "cases.toml"
+    cases.write_text(f"[[cases]]\nname = \"torus\"\nmodel = \"{MODELS / 'torus.obj'}\"\nscene = \"scene.toml\"\n"
+                     "size = \"32x24\"\n")
+    assert main(["regress", str(cases), "--update"]) == 0
+    capsys.readouterr()
+    scene.write_text("[camera]\neye = [0.3, 0.5, 3.0]\n")
+    assert main(["regress", str(cases)]) == 1
+    out = capsys.readouterr().out
+    assert "camera changed since the baseline" in out and "[0.0, 0.5, 3.0] -> [0.3, 0.5, 3.0]" in out

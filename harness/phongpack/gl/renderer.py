@@ -224,6 +224,7 @@ class Renderer:
         self._staging: dict[tuple[int, int], np.ndarray] = {}  # read-back buffers, one per size
         self.last_program: moderngl.Program | None = None  # what render_frame drew with last
         self.last_programs: list[moderngl.Program] = []  # ... per primitive
+        self.last_camera = None  # the camera of that frame (a baseline records it)
 
     @property
     def backend(self) -> str:
@@ -405,10 +406,11 @@ class Renderer:
         fbo.read_into(staging, components=4, dtype="f4")
         return staging[::-1].copy()
 
-    def facts(self, program: "moderngl.Program | Sequence[moderngl.Program] | None" = None) -> dict[str, str]:
+    def facts(self, program: "moderngl.Program | Sequence[moderngl.Program] | None" = None) -> dict:
         """What made an image, for a baseline's metadata: GL renderer and version, and the
-        program's label and source hash (``program`` defaults to the one drawn last). For the
-        several programs of a model's primitives, the hash covers all of them."""
+        program's label and source hash (``program`` defaults to the one drawn last), and the
+        camera of the last frame drawn. For the several programs of a model's primitives, the
+        hash covers all of them."""
         program = program or self.last_program
         programs = list(dict.fromkeys(program)) if isinstance(program, (list, tuple)) else [program]
         infos = [self.programs.info.get(p.glo) for p in programs if p is not None]
@@ -417,8 +419,13 @@ class Renderer:
             digest = source_hash([i.shader_hash for i in infos])
         else:
             digest = infos[0].shader_hash if infos else ""
-        return {"gl_renderer": self.info["GL_RENDERER"], "gl_version": self.info["GL_VERSION"],
-                "shader_hash": digest, "program": infos[0].label if infos else ""}
+        facts: dict = {"gl_renderer": self.info["GL_RENDERER"], "gl_version": self.info["GL_VERSION"],
+                       "shader_hash": digest, "program": infos[0].label if infos else ""}
+        if self.last_camera is not None:
+            cam = self.last_camera
+            facts["camera"] = {"eye": [float(v) for v in cam.eye], "target": [float(v) for v in cam.target],
+                               "up": [float(v) for v in cam.up], "fov_y": float(cam.fov_y)}
+        return facts
 
     def id_pass(self, loaded: LoadedMesh, frame: Frame) -> "Visibility":
         """Which triangle covers each pixel centre, from the GPU (see :mod:`phongpack.gl.idpass`)."""
@@ -517,6 +524,7 @@ class Renderer:
         gpu = self._gpu_mesh(loaded)
         self.last_program = programs[0]
         self.last_programs = programs
+        self.last_camera = frame.camera
         ours = {interface.uniform(name) for name in OUR_UNIFORMS}
         with self.ctx:
             for prog in dict.fromkeys(programs):

@@ -159,7 +159,7 @@ def baseline_meta(facts: dict, tolerances: Tolerances, **extra) -> dict:
     version, the date, and ``extra`` (what made the image: a case, a test id)."""
     from .. import __version__
 
-    known = {k: facts[k] for k in ("gl_renderer", "gl_version", "shader_hash", "program") if facts.get(k)}
+    known = {k: facts[k] for k in ("gl_renderer", "gl_version", "shader_hash", "program", "camera") if facts.get(k)}
     return {**known, "tolerances": asdict(tolerances), "phongpack": __version__,
             "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"), **extra}
 
@@ -289,6 +289,11 @@ class BaselineStore:
         old, new = found.meta.get("shader_hash"), facts.get("shader_hash")
         if old and new and old != new:
             outcome.notes.append(f"shader sources changed since the baseline (hash {old} -> {new})")
+        old, new = found.meta.get("camera"), facts.get("camera")
+        if old and new and not all(np.allclose(old.get(k, []), new.get(k, []), rtol=1e-6, atol=1e-9)
+                                   for k in ("eye", "target", "up", "fov_y")):
+            outcome.notes.append(f"camera changed since the baseline (the scene's, or the automatic framing): eye "
+                                 f"{np.round(old['eye'], 4).tolist()} -> {np.round(new['eye'], 4).tolist()}")
         return outcome
 
     def record(self, name: str, image: np.ndarray, meta: dict) -> tuple[Path, Path]:
