@@ -87,6 +87,19 @@ def sampler_throughput() -> None:
         print(f"{mode:>7} {decode_t:>9.3f} {sample_t:>9.3f} {len(uv) / sample_t / 1e6:>11.1f}")
 
 
+def timed_cli(args: list[str]) -> tuple[float, int]:
+    """(wall seconds, exit status) of one in-process `phongpack` command, its output discarded."""
+    devnull = open(os.devnull, "w")
+    stdout, sys.stdout = sys.stdout, devnull
+    try:
+        start = time.perf_counter()
+        code = cli_main(args)
+        return time.perf_counter() - start, code
+    finally:
+        sys.stdout = stdout
+        devnull.close()
+
+
 def textured_throughput(renderer: phongpack.Renderer) -> None:
     """Pixel*lights per second of the oracle with and without a diffuse map (models/checker.obj)."""
     from dataclasses import replace
@@ -116,14 +129,7 @@ def textured_check() -> None:
     extra = os.environ.get("PHONGPACK_EXTRA_MODELS")
     truck = Path(extra) / "CesiumMilkTruck.glb" if extra else None
     model = truck if truck is not None and truck.is_file() else ROOT / "models" / "scene.glb"
-    devnull = open(os.devnull, "w")
-    stdout, sys.stdout = sys.stdout, devnull
-    try:
-        start = time.perf_counter()
-        code = cli_main(["check", str(model), "--size", "1024x1024"])
-        elapsed = time.perf_counter() - start
-    finally:
-        sys.stdout = stdout
+    elapsed, code = timed_cli(["check", str(model), "--size", "1024x1024"])
     loaded = phongpack.load_mesh(model)
     print(f"textured check: {model.name} ({len(loaded.faces)} triangles, {len(loaded.primitives)} primitives), "
           f"3 variants, raycast, 1024x1024: {elapsed:.2f} s (exit {code}), including context creation, "
@@ -142,14 +148,7 @@ def full_check() -> None:
         model = Path(tempfile.mkdtemp()) / "icosphere5.obj"
         trimesh.creation.icosphere(subdivisions=5).export(model)
     faces = len(phongpack.load_mesh(model).faces)
-    devnull = open(os.devnull, "w")
-    stdout, sys.stdout = sys.stdout, devnull
-    try:
-        start = time.perf_counter()
-        code = cli_main(["check", str(model), "--size", "512x512"])
-        elapsed = time.perf_counter() - start
-    finally:
-        sys.stdout = stdout
+    elapsed, code = timed_cli(["check", str(model), "--size", "512x512"])
     print(f"full check: {model.name} ({faces} triangles), 3 variants, raycast, 512x512: {elapsed:.2f} s (exit {code}), "
           "including context creation and shader compilation")
 
