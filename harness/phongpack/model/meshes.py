@@ -215,8 +215,7 @@ def _mtl_map(kwargs: dict[str, Any], key: str, resolver: "_RecordingResolver | N
     return _texture(image, name)
 
 
-def simple_material(material: Any, where: str, resolver: "_RecordingResolver | None" = None,
-                    notes: list[str] | None = None) -> Material:
+def simple_material(material: Any, where: str, resolver: "_RecordingResolver | None" = None) -> Material:
     """The seed material of an MTL material as trimesh's parser gives it (``SimpleMaterial``).
 
     Ka, Kd, Ks, Ke and Ns map to m_amb, m_diff, m_spec, m_emi and m_shi; ``illum 0`` and
@@ -444,8 +443,7 @@ def _validate(positions: np.ndarray, faces: np.ndarray, name: str) -> None:
 
 
 def from_trimesh(loaded: Any, where: str = "mesh", normals: str = "file", *, linear_colors: bool = False,
-                 resolver: _RecordingResolver | None = None, notes: list[str] | None = None,
-                 path: Path | None = None) -> LoadedMesh:
+                 resolver: _RecordingResolver | None = None, path: Path | None = None) -> LoadedMesh:
     """A LoadedMesh from what trimesh loaded: a Trimesh or a Scene of primitives.
 
     Raises
@@ -455,7 +453,6 @@ def from_trimesh(loaded: Any, where: str = "mesh", normals: str = "file", *, lin
     """
     if normals not in NORMALS:
         raise MeshError(f"normals: expected one of {', '.join(NORMALS)}; got {normals!r}")
-    notes = list(notes or [])
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("positions", "normals", "faces", "texcoords", "colors")}
     primitives: list[Primitive] = []
     materials: list[Material] = []
@@ -508,7 +505,7 @@ def from_trimesh(loaded: Any, where: str = "mesh", normals: str = "file", *, lin
         positions=np.concatenate(parts["positions"]), normals=np.concatenate(parts["normals"]),
         faces=np.concatenate(parts["faces"]), texcoords=np.concatenate(parts["texcoords"]),
         colors=np.concatenate(parts["colors"]), primitives=tuple(primitives), materials=tuple(materials),
-        path=path, warnings=tuple(notes), normals_mode=normals)
+        path=path, normals_mode=normals)
 
 
 def _material_of(geom: trimesh.Trimesh, label: str, resolver: _RecordingResolver | None,
