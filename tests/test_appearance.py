@@ -360,3 +360,45 @@ def test_a_baseline_names_a_changed_camera(tmp_path, capsys):
     assert main(["regress", str(cases)]) == 1
     out = capsys.readouterr().out
     assert "camera changed since the baseline" in out and "[0.0, 0.5, 3.0] -> [0.3, 0.5, 3.0]" in out
+
+
+def test_gltf_with_external_buffers_and_a_texture_beside_the_folder(tmp_path, renderer):
+    files = trimesh.creation.box().export(file_type="gltf")  # model.gltf + .bin buffers
+    for name, data in files.items():
+        (tmp_path / name).write_bytes(data)
+    loaded = load_mesh(tmp_path / "model.gltf")
+    assert len(loaded.faces) == 12 and loaded.warnings == ()
+    import shutil
+
+    (tmp_path / "obj").mkdir()
+    (tmp_path / "tex").mkdir()
+    shutil.copy(MODELS / "checker.obj", tmp_path / "obj" / "checker.obj")
+    shutil.copy(MODELS / "checker map.png", tmp_path / "tex" / "checker map.png")
+    mtl = (MODELS / "checker.mtl").read_text().replace("map_Kd checker map.png", "map_Kd ../tex/checker map.png")
+    (tmp_path / "obj" / "checker.mtl").write_text(mtl)
+    beside = load_mesh(tmp_path / "obj" / "checker.obj")
+    assert beside.materials[0].diffuse_map is not None
+    np.testing.assert_array_equal(beside.materials[0].diffuse_map.pixels,
+                                  load_mesh(MODELS / "checker.obj").materials[0].diffuse_map.pixels)
+
+
+def test_duplicated_faces_with_opposite_windings_pass_raycast(renderer):
+    # Scans repeat faces with the winding reversed; with flat normals the twins' colours differ
+    # and float rounding of their interpolated depths picks one per pixel on the GPU.
+    from phongpack.reference.visibility import coincident_twins, raycast_visibility
+    from phongpack.verify.check import check_variant, edge_neighbours
+
+    sphere = trimesh.creation.icosphere(subdivisions=2)
+    faces = np.concatenate([sphere.faces, sphere.faces[:, ::-1]])
+    doubled = as_loaded(trimesh.Trimesh(sphere.vertices, faces, process=False), normals="flat")
+    loaded, frame = renderer.resolve(doubled, Scene(width=96, height=96))
+    vis = raycast_visibility(loaded, frame)
+    twins = coincident_twins(loaded, frame, vis)
+    assert len(twins) == 1 and np.array_equal(twins[0].covered, vis.covered)
+    neighbours = edge_neighbours(loaded, frame, vis)
+    for variant in VARIANTS:
+        with_twins = check_variant(renderer, loaded, frame, variant, None, "raycast", vis=vis, neighbours=neighbours)
+        without = check_variant(renderer, loaded, frame, variant, None, "raycast", vis=vis,
+                                neighbours=neighbours[:4])
+        assert with_twins.passed, (variant, with_twins.gated_max_abs)
+        assert without.gated_max_abs > 0.1, variant

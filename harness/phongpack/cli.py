@@ -207,7 +207,7 @@ def load_inputs(args: argparse.Namespace):
     if args.size:
         scene = scene.with_size(*args.size)
     scene = apply_model_options(scene, args)
-    loaded = load_mesh(args.model, scene.normals)
+    loaded = load_mesh(args.model, scene.normals or "file")
     print_warnings(args.command, loaded, scene)
     return scene, loaded
 

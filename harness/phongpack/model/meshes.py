@@ -43,6 +43,8 @@ LINEAR_COLOR_SUFFIXES = (".glb", ".gltf")
 
 #: Extensions of material libraries, as opposed to textures, among the files a model names.
 _LIBRARY_SUFFIXES = (".mtl",)
+#: Files a model names that hold data, not images (a .gltf's buffers, nested documents).
+_DATA_SUFFIXES = (".mtl", ".bin", ".gltf", ".glb", ".json")
 
 
 @dataclass(frozen=True, eq=False)
@@ -358,7 +360,9 @@ class _RecordingResolver(trimesh.resolvers.FilePathResolver):
     trimesh's MTL parser swallows a texture that is missing or not an image."""
 
     def __init__(self, source: str) -> None:
-        super().__init__(source)
+        # A model may name a texture beside its folder (../textures/wood.png): the harness reads
+        # the user's own files, so trimesh's refusal of paths outside the folder does not apply.
+        super().__init__(source, allow_anywhere=True)
         self.missing: list[str] = []
         self.unreadable: dict[str, str] = {}  # name -> reason (raised after the load: trimesh swallows it)
         self.fetched: dict[str, bytes] = {}
@@ -372,8 +376,6 @@ class _RecordingResolver(trimesh.resolvers.FilePathResolver):
         except (PermissionError, IsADirectoryError) as exc:
             self.unreadable[name.strip()] = exc.strerror or str(exc)
             raise
-        except ValueError as exc:  # a name escaping the model's folder
-            raise MeshError(f"{self.file_path}: {exc}") from None
         self.fetched[name.strip()] = data
         return data
 
@@ -398,7 +400,7 @@ def _check_textures(resolver: _RecordingResolver, where: str) -> list[str]:
         fallback = "the default grey material" if kind == "material library" else "the material's plain colour"
         notes.append(f"{where}: {kind} '{name}' not found beside the model; drawn with {fallback}")
     for name, data in resolver.fetched.items():
-        if name.lower().endswith(_LIBRARY_SUFFIXES):
+        if name.lower().endswith(_DATA_SUFFIXES):
             continue
         try:
             with Image.open(io.BytesIO(data)) as image:
@@ -615,12 +617,17 @@ def validate_mesh(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
 
 
 def as_loaded(mesh_or_path: "LoadedMesh | trimesh.Trimesh | trimesh.Scene | str | Path",
-              normals: str = "file") -> LoadedMesh:
-    """Accept a path, a trimesh.Trimesh or Scene, or a LoadedMesh and return a validated LoadedMesh."""
+              normals: str | None = None) -> LoadedMesh:
+    """Accept a path, a trimesh.Trimesh or Scene, or a LoadedMesh and return a validated LoadedMesh.
+
+    ``normals`` None keeps a LoadedMesh's normals and reads a file's own ("file"); a mode a
+    LoadedMesh was not loaded with reloads its file with that mode.
+    """
     if isinstance(mesh_or_path, LoadedMesh):
-        if mesh_or_path.normals_mode != normals and mesh_or_path.path is not None:
+        if normals is not None and mesh_or_path.normals_mode != normals and mesh_or_path.path is not None:
             return load_mesh(mesh_or_path.path, normals)  # the scene asks for other normals
         return check_arrays(mesh_or_path)
+    normals = normals or "file"
     if isinstance(mesh_or_path, trimesh.Trimesh):
         return from_trimesh(validate_mesh(mesh_or_path, "mesh"), "mesh", normals)
     if isinstance(mesh_or_path, trimesh.Scene):

@@ -80,7 +80,9 @@ class Scene:
     model_path: Path | None = None
     model_matrix: np.ndarray = field(default_factory=lambda: np.eye(4))  # (4, 4) row-major
     up: str = "auto"  # the model file's up axis: "y", "z", or "auto" (z for STL, else y)
-    normals: str = "file"  # "file", "smooth" or "flat" (phongpack.model.meshes)
+    # "file", "smooth" or "flat" (phongpack.model.meshes); None: a mesh given already loaded
+    # keeps its normals, a model file gets its own ("file").
+    normals: str | None = None
     # The [material] keys the scene gives; None: all of them (a Material built in Python).
     material_keys: frozenset[str] | None = None
     width: int = 512

@@ -62,6 +62,51 @@ def world_positions(loaded: LoadedMesh, frame: Frame) -> np.ndarray:
     return world_points(loaded, tuple(frame.primitive_model(i) for i in range(len(loaded.primitives))))
 
 
+def coincident_twins(loaded: LoadedMesh, frame: Frame, vis: Visibility, most: int = 3) -> list[Visibility]:
+    """Visibilities of the other triangles with the very same corners as each pixel's triangle
+    (a scan's duplicated faces, often with opposite windings): up to ``most``, one per extra twin.
+
+    Twins tie exactly in depth only on paper: the rasteriser interpolates each one's depth from
+    its own vertex order, so float rounding decides between them pixel by pixel, and a ray may
+    rightly pick either. Where a pixel's triangle has no twin the triangle is -1.
+    """
+    import trimesh
+
+    faces = loaded.faces
+    world = world_positions(loaded, frame)
+    # Each face's corners as three (x, y, z) records, sorted: equal keys <=> the same corners.
+    records = np.ascontiguousarray(world[faces]).view([("x", "f8"), ("y", "f8"), ("z", "f8")]).reshape(len(faces), 3)
+    keys = np.sort(records, axis=1).view(np.float64).reshape(len(faces), 9)
+    _, group, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    group = group.reshape(-1)
+    pixels = np.flatnonzero(vis.covered)
+    hit = vis.triangle.reshape(-1)[pixels]
+    shared = counts[group[hit]] > 1
+    if not shared.any():
+        return []
+    pixels, hit = pixels[shared], hit[shared]
+    order = np.argsort(group, kind="stable")
+    starts = np.searchsorted(group[order], group[hit])
+    bary = vis.barycentric.reshape(-1, 3)[pixels]
+    points = np.einsum("nk,nkj->nj", bary, world[faces[hit]])
+    position = np.empty(len(order), dtype=np.int64)
+    position[order] = np.arange(len(order))
+    own = position[hit] - starts  # the pixel's triangle's place in its group
+    size = counts[group[hit]]
+    out = []
+    for j in range(min(most, int(counts.max()) - 1)):
+        # The j-th member of each pixel's group other than its own triangle.
+        ok = j < size - 1
+        member = order[np.minimum(starts + j + (j >= own), len(order) - 1)]
+        triangle = np.full(vis.triangle.size, -1, dtype=np.int64)
+        barycentric = np.zeros((vis.triangle.size, 3))
+        triangle[pixels[ok]] = member[ok]
+        barycentric[pixels[ok]] = trimesh.triangles.points_to_barycentric(world[faces[member[ok]]], points[ok])
+        out.append(Visibility(triangle=triangle.reshape(vis.triangle.shape),
+                              barycentric=barycentric.reshape(vis.barycentric.shape), source=vis.source))
+    return out
+
+
 def raycast_visibility(loaded: LoadedMesh, frame: Frame, pixels: np.ndarray | None = None) -> Visibility:
     """Visibility from CPU rays (trimesh + Embree); hits outside [near, far] count as misses.
 

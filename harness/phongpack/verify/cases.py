@@ -178,7 +178,7 @@ def resolve_case(renderer, case: Case, meshes: dict | None = None):
         if meshes is not None:
             key = (case.model, scene.normals)
             if key not in meshes:
-                meshes[key] = load_mesh(case.model, scene.normals)
+                meshes[key] = load_mesh(case.model, scene.normals or "file")
             mesh = meshes[key]
         return renderer.resolve(mesh, scene)
     except PhongpackError as exc:

@@ -26,7 +26,7 @@ from ..reference.oracle import shade_details, shade_visibility
 from ..gl.renderer import Renderer
 from ..model.program import ProgramSpec
 from ..model.variants import VARIANTS
-from ..reference.visibility import Visibility, raycast_visibility
+from ..reference.visibility import Visibility, coincident_twins, raycast_visibility
 
 #: Per-channel tolerance on linear colour: 0.3% of mid-grey is 1.5e-3; float32 errors measured
 #: up to 5e-4 (shininess 2000), typically under 5e-5 (docs/oracle.md).
@@ -68,7 +68,8 @@ def compute_visibility(source: str, loaded: LoadedMesh, frame: Frame, renderer: 
 
 
 def edge_neighbours(loaded: LoadedMesh, frame: Frame, vis: Visibility) -> list[Visibility]:
-    """Raycast visibilities of the triangles across nearby edges, one per offset direction.
+    """Raycast visibilities of the triangles across nearby edges, one per offset direction, and
+    of each pixel's coincident twins (:func:`~phongpack.reference.visibility.coincident_twins`).
 
     Each is a raycast with the pixel centres moved by EDGE_OFFSET_PX left, right, up or down,
     kept only where both rays hit and the moved ray hits another triangle than ``vis``
@@ -95,7 +96,8 @@ def edge_neighbours(loaded: LoadedMesh, frame: Frame, vis: Visibility) -> list[V
         other = vis.covered & moved.covered & (moved.triangle != vis.triangle)
         out.append(Visibility(triangle=np.where(other, moved.triangle, -1), barycentric=moved.barycentric,
                               source="raycast"))
-    return out
+    # Triangles with the very same corners as the pixel's: the rasteriser's rounding picks one.
+    return out + coincident_twins(loaded, frame, vis)
 
 
 def gated_error(gpu: np.ndarray, oracle: np.ndarray, alternatives: list[np.ndarray], excuse: np.ndarray,
@@ -183,6 +185,10 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
         if neighbours is None:
             neighbours = edge_neighbours(loaded, frame, vis)
         alternatives = [shade_visibility(loaded, frame, n, variant, specular) for n in neighbours if n.covered.any()]
+    if alternatives:
+        # Over tol means off from every admissible triangle, as for the max-abs gate below.
+        over = int(np.count_nonzero(gated_error(gpu, oracle, alternatives, excuse, slack) > tol))
+        metrics = replace(metrics, over_tol_pixels=over, over_tol_fraction=over / max(metrics.pixels, 1))
     # The same n.l jump, judged against the max-abs gate when that is the tighter of the two.
     errors = gated_error(gpu, oracle, alternatives, jump > min(tol, gate), slack)
     over_gate = int(np.count_nonzero(errors > gate))

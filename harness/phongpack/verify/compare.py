@@ -305,7 +305,7 @@ def run(options: "CompareOptions") -> int:
         print(f"phongpack compare: {note}", file=sys.stderr)
     # Load every model before rendering anything: one bad file must not leave a misleading picture.
     scene = replace(scene, **{k: v for k, v in (("normals", options.normals), ("up", options.up)) if v})
-    meshes = [(path, load_mesh(path, scene.normals)) for path in paths]
+    meshes = [(path, load_mesh(path, scene.normals or "file")) for path in paths]
     from ..model.frame import load_warnings
 
     for _, loaded in meshes:
