@@ -567,7 +567,10 @@ def load_mesh(path: str | Path, normals: str = "file") -> LoadedMesh:
         raise
     except Exception as exc:  # trimesh raises many types for unparsable files; all mean "bad file"
         reason = " ".join(str(exc).split())[:200] or type(exc).__name__
-        raise MeshError(f"{path}: trimesh cannot load it as a mesh ({reason})") from None
+        if len(reason) < 40:  # a bare key or index says little without the exception's kind
+            reason = f"{type(exc).__name__}: {reason}"
+        what = "a valid glTF 2.0 file" if path.suffix.lower() in LINEAR_COLOR_SUFFIXES else "a mesh"
+        raise MeshError(f"{path}: trimesh cannot load it as {what} ({reason})") from None
     try:
         result = from_trimesh(loaded, str(path), normals, linear_colors=path.suffix.lower() in LINEAR_COLOR_SUFFIXES,
                               resolver=resolver, path=path)
