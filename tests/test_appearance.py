@@ -402,3 +402,148 @@ def test_duplicated_faces_with_opposite_windings_pass_raycast(renderer):
                                 neighbours=neighbours[:4])
         assert with_twins.passed, (variant, with_twins.gated_max_abs)
         assert without.gated_max_abs > 0.1, variant
+
+
+def test_a_loaded_mesh_is_read_only_and_a_new_one_is_drawn_anew(renderer):
+    from dataclasses import replace
+
+    loaded, frame = renderer.resolve(MODELS / "tilted_normals.obj", SMALL)
+    with pytest.raises(ValueError):
+        loaded.normals[0, 0] = 1.0
+    first = renderer.render_frame(loaded, frame, renderer.program("phong"))
+    smooth = replace(loaded, normals=load_mesh(MODELS / "tilted_normals.obj", normals="smooth").normals)
+    second = renderer.render_frame(smooth, frame, renderer.program("phong"))
+    vis = renderer.id_pass(smooth, frame)
+    assert np.abs(second - shade_visibility(smooth, frame, vis, "phong"))[vis.covered][:, :3].max() < 1e-3
+    assert np.abs(first - second).max() > 0.05
+
+
+def test_every_new_texture_object_is_uploaded(renderer):
+    from dataclasses import replace
+
+    from phongpack.model.textures import Texture
+
+    loaded, frame = renderer.resolve(MODELS / "checker.obj", Scene(width=24, height=24))
+    vis = renderer.id_pass(loaded, frame)
+    rng = np.random.default_rng(7)
+    for _ in range(12):  # fresh Textures, the old ones collected: their ids come back
+        texture = Texture(pixels=rng.integers(0, 256, (4, 4, 4), dtype=np.uint8))
+        materials = (replace(loaded.materials[0], diffuse_map=texture),)
+        model, now = replace(loaded, materials=materials), replace(frame, materials=materials)
+        gpu = renderer.render_frame(model, now, renderer.program("phong", features=model.features(0)))
+        details = __import__("phongpack.reference.oracle", fromlist=["x"]).shade_details(model, now, vis, "phong")
+        err = np.abs(gpu - details.image)[..., :3].max(axis=-1) - details.slack
+        assert err[vis.covered].max() < 1e-4
+
+
+def test_in_memory_models_change_normals_once(renderer):
+    sphere = trimesh.creation.icosphere(subdivisions=1)
+    loaded = as_loaded(sphere)
+    flat = as_loaded(loaded, "flat")
+    assert flat is as_loaded(loaded, "flat") and len(flat.positions) == 3 * len(flat.faces)
+    assert as_loaded(flat, "smooth").normals_mode == "smooth"
+    from phongpack.errors import MeshError
+
+    with pytest.raises(MeshError, match="'file' needs the model file"):
+        as_loaded(flat, "file")
+
+
+def test_one_shiny_material_does_not_loosen_the_gate_of_the_others(tmp_path, renderer):
+    from phongpack.resources import glsl_dir
+    from phongpack.verify.check import SLACK_PIXELS, check_variant
+
+    dist = glsl_dir() / "dist" / "330"
+    frag = (dist / "phong.frag").read_text().replace(
+        "o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);",
+        "o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()) + vec3(4e-4), 1.0);")
+    (tmp_path / "phong.frag").write_text(frag)
+    (tmp_path / "phong.vert").write_text((dist / "phong.vert").read_text())
+    from phongpack.model.program import files_spec
+
+    spec = files_spec(tmp_path / "phong.vert", tmp_path / "phong.frag", shading="phong")
+    two = trimesh.Scene()
+    for i, roughness in enumerate((0.0, 0.9)):  # shininess 2048 and about 3
+        box = trimesh.creation.box(extents=(0.5, 0.5, 0.5))
+        box.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.PBRMaterial(
+            baseColorFactor=[200, 120, 80, 255], metallicFactor=0.0, roughnessFactor=roughness))
+        pose = np.eye(4)
+        pose[0, 3] = 0.7 * i
+        two.add_geometry(box, node_name=f"box{i}", transform=pose)
+    loaded, frame = renderer.resolve(as_loaded(two), Scene(width=48, height=48))
+    assert sorted(m.shininess for m in frame.materials) == [pytest.approx(2 / 0.9**4 - 2), 2048.0]
+    result = check_variant(renderer, loaded, frame, "phong", None, "gpu", spec=spec)
+    assert result.max_abs_gate == pytest.approx(2.5e-4 + 2e-7 * 2048)  # the loosest, reported
+    assert 4e-4 < result.gated_max_abs < result.max_abs_gate  # under the shiny gate everywhere...
+    assert not result.passed and result.over_max_abs_pixels > SLACK_PIXELS  # ...over the dull one's
+
+
+def test_world_is_matrix_then_up_then_node():
+    loaded = load_mesh(MODELS / "scene.glb")
+    matrix = np.array([[0.0, 0.0, 2.0, 1.0], [0.0, 1.0, 0.0, -2.0], [-1.0, 0.0, 0.0, 0.5], [0, 0, 0, 1]])
+    scene = scene_from_dict({"model": {"up": "z", "matrix": matrix.tolist()}})
+    frame = resolve_frame(loaded, scene, 16)
+    for i, prim in enumerate(loaded.primitives):
+        np.testing.assert_allclose(frame.primitive_model(i), matrix @ Z_UP @ prim.transform, atol=1e-12)
+
+
+def test_gltf_vertex_colours_are_linear_and_metals_have_no_diffuse():
+    loaded = load_mesh(MODELS / "scene.glb")
+    raw = trimesh.load(MODELS / "scene.glb", process=False).geometry["colors_mesh"].visual.vertex_colors
+    index = next(i for i, p in enumerate(loaded.primitives) if p.colors)
+    prim = loaded.primitives[index]
+    np.testing.assert_allclose(loaded.colors[prim.vertex_start:prim.vertex_stop], raw[:, :3] / 255.0)
+    from phongpack.model.meshes import pbr_material
+
+    metal = pbr_material(trimesh.visual.material.PBRMaterial(baseColorFactor=[255, 128, 0, 255], metallicFactor=1.0,
+                                                             roughnessFactor=0.5), "m")
+    np.testing.assert_allclose(metal.diffuse, 0.0)
+    np.testing.assert_allclose(metal.specular, [1.0, 128 / 255, 0.0])
+    half = pbr_material(trimesh.visual.material.PBRMaterial(baseColorFactor=[255, 255, 255, 255], metallicFactor=0.5,
+                                                            roughnessFactor=0.5), "m")
+    np.testing.assert_allclose(half.diffuse, 0.5)
+    np.testing.assert_allclose(half.specular, 0.04 * 0.5 + 0.5)
+
+
+def test_a_shader_off_by_one_percent_on_the_texture_fails(tmp_path, renderer):
+    # The decode allowance is measured, not generous: 1% more texture colour must not pass.
+    from phongpack.resources import glsl_dir
+
+    dist = glsl_dir() / "dist" / "330"
+    for stage in ("vert", "frag"):
+        text = (dist / f"phong.{stage}").read_text().replace("// #define PP_DIFFUSE_MAP 1", "#define PP_DIFFUSE_MAP 1", 1)
+        if stage == "frag":
+            text = text.replace("texture(u_diffuse_map, v_texcoord).rgb)", "1.01 * texture(u_diffuse_map, v_texcoord).rgb)")
+        (tmp_path / f"phong.{stage}").write_text(text)
+    args = ["check", str(MODELS / "checker.obj"), "--size", "64x64", "--visibility", "gpu",
+            "--vertex", str(tmp_path / "phong.vert"), "--fragment", str(tmp_path / "phong.frag")]
+    assert "1.01 * texture" in (tmp_path / "phong.frag").read_text()
+    assert main(args) == 1
+
+
+def test_smooth_normals_weld_texture_seams():
+    loaded = load_mesh(MODELS / "checker.obj", normals="smooth")
+    _, inverse, counts = np.unique(loaded.positions, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    seam = counts[inverse] > 1
+    assert seam.sum() > 20  # the torus's u and v seams split vertices for their texture coordinates
+    for group in np.unique(inverse[seam]):
+        members = np.flatnonzero(inverse == group)
+        np.testing.assert_allclose(loaded.normals[members], loaded.normals[members[0]][None].repeat(len(members), 0))
+
+
+def test_boundary_pixels_see_both_directions():
+    from phongpack.verify.check import boundary_pixels
+
+    rows = np.zeros((4, 5), dtype=np.int64)
+    rows[2:] = 1  # a horizontal boundary between rows 1 and 2
+    np.testing.assert_array_equal(np.flatnonzero(boundary_pixels(rows).any(axis=1)), [1, 2])
+    np.testing.assert_array_equal(boundary_pixels(rows).all(axis=1), [False, True, True, False])
+    cols = rows.T.copy()
+    np.testing.assert_array_equal(boundary_pixels(cols).all(axis=0), [False, True, True, False])
+
+
+@pytest.mark.parametrize("illum,highlight", [("0", 0.0), ("1", 0.0), ("2", 0.6)])
+def test_mtl_illum_0_and_1_mean_no_highlight(tmp_path, illum, highlight):
+    (tmp_path / "m.mtl").write_text(f"newmtl m\nKd 0.5 0.5 0.5\nKs 0.6 0.6 0.6\nNs 10\nillum {illum}\n")
+    (tmp_path / "q.obj").write_text("mtllib m.mtl\nusemtl m\n" + (MODELS / "quad.obj").read_text())
+    np.testing.assert_allclose(load_mesh(tmp_path / "q.obj").materials[0].specular, highlight)

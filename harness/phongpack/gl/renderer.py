@@ -133,7 +133,8 @@ class _GpuMesh:
         self.colors = ctx.buffer(loaded.colors.astype(np.float32).tobytes())
         self.indices = ctx.buffer(loaded.faces.astype(np.uint32).tobytes())
         self.vaos: dict[tuple, moderngl.VertexArray] = {}
-        self.textures: dict[int, moderngl.Texture] = {}  # by id of the model's Texture
+        # By the model's Texture itself (held, so its id cannot be reused by another one).
+        self.textures: dict[Texture, moderngl.Texture] = {}
 
     def vao(self, ctx: moderngl.Context, program: moderngl.Program,
             interface: Interface | None = None) -> moderngl.VertexArray:
@@ -156,9 +157,9 @@ class _GpuMesh:
 
         if texture is None:
             return white(ctx)
-        gl_texture = self.textures.get(id(texture))
+        gl_texture = self.textures.get(texture)
         if gl_texture is None:
-            gl_texture = self.textures[id(texture)] = upload(ctx, texture)
+            gl_texture = self.textures[texture] = upload(ctx, texture)
         return gl_texture
 
     def release(self) -> None:
@@ -218,7 +219,7 @@ class Renderer:
         self.max_lights = max_lights
         self.max_size = size_limit(self.info)
         self.programs = ProgramCache(self.ctx)
-        self._meshes: dict[int, tuple[int, _GpuMesh]] = {}
+        self._meshes: dict[int, tuple[np.ndarray, _GpuMesh]] = {}
         self._graveyard: list[_GpuMesh] = []  # buffers of dead meshes, released at the next upload
         self._targets: dict[tuple[int, int], moderngl.Framebuffer] = {}
         self._staging: dict[tuple[int, int], np.ndarray] = {}  # read-back buffers, one per size
@@ -312,22 +313,21 @@ class Renderer:
         return {f for info in self.programs.info.values() for f in info.files}
 
     def _gpu_mesh(self, loaded: LoadedMesh) -> _GpuMesh:
-        """Buffers for ``loaded.mesh``, uploaded once and reused until the mesh changes or dies."""
-        mesh = loaded.mesh
-        key = id(mesh)
-        fingerprint = loaded.fingerprint()  # trimesh caches this until the arrays are modified
+        """Buffers for ``loaded``, uploaded once and reused until it dies. A LoadedMesh's arrays
+        are read-only (changing one means a new LoadedMesh), so its identity names its data."""
+        key = id(loaded)
         entry = self._meshes.get(key)
-        if entry is not None and entry[0] == fingerprint:
+        if entry is not None and entry[0] is loaded.positions:
             return entry[1]
         with self.ctx:
             self._bury()
             if entry is not None:
                 entry[1].release()
             gpu = _GpuMesh(self.ctx, loaded)
-        self._meshes[key] = (fingerprint, gpu)
+        self._meshes[key] = (loaded.positions, gpu)
         # A weak reference to self: the callback must not keep the renderer (and its GL
         # context) alive as long as the mesh lives.
-        weakref.finalize(mesh, Renderer._forget, weakref.ref(self), key, gpu)
+        weakref.finalize(loaded, Renderer._forget, weakref.ref(self), key, gpu)
         return gpu
 
     @staticmethod

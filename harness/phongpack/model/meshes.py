@@ -98,6 +98,7 @@ class LoadedMesh:
     normals_mode: str = "file"  # how it was loaded: one of NORMALS
     _mesh: trimesh.Trimesh | None = field(default=None, repr=False)
     _face_primitive: np.ndarray | None = field(default=None, repr=False)
+    _variants: dict = field(default_factory=dict, repr=False)  # other normals modes, made once
 
     @property
     def mesh(self) -> trimesh.Trimesh:
@@ -132,9 +133,34 @@ class LoadedMesh:
             emission_map=prim.texcoords and material.emission_map is not None,
         )
 
-    def fingerprint(self) -> int:
-        """Changes when the vertex or index data is modified in place (trimesh's cached hash)."""
-        return hash(self.mesh)
+    def freeze(self) -> "LoadedMesh":
+        """Make the arrays read-only: the renderer keeps their GPU copy as long as this object
+        lives, so a change must make a new LoadedMesh (``dataclasses.replace``)."""
+        for array in (self.positions, self.normals, self.faces, self.texcoords, self.colors):
+            array.flags.writeable = False
+        return self
+
+    def with_normals(self, mode: str) -> "LoadedMesh":
+        """This model with its normals chosen by ``mode`` (see :data:`NORMALS`), made once and kept.
+
+        From the file for a model loaded from one; for one built in memory, "smooth" and "flat"
+        are computed from its arrays, and "file" means the normals it was given.
+        """
+        if mode == self.normals_mode:
+            return self
+        if mode not in NORMALS:
+            raise MeshError(f"normals: expected one of {', '.join(NORMALS)}; got {mode!r}")
+        cached = self._variants.get(mode)
+        if cached is None:
+            if self.path is not None:
+                cached = load_mesh(self.path, mode)
+            elif mode == "file":
+                raise MeshError("normals: 'file' needs the model file; this mesh was built in memory with "
+                                f"{self.normals_mode} normals")
+            else:
+                cached = _renormalled(self, mode)
+            self._variants[mode] = cached
+        return cached
 
 
 # ---------------------------------------------------------------------------------- colours
@@ -507,7 +533,7 @@ def from_trimesh(loaded: Any, where: str = "mesh", normals: str = "file", *, lin
         positions=np.concatenate(parts["positions"]), normals=np.concatenate(parts["normals"]),
         faces=np.concatenate(parts["faces"]), texcoords=np.concatenate(parts["texcoords"]),
         colors=np.concatenate(parts["colors"]), primitives=tuple(primitives), materials=tuple(materials),
-        path=path, normals_mode=normals)
+        path=path, normals_mode=normals).freeze()
 
 
 def _material_of(geom: trimesh.Trimesh, label: str, resolver: _RecordingResolver | None,
@@ -582,6 +608,34 @@ def load_mesh(path: str | Path, normals: str = "file") -> LoadedMesh:
     return result
 
 
+def _renormalled(loaded: LoadedMesh, mode: str) -> LoadedMesh:
+    """An in-memory model with computed ("smooth") or faceted ("flat") normals, primitive by primitive."""
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("positions", "normals", "faces", "texcoords", "colors")}
+    primitives = []
+    vertex_count = face_count = 0
+    for prim in loaded.primitives:
+        verts = slice(prim.vertex_start, prim.vertex_stop)
+        positions = loaded.positions[verts]
+        faces = loaded.faces[prim.face_start:prim.face_stop] - prim.vertex_start
+        texcoords, colors = loaded.texcoords[verts], loaded.colors[verts]
+        if mode == "flat":
+            face_normals = np.asarray(trimesh.Trimesh(positions, faces, process=False, validate=False).face_normals)
+            positions, faces, (texcoords, colors) = _flatten(positions, faces, texcoords, colors)
+            normals = np.repeat(face_normals, 3, axis=0)
+        else:
+            normals = computed_normals(positions, faces)
+        primitives.append(replace(prim, vertex_start=vertex_count, vertex_stop=vertex_count + len(positions),
+                                  face_start=face_count, face_stop=face_count + len(faces),
+                                  normals="flat" if mode == "flat" else "computed"))
+        for key, value in (("positions", positions), ("normals", normals), ("faces", faces + vertex_count),
+                           ("texcoords", texcoords), ("colors", colors)):
+            parts[key].append(value)
+        vertex_count += len(positions)
+        face_count += len(faces)
+    return LoadedMesh(**{k: np.concatenate(v) for k, v in parts.items()}, primitives=tuple(primitives),
+                      materials=loaded.materials, path=None, warnings=loaded.warnings, normals_mode=mode).freeze()
+
+
 def check_arrays(loaded: LoadedMesh, name: str = "mesh") -> LoadedMesh:
     """Check a LoadedMesh built by hand: array shapes agree and every value is finite.
 
@@ -606,7 +660,21 @@ def check_arrays(loaded: LoadedMesh, name: str = "mesh") -> LoadedMesh:
         raise MeshError(f"{name}: faces: expected (F, 3) indices below {count}")
     if not loaded.primitives or loaded.primitives[-1].face_stop != len(faces):
         raise MeshError(f"{name}: primitives: expected face ranges covering all {len(faces)} faces")
-    return loaded
+    face_at = vertex_at = 0
+    for i, prim in enumerate(loaded.primitives):
+        if (prim.face_start != face_at or prim.vertex_start != vertex_at or prim.face_stop < prim.face_start
+                or prim.vertex_stop < prim.vertex_start or prim.vertex_stop > count):
+            raise MeshError(f"{name}: primitives[{i}]: expected consecutive face and vertex ranges")
+        if not 0 <= prim.material < len(loaded.materials):
+            raise MeshError(f"{name}: primitives[{i}].material: expected an index below {len(loaded.materials)}; "
+                            f"got {prim.material}")
+        block = faces[prim.face_start:prim.face_stop]
+        if len(block) and (block.min() < prim.vertex_start or block.max() >= prim.vertex_stop):
+            raise MeshError(f"{name}: primitives[{i}]: faces index vertices outside its vertex range")
+        face_at, vertex_at = prim.face_stop, prim.vertex_stop
+    if not loaded.positions.flags.writeable:
+        return loaded  # checked before: frozen by this function or by the loader
+    return loaded.freeze()
 
 
 def validate_mesh(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
@@ -627,9 +695,8 @@ def as_loaded(mesh_or_path: "LoadedMesh | trimesh.Trimesh | trimesh.Scene | str 
     LoadedMesh was not loaded with reloads its file with that mode.
     """
     if isinstance(mesh_or_path, LoadedMesh):
-        if normals is not None and mesh_or_path.normals_mode != normals and mesh_or_path.path is not None:
-            return load_mesh(mesh_or_path.path, normals)  # the scene asks for other normals
-        return check_arrays(mesh_or_path)
+        loaded = check_arrays(mesh_or_path)
+        return loaded.with_normals(normals) if normals is not None else loaded
     normals = normals or "file"
     if isinstance(mesh_or_path, trimesh.Trimesh):
         return from_trimesh(validate_mesh(mesh_or_path, "mesh"), "mesh", normals)

@@ -67,6 +67,19 @@ def compute_visibility(source: str, loaded: LoadedMesh, frame: Frame, renderer: 
     raise PhongpackError(f"visibility: expected gpu or raycast; got {source!r}")
 
 
+def boundary_pixels(triangle: np.ndarray) -> np.ndarray:
+    """(H, W) bool: pixels whose left, right, upper or lower neighbour holds another triangle
+    (or none) in the (H, W) triangle-index image."""
+    boundary = np.zeros(triangle.shape, dtype=bool)
+    across = triangle[:, 1:] != triangle[:, :-1]  # between horizontal neighbours
+    boundary[:, 1:] |= across
+    boundary[:, :-1] |= across
+    across = triangle[1:, :] != triangle[:-1, :]  # between vertical neighbours
+    boundary[1:, :] |= across
+    boundary[:-1, :] |= across
+    return boundary
+
+
 def edge_neighbours(loaded: LoadedMesh, frame: Frame, vis: Visibility) -> list[Visibility]:
     """Raycast visibilities of the triangles across nearby edges, one per offset direction, and
     of each pixel's coincident twins (:func:`~phongpack.reference.visibility.coincident_twins`).
@@ -80,13 +93,7 @@ def edge_neighbours(loaded: LoadedMesh, frame: Frame, vis: Visibility) -> list[V
     centre puts at least one of its four neighbours' centres (1 px away) on the line's other
     side, in another triangle or none.
     """
-    tri = vis.triangle
-    boundary = np.zeros(tri.shape, dtype=bool)
-    boundary[:, 1:] |= tri[:, 1:] != tri[:, :-1]
-    boundary[:, :-1] |= tri[:, 1:] != tri[:, :-1]
-    boundary[1:, :] |= tri[1:, :] != tri[:-1, :]
-    boundary[:-1, :] |= tri[1:, :] != tri[:-1, :]
-    candidates = np.flatnonzero(boundary & vis.covered)
+    candidates = np.flatnonzero(boundary_pixels(vis.triangle) & vis.covered)
     out = []
     for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
         shift = np.eye(4)
@@ -191,7 +198,15 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
         metrics = replace(metrics, over_tol_pixels=over, over_tol_fraction=over / max(metrics.pixels, 1))
     # The same n.l jump, judged against the max-abs gate when that is the tighter of the two.
     errors = gated_error(gpu, oracle, alternatives, jump > min(tol, gate), slack)
-    over_gate = int(np.count_nonzero(errors > gate))
+    if max_abs is None and len(frame.materials) > 1:
+        # Each pixel judged at its own material's shininess: one shiny primitive must not
+        # loosen the gate for the others.
+        a, b = DEFAULT_MAX_ABS[visibility_source]
+        shininess_of = np.array([frame.materials[p.material].shininess for p in loaded.primitives])
+        pixel_shininess = shininess_of[loaded.face_primitive[np.maximum(vis.triangle, 0)]]
+        over_gate = int(np.count_nonzero(errors > a + b * pixel_shininess))
+    else:
+        over_gate = int(np.count_nonzero(errors > gate))
     either = metrics.pixels + metrics.coverage_mismatch
     # The max-abs gate has the slack in pixels but no share: a bug on a few dozen pixels of a
     # large image fails it; an isolated pixel (a sliver triangle's extrapolated barycentrics)
