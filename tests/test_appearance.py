@@ -547,3 +547,40 @@ def test_mtl_illum_0_and_1_mean_no_highlight(tmp_path, illum, highlight):
     (tmp_path / "m.mtl").write_text(f"newmtl m\nKd 0.5 0.5 0.5\nKs 0.6 0.6 0.6\nNs 10\nillum {illum}\n")
     (tmp_path / "q.obj").write_text("mtllib m.mtl\nusemtl m\n" + (MODELS / "quad.obj").read_text())
     np.testing.assert_allclose(load_mesh(tmp_path / "q.obj").materials[0].specular, highlight)
+
+
+def test_regress_and_check_of_a_cases_file_print_load_warnings(tmp_path, capsys):
+    cases = tmp_path / "cases.toml"
+    cases.write_text(f"[[cases]]\nname = \"paper\"\nmodel = \"{MODELS / 'empty_texture.obj'}\"\nsize = \"16x16\"\n")
+    assert main(["regress", str(cases), "--update"]) == 0
+    assert main(["check", str(cases)]) == 0
+    err = capsys.readouterr().err
+    assert err.count("texture 'missing.png' not found") == 2
+    assert "phongpack regress: warning:" in err and "phongpack check: warning:" in err
+
+
+def test_map_options_zero_scale_nodes_and_wide_images(tmp_path, renderer):
+    from PIL import Image
+
+    import shutil
+
+    shutil.copy(MODELS / "checker map.png", tmp_path / "checker map.png")
+    shutil.copy(MODELS / "checker.obj", tmp_path / "checker.obj")
+    mtl = (MODELS / "checker.mtl").read_text().replace("map_Kd checker map.png", "map_Kd -s 1 1 1 -clamp off checker map.png")
+    (tmp_path / "checker.mtl").write_text(mtl)
+    with_options = load_mesh(tmp_path / "checker.obj")
+    assert with_options.warnings == () and with_options.materials[0].diffuse_map is not None
+    # A 16-bit greyscale map keeps its levels (8-bit conversion, not clipping).
+    ramp = (np.arange(16, dtype=np.uint16)[None, :].repeat(4, 0) * 4369)  # 0 .. 65535
+    Image.fromarray(ramp).save(tmp_path / "checker map.png")
+    wide = load_mesh(tmp_path / "checker.obj").materials[0].diffuse_map.pixels
+    np.testing.assert_array_equal(wide[0, :, 0], np.rint(np.arange(16) * 17).astype(np.uint8))
+    # A glTF node scaled to nothing hides its part; the rest is drawn.
+    parts = trimesh.Scene()
+    parts.add_geometry(trimesh.creation.box(), node_name="shown")
+    parts.add_geometry(trimesh.creation.icosphere(), node_name="hidden", transform=np.diag([0.0, 0.0, 0.0, 1.0]))
+    parts.export(tmp_path / "parts.glb")
+    loaded = load_mesh(tmp_path / "parts.glb")
+    assert len(loaded.primitives) == 1 and len(loaded.faces) == 12
+    loaded, frame = renderer.resolve(loaded, SMALL)
+    assert all(r.passed for r in run_check(renderer, loaded, frame, ["phong"], visibility_source="gpu"))

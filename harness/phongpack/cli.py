@@ -380,6 +380,8 @@ def _check_cases(args: argparse.Namespace) -> int:
         read = renderer.files_read()
         folder = renderer.shaders
         gl_renderer = renderer.info["GL_RENDERER"]
+    for warning in dict.fromkeys(w for r in results for w in r.facts["warnings"]):
+        print(f"phongpack check: warning: {warning}", file=sys.stderr)
     for note in dict.fromkeys(n for r in results for n in r.facts["notes"]):
         print(f"note: {note}")
     entries = [r.entry() for r in results]

@@ -76,11 +76,13 @@ def world_vertex_normals(loaded: LoadedMesh, frame: "Frame") -> np.ndarray:
     return out
 
 
-def load_warnings(loaded: LoadedMesh, scene: Scene) -> list[str]:
+def load_warnings(loaded: LoadedMesh, scene: "Scene | Frame") -> list[str]:
     """The model's load warnings (a missing texture) and one per material that the scene's
-    keys leave suspicious (:func:`phongpack.model.meshes.suspicious`): what a tool prints."""
+    keys leave suspicious (:func:`phongpack.model.meshes.suspicious`): what a tool prints.
+    ``scene`` may be the resolved Frame, whose materials are the scene's already."""
     where = str(loaded.path) if loaded.path is not None else "mesh"
-    found = [suspicious(m, where) for m in resolve_materials(loaded, scene)]
+    materials = scene.materials if isinstance(scene, Frame) else resolve_materials(loaded, scene)
+    found = [suspicious(m, where) for m in materials]
     return [*loaded.warnings, *(w for w in dict.fromkeys(found) if w)]
 
 

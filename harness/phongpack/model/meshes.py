@@ -199,9 +199,17 @@ def _texture(image: Any, source: str) -> Texture | None:
     trimesh gives a texture-coordinate mesh with no image file (a PLY with ``s t``) a 2x2 grey
     placeholder made in memory; only an image decoded from a file has a ``format``.
     """
-    if image is None or getattr(image, "format", None) is None:
+    if image is None:
         return None
-    pixels = np.asarray(image.convert("RGBA"), dtype=np.uint8)
+    if getattr(image, "format", None) is None and max(image.size) <= 2 and len(set(image.getdata())) == 1:
+        return None  # trimesh's placeholder: a 2x2 single-colour image made in memory
+    if image.mode.startswith("I"):  # 16- or 32-bit greyscale: to 8 bits, not clipped by convert
+        wide = np.asarray(image, dtype=np.float64)
+        top = 65535.0 if image.mode.startswith("I;16") or wide.max() > 255 else 255.0
+        grey = np.clip(np.rint(wide / top * 255.0), 0, 255).astype(np.uint8)
+        pixels = np.dstack([grey, grey, grey, np.full_like(grey, 255)])
+    else:
+        pixels = np.asarray(image.convert("RGBA"), dtype=np.uint8)
     return Texture(pixels=np.ascontiguousarray(pixels), source=source)
 
 
@@ -381,6 +389,31 @@ def _flatten(positions: np.ndarray, faces: np.ndarray, *arrays: np.ndarray | Non
 
 # ---------------------------------------------------------------------------------- loading
 
+#: MTL texture-map options and how many values each takes (the MTL specification, "Options for
+#: texture map statements"); trimesh's parser keeps them as part of the file name.
+_MAP_OPTIONS = {"-blendu": 1, "-blendv": 1, "-bm": 1, "-boost": 1, "-cc": 1, "-clamp": 1, "-imfchan": 1,
+                "-mm": 2, "-o": 3, "-s": 3, "-t": 3, "-texres": 1, "-type": 1}
+
+
+def strip_map_options(name: str) -> str:
+    """The file name of an MTL map statement's value, its options (``-s 2 2 1``, ``-clamp on``)
+    left out; they are not applied (docs/models.md). ``-o``, ``-s`` and ``-t`` take one to three
+    numbers."""
+    words = name.strip().split(" ")
+    while words and words[0] in _MAP_OPTIONS:
+        count = _MAP_OPTIONS[words.pop(0)]
+        taken = 0
+        while words and taken < count:
+            try:
+                float(words[0])
+            except ValueError:
+                if words[0] not in ("on", "off") and taken:
+                    break
+            words.pop(0)
+            taken += 1
+    return " ".join(words)
+
+
 class _RecordingResolver(trimesh.resolvers.FilePathResolver):
     """trimesh's file resolver, remembering each file a model names and what became of it:
     trimesh's MTL parser swallows a texture that is missing or not an image."""
@@ -394,6 +427,7 @@ class _RecordingResolver(trimesh.resolvers.FilePathResolver):
         self.fetched: dict[str, bytes] = {}
 
     def get(self, name: str) -> bytes:
+        name = strip_map_options(name)
         try:
             data = super().get(name)
         except FileNotFoundError:
@@ -492,7 +526,7 @@ def from_trimesh(loaded: Any, where: str = "mesh", normals: str = "file", *, lin
         faces = np.asarray(geom.faces, dtype=np.int64)
         _validate(positions, faces, label)
         if np.linalg.cond(transform[:3, :3]) > 1e12:
-            raise MeshError(f"{label}: node transform is not invertible (normals need its inverse)")
+            continue  # a node scaled to nothing (how glTF files hide a part): drawn as nothing
         visual = geom.visual
         uv = getattr(visual, "uv", None) if getattr(visual, "kind", None) == "texture" else None
         texcoords = None

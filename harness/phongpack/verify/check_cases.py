@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import PhongpackError
+from ..model.frame import load_warnings
 from .baselines import Outcome
 from .cases import Case, resolve_case
 from .check import (DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, DEFAULT_TOL, SLACK_PIXELS, VariantResult,
@@ -90,7 +91,8 @@ def check_case(renderer, case: Case, visibility: str, gates: CheckGates, meshes:
     except PhongpackError as exc:
         raise type(exc)(f"case {case.name!r}: {exc}") from None
     program = renderer.last_program
-    facts = {**renderer.facts(program), "notes": renderer.program_notes(program, case.program.interface, loaded)}
+    facts = {**renderer.facts(program), "notes": renderer.program_notes(program, case.program.interface, loaded),
+             "warnings": load_warnings(loaded, frame)}
     return CaseResult(case=case, result=result, lights=len(frame.lights), facts=facts, gates=gates.as_dict())
 
 

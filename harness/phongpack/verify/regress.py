@@ -23,6 +23,7 @@ from ..gl.shaders import unread_warning
 from ..gl.renderer import RendererOptions
 from ..imageio import check_name_length, check_output_folder, write_files
 from .report import Entry, percent, write_report
+from ..model.frame import load_warnings
 from ..model.variants import DEFAULT_MAX_LIGHTS
 
 REPORT_MARK = "phongpack regression report"
@@ -55,7 +56,7 @@ def render_case(renderer, case: Case, meshes: dict | None = None) -> tuple[np.nd
     except PhongpackError as exc:
         raise type(exc)(f"case {case.name!r}: {exc}") from None
     # The hash covers exactly the sources of the program that drew the image.
-    facts = {**renderer.facts(programs), "glsl_dir": str(renderer.glsl_dir), "lights": lights,
+    facts = {**renderer.facts(programs), "warnings": load_warnings(loaded, frame), "glsl_dir": str(renderer.glsl_dir), "lights": lights,
              "notes": renderer.program_notes(program, case.program.interface, loaded),
              "files": sorted({str(f) for p in programs for f in renderer.programs.info[p.glo].files})}
     return image, facts
@@ -166,6 +167,8 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
                              model=case.model.name, program=case.program.label, lights=facts.get("lights"),
                              size=(image.shape[1], image.shape[0]), tolerances=asdict(case.tolerances),
                              threshold=case.tolerances.threshold))
+    for warning in dict.fromkeys(w for _, facts in results for w in facts.get("warnings", [])):
+        print(f"phongpack regress: warning: {warning}", file=sys.stderr)
     for note in dict.fromkeys(n for _, facts in results for n in facts.get("notes", [])):
         print(f"note: {note}")
     print(format_rows(entries, outcomes))
