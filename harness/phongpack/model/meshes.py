@@ -201,7 +201,8 @@ def _texture(image: Any, source: str) -> Texture | None:
     """
     if image is None:
         return None
-    if getattr(image, "format", None) is None and max(image.size) <= 2 and len(set(image.getdata())) == 1:
+    if (getattr(image, "format", None) is None and max(image.size) <= 2
+            and len(np.unique(np.asarray(image).reshape(-1, len(image.getbands())), axis=0)) == 1):
         return None  # trimesh's placeholder: a 2x2 single-colour image made in memory
     if image.mode.startswith("I"):  # 16- or 32-bit greyscale: to 8 bits, not clipped by convert
         wide = np.asarray(image, dtype=np.float64)
