@@ -381,6 +381,20 @@ def _file_normals(geom: trimesh.Trimesh) -> np.ndarray | None:
     return normals
 
 
+def _with_normals(positions: np.ndarray, faces: np.ndarray, texcoords: np.ndarray | None,
+                  colors: np.ndarray | None, mode: str, file_normals: np.ndarray | None):
+    """One primitive's arrays with the normals ``mode`` chooses: (positions, faces, texcoords,
+    colors, (V, 3) normals, where they came from: "file", "computed" or "flat"). "flat" gives
+    each face its own three vertices; "file" falls back to computed normals without ``file_normals``."""
+    if mode == "flat":
+        face_normals = np.asarray(trimesh.Trimesh(positions, faces, process=False, validate=False).face_normals)
+        positions, faces, (texcoords, colors) = _flatten(positions, faces, texcoords, colors)
+        return positions, faces, texcoords, colors, np.repeat(face_normals, 3, axis=0), "flat"
+    if mode == "file" and file_normals is not None:
+        return positions, faces, texcoords, colors, file_normals, "file"
+    return positions, faces, texcoords, colors, computed_normals(positions, faces), "computed"
+
+
 def _flatten(positions: np.ndarray, faces: np.ndarray, *arrays: np.ndarray | None):
     """Every face its own three vertices: ((3F, 3) positions, (F, 3) faces, each array per corner)."""
     corners = faces.reshape(-1)
@@ -544,14 +558,8 @@ def from_trimesh(loaded: Any, where: str = "mesh", normals: str = "file", *, lin
         if file_normals is not None and not np.all(np.isfinite(file_normals)):
             bad = int(np.count_nonzero(~np.all(np.isfinite(file_normals), axis=1)))
             raise MeshError(f"{label}: {bad} vertex normals are NaN or Inf")
-        if normals == "flat":
-            face_normals = np.asarray(trimesh.Trimesh(positions, faces, process=False, validate=False).face_normals)
-            positions, faces, (texcoords, colors) = _flatten(positions, faces, texcoords, colors)
-            vertex_normals, source = np.repeat(face_normals, 3, axis=0), "flat"
-        elif file_normals is not None:
-            vertex_normals, source = file_normals, "file"
-        else:
-            vertex_normals, source = computed_normals(positions, faces), "computed"
+        positions, faces, texcoords, colors, vertex_normals, source = _with_normals(
+            positions, faces, texcoords, colors, normals, file_normals)
         material = _material_of(geom, label, resolver, material_index, materials)
         primitives.append(Primitive(
             name=name, vertex_start=vertex_count, vertex_stop=vertex_count + len(positions),
@@ -652,16 +660,10 @@ def _renormalled(loaded: LoadedMesh, mode: str) -> LoadedMesh:
         verts = slice(prim.vertex_start, prim.vertex_stop)
         positions = loaded.positions[verts]
         faces = loaded.faces[prim.face_start:prim.face_stop] - prim.vertex_start
-        texcoords, colors = loaded.texcoords[verts], loaded.colors[verts]
-        if mode == "flat":
-            face_normals = np.asarray(trimesh.Trimesh(positions, faces, process=False, validate=False).face_normals)
-            positions, faces, (texcoords, colors) = _flatten(positions, faces, texcoords, colors)
-            normals = np.repeat(face_normals, 3, axis=0)
-        else:
-            normals = computed_normals(positions, faces)
+        positions, faces, texcoords, colors, normals, source = _with_normals(
+            positions, faces, loaded.texcoords[verts], loaded.colors[verts], mode, None)
         primitives.append(replace(prim, vertex_start=vertex_count, vertex_stop=vertex_count + len(positions),
-                                  face_start=face_count, face_stop=face_count + len(faces),
-                                  normals="flat" if mode == "flat" else "computed"))
+                                  face_start=face_count, face_stop=face_count + len(faces), normals=source))
         for key, value in (("positions", positions), ("normals", normals), ("faces", faces + vertex_count),
                            ("texcoords", texcoords), ("colors", colors)):
             parts[key].append(value)
