@@ -129,3 +129,54 @@ def test_fragment_builtins_keep_their_gl_meaning(tmp_path):
     np.testing.assert_array_equal(front[..., 1], np.repeat(np.arange(5.5, 0, -1)[:, None], 8, axis=1))
     np.testing.assert_array_equal(front[..., 0], np.repeat(np.arange(0.5, 8)[None, :], 6, axis=0))
     assert (front[..., 2] == 1.0).all() and (back[..., 2] == 0.0).all()
+
+
+def test_gouraud_is_drawn_in_one_pass_and_the_fragment_variants_split(renderer, monkeypatch):
+    # Gouraud's cost is its vertex stage, which the front-then-back split would run twice.
+    calls = []
+    draw = renderer.draw
+    monkeypatch.setattr(renderer, "draw", lambda *a, **k: calls.append(k.get("split", True)) or draw(*a, **k))
+    scene = Scene(width=32, height=32)
+    for shading in ("gouraud", "phong", "blinn-phong"):
+        renderer.render(MODELS / "torus.obj", scene, shading=shading)
+    renderer.render(MODELS / "scene.glb", scene, shading="gouraud")  # several programs, all Gouraud
+    assert calls == [False, True, True, False]
+
+
+@pytest.mark.parametrize("model", ["torus.obj", "sphere_high.obj", "cube.obj", "scene.glb"])
+def test_one_pass_and_two_passes_draw_the_same_image(renderer, model):
+    from phongpack.model.program import ProgramSpec
+
+    loaded, frame = renderer.resolve(MODELS / model, Scene(width=64, height=48))
+    images = {}
+    draw = renderer.draw
+    for split in (True, False):
+        renderer.draw = lambda *a, split_=split, **k: draw(*a, **{**k, "split": split_})
+        try:
+            images[split] = renderer.render_frame(loaded, frame, ProgramSpec(shading="gouraud"))
+        finally:
+            del renderer.draw
+    np.testing.assert_array_equal(images[True], images[False])
+
+
+def test_one_pass_runs_the_vertex_stage_once(renderer):
+    loaded, frame = renderer.resolve(MODELS / "sphere_high.obj", Scene(width=48, height=48))
+    ctx = renderer.ctx
+    program = renderer.cached_program("test-draw-order", _VERTEX, _FRAGMENT)
+    counts = {}
+    with ctx:
+        vbo = ctx.buffer(loaded.positions.astype(np.float32).tobytes())
+        ibo = ctx.buffer(loaded.faces.astype(np.uint32).tobytes())
+        vao = ctx.vertex_array(program, [(vbo, "3f", "a_position")], ibo, index_element_size=4)
+        try:
+            for name, data in (("u_model", frame.model), ("u_view", frame.view), ("u_projection", frame.projection)):
+                program[name].write(_mat4(data))
+            for split in (True, False):
+                query = ctx.query(primitives=True)
+                with query:
+                    renderer.draw(vao, frame.width, frame.height, (0.0, 0.0, 0.0, 0.0), "ccw", split=split)
+                counts[split] = query.primitives
+        finally:
+            for obj in (vao, vbo, ibo):
+                obj.release()
+    assert counts == {True: 2 * len(loaded.faces), False: len(loaded.faces)}

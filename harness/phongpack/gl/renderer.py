@@ -226,6 +226,8 @@ class Renderer:
         self.last_program: moderngl.Program | None = None  # what render_frame drew with last
         self.last_programs: list[moderngl.Program] = []  # ... per primitive
         self.last_camera = None  # the camera of that frame (a baseline records it)
+        # Programs that light in the vertex stage (the gouraud variants): drawn in one pass.
+        self._vertex_lit: set[int] = set()
 
     @property
     def backend(self) -> str:
@@ -255,7 +257,10 @@ class Renderer:
         if self.shaders.layout == "drop-in" and specular is not None and specular != ("blinn" if VARIANTS[shading][2] else "phong"):
             raise ShaderError(f"specular: {self.shaders.path} holds drop-in files, compiled as they are; "
                               f"its {shading} files fix their highlight, so {specular} cannot be chosen")
-        return self.programs.get(self.shaders, shading, defines)
+        program = self.programs.get(self.shaders, shading, defines)
+        if shading == "gouraud":
+            self._vertex_lit.add(program.glo)  # gouraud: its cost is its vertex stage
+        return program
 
     def program_for(self, spec: ProgramSpec, lights: int | None = None) -> moderngl.Program:
         """The program a :class:`~phongpack.model.program.ProgramSpec` names: its two files as they
@@ -361,7 +366,7 @@ class Renderer:
         return fbo
 
     def draw(self, vao: "moderngl.VertexArray | list[DrawItem]", width: int, height: int,
-             clear: tuple[float, ...], winding: str = "ccw") -> np.ndarray:
+             clear: tuple[float, ...], winding: str = "ccw", split: bool = True) -> np.ndarray:
         """Draw every triangle of ``vao`` (or each of a list of :data:`DrawItem`) into the
         float32 target (depth test <) and read it back.
 
@@ -370,7 +375,8 @@ class Renderer:
 
         Front and back faces are all drawn, in two passes: the triangles facing the camera
         (``winding``, see :func:`front_face`) first, the others second; each pass draws every
-        item in order. The depth test then rejects the back of a closed mesh before its
+        item in order. ``split=False`` draws each item once with no face culled: for a program
+        whose cost is in its vertex stage (Gouraud), which the split would run twice. The depth test then rejects the back of a closed mesh before its
         fragments are shaded, which takes about a third off the shading time on a CPU
         rasteriser (llvmpipe). The image is the one a single draw gives, except that a front
         face wins an exact depth tie with a back face. gl_FrontFacing, gl_FragCoord and
@@ -387,8 +393,11 @@ class Renderer:
         ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         ctx.depth_func = "<"
         fbo.clear(*clear, depth=1.0)
-        for culled in ("back", "front"):
-            ctx.cull_face = culled
+        if not split:
+            ctx.disable(moderngl.CULL_FACE)
+        for culled in (("back", "front") if split else ("none",)):
+            if split:
+                ctx.cull_face = culled
             for item_vao, first, count, item_winding, prepare in items:
                 ctx.front_face = item_winding
                 if prepare is not None:
@@ -546,7 +555,10 @@ class Renderer:
                 items.append((gpu.vao(self.ctx, prog, interface), 3 * prim.face_start, 3 * prim.face_count,
                               front_face(model), prepare))
             clear = (*(float(c) for c in frame.background), 0.0)
-            return self.draw(items, frame.width, frame.height, clear)
+            # The front-then-back split saves fragment shading and costs a second vertex stage:
+            # worth it only where the fragments do the lighting (bench/bench_render.py).
+            split = not all(prog.glo in self._vertex_lit for prog in programs)
+            return self.draw(items, frame.width, frame.height, clear, split=split)
 
     def _prepare_primitive(self, program: moderngl.Program, gpu: _GpuMesh, model: np.ndarray,
                            material: Material, interface: Interface) -> None:
