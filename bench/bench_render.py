@@ -7,6 +7,11 @@ shading can beat on this GL), and the time to the first frame (context creation,
 compilation, first render). A benchmark, not a test: nothing here asserts on time.
 
     python bench/bench_render.py [--model models/sphere_high.obj] [--seconds 1.5] [--rounds 5]
+    python bench/bench_render.py --scale     # the triangle-count table: 5k, 16k, 100k and 1M triangles
+
+The meshes of ``--scale`` are generated here and never shipped: icospheres of 5,120, 81,920 and
+1,310,720 triangles, and the Stanford bunny (16,301) from PHONGPACK_EXTRA_MODELS, else an
+icosphere of 20,480; and the bunny subdivided twice (260,816) when it is there.
 """
 
 from __future__ import annotations
@@ -124,6 +129,54 @@ def first_frame_pyrender(model: Path, size: int) -> float:
     return float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
 
 
+def scale_meshes() -> list[tuple[str, "phongpack.LoadedMesh"]]:
+    """(label, mesh) of the triangle-count table, smallest first."""
+    import trimesh
+
+    from phongpack.model.meshes import as_loaded
+
+    out = [("icosphere 5k", phongpack.load_mesh(ROOT / "models" / "sphere_high.obj"))]
+    extra = os.environ.get("PHONGPACK_EXTRA_MODELS")
+    bunny = Path(extra) / "bunny.ply" if extra else None
+    if bunny is not None and bunny.is_file():
+        loaded = phongpack.load_mesh(bunny)
+        out.append(("bunny 16k", loaded))
+        big = trimesh.Trimesh(loaded.positions, loaded.faces, process=False).subdivide().subdivide()
+        out.append(("bunny x16 261k", as_loaded(big)))
+    else:
+        out.append(("icosphere 20k", as_loaded(trimesh.creation.icosphere(subdivisions=5))))
+    out.append(("icosphere 82k", as_loaded(trimesh.creation.icosphere(subdivisions=6))))
+    out.append(("icosphere 1.3M", as_loaded(trimesh.creation.icosphere(subdivisions=8))))
+    return out
+
+
+def scale_table(args) -> int:
+    """Frames per second per triangle count, size and light count, next to pyrender."""
+    from phongpack.verify import peer
+
+    ours = phongpack.Renderer(backend="egl")
+    print(f"GL: {ours.info['GL_RENDERER']}; {os.cpu_count()} CPUs; {args.seconds:g} s per figure, median of "
+          f"{args.rounds} interleaved rounds; render + readback")
+    print(f"{'mesh':>15} {'triangles':>10} {'size':>9} {'lights':>6} {'gouraud':>8} {'phong':>8} {'blinn':>8} "
+          f"{'pyrender':>8}  ratios g / p / b")
+    for label, loaded in scale_meshes():
+        centre, radius = bounding_sphere(loaded.positions)
+        for size in args.sizes:
+            offscreen = peer.offscreen(size, size)
+            for count in args.lights:
+                scene = Scene(camera=frame_camera(loaded.positions, size, size), lights=lights_for(centre, radius, count),
+                              width=size, height=size)
+                pr_scene = peer.pyrender_scene(*ours.resolve(loaded, scene))
+                contenders = {"pyrender": lambda: offscreen.render(pr_scene),
+                              **{v: (lambda v=v: ours.render(loaded, scene, shading=v)) for v in VARIANTS}}
+                fps = interleaved(contenders, args.seconds, args.rounds)
+                ratios = " / ".join(f"{fps[v] / fps['pyrender']:.2f}x" for v in VARIANTS)
+                print(f"{label:>15} {len(loaded.faces):>10} {size:>4}x{size:<4} {count:>6} {fps['gouraud']:>8.1f} "
+                      f"{fps['phong']:>8.1f} {fps['blinn-phong']:>8.1f} {fps['pyrender']:>8.1f}  {ratios}", flush=True)
+    ours.release()
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", type=Path, default=ROOT / "models" / "sphere_high.obj")
@@ -131,7 +184,14 @@ def main() -> int:
     parser.add_argument("--rounds", type=int, default=5, help="rounds the contenders take turns in")
     parser.add_argument("--sizes", type=int, nargs="+", default=[512, 1024])
     parser.add_argument("--lights", type=int, nargs="+", default=[1, 4, 16])
+    parser.add_argument("--scale", action="store_true", help="the triangle-count table (shorter figures)")
     args = parser.parse_args()
+    if args.scale:
+        if args.seconds == parser.get_default("seconds"):
+            args.seconds = 0.6
+        if args.rounds == parser.get_default("rounds"):
+            args.rounds = 3
+        return scale_table(args)
 
     from phongpack.verify import peer
 

@@ -17,11 +17,11 @@ import numpy as np
 import trimesh
 
 from ..errors import PhongpackError
-from ..model.frame import Frame, resolve_frame, world_vertex_normals
+from ..model.frame import Frame, resolve_frame
 from ..model.meshes import LoadedMesh, as_loaded
 from ..model.scene import Light, Material, Scene, load_scene
 from ..model.variants import DEFAULT_MAX_LIGHTS, Features, variant_defines
-from .visibility import Visibility, raycast_visibility, world_positions
+from .visibility import LastOf, Visibility, raycast_visibility, world_positions
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..gl.renderer import Renderer
@@ -165,10 +165,25 @@ def _shade_block(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Mat
     return ambient_diffuse, ks.T @ spec_rows, jump
 
 
+def _unit_world_normals(loaded: LoadedMesh, models: tuple[np.ndarray, ...]) -> np.ndarray:
+    from ..model.camera import normal_matrix
+
+    out = np.empty_like(loaded.normals)
+    for prim, model in zip(loaded.primitives, models):
+        block = slice(prim.vertex_start, prim.vertex_stop)
+        out[block] = safe_normalize(loaded.normals[block] @ normal_matrix(model).T)
+    out.flags.writeable = False  # shared by every caller of world_normals
+    return out
+
+
+_world_normals = LastOf(_unit_world_normals)
+
+
 def world_normals(loaded: LoadedMesh, frame: Frame) -> np.ndarray:
     """(V, 3) unit world vertex normals (safe-normalised), as the vertex shaders compute them:
-    each primitive's through its own normal matrix."""
-    return safe_normalize(world_vertex_normals(loaded, frame))
+    each primitive's through its own normal matrix (read-only; the last mesh and matrices asked
+    for are kept)."""
+    return _world_normals(loaded, frame)
 
 
 def _groups(loaded: LoadedMesh) -> tuple[np.ndarray, list[tuple[int, Features]]]:

@@ -57,9 +57,52 @@ def pixel_rays(frame: Frame, pixels: np.ndarray | None = None) -> tuple[np.ndarr
     return eye, directions
 
 
+class LastOf:
+    """The value of the last (LoadedMesh, primitive matrices) asked for, kept while that mesh
+    lives: a check computes world positions and casts rays against them many times per frame
+    (the visibility, its edge neighbours, each variant's alternatives), and a million-triangle
+    mesh costs seconds each time. The mesh's arrays are read-only, so its identity names them."""
+
+    def __init__(self, make) -> None:
+        self.make = make
+        self.key: tuple | None = None
+        self.ref = None
+        self.value = None
+
+    def __call__(self, loaded: LoadedMesh, frame: Frame):
+        models = tuple(frame.primitive_model(i) for i in range(len(loaded.primitives)))
+        key = (id(loaded), b"".join(np.ascontiguousarray(m).tobytes() for m in models))
+        if self.key != key or self.ref is None or self.ref() is not loaded:
+            import weakref
+
+            self.value = None  # drop the old one first: two million-triangle copies at once are not needed
+            self.value = self.make(loaded, models)
+            self.key, self.ref = key, weakref.ref(loaded)
+        return self.value
+
+
+def _world(loaded: LoadedMesh, models: tuple[np.ndarray, ...]) -> np.ndarray:
+    world = world_points(loaded, models)
+    world.flags.writeable = False  # shared by every caller of world_positions
+    return world
+
+
+def _intersector(loaded: LoadedMesh, models: tuple[np.ndarray, ...]):
+    from trimesh.ray.ray_pyembree import RayMeshIntersector
+    import trimesh
+
+    mesh = trimesh.Trimesh(world_points(loaded, models), loaded.faces, process=False, validate=False)
+    return RayMeshIntersector(mesh)
+
+
+_world_positions = LastOf(_world)
+_intersectors = LastOf(_intersector)
+
+
 def world_positions(loaded: LoadedMesh, frame: Frame) -> np.ndarray:
-    """(V, 3) float64 vertex positions in world space, each primitive through its own matrix."""
-    return world_points(loaded, tuple(frame.primitive_model(i) for i in range(len(loaded.primitives))))
+    """(V, 3) float64 vertex positions in world space, each primitive through its own matrix
+    (read-only; the last mesh and matrices asked for are kept)."""
+    return _world_positions(loaded, frame)
 
 
 def coincident_twins(loaded: LoadedMesh, frame: Frame, vis: Visibility, most: int = 3) -> list[Visibility]:
@@ -117,15 +160,12 @@ def raycast_visibility(loaded: LoadedMesh, frame: Frame, pixels: np.ndarray | No
 
     if not trimesh.ray.has_embree:
         raise PhongpackError("visibility raycast: needs embreex (pip install embreex)")
-    from trimesh.ray.ray_pyembree import RayMeshIntersector
-
     world = world_positions(loaded, frame)
-    mesh = trimesh.Trimesh(world, loaded.faces, process=False, validate=False)
     eye, directions = pixel_rays(frame, pixels)
     h, w = frame.height, frame.width
     flat = directions.reshape(-1, 3)
     origins = np.broadcast_to(eye, flat.shape)
-    index_tri, index_ray, locations = RayMeshIntersector(mesh).intersects_id(
+    index_tri, index_ray, locations = _intersectors(loaded, frame).intersects_id(
         origins, flat, multiple_hits=False, return_locations=True)
     if pixels is not None:
         index_ray = np.asarray(pixels)[index_ray]
