@@ -351,13 +351,15 @@ class Renderer:
             self._graveyard.pop().release()
 
     def _target(self, width: int, height: int) -> moderngl.Framebuffer:
-        """A float32 RGBA + depth framebuffer of the given size, created once per size."""
-        fbo = self._targets.get((width, height))
+        """A float32 RGBA + depth framebuffer of the given size, kept for the TARGET_SIZES most
+        recently drawn sizes (see :meth:`_drop_targets`)."""
+        fbo = self._targets.pop((width, height), None)
         if fbo is None:
+            self._drop_targets(self.TARGET_SIZES - 1)
             color = self.ctx.renderbuffer((width, height), components=4, dtype="f4")
             depth = self.ctx.depth_renderbuffer((width, height))
             fbo = self.ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
-            self._targets[(width, height)] = fbo
+        self._targets[(width, height)] = fbo  # (re)inserted last: the dict runs least recent first
         return fbo
 
     def draw(self, vao: "moderngl.VertexArray | list[DrawItem]", width: int, height: int,
@@ -629,3 +631,79 @@ class Renderer:
 
     def __exit__(self, *exc: object) -> None:
         self.release()
+
+    #: Sizes whose framebuffer and read-back buffer stay cached; each costs 36 bytes a pixel
+    #: (float32 RGBA, depth, staging), so a run through many sizes must not keep them all.
+    TARGET_SIZES = 4
+
+    def _drop_targets(self, keep: int) -> None:
+        """Release the least recently drawn sizes' framebuffers (and read-back buffers) until
+        ``keep`` remain; the caller holds the context current."""
+        while len(self._targets) > keep:
+            size = next(iter(self._targets))
+            fbo = self._targets.pop(size)
+            for rb in (*fbo.color_attachments, fbo.depth_attachment):
+                rb.release()
+            fbo.release()
+            self._staging.pop(size, None)
+
+    def gl_objects(self) -> dict[str, int]:
+        """Live GL objects of this renderer's context, by kind, as GL itself reports them.
+
+        Keys: buffers, vertex_arrays, textures, framebuffers, renderbuffers, programs, shaders
+        (moderngl keeps a program's shaders attached, so they live as long as it does). Buffers
+        of dead meshes queued for release are released first: the counts are what is in use.
+        Objects anyone made on this context count, not only the renderer's. Makes the context
+        current itself (call it outside ``with renderer.ctx``); costs about a microsecond per
+        name ever issued, so it is a diagnostic, not something to call per frame.
+
+        moderngl keeps no registry of live objects (its ``ctx.objects`` only queues collected
+        ones for ``ctx.gc()``), so each kind's names are asked with glIs*: from 1 past a fresh
+        name (glGen* / glCreateProgram, then deleted again), which lies above every live name in
+        an allocator that counts up as Mesa's does, and on until 1024 names in a row are free,
+        which covers an allocator that reuses the lowest free names.
+        """
+        import ctypes
+
+        is_fn = ctypes.CFUNCTYPE(ctypes.c_ubyte, ctypes.c_uint)
+        names_fn = ctypes.CFUNCTYPE(None, ctypes.c_int, ctypes.POINTER(ctypes.c_uint))
+
+        def gl(name: str, kind: Any) -> Any:
+            address = self.gl.get_proc(name)
+            if not address:
+                raise RuntimeError(f"{name} is not reachable through this context's GL loader")
+            return kind(address)
+
+        def fresh_name(stem: str) -> int:
+            """A name glGen<stem> issues now (deleted again at once)."""
+            name = ctypes.c_uint(0)
+            gl(f"glGen{stem}", names_fn)(1, ctypes.byref(name))
+            gl(f"glDelete{stem}", names_fn)(1, ctypes.byref(name))
+            return name.value
+
+        def count(probes: Sequence[Callable[[int], int]], frontier: int, gap: int = 1024) -> list[int]:
+            """How many names from 1 each probe says are live."""
+            counts = [0] * len(probes)
+            name, free = 1, 0
+            while name <= frontier or free < gap:
+                hits = [bool(probe(name)) for probe in probes]
+                for i, hit in enumerate(hits):
+                    counts[i] += hit
+                free = 0 if any(hits) else free + 1
+                name += 1
+            return counts
+
+        out: dict[str, int] = {}
+        with self.ctx:
+            self._bury()
+            for kind, stem, probe in (("buffers", "Buffers", "glIsBuffer"),
+                                      ("vertex_arrays", "VertexArrays", "glIsVertexArray"),
+                                      ("textures", "Textures", "glIsTexture"),
+                                      ("framebuffers", "Framebuffers", "glIsFramebuffer"),
+                                      ("renderbuffers", "Renderbuffers", "glIsRenderbuffer")):
+                out[kind] = count([gl(probe, is_fn)], fresh_name(stem))[0]
+            # Programs and shaders share one namespace.
+            program = gl("glCreateProgram", ctypes.CFUNCTYPE(ctypes.c_uint))()
+            gl("glDeleteProgram", ctypes.CFUNCTYPE(None, ctypes.c_uint))(program)
+            out["programs"], out["shaders"] = count([gl("glIsProgram", is_fn), gl("glIsShader", is_fn)], program)
+        return out
