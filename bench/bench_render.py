@@ -147,7 +147,7 @@ def scale_meshes() -> list[tuple[str, "phongpack.LoadedMesh"]]:
         out.append(("icosphere 20k", as_loaded(trimesh.creation.icosphere(subdivisions=5))))
     out.append(("icosphere 82k", as_loaded(trimesh.creation.icosphere(subdivisions=6))))
     out.append(("icosphere 1.3M", as_loaded(trimesh.creation.icosphere(subdivisions=8))))
-    return out
+    return sorted(out, key=lambda item: len(item[1].faces))
 
 
 def scale_table(args) -> int:

@@ -1,7 +1,7 @@
 """The GPU renderer: draws a mesh with one of the shader variants into a float32 RGBA target.
 
 One :class:`Renderer` owns one GL context and reuses it for every render: programs are cached
-by (shader folder, variant, defines), mesh buffers by mesh, and framebuffers by size.
+by (shader folder, variant, defines), mesh buffers by mesh, and framebuffers for the last four sizes drawn.
 """
 
 from __future__ import annotations
