@@ -129,6 +129,38 @@ def first_frame_pyrender(model: Path, size: int) -> float:
     return float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
 
 
+def batch_figures(model: Path, size: int = 256, views: int = 36) -> None:
+    """Frames per second of ``views`` cameras around a model: Renderer.render_many against one
+    render call per view, from the file path and from a loaded mesh (medians of 3, interleaved)."""
+    from phongpack.model.scene import Camera
+
+    loaded = phongpack.load_mesh(model)
+    centre, radius = bounding_sphere(loaded.positions)
+    scenes = []
+    for k in range(views):
+        angle = 2 * np.pi * k / views
+        eye = centre + 3.0 * radius * np.array([np.sin(angle), 0.4, np.cos(angle)])
+        scenes.append(Scene(camera=Camera(eye=eye, target=centre, up=np.array([0.0, 1.0, 0.0]), near=radius * 0.5,
+                                          far=radius * 6.0), width=size, height=size))
+    with phongpack.Renderer(backend="egl") as ours:
+        contenders = {
+            "render_many(path)": lambda: list(ours.render_many(model, scenes)),
+            "render(path) per view": lambda: [ours.render(model, s) for s in scenes],
+            "render(loaded) per view": lambda: [ours.render(loaded, s) for s in scenes],
+        }
+        samples: dict[str, list[float]] = {name: [] for name in contenders}
+        for name, fn in contenders.items():
+            fn()  # warm: programs compiled, framebuffer made
+        for _ in range(3):
+            for name, fn in contenders.items():
+                start = time.perf_counter()
+                fn()
+                samples[name].append(views / (time.perf_counter() - start))
+    print(f"batch: {views} views of {model.name} ({len(loaded.faces)} triangles) at {size}x{size}, phong, frames/s:")
+    for name, values in samples.items():
+        print(f"  {name:<26} {np.median(values):>8.1f}")
+
+
 def scale_meshes() -> list[tuple[str, "phongpack.LoadedMesh"]]:
     """(label, mesh) of the triangle-count table, smallest first."""
     import trimesh
@@ -234,6 +266,7 @@ def main() -> int:
 
     print(f"note: pyrender shades at most {MAX_N_LIGHTS} point lights (pyrender.constants.MAX_N_LIGHTS) and drops "
           f"the rest, so its figures for more lights shade only {MAX_N_LIGHTS}; phongpack shades all of them.")
+    batch_figures(args.model)
     a, b = first_frame_phongpack(args.model, 512), first_frame_pyrender(args.model, 512)
     print(f"time to first frame (fresh process, 512x512, import + context + compile + render): "
           f"phongpack {a:.3f} s, pyrender {b:.3f} s, ratio {b / a:.2f}x")

@@ -180,3 +180,21 @@ def test_one_pass_runs_the_vertex_stage_once(renderer):
             for obj in (vao, vbo, ibo):
                 obj.release()
     assert counts == {True: 2 * len(loaded.faces), False: len(loaded.faces)}
+
+
+def test_render_many_gives_what_render_gives_and_uploads_once(renderer, monkeypatch):
+    from phongpack.model.scene import Camera
+
+    scenes = [Scene(width=w, height=h) for w, h in ((32, 24), (24, 32), (32, 24))]
+    scenes.append(Scene(camera=Camera(eye=np.array([0.0, 2.0, 3.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0])),
+                        width=20, height=20))
+    uploads = []
+    from phongpack.gl import renderer as module
+
+    original = module._GpuMesh.__init__
+    monkeypatch.setattr(module._GpuMesh, "__init__", lambda self, *a: uploads.append(1) or original(self, *a))
+    many = list(renderer.render_many(MODELS / "checker.obj", scenes, shading="blinn-phong"))
+    assert len(uploads) == 1
+    assert [m.shape for m in many] == [(24, 32, 4), (32, 24, 4), (24, 32, 4), (20, 20, 4)]
+    for scene, image in zip(scenes, many):
+        np.testing.assert_array_equal(image, renderer.render(MODELS / "checker.obj", scene, shading="blinn-phong"))

@@ -10,7 +10,7 @@ import functools
 import weakref
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import moderngl
 import numpy as np
@@ -492,6 +492,26 @@ class Renderer:
                                uniforms=dict(uniforms or {}))
         loaded, frame = self.resolve(mesh_or_path, scene)
         return self.render_spec(loaded, frame, spec)
+
+    def render_many(self, mesh_or_path: "LoadedMesh | trimesh.Trimesh | str | Path",
+                    scenes: "Sequence[Scene | str | Path]", shading: str = "phong",
+                    specular: str | None = None) -> Iterator[np.ndarray]:
+        """Render one model under many scenes (cameras, lights, sizes), reusing what they share.
+
+        The model is loaded and uploaded once, each (light count, options) program compiled
+        once, each size's framebuffer made once; a scene's automatic camera and lights are
+        framed on the model as :meth:`render` frames them. Yields one (H, W, 4) float32 image per
+        scene, in order, as :meth:`render` returns it (the same pixels).
+        """
+        spec = ProgramSpec(shading=shading, specular=specular)
+        loaded = None
+        for scene in scenes:
+            if not isinstance(scene, Scene):
+                scene = load_scene(scene)
+            if loaded is None:
+                loaded = as_loaded(mesh_or_path if mesh_or_path is not None else scene.model_path, scene.normals)
+            resolved, frame = self.resolve(loaded, scene)
+            yield self.render_frame(resolved, frame, spec)
 
     def programs_for(self, spec: ProgramSpec, loaded: LoadedMesh, lights: int) -> list[moderngl.Program]:
         """One program per primitive: ``spec``'s two files for all, or the variant of the shader
