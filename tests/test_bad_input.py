@@ -295,3 +295,16 @@ def test_layers_import_downward_only():
                 if target and target[0] in rank and rank[target[0]] > here:
                     wrong.append(f"{'/'.join(rel)} imports {target[0]}")
     assert wrong == []
+
+
+def test_memory_exhaustion_is_one_line_naming_what_to_lower(tmp_path, capsys, monkeypatch):
+    import phongpack.verify.check as check
+
+    def exhausted(*args, **kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(check, "shade_details", exhausted)
+    code = main(["check", str(MODELS / "sphere_low.obj"), "--size", "16x16"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert "out of memory" in err and "--size" in err

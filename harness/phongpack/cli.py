@@ -499,6 +499,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"phongpack {args.command}: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        # Nothing is written before the images are whole, so nothing is left half-written.
+        hint = ("lower --size, or --jobs" if args.command == "regress" else
+                "lower --size (or --tile), or the scene's light count" if args.command in ("check", "compare", "render")
+                else "free some memory")
+        print(f"phongpack: error: out of memory ({hint})", file=sys.stderr)
+        return EXIT_BAD_INPUT
     finally:
         SPELLING.reset(token)
         if previous is not None:
