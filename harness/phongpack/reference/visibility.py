@@ -10,6 +10,7 @@ Two independent sources, the first half of the lecture's split of rendering:
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,8 +74,6 @@ class LastOf:
         models = tuple(frame.primitive_model(i) for i in range(len(loaded.primitives)))
         key = (id(loaded), b"".join(np.ascontiguousarray(m).tobytes() for m in models))
         if self.key != key or self.ref is None or self.ref() is not loaded:
-            import weakref
-
             self.value = None  # drop the old one first: two million-triangle copies at once are not needed
             self.value = self.make(loaded, models)
             self.key, self.ref = key, weakref.ref(loaded)
