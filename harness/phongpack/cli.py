@@ -1,4 +1,5 @@
-"""The ``phongpack`` command line: ``render``, ``check``, ``compare``, ``regress``, ``info`` and ``dist``.
+"""The ``phongpack`` command line: ``render``, ``check``, ``compare``, ``regress``, ``report merge``,
+``info`` and ``dist``.
 
 Every bad input ends with one line on stderr (``phongpack: error: ...``), exit status 2, no
 traceback and no output file. Outputs are validated before anything is rendered.
@@ -21,6 +22,12 @@ EXIT_BAD_INPUT = 2
 
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (no usage block) and exit status 2."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        # A value that starts with '-' and a digit ("--shard -1/3") is a value, as from Python 3.13
+        # on: its flag then names what is wrong with it, not "expected one argument".
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
 
     def error(self, message: str) -> NoReturn:
         print(f"{self.prog}: error: {message}", file=sys.stderr)
@@ -155,6 +162,8 @@ def build_parser() -> argparse.ArgumentParser:
                             "(default: per --visibility, growing with the shininess; docs/oracle.md)")
     check.add_argument("--report", type=Path, metavar="DIR", help="write images, diffs and metrics.json here")
     check.add_argument("--overwrite", action="store_true", help="replace an existing report in DIR")
+    check.add_argument("--shard", metavar="I/N", help="of a cases file, only the cases of shard I of N "
+                       "(by a hash of each case's name)")
     check.set_defaults(func=cmd_check)
 
     compare = sub.add_parser("compare", help="models x shading variants in one labelled picture")
@@ -186,7 +195,16 @@ def build_parser() -> argparse.ArgumentParser:
     regress.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None)
     regress.add_argument("--max-lights", type=int, default=DEFAULT_MAX_LIGHTS, metavar="N")
     regress.add_argument("-j", "--jobs", type=int, default=1, metavar="N", help="render with N processes")
+    regress.add_argument("--shard", metavar="I/N", help="only the cases of shard I of N (by a hash of each case's name)")
     regress.set_defaults(func=cmd_regress)
+
+    report = sub.add_parser("report", help="work with HTML reports: merge the reports of several shards")
+    report_sub = report.add_subparsers(dest="report_command", required=True, parser_class=_Parser)
+    merge = report_sub.add_parser("merge", help="merge the --report folders of several shards into one report")
+    merge.add_argument("out", type=Path, metavar="OUT", help="the merged report's folder (must not exist)")
+    merge.add_argument("dirs", type=Path, nargs="+", metavar="DIR", help="report folders of regress or check")
+    merge.add_argument("--overwrite", action="store_true", help="replace an earlier report in OUT")
+    merge.set_defaults(func=cmd_report_merge)
 
     info = sub.add_parser("info", help="show each backend's status and GL limits")
     info.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None, help="probe only this backend")
@@ -369,12 +387,24 @@ def _check_cases(args: argparse.Namespace) -> int:
     from .verify.check import check_report_dir
     from .verify.check_cases import check_all
     from .verify.regress import format_rows
+    from .verify.regress import shard_line
     from .verify.report import write_report
+    from .verify.shards import select
 
     _not_for_cases(args, "check")
-    cases = load_cases(args.model)
+    shard = _shard(args)
+    every = load_cases(args.model)
+    cases = select(every, shard, lambda c: c.name)
     report = check_report_dir(args.report, args.overwrite) if args.report else None
     gates = _check_gates(args)
+    if shard is not None:
+        print(shard_line(shard, len(cases), len(every), args.model))
+        if not cases:
+            if report is not None:  # an empty report, so that a merge of every shard's report finds this one
+                page = write_report(report, [], title="phongpack check report", context={"cases file": args.model},
+                                    reference="oracle", shard=str(shard))
+                print(f"report: {page}")
+            return 0
     with make_renderer(args) as renderer:
         results = check_all(renderer, cases, args.visibility, gates)
         read = renderer.files_read()
@@ -390,12 +420,13 @@ def _check_cases(args: argparse.Namespace) -> int:
     print(format_rows(entries, outcomes))
     passed = sum(o.passed for o in outcomes)
     print(f"{passed} passed, {len(outcomes) - passed} failed")
-    warn_unread("check", args, read)
+    if shard is None or shard.count == 1:  # a shard's unread file may be another shard's
+        warn_unread("check", args, read)
     if report is not None:
         context = {"cases file": args.model, "reference": f"the float64 oracle, visibility {args.visibility}",
                    "GL renderer": gl_renderer, "shaders": str(folder.path)}
         page = write_report(report, entries, title="phongpack check report", context=context, tol=gates.tol,
-                            reference="oracle")
+                            reference="oracle", shard=None if shard is None else str(shard))
         print(f"report: {page}")
     return 0 if passed == len(outcomes) else 1
 
@@ -411,12 +442,32 @@ def cmd_compare(args: argparse.Namespace) -> int:
         normals=args.normals, up=args.up))
 
 
+def _shard(args: argparse.Namespace):
+    """The Shard of --shard I/N, or None; PhongpackError naming --shard otherwise."""
+    from .verify.shards import parse_shard
+
+    return None if args.shard is None else parse_shard(args.shard)
+
+
 def cmd_regress(args: argparse.Namespace) -> int:
     """``phongpack regress``: baselines, one row per case; 0 all pass, 1 any fails, 130 Ctrl-C."""
     from .verify.regress import RegressOptions, run
 
     return run(RegressOptions(cases=args.cases, baselines=args.baselines, update=args.update, report=args.report,
-                              jobs=args.jobs, renderer=renderer_options(args)))
+                              jobs=args.jobs, renderer=renderer_options(args), shard=_shard(args)))
+
+
+def cmd_report_merge(args: argparse.Namespace) -> int:
+    """``phongpack report merge OUT DIR...``: one report of several; 0 every case passed, 1 one failed."""
+    from .verify.merge import merge_reports
+
+    merged = merge_reports(args.out, list(args.dirs), overwrite=args.overwrite)
+    for line in merged.warnings:
+        print(f"phongpack report merge: warning: {line}", file=sys.stderr)
+    for line in merged.summary_lines():
+        print(line)
+    print(f"report: {merged.page}")
+    return 0 if merged.failed == 0 else 1
 
 
 def cmd_info(args: argparse.Namespace) -> int:
@@ -455,9 +506,13 @@ def cmd_dist(args: argparse.Namespace) -> int:
     return dist_main(["--check"] if args.check else [])
 
 
-def flag_spelling(parser: argparse.ArgumentParser, command: str) -> dict[str, str]:
-    """Option field -> the flag that sets it in ``command`` (its long form), for messages."""
+def flag_spelling(parser: argparse.ArgumentParser, command: str, inner: str | None = None) -> dict[str, str]:
+    """Option field -> the flag that sets it in ``command`` (its long form; ``inner``: the
+    subcommand of ``command``, as merge of ``report``), for messages."""
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[command]
+    nested = [a for a in sub._actions if isinstance(a, argparse._SubParsersAction)]
+    if nested and inner is not None:  # "report merge": the flags are the inner command's
+        sub = nested[0].choices[inner]
     return {a.dest: next((s for s in a.option_strings if s.startswith("--")), a.option_strings[0])
             for a in sub._actions if a.option_strings}
 
@@ -472,7 +527,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     parser = build_parser()
     args = parser.parse_args(argv)
-    spelling = flag_spelling(parser, args.command)
+    spelling = flag_spelling(parser, args.command, getattr(args, "report_command", None))
     # A setting that came from the environment is named as the variable the user set.
     for field, variable in (("glsl_dir", "PHONGPACK_GLSL_DIR"), ("backend", "PHONGPACK_BACKEND")):
         if getattr(args, field, None) is None and os.environ.get(variable):

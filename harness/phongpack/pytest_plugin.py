@@ -15,7 +15,8 @@ phongpack_baseline
 Options: ``--phongpack-baselines DIR`` (default ``<rootdir>/baselines``),
 ``--phongpack-update[=all|missing]`` (write the baselines of the checks that fail or have none;
 ``=missing``: only those that have none), ``--phongpack-report DIR`` (one HTML report, merged
-across xdist workers).
+across xdist workers), ``--phongpack-shard I/N`` (run only the tests of shard I of N, chosen by a
+stable hash of each test's node id, :mod:`phongpack.verify.shards`; the others are deselected).
 
 This module's top level imports only pytest and the standard library: an unrelated pytest
 session pays nothing for NumPy, OpenGL or the harness, which load when a fixture or an option
@@ -56,6 +57,8 @@ class _State:
     seen: dict[str, tuple[str, str]] = field(default_factory=dict)  # controller: name -> (test id, worker)
     duplicates: list[str] = field(default_factory=list)  # controller: names checked in two workers
     report_page: Path | None = None
+    shard: Any = None  # the Shard of --phongpack-shard, or None
+    shard_counts: tuple[int, int] | None = None  # (tests kept, tests collected) in this process
 
 
 STATE = pytest.StashKey[_State]()
@@ -78,6 +81,20 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                     help="write baselines for checks that fail or have none (=missing: only those that have none); "
                          "before a test path write --phongpack-update=all")
     group.addoption("--phongpack-report", metavar="DIR", default=None, help="write an HTML report here")
+    group.addoption("--phongpack-shard", metavar="I/N", default=None, type=_shard,
+                    help="run only the tests of shard I of N (by a stable hash of each test's node id)")
+
+
+def _shard(text: str):
+    """``--phongpack-shard I/N``: a Shard (the module that parses it loads only the standard library)."""
+    from .errors import PhongpackError
+    from .verify.shards import parse_shard
+
+    try:
+        return parse_shard(text, "--phongpack-shard")
+    except PhongpackError as exc:
+        # argparse prefixes "argument --phongpack-shard: ", so the message goes without its flag.
+        raise argparse.ArgumentTypeError(str(exc).split(": ", 1)[1]) from None
 
 
 def _folder(config: pytest.Config) -> Path:
@@ -103,7 +120,7 @@ def _store(config: pytest.Config):
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    config.stash[STATE] = _State()
+    config.stash[STATE] = _State(shard=config.getoption("--phongpack-shard"))
     if _worker_id(config) is not None:
         return  # the controller has checked the folders
     report = _report(config)
@@ -207,6 +224,20 @@ def phongpack_baseline(request: pytest.FixtureRequest, tmp_path_factory: pytest.
     return BaselineChecker(request.config, request.node.nodeid, tmp_path_factory)
 
 
+def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config, items: list) -> None:
+    """--phongpack-shard: keep the tests of the shard, deselect the rest (by node id, so every
+    xdist worker, which collects on its own, keeps the same ones)."""
+    state = config.stash.get(STATE, None)
+    if state is None or state.shard is None:
+        return
+    kept = [item for item in items if state.shard.holds(item.nodeid)]
+    dropped = [item for item in items if not state.shard.holds(item.nodeid)]
+    state.shard_counts = (len(kept), len(items))
+    if dropped:
+        config.hook.pytest_deselected(items=dropped)
+        items[:] = kept
+
+
 # --- the end of the session: xdist hand-over, the report, the summary --------------------------
 
 def _save_parts(folder: Path, worker: str, entries: list) -> None:
@@ -244,6 +275,8 @@ def pytest_testnodedown(node, error) -> None:
     state.workers.add(worker)
     out = getattr(node, "workeroutput", {}).get(WORKEROUTPUT_KEY, {})
     state.written.extend((name, test) for name, test in out.get("written", []))
+    if out.get("shard_counts"):  # every worker collects the same tests and keeps the same shard
+        state.shard_counts = tuple(out["shard_counts"])
     for name, test in out.get("checks", {}).items():
         if name in state.seen:  # the same name in two workers: they overwrite each other's baseline
             first, where = state.seen[name]
@@ -261,12 +294,16 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     worker = _worker_id(config)
     report = _report(config)
     if worker is not None:
-        config.workeroutput[WORKEROUTPUT_KEY] = {"written": state.written, "checks": state.checks}
+        config.workeroutput[WORKEROUTPUT_KEY] = {"written": state.written, "checks": state.checks,
+                                                 "shard_counts": state.shard_counts}
         if report is not None:
             _save_parts(report / PARTS, worker, state.entries)
         return
     if state.duplicates:
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
+    if (state.shard_counts is not None and state.shard_counts[0] == 0 and state.shard_counts[1] > 0
+            and session.exitstatus == pytest.ExitCode.NO_TESTS_COLLECTED):
+        session.exitstatus = pytest.ExitCode.OK  # a shard that holds no test is not an error
     if report is None:
         return
     entries = state.entries + _load_parts(report / PARTS)
@@ -276,7 +313,9 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
 
         workers = len(state.workers) or 1  # the workers that reported; 1 without xdist
         context = {"baselines": _folder(config), "workers": workers}
-        state.report_page = write_report(report, entries, title="phongpack regression report", context=context)
+        shard = None if state.shard is None else str(state.shard)
+        state.report_page = write_report(report, entries, title="phongpack regression report", context=context,
+                                         shard=shard)
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:
@@ -285,9 +324,18 @@ def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Co
     if state is None or _worker_id(config) is not None:
         return
     update, report = config.getoption("--phongpack-update"), _report(config)
-    if not (update or report or state.duplicates):
+    if not (update or report or state.duplicates or state.shard):
         return
     terminalreporter.write_sep("-", "phongpack")
+    if state.shard is not None:
+        if state.shard_counts is None:  # nothing was collected (a collection error, say)
+            terminalreporter.write_line(f"--phongpack-shard {state.shard}: no test was collected")
+        elif state.shard_counts[0] == 0:
+            terminalreporter.write_line(f"--phongpack-shard {state.shard}: shard {state.shard} holds no test of "
+                                        f"the {state.shard_counts[1]} collected")
+        else:
+            terminalreporter.write_line(f"--phongpack-shard {state.shard}: {state.shard_counts[0]} of the "
+                                        f"{state.shard_counts[1]} tests collected")
     if update:
         folder = _folder(config)
         terminalreporter.write_line(f"--phongpack-update={update}: wrote {len(state.written)} baseline(s) in {folder}")

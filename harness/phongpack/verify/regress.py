@@ -4,7 +4,8 @@ The cases file is read by :mod:`phongpack.verify.cases`; baselines are read, jud
 by :class:`phongpack.verify.baselines.BaselineStore`. Nothing is created or replaced without
 ``update``, which writes only the cases that failed, had no baseline, or had a corrupt one, all
 in one write that lands whole or not at all. A corrupt baseline fails its own case only.
-Ctrl-C ends the run with status 130 and no baseline changed.
+Ctrl-C ends the run with status 130 and no baseline changed. With ``shard`` only the cases of
+that shard (:mod:`phongpack.verify.shards`) are rendered, judged, reported and updated.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from ..gl.shaders import unread_warning
 from ..gl.renderer import RendererOptions
 from ..imageio import check_name_length, check_output_folder, write_files
 from .report import Entry, percent, write_report
+from .shards import Shard, select
 from ..model.frame import load_warnings
 from ..model.variants import DEFAULT_MAX_LIGHTS
 
@@ -96,6 +98,7 @@ class RegressOptions:
     report: Path | None = None  # an HTML report folder
     jobs: int = 1  # render with this many processes
     renderer: RendererOptions = field(default_factory=RendererOptions)
+    shard: Shard | None = None  # only this shard's cases (None: every case)
 
 
 def check_report_folder(folder: Path, flag: str | None = None) -> Path:
@@ -135,7 +138,8 @@ def _interrupted() -> int:
 
 def run(options: RegressOptions) -> int:
     """The ``regress`` tool; returns the exit status (0 pass, 1 a case failed, 130 Ctrl-C)."""
-    cases = load_cases(options.cases)
+    every = load_cases(options.cases)
+    cases = select(every, options.shard, lambda c: c.name)
     folder = Path(options.baselines) if options.baselines else Path(options.cases).parent / "baselines"
     check_name_length(folder)  # before anything stats it: a name too long makes even exists() raise
     if folder.exists() and not folder.is_dir():
@@ -146,6 +150,13 @@ def run(options: RegressOptions) -> int:
     if options.jobs < 1:
         raise PhongpackError(f"{opt('jobs')}: expected at least 1; got {options.jobs}")
     store = bl.BaselineStore(folder, update_hint=f"run with {opt('update')}")
+    if options.shard is not None:
+        print(shard_line(options.shard, len(cases), len(every), options.cases))
+        if not cases:
+            if report is not None:
+                page = write_report(report, [], context=_context(options, folder, cases, None), shard=str(options.shard))
+                print(f"report: {page}")
+            return 0
     try:
         return _judge_and_update(options, cases, folder, report, store)
     except KeyboardInterrupt:
@@ -174,16 +185,14 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
     print(format_rows(entries, outcomes))
     passed = sum(o.passed for o in outcomes)
     print(f"{passed} passed, {len(outcomes) - passed} failed")
-    if settings.glsl_dir is not None:
+    # A shard sees only its cases: a file it did not read may be read by another shard's.
+    if settings.glsl_dir is not None and (options.shard is None or options.shard.count == 1):
         warning = unread_warning(settings.glsl_dir, [f for _, facts in results for f in facts.get("files", [])])
         if warning:
             print(f"phongpack regress: {spell(warning)}", file=sys.stderr)
     if report is not None:
-        context = {"cases file": options.cases, "baselines": folder, "GL renderer": results[0][1]["gl_renderer"],
-                   "programs": ", ".join(dict.fromkeys(c.program.label for c in cases))}
-        if any(not c.program.from_files for c in cases):
-            context["shader folder (variants)"] = results[0][1]["glsl_dir"]
-        page = write_report(report, entries, context=context)
+        page = write_report(report, entries, context=_context(options, folder, cases, results),
+                            shard=None if options.shard is None else str(options.shard))
         print(f"report: {page}")
     if not options.update:
         return 0 if passed == len(outcomes) else 1
@@ -200,6 +209,24 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
     write_files(folder, files)
     print(spell(f"{opt('update')}: wrote {len(to_write)} baseline(s): {', '.join(c.name for c, _ in to_write)}"))
     return 0
+
+
+def shard_line(shard: Shard, held: int, total: int, source) -> str:
+    """What a sharded run prints first: which shard, and how many of the file's cases it holds."""
+    if not held:
+        return f"shard {shard} holds no case of the {total} in {source}; nothing to run"
+    return f"shard {shard}: {held} of the {total} cases in {source}"
+
+
+def _context(options: RegressOptions, folder: Path, cases: list[Case], results: list | None) -> dict:
+    """The report's context lines (``results``: None when nothing was rendered)."""
+    context = {"cases file": options.cases, "baselines": folder}
+    if results:
+        context["GL renderer"] = results[0][1]["gl_renderer"]
+    context["programs"] = ", ".join(dict.fromkeys(c.program.label for c in cases))
+    if results and any(not c.program.from_files for c in cases):
+        context["shader folder (variants)"] = results[0][1]["glsl_dir"]
+    return context
 
 
 def format_rows(entries: list[Entry], outcomes: list[bl.Outcome]) -> str:

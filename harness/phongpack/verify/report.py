@@ -13,6 +13,11 @@ Files per case in ``img/``: ``<name>.{baseline,new}.png`` (linear, clamped, 8-bi
 ``<name>.{baseline,new}.srgb.png`` (sRGB-encoded), ``<name>.diff.png`` (the heatmap, one
 pixel per image pixel) and, when some pixel is over the threshold, ``<name>.over.png`` (those
 pixels opaque :data:`OVER_RGB`, the rest transparent).
+
+``report.json`` (:data:`REPORT_JSON`) is the machine-readable twin of the page: the title, the
+context, the shard the report is of (``"2/4"``, or null), and per case its verdict, reasons,
+metrics, facts, the image files it shows and its table row as HTML, so that reports of several
+shards can be merged into one page (:mod:`phongpack.verify.merge`) without the float images.
 """
 
 from __future__ import annotations
@@ -30,6 +35,9 @@ from .metrics import RAMP_STOPS, heatmap_range, heatmap_rgb, over_mask, png_byte
 
 MIN_LONG_SIDE = 384  # px: the least long side a picture is shown at
 OVER_RGB = (0, 255, 255)  # the over-threshold overlay: cyan is on neither the heatmap ramp nor its marks
+REPORT_JSON = "report.json"  # the machine-readable twin of index.html
+REPORT_FORMAT = "phongpack report"  # report.json's "format": what marks a folder as a phongpack report
+REPORT_VERSION = 1
 
 
 @dataclass
@@ -261,42 +269,91 @@ def _row(entry: Entry, tol: float) -> str:
             f"<td><small>{detail}</small></td></tr>")
 
 
+def ordered(entries: list[Entry]) -> list[Entry]:
+    """The entries in the page's order: failures first, then by name."""
+    return sorted(entries, key=lambda e: (e.passed, e.name))
+
+
 def render_html(entries: list[Entry], title: str, context: dict, tol: float = 1e-3,
                 reference: str = "baseline") -> str:
     """The page (failures first, then by name); ``tol``: the threshold of entries without one."""
-    ordered = sorted(entries, key=lambda e: (e.passed, e.name))
     passed = sum(e.passed for e in entries)
-    failed = len(entries) - passed
-    rows = [_row(e, tol) for e in ordered]
+    return render_page([_row(e, tol) for e in ordered(entries)], passed, len(entries) - passed, title, context,
+                       reference)
+
+
+def render_page(rows: list[str], passed: int, failed: int, title: str, context: dict, reference: str = "baseline",
+                extra: str = "") -> str:
+    """The page around its table rows (``<tr>`` HTML, in order); ``extra``: HTML after the context list."""
     ctx = "".join(f"<li>{_esc(k)}: {_esc(v)}</li>" for k, v in context.items())
+    cases = len(rows)
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>{_esc(title)}</title><style>{_STYLE}</style></head>
 <body><h1>{_esc(title)}</h1>
 <p id="summary"><span id="passed">{passed}</span> passed, <span id="failed">{failed}</span> failed</p>
 <ul>{ctx}</ul>
-<p id="toggles"><label><input type="checkbox" id="toggle-over"> show pixels over each case's threshold
+{extra}<p id="toggles"><label><input type="checkbox" id="toggle-over"> show pixels over each case's threshold
 <span style="color:rgb{OVER_RGB}">(this colour)</span></label>
 <label><input type="checkbox" id="toggle-srgb"> sRGB preview (default: linear values, clamped; metrics are always linear)</label>
 <small>pictures are scaled up without smoothing; the ring marks each case's worst pixel</small></p>
 <table><tr><th>case</th><th>result</th><th>{html.escape(reference)} (hover: new)</th><th>new</th><th>|diff| heatmap</th><th>metrics</th><th>why</th></tr>
 {chr(10).join(rows)}
 </table>
-<script>document.body.dataset.cases = {json.dumps(len(entries))};
+<script>document.body.dataset.cases = {json.dumps(cases)};
 {_SCRIPT}</script>
 </body></html>
 """
 
 
+def _plain(value):
+    """A JSON-able stand-in for a NumPy scalar (or anything else) in report.json."""
+    return value.item() if hasattr(value, "item") else str(value)
+
+
+def report_json(entries: list[Entry], rows: list[str], files: list[list[str]], title: str, context: dict,
+                reference: str, shard: str | None) -> bytes:
+    """report.json: ``entries``, their ``rows`` (HTML) and image ``files`` (relative paths), in page order."""
+    records = []
+    for e, row, names in zip(entries, rows, files):
+        records.append({"name": e.name, "passed": bool(e.passed), "reasons": list(e.reasons), "notes": list(e.notes),
+                        "metrics": dict(e.metrics), "model": e.model, "program": e.program, "lights": e.lights,
+                        "size": list(e.size) if e.size else None, "tolerances": dict(e.tolerances),
+                        "threshold": e.threshold, "shard": shard, "files": sorted(names), "row": row})
+    return json_document(records, title, context, reference, shard)
+
+
+def json_document(records: list[dict], title: str, context: dict, reference: str, shard: str | None,
+                  extra: dict | None = None) -> bytes:
+    """report.json around its entry ``records`` (page order); ``extra``: more top-level keys."""
+    passed = sum(bool(r["passed"]) for r in records)
+    doc = {"format": REPORT_FORMAT, "version": REPORT_VERSION, "title": title, "reference": reference,
+           "shard": shard, "context": {str(k): str(v) for k, v in context.items()},
+           "cases": len(records), "passed": passed, "failed": len(records) - passed, **(extra or {}),
+           "entries": records}
+    return json.dumps(doc, indent=1, default=_plain).encode()
+
+
 def write_report(folder: Path, entries: list[Entry], title: str = "phongpack regression report",
-                 context: dict | None = None, tol: float = 1e-3, reference: str = "baseline") -> Path:
-    """Write ``folder/index.html`` and its images (all or nothing, see ``imageio.write_files``); returns the page.
+                 context: dict | None = None, tol: float = 1e-3, reference: str = "baseline",
+                 shard: str | None = None) -> Path:
+    """Write ``folder/index.html``, ``folder/report.json`` and the images (all or nothing, see
+    ``imageio.write_files``); returns the page.
 
     ``tol`` is the over-threshold of entries that carry none (see :func:`threshold_of`);
-    ``reference`` names what the new image is compared with ("baseline", or "oracle" for check).
+    ``reference`` names what the new image is compared with ("baseline", or "oracle" for check);
+    ``shard`` ("2/4") says which shard of a suite the entries are, on the page and in report.json.
     """
+    context = {**({"shard": shard} if shard else {}), **(context or {})}
     files: dict[str, bytes] = {}
+    names: list[list[str]] = []
+    entries = ordered(entries)
     for e in entries:
-        files.update(entry_files(e, tol))
-    files["index.html"] = render_html(entries, title, context or {}, tol, reference).encode()
+        own = entry_files(e, tol)
+        names.append(list(own))
+        files.update(own)
+    rows = [_row(e, tol) for e in entries]
+    passed = sum(e.passed for e in entries)
+    files["index.html"] = render_page(rows, passed, len(entries) - passed, title, context, reference).encode()
+    files[REPORT_JSON] = report_json(entries, rows, names, title, context, reference, shard)
     write_files(folder, files)
     return folder / "index.html"
