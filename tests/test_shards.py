@@ -102,6 +102,13 @@ def test_bad_shard_is_one_line_and_writes_nothing(suite, capsys, command, args):
     assert sorted(p.name for p in suite.iterdir()) == ["cases.toml"]
 
 
+def test_shard_of_one_model_is_refused(tmp_path, capsys):
+    code = main(["check", str(MODELS / "cube.obj"), "--shard", "1/2", "--report", str(tmp_path / "r")])
+    assert code == 2 and not (tmp_path / "r").exists()
+    assert capsys.readouterr().err == ("phongpack: error: --shard: applies to check of a cases file (.toml) only; "
+                                       "the check of one model runs its variants in one go\n")
+
+
 def test_regress_shards_update_report_and_merge(suite, capsys):
     cases = str(suite / "cases.toml")
     base = suite / "baselines"
@@ -147,6 +154,9 @@ def test_regress_shards_update_report_and_merge(suite, capsys):
     shown = set(re.findall(r'(?:src|data-srgb)="(img/[^"]+)"', page))
     assert shown and shown == {f for e in doc["entries"] for f in e["files"]}
     assert all((merged / f).read_bytes() == (suite / "all" / f).read_bytes() for f in shown)
+    # The context lines all shards share stay; those they differ in (programs) go.
+    assert doc["context"]["cases file"] == cases and doc["context"]["GL renderer"] == whole["context"]["GL renderer"]
+    assert "programs" not in doc["context"] and "shard" not in doc["context"]
 
 
 def test_an_empty_shard_is_not_an_error(suite, capsys):

@@ -318,6 +318,9 @@ def cmd_check(args: argparse.Namespace) -> int:
 
     if is_cases_file(args.model):
         return _check_cases(args)
+    if args.shard is not None:
+        raise PhongpackError("--shard: applies to check of a cases file (.toml) only; the check of one model "
+                             "runs its variants in one go")
     from . import __version__ as version
     from .verify.check import check_report_dir, format_table, parse_variants, run_check, write_report
 

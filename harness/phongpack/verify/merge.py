@@ -218,11 +218,13 @@ def merge_reports(out: Path, dirs: list[Path], overwrite: bool = False) -> Merge
     passed = sum(bool(r["passed"]) for r in records)
     titles = {src.title for src in sources}
     title = titles.pop() if len(titles) == 1 else DEFAULT_TITLE
-    # The context lines every source agrees on, after what was merged.
+    # The context lines every source that has them agrees on (an empty shard's report has no
+    # GL renderer line), after what was merged.
     context: dict = {"merged": f"{len(sources)} reports: {', '.join(str(s.folder) for s in sources)}"}
-    for key, value in first.context.items():
-        if key != "shard" and all(s.context.get(key) == value for s in sources):
-            context[key] = value
+    for key in dict.fromkeys(k for src in sources for k in src.context):
+        values = {str(src.context[key]) for src in sources if key in src.context}
+        if key != "shard" and len(values) == 1:
+            context[key] = values.pop()
     summary = _summary_html(sources, len(records), passed)
     page = render_page([r["row"] for r in records], passed, len(records) - passed, title, context,
                        first.reference, extra=summary)

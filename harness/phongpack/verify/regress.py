@@ -153,7 +153,7 @@ def run(options: RegressOptions) -> int:
     if options.shard is not None:
         print(shard_line(options.shard, len(cases), len(every), options.cases))
         if not cases:
-            if report is not None:
+            if report is not None:  # an empty report, so that a merge of every shard's report finds this one
                 page = write_report(report, [], context=_context(options, folder, cases, None), shard=str(options.shard))
                 print(f"report: {page}")
             return 0
@@ -223,7 +223,8 @@ def _context(options: RegressOptions, folder: Path, cases: list[Case], results: 
     context = {"cases file": options.cases, "baselines": folder}
     if results:
         context["GL renderer"] = results[0][1]["gl_renderer"]
-    context["programs"] = ", ".join(dict.fromkeys(c.program.label for c in cases))
+    if cases:
+        context["programs"] = ", ".join(dict.fromkeys(c.program.label for c in cases))
     if results and any(not c.program.from_files for c in cases):
         context["shader folder (variants)"] = results[0][1]["glsl_dir"]
     return context
