@@ -116,15 +116,16 @@ def check_grid_size(rows: int, columns: int, tile: tuple[int, int], limit: int) 
 
 
 def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column], specular: str | None,
-               srgb: bool, need_oracle: bool, progress) -> list[Tile]:
-    """Every tile of one model's row."""
+               srgb: bool, need_oracle: bool, progress, given: "dict[str, np.ndarray] | None" = None) -> list[Tile]:
+    """Every tile of one model's row; ``given`` holds GPU images of some variants already drawn
+    (a turntable's batch from ``Renderer.render_many``)."""
     import time
 
     from . import peer
     from ..reference.oracle import shade_visibility
     from ..gl.idpass import gpu_visibility
 
-    gpu_images: dict[str, np.ndarray] = {}
+    gpu_images: dict[str, np.ndarray] = dict(given or {})
     oracle_images: dict[str, np.ndarray] = {}
     metrics: dict[str, Metrics] = {}
     render_seconds: dict[str, float] = {}
@@ -150,7 +151,7 @@ def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column]
         else:
             rgb = peer.render(loaded, frame, linear=not srgb)
         # A GPU tile's time is its render alone; other tiles take what their column cost.
-        seconds = render_seconds[v] if column.kind == "gpu" else time.perf_counter() - start
+        seconds = render_seconds.get(v, 0.0) if column.kind == "gpu" else time.perf_counter() - start
         tiles.append(Tile(rgb=rgb, metrics=metrics.get(v), seconds=seconds))
         progress.update(1)
     return tiles
@@ -331,21 +332,23 @@ def run(options: "CompareOptions") -> int:
         views = options.turntable or 1
         total = len(paths) * len(columns) * views
         progress = _progress(total)
-        grids = []
         try:
-            for k in range(views):
-                grid = Grid(rows=[p.stem for p in paths], columns=columns)
-                for loaded, frame in resolved:
-                    if k:
-                        from ..model.camera import bounding_sphere
-                        from ..reference.visibility import world_positions
+            from ..model.camera import bounding_sphere
+            from ..reference.visibility import world_positions
 
-                        centre, _ = bounding_sphere(world_positions(loaded, frame))
-                        turned = rotated(replace(scene, camera=frame.camera, lights=frame.lights), centre, 360.0 * k / views)
-                        _, frame = renderer.resolve(loaded, turned)
-                    grid.tiles.append(render_row(renderer, loaded, frame, columns, options.specular, options.srgb,
-                                                 need_oracle and k == 0, progress))
-                grids.append(grid)
+            grids = [Grid(rows=[p.stem for p in paths], columns=columns) for _ in range(views)]
+            gpu_variants = list(dict.fromkeys(c.variant for c in columns if c.variant is not None))
+            for loaded, frame in resolved:
+                centre, _ = bounding_sphere(world_positions(loaded, frame))
+                base = replace(scene, camera=frame.camera, lights=frame.lights)
+                turned = [rotated(base, centre, 360.0 * k / views) for k in range(1, views)]
+                # The turntable's GPU tiles of a model come from one batch per variant.
+                batches = {v: list(renderer.render_many(loaded, turned, v, options.specular)) for v in gpu_variants}
+                for k in range(views):
+                    view = frame if k == 0 else renderer.resolve(loaded, turned[k - 1])[1]
+                    given = None if k == 0 else {v: batches[v][k - 1] for v in gpu_variants}
+                    grids[k].tiles.append(render_row(renderer, loaded, view, columns, options.specular, options.srgb,
+                                                     need_oracle and k == 0, progress, given))
         finally:
             progress.close()
     picture = compose(grids[0], tile, caption)
