@@ -53,6 +53,29 @@ def phongpack_renderer_egl():
     return Renderer(backend="egl")
 
 
+def test_egl_names_its_libraries_without_ldconfig(monkeypatch):
+    # ctypes.util.find_library runs `ldconfig -p` in a subprocess; an EGL context names the
+    # libraries by soname instead, and the context is made all the same.
+    import ctypes.util
+
+    calls = []
+    monkeypatch.setattr(ctypes.util, "find_library", lambda name: calls.append(name))
+    gl = context_mod.create_context("egl")
+    try:
+        assert gl.backend == "egl" and gl.ctx.version_code >= 330
+    finally:
+        gl.release()
+    assert calls == []
+    assert context_mod._library("libEGL.so.1", "EGL") == "libEGL.so.1"
+
+
+def test_egl_library_falls_back_to_find_library(monkeypatch):
+    import ctypes.util
+
+    monkeypatch.setattr(ctypes.util, "find_library", lambda name: f"found-{name}")
+    assert context_mod._library("libphongpack-absent.so.7", "phongpack-absent") == "found-phongpack-absent"
+
+
 def test_auto_falls_back_to_osmesa(monkeypatch, osmesa_renderer):
     def broken():
         raise RuntimeError("no EGL display")

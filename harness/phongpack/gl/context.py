@@ -52,9 +52,28 @@ class GLContext:
         self.ctx.release()
 
 
+def _library(soname: str, name: str) -> str | None:
+    """The name to load a GL library by: ``soname`` when the dynamic loader opens it, else what
+    ``ctypes.util.find_library(name)`` finds (None when it finds nothing).
+
+    glcontext looks both libraries up with find_library, which on Linux runs ``ldconfig -p`` in
+    a subprocess (5-10 ms each, two per context, a tenth of a context's creation). Where the
+    library loads by its soname, find_library returns that same soname, so naming it here loads
+    the same library; GLCONTEXT_LINUX_LIBGL and GLCONTEXT_LINUX_LIBEGL still override both.
+    """
+    try:
+        ctypes.CDLL(soname)
+    except OSError:
+        from ctypes.util import find_library
+
+        return find_library(name)
+    return soname
+
+
 def _create_egl() -> GLContext:
     """A standalone EGL context (a GPU driver, or Mesa's llvmpipe with no display)."""
-    ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL)
+    ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL,
+                                             libgl=_library("libGL.so.1", "GL"), libegl=_library("libEGL.so.1", "EGL"))
     egl = ctypes.CDLL("libEGL.so.1")
     egl.eglGetProcAddress.restype = ctypes.c_void_p
     egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
