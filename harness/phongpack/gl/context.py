@@ -57,7 +57,7 @@ def _library(soname: str, name: str) -> str | None:
     ``ctypes.util.find_library(name)`` finds (None when it finds nothing).
 
     glcontext looks both libraries up with find_library, which on Linux runs ``ldconfig -p`` in
-    a subprocess (5-10 ms each, two per context, a tenth of a context's creation). Where the
+    a subprocess (2-8 ms each, two per context, over a tenth of its creation). Where the
     library loads by its soname, find_library returns that same soname, so naming it here loads
     the same library; GLCONTEXT_LINUX_LIBGL and GLCONTEXT_LINUX_LIBEGL still override both.
     """
