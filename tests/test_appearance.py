@@ -441,7 +441,8 @@ def test_in_memory_models_change_normals_once(renderer):
     loaded = as_loaded(sphere)
     flat = as_loaded(loaded, "flat")
     assert flat is as_loaded(loaded, "flat") and len(flat.positions) == 3 * len(flat.faces)
-    assert as_loaded(flat, "smooth").normals_mode == "smooth"
+    smooth = as_loaded(flat, "smooth")
+    assert smooth.normals_mode == "smooth"
     from phongpack.errors import MeshError
 
     with pytest.raises(MeshError, match="'file' needs the model file"):

@@ -66,14 +66,16 @@ def test_egl_names_its_libraries_without_ldconfig(monkeypatch):
     finally:
         gl.release()
     assert calls == []
-    assert context_mod._library("libEGL.so.1", "EGL") == "libEGL.so.1"
+    named = context_mod._library("libEGL.so.1", "EGL")
+    assert named == "libEGL.so.1"
 
 
 def test_egl_library_falls_back_to_find_library(monkeypatch):
     import ctypes.util
 
     monkeypatch.setattr(ctypes.util, "find_library", lambda name: f"found-{name}")
-    assert context_mod._library("libphongpack-absent.so.7", "phongpack-absent") == "found-phongpack-absent"
+    found = context_mod._library("libphongpack-absent.so.7", "phongpack-absent")
+    assert found == "found-phongpack-absent"
 
 
 def test_auto_falls_back_to_osmesa(monkeypatch, osmesa_renderer):

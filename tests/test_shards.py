@@ -238,9 +238,11 @@ def test_merge_refusals(reports, capsys):
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
     assert "is one of the DIRs" in merge_refused(capsys, str(s / "shard-1"), str(s / "shard-1"), "--overwrite")
     # --overwrite replaces an earlier merged report; a missing shard is a warning, not an error.
-    assert main(["report", "merge", str(s / "m"), str(s / "shard-1")]) == 0
+    code = main(["report", "merge", str(s / "m"), str(s / "shard-1")])
+    assert code == 0
     capsys.readouterr()
-    assert main(["report", "merge", str(s / "m"), str(s / "check-3"), "--overwrite"]) == 0
+    code = main(["report", "merge", str(s / "m"), str(s / "check-3"), "--overwrite"])
+    assert code == 0
     captured = capsys.readouterr()
     assert names_of(s / "m") == {"cube-phong": True, "cube-wide": True}
     assert "phongpack report merge: warning: no report of shard(s) 1/3, 2/3: the merged report is not the whole suite" \
