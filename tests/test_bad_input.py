@@ -308,3 +308,17 @@ def test_memory_exhaustion_is_one_line_naming_what_to_lower(tmp_path, capsys, mo
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1
     assert "out of memory" in err and "--size" in err
+
+
+def test_a_mesh_the_gl_cannot_hold_is_one_line(tmp_path, capsys, monkeypatch):
+    import moderngl
+
+    def refuse(*args, **kwargs):
+        raise moderngl.Error("GL_OUT_OF_MEMORY")
+
+    monkeypatch.setattr(moderngl.Context, "buffer", refuse)
+    code = main(["render", str(MODELS / "sphere_low.obj"), "--size", "8x8", "-o", str(tmp_path / "o.png")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert "80 triangles and 42 vertices need" in err and "GL_OUT_OF_MEMORY" in err
+    assert not (tmp_path / "o.png").exists()

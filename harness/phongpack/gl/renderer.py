@@ -328,7 +328,14 @@ class Renderer:
             self._bury()
             if entry is not None:
                 entry[1].release()
-            gpu = _GpuMesh(self.ctx, loaded)
+            try:
+                gpu = _GpuMesh(self.ctx, loaded)
+            except moderngl.Error as exc:  # GL_OUT_OF_MEMORY, or a size the driver refuses
+                megabytes = (loaded.positions.size * 4 * 2 + loaded.texcoords.size * 4 + loaded.colors.size * 4
+                             + loaded.faces.size * 4) / 2**20
+                raise PhongpackError(f"mesh: {len(loaded.faces):,} triangles and {len(loaded.positions):,} vertices "
+                                     f"need {megabytes:.0f} MB of GL buffers, which this GL refused "
+                                     f"({' '.join(str(exc).split())[:120]}); use a smaller mesh") from None
         self._meshes[key] = (loaded.positions, gpu)
         # A weak reference to self: the callback must not keep the renderer (and its GL
         # context) alive as long as the mesh lives.
