@@ -33,22 +33,14 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "harness"))
 from phongpack.resources import SHADING_MODELS  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "bench"))
+from bench_plugin import PLUGIN_TESTS  # noqa: E402
+
 MODELS = [ROOT / "models" / name for name in SHADING_MODELS]
 WORKERS = (0, 1, 2, 4)
 
-SUITE = '''
-import pytest
-from phongpack import Scene, load_mesh
-
-MESHES = {{p: load_mesh(p) for p in {models!r}}}
-CASES = [(f"{{i}}-{{p.rsplit('/', 1)[-1][:-4]}}", p) for i, p in enumerate(list(MESHES) * {repeat})][:{count}]
-
-
-@pytest.mark.parametrize("name,path", CASES, ids=[c[0] for c in CASES])
-def test_model(phongpack_renderer, phongpack_baseline, name, path):
-    image = phongpack_renderer.render(MESHES[path], Scene(width={width}, height={height}), shading="blinn-phong")
-    phongpack_baseline.check(name, image)
-'''
+# The plugin bench's suite, every test checking its baseline.
+SUITE = PLUGIN_TESTS.replace("{check}", "True")
 
 
 def command(*args: str) -> list[str]:

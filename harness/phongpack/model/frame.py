@@ -67,15 +67,6 @@ def world_points(loaded: LoadedMesh, models: "tuple[np.ndarray, ...]") -> np.nda
     return out
 
 
-def world_vertex_normals(loaded: LoadedMesh, frame: "Frame") -> np.ndarray:
-    """(V, 3) vertex normals through each primitive's normal matrix (not normalised)."""
-    out = np.empty_like(loaded.normals)
-    for i, prim in enumerate(loaded.primitives):
-        matrix = normal_matrix(frame.primitive_model(i))
-        out[prim.vertex_start:prim.vertex_stop] = loaded.normals[prim.vertex_start:prim.vertex_stop] @ matrix.T
-    return out
-
-
 def load_warnings(loaded: LoadedMesh, scene: "Scene | Frame") -> list[str]:
     """The model's load warnings (a missing texture) and one per material that the scene's
     keys leave suspicious (:func:`phongpack.model.meshes.suspicious`): what a tool prints.

@@ -96,16 +96,8 @@ class LoadedMesh:
     path: Path | None = None
     warnings: tuple[str, ...] = ()
     normals_mode: str = "file"  # how it was loaded: one of NORMALS
-    _mesh: trimesh.Trimesh | None = field(default=None, repr=False)
     _face_primitive: np.ndarray | None = field(default=None, repr=False)
     _variants: dict = field(default_factory=dict, repr=False)  # other normals modes, made once
-
-    @property
-    def mesh(self) -> trimesh.Trimesh:
-        """The concatenated triangles as one trimesh.Trimesh (object space, not processed)."""
-        if self._mesh is None:
-            self._mesh = trimesh.Trimesh(self.positions, self.faces, process=False, validate=False)
-        return self._mesh
 
     @property
     def material(self) -> Material | None:
