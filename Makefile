@@ -14,7 +14,7 @@ MODELS := models/cube.obj models/quad.obj models/sphere_high.obj models/sphere_l
 PHONGPACK_EXTRA_MODELS ?=
 VARIANTS := gouraud phong blinn-phong
 
-.PHONY: demo test system-deps venv dist dist-check models bench figures clean
+.PHONY: demo test system-deps venv dist dist-check models bench figures device-check clean
 
 ## demo: backends, then every bundled model rendered in every variant into out/ and checked
 ## pixel by pixel against the oracle (report with pictures in out/check-<model>/)
@@ -68,6 +68,11 @@ bench: venv
 	$(BIN)/python bench/bench_regress.py
 	$(BIN)/python bench/bench_plugin.py
 	$(BIN)/python bench/bench_startup.py
+
+## device-check: on a machine with an NVIDIA GPU: which GL the harness gets, the tests on its EGL driver,
+## check on the bundled (and extra) models, the benchmark at 1024x1024 and 3840x2160 (out/device/)
+device-check: venv
+	bash bench/device/check.sh
 
 ## figures: the pictures in README.md and docs/ (the real-models grid needs PHONGPACK_EXTRA_MODELS=DIR)
 figures: venv
