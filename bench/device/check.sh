@@ -42,16 +42,13 @@ elif compgen -G '.whl/*.whl' >/dev/null; then
   py=python3
   "$py" -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upgrade --target /tmp/site .whl/*.whl \
     || { echo "device-check: installing the wheels in .whl failed" >&2; exit 2; }
-  # phongpack itself, so that its pytest plugin and `phongpack` command are registered.
-  "$py" -m pip install -q --no-index --no-deps --no-build-isolation --target /tmp/site . \
-    || { echo "device-check: installing phongpack failed" >&2; exit 2; }
   export PYTHONPATH=/tmp/site
   export PATH=/tmp/site/bin:$PATH
 else
   echo "device-check: no .venv with phongpack and no wheels in .whl; run make device-check, or bash bench/device/prepare.sh on a machine with network first" >&2
   exit 2
 fi
-export PYTHONUNBUFFERED=1 PHONGPACK_BACKEND=egl
+export PYTHONUNBUFFERED=1
 
 { command -v nvidia-smi >/dev/null && nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv; } > "$out/gpu.txt" 2>&1
 step "phongpack info" "$out/info.txt" "$py" -m phongpack info
@@ -60,7 +57,10 @@ if grep -q -i 'llvmpipe\|softpipe\|swrast' "$out/info.txt" && ! grep -q -i 'nvid
   echo "device-check: EGL gave a software rasteriser, not the GPU (see $out/info.txt)" | tee -a "$summary"
   failed=$((failed + 1))
 fi
-step "tests (NVIDIA EGL)" "$out/tests.txt" "$py" -m pytest -q -n 8 -p no:cacheprovider
+# Left out there: the tests that drive Chromium (a GPU image has none) and the one that builds
+# the wheel offline (it needs this checkout's build tools); neither touches the GPU's GL.
+ignored=(--ignore=tests/test_report.py --ignore=tests/test_packaging.py --ignore=tests/test_webgl2.py)
+step "tests (NVIDIA EGL)" "$out/tests.txt" "$py" -m pytest -q -n 8 -p no:cacheprovider "${ignored[@]}"
 check_models() {
   local rc=0 m
   # The bundled demo models (phongpack.resources.DEMO_MODELS) and every model file in the extra folder.

@@ -10,7 +10,7 @@ cd "$(dirname "$0")/../.."
 pyver=${1:-3.12}
 venv_pip=.venv/bin/pip
 # What phongpack and its tests import beyond NumPy, SciPy, Pillow, networkx, pytest and hypothesis.
-names=(moderngl glcontext trimesh pyrender PyOpenGL freetype-py pyglet embreex tqdm pytest-xdist flip-evaluator)
+names=(moderngl glcontext trimesh pyrender freetype-py pyglet embreex tqdm pytest-xdist flip-evaluator)
 pins=()
 for n in "${names[@]}"; do
   v=$("$venv_pip" freeze 2>/dev/null | grep -i "^${n}==" | head -1 || true)
@@ -21,6 +21,13 @@ python3 -m pip download -q --no-deps --only-binary=:all: --python-version "$pyve
   --platform manylinux_2_28_x86_64 --platform manylinux_2_27_x86_64 --platform manylinux_2_17_x86_64 \
   --platform manylinux2014_x86_64 --platform manylinux_2_5_x86_64 --platform manylinux1_x86_64 --platform any \
   -d .whl "${pins[@]}"
+# pyrender pins PyOpenGL 3.1.0, published only as a source archive: built here into a pure-Python
+# wheel, so the GPU machine needs no build tools.
+opengl=$("$venv_pip" freeze 2>/dev/null | grep -i '^PyOpenGL==' | head -1 || true)
+python3 -m pip wheel -q --no-deps -w .whl "${opengl:-PyOpenGL}"
+# phongpack itself, built with this checkout's .venv (its setuptools), so that its pytest plugin
+# and `phongpack` command are registered there too.
+.venv/bin/python -m pip wheel -q --no-deps --no-build-isolation -w .whl .
 # The GL loaders, unpacked over / on the GPU machine by check.sh (its image has the driver only).
 rm -rf .gl && mkdir -p .gl /tmp/amd64/partial
 o=(-oAPT::Architecture=amd64 -oAPT::Architectures=amd64 -oDir::State::Lists=/tmp/amd64)
