@@ -14,7 +14,7 @@ MODELS := models/cube.obj models/quad.obj models/sphere_high.obj models/sphere_l
 PHONGPACK_EXTRA_MODELS ?=
 VARIANTS := gouraud phong blinn-phong
 
-.PHONY: demo test system-deps venv dist dist-check models bench figures clean
+.PHONY: demo test system-deps venv webgl-deps dist dist-check models bench figures clean
 
 ## demo: backends, then every bundled model rendered in every variant into out/ and checked
 ## pixel by pixel against the oracle (report with pictures in out/check-<model>/)
@@ -31,7 +31,7 @@ demo: venv
 	  -o $(OUT)/compare.png --html $(OUT)/compare.html --overwrite
 
 ## test: the whole test suite (what .ci/run calls)
-test: venv
+test: venv webgl-deps
 	$(BIN)/python -m pytest -q
 
 system-deps:
@@ -45,6 +45,14 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e '.[test]'
 	touch $(STAMP)
+
+## webgl-deps: three.js for examples/webgl2, as its package-lock.json pins it (tests/test_webgl2.py)
+WEBGL_STAMP := examples/webgl2/node_modules/.installed
+webgl-deps: system-deps $(WEBGL_STAMP)
+
+$(WEBGL_STAMP): examples/webgl2/package.json examples/webgl2/package-lock.json
+	npm ci --prefix examples/webgl2 --no-audit --no-fund
+	touch $(WEBGL_STAMP)
 
 ## dist: regenerate the self-contained shaders in glsl/dist (checked in)
 dist: venv

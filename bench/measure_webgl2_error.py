@@ -1,0 +1,64 @@
+"""How far the WebGL2 and three.js pages (headless Chromium, SwiftShader) are from the oracle.
+
+    python bench/measure_webgl2_error.py [--size 96x80]
+
+Per model, light count, shininess, variant and page, the fields of examples/webgl2/judge.py's
+Verdict: the pixels only one side covers, the largest error on interior pixels (two pixels or
+more from a silhouette), the silhouette-band pixels over the interior gate, the largest error
+anywhere and the median (errors as ``phongpack check`` takes them: the edge's other triangle
+allowed). tests/test_webgl2.py's gates and docs/shaders.md ("WebGL2 and three.js") come from
+this table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "harness"))
+sys.path.insert(0, str(ROOT / "examples" / "webgl2"))
+
+import drive  # noqa: E402
+from export_scene import scene_json, with_lights  # noqa: E402
+from judge import VARIANTS, judge, oracle_case  # noqa: E402
+from phongpack import Material, Scene, load_mesh  # noqa: E402
+from phongpack.model.frame import resolve_frame  # noqa: E402
+from phongpack.model.variants import DEFAULT_MAX_LIGHTS  # noqa: E402
+
+MODELS = ("torus.obj", "sphere_low.obj", "sphere_high.obj", "cube.obj")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--size", default="96x80")
+    args = parser.parse_args()
+    width, height = (int(v) for v in args.size.split("x"))
+    scratch = Path(tempfile.mkdtemp(prefix="phongpack-webgl2-"))
+    print(f"{'model':<16} {'L':>2} {'shi':>4} {'variant':<12} {'page':<11} {'cov':>4} {'interior':>9} "
+          f"{'sil>gate':>8} {'max':>9} {'median':>9}")
+    with drive.serve(ROOT, {"/scratch/": scratch}) as base, drive.chromium() as browser:
+        for model in MODELS:
+            loaded = load_mesh(ROOT / "models" / model)
+            for lights in (1, 3, 16):
+                for shininess in (32.0, 64.0):
+                    scene = Scene(width=width, height=height, material=Material(shininess=shininess))
+                    frame = with_lights(resolve_frame(loaded, scene, DEFAULT_MAX_LIGHTS), lights)
+                    name = f"{Path(model).stem}-{lights}-{shininess:g}.json"
+                    (scratch / name).write_text(json.dumps(scene_json(loaded, frame)))
+                    case = oracle_case(loaded, frame)
+                    for variant in VARIANTS:
+                        for page in ("index.html", "three.html"):
+                            out = drive.render_page(browser, f"{base}/examples/webgl2/{page}", f"/scratch/{name}",
+                                                    variant)
+                            v = judge(out.image, case, variant)
+                            print(f"{model:<16} {lights:>2} {shininess:>4.0f} {variant:<12} {page:<11} "
+                                  f"{v.coverage_mismatch:>4} {v.interior_max:>9.2e} {v.silhouette_over:>8} "
+                                  f"{v.max_abs:>9.2e} {v.median:>9.2e}", flush=True)
+
+
+if __name__ == "__main__":
+    main()

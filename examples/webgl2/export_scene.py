@@ -1,0 +1,138 @@
+"""The scene JSON the WebGL2 and three.js pages draw: one mesh, its camera, material and lights.
+
+    python examples/webgl2/export_scene.py models/torus.obj -o examples/webgl2/scene.json --size 96x96
+
+The JSON holds the plain inputs the pages need and nothing derived from the camera, so the pages
+compute look-at and perspective themselves (docs/shaders.md: right-handed, -z forward, vertical
+fov in degrees, aspect = width / height)::
+
+    {"width": W, "height": H, "background": [r, g, b],
+     "positions": [x, y, z, ...], "normals": [x, y, z, ...], "indices": [i, j, k, ...],
+     "model": [16 numbers, column-major],
+     "camera": {"eye": [3], "target": [3], "up": [3], "fov_y": deg, "near": n, "far": f},
+     "material": {"ambient": [3], "diffuse": [3], "specular": [3], "shininess": s, "emission": [3]},
+     "lights": [{"position": [3], "ambient": [3], "diffuse": [3], "specular": [3],
+                 "attenuation": [c, l, q]}, ...]}
+
+Only what the plain programs draw is exported: one primitive, no vertex colours, no maps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from phongpack import Light, PhongpackError, Scene, load_mesh
+from phongpack.model.frame import Frame, resolve_frame
+from phongpack.model.meshes import LoadedMesh
+from phongpack.model.variants import DEFAULT_MAX_LIGHTS
+
+
+def _list(values: np.ndarray) -> list[float]:
+    """A flat list of Python floats (float64: JSON keeps every bit, the page rounds to float32)."""
+    return [float(v) for v in np.asarray(values, dtype=np.float64).reshape(-1)]
+
+
+def scene_json(loaded: LoadedMesh, frame: Frame) -> dict:
+    """The page's scene for ``loaded`` drawn as ``frame`` (one primitive, plain material).
+
+    positions, normals: (V, 3) flattened; indices: (F, 3) flattened; model: the (4, 4)
+    row-major matrix written column by column, as WebGL's uniformMatrix4fv takes it.
+    """
+    if len(loaded.primitives) != 1:
+        raise PhongpackError(f"mesh: expected one primitive for the WebGL2 page; got {len(loaded.primitives)}")
+    prim = loaded.primitives[0]
+    if prim.colors or frame.material.diffuse_map or frame.material.specular_map or frame.material.emission_map:
+        raise PhongpackError("mesh: expected no vertex colours or maps for the WebGL2 page (plain programs only)")
+    if not np.array_equal(prim.transform, np.eye(4)):
+        raise PhongpackError("mesh: expected no node transform for the WebGL2 page")
+    cam, m = frame.camera, frame.material
+    return {
+        "width": frame.width, "height": frame.height, "background": _list(frame.background),
+        "positions": _list(loaded.positions), "normals": _list(loaded.normals),
+        "indices": [int(i) for i in np.asarray(loaded.faces).reshape(-1)],
+        "model": _list(frame.model.T),  # column-major
+        "camera": {"eye": _list(cam.eye), "target": _list(cam.target), "up": _list(cam.up),
+                   "fov_y": float(cam.fov_y), "near": float(cam.near), "far": float(cam.far)},
+        "material": {"ambient": _list(m.ambient), "diffuse": _list(m.diffuse), "specular": _list(m.specular),
+                     "shininess": float(m.shininess), "emission": _list(m.emission)},
+        "lights": [{"position": _list(s.position), "ambient": _list(s.ambient), "diffuse": _list(s.diffuse),
+                    "specular": _list(s.specular), "attenuation": _list(s.attenuation)} for s in frame.lights],
+    }
+
+
+def with_lights(frame: Frame, count: int) -> Frame:
+    """``frame`` with ``count`` lights: the first ``count`` of its rig, and past the rig's end
+    more lights on a ring above the model (each 1 / count as bright), for light-count scaling."""
+    rig = list(frame.lights)
+    if count <= len(rig):
+        return replace(frame, lights=tuple(rig[:count]))
+    centre = np.asarray(frame.camera.target, dtype=np.float64)
+    reach = float(np.linalg.norm(np.asarray(frame.camera.eye) - centre))
+    extra = []
+    for k in range(count - len(rig)):
+        angle = 2.0 * np.pi * k / (count - len(rig))
+        offset = reach * np.array([np.cos(angle), 0.6, np.sin(angle)])
+        extra.append(Light(position=centre + offset, ambient=np.zeros(3), diffuse=np.full(3, 1.0 / count),
+                           specular=np.full(3, 1.0 / count), attenuation=rig[0].attenuation.copy()))
+    return replace(frame, lights=tuple(rig + extra))
+
+
+def write_json(path: Path, data: dict) -> None:
+    """Write ``data`` to ``path`` atomically (a temporary file beside it, then a rename)."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(data, f)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _size(text: str) -> tuple[int, int]:
+    """``WxH`` -> (W, H), each 1..4096."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise PhongpackError(f"--size: expected WxH, e.g. 96x96; got {text!r}") from None
+    if not (0 < w <= 4096 and 0 < h <= 4096):
+        raise PhongpackError(f"--size: expected sides from 1 to 4096; got {text!r}")
+    return w, h
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Export MODEL's scene (automatic camera and three-light rig) to the JSON the pages read."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("model", type=Path)
+    parser.add_argument("-o", "--output", type=Path, required=True)
+    parser.add_argument("--size", default="96x96")
+    parser.add_argument("--lights", type=int, default=3, help="light count, 0 to 16 (default: the 3-light rig)")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing output file")
+    args = parser.parse_args(argv)
+    try:
+        width, height = _size(args.size)
+        if args.output.exists() and not args.overwrite:
+            raise PhongpackError(f"--output {args.output}: file exists; pass --overwrite to replace it")
+        if not args.output.parent.is_dir():
+            raise PhongpackError(f"--output {args.output}: expected an existing folder {args.output.parent}")
+        if not 0 <= args.lights <= DEFAULT_MAX_LIGHTS:
+            raise PhongpackError(f"--lights: expected 0 to {DEFAULT_MAX_LIGHTS}; got {args.lights}")
+        loaded = load_mesh(args.model)
+        frame = resolve_frame(loaded, Scene(width=width, height=height), DEFAULT_MAX_LIGHTS)
+        write_json(args.output, scene_json(loaded, with_lights(frame, args.lights)))
+    except (PhongpackError, OSError) as exc:
+        print(f"export_scene: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

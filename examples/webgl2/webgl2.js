@@ -1,0 +1,133 @@
+// webgl2.js: the phongpack 300 es shaders in plain WebGL2, drawn into a float target and read back.
+// The dist files are compiled exactly as they are; every uniform of docs/shaders.md is set by hand.
+import { base64, cameraMatrices, flipRows, loadScene, loadShaders, normalMatrix, query, run } from "./scene.js";
+
+function compile(gl, type, source, name) {
+  const shader = gl.createShader(type);
+  gl.shaderSource(shader, source);
+  gl.compileShader(shader);
+  if (!gl.getShaderParameter(shader, gl.COMPILE_STATUS)) throw new Error(`${name}: ${gl.getShaderInfoLog(shader)}`);
+  return shader;
+}
+
+function link(gl, vert, frag, variant) {
+  const prog = gl.createProgram();
+  gl.attachShader(prog, compile(gl, gl.VERTEX_SHADER, vert, `${variant}.vert`));
+  gl.attachShader(prog, compile(gl, gl.FRAGMENT_SHADER, frag, `${variant}.frag`));
+  gl.linkProgram(prog);
+  if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) throw new Error(`${variant}: ${gl.getProgramInfoLog(prog)}`);
+  return prog;
+}
+
+function buffer(gl, target, data) {
+  const b = gl.createBuffer();
+  gl.bindBuffer(target, b);
+  gl.bufferData(target, data, gl.STATIC_DRAW);
+  return b;
+}
+
+/** The colour target: RGBA32F where EXT_color_buffer_float allows it, else RGBA8 (clamped to [0, 1]). */
+function target(gl, width, height, wantFloat) {
+  const float = wantFloat && gl.getExtension("EXT_color_buffer_float") !== null;
+  const color = gl.createRenderbuffer();
+  gl.bindRenderbuffer(gl.RENDERBUFFER, color);
+  gl.renderbufferStorage(gl.RENDERBUFFER, float ? gl.RGBA32F : gl.RGBA8, width, height);
+  const depth = gl.createRenderbuffer();
+  gl.bindRenderbuffer(gl.RENDERBUFFER, depth);
+  gl.renderbufferStorage(gl.RENDERBUFFER, gl.DEPTH_COMPONENT24, width, height);
+  const fbo = gl.createFramebuffer();
+  gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+  gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.RENDERBUFFER, color);
+  gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.DEPTH_ATTACHMENT, gl.RENDERBUFFER, depth);
+  const status = gl.checkFramebufferStatus(gl.FRAMEBUFFER);
+  if (status !== gl.FRAMEBUFFER_COMPLETE) throw new Error(`framebuffer incomplete: 0x${status.toString(16)}`);
+  return { fbo, float };
+}
+
+/** Light arrays flattened to (3 N,) for uniform3fv. */
+function lightArray(lights, key) {
+  return new Float32Array(lights.flatMap((l) => l[key]));
+}
+
+async function main() {
+  const q = query();
+  const [scene, src] = await Promise.all([loadScene(q.scene), loadShaders(q.glsl, q.variant)]);
+  const { width, height } = scene;
+  const canvas = document.getElementById("canvas");
+  canvas.width = width;
+  canvas.height = height;
+  const gl = canvas.getContext("webgl2", { antialias: false });
+  if (!gl) throw new Error("WebGL2 is not available");
+  const prog = link(gl, src.vert, src.frag, q.variant);
+  gl.useProgram(prog);
+
+  // Attributes at the locations the shaders fix: positions 0, normals 1.
+  const vao = gl.createVertexArray();
+  gl.bindVertexArray(vao);
+  buffer(gl, gl.ARRAY_BUFFER, new Float32Array(scene.positions));
+  gl.vertexAttribPointer(0, 3, gl.FLOAT, false, 0, 0);
+  gl.enableVertexAttribArray(0);
+  buffer(gl, gl.ARRAY_BUFFER, new Float32Array(scene.normals));
+  gl.vertexAttribPointer(1, 3, gl.FLOAT, false, 0, 0);
+  gl.enableVertexAttribArray(1);
+  buffer(gl, gl.ELEMENT_ARRAY_BUFFER, new Uint32Array(scene.indices));
+
+  const u = (name) => gl.getUniformLocation(prog, name);
+  const { view, projection } = cameraMatrices(scene);
+  // Column-major data: transpose false.
+  gl.uniformMatrix4fv(u("u_model"), false, new Float32Array(scene.model));
+  gl.uniformMatrix4fv(u("u_view"), false, new Float32Array(view));
+  gl.uniformMatrix4fv(u("u_projection"), false, new Float32Array(projection));
+  gl.uniformMatrix3fv(u("u_normal_matrix"), false, new Float32Array(normalMatrix(scene.model)));
+  gl.uniform3fv(u("u_eye"), new Float32Array(scene.camera.eye));
+  const m = scene.material;
+  gl.uniform3fv(u("u_material_ambient"), new Float32Array(m.ambient));
+  gl.uniform3fv(u("u_material_diffuse"), new Float32Array(m.diffuse));
+  gl.uniform3fv(u("u_material_specular"), new Float32Array(m.specular));
+  gl.uniform1f(u("u_material_shininess"), m.shininess);
+  gl.uniform3fv(u("u_material_emission"), new Float32Array(m.emission));
+  const lights = scene.lights;
+  gl.uniform1i(u("u_light_count"), lights.length);
+  if (lights.length) {
+    for (const key of ["position", "ambient", "diffuse", "specular", "attenuation"]) {
+      gl.uniform3fv(u(`u_light_${key}`), lightArray(lights, key));
+    }
+  }
+
+  const { fbo, float } = target(gl, width, height, q.target === "auto");
+  gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+  gl.viewport(0, 0, width, height);
+  gl.enable(gl.DEPTH_TEST);
+  gl.depthFunc(gl.LESS);
+  const bg = scene.background;
+  const pixels = float ? new Float32Array(width * height * 4) : new Uint8Array(width * height * 4);
+
+  // One frame: clear (alpha 0 = no surface), draw, read back. readPixels waits for the GPU.
+  function frame() {
+    gl.clearColor(bg[0], bg[1], bg[2], 0);
+    gl.clearDepth(1);
+    gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+    gl.drawElements(gl.TRIANGLES, scene.indices.length, gl.UNSIGNED_INT, 0);
+    gl.readPixels(0, 0, width, height, gl.RGBA, float ? gl.FLOAT : gl.UNSIGNED_BYTE, pixels);
+    return pixels;
+  }
+  frame();
+  const glErr = gl.getError();
+  if (glErr !== gl.NO_ERROR) throw new Error(`GL error 0x${glErr.toString(16)}`);
+
+  // For bench/bench_webgl2.py: n frames, each drawn and read back; milliseconds per frame.
+  window.bench = (n) => {
+    const ms = [];
+    for (let i = 0; i < n; ++i) { const t = performance.now(); frame(); ms.push(performance.now() - t); }
+    return ms;
+  };
+  const dbg = gl.getExtension("WEBGL_debug_renderer_info");
+  return {
+    width, height, float,
+    data: base64(flipRows(pixels, width, height)),
+    view, projection,
+    renderer: dbg ? gl.getParameter(dbg.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER),
+  };
+}
+
+run(main);

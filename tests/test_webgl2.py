@@ -1,0 +1,269 @@
+"""examples/webgl2 in headless Chromium (SwiftShader): the plain WebGL2 page and the three.js page
+draw the 300 es dist files, and their float pixels are judged against the float64 oracle with
+raycast visibility (CPU only, independent of the browser).
+
+The gates are measured (docs/shaders.md, "WebGL2 and three.js"); the mutants below show that
+they catch a transposed matrix, a wrong u_eye, a wrong aspect and a 1% change of the diffuse term.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from phongpack import Material, Scene, load_mesh
+from phongpack.model.frame import resolve_frame
+from phongpack.model.variants import DEFAULT_MAX_LIGHTS
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "examples" / "webgl2"
+sys.path.insert(0, str(EXAMPLE))
+import drive  # noqa: E402  (examples/webgl2/drive.py)
+from export_scene import scene_json, with_lights  # noqa: E402
+from judge import MAX_COVERAGE_MISMATCH, MAX_INTERIOR, MAX_MEDIAN, VARIANTS, Case, judge, oracle_case  # noqa: E402
+
+#: Not square, so a swapped aspect ratio shows.
+WIDTH, HEIGHT = 96, 80
+PAGES = ("index.html", "three.html")
+
+
+@dataclass(frozen=True)
+class Served:
+    """A scene JSON's URL on the test server and the oracle's side of it."""
+
+    url: str
+    case: Case
+
+
+@pytest.fixture(scope="module")
+def scratch(tmp_path_factory) -> Path:
+    """Served as /scratch/: the scene JSONs, and the mutated copies."""
+    return tmp_path_factory.mktemp("webgl2")
+
+
+@pytest.fixture(scope="module")
+def site(scratch):
+    """The repository root over HTTP on localhost; /scratch/ and /examples/mutant/ from scratch."""
+    (scratch / "mutant").mkdir()
+    with drive.serve(ROOT, {"/scratch/": scratch, "/examples/mutant/": scratch / "mutant"}) as base:
+        yield base
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """Headless Chromium on SwiftShader; the only skip: no chromium (CI has it, .ci/system-deps)."""
+    if drive.chromium_path() is None:
+        pytest.skip("chromium is not installed (.ci/system-deps installs it)")
+    with drive.chromium() as context:
+        yield context
+
+
+@pytest.fixture(scope="module")
+def three_installed():
+    """three.js from examples/webgl2/node_modules (`make webgl-deps`, which `make test` runs)."""
+    if not (EXAMPLE / "node_modules" / "three" / "build" / "three.module.js").is_file():
+        pytest.fail("examples/webgl2/node_modules/three is missing: run make webgl-deps")
+
+
+@pytest.fixture(scope="module")
+def case(scratch):
+    """case(model, lights, shininess=64): its scene JSON and oracle images, made once per module."""
+    made: dict = {}
+
+    def get(model: str, lights: int, shininess: float = 64.0) -> Served:
+        key = (model, lights, shininess)
+        if key not in made:
+            made[key] = make_case(scratch, model, lights, shininess)
+        return made[key]
+
+    return get
+
+
+def make_case(scratch: Path, model: str, lights: int, shininess: float) -> Served:
+    """The scene JSON (written into ``scratch``) and the oracle's side for ``model``."""
+    loaded = load_mesh(ROOT / "models" / model)
+    frame = resolve_frame(loaded, Scene(width=WIDTH, height=HEIGHT, material=Material(shininess=shininess)),
+                          DEFAULT_MAX_LIGHTS)
+    frame = with_lights(frame, lights)
+    name = f"{Path(model).stem}-{lights}-{shininess:g}.json"
+    (scratch / name).write_text(json.dumps(scene_json(loaded, frame)))
+    return Served(url=f"/scratch/{name}", case=oracle_case(loaded, frame))
+
+
+# --- the pages against the oracle -----------------------------------------------------------------
+
+@pytest.mark.parametrize("lights", [1, 16])
+@pytest.mark.parametrize("variant", VARIANTS)
+@pytest.mark.parametrize("page", PAGES)
+def test_page_matches_oracle(browser, site, case, three_installed, page, variant, lights):
+    c = case("torus.obj", lights)
+    out = drive.render_page(browser, f"{site}/examples/webgl2/{page}", c.url, variant)
+    assert out.float is True and out.image.dtype == np.float32, "SwiftShader offers EXT_color_buffer_float"
+    assert out.image.shape == (HEIGHT, WIDTH, 4)
+    verdict = judge(out.image, c.case, variant)
+    assert verdict.passed, f"{page} {variant} {lights} lights: {verdict}"
+    # The image is not empty: the torus covers a good part of it, with alpha exactly 1 there.
+    covered = out.image[..., 3] > 0.5
+    assert 0.2 * WIDTH * HEIGHT < covered.sum() < 0.8 * WIDTH * HEIGHT
+    assert set(np.unique(out.image[..., 3])) == {0.0, 1.0}
+
+
+def test_other_model_and_shininess(browser, site, case):
+    """A coarse mesh (big triangles, long interpolation) at the default shininess 32, 3 lights."""
+    c = case("sphere_low.obj", 3, shininess=32.0)
+    for variant in VARIANTS:
+        out = drive.render_page(browser, f"{site}/examples/webgl2/index.html", c.url, variant)
+        verdict = judge(out.image, c.case, variant)
+        assert verdict.passed, f"sphere_low {variant}: {verdict}"
+
+
+def test_matrices_are_the_harness_ones(browser, site, case, three_installed):
+    """The page's look-at and perspective, and three's camera, equal phongpack.model.camera's."""
+    c = case("torus.obj", 1)
+    frame = c.case.frame
+    for page in PAGES:
+        info = drive.render_page(browser, f"{site}/examples/webgl2/{page}", c.url, "phong").info
+        # Column-major: the row-major NumPy matrix read column by column.
+        np.testing.assert_allclose(info["view"], frame.view.T.reshape(-1), rtol=0, atol=1e-12, err_msg=page)
+        np.testing.assert_allclose(info["projection"], frame.projection.T.reshape(-1), rtol=0, atol=1e-12,
+                                   err_msg=page)
+    assert info["viewDelta"] < 1e-12 and info["projectionDelta"] < 1e-12 and info["normalMatrixDelta"] < 1e-12
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_rgba8_target(browser, site, case, three_installed, page):
+    """Without a float target the page falls back to RGBA8: the oracle clamped and rounded."""
+    c = case("torus.obj", 1)
+    out = drive.render_page(browser, f"{site}/examples/webgl2/{page}", c.url, "phong", target="rgba8")
+    assert out.float is False and out.image.dtype == np.uint8
+    expected = c.case.oracle["phong"].image
+    drawn = out.image[..., 3] == 255
+    assert np.count_nonzero(drawn != (expected[..., 3] > 0.5)) <= MAX_COVERAGE_MISMATCH
+    err = np.abs(out.image[..., :3] / 255.0 - np.clip(expected[..., :3], 0.0, 1.0)).max(axis=-1)
+    both = drawn & (expected[..., 3] > 0.5)
+    # Half a step of rounding on top of the float gates.
+    assert np.median(err[both]) <= MAX_MEDIAN + 0.5 / 255
+    assert err[both & ~c.case.band].max() <= MAX_INTERIOR + 0.5 / 255
+
+
+def test_dist_files_start_with_the_version_line():
+    """three-page.js strips the first line only: it must be the #version line of every file."""
+    for f in sorted((ROOT / "glsl" / "dist" / "300es").iterdir()):
+        assert f.read_text().splitlines()[0] == "#version 300 es", f
+
+
+def test_a_shader_error_is_reported(browser, site, scratch, case):
+    """A file that does not compile: the page publishes the compiler's log, not a black image."""
+    bad = scratch / "bad-glsl"
+    bad.mkdir(exist_ok=True)
+    shutil.copy(ROOT / "glsl/dist/300es/phong.vert", bad / "phong.vert")
+    (bad / "phong.frag").write_text("#version 300 es\nprecision highp float;\nvoid main() { o_color = 1; }\n")
+    with pytest.raises(drive.PageError, match=r"phong\.frag: .*o_color"):
+        drive.render_page(browser, f"{site}/examples/webgl2/index.html", case("torus.obj", 1).url, "phong",
+                          glsl="/scratch/bad-glsl/")
+
+
+# --- the gates catch a broken page ----------------------------------------------------------------
+
+#: Edits of webgl2.js: (variant drawn, old, new), each a bug a hand-written WebGL2 app could have.
+#: u_eye is tried on gouraud, whose vertex stage reads it.
+PAGE_MUTANTS = {
+    "none": ("phong", None, None),
+    "view uploaded transposed": ("phong", 'u("u_view"), false', 'u("u_view"), true'),
+    "u_eye set to the target": ("gouraud", 'u("u_eye"), new Float32Array(scene.camera.eye)',
+                                'u("u_eye"), new Float32Array(scene.camera.target)'),
+    "aspect height / width": ("blinn-phong", "cameraMatrices(scene)",
+                              "cameraMatrices({ ...scene, width: scene.height, height: scene.width })"),
+}
+#: Edits of the dist files' text: the diffuse term 1% too large.
+SHADER_MUTANTS = {
+    "diffuse x 1.01": ("diffuse = max(ndotl, 0.0) * m.diffuse", "diffuse = 1.01 * max(ndotl, 0.0) * m.diffuse"),
+}
+
+
+def _mutant_page(scratch: Path, old: str | None, new: str | None) -> None:
+    """examples/mutant/: a copy of the plain page, ``old`` replaced by ``new`` in webgl2.js."""
+    folder = scratch / "mutant"
+    for name in ("index.html", "scene.js", "webgl2.js"):
+        shutil.copy(EXAMPLE / name, folder / name)
+    if old is not None:
+        text = (folder / "webgl2.js").read_text()
+        assert text.count(old) == 1, f"mutant no longer applies: {old!r}"
+        (folder / "webgl2.js").write_text(text.replace(old, new))
+
+
+@pytest.mark.parametrize("mutant", PAGE_MUTANTS)
+def test_page_mutant_fails(browser, site, scratch, case, mutant):
+    c = case("torus.obj", 1)
+    variant, old, new = PAGE_MUTANTS[mutant]
+    _mutant_page(scratch, old, new)
+    out = drive.render_page(browser, f"{site}/examples/mutant/index.html", c.url, variant)
+    verdict = judge(out.image, c.case, variant)
+    # "none" is the control: the copy itself is served and judged as the page is.
+    assert verdict.passed is (mutant == "none"), f"{mutant}: {verdict}"
+
+
+@pytest.mark.parametrize("page, variant", [("index.html", v) for v in VARIANTS] + [("three.html", "phong")])
+@pytest.mark.parametrize("mutant", SHADER_MUTANTS)
+def test_shader_mutant_fails(browser, site, scratch, case, three_installed, mutant, variant, page):
+    c = case("torus.obj", 16)
+    old, new = SHADER_MUTANTS[mutant]
+    folder = scratch / f"glsl-{mutant.replace(' ', '_')}"
+    folder.mkdir(exist_ok=True)
+    for f in (ROOT / "glsl" / "dist" / "300es").iterdir():
+        text = f.read_text()
+        (folder / f.name).write_text(text.replace(old, new))
+    lit = "gouraud.vert" if variant == "gouraud" else f"{variant}.frag"
+    assert new in (folder / lit).read_text(), "mutant no longer applies"
+    out = drive.render_page(browser, f"{site}/examples/webgl2/{page}", c.url, variant, glsl=f"/scratch/{folder.name}/")
+    verdict = judge(out.image, c.case, variant)
+    assert verdict.passed is False, f"{mutant}: {verdict}"
+
+
+# --- export_scene.py: bad input --------------------------------------------------------------------
+
+def _export(capsys, *args: str) -> tuple[int, str]:
+    """export_scene.main(args): its exit status and what it printed to stderr."""
+    from export_scene import main
+
+    status = main(list(args))
+    return status, capsys.readouterr().err
+
+
+def test_export_scene_writes_the_page_json(tmp_path, capsys):
+    out = tmp_path / "scene.json"
+    status, err = _export(capsys, str(ROOT / "models" / "sphere_low.obj"), "-o", str(out), "--size", "64x48",
+                          "--lights", "2")
+    assert status == 0, err
+    data = json.loads(out.read_text())
+    assert (data["width"], data["height"], len(data["lights"])) == (64, 48, 2)
+    assert len(data["positions"]) == len(data["normals"]) and len(data["indices"]) % 3 == 0
+    assert data["model"] == [1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0]
+    assert [p.name for p in tmp_path.iterdir()] == ["scene.json"]  # no temporary file left
+
+
+@pytest.mark.parametrize("model, args, message", [
+    ("sphere_low.obj", ["--size", "96"], "--size: expected WxH, e.g. 96x96; got '96'"),
+    ("sphere_low.obj", ["--lights", "17"], "--lights: expected 0 to 16; got 17"),
+    ("two_materials.obj", [], "mesh: expected one primitive for the WebGL2 page; got 2"),
+    ("no_such.obj", [], "no_such.obj"),
+])
+def test_export_scene_bad_input(tmp_path, capsys, model, args, message):
+    status, err = _export(capsys, str(ROOT / "models" / model), "-o", str(tmp_path / "scene.json"), *args)
+    assert status == 2 and message in err and "Traceback" not in err, err
+    assert len(err.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_export_scene_keeps_an_existing_file(tmp_path, capsys):
+    out = tmp_path / "scene.json"
+    out.write_text("mine")
+    status, err = _export(capsys, str(ROOT / "models" / "sphere_low.obj"), "-o", str(out))
+    assert status == 2 and "pass --overwrite" in err
+    assert out.read_text() == "mine"
