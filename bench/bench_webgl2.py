@@ -37,7 +37,7 @@ def main() -> None:
     parser.add_argument("--model", type=Path, default=ROOT / "models" / "sphere_high.obj")
     parser.add_argument("--size", default="512x512")
     parser.add_argument("--frames", type=int, default=30)
-    parser.add_argument("--warmup", type=int, default=5)
+    parser.add_argument("--warmup", type=int, default=10)
     args = parser.parse_args()
     width, height = (int(v) for v in args.size.lower().split("x"))
     loaded = load_mesh(args.model)

@@ -18,18 +18,22 @@ import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "harness"))
 sys.path.insert(0, str(ROOT / "examples" / "webgl2"))
 
 import drive  # noqa: E402
-from export_scene import scene_json, with_lights  # noqa: E402
+from export_scene import scene_json, turned, with_lights  # noqa: E402
 from judge import VARIANTS, judge, oracle_case  # noqa: E402
 from phongpack import Material, Scene, load_mesh  # noqa: E402
 from phongpack.model.frame import resolve_frame  # noqa: E402
 from phongpack.model.variants import DEFAULT_MAX_LIGHTS  # noqa: E402
 
-MODELS = ("torus.obj", "sphere_low.obj", "sphere_high.obj", "cube.obj")
+#: (model, turned): the bundled meshes, and the torus under export_scene.turned().
+MODELS = (("torus.obj", False), ("torus.obj", True), ("sphere_low.obj", False), ("sphere_high.obj", False),
+          ("cube.obj", False))
 
 
 def main() -> None:
@@ -41,13 +45,15 @@ def main() -> None:
     print(f"{'model':<16} {'L':>2} {'shi':>4} {'variant':<12} {'page':<11} {'cov':>4} {'interior':>9} "
           f"{'sil>gate':>8} {'max':>9} {'median':>9}")
     with drive.serve(ROOT, {"/scratch/": scratch}) as base, drive.chromium() as browser:
-        for model in MODELS:
+        for model, turn in MODELS:
             loaded = load_mesh(ROOT / "models" / model)
+            label = f"{Path(model).stem}{'-turned' if turn else ''}"
             for lights in (1, 3, 16):
-                for shininess in (32.0, 64.0):
-                    scene = Scene(width=width, height=height, material=Material(shininess=shininess))
+                for shininess in (0.0, 32.0, 64.0):
+                    scene = Scene(width=width, height=height, material=Material(shininess=shininess),
+                                  model_matrix=turned() if turn else np.eye(4))
                     frame = with_lights(resolve_frame(loaded, scene, DEFAULT_MAX_LIGHTS), lights)
-                    name = f"{Path(model).stem}-{lights}-{shininess:g}.json"
+                    name = f"{label}-{lights}-{shininess:g}.json"
                     (scratch / name).write_text(json.dumps(scene_json(loaded, frame)))
                     case = oracle_case(loaded, frame)
                     for variant in VARIANTS:
@@ -55,7 +61,7 @@ def main() -> None:
                             out = drive.render_page(browser, f"{base}/examples/webgl2/{page}", f"/scratch/{name}",
                                                     variant)
                             v = judge(out.image, case, variant)
-                            print(f"{model:<16} {lights:>2} {shininess:>4.0f} {variant:<12} {page:<11} "
+                            print(f"{label:<16} {lights:>2} {shininess:>4.0f} {variant:<12} {page:<11} "
                                   f"{v.coverage_mismatch:>4} {v.interior_max:>9.2e} {v.silhouette_over:>8} "
                                   f"{v.max_abs:>9.2e} {v.median:>9.2e}", flush=True)
 

@@ -2,8 +2,9 @@
 draw the 300 es dist files, and their float pixels are judged against the float64 oracle with
 raycast visibility (CPU only, independent of the browser).
 
-The gates are measured (docs/shaders.md, "WebGL2 and three.js"); the mutants below show that
-they catch a transposed matrix, a wrong u_eye, a wrong aspect and a 1% change of the diffuse term.
+The gates are measured (examples/webgl2/judge.py; docs/shaders.md, "WebGL2 and three.js"); the
+mutants below show that they catch transposed matrices, a wrong normal matrix, a wrong u_eye, a
+wrong aspect and a 1% change of the diffuse term.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "webgl2"
 sys.path.insert(0, str(EXAMPLE))
 import drive  # noqa: E402  (examples/webgl2/drive.py)
-from export_scene import scene_json, with_lights  # noqa: E402
+from export_scene import scene_json, turned, with_lights  # noqa: E402
 from judge import MAX_COVERAGE_MISMATCH, MAX_INTERIOR, MAX_MEDIAN, VARIANTS, Case, judge, oracle_case  # noqa: E402
 
 #: Not square, so a swapped aspect ratio shows.
@@ -73,25 +74,26 @@ def three_installed():
 
 @pytest.fixture(scope="module")
 def case(scratch):
-    """case(model, lights, shininess=64): its scene JSON and oracle images, made once per module."""
+    """case(model, lights, shininess=64, turn=False): its scene JSON and oracle images, made once
+    per module; ``turn`` puts the model under :func:`turned`."""
     made: dict = {}
 
-    def get(model: str, lights: int, shininess: float = 64.0) -> Served:
-        key = (model, lights, shininess)
+    def get(model: str, lights: int, shininess: float = 64.0, turn: bool = False) -> Served:
+        key = (model, lights, shininess, turn)
         if key not in made:
-            made[key] = make_case(scratch, model, lights, shininess)
+            made[key] = make_case(scratch, model, lights, shininess, turn)
         return made[key]
 
     return get
 
 
-def make_case(scratch: Path, model: str, lights: int, shininess: float) -> Served:
+def make_case(scratch: Path, model: str, lights: int, shininess: float, turn: bool) -> Served:
     """The scene JSON (written into ``scratch``) and the oracle's side for ``model``."""
     loaded = load_mesh(ROOT / "models" / model)
-    frame = resolve_frame(loaded, Scene(width=WIDTH, height=HEIGHT, material=Material(shininess=shininess)),
-                          DEFAULT_MAX_LIGHTS)
-    frame = with_lights(frame, lights)
-    name = f"{Path(model).stem}-{lights}-{shininess:g}.json"
+    scene = Scene(width=WIDTH, height=HEIGHT, material=Material(shininess=shininess),
+                  model_matrix=turned() if turn else np.eye(4))
+    frame = with_lights(resolve_frame(loaded, scene, DEFAULT_MAX_LIGHTS), lights)
+    name = f"{Path(model).stem}-{lights}-{shininess:g}{'-turned' if turn else ''}.json"
     (scratch / name).write_text(json.dumps(scene_json(loaded, frame)))
     return Served(url=f"/scratch/{name}", case=oracle_case(loaded, frame))
 
@@ -114,26 +116,39 @@ def test_page_matches_oracle(browser, site, case, three_installed, page, variant
     assert set(np.unique(out.image[..., 3])) == {0.0, 1.0}
 
 
-def test_other_model_and_shininess(browser, site, case):
-    """A coarse mesh (big triangles, long interpolation) at the default shininess 32, 3 lights."""
-    c = case("sphere_low.obj", 3, shininess=32.0)
+@pytest.mark.parametrize("variant", VARIANTS)
+@pytest.mark.parametrize("page", PAGES)
+def test_model_matrix(browser, site, case, three_installed, page, variant):
+    """A turned, unevenly scaled, shifted model: u_model and the inverse-transpose normal matrix."""
+    c = case("torus.obj", 3, turn=True)
+    out = drive.render_page(browser, f"{site}/examples/webgl2/{page}", c.url, variant)
+    verdict = judge(out.image, c.case, variant)
+    assert verdict.passed, f"{page} {variant} turned: {verdict}"
+
+
+@pytest.mark.parametrize("model, shininess", [("sphere_low.obj", 32.0), ("sphere_high.obj", 0.0)])
+def test_other_models_and_shininess(browser, site, case, model, shininess):
+    """A coarse mesh (big triangles, long interpolation) at the default shininess 32, and a fine
+    one at shininess 0 (the highlight a whole step at the terminator), 3 lights."""
+    c = case(model, 3, shininess=shininess)
     for variant in VARIANTS:
         out = drive.render_page(browser, f"{site}/examples/webgl2/index.html", c.url, variant)
         verdict = judge(out.image, c.case, variant)
-        assert verdict.passed, f"sphere_low {variant}: {verdict}"
+        assert verdict.passed, f"{model} shininess {shininess:g} {variant}: {verdict}"
 
 
 def test_matrices_are_the_harness_ones(browser, site, case, three_installed):
     """The page's look-at and perspective, and three's camera, equal phongpack.model.camera's."""
     c = case("torus.obj", 1)
-    frame = c.case.frame
-    for page in PAGES:
-        info = drive.render_page(browser, f"{site}/examples/webgl2/{page}", c.url, "phong").info
-        # Column-major: the row-major NumPy matrix read column by column.
-        np.testing.assert_allclose(info["view"], frame.view.T.reshape(-1), rtol=0, atol=1e-12, err_msg=page)
-        np.testing.assert_allclose(info["projection"], frame.projection.T.reshape(-1), rtol=0, atol=1e-12,
-                                   err_msg=page)
-    assert info["viewDelta"] < 1e-12 and info["projectionDelta"] < 1e-12 and info["normalMatrixDelta"] < 1e-12
+    # Column-major: the row-major NumPy matrices read column by column.
+    view, projection = c.case.frame.view.T.reshape(-1), c.case.frame.projection.T.reshape(-1)
+    infos = {page: drive.render_page(browser, f"{site}/examples/webgl2/{page}", c.url, "phong").info for page in PAGES}
+    for page, info in infos.items():
+        np.testing.assert_allclose(info["view"], view, rtol=0, atol=1e-12, err_msg=page)
+        np.testing.assert_allclose(info["projection"], projection, rtol=0, atol=1e-12, err_msg=page)
+    # three.html also compares three's matrices with scene.js's own, in the page.
+    three = infos["three.html"]
+    assert max(three["viewDelta"], three["projectionDelta"], three["normalMatrixDelta"]) < 1e-12
 
 
 @pytest.mark.parametrize("page", PAGES)
@@ -180,6 +195,10 @@ PAGE_MUTANTS = {
                                 'u("u_eye"), new Float32Array(scene.camera.target)'),
     "aspect height / width": ("blinn-phong", "cameraMatrices(scene)",
                               "cameraMatrices({ ...scene, width: scene.height, height: scene.width })"),
+    "model uploaded transposed": ("phong", 'u("u_model"), false', 'u("u_model"), true'),
+    "normal matrix transposed": ("phong", 'u("u_normal_matrix"), false', 'u("u_normal_matrix"), true'),
+    "normal matrix = the model's 3x3": ("gouraud", "new Float32Array(normalMatrix(scene.model))",
+                                        "new Float32Array([0, 1, 2, 4, 5, 6, 8, 9, 10].map((i) => scene.model[i]))"),
 }
 #: Edits of the dist files' text: the diffuse term 1% too large.
 SHADER_MUTANTS = {
@@ -200,7 +219,7 @@ def _mutant_page(scratch: Path, old: str | None, new: str | None) -> None:
 
 @pytest.mark.parametrize("mutant", PAGE_MUTANTS)
 def test_page_mutant_fails(browser, site, scratch, case, mutant):
-    c = case("torus.obj", 1)
+    c = case("torus.obj", 1, turn=True)
     variant, old, new = PAGE_MUTANTS[mutant]
     _mutant_page(scratch, old, new)
     out = drive.render_page(browser, f"{site}/examples/mutant/index.html", c.url, variant)

@@ -85,6 +85,19 @@ def with_lights(frame: Frame, count: int) -> Frame:
     return replace(frame, lights=tuple(rig + extra))
 
 
+def turned() -> np.ndarray:
+    """(4, 4) row-major model matrix: a 30 degree turn about (1, 1, 0), a non-uniform scale and a
+    shift, so that u_model and u_normal_matrix (not the model's 3x3) both matter (the tests)."""
+    axis = np.array([1.0, 1.0, 0.0]) / np.sqrt(2.0)
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    angle = np.radians(30.0)
+    rotation = np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * k @ k  # Rodrigues
+    m = np.eye(4)
+    m[:3, :3] = rotation @ np.diag([1.3, 0.8, 1.0])
+    m[:3, 3] = [0.2, -0.1, 0.3]
+    return m
+
+
 def write_json(path: Path, data: dict) -> None:
     """Write ``data`` to ``path`` atomically (a temporary file beside it, then a rename)."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")

@@ -22,12 +22,14 @@ VARIANTS = ("gouraud", "phong", "blinn-phong")
 #: Pixels one side covers and the other does not (measured at most 5 at 96x80).
 MAX_COVERAGE_MISMATCH = 10
 #: Largest max-channel error on an interior pixel, two or more pixels from a silhouette
-#: (measured at most 6.6e-3 at 96x80: the torus at shininess 64).
-MAX_INTERIOR = 1.5e-2
-#: Silhouette-band pixels allowed over MAX_INTERIOR (measured at most 1; the largest error there
-#: was 4.7e-2, a sphere's rim pixel).
-MAX_SILHOUETTE_OVER = 6
-#: Median max-channel error over the commonly covered pixels (measured at most 3.5e-4; the
+#: (measured at most 1.35e-2 at 96x80 and shininess 32 or 64: the turned torus).
+MAX_INTERIOR = 2.5e-2
+#: Silhouette-band pixels allowed over MAX_INTERIOR: measured at most 1 at shininess 32 and 64
+#: (4.7e-2, a sphere's rim pixel), and at most 14 at shininess 0, where the highlight is a whole
+#: step (m_spec s_spec) that the n.l > 0 gate turns on or off, and SwiftShader's n.l near the
+#: terminator differs from float64's by more than float32 rounding.
+MAX_SILHOUETTE_OVER = 16
+#: Median max-channel error over the commonly covered pixels (measured at most 4.2e-4; the
 #: diffuse term 1% too large gives 3.4e-3 or more).
 MAX_MEDIAN = 1e-3
 #: A neighbour whose world point is this many times the image's median neighbour spacing away

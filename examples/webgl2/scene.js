@@ -83,7 +83,10 @@ export function normalMatrix(m) {
 /** The camera's view and projection, (16,) column-major each, for a width x height image. */
 export function cameraMatrices(scene) {
   const c = scene.camera;
-  return { view: lookAt(c.eye, c.target, c.up), projection: perspective(c.fov_y, scene.width / scene.height, c.near, c.far) };
+  return {
+    view: lookAt(c.eye, c.target, c.up),
+    projection: perspective(c.fov_y, scene.width / scene.height, c.near, c.far),
+  };
 }
 
 /** Rows reversed: GL reads the bottom row first, the result holds row 0 at the top. */
