@@ -28,6 +28,7 @@ python3 -m pip wheel -q --no-deps -w .whl "${opengl:-PyOpenGL}"
 # phongpack itself, built with this checkout's .venv (its setuptools), so that its pytest plugin
 # and `phongpack` command are registered there too.
 .venv/bin/python -m pip wheel -q --no-deps --no-build-isolation -w .whl .
+rm -rf build  # setuptools' scratch folder in the checkout
 # The GL loaders, unpacked over / on the GPU machine by check.sh (its image has the driver only).
 rm -rf .gl && mkdir -p .gl /tmp/amd64/partial
 o=(-oAPT::Architecture=amd64 -oAPT::Architectures=amd64 -oDir::State::Lists=/tmp/amd64)
