@@ -3,6 +3,9 @@
 ``create_context("auto")`` tries each backend in order and, when all fail, raises a
 :class:`~phongpack.errors.BackendError` that lists every attempt, its reason and the Debian
 packages that fix it. PHONGPACK_BACKEND forces a backend like the ``--backend`` option.
+
+``api="gles"`` makes an OpenGL ES 3 context instead (EGL only, :mod:`phongpack.gl.gles`): the
+one that compiles the ``#version 300 es`` shaders as they are.
 """
 
 from __future__ import annotations
@@ -17,12 +20,19 @@ import moderngl
 from ..errors import BackendError, opt
 
 BACKENDS = ("egl", "osmesa")
+#: The client APIs: desktop OpenGL 3.3 core, or OpenGL ES 3 (EGL only).
+APIS = ("gl", "gles")
 REQUIRED_GL = 330
+REQUIRED_GLES = 300
+#: What the float32 colour target needs on OpenGL ES (core ES 3 cannot render to RGBA32F).
+GLES_FLOAT_TARGET = "GL_EXT_color_buffer_float"
 
 #: What to install when a backend fails (Debian/Ubuntu package names).
 PACKAGES = {
     "egl": "libegl1 libgl1-mesa-dri (Mesa's EGL with llvmpipe) or a GPU driver with EGL",
     "osmesa": "libosmesa6",
+    "gles": ("libgles2 libegl1 libegl-mesa0 libgl1-mesa-dri (Mesa's OpenGL ES through EGL) "
+             "or a GPU driver with EGL and OpenGL ES 3"),
 }
 
 GL_SHADING_LANGUAGE_VERSION = 0x8B8C
@@ -36,6 +46,7 @@ class GLContext:
     backend: str
     get_proc: Callable[[str], int]
     loader: Any = field(default=None, repr=False)
+    api: str = "gl"  # "gl" (desktop OpenGL) or "gles" (OpenGL ES)
 
     def glsl_version(self) -> str:
         """GL_SHADING_LANGUAGE_VERSION of this context, read through the backend's loader."""
@@ -85,19 +96,56 @@ def _create_osmesa() -> GLContext:
     from .osmesa import OSMesaLoader
 
     loader = OSMesaLoader()
-    previous = getattr(moderngl, "_store", None)
-    saved = previous.default_context if previous is not None else None
-    moderngl.init_context(loader=loader)
-    ctx = moderngl.get_context()
-    if previous is not None:
-        # init_context installs the new context as moderngl's process-wide default; put back
-        # whatever was there so two backends can live in one process.
-        previous.default_context = saved
+    ctx = _init_with_loader(loader)
     if ctx.version_code < REQUIRED_GL:
         ctx.release()
         raise RuntimeError(f"OSMesa gave OpenGL {ctx.version_code}, need {REQUIRED_GL}")
     loader.leave()  # creating it made it current: an EGL context of this process gets its GL back
     return GLContext(ctx=ctx, backend="osmesa", get_proc=loader.load_opengl_function, loader=loader)
+
+
+def _init_with_loader(loader: Any) -> moderngl.Context:
+    """A moderngl context on ``loader``'s current context, leaving moderngl's process-wide default
+    as it was: init_context installs the new context there, and two contexts (backends, APIs)
+    must be able to live in one process."""
+    previous = getattr(moderngl, "_store", None)
+    saved = previous.default_context if previous is not None else None
+    try:
+        moderngl.init_context(loader=loader)
+        return moderngl.get_context()
+    finally:
+        if previous is not None:
+            previous.default_context = saved
+
+
+def _create_gles() -> GLContext:
+    """An OpenGL ES 3 context (EGL, surfaceless) handed to moderngl through the ctypes loader."""
+    from .gles import GLESLoader
+
+    loader = GLESLoader()
+    try:
+        try:
+            ctx = _init_with_loader(loader)
+        except BaseException:
+            loader.release()
+            raise
+        # moderngl reads info and extensions once, from whatever context is current then: read
+        # them while this one is.
+        ctx.info, ctx.extensions
+        # moderngl's set-up enables a desktop-only state on ES, and its info asks for desktop-only
+        # limits (GL_INVALID_ENUM, harmless): read the error flag now so that the first error a
+        # caller reads is its own.
+        ctx.error
+        if ctx.version_code < REQUIRED_GLES:
+            ctx.release()
+            raise RuntimeError(f"EGL gave OpenGL ES {ctx.version_code}, need {REQUIRED_GLES}")
+        if GLES_FLOAT_TARGET not in ctx.extensions:
+            ctx.release()
+            raise RuntimeError(f"{ctx.info['GL_RENDERER']} has no {GLES_FLOAT_TARGET}, which the float32 (RGBA32F) "
+                               f"render target needs on OpenGL ES")
+    finally:
+        loader.leave()  # an EGL desktop context current before gets its GL back
+    return GLContext(ctx=ctx, backend="egl", get_proc=loader.load_opengl_function, loader=loader, api="gles")
 
 
 _FACTORIES: dict[str, Callable[[], GLContext]] = {"egl": _create_egl, "osmesa": _create_osmesa}
@@ -111,8 +159,17 @@ def resolve_backend(backend: str | None) -> str:
     return name
 
 
-def create_context(backend: str | None = "auto") -> GLContext:
-    """Create a GL 3.3+ context with ``backend`` (auto: egl, then osmesa).
+def resolve_api(api: str | None) -> str:
+    """The client API: ``gl`` (None too) or ``gles``; BackendError naming the field otherwise."""
+    name = api or "gl"
+    if name not in APIS:
+        raise BackendError(f"{opt('api')}: expected gl or gles; got {name!r}")
+    return name
+
+
+def create_context(backend: str | None = "auto", api: str | None = "gl") -> GLContext:
+    """Create a GL 3.3+ context with ``backend`` (auto: egl, then osmesa), or with ``api="gles"``
+    an OpenGL ES 3 context through EGL.
 
     Raises
     ------
@@ -120,6 +177,8 @@ def create_context(backend: str | None = "auto") -> GLContext:
         When no backend works; the message names each attempt, why it failed, and what to install.
     """
     name = resolve_backend(backend)
+    if resolve_api(api) == "gles":
+        return _create_gles_or_fail(name)
     order = BACKENDS if name == "auto" else (name,)
     failures = []
     for candidate in order:
@@ -131,9 +190,23 @@ def create_context(backend: str | None = "auto") -> GLContext:
     raise BackendError("no OpenGL 3.3 context could be created; tried " + "; ".join(failures))
 
 
-def probe(backend: str) -> tuple[GLContext | None, str]:
-    """Try one backend; return (context or None, 'ok' or the reason it failed)."""
+def _create_gles_or_fail(backend: str) -> GLContext:
+    """The OpenGL ES context, or one BackendError with the reason and what to install."""
+    if backend == "osmesa":
+        raise BackendError(f"{opt('api', 'gles')}: OpenGL ES comes through EGL only; {opt('backend', 'osmesa')} "
+                           f"makes desktop OpenGL contexts (use {opt('backend', 'egl')} or auto)")
     try:
-        return create_context(backend), "ok"
+        return _create_gles()
+    except Exception as exc:  # any failure is reported as one line with the packages that fix it
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise BackendError(f"no OpenGL ES 3 context could be created: {reason} (install: {PACKAGES['gles']})") from None
+
+
+def probe(backend: str, api: str = "gl") -> tuple[GLContext | None, str]:
+    """Try one backend (or, with ``api="gles"``, the OpenGL ES context); return (context or
+    None, 'ok' or the reason it failed)."""
+    try:
+        return create_context(backend, api), "ok"
     except BackendError as exc:
-        return None, str(exc).split("tried ", 1)[-1]
+        text = str(exc)
+        return None, (text.split("tried ", 1)[-1] if api == "gl" else text.split("created: ", 1)[-1])
