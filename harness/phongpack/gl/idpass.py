@@ -3,7 +3,9 @@
 Each triangle's vertices carry barycentric attributes (1,0,0), (0,1,0), (0,0,1), so GL's
 perspective-correct interpolation yields the barycentrics of the pixel centre; a flat attribute
 carries the triangle's index. The vertex stage includes the pack's ``chunks/transform.glsl``,
-the same code that places every shaded vertex.
+the same code that places every shaded vertex. On OpenGL ES the same texts are compiled as
+``#version 300 es`` (highp): the ID pass draws into the shaded image's RGBA32F target, so float
+IDs stay exact below 2^24 there too.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from ..model.frame import Frame
 from ..model.meshes import LoadedMesh
 from ..reference.visibility import Visibility
 from ..resources import glsl_dir
-from .shaders import resolve_includes
+from .shaders import for_api, resolve_includes
 
 if TYPE_CHECKING:  # pragma: no cover
     from .renderer import Renderer
@@ -31,11 +33,13 @@ MAX_ID_TRIANGLES = 1 << 24
 _HERE = Path(__file__).resolve().parent
 
 
-@lru_cache(maxsize=1)
-def _sources() -> tuple[str, str]:
-    """The ID pass's vertex and fragment texts, includes resolved from the pack's shader folder."""
+@lru_cache(maxsize=2)
+def _sources(api: str = "gl") -> tuple[str, str]:
+    """The ID pass's vertex and fragment texts for ``api`` ("gl", "gles"), includes resolved from
+    the pack's shader folder; for OpenGL ES opened by the 300 es lines the shaders ship with."""
     root = glsl_dir()
-    return tuple(resolve_includes(_HERE / name, line_directives=False, root=root).text
+    return tuple(for_api(resolve_includes(_HERE / name, line_directives=False, root=root), api,
+                         line_directives=False).text
                  for name in ("idpass.vert", "idpass.frag"))
 
 
@@ -49,7 +53,7 @@ def gpu_visibility(renderer: "Renderer", loaded: LoadedMesh, frame: Frame) -> Vi
     positions = loaded.positions[faces].reshape(-1, 3).astype(np.float32)
     bary = np.tile(np.eye(3, dtype=np.float32), (len(faces), 1))
     tri = np.repeat(np.arange(len(faces), dtype=np.float32), 3)
-    program = renderer.cached_program("id-pass", *_sources())
+    program = renderer.cached_program("id-pass", *_sources(renderer.api))
     ctx = renderer.ctx
     with ctx:
         buffers = [ctx.buffer(positions.tobytes()), ctx.buffer(bary.tobytes()), ctx.buffer(tri.tobytes())]

@@ -184,10 +184,11 @@ class RendererOptions:
     backend: str | None = None  # "auto", "egl", "osmesa"; None: PHONGPACK_BACKEND or auto
     glsl_dir: Path | None = None  # None: PHONGPACK_GLSL_DIR or the pack's glsl/
     max_lights: int = DEFAULT_MAX_LIGHTS
+    api: str = "gl"  # "gl" (desktop OpenGL 3.3 core) or "gles" (OpenGL ES 3)
 
     def create(self) -> "Renderer":
         """A new Renderer (one GL context) with these settings."""
-        return Renderer(backend=self.backend, glsl_dir=self.glsl_dir, max_lights=self.max_lights)
+        return Renderer(backend=self.backend, glsl_dir=self.glsl_dir, max_lights=self.max_lights, api=self.api)
 
 
 class Renderer:
@@ -199,17 +200,22 @@ class Renderer:
         Context backend; auto tries EGL, then OSMesa. PHONGPACK_BACKEND applies when None.
     glsl_dir : path, optional
         Shader folder: the pack's source layout (``glsl/``) or the drop-in layout of
-        ``glsl/dist/330``; default PHONGPACK_GLSL_DIR or the pack's ``glsl/``. Programs named
-        by files (``vertex=``, ``fragment=``) need no folder.
+        ``glsl/dist/330`` (``glsl/dist/300es`` with ``api="gles"``); default PHONGPACK_GLSL_DIR
+        or the pack's ``glsl/``. Programs named by files (``vertex=``, ``fragment=``) need no folder.
     max_lights : int
         Capacity of the light arrays (the MAX_LIGHTS define), 1 to the context's limit.
+    api : {"gl", "gles"}
+        ``gl``: a desktop OpenGL 3.3 core context, which compiles ``#version 330 core`` files.
+        ``gles``: an OpenGL ES 3 context through EGL, which compiles ``#version 300 es`` files
+        as they are (glsl/dist/300es); the source layout is compiled with the ``300 es`` and
+        precision lines of those copies. A user's file written for the other API is refused.
     """
 
     def __init__(self, backend: str | None = "auto", glsl_dir: str | Path | None = None,
-                 max_lights: int = DEFAULT_MAX_LIGHTS) -> None:
+                 max_lights: int = DEFAULT_MAX_LIGHTS, api: str = "gl") -> None:
         self.shaders = open_shader_folder(glsl_dir if glsl_dir is not None else default_glsl_dir())
         self.glsl_dir = self.shaders.path
-        self.gl: GLContext = create_context(backend)
+        self.gl: GLContext = create_context(backend, api)
         self.ctx = self.gl.ctx
         self.info = dict(self.ctx.info)
         limit = light_limit(self.info)
@@ -218,7 +224,7 @@ class Renderer:
             raise PhongpackError(f"{opt('max_lights')}: expected an integer from 1 to {limit} (this GL's uniform limit); got {max_lights!r}")
         self.max_lights = max_lights
         self.max_size = size_limit(self.info)
-        self.programs = ProgramCache(self.ctx)
+        self.programs = ProgramCache(self.ctx, self.api)
         self._meshes: dict[int, tuple[np.ndarray, _GpuMesh]] = {}
         self._graveyard: list[_GpuMesh] = []  # buffers of dead meshes, released at the next upload
         self._targets: dict[tuple[int, int], moderngl.Framebuffer] = {}
@@ -233,6 +239,11 @@ class Renderer:
     def backend(self) -> str:
         """Name of the backend that made the context."""
         return self.gl.backend
+
+    @property
+    def api(self) -> str:
+        """The context's client API: "gl" (desktop OpenGL) or "gles" (OpenGL ES)."""
+        return self.gl.api
 
     def light_capacity(self, count: int) -> int:
         """MAX_LIGHTS of the program that draws ``count`` lights: the next power of two, at most

@@ -26,7 +26,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 #: Files of the pack's source layout (``glsl/``: includes, defines overridden per variant).
 REQUIRED_FILES = ("gouraud.vert", "gouraud.frag", "phong.vert", "phong.frag")
-#: Variant -> its two files in the drop-in layout (``glsl/dist/330``: self-contained, compiled as they are).
+#: Variant -> its two files in the drop-in layout (``glsl/dist/330`` or ``300es``: self-contained, compiled as they are).
 DROP_IN_FILES = {v: (f"{v}.vert", f"{v}.frag") for v in VARIANTS}
 
 MAX_INCLUDE_DEPTH = 8
@@ -58,9 +58,10 @@ class ShaderFolder:
 
     ``source``: the pack's ``glsl/`` (gouraud.vert/.frag and phong.vert/.frag with ``#include``
     chunks); each variant is its files with ``PP_SPECULAR_BLINN`` and ``MAX_LIGHTS`` set.
-    ``drop-in``: the self-contained files of ``glsl/dist/330`` (gouraud, phong, blinn-phong, each
-    ``.vert`` and ``.frag``); each variant is rendered from its own two files, as they are but for
-    the surface options a model turns on (their ``#define PP_... 0`` lines set to 1).
+    ``drop-in``: the self-contained files of ``glsl/dist/330`` (or ``glsl/dist/300es`` for OpenGL
+    ES: gouraud, phong, blinn-phong, each ``.vert`` and ``.frag``); each variant is rendered from
+    its own two files, as they are but for the surface options a model turns on (their
+    ``#define PP_... 0`` lines set to 1).
     """
 
     path: Path
@@ -108,7 +109,7 @@ def open_shader_folder(glsl_dir: str | os.PathLike[str]) -> ShaderFolder:
         return ShaderFolder(path.resolve(), "drop-in")
     raise ShaderError(
         f"{opt('glsl_dir')} {path}: neither layout the harness reads: the pack's source layout "
-        f"({', '.join(REQUIRED_FILES)} with #include chunks) or the drop-in layout of glsl/dist/330 "
+        f"({', '.join(REQUIRED_FILES)} with #include chunks) or the drop-in layout of glsl/dist/330 or glsl/dist/300es "
         f"(self-contained {', '.join(n for names in DROP_IN_FILES.values() for n in names)})"
         + (f"; missing {', '.join(n for n in REQUIRED_FILES if n not in sources)}" if not pairs else ""))
 
@@ -119,15 +120,52 @@ def glsl_version(text: str) -> tuple[int, str]:
     return (int(match.group(1)), match.group(2) or "") if match else (110, "")
 
 
-def check_desktop_glsl(source: "Source") -> None:
-    """Raise ShaderError for an OpenGL ES shader: the harness makes desktop GL contexts only, and
-    a shipped file is compiled as it is, never rewritten to another version."""
+#: What each client API compiles: (the #version a user's file must have, its description).
+API_GLSL = {"gl": ("#version 330 core", "desktop OpenGL"), "gles": ("#version 300 es", "OpenGL ES")}
+
+
+def check_glsl_api(source: "Source", api: str = "gl") -> None:
+    """Raise ShaderError (one line naming the file, its #version and the one ``api`` expects)
+    when a user's file is not written for ``api``: ``gl`` takes desktop GLSL (330 core and the
+    like), ``gles`` takes ES GLSL (300 es and newer). A shipped file is compiled as it is, never
+    rewritten to another version, so a file for the other API cannot run."""
     number, profile = glsl_version(source.text)
-    if profile == "es":
-        raise ShaderError(
-            f"{source.describe(0)}: #version {number} es is OpenGL ES GLSL; the harness has no OpenGL ES "
-            f"context yet and never rewrites a file's #version, so it cannot run this file as it is "
-            f"(test its desktop twin, e.g. the glsl/dist/330 copy)")
+    is_es = profile == "es"
+    if is_es == (api == "gles"):
+        return
+    found = _VERSION_RE.search(source.text)
+    has = f"#version {number}{' ' + profile if profile else ''}" if found else "no #version line (GLSL 1.10)"
+    kind = "OpenGL ES GLSL" if is_es else "desktop GLSL"
+    other = "gl" if api == "gles" else "gles"
+    raise ShaderError(
+        f"{source.describe(0)}: {has} is {kind}; {opt('api', api)} ({API_GLSL[api][1]}) expects "
+        f"{API_GLSL[api][0]} and never rewrites a file's #version (run this file with {opt('api', other)})")
+
+
+def version_header(api: str) -> list[str]:
+    """The lines that open a program of the pack's source layout compiled for ``api``: its
+    ``#version`` line as in the sources for ``gl``; for ``gles`` the ``#version 300 es`` and
+    precision lines the glsl/dist/300es copies open with (the dist generator's own lines)."""
+    from .dist import TARGETS  # imported here: dist builds on this module
+
+    version, preamble = TARGETS["300es" if api == "gles" else "330"]
+    return [version, *preamble]
+
+
+def for_api(source: "Source", api: str, *, line_directives: bool = True) -> "Source":
+    """``source`` (of the pack's source layout or an internal pass) with its first line, the
+    ``#version`` line, replaced by :func:`version_header` of ``api``; unchanged for ``gl``.
+
+    With ``line_directives`` a ``#line 2 0`` follows the header, so compiler logs keep naming
+    the source's own line numbers.
+    """
+    if api != "gles":
+        return source
+    lines = source.text.split("\n")
+    if not lines or not _VERSION_RE.match(lines[0]):
+        raise ShaderError(f"{source.describe(0)}: first line must be #version (replaced for OpenGL ES)")
+    header = version_header(api) + (["#line 2 0"] if line_directives else [])
+    return Source(text="\n".join(header + lines[1:]), files=list(source.files))
 
 
 @dataclass
@@ -215,9 +253,11 @@ def _has_define(text: str, name: str) -> bool:
 
 
 def program_sources(
-    glsl_dir: Path, shading: str, defines: dict[str, object], *, line_directives: bool = True
+    glsl_dir: Path, shading: str, defines: dict[str, object], *, line_directives: bool = True, api: str = "gl"
 ) -> tuple[Source, Source]:
-    """Resolved (vertex, fragment) sources of a variant with ``defines`` applied to both stages.
+    """Resolved (vertex, fragment) sources of a variant with ``defines`` applied to both stages;
+    for ``api="gles"`` opened by the ``#version 300 es`` and precision lines of the glsl/dist/300es
+    copies (:func:`for_api`), the text those copies hold.
 
     A surface option (OPTION_DEFINES) that is on must have its ``#define`` line in both stages,
     which must agree on what passes between them; one that is off is set where its line is and
@@ -234,20 +274,22 @@ def program_sources(
         # A define only one stage declares (MAX_LIGHTS lives in lighting.glsl) is skipped there.
         present = {k: v for k, v in defines.items() if _has_define(src.text, k)}
         src.text = apply_defines(src.text, present, origin=str(glsl_dir / name))
-        stages.append(src)
+        stages.append(for_api(src, api, line_directives=line_directives))
     missing = [k for k in defines if k not in OPTION_DEFINES and not any(_has_define(s.text, k) for s in stages)]
     if missing:
         raise ShaderError(f"{glsl_dir}: no '#define {missing[0]} ...' line in {vert_name} or {frag_name}")
     return stages[0], stages[1]
 
 
-def file_sources(vertex: Path, fragment: Path, defines: dict[str, object] | None = None) -> tuple[Source, Source]:
+def file_sources(vertex: Path, fragment: Path, defines: dict[str, object] | None = None,
+                 api: str = "gl") -> tuple[Source, Source]:
     """The two files of a user's program, compiled as they are: only ``#include`` lines (if any)
     are resolved, beside each file, and ``defines`` (surface options turned on; none by default)
-    are given to existing ``#define`` lines, which each file must have."""
+    are given to existing ``#define`` lines, which each file must have. Each file's ``#version``
+    must be one ``api`` compiles (:func:`check_glsl_api`)."""
     stages = (resolve_includes(vertex), resolve_includes(fragment))
     for stage in stages:
-        check_desktop_glsl(stage)
+        check_glsl_api(stage, api)
         for name, value in (defines or {}).items():
             if not _has_define(stage.text, name):
                 raise ShaderError(f"{stage.describe(0)}: no '#define {name} ...' line to set to {value} (the "
@@ -335,8 +377,9 @@ class ProgramInfo:
 class ProgramCache:
     """Linked programs of one GL context, keyed by what they were built from (files, defines)."""
 
-    def __init__(self, ctx: "moderngl.Context") -> None:
+    def __init__(self, ctx: "moderngl.Context", api: str = "gl") -> None:
         self.ctx = ctx
+        self.api = api  # "gl" or "gles": the #version the programs are compiled for
         self._programs: dict[tuple, "moderngl.Program"] = {}
         self.info: dict[int, ProgramInfo] = {}  # by program.glo
         # What produced the sources of a build: (file, mtime_ns, size) of every file read, and the
@@ -364,7 +407,7 @@ class ProgramCache:
             return self.get_files(*folder.variant_files(shading), label=f"{shading} from {folder.path}",
                                   defines=options)
         build = (str(folder.path), shading, tuple(sorted(defines.items())))
-        sources = self._current_sources(build, lambda: program_sources(folder.path, shading, defines))
+        sources = self._current_sources(build, lambda: program_sources(folder.path, shading, defines, api=self.api))
         key = (*build, source_hash([s.text for s in sources]))  # an edited file is another program
         program = self._programs.get(key)
         if program is None:
@@ -377,7 +420,7 @@ class ProgramCache:
         recompiled when either file's text changes."""
         defines = dict(defines or {})
         build = ("files", str(Path(vertex).resolve()), str(Path(fragment).resolve()), tuple(sorted(defines.items())))
-        sources = self._current_sources(build, lambda: file_sources(Path(vertex), Path(fragment), defines))
+        sources = self._current_sources(build, lambda: file_sources(Path(vertex), Path(fragment), defines, self.api))
         key = (*build, source_hash([s.text for s in sources]))
         program = self._programs.get(key)
         if program is None:
