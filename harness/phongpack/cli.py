@@ -71,11 +71,19 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=parse_size, metavar="WxH", help="image size, overrides [render]")
     parser.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None,
                         help="GL context backend (default: PHONGPACK_BACKEND or auto)")
+    _api_option(parser)
     parser.add_argument("--glsl-dir", type=Path, default=None,
                         help="load shader sources from this folder (default: PHONGPACK_GLSL_DIR or the pack's glsl/)")
     parser.add_argument("--max-lights", type=int, default=DEFAULT_MAX_LIGHTS, metavar="N",
                         help=f"MAX_LIGHTS define, the light arrays' capacity (default {DEFAULT_MAX_LIGHTS})")
     _model_options(parser)
+
+
+def _api_option(parser: argparse.ArgumentParser) -> None:
+    """--api: desktop OpenGL (330 core shaders) or OpenGL ES 3 (300 es shaders)."""
+    parser.add_argument("--api", choices=("gl", "gles"), default="gl",
+                        help="client API: gl, desktop OpenGL 3.3 core, compiles #version 330 core files (default); "
+                             "gles, OpenGL ES 3 through EGL, compiles #version 300 es files (glsl/dist/300es) as they are")
 
 
 def _model_options(parser: argparse.ArgumentParser) -> None:
@@ -178,6 +186,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--turntable", type=int, metavar="N", help="also write N views around each model (GIF)")
     compare.add_argument("--srgb", action="store_true", help="sRGB-encode the tiles")
     compare.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None)
+    _api_option(compare)
     compare.add_argument("--glsl-dir", type=Path, default=None)
     compare.add_argument("--max-lights", type=int, default=DEFAULT_MAX_LIGHTS, metavar="N")
     _model_options(compare)
@@ -193,6 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
     regress.add_argument("--report", type=Path, metavar="DIR", help="write an HTML report here")
     regress.add_argument("--glsl-dir", type=Path, default=None, help="shader sources to test")
     regress.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None)
+    _api_option(regress)
     regress.add_argument("--max-lights", type=int, default=DEFAULT_MAX_LIGHTS, metavar="N")
     regress.add_argument("-j", "--jobs", type=int, default=1, metavar="N", help="render with N processes")
     regress.add_argument("--shard", metavar="I/N", help="only the cases of shard I of N (by a hash of each case's name)")
@@ -206,8 +216,10 @@ def build_parser() -> argparse.ArgumentParser:
     merge.add_argument("--overwrite", action="store_true", help="replace an earlier report in OUT")
     merge.set_defaults(func=cmd_report_merge)
 
-    info = sub.add_parser("info", help="show each backend's status and GL limits")
+    info = sub.add_parser("info", help="show each backend's and API's status and GL limits")
     info.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None, help="probe only this backend")
+    info.add_argument("--api", choices=("gl", "gles"), default=None,
+                      help="probe only this client API (default: both, gl on each backend and gles on EGL)")
     info.set_defaults(func=cmd_info)
 
     dist = sub.add_parser("dist", help="regenerate (or --check) the self-contained shaders in glsl/dist")
@@ -231,15 +243,15 @@ def load_inputs(args: argparse.Namespace):
 
 
 def make_renderer(args: argparse.Namespace):
-    """A Renderer from --backend, --glsl-dir and --max-lights."""
+    """A Renderer from --backend, --api, --glsl-dir and --max-lights."""
     return renderer_options(args).create()
 
 
 def renderer_options(args: argparse.Namespace):
-    """The typed renderer settings of --backend, --glsl-dir and --max-lights."""
+    """The typed renderer settings of --backend, --api, --glsl-dir and --max-lights."""
     from .gl.renderer import RendererOptions
 
-    return RendererOptions(backend=args.backend, glsl_dir=args.glsl_dir, max_lights=args.max_lights)
+    return RendererOptions(backend=args.backend, glsl_dir=args.glsl_dir, max_lights=args.max_lights, api=args.api)
 
 
 def _number_list(text: str, flag: str) -> float | int | tuple:
@@ -293,7 +305,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         loaded, frame = renderer.resolve(loaded, scene)
         image = renderer.render_spec(loaded, frame, spec)
         notes = renderer.program_notes(renderer.last_program, spec.interface, loaded)
-        backend = renderer.backend
+        backend = renderer.backend + (" (OpenGL ES)" if renderer.api == "gles" else "")
     for note in notes:
         print(f"note: {note}")
     write_image(args.output, image, srgb=args.srgb, overwrite=args.overwrite)
@@ -347,7 +359,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         notes = renderer.program_notes(renderer.last_program, spec.interface, loaded)
         context = {"model": str(args.model), "scene": str(args.scene) if args.scene else None,
                    "visibility": args.visibility, "size": [frame.width, frame.height], "lights": len(frame.lights),
-                   "backend": renderer.backend, "gl_renderer": renderer.info["GL_RENDERER"],
+                   "backend": renderer.backend, "api": renderer.api, "gl_renderer": renderer.info["GL_RENDERER"],
                    "gl_version": renderer.info["GL_VERSION"], "phongpack": version,
                    "program": spec.label if files else str(renderer.glsl_dir),
                    "tol": gates.tol, "max_over": gates.max_over, "max_coverage_mismatch": gates.max_coverage_mismatch,
@@ -355,7 +367,8 @@ def cmd_check(args: argparse.Namespace) -> int:
     for note in notes:
         print(f"note: {note}")
     print(f"{args.model}: {frame.width}x{frame.height}, {len(frame.lights)} lights, visibility {args.visibility}, "
-          f"tol {gates.tol:g}, on {context['backend']}" + (f", program {spec.label}" if files else ""))
+          f"tol {gates.tol:g}, on {context['backend']}" + (" (OpenGL ES)" if context["api"] == "gles" else "")
+          + (f", program {spec.label}" if files else ""))
     print(format_table(results))
     if report is not None:
         write_report(report, results, context)
@@ -474,26 +487,36 @@ def cmd_report_merge(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    """``phongpack info``: each backend's status, GL strings and the limits on lights and size."""
+    """``phongpack info``: each backend's and API's status, GL strings and the limits on lights
+    and size; 0 when one works, 1 when none does."""
     from .gl.context import BACKENDS, probe, resolve_backend
     from .gl.renderer import light_limit, size_limit
 
     chosen = resolve_backend(args.backend)
     print(f"phongpack {__version__}")
     print(f"MAX_LIGHTS default: {DEFAULT_MAX_LIGHTS} (raise with --max-lights N, up to the uniform limit below)")
+    # OpenGL ES comes through EGL only: probed when EGL is (auto or egl).
+    attempts = [(name, "gl") for name in (BACKENDS if chosen == "auto" else (chosen,)) if args.api in (None, "gl")]
+    if args.api in (None, "gles") and chosen in ("auto", "egl"):
+        attempts.append(("egl", "gles"))
+    if not attempts:
+        raise PhongpackError("--api gles: OpenGL ES comes through EGL only; --backend osmesa makes desktop "
+                             "OpenGL contexts (use --backend egl or auto)")
     working = 0
-    for name in BACKENDS if chosen == "auto" else (chosen,):
-        gl, status = probe(name)
+    for name, api in attempts:
+        label = f"backend {name}" if api == "gl" else f"backend {name}, api gles"
+        gl, status = probe(name, api)
         if gl is None:
-            print(f"backend {name}: unavailable: {status}")
+            print(f"{label}: unavailable: {status}")
             continue
         working += 1
         info = gl.ctx.info
-        print(f"backend {name}: ok")
+        print(f"{label}: ok")
         print(f"  vendor: {info['GL_VENDOR']}")
         print(f"  renderer: {info['GL_RENDERER']}")
         print(f"  version: {info['GL_VERSION']}")
         print(f"  GLSL version: {gl.glsl_version()}")
+        print(f"  shaders: {'#version 330 core (glsl/dist/330)' if api == 'gl' else '#version 300 es (glsl/dist/300es)'}")
         print(f"  max lights: {light_limit(info)} (GL_MAX_VERTEX_UNIFORM_COMPONENTS {info['GL_MAX_VERTEX_UNIFORM_COMPONENTS']}, "
               f"GL_MAX_FRAGMENT_UNIFORM_COMPONENTS {info['GL_MAX_FRAGMENT_UNIFORM_COMPONENTS']}, 20 per light)")
         print(f"  max image side: {size_limit(info)} (GL_MAX_RENDERBUFFER_SIZE {info['GL_MAX_RENDERBUFFER_SIZE']}, "

@@ -16,7 +16,9 @@ Options: ``--phongpack-baselines DIR`` (default ``<rootdir>/baselines``),
 ``--phongpack-update[=all|missing]`` (write the baselines of the checks that fail or have none;
 ``=missing``: only those that have none), ``--phongpack-report DIR`` (one HTML report, merged
 across xdist workers), ``--phongpack-shard I/N`` (run only the tests of shard I of N, chosen by a
-stable hash of each test's node id, :mod:`phongpack.verify.shards`; the others are deselected).
+stable hash of each test's node id, :mod:`phongpack.verify.shards`; the others are deselected),
+``--phongpack-api gl|gles`` (the client API of ``phongpack_renderer``: desktop OpenGL, default, or
+OpenGL ES 3, which compiles ``#version 300 es`` files).
 
 This module's top level imports only pytest and the standard library: an unrelated pytest
 session pays nothing for NumPy, OpenGL or the harness, which load when a fixture or an option
@@ -83,6 +85,9 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     group.addoption("--phongpack-report", metavar="DIR", default=None, help="write an HTML report here")
     group.addoption("--phongpack-shard", metavar="I/N", default=None, type=_shard,
                     help="run only the tests of shard I of N (by a stable hash of each test's node id)")
+    group.addoption("--phongpack-api", choices=("gl", "gles"), default="gl",
+                    help="client API of phongpack_renderer: gl, desktop OpenGL 3.3 core (default), or gles, "
+                         "OpenGL ES 3 (compiles #version 300 es files)")
 
 
 def _shard(text: str):
@@ -145,14 +150,15 @@ def pytest_configure(config: pytest.Config) -> None:
 
 @pytest.fixture(scope="session")
 def phongpack_renderer(pytestconfig: pytest.Config):
-    """One Renderer for the session (per xdist worker); honours PHONGPACK_GLSL_DIR.
+    """One Renderer for the session (per xdist worker) of the API --phongpack-api names; honours
+    PHONGPACK_GLSL_DIR.
 
     The session remembers it: ``phongpack_baseline.check`` records its facts (GL renderer and
     version, the label and shader hash of the program it drew last) with each baseline.
     """
     from .gl.renderer import Renderer
 
-    renderer = Renderer()
+    renderer = Renderer(api=pytestconfig.getoption("--phongpack-api"))
     state = pytestconfig.stash[STATE]
     state.renderer = renderer
     yield renderer

@@ -37,12 +37,12 @@ _WORKER = None  # the Renderer of a worker process
 _WORKER_MESHES: dict = {}  # a worker's meshes, by path
 
 
-def _init_worker(backend: str | None, glsl_dir: str | None, max_lights: int) -> None:
+def _init_worker(backend: str | None, glsl_dir: str | None, max_lights: int, api: str = "gl") -> None:
     """Process-pool initialiser: one Renderer per worker."""
     global _WORKER
     from ..gl.renderer import Renderer
 
-    _WORKER = Renderer(backend=backend, glsl_dir=glsl_dir, max_lights=max_lights)
+    _WORKER = Renderer(backend=backend, glsl_dir=glsl_dir, max_lights=max_lights, api=api)
 
 
 def render_case(renderer, case: Case, meshes: dict | None = None) -> tuple[np.ndarray, dict]:
@@ -70,19 +70,20 @@ def _render_in_worker(case: Case) -> tuple[np.ndarray, dict]:
 
 
 def render_all(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Path | None,
-               max_lights: int = DEFAULT_MAX_LIGHTS) -> list[tuple[np.ndarray, dict]]:
-    """Every case's (image, facts), in order; ``jobs`` > 1 uses that many worker processes."""
+               max_lights: int = DEFAULT_MAX_LIGHTS, api: str = "gl") -> list[tuple[np.ndarray, dict]]:
+    """Every case's (image, facts), in order; ``jobs`` > 1 uses that many worker processes
+    (each with its own context of ``backend`` and ``api``)."""
     if jobs <= 1 or len(cases) <= 1:
         from ..gl.renderer import Renderer
 
-        with Renderer(backend=backend, glsl_dir=glsl_dir, max_lights=max_lights) as renderer:
+        with Renderer(backend=backend, glsl_dir=glsl_dir, max_lights=max_lights, api=api) as renderer:
             meshes: dict = {}
             return [render_case(renderer, c, meshes) for c in cases]
     import multiprocessing
 
     with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
                              initializer=_init_worker,
-                             initargs=(backend, str(glsl_dir) if glsl_dir else None, max_lights)) as pool:
+                             initargs=(backend, str(glsl_dir) if glsl_dir else None, max_lights, api)) as pool:
         return list(pool.map(_render_in_worker, cases))
 
 
@@ -167,7 +168,7 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
                       store: bl.BaselineStore) -> int:
     """Render, judge, print, report and (with update) write; Ctrl-C anywhere writes nothing."""
     settings = options.renderer
-    results = render_all(cases, options.jobs, settings.backend, settings.glsl_dir, settings.max_lights)
+    results = render_all(cases, options.jobs, settings.backend, settings.glsl_dir, settings.max_lights, settings.api)
     entries, outcomes = [], []
     for case, (image, facts) in zip(cases, results):
         outcome = store.judge(case.name, image, case.tolerances, facts)
