@@ -27,12 +27,38 @@ BUNDLED = [MODELS / name for name in SHADING_MODELS]
 APPEARANCE = [MODELS / name for name in APPEARANCE_MODELS]
 
 
+#: The client APIs the oracle tests run on (``api_renderer``).
+APIS = ("gl", "gles")
+
+
 @pytest.fixture(scope="session")
-def renderer() -> phongpack.Renderer:
-    """The EGL renderer every GPU test shares (programs and buffers cached across tests)."""
+def gl_renderer() -> phongpack.Renderer:
+    """The EGL desktop-GL renderer every GPU test shares (programs and buffers cached across tests)."""
     r = phongpack.Renderer(backend="egl")
     yield r
     r.release()
+
+
+@pytest.fixture(scope="session")
+def renderer(gl_renderer) -> phongpack.Renderer:
+    """The shared desktop-GL renderer (a module that runs on both APIs overrides this name
+    with ``api_renderer``)."""
+    return gl_renderer
+
+
+@pytest.fixture(scope="session")
+def gles_renderer() -> phongpack.Renderer:
+    """The OpenGL ES 3 renderer (EGL) of the session; never skipped: ES is part of what is proven."""
+    r = phongpack.Renderer(backend="egl", api="gles")
+    yield r
+    r.release()
+
+
+@pytest.fixture(params=APIS)
+def api_renderer(request) -> phongpack.Renderer:
+    """The session renderer of each client API in turn: a test that takes it runs on desktop GL
+    and on OpenGL ES (the same shaders, 330 core and 300 es)."""
+    return request.getfixturevalue(f"{request.param}_renderer")
 
 
 @pytest.fixture(scope="session")

@@ -17,6 +17,12 @@ from phongpack import Light, Material, Scene
 from phongpack.model.scene import Camera
 
 from conftest import MODELS
+
+
+@pytest.fixture
+def renderer(api_renderer):
+    """Every GPU test of this module runs on desktop GL and on OpenGL ES (conftest's api_renderer)."""
+    return api_renderer
 from planar import QUAD, quad_image
 
 TOL = 1e-4

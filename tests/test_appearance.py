@@ -22,6 +22,13 @@ from phongpack.verify.check import run_check
 
 from conftest import MODELS
 
+
+@pytest.fixture
+def renderer(api_renderer):
+    """Every GPU test of this module runs on desktop GL and on OpenGL ES (conftest's api_renderer)."""
+    return api_renderer
+
+
 VARIANTS = ["gouraud", "phong", "blinn-phong"]
 TILTED = ["tilted_normals.obj", "tilted_normals.ply", "tilted_normals.glb"]
 SMALL = Scene(width=48, height=48)
@@ -453,7 +460,7 @@ def test_one_shiny_material_does_not_loosen_the_gate_of_the_others(tmp_path, ren
     from phongpack.resources import glsl_dir
     from phongpack.verify.check import SLACK_PIXELS, check_variant
 
-    dist = glsl_dir() / "dist" / "330"
+    dist = glsl_dir() / "dist" / ("300es" if renderer.api == "gles" else "330")  # the copy this API compiles
     frag = (dist / "phong.frag").read_text().replace(
         "o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);",
         "o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()) + vec3(4e-4), 1.0);")
@@ -509,16 +516,21 @@ def test_a_shader_off_by_one_percent_on_the_texture_fails(tmp_path, renderer):
     # The decode allowance is measured, not generous: 1% more texture colour must not pass.
     from phongpack.resources import glsl_dir
 
-    dist = glsl_dir() / "dist" / "330"
+    dist = glsl_dir() / "dist" / ("300es" if renderer.api == "gles" else "330")  # the copy this API compiles
     for stage in ("vert", "frag"):
         text = (dist / f"phong.{stage}").read_text().replace("// #define PP_DIFFUSE_MAP 1", "#define PP_DIFFUSE_MAP 1", 1)
         if stage == "frag":
             text = text.replace("texture(u_diffuse_map, v_texcoord).rgb)", "1.01 * texture(u_diffuse_map, v_texcoord).rgb)")
         (tmp_path / f"phong.{stage}").write_text(text)
-    args = ["check", str(MODELS / "checker.obj"), "--size", "64x64", "--visibility", "gpu",
+    args = ["check", str(MODELS / "checker.obj"), "--size", "64x64", "--visibility", "gpu", "--api", renderer.api,
             "--vertex", str(tmp_path / "phong.vert"), "--fragment", str(tmp_path / "phong.frag")]
     assert "1.01 * texture" in (tmp_path / "phong.frag").read_text()
     assert main(args) == 1
+    # The unedited copy with the map option on passes: the 1% is what fails.
+    for stage in ("vert", "frag"):
+        text = (dist / f"phong.{stage}").read_text().replace("// #define PP_DIFFUSE_MAP 1", "#define PP_DIFFUSE_MAP 1", 1)
+        (tmp_path / f"phong.{stage}").write_text(text)
+    assert main(args) == 0
 
 
 def test_smooth_normals_weld_texture_seams():

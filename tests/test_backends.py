@@ -121,7 +121,8 @@ def test_info_prints_each_backend(capsys, osmesa_renderer):
     assert "MAX_LIGHTS default: 16" in out
     for name in ("egl", "osmesa"):
         assert f"backend {name}: ok" in out
-    assert out.count("GLSL version: ") == 2 and out.count("max lights: ") == 2
+    assert "backend egl, api gles: ok" in out  # OpenGL ES, probed on EGL
+    assert out.count("GLSL version: ") == 3 and out.count("max lights: ") == 3
     assert "renderer: " in out and "version: " in out and "vendor: " in out
 
 

@@ -25,6 +25,13 @@ from conftest import APPEARANCE, BUNDLED, GLSL, MODELS, ROOT
 from mutants import MUTANTS, make_mutant
 from planar import QUAD_FACES, quad_image
 
+
+@pytest.fixture
+def renderer(api_renderer):
+    """Every GPU test of this module runs on desktop GL and on OpenGL ES (conftest's api_renderer)."""
+    return api_renderer
+
+
 VARIANTS = ["gouraud", "phong", "blinn-phong"]
 CHECK_SCENE = ROOT / "tests" / "data" / "check_scene.toml"
 

@@ -186,11 +186,12 @@ def probe_uv(width: int, height: int, rng: np.random.Generator) -> np.ndarray:
 
 
 @pytest.mark.parametrize("wrap_s, wrap_t", [(m, m) for m in WRAP_MODES] + [("mirror", "clamp"), ("clamp", "repeat")])
-def test_gl_samples_what_the_oracle_samples(renderer, wrap_s, wrap_t):
+def test_gl_samples_what_the_oracle_samples(api_renderer, wrap_s, wrap_t):
+    # On desktop GL and on OpenGL ES: the same upload (sRGB, wrap modes, mirrored too) either way.
     rng = np.random.default_rng(8)
     texture = Texture(rng.integers(0, 256, (5, 7, 4), dtype=np.uint8), wrap_s, wrap_t, "random 7x5")
     uv = probe_uv(7, 5, rng)
-    gl = gl_sample(renderer, texture, uv).astype(np.float64)
+    gl = gl_sample(api_renderer, texture, uv).astype(np.float64)
     error = np.abs(gl - sample(texture, uv))
     assert error.max() <= GL_TOL, (error.max(), uv[error.max(1).argmax()])
 

@@ -33,6 +33,18 @@ void main() {
 """
 
 
+#: The same probe for OpenGL ES: highp samplers, so the uv texels and the map's texels reach the
+#: shader at full float precision (the fragment stage's default sampler precision is lowp).
+ES_HEADER = "#version 300 es\nprecision highp float;\nprecision highp int;\nprecision highp sampler2D;\n"
+
+
+def _sources(api: str) -> tuple[str, str]:
+    """The probe's (vertex, fragment) texts for the renderer's API."""
+    if api != "gles":
+        return VERTEX, FRAGMENT
+    return tuple(ES_HEADER + text.split("\n", 1)[1] for text in (VERTEX, FRAGMENT))
+
+
 def gl_sample(renderer, texture: Texture, uv: np.ndarray) -> np.ndarray:
     """GL's texture(map, uv).rgb for ``texture`` uploaded by phongpack.gl.textures.upload.
 
@@ -44,7 +56,7 @@ def gl_sample(renderer, texture: Texture, uv: np.ndarray) -> np.ndarray:
     height = math.ceil(n / width)
     grid = np.zeros((height * width, 2), dtype=np.float32)
     grid[:n] = uv32
-    program = renderer.cached_program("texprobe", VERTEX, FRAGMENT)
+    program = renderer.cached_program("texprobe", *_sources(renderer.api))
     ctx = renderer.ctx
     with ctx:
         gl_map = upload(ctx, texture)
