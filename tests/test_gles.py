@@ -102,6 +102,14 @@ def test_gl_and_gles_take_turns_in_one_process(renderer, gles_renderer):
     np.testing.assert_array_equal(es, first)
 
 
+def test_osmesa_gl_and_gles_take_turns(renderer, gles_renderer, osmesa_renderer):
+    # OSMesa shares Mesa's GL dispatch with EGL: each hand-over must re-point it.
+    model = MODELS / "torus.obj"
+    first = renderer.render(model, scene(2))
+    for r in (osmesa_renderer, gles_renderer, osmesa_renderer, renderer, gles_renderer, renderer):
+        np.testing.assert_array_equal(r.render(model, scene(2)), first, err_msg=f"{r.backend} {r.api}")
+
+
 # --- the shipped text ---------------------------------------------------------------------------
 
 def test_the_drop_in_300es_files_are_compiled_as_shipped(gles_renderer):

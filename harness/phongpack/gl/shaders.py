@@ -143,9 +143,8 @@ def check_glsl_api(source: "Source", api: str = "gl") -> None:
 
 
 def version_header(api: str) -> list[str]:
-    """The lines that open a program of the pack's source layout compiled for ``api``: its
-    ``#version`` line as in the sources for ``gl``; for ``gles`` the ``#version 300 es`` and
-    precision lines the glsl/dist/300es copies open with (the dist generator's own lines)."""
+    """The lines the dist generator opens a self-contained copy with for ``api``: ``#version 330
+    core`` for ``gl``; for ``gles`` the ``#version 300 es`` and precision lines of glsl/dist/300es."""
     from .dist import TARGETS  # imported here: dist builds on this module
 
     version, preamble = TARGETS["300es" if api == "gles" else "330"]
