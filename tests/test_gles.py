@@ -307,3 +307,14 @@ def test_api(phongpack_renderer):
 ''')
     result = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--phongpack-api", "gles")
     result.assert_outcomes(passed=1)
+
+
+def test_regress_workers_get_the_api_and_their_errors_name_its_flag(tmp_path, capsys):
+    cases = tmp_path / "cases.toml"
+    cases.write_text('[defaults]\nsize = "16x12"\n' + "\n".join(
+        f'[[cases]]\nname = "{m}"\nmodel = "{MODELS / m}.obj"\nshading = "phong"\n' for m in ("torus", "cube")))
+    # Two worker processes, each with its own context: an ES one, which refuses the 330 copies.
+    assert main(["regress", str(cases), "-j", "2", "--api", "gles", "--glsl-dir", str(DESKTOP)]) == 2
+    err = one_error_line(capsys)
+    assert "#version 330 core is desktop GLSL; --api gles (OpenGL ES) expects #version 300 es" in err
+    assert "(run this file with --api gl)" in err and not (tmp_path / "baselines").exists()

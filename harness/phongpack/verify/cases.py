@@ -182,4 +182,6 @@ def resolve_case(renderer, case: Case, meshes: dict | None = None):
             mesh = meshes[key]
         return renderer.resolve(mesh, scene)
     except PhongpackError as exc:
-        raise type(exc)(f"case {case.name!r}: {exc}") from None
+        # The message unspelled (its option markers kept): a worker process of ``jobs`` knows no
+        # flag spelling, the process that prints it does.
+        raise type(exc)(f"case {case.name!r}: {ValueError.__str__(exc)}") from None

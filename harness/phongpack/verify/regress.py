@@ -56,7 +56,9 @@ def render_case(renderer, case: Case, meshes: dict | None = None) -> tuple[np.nd
                                       uniforms=case.program.uniforms)
         program = programs[0]
     except PhongpackError as exc:
-        raise type(exc)(f"case {case.name!r}: {exc}") from None
+        # The message unspelled (its option markers kept): a worker process of ``jobs`` knows no
+        # flag spelling, the process that prints it does.
+        raise type(exc)(f"case {case.name!r}: {ValueError.__str__(exc)}") from None
     # The hash covers exactly the sources of the program that drew the image.
     facts = {**renderer.facts(programs), "warnings": load_warnings(loaded, frame), "glsl_dir": str(renderer.glsl_dir), "lights": lights,
              "notes": renderer.program_notes(program, case.program.interface, loaded),
