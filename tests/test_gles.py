@@ -171,27 +171,37 @@ def test_gl_and_gles_give_the_same_image(renderer, gles_renderer, model):
             es = gles_renderer.render(model, scene(count), variant)
             assert gl[..., 3].sum() > 50
             np.testing.assert_array_equal(es[..., 3], gl[..., 3])
-            if textured:
-                assert 0 < np.abs(es - gl).max() <= TEXTURED_BOUND, (variant, count)
+            if textured:  # identical too once the 300 es copies declare highp samplers
+                assert np.abs(es - gl).max() <= TEXTURED_BOUND, (variant, count)
             else:
                 np.testing.assert_array_equal(es, gl, err_msg=f"{variant}, {count} lights")
 
 
-def test_highp_samplers_make_the_textured_es_image_the_desktop_one(tmp_path, renderer):
-    # Where the textured images differ: the sampler precision the 300 es copies leave at lowp.
-    for name in ("phong.vert", "phong.frag"):
-        text = (ES / name).read_text()
-        (tmp_path / name).write_text(text.replace("precision highp int;\n", "precision highp int;\nprecision highp sampler2D;\n", 1))
+def with_sampler_precision(text: str, precision: str) -> str:
+    """``text`` with ``precision <precision> sampler2D;`` after its last precision statement (so it wins)."""
+    lines = text.splitlines()
+    last = max(k for k, line in enumerate(lines) if line.startswith("precision "))
+    return "\n".join(lines[:last + 1] + [f"precision {precision} sampler2D;"] + lines[last + 1:]) + "\n"
+
+
+def test_sampler_precision_is_what_parts_the_textured_images(tmp_path, renderer, gles_renderer):
+    # Where the textured ES image differs from the desktop one: lowp samplers (the ES fragment
+    # stage's default, which the 300 es copies keep); highp ones give the desktop image exactly.
     options = {"PP_DIFFUSE_MAP": 1}
-    with phongpack.Renderer(backend="egl", api="gles") as es:
-        loaded, frame = es.resolve(MODELS / "checker.obj", scene(4))
-        program = es.programs.get_files(tmp_path / "phong.vert", tmp_path / "phong.frag", defines=options)
-        highp = es.render_frame(loaded, frame, program)
-        lowp = es.render_frame(loaded, frame, es.programs.get_files(ES / "phong.vert", ES / "phong.frag", defines=options))
+    loaded, frame = gles_renderer.resolve(MODELS / "checker.obj", scene(4))
     gl = renderer.render_frame(loaded, frame, renderer.programs.get_files(DESKTOP / "phong.vert", DESKTOP / "phong.frag",
                                                                          defines=options))
-    np.testing.assert_array_equal(highp, gl)
-    assert 0 < np.abs(lowp - gl).max() <= TEXTURED_BOUND
+    images = {}
+    for precision in ("highp", "lowp"):
+        folder = tmp_path / precision
+        folder.mkdir()
+        for name in ("phong.vert", "phong.frag"):
+            (folder / name).write_text(with_sampler_precision((ES / name).read_text(), precision))
+        program = gles_renderer.programs.get_files(folder / "phong.vert", folder / "phong.frag", defines=options)
+        images[precision] = gles_renderer.render_frame(loaded, frame, program)
+    assert gl[..., 3].sum() > 100
+    np.testing.assert_array_equal(images["highp"], gl)
+    assert 0 < np.abs(images["lowp"] - gl).max() <= TEXTURED_BOUND
 
 
 # --- files for the other API, and an ES context that cannot be made ---------------------------
