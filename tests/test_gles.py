@@ -20,9 +20,9 @@ from test_oracle import ring_lights
 ES = GLSL / "dist" / "300es"
 DESKTOP = GLSL / "dist" / "330"
 #: Largest |GL - GLES| measured on a textured model (checker, scene.glb; 32x24 and 48x40, 1-16
-#: lights): the 300 es copies leave sampler2D at the fragment stage's default lowp, which Mesa's
-#: llvmpipe honours in its texel fetch. Untextured images are bit-identical.
-TEXTURED_BOUND = 5e-4
+#: lights) with sampler2D left at the ES fragment stage's default lowp, which Mesa's llvmpipe
+#: honours in its texel fetch: why the 300 es copies declare `precision highp sampler2D;`.
+LOWP_SAMPLER_BOUND = 5e-4
 
 
 def scene(count: int, width: int = 32, height: int = 24) -> Scene:
@@ -137,8 +137,9 @@ def test_the_source_layout_on_es_is_the_text_of_the_300es_copies():
         stages = program_sources(GLSL, variant, defines, line_directives=False, api="gles")
         for stage, src in zip(("vert", "frag"), stages):
             shipped = dist[f"300es/{variant}.{stage}"].splitlines()
-            assert shipped[:3] == ["#version 300 es", "precision highp float;", "precision highp int;"]
-            body = [line for k, line in enumerate(shipped) if not (3 <= k < 7 and line.startswith("//"))]
+            opening = ["#version 300 es", "precision highp float;", "precision highp int;", "precision highp sampler2D;"]
+            assert shipped[:4] == opening
+            body = [line for k, line in enumerate(shipped) if not (4 <= k < 8 and line.startswith("//"))]
             assert src.text.splitlines() == body, (variant, stage)
             assert (ES / f"{variant}.{stage}").read_text() == dist[f"300es/{variant}.{stage}"]
         desktop = program_sources(GLSL, variant, defines, line_directives=False)
@@ -164,17 +165,13 @@ def test_a_compile_error_on_es_names_the_source_file_and_line(tmp_path):
 
 @pytest.mark.parametrize("model", BUNDLED + APPEARANCE, ids=lambda p: p.stem)
 def test_gl_and_gles_give_the_same_image(renderer, gles_renderer, model):
-    textured = model.name in ("checker.obj", "scene.glb")
     for count in (1, 4, DEFAULT_MAX_LIGHTS):
         for variant in VARIANTS:
             gl = renderer.render(model, scene(count), variant)
             es = gles_renderer.render(model, scene(count), variant)
             assert gl[..., 3].sum() > 50
             np.testing.assert_array_equal(es[..., 3], gl[..., 3])
-            if textured:  # identical too once the 300 es copies declare highp samplers
-                assert np.abs(es - gl).max() <= TEXTURED_BOUND, (variant, count)
-            else:
-                np.testing.assert_array_equal(es, gl, err_msg=f"{variant}, {count} lights")
+            np.testing.assert_array_equal(es, gl, err_msg=f"{variant}, {count} lights")
 
 
 def with_sampler_precision(text: str, precision: str) -> str:
@@ -185,8 +182,8 @@ def with_sampler_precision(text: str, precision: str) -> str:
 
 
 def test_sampler_precision_is_what_parts_the_textured_images(tmp_path, renderer, gles_renderer):
-    # Where the textured ES image differs from the desktop one: lowp samplers (the ES fragment
-    # stage's default, which the 300 es copies keep); highp ones give the desktop image exactly.
+    # Why the 300 es copies declare highp samplers: with the ES fragment stage's default lowp the
+    # textured image leaves the desktop one; highp (as shipped) gives it exactly.
     options = {"PP_DIFFUSE_MAP": 1}
     loaded, frame = gles_renderer.resolve(MODELS / "checker.obj", scene(4))
     gl = renderer.render_frame(loaded, frame, renderer.programs.get_files(DESKTOP / "phong.vert", DESKTOP / "phong.frag",
@@ -201,7 +198,7 @@ def test_sampler_precision_is_what_parts_the_textured_images(tmp_path, renderer,
         images[precision] = gles_renderer.render_frame(loaded, frame, program)
     assert gl[..., 3].sum() > 100
     np.testing.assert_array_equal(images["highp"], gl)
-    assert 0 < np.abs(images["lowp"] - gl).max() <= TEXTURED_BOUND
+    assert 0 < np.abs(images["lowp"] - gl).max() <= LOWP_SAMPLER_BOUND
 
 
 # --- files for the other API, and an ES context that cannot be made ---------------------------

@@ -1,6 +1,7 @@
 #version 300 es
 precision highp float;
 precision highp int;
+precision highp sampler2D;
 // phongpack gouraud fragment shader, self-contained (300 es).
 // Generated from glsl/gouraud.frag by `make dist`; edit the sources, not this file.
 // Interface: docs/shaders.md. Raise MAX_LIGHTS by editing its #define below;
