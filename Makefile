@@ -14,7 +14,7 @@ MODELS := models/cube.obj models/quad.obj models/sphere_high.obj models/sphere_l
 PHONGPACK_EXTRA_MODELS ?=
 VARIANTS := gouraud phong blinn-phong
 
-.PHONY: demo test system-deps venv dist dist-check models bench figures clean
+.PHONY: demo test system-deps venv dist dist-check models bench figures clean example-c
 
 ## demo: backends, then every bundled model rendered in every variant into out/ and checked
 ## pixel by pixel against the oracle (report with pictures in out/check-<model>/)
@@ -81,6 +81,10 @@ figures: venv
 	  $(BIN)/phongpack render $(PHONGPACK_EXTRA_MODELS)/fuze.obj --scene docs/fuze_shininess.toml \
 	    --size 200x200 --overwrite -o docs/img/fuze-shininess.png; \
 	else echo "figures: PHONGPACK_EXTRA_MODELS unset, docs/img/real-models.png left as it is"; fi
+
+## example-c: the C example (examples/c), GL 3.3 core and GLES 3.0 builds, into examples/c/build/
+example-c: system-deps
+	$(MAKE) -C examples/c
 
 clean:
 	rm -rf $(OUT) .pytest_cache

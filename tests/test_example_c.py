@@ -1,0 +1,254 @@
+"""examples/c: the C program renders what the harness renders, to the bit, on GL 3.3 core and GLES 3.0.
+
+The program is built once per session into a temporary folder (never a stale binary), given
+a scene file, and its PFM image is compared with ``Renderer.render`` on the same explicit scene
+(camera, model matrix, material, lights). docs/shaders.md's C snippets are the program's own
+regions (``/* [docs:NAME] */ ... /* [/docs] */``), checked here too.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from phongpack.model.scene import Camera, Light, Material, Scene
+
+from conftest import MODELS, ROOT
+
+EXAMPLE = ROOT / "examples" / "c"
+SOURCE = EXAMPLE / "phongpack_example.c"
+DOCS = ROOT / "docs" / "shaders.md"
+#: Build -> the dist folder its shaders come from.
+BUILDS = {"gl": "330", "gles": "300es"}
+VARIANTS = ("gouraud", "phong", "blinn-phong")
+#: Light counts drawn; 16 is MAX_LIGHTS of the dist files (every slot in use).
+LIGHT_COUNTS = (1, 3, 16)
+WIDTH, HEIGHT = 40, 32  # not square: a wrong aspect ratio shows
+BACKGROUND = np.array([0.05, 0.1, 0.15])
+
+
+def _rotation(axis: list[float], degrees: float) -> np.ndarray:
+    """(3, 3) rotation about ``axis`` (Rodrigues)."""
+    x, y, z = np.asarray(axis, dtype=np.float64) / np.linalg.norm(axis)
+    a = np.radians(degrees)
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.eye(3) + np.sin(a) * k + (1.0 - np.cos(a)) * k @ k
+
+
+#: Object -> world: a rotation about a skew axis after a non-uniform scale, and a shift, so a
+#: normal matrix that is not the inverse transpose (or a transposed upload) changes pixels.
+MODEL = np.eye(4)
+MODEL[:3, :3] = _rotation([1.0, 2.0, 0.5], 35.0) @ np.diag([1.2, 0.7, 1.0])
+MODEL[:3, 3] = [0.1, -0.05, 0.2]
+CAMERA = Camera(eye=np.array([0.4, 0.9, 2.6]), target=np.array([0.0, 0.05, 0.0]), up=np.array([0.0, 1.0, 0.1]),
+                fov_y=40.0, near=0.5, far=10.0)
+MATERIAL = Material(ambient=np.array([0.1, 0.08, 0.12]), diffuse=np.array([0.7, 0.5, 0.3]),
+                    specular=np.array([0.6, 0.6, 0.5]), shininess=24.0, emission=np.array([0.01, 0.0, 0.02]))
+
+
+def lights(count: int) -> tuple[Light, ...]:
+    """``count`` coloured, attenuated lights around and in front of the model (seeded)."""
+    rng = np.random.default_rng(count)
+    return tuple(Light(position=rng.uniform(-3.0, 3.0, 3) + [0.0, 0.0, 1.5], ambient=rng.uniform(0.0, 0.05, 3),
+                       diffuse=rng.uniform(0.2, 1.0, 3) / np.sqrt(count), specular=rng.uniform(0.0, 1.0, 3),
+                       attenuation=np.array([1.0, rng.uniform(0.0, 0.2), rng.uniform(0.0, 0.05)]))
+                 for _ in range(count))
+
+
+def harness_scene(light_set: tuple[Light, ...]) -> Scene:
+    """The scene the harness renders: everything explicit, nothing framed automatically."""
+    return Scene(camera=CAMERA, material=MATERIAL, lights=light_set, model_matrix=MODEL,
+                 width=WIDTH, height=HEIGHT, background=BACKGROUND)
+
+
+def _numbers(values) -> str:
+    """Numbers as the scene file takes them: repr of each float64 (round-trips exactly)."""
+    return " ".join(repr(float(v)) for v in np.ravel(values))
+
+
+def scene_text(model: Path, build: str, variant: str, light_set: tuple[Light, ...],
+               extra: str = "") -> str:
+    """The same scene as :func:`harness_scene`, in the C program's key = value format."""
+    dist = ROOT / "glsl" / "dist" / BUILDS[build]
+    lines = [f"mesh = {model}", f"vertex = {dist / (variant + '.vert')}", f"fragment = {dist / (variant + '.frag')}",
+             f"size = {WIDTH} {HEIGHT}", f"background = {_numbers(BACKGROUND)}",
+             f"eye = {_numbers(CAMERA.eye)}", f"target = {_numbers(CAMERA.target)}", f"up = {_numbers(CAMERA.up)}",
+             f"fov_y = {CAMERA.fov_y!r}", f"near = {CAMERA.near!r}", f"far = {CAMERA.far!r}",
+             f"model = {_numbers(MODEL)}"]
+    lines += [f"{key} = {_numbers(getattr(MATERIAL, key))}" for key in ("ambient", "diffuse", "specular", "emission")]
+    lines.append(f"shininess = {MATERIAL.shininess!r}")
+    lines += [f"light = {_numbers(l.position)}  {_numbers(l.ambient)}  {_numbers(l.diffuse)}  "
+              f"{_numbers(l.specular)}  {_numbers(l.attenuation)}" for l in light_set]
+    return "\n".join(lines) + "\n" + extra
+
+
+def read_pfm(path: Path) -> np.ndarray:
+    """(H, W, 3) float32 of a little-endian colour PFM, row 0 at the top (the file has it last)."""
+    data = path.read_bytes()
+    magic, size, scale, pixels = data.split(b"\n", 3)
+    assert magic == b"PF" and float(scale) < 0  # colour, little-endian
+    width, height = map(int, size.split())
+    return np.frombuffer(pixels, dtype="<f4").reshape(height, width, 3)[::-1]
+
+
+@pytest.fixture(scope="session")
+def example(tmp_path_factory) -> dict[str, Path]:
+    """Both builds of the program, made now from the checked-in source: {"gl": ..., "gles": ...}."""
+    if shutil.which("cc") is None:
+        pytest.fail("cc not found: the C example needs a C compiler (and libegl-dev, libgl-dev, libgles-dev)")
+    build = tmp_path_factory.mktemp("example-c")
+    done = subprocess.run(["make", "-s", "-C", str(EXAMPLE), f"BUILD={build}"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return {name: build / f"phongpack_example_{name}" for name in BUILDS}
+
+
+def run(binary: Path, scene: str, folder: Path, *args: str) -> tuple[subprocess.CompletedProcess, Path]:
+    """Write ``scene`` to a file in ``folder`` and run the program on it; (result, output path)."""
+    scene_path, out = folder / "scene.txt", folder / "out.pfm"
+    scene_path.write_text(scene)
+    out.unlink(missing_ok=True)
+    done = subprocess.run([str(binary), str(scene_path), str(out), *args], capture_output=True, text=True, timeout=60)
+    return done, out
+
+
+def render(example, build: str, tmp_path: Path, model: Path, variant: str, light_set, extra: str = "") -> np.ndarray:
+    """The C program's (H, W, 3) float32 image of the test scene."""
+    done, out = run(example[build], scene_text(model, build, variant, light_set, extra), tmp_path)
+    assert done.returncode == 0, done.stderr
+    return read_pfm(out)
+
+
+@pytest.mark.parametrize("model", ["cube.obj", "torus.obj"])
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_the_c_program_renders_the_harness_image_bit_for_bit(example, renderer, tmp_path, model, variant):
+    """GL 3.3 core and GLES 3.0 builds with the dist files == the harness, every light count up to
+    MAX_LIGHTS. Measured on llvmpipe (Mesa 22.3): identical for both builds, so both assert equality."""
+    for count in LIGHT_COUNTS:
+        light_set = lights(count)
+        expected = renderer.render(MODELS / model, harness_scene(light_set), shading=variant)
+        covered = expected[..., 3] > 0
+        assert 0.2 < covered.mean() < 0.9  # the model is in the picture, and so is background
+        for build in BUILDS:
+            image = render(example, build, tmp_path, MODELS / model, variant, light_set)
+            assert image.shape == (HEIGHT, WIDTH, 3)
+            differ = int(np.count_nonzero(np.any(image != expected[..., :3], axis=-1)))
+            assert differ == 0, f"{build} {variant} {count} lights: {differ} pixels differ from the harness"
+
+
+def test_the_gles_build_runs_on_an_es_context_and_the_gl_build_on_core(example, tmp_path):
+    """--frames prints the context's GL_VERSION: the GLES build is really ES, the other core."""
+    for build, want in (("gles", "OpenGL ES 3"), ("gl", "Core Profile")):
+        done, out = run(example[build], scene_text(MODELS / "cube.obj", build, "phong", lights(1)), tmp_path,
+                        "--frames", "2")
+        assert done.returncode == 0, done.stderr
+        assert re.match(r"frames 2 seconds [0-9.]+ ms_per_frame [0-9.]+ fps [0-9.]+ gl ", done.stdout), done.stdout
+        assert want in done.stdout
+        assert read_pfm(out).shape == (HEIGHT, WIDTH, 3)
+
+
+@pytest.mark.parametrize("variant", ["gouraud", "phong"])
+def test_unused_light_slots_may_hold_anything(example, tmp_path, variant):
+    """Slots from u_light_count on are never read: huge values and NaN there give the image that
+    zeros give (measured: bit-identical on llvmpipe)."""
+    used = lights(2)
+    garbage = "".join(f"light = {' '.join(['nan'] * 3 if i % 2 else ['1e30', '-1e30', '7'])}  "
+                      f"{' '.join(['nan', '1e30', '-5'] * 4)}\n" for i in range(16 - len(used)))
+    zeros = render(example, "gl", tmp_path, MODELS / "torus.obj", variant, used)
+    filled = render(example, "gl", tmp_path, MODELS / "torus.obj", variant, used, garbage + "light_count = 2\n")
+    assert np.isfinite(zeros).all()
+    assert np.array_equal(filled, zeros)
+    # The extra lines do reach the shader: counted in, they change the picture.
+    counted = render(example, "gl", tmp_path, MODELS / "torus.obj", variant, used, garbage + "light_count = 3\n")
+    assert not np.array_equal(counted, zeros)
+
+
+@pytest.mark.parametrize(("mesh", "scene_extra", "message"), [
+    ("missing.obj", "", "mesh: cannot open {dir}/missing.obj"),
+    ("no_normals.obj", "", "face corner '1': expected v//vn or v/vt/vn"),
+    ("out_of_range.obj", "", "face corner '9//1' names a vertex or normal that is not there"),
+    ("no_faces.obj", "", "no faces"),
+    ("good.obj", "colour = 1 1 1\n", "unknown key 'colour'"),
+    ("good.obj", "eye = 1 2\n", "eye: expected 3 numbers; got '1 2'"),
+])
+def test_bad_input_exits_2_with_one_line_and_no_output(example, tmp_path, mesh, scene_extra, message):
+    files = {
+        "no_normals.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+        "out_of_range.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 9//1\n",
+        "no_faces.obj": "v 0 0 0\nvn 0 0 1\n",
+        "good.obj": (MODELS / "quad.obj").read_text(),
+    }
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    for build in BUILDS:
+        done, out = run(example[build], scene_text(tmp_path / mesh, build, "phong", lights(1), scene_extra), tmp_path)
+        assert done.returncode == 2, done.stderr
+        lines = done.stderr.splitlines()
+        assert len(lines) == 1 and lines[0].startswith("phongpack_example: "), done.stderr
+        assert message.format(dir=tmp_path) in lines[0]
+        assert not out.exists() and not out.with_name(out.name + ".tmp").exists()
+
+
+def test_a_shader_that_does_not_compile_prints_its_log_and_exits_2(example, tmp_path):
+    broken = tmp_path / "phong.frag"
+    broken.write_text((ROOT / "glsl" / "dist" / "330" / "phong.frag").read_text().replace(
+        "o_color = vec4(", "o_color = vec5(", 1))
+    scene = scene_text(MODELS / "cube.obj", "gl", "phong", lights(1)).replace(
+        str(ROOT / "glsl" / "dist" / "330" / "phong.frag"), str(broken))
+    done, out = run(example["gl"], scene, tmp_path)
+    assert done.returncode == 2
+    assert "vec5" in done.stderr  # the driver's log
+    assert done.stderr.splitlines()[-1] == f"phongpack_example: {broken}: does not compile (the log above)"
+    assert not out.exists()
+
+
+def test_more_lights_than_the_shader_holds_is_refused(example, tmp_path):
+    small = tmp_path / "phong.frag"
+    small.write_text((ROOT / "glsl" / "dist" / "330" / "phong.frag").read_text().replace(
+        "#define MAX_LIGHTS 16", "#define MAX_LIGHTS 2", 1))
+    scene = scene_text(MODELS / "cube.obj", "gl", "phong", lights(3)).replace(
+        str(ROOT / "glsl" / "dist" / "330" / "phong.frag"), str(small))
+    done, out = run(example["gl"], scene, tmp_path)
+    assert done.returncode == 2
+    assert done.stderr.strip() == f"phongpack_example: light: 3 light lines given but {small} holds 2 (its MAX_LIGHTS)"
+    assert not out.exists()
+
+
+# ------------------------------------------------------------------ docs/shaders.md's snippets
+
+#: A fenced block in the docs taken from the program: the marker line, then the block.
+DOCS_BLOCK = re.compile(r"<!-- examples/c/phongpack_example\.c \[docs:(\w+)\] -->\n```c\n(.*?)```", re.S)
+SOURCE_REGION = re.compile(r"/\* \[docs:(\w+)\] \*/\n(.*?)/\* \[/docs\] \*/\n", re.S)
+
+
+def source_regions(text: str) -> dict[str, str]:
+    """Region name -> the source lines between its markers."""
+    return {name: body for name, body in SOURCE_REGION.findall(text)}
+
+
+def docs_blocks(text: str) -> dict[str, str]:
+    """Region name -> the fenced block the docs show for it (each name once)."""
+    found = DOCS_BLOCK.findall(text)
+    names = [name for name, _ in found]
+    assert len(names) == len(set(names)), f"a region shown twice: {names}"
+    return dict(found)
+
+
+def test_the_docs_c_snippets_are_the_programs_own_code():
+    regions = source_regions(SOURCE.read_text())
+    assert {"context", "compile", "target", "buffers", "matrices", "uniforms", "draw"} <= set(regions)
+    blocks = docs_blocks(DOCS.read_text())
+    assert sorted(blocks) == sorted(regions)
+    for name, body in regions.items():
+        assert blocks[name] == body, f"docs/shaders.md's [docs:{name}] block differs from {SOURCE.name}"
+
+
+def test_an_edited_region_shows_as_drift():
+    text = SOURCE.read_text().replace("glEnable(GL_DEPTH_TEST);", "glEnable(GL_DEPTH_TEST); /* edited */", 1)
+    regions = source_regions(text)
+    blocks = docs_blocks(DOCS.read_text())
+    assert [name for name in regions if blocks.get(name) != regions[name]] == ["draw"]
