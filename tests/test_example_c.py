@@ -252,3 +252,22 @@ def test_an_edited_region_shows_as_drift():
     regions = source_regions(text)
     blocks = docs_blocks(DOCS.read_text())
     assert [name for name in regions if blocks.get(name) != regions[name]] == ["draw"]
+
+
+def test_the_readme_scene_runs_from_the_repository_root(example, tmp_path):
+    """examples/c/scene.txt (the README's command) with both builds: the same image, lit, framed."""
+    images = []
+    for build, dist in BUILDS.items():
+        scene = (EXAMPLE / "scene.txt").read_text().replace("glsl/dist/330/", f"glsl/dist/{dist}/")
+        (tmp_path / "scene.txt").write_text(scene)
+        out = tmp_path / f"{build}.pfm"
+        done = subprocess.run([str(example[build]), str(tmp_path / "scene.txt"), str(out)], cwd=ROOT,
+                              capture_output=True, text=True, timeout=60)
+        assert done.returncode == 0, done.stderr
+        images.append(read_pfm(out))
+    assert np.array_equal(images[0], images[1])
+    image = images[0]
+    assert image.shape == (256, 256, 3)
+    background = np.all(image == np.float32([0.02, 0.02, 0.03]), axis=-1)
+    assert 0.2 < 1 - background.mean() < 0.8  # the torus covers part of the picture
+    assert image[~background].max() > 0.5  # and is lit

@@ -117,8 +117,10 @@ static void load_scene(const char *path, Scene *s) {
     s->light_count = -1;
 
     int line_no = 0;
-    for (char *line = strtok(text, "\n"); line; line = strtok(NULL, "\n")) {
-        line_no++;  /* strtok skips empty lines: the count is of non-empty lines */
+    for (char *line = text, *end; line && *line; line = end) {
+        end = strchr(line, '\n');
+        if (end) *end++ = '\0';
+        line_no++;
         char *hash = strchr(line, '#');
         if (hash) *hash = '\0';
         char *eq = strchr(line, '=');

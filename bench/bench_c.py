@@ -1,0 +1,123 @@
+"""Benchmark: the C example (examples/c) against the harness's Renderer on the same scene.
+
+Both draw sphere_high with the same camera, material and lights through EGL on the same GL,
+and each frame includes the read-back of the float image: the C program times N frames of
+glDrawElements + glReadPixels itself (``--frames N``, after one warm-up frame; process start,
+context and compile are outside), the harness ``Renderer.render(loaded, scene, shading=...)``
+as bench/bench_render.py times it. They take turns for ``--rounds`` rounds and each figure is
+the median. The harness's Python overhead is harness time / C time - 1 (the aim: under 10%).
+A benchmark, not a test: nothing here asserts on time. It also checks once per figure that
+both drew the same image (bit for bit), so the two timed the same work.
+
+    python bench/bench_c.py [--size 512] [--lights 1 4 16] [--seconds 0.5] [--rounds 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "harness"))
+sys.path.insert(0, str(ROOT / "bench"))
+
+import phongpack  # noqa: E402
+from phongpack.model.camera import bounding_sphere, frame_camera  # noqa: E402
+from phongpack.model.scene import Material, Scene  # noqa: E402
+
+from bench_render import lights_for, timed  # noqa: E402
+
+VARIANTS = ("gouraud", "phong", "blinn-phong")
+MODEL = ROOT / "models" / "sphere_high.obj"
+
+
+def _numbers(values) -> str:
+    """Float64 values as the scene file takes them (repr round-trips exactly)."""
+    return " ".join(repr(float(v)) for v in np.ravel(values))
+
+
+def scene_text(scene: Scene, variant: str, material: Material) -> str:
+    """``scene`` (explicit camera and lights, identity model) in the C program's key = value format."""
+    cam = scene.camera
+    dist = ROOT / "glsl" / "dist" / "330"
+    lines = [f"mesh = {MODEL}", f"vertex = {dist / (variant + '.vert')}", f"fragment = {dist / (variant + '.frag')}",
+             f"size = {scene.width} {scene.height}", f"background = {_numbers(scene.background)}",
+             f"eye = {_numbers(cam.eye)}", f"target = {_numbers(cam.target)}", f"up = {_numbers(cam.up)}",
+             f"fov_y = {float(cam.fov_y)!r}", f"near = {float(cam.near)!r}", f"far = {float(cam.far)!r}",
+             f"shininess = {float(material.shininess)!r}"]
+    lines += [f"{key} = {_numbers(getattr(material, key))}" for key in ("ambient", "diffuse", "specular", "emission")]
+    lines += [f"light = {_numbers(l.position)} {_numbers(l.ambient)} {_numbers(l.diffuse)} {_numbers(l.specular)} "
+              f"{_numbers(l.attenuation)}" for l in scene.lights]
+    return "\n".join(lines) + "\n"
+
+
+def read_pfm(path: Path) -> np.ndarray:
+    """(H, W, 3) float32, row 0 at the top, of the program's PFM (bottom row first in the file)."""
+    _, size, _, pixels = path.read_bytes().split(b"\n", 3)
+    width, height = map(int, size.split())
+    return np.frombuffer(pixels, dtype="<f4").reshape(height, width, 3)[::-1]
+
+
+def c_fps(binary: Path, scene_file: Path, out: Path, seconds: float, guess_fps: float) -> tuple[float, float]:
+    """(frames per second the program reports for about ``seconds`` of frames, the new guess)."""
+    frames = max(3, int(seconds * guess_fps))
+    done = subprocess.run([str(binary), str(scene_file), str(out), "--frames", str(frames)],
+                          capture_output=True, text=True, check=True)
+    fields = done.stdout.split()
+    fps = float(fields[fields.index("fps") + 1])
+    return fps, fps
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--size", type=int, default=512)
+    parser.add_argument("--lights", type=int, nargs="+", default=[1, 4, 16])
+    parser.add_argument("--seconds", type=float, default=0.5, help="per sample")
+    parser.add_argument("--rounds", type=int, default=5)
+    args = parser.parse_args(argv)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        subprocess.run(["make", "-s", "-C", str(ROOT / "examples" / "c"), f"BUILD={folder}"], check=True)
+        binary = folder / "phongpack_example_gl"
+        loaded = phongpack.load_mesh(MODEL)
+        centre, radius = bounding_sphere(loaded.positions)
+        material = Material()
+        with phongpack.Renderer(backend="egl") as ours:
+            load = os.getloadavg()
+            print(f"GL: {ours.info['GL_RENDERER']}; {os.cpu_count()} CPUs; load average {load[0]:.2f} {load[1]:.2f} "
+                  f"{load[2]:.2f}; {MODEL.name} ({len(loaded.faces)} triangles) at {args.size}x{args.size}; "
+                  f"median of {args.rounds} interleaved rounds; draw + read-back")
+            print(f"{'lights':>6} {'variant':>12} {'C fps':>8} {'harness fps':>12} {'overhead':>9}  same image")
+            for count in args.lights:
+                scene = Scene(camera=frame_camera(loaded.positions, args.size, args.size),
+                              lights=lights_for(centre, radius, count), material=material,
+                              width=args.size, height=args.size)
+                for variant in VARIANTS:
+                    scene_file, out = folder / "scene.txt", folder / "out.pfm"
+                    scene_file.write_text(scene_text(scene, variant, material))
+                    expected = ours.render(loaded, scene, shading=variant)
+                    guess = 100.0
+                    c_samples, h_samples = [], []
+                    for _ in range(args.rounds):
+                        fps, guess = c_fps(binary, scene_file, out, args.seconds, guess)
+                        c_samples.append(fps)
+                        h_samples.append(timed(lambda: ours.render(loaded, scene, shading=variant), args.seconds))
+                    same = np.array_equal(read_pfm(out), expected[..., :3])
+                    c, h = float(np.median(c_samples)), float(np.median(h_samples))
+                    print(f"{count:>6} {variant:>12} {c:>8.1f} {h:>12.1f} {c / h - 1:>+8.1%}  {'yes' if same else 'NO'}")
+    return 0
+
+
+if __name__ == "__main__":
+    start = time.perf_counter()
+    status = main()
+    print(f"({time.perf_counter() - start:.0f} s)")
+    sys.exit(status)
