@@ -8,6 +8,7 @@ regions (``/* [docs:NAME] */ ... /* [/docs] */``), checked here too.
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -271,3 +272,17 @@ def test_the_readme_scene_runs_from_the_repository_root(example, tmp_path):
     background = np.all(image == np.float32([0.02, 0.02, 0.03]), axis=-1)
     assert 0.2 < 1 - background.mean() < 0.8  # the torus covers part of the picture
     assert image[~background].max() > 0.5  # and is lit
+
+
+def test_no_egl_exits_1_with_one_line(example, tmp_path):
+    """With no EGL driver to load (glvnd pointed at a vendor file that is not there): exit 1, no image."""
+    env = {**os.environ, "__EGL_VENDOR_LIBRARY_FILENAMES": str(tmp_path / "no-vendor.json")}
+    for build in BUILDS:
+        (tmp_path / "scene.txt").write_text(scene_text(MODELS / "cube.obj", build, "phong", lights(1)))
+        out = tmp_path / "out.pfm"
+        done = subprocess.run([str(example[build]), str(tmp_path / "scene.txt"), str(out)], env=env,
+                              capture_output=True, text=True, timeout=60)
+        assert done.returncode == 1
+        assert done.stderr.splitlines() == [done.stderr.strip()]
+        assert done.stderr.startswith("phongpack_example: EGL: no display (eglInitialize failed")
+        assert not out.exists()

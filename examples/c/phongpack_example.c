@@ -244,10 +244,11 @@ static Mesh load_obj(const char *path) {
         line_no++;
         if (line[0] == 'v' && (line[1] == ' ' || (line[1] == 'n' && line[2] == ' '))) {
             int normal = line[1] == 'n';
-            float xyz[3];
-            if (sscanf(line + 2 + normal, "%f %f %f", &xyz[0], &xyz[1], &xyz[2]) != 3 ||
-                !isfinite(xyz[0]) || !isfinite(xyz[1]) || !isfinite(xyz[2]))
+            double d[3]; /* read as double, then rounded to float: as the harness (float64) uploads */
+            if (sscanf(line + 2 + normal, "%lf %lf %lf", &d[0], &d[1], &d[2]) != 3 ||
+                !isfinite(d[0]) || !isfinite(d[1]) || !isfinite(d[2]))
                 die(EXIT_BAD_INPUT, "mesh: %s: line %d: expected 3 finite numbers", path, line_no);
+            float xyz[3] = {(float)d[0], (float)d[1], (float)d[2]};
             if (normal) {
                 vn = grow(vn, nvn, &cap_vn, sizeof xyz);
                 memcpy(vn + 3 * nvn++, xyz, sizeof xyz);
