@@ -5,7 +5,11 @@ and each frame includes the read-back of the float image: the C program times N 
 glDrawElements + glReadPixels itself (``--frames N``, after one warm-up frame; process start,
 context and compile are outside), the harness ``Renderer.render(loaded, scene, shading=...)``
 as bench/bench_render.py times it. They take turns for ``--rounds`` rounds and each figure is
-the median. The harness's Python overhead is harness time / C time - 1 (the aim: under 10%).
+the median (and, for a loaded machine, the best sample of each). The harness's Python overhead
+is harness time / C time - 1 (the aim: under 10%). Only Gouraud draws the same GL work on both
+sides: for phong and blinn-phong the harness draws front faces, then back faces, each with the
+other culled (docs/harness.md, "How a frame is drawn"), while the example draws once with no
+culling, so there the harness can come out faster.
 A benchmark, not a test: nothing here asserts on time. It also checks once per figure that
 both drew the same image (bit for bit), so the two timed the same work.
 
@@ -95,7 +99,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"GL: {ours.info['GL_RENDERER']}; {os.cpu_count()} CPUs; load average {load[0]:.2f} {load[1]:.2f} "
                   f"{load[2]:.2f}; {MODEL.name} ({len(loaded.faces)} triangles) at {args.size}x{args.size}; "
                   f"median of {args.rounds} interleaved rounds; draw + read-back")
-            print(f"{'lights':>6} {'variant':>12} {'C fps':>8} {'harness fps':>12} {'overhead':>9}  same image")
+            print(f"{'lights':>6} {'variant':>12} {'C fps':>8} {'harness fps':>12} {'overhead':>9}   "
+                  f"{'best C':>8} {'best harness':>12} {'overhead':>9}  same image")
             for count in args.lights:
                 scene = Scene(camera=frame_camera(loaded.positions, args.size, args.size),
                               lights=lights_for(centre, radius, count), material=material,
@@ -112,7 +117,9 @@ def main(argv: list[str] | None = None) -> int:
                         h_samples.append(timed(lambda: ours.render(loaded, scene, shading=variant), args.seconds))
                     same = np.array_equal(read_pfm(out), expected[..., :3])
                     c, h = float(np.median(c_samples)), float(np.median(h_samples))
-                    print(f"{count:>6} {variant:>12} {c:>8.1f} {h:>12.1f} {c / h - 1:>+8.1%}  {'yes' if same else 'NO'}")
+                    bc, bh = max(c_samples), max(h_samples)
+                    print(f"{count:>6} {variant:>12} {c:>8.1f} {h:>12.1f} {c / h - 1:>+9.1%}   {bc:>8.1f} {bh:>12.1f} "
+                          f"{bc / bh - 1:>+9.1%}  {'yes' if same else 'NO'}")
     return 0
 
 
