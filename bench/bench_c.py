@@ -5,7 +5,8 @@ and each frame includes the read-back of the float image: the C program times N 
 glDrawElements + glReadPixels itself (``--frames N``, after one warm-up frame; process start,
 context and compile are outside), the harness ``Renderer.render(loaded, scene, shading=...)``
 as bench/bench_render.py times it. They take turns for ``--rounds`` rounds and each figure is
-the median (and, for a loaded machine, the best sample of each). The harness's Python overhead
+the median; the fastest single frame of each side is printed too (on a loaded machine the
+steadiest figure of the cost). The harness's Python overhead
 is harness time / C time - 1 (the aim: under 10%). Only Gouraud draws the same GL work on both
 sides: for phong and blinn-phong the harness draws front faces, then back faces, each with the
 other culled (docs/harness.md, "How a frame is drawn"), while the example draws once with no
@@ -36,7 +37,7 @@ import phongpack  # noqa: E402
 from phongpack.model.camera import bounding_sphere, frame_camera  # noqa: E402
 from phongpack.model.scene import Material, Scene  # noqa: E402
 
-from bench_render import lights_for, timed  # noqa: E402
+from bench_render import lights_for  # noqa: E402
 
 VARIANTS = ("gouraud", "phong", "blinn-phong")
 MODEL = ROOT / "models" / "sphere_high.obj"
@@ -69,14 +70,28 @@ def read_pfm(path: Path) -> np.ndarray:
     return np.frombuffer(pixels, dtype="<f4").reshape(height, width, 3)[::-1]
 
 
-def c_fps(binary: Path, scene_file: Path, out: Path, seconds: float, guess_fps: float) -> tuple[float, float]:
-    """(frames per second the program reports for about ``seconds`` of frames, the new guess)."""
+def c_sample(binary: Path, scene_file: Path, out: Path, seconds: float, guess_fps: float) -> tuple[float, float]:
+    """(frames per second, fastest frame in ms) the program reports for about ``seconds`` of frames."""
     frames = max(3, int(seconds * guess_fps))
     done = subprocess.run([str(binary), str(scene_file), str(out), "--frames", str(frames)],
                           capture_output=True, text=True, check=True)
     fields = done.stdout.split()
-    fps = float(fields[fields.index("fps") + 1])
-    return fps, fps
+    return float(fields[fields.index("fps") + 1]), float(fields[fields.index("best_ms") + 1])
+
+
+def harness_sample(fn, seconds: float, warmup: int = 2) -> tuple[float, float]:
+    """(frames per second, fastest frame in ms) of ``fn`` over at least ``seconds`` and 3 frames."""
+    for _ in range(warmup):
+        fn()
+    frames, best, start = 0, float("inf"), time.perf_counter()
+    while True:
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+        frames += 1
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds and frames >= 3:
+            return frames / elapsed, 1e3 * best
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -100,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{load[2]:.2f}; {MODEL.name} ({len(loaded.faces)} triangles) at {args.size}x{args.size}; "
                   f"median of {args.rounds} interleaved rounds; draw + read-back")
             print(f"{'lights':>6} {'variant':>12} {'C fps':>8} {'harness fps':>12} {'overhead':>9}   "
-                  f"{'best C':>8} {'best harness':>12} {'overhead':>9}  same image")
+                  f"{'C best ms':>9} {'harness best ms':>15} {'overhead':>9}  same image")
             for count in args.lights:
                 scene = Scene(camera=frame_camera(loaded.positions, args.size, args.size),
                               lights=lights_for(centre, radius, count), material=material,
@@ -109,17 +124,17 @@ def main(argv: list[str] | None = None) -> int:
                     scene_file, out = folder / "scene.txt", folder / "out.pfm"
                     scene_file.write_text(scene_text(scene, variant, material))
                     expected = ours.render(loaded, scene, shading=variant)
-                    guess = 100.0
                     c_samples, h_samples = [], []
                     for _ in range(args.rounds):
-                        fps, guess = c_fps(binary, scene_file, out, args.seconds, guess)
-                        c_samples.append(fps)
-                        h_samples.append(timed(lambda: ours.render(loaded, scene, shading=variant), args.seconds))
+                        c_samples.append(c_sample(binary, scene_file, out, args.seconds,
+                                                  c_samples[-1][0] if c_samples else 100.0))
+                        h_samples.append(harness_sample(lambda: ours.render(loaded, scene, shading=variant),
+                                                        args.seconds))
                     same = np.array_equal(read_pfm(out), expected[..., :3])
-                    c, h = float(np.median(c_samples)), float(np.median(h_samples))
-                    bc, bh = max(c_samples), max(h_samples)
-                    print(f"{count:>6} {variant:>12} {c:>8.1f} {h:>12.1f} {c / h - 1:>+9.1%}   {bc:>8.1f} {bh:>12.1f} "
-                          f"{bc / bh - 1:>+9.1%}  {'yes' if same else 'NO'}")
+                    c, h = float(np.median([s[0] for s in c_samples])), float(np.median([s[0] for s in h_samples]))
+                    bc, bh = min(s[1] for s in c_samples), min(s[1] for s in h_samples)
+                    print(f"{count:>6} {variant:>12} {c:>8.1f} {h:>12.1f} {c / h - 1:>+9.1%}   {bc:>9.2f} {bh:>15.2f} "
+                          f"{bh / bc - 1:>+9.1%}  {'yes' if same else 'NO'}")
     return 0
 
 

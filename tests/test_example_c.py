@@ -147,7 +147,7 @@ def test_the_gles_build_runs_on_an_es_context_and_the_gl_build_on_core(example, 
         done, out = run(example[build], scene_text(MODELS / "cube.obj", build, "phong", lights(1)), tmp_path,
                         "--frames", "2")
         assert done.returncode == 0, done.stderr
-        assert re.match(r"frames 2 seconds [0-9.]+ ms_per_frame [0-9.]+ fps [0-9.]+ gl ", done.stdout), done.stdout
+        assert re.match(r"frames 2 seconds [0-9.]+ ms_per_frame [0-9.]+ fps [0-9.]+ best_ms [0-9.]+ gl ", done.stdout), done.stdout
         assert want in done.stdout
         assert read_pfm(out).shape == (HEIGHT, WIDTH, 3)
 

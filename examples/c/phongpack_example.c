@@ -634,11 +634,17 @@ int main(int argc, char **argv) {
     draw_frame(&scene, vao, mesh.index_count, pixels);  /* also the warm-up of --frames */
     if (frames) {
         /* Each frame as the harness times one: draw and read back (glReadPixels waits for the GPU). */
-        double start = now_seconds();
-        for (int i = 0; i < frames; i++) draw_frame(&scene, vao, mesh.index_count, pixels);
+        /* The fastest frame too: on a busy machine it is the steadiest figure of the cost. */
+        double start = now_seconds(), best = INFINITY;
+        for (int i = 0; i < frames; i++) {
+            double t = now_seconds();
+            draw_frame(&scene, vao, mesh.index_count, pixels);
+            t = now_seconds() - t;
+            best = t < best ? t : best;
+        }
         double seconds = now_seconds() - start;
-        printf("frames %d seconds %.6f ms_per_frame %.4f fps %.2f gl %s\n", frames, seconds,
-               1e3 * seconds / frames, frames / seconds, (const char *)glGetString(GL_VERSION));
+        printf("frames %d seconds %.6f ms_per_frame %.4f fps %.2f best_ms %.4f gl %s\n", frames, seconds,
+               1e3 * seconds / frames, frames / seconds, 1e3 * best, (const char *)glGetString(GL_VERSION));
     }
     GLenum error = glGetError();
     if (error != GL_NO_ERROR) die(EXIT_NO_GL, "GL error 0x%04x while drawing", error);
