@@ -175,6 +175,7 @@ def test_unused_light_slots_may_hold_anything(example, tmp_path, variant):
     ("no_faces.obj", "", "no faces"),
     ("good.obj", "colour = 1 1 1\n", "unknown key 'colour'"),
     ("good.obj", "eye = 1 2\n", "eye: expected 3 numbers; got '1 2'"),
+    ("good.obj", "vertex = {dir}/none.vert\n", "vertex: cannot open {dir}/none.vert"),
 ])
 def test_bad_input_exits_2_with_one_line_and_no_output(example, tmp_path, mesh, scene_extra, message):
     files = {
@@ -186,7 +187,8 @@ def test_bad_input_exits_2_with_one_line_and_no_output(example, tmp_path, mesh, 
     for name, text in files.items():
         (tmp_path / name).write_text(text)
     for build in BUILDS:
-        done, out = run(example[build], scene_text(tmp_path / mesh, build, "phong", lights(1), scene_extra), tmp_path)
+        done, out = run(example[build], scene_text(tmp_path / mesh, build, "phong", lights(1),
+                                                   scene_extra.format(dir=tmp_path)), tmp_path)
         assert done.returncode == 2, done.stderr
         lines = done.stderr.splitlines()
         assert len(lines) == 1 and lines[0].startswith("phongpack_example: "), done.stderr
