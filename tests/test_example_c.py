@@ -1,6 +1,6 @@
 """examples/c: the C program renders what the harness renders, to the bit, on GL 3.3 core and GLES 3.0.
 
-The program is built once per session into a temporary folder (never a stale binary), given
+The program is built once per test session into a temporary folder (never a stale binary), given
 a scene file, and its PFM image is compared with ``Renderer.render`` on the same explicit scene
 (camera, model matrix, material, lights). docs/shaders.md's C snippets are the program's own
 regions (``/* [docs:NAME] */ ... /* [/docs] */``), checked here too.
