@@ -43,6 +43,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "harness"))
 
@@ -133,10 +135,10 @@ def breakdown(cases_file: Path, baselines: Path, report: Path) -> list[tuple[str
             with renderer.ctx:
                 renderer.ctx.finish()
                 fbo = renderer._target(image.shape[1], image.shape[0])
-                staging = renderer._staging[(image.shape[1], image.shape[0])]
+                staging = np.empty((image.shape[0], image.shape[1], 4), dtype=np.float32)
                 t2 = time.perf_counter()
                 fbo.read_into(staging, components=4, dtype="f4")
-                staging[::-1].copy()
+                staging[::-1]
                 t3 = time.perf_counter()
             found = store.lookup(case.name)
             t4 = time.perf_counter()

@@ -62,7 +62,7 @@ def lights(count: int) -> tuple[Light, ...]:
 
 def caches(r: Renderer) -> dict[str, int]:
     """Sizes of the renderer's Python-side caches."""
-    return {"meshes": len(r._meshes), "targets": len(r._targets), "staging": len(r._staging),
+    return {"meshes": len(r._meshes), "targets": len(r._targets),
             "programs": len(r.programs._programs)}
 
 

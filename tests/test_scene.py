@@ -135,6 +135,21 @@ def test_camera_matrices():
     np.testing.assert_allclose(normal_matrix(np.diag([2.0, 4.0, 1.0, 1.0])), np.diag([0.5, 0.25, 1.0]))
 
 
+def test_look_at_is_the_cross_product_frame_bit_for_bit():
+    # look_at forms its cross products by hand (np.cross costs more than the arithmetic): the
+    # matrix must be the one np.cross gives, bit for bit, for any camera.
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        eye, target, up = rng.normal(size=3) * 10.0, rng.normal(size=3), rng.normal(size=3)
+        forward = (target - eye) / np.linalg.norm(target - eye)
+        side = np.cross(forward, up)
+        side = side / np.linalg.norm(side)
+        expected = np.eye(4)
+        expected[0, :3], expected[1, :3], expected[2, :3] = side, np.cross(side, forward), -forward
+        expected[:3, 3] = -expected[:3, :3] @ eye
+        np.testing.assert_array_equal(look_at(eye, target, up), expected)
+
+
 def test_bounding_sphere_and_default_rig():
     """The rig stays on the bounding sphere (the camera frames the points: test_framing.py)."""
     centre, radius = bounding_sphere(np.array([[-1.0, -1, -1], [1, 1, 1]]))

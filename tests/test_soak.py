@@ -60,7 +60,7 @@ def held_gl_objects(r: Renderer) -> dict[str, int]:
 def caches(r: Renderer) -> dict[str, int]:
     """Sizes of the renderer's Python-side caches."""
     return {"meshes": len(r._meshes), "graveyard": len(r._graveyard), "targets": len(r._targets),
-            "staging": len(r._staging), "programs": len(r.programs._programs),
+            "programs": len(r.programs._programs),
             "program_info": len(r.programs.info), "sources": len(r.programs._sources)}
 
 
@@ -124,7 +124,7 @@ def test_gl_objects_and_caches_stay_flat(soak_renderer: Renderer) -> None:
         assert caches(r) == warm_caches
     # Bounded: only the held meshes keep buffers; the framebuffers of the last few sizes only.
     assert set(r._meshes) == {id(m) for m in held.values()}
-    assert len(r._targets) == len(r._staging) == Renderer.TARGET_SIZES
+    assert len(r._targets) == Renderer.TARGET_SIZES
     assert r._graveyard == []
 
 
@@ -136,9 +136,8 @@ def test_framebuffers_kept_for_the_last_sizes(soak_renderer: Renderer) -> None:
         r.render(sphere, Scene(width=width, height=height))
     counts = r.gl_objects()
     assert (counts["framebuffers"], counts["renderbuffers"]) == (Renderer.TARGET_SIZES, 2 * Renderer.TARGET_SIZES)
-    # The most recently drawn sizes, least recent first; their read-back buffers with them.
+    # The most recently drawn sizes, least recent first.
     assert list(r._targets) == sizes[-Renderer.TARGET_SIZES:]
-    assert set(r._staging) == set(sizes[-Renderer.TARGET_SIZES:])
     # Drawing a kept size again makes it the most recent: the next new size drops another.
     r.render(sphere, Scene(width=sizes[-4][0], height=sizes[-4][1]))
     r.render(sphere, Scene(width=5, height=7))

@@ -228,7 +228,6 @@ class Renderer:
         self._meshes: dict[int, tuple[np.ndarray, _GpuMesh]] = {}
         self._graveyard: list[_GpuMesh] = []  # buffers of dead meshes, released at the next upload
         self._targets: dict[tuple[int, int], moderngl.Framebuffer] = {}
-        self._staging: dict[tuple[int, int], np.ndarray] = {}  # read-back buffers, one per size
         self.last_program: moderngl.Program | None = None  # what render_frame drew with last
         self.last_programs: list[moderngl.Program] = []  # ... per primitive
         self.last_camera = None  # the camera of that frame (a baseline records it)
@@ -404,7 +403,8 @@ class Renderer:
 
         Returns
         -------
-        (H, W, 4) float32, row 0 at the top.
+        (H, W, 4) float32, row 0 at the top: a view with a negative row stride of an array
+        only the caller holds (GL reads rows bottom-up).
         """
         items: list[DrawItem] = [(vao, 0, -1, winding, None)] if isinstance(vao, moderngl.VertexArray) else vao
         fbo = self._target(width, height)
@@ -427,13 +427,13 @@ class Renderer:
         ctx.disable(moderngl.CULL_FACE)
         ctx.front_face = "ccw"
         ctx.cull_face = "back"
-        # Read into a buffer kept per size (its pages stay mapped), then one copy turns GL's
-        # bottom-up rows into the top-down image the caller owns.
-        staging = self._staging.get((width, height))
-        if staging is None:
-            staging = self._staging[(width, height)] = np.empty((height, width, 4), dtype=np.float32)
-        fbo.read_into(staging, components=4, dtype="f4")
-        return staging[::-1].copy()
+        # Read into a new array the caller owns and hand it back upside down as a view: GL's
+        # rows run bottom-up. Copying into top-down order would double the read-back's cost
+        # (0.3 ms of 0.67 at 512x512 on llvmpipe); np.ascontiguousarray makes a copy where one
+        # is needed.
+        image = np.empty((height, width, 4), dtype=np.float32)
+        fbo.read_into(image, components=4, dtype="f4")
+        return image[::-1]
 
     def facts(self, program: "moderngl.Program | Sequence[moderngl.Program] | None" = None) -> dict:
         """What made an image, for a baseline's metadata: GL renderer and version, and the
@@ -600,6 +600,11 @@ class Renderer:
             split = not all(prog.glo in self._vertex_lit for prog in programs)
             return self.draw(items, frame.width, frame.height, clear, split=split)
 
+    def _members(self, program: moderngl.Program) -> frozenset:
+        """The names of ``program``'s active uniforms and attributes (kept when it was linked)."""
+        info = self.programs.info.get(program.glo)
+        return info.members if info is not None and info.members else frozenset(program)
+
     def _prepare_primitive(self, program: moderngl.Program, gpu: _GpuMesh, model: np.ndarray,
                            material: Material, interface: Interface) -> None:
         """Set one primitive's uniforms (its model and normal matrices, its material) and bind
@@ -613,13 +618,14 @@ class Renderer:
             "u_material_shininess": np.float32(material.shininess).tobytes(),
             "u_material_emission": np.asarray(material.emission, dtype=np.float32).tobytes(),
         }
+        members = self._members(program)
         for ours, data in values.items():
             name = interface.uniform(ours)
-            if name in program:
+            if name in members:
                 program[name].write(data)
         for ours, (unit, attr) in SAMPLERS.items():
             name = interface.uniform(ours)
-            if name in program:
+            if name in members:
                 program[name].value = unit
                 gpu.texture(self.ctx, getattr(material, attr)).use(location=unit)
 
@@ -629,7 +635,8 @@ class Renderer:
         count = len(frame.lights)
         # Arrays are as long as this program's MAX_LIGHTS (the uniform's array length).
         arrays = [interface.uniform(ours) for ours in ("u_light_position", "u_light_diffuse")]
-        n = max((program[name].array_length for name in arrays if name in program), default=self.max_lights)
+        members = self._members(program)
+        n = max((program[name].array_length for name in arrays if name in members), default=self.max_lights)
         if count > n:
             info = self.programs.info.get(program.glo)
             raise SceneError(f"lights: {count} lights given but {info.label if info else 'this program'} "
@@ -655,7 +662,7 @@ class Renderer:
         for ours, data in values.items():
             # GL drops uniforms a program never reads (an edited shader may); skip only those.
             name = interface.uniform(ours)
-            if name in program:
+            if name in members:
                 program[name].write(data)
 
     def release(self) -> None:
@@ -672,7 +679,6 @@ class Renderer:
                     rb.release()
                 fbo.release()
             self._targets.clear()
-            self._staging.clear()
             self.programs.clear()
         self.gl.release()
 
@@ -682,8 +688,8 @@ class Renderer:
     def __exit__(self, *exc: object) -> None:
         self.release()
 
-    #: Sizes whose framebuffer and read-back buffer stay cached; each costs 36 bytes a pixel
-    #: (float32 RGBA, depth, staging), so a run through many sizes must not keep them all.
+    #: Sizes whose framebuffer stays cached; each costs 20 bytes a pixel (float32 RGBA and
+    #: depth), so a run through many sizes must not keep them all.
     TARGET_SIZES = 4
 
     def _drop_targets(self, keep: int) -> None:
@@ -695,7 +701,6 @@ class Renderer:
             for rb in (*fbo.color_attachments, fbo.depth_attachment):
                 rb.release()
             fbo.release()
-            self._staging.pop(size, None)
 
     def gl_objects(self) -> dict[str, int]:
         """Live GL objects of this renderer's context, by kind, as GL itself reports them.

@@ -371,6 +371,9 @@ class ProgramInfo:
     shader_hash: str  # source_hash of the exact texts compiled
     files: tuple[Path, ...]  # every file read, includes too
     initial: dict = field(default_factory=dict)  # uniform name -> its bytes right after linking
+    # Every active uniform and attribute name: moderngl's Program has no __contains__, so
+    # `name in program` walks its members (hundreds of steps a frame); this set answers at once.
+    members: frozenset = frozenset()
 
 
 class ProgramCache:
@@ -439,7 +442,7 @@ class ProgramCache:
         self._programs[key] = program
         self.info[program.glo] = ProgramInfo(label=label, shader_hash=source_hash([vertex.text, fragment.text]),
                                              files=tuple(dict.fromkeys([*vertex.files, *fragment.files])),
-                                             initial=initial)
+                                             initial=initial, members=frozenset(program))
         return program
 
     def get_literal(self, key: str, vertex: str, fragment: str) -> "moderngl.Program":
@@ -451,7 +454,7 @@ class ProgramCache:
                                           Source(fragment, [Path(f"<{key}.frag>")]))
             self._programs[("literal", key)] = program
             self.info[program.glo] = ProgramInfo(label=f"<{key}>", shader_hash=source_hash([vertex, fragment]),
-                                                 files=())
+                                                 files=(), members=frozenset(program))
         return program
 
     def clear(self) -> None:

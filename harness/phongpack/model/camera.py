@@ -11,13 +11,19 @@ import numpy as np
 from .scene import Camera, Light, Scene
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(3,) a × b, the products np.cross forms in its order, without its per-call set-up (a
+    tenth of a millisecond a frame for the two of look_at)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
     """(4, 4) view matrix taking world space to eye space (camera at origin looking down -z)."""
     forward = target - eye
     forward = forward / np.linalg.norm(forward)
-    side = np.cross(forward, up)
+    side = _cross(forward, up)
     side = side / np.linalg.norm(side)
-    true_up = np.cross(side, forward)
+    true_up = _cross(side, forward)
     view = np.eye(4)
     view[0, :3], view[1, :3], view[2, :3] = side, true_up, -forward
     view[:3, 3] = -view[:3, :3] @ eye

@@ -98,6 +98,13 @@ class LoadedMesh:
     normals_mode: str = "file"  # how it was loaded: one of NORMALS
     _face_primitive: np.ndarray | None = field(default=None, repr=False)
     _variants: dict = field(default_factory=dict, repr=False)  # other normals modes, made once
+    # The objects check_arrays last passed (compared by identity): the renderer checks the mesh it
+    # is handed at every frame, and the arrays are read-only, so once is enough. Not an init
+    # field, so dataclasses.replace gives a new mesh an empty one.
+    _checked: tuple = field(default=(), init=False, repr=False, compare=False)
+
+    def _parts(self) -> tuple:
+        return (self.positions, self.normals, self.faces, self.texcoords, self.colors, self.primitives, self.materials)
 
     @property
     def material(self) -> Material | None:
@@ -673,6 +680,10 @@ def check_arrays(loaded: LoadedMesh, name: str = "mesh") -> LoadedMesh:
     MeshError
         Naming the array and how many rows are wrong.
     """
+    parts = loaded._parts()
+    if len(loaded._checked) == len(parts) and all(a is b for a, b in zip(loaded._checked, parts)) \
+            and not loaded.positions.flags.writeable:
+        return loaded
     count = len(loaded.positions)
     for field_name, array, width in (("positions", loaded.positions, 3), ("normals", loaded.normals, 3),
                                      ("texcoords", loaded.texcoords, 2), ("colors", loaded.colors, 3)):
@@ -701,9 +712,10 @@ def check_arrays(loaded: LoadedMesh, name: str = "mesh") -> LoadedMesh:
         if len(block) and (block.min() < prim.vertex_start or block.max() >= prim.vertex_stop):
             raise MeshError(f"{name}: primitives[{i}]: faces index vertices outside its vertex range")
         face_at, vertex_at = prim.face_stop, prim.vertex_stop
-    if not loaded.positions.flags.writeable:
-        return loaded  # checked before: frozen by this function or by the loader
-    return loaded.freeze()
+    if loaded.positions.flags.writeable:
+        loaded.freeze()
+    loaded._checked = parts
+    return loaded
 
 
 def validate_mesh(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
