@@ -26,7 +26,8 @@ def test_osmesa_renders_what_egl_renders(renderer, osmesa_renderer):
         a = renderer.render(MODELS / "torus.obj", scene, shading=shading)
         b = osmesa_renderer.render(MODELS / "torus.obj", scene, shading=shading)
         assert a[..., 3].sum() > 50
-        np.testing.assert_allclose(a, b, atol=1e-5)
+        # The same llvmpipe behind both: the same image bit for bit (docs/shaders.md, "Where it runs").
+        np.testing.assert_array_equal(a, b)
 
 
 def test_backends_interleave_in_one_process(renderer, osmesa_renderer):
