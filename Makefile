@@ -65,8 +65,8 @@ dist-check: venv
 models: venv
 	$(BIN)/python models/make_models.py
 
-## bench: phongpack vs pyrender frames per second (and by triangle count); a million triangles end to end; a 1,000-frame soak; the oracle; regress, check and plugin throughput; start-up
-bench: venv
+## bench: phongpack vs pyrender frames per second (and by triangle count); a million triangles end to end; a 1,000-frame soak; the oracle; regress, check and plugin throughput; start-up; the C example and the WebGL2 page
+bench: venv webgl-deps
 	$(BIN)/python bench/bench_render.py
 	$(BIN)/python bench/bench_render.py --scale
 	$(BIN)/python bench/bench_million.py
@@ -76,6 +76,8 @@ bench: venv
 	$(BIN)/python bench/bench_regress.py
 	$(BIN)/python bench/bench_plugin.py
 	$(BIN)/python bench/bench_startup.py
+	$(BIN)/python bench/bench_c.py
+	$(BIN)/python bench/bench_webgl2.py
 
 ## device-check: on a machine with an NVIDIA GPU: which GL the harness gets, the tests on its EGL driver,
 ## check on the bundled (and extra) models, the benchmark at 1024x1024 and 3840x2160 (out/device/)
