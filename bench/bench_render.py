@@ -8,6 +8,13 @@ compilation, first render). A benchmark, not a test: nothing here asserts on tim
 
     python bench/bench_render.py [--model models/sphere_high.obj] [--seconds 1.5] [--rounds 5]
     python bench/bench_render.py --scale     # the triangle-count table: 5k, 16k, 100k and 1M triangles
+    python bench/bench_render.py --quick [--lights 4 16] [--glsl-dirs A B]   # the shaders against the bounds
+
+``--quick`` times only phongpack's variants and the two bounds (no pyrender, no batch, no first
+frame) and prints each one's ratio to bound-ours per round, by wall time and by the process's CPU
+time (llvmpipe's threads included), then the medians: on a machine other jobs load, the CPU
+ratio moves far less than the wall one. ``--glsl-dirs`` adds phong and blinn-phong compiled from
+each folder given (source layout: a copy of glsl/ with one idea applied), all taking turns.
 
 The meshes of ``--scale`` are generated here and never shipped: icospheres of 5,120, 81,920 and
 1,310,720 triangles, and the Stanford bunny (16,301) from PHONGPACK_EXTRA_MODELS, else an
@@ -209,6 +216,68 @@ def scale_table(args) -> int:
     return 0
 
 
+def quick_table(args) -> int:
+    """Ratios of the variants (and of --glsl-dirs' per-fragment programs) to bound-ours, per round:
+    each contender renders for --seconds / --rounds, in a shuffled order each round."""
+    import random
+
+    from phongpack.gl.shaders import program_sources, variant_defines
+
+    loaded = phongpack.load_mesh(args.model)
+    centre, radius = bounding_sphere(loaded.positions)
+    ours = phongpack.Renderer(backend="egl")
+    print(f"model: {args.model.name} ({len(loaded.faces)} faces); GL: {ours.info['GL_RENDERER']}; {os.cpu_count()} CPUs; "
+          f"{args.rounds} rounds of {args.seconds / args.rounds:.2f} s per contender; load average {os.getloadavg()[0]:.1f}")
+    print(f"{'size':>9} {'lights':>6} {'program':>28} {'fps':>8} {'/ bound-ours (wall)':>20} {'(cpu)':>7}")
+    for size in args.sizes:
+        for count in args.lights:
+            scene = Scene(camera=frame_camera(loaded.positions, size, size), lights=lights_for(centre, radius, count),
+                          width=size, height=size)
+            resolved, frame = ours.resolve(loaded, scene)
+            contenders = {v: (lambda v=v: ours.render(loaded, scene, shading=v)) for v in VARIANTS}
+            for folder in args.glsl_dirs:
+                for shading in ("phong", "blinn-phong"):
+                    defines = variant_defines(shading, None, ours.light_capacity(count))
+                    vertex, fragment = program_sources(folder, "phong", defines)
+                    program = ours.cached_program(f"bench-{folder}-{shading}-{count}", vertex.text, fragment.text)
+                    contenders[f"{folder.name}:{shading}"] = lambda p=program: ours.render_frame(resolved, frame, p)
+            for name, colours in BOUNDS.items():
+                program = bound_program(ours, count, colours)
+                contenders[name] = lambda p=program: ours.render_frame(resolved, frame, p)
+            wall: dict[str, list[float]] = {name: [] for name in contenders}
+            cpu: dict[str, list[float]] = {name: [] for name in contenders}
+            order = list(contenders)
+            shuffle = random.Random(count * 7919 + size)
+            for _ in range(args.rounds):
+                shuffle.shuffle(order)  # no contender always runs right after another
+                for name in order:
+                    fps, cpu_fps = timed_both(contenders[name], args.seconds / args.rounds)
+                    wall[name].append(fps)
+                    cpu[name].append(cpu_fps)
+            bound_wall, bound_cpu = np.array(wall["bound-ours"]), np.array(cpu["bound-ours"])
+            for name in contenders:
+                print(f"{size:>4}x{size:<4} {count:>6} {name:>28} {np.median(wall[name]):>8.1f} "
+                      f"{np.median(np.array(wall[name]) / bound_wall):>20.3f} {np.median(np.array(cpu[name]) / bound_cpu):>7.3f}",
+                      flush=True)
+    print(f"load average at the end {os.getloadavg()[0]:.1f}")
+    ours.release()
+    return 0
+
+
+def timed_both(fn, seconds: float, warmup: int = 2) -> tuple[float, float]:
+    """(frames per wall second, frames per CPU second of this process) of ``fn`` over at least
+    ``seconds`` and 3 frames. CPU time counts llvmpipe's rasteriser threads, not other jobs."""
+    for _ in range(warmup):
+        fn()
+    frames, start, cpu_start = 0, time.perf_counter(), time.process_time()
+    while True:
+        fn()
+        frames += 1
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds and frames >= 3:
+            return frames / elapsed, frames / max(time.process_time() - cpu_start, 1e-9)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", type=Path, default=ROOT / "models" / "sphere_high.obj")
@@ -217,7 +286,23 @@ def main() -> int:
     parser.add_argument("--sizes", type=int, nargs="+", default=[512, 1024])
     parser.add_argument("--lights", type=int, nargs="+", default=[1, 4, 16])
     parser.add_argument("--scale", action="store_true", help="the triangle-count table (shorter figures)")
+    parser.add_argument("--quick", action="store_true",
+                        help="only the variants and the bounds, as ratios to bound-ours (wall and CPU time)")
+    parser.add_argument("--glsl-dirs", type=Path, nargs="+", default=[],
+                        help="with --quick: also phong and blinn-phong from these shader folders (source layout)")
     args = parser.parse_args()
+    if args.glsl_dirs and not args.quick:
+        parser.error("--glsl-dirs needs --quick")
+    if args.quick:
+        if args.lights == parser.get_default("lights"):
+            args.lights = [4, 16]
+        if args.sizes == parser.get_default("sizes"):
+            args.sizes = [512]
+        if args.seconds == parser.get_default("seconds"):
+            args.seconds = 4.0
+        if args.rounds == parser.get_default("rounds"):
+            args.rounds = 12
+        return quick_table(args)
     if args.scale:
         if args.seconds == parser.get_default("seconds"):
             args.seconds = 0.6
