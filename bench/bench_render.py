@@ -13,7 +13,7 @@ compilation, first render). A benchmark, not a test: nothing here asserts on tim
 ``--quick`` times only phongpack's variants and the two bounds (no pyrender, no batch, no first
 frame) and prints each one's ratio to bound-ours per round, by wall time and by the process's CPU
 time (llvmpipe's threads included), then the medians: on a machine other jobs load, the CPU
-ratio moves far less than the wall one. ``--glsl-dirs`` adds phong and blinn-phong compiled from
+ratio moves far less than the wall one. ``--glsl-dirs`` adds the three variants compiled from
 each folder given (source layout: a copy of glsl/ with one idea applied), all taking turns.
 
 The meshes of ``--scale`` are generated here and never shipped: icospheres of 5,120, 81,920 and
@@ -217,8 +217,9 @@ def scale_table(args) -> int:
 
 
 def quick_table(args) -> int:
-    """Ratios of the variants (and of --glsl-dirs' per-fragment programs) to bound-ours, per round:
-    each contender renders for --seconds / --rounds, in a shuffled order each round."""
+    """Ratios of the variants (and of --glsl-dirs' programs, drawn by render_frame: the
+    front-then-back split for all three) to bound-ours, per round: each contender renders for
+    --seconds / --rounds, in a shuffled order each round."""
     import random
 
     from phongpack.gl.shaders import program_sources, variant_defines
@@ -228,7 +229,7 @@ def quick_table(args) -> int:
     ours = phongpack.Renderer(backend="egl")
     print(f"model: {args.model.name} ({len(loaded.faces)} faces); GL: {ours.info['GL_RENDERER']}; {os.cpu_count()} CPUs; "
           f"{args.rounds} rounds of {args.seconds / args.rounds:.2f} s per contender; load average {os.getloadavg()[0]:.1f}")
-    print(f"{'size':>9} {'lights':>6} {'program':>28} {'fps':>8} {'/ bound-ours (wall)':>20} {'(cpu)':>7}")
+    print(f"{'size':>9} {'lights':>6} {'program':>36} {'fps':>8} {'/ bound-ours (wall)':>20} {'(cpu)':>7}")
     for size in args.sizes:
         for count in args.lights:
             scene = Scene(camera=frame_camera(loaded.positions, size, size), lights=lights_for(centre, radius, count),
@@ -236,11 +237,11 @@ def quick_table(args) -> int:
             resolved, frame = ours.resolve(loaded, scene)
             contenders = {v: (lambda v=v: ours.render(loaded, scene, shading=v)) for v in VARIANTS}
             for folder in args.glsl_dirs:
-                for shading in ("phong", "blinn-phong"):
+                for shading in VARIANTS:
                     defines = variant_defines(shading, None, ours.light_capacity(count))
-                    vertex, fragment = program_sources(folder, "phong", defines)
+                    vertex, fragment = program_sources(folder, "gouraud" if shading == "gouraud" else "phong", defines)
                     program = ours.cached_program(f"bench-{folder}-{shading}-{count}", vertex.text, fragment.text)
-                    contenders[f"{folder.name}:{shading}"] = lambda p=program: ours.render_frame(resolved, frame, p)
+                    contenders[f"{folder}:{shading}"] = lambda p=program: ours.render_frame(resolved, frame, p)
             for name, colours in BOUNDS.items():
                 program = bound_program(ours, count, colours)
                 contenders[name] = lambda p=program: ours.render_frame(resolved, frame, p)
@@ -256,7 +257,7 @@ def quick_table(args) -> int:
                     cpu[name].append(cpu_fps)
             bound_wall, bound_cpu = np.array(wall["bound-ours"]), np.array(cpu["bound-ours"])
             for name in contenders:
-                print(f"{size:>4}x{size:<4} {count:>6} {name:>28} {np.median(wall[name]):>8.1f} "
+                print(f"{size:>4}x{size:<4} {count:>6} {name:>36} {np.median(wall[name]):>8.1f} "
                       f"{np.median(np.array(wall[name]) / bound_wall):>20.3f} {np.median(np.array(cpu[name]) / bound_cpu):>7.3f}",
                       flush=True)
     print(f"load average at the end {os.getloadavg()[0]:.1f}")
@@ -289,7 +290,7 @@ def main() -> int:
     parser.add_argument("--quick", action="store_true",
                         help="only the variants and the bounds, as ratios to bound-ours (wall and CPU time)")
     parser.add_argument("--glsl-dirs", type=Path, nargs="+", default=[],
-                        help="with --quick: also phong and blinn-phong from these shader folders (source layout)")
+                        help="with --quick: also the variants from these shader folders (source layout)")
     args = parser.parse_args()
     if args.glsl_dirs and not args.quick:
         parser.error("--glsl-dirs needs --quick")
