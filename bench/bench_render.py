@@ -284,8 +284,8 @@ def main() -> int:
     parser.add_argument("--model", type=Path, default=ROOT / "models" / "sphere_high.obj")
     parser.add_argument("--seconds", type=float, default=1.5, help="time per figure, split over the rounds")
     parser.add_argument("--rounds", type=int, default=5, help="rounds the contenders take turns in")
-    parser.add_argument("--sizes", type=int, nargs="+", default=[512, 1024])
-    parser.add_argument("--lights", type=int, nargs="+", default=[1, 4, 16])
+    parser.add_argument("--sizes", type=int, nargs="+", help="default 512 1024 (--quick: 512)")
+    parser.add_argument("--lights", type=int, nargs="+", help="default 1 4 16 (--quick: 4 16)")
     parser.add_argument("--scale", action="store_true", help="the triangle-count table (shorter figures)")
     parser.add_argument("--quick", action="store_true",
                         help="only the variants and the bounds, as ratios to bound-ours (wall and CPU time)")
@@ -294,11 +294,9 @@ def main() -> int:
     args = parser.parse_args()
     if args.glsl_dirs and not args.quick:
         parser.error("--glsl-dirs needs --quick")
+    args.sizes = args.sizes or ([512] if args.quick else [512, 1024])
+    args.lights = args.lights or ([4, 16] if args.quick else [1, 4, 16])
     if args.quick:
-        if args.lights == parser.get_default("lights"):
-            args.lights = [4, 16]
-        if args.sizes == parser.get_default("sizes"):
-            args.sizes = [512]
         if args.seconds == parser.get_default("seconds"):
             args.seconds = 4.0
         if args.rounds == parser.get_default("rounds"):
