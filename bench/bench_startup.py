@@ -19,8 +19,12 @@ compiled shaders in its disk cache (~/.cache/mesa_shader_cache), so the warm-up 
 the first draw a cache hit; --cold-shaders repeats 2 and 3 with MESA_SHADER_CACHE_DISABLE=true,
 which shows what llvmpipe's JIT of the program costs on a machine that never drew it.
 
+--overlap times, interleaved with 2, the same first frame with `import trimesh` started in a
+thread before `import phongpack` and joined after the Renderer is made: whether the import can
+overlap the EGL context (it cannot much: both hold the GIL).
+
 A benchmark, not a test: nothing here asserts on time.
-    python bench/bench_startup.py [N] [--frames 7] [--cold-shaders]
+    python bench/bench_startup.py [N] [--frames 7] [--cold-shaders] [--overlap]
 """
 
 from __future__ import annotations
@@ -52,6 +56,12 @@ r = phongpack.Renderer()
 r.render({str(MODEL)!r}, phongpack.Scene(width=512, height=512), shading="phong")
 print(time.perf_counter() - start)
 """
+
+# The same frame, with trimesh imported in a thread while phongpack imports and makes the context.
+FIRST_FRAME_OVERLAP = FIRST_FRAME.replace(
+    "import phongpack\n",
+    "import threading; t = threading.Thread(target=__import__, args=('trimesh',)); t.start()\n"
+    "import phongpack\n", 1).replace("r = phongpack.Renderer()\n", "r = phongpack.Renderer()\nt.join()\n", 1)
 
 # The same work in stages (render = resolve + programs_for + render_spec, done one by one here).
 # The SciPy subpackages (and networkx) that `import trimesh` loads are imported first, so that
@@ -123,12 +133,28 @@ def first_frame(env: dict[str, str], runs: int, title: str) -> None:
     print(f"  {'total (median of the sums)':<30} {total * 1e3:>10.1f}")
 
 
+def overlap(env: dict[str, str], runs: int) -> None:
+    """Print the median first frame with and without the threaded trimesh import, taking turns."""
+    assert FIRST_FRAME_OVERLAP.count("t.join()") == 1 and FIRST_FRAME_OVERLAP.count("t.start()") == 1
+    child(FIRST_FRAME, env)
+    child(FIRST_FRAME_OVERLAP, env)
+    plain, threaded = [], []
+    for _ in range(runs):
+        plain.append(float(child(FIRST_FRAME, env)[1]))
+        threaded.append(float(child(FIRST_FRAME_OVERLAP, env)[1]))
+    print(f"\nfirst frame, {runs} fresh processes each, taking turns (load average {os.getloadavg()[0]:.1f}):")
+    print(f"  as written:                      median {statistics.median(plain):.3f} s  (min {min(plain):.3f})")
+    print(f"  trimesh imported in a thread:    median {statistics.median(threaded):.3f} s  (min {min(threaded):.3f})")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="?", type=int, default=9, help="runs per command-line figure")
     parser.add_argument("--frames", type=int, default=7, help="fresh processes per first-frame figure")
     parser.add_argument("--cold-shaders", action="store_true",
                         help="also measure with Mesa's shader disk cache off (llvmpipe compiles the program)")
+    parser.add_argument("--overlap", action="store_true",
+                        help="also time the first frame with trimesh imported in a thread, taking turns")
     args = parser.parse_args()
     # This checkout's package wins over an installed one.
     paths = [str(ROOT / "harness"), *filter(None, [os.environ.get("PYTHONPATH")])]
@@ -141,6 +167,8 @@ def main() -> None:
     first_frame(env, args.frames, "bytecode cached, Mesa shader cache warm")
     if args.cold_shaders:
         first_frame(dict(env, MESA_SHADER_CACHE_DISABLE="true"), args.frames, "Mesa shader cache off")
+    if args.overlap:
+        overlap(env, max(args.frames, 11))
 
 
 if __name__ == "__main__":

@@ -156,8 +156,7 @@ void pp_light_terms(int i, vec3 p, vec3 n, vec3 v, PPMaterial m,
 // below MAX_LIGHTS (folded at compile time) and a light at or past uNumLights dropped by a
 // select, not a branch; a loop takes any capacity past 16. The same sums as a loop over i with a
 // break at uNumLights, in the same order, so the same rounding. Why: on Mesa's llvmpipe that
-// straight-line code runs 1.2-1.3x faster at 16 lights (docs/harness.md, Benchmark), and a
-// driver that unrolls loops itself compiles both alike.
+// straight-line code shades 16 lights 1.15-1.3x faster (docs/harness.md, Benchmark).
 
 // Light i's share of pp_light's two sums, added to ambient_diffuse and specular when i < uNumLights.
 void pp_light_step(int i, vec3 p, vec3 n, vec3 v, PPMaterial m, inout vec3 ambient_diffuse, inout vec3 specular) {
