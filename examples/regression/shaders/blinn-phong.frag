@@ -152,26 +152,6 @@ void pp_light_terms(int i, vec3 p, vec3 n, vec3 v, PPMaterial m,
     attenuation = pp_attenuation(u_light_attenuation[i], r);
 }
 
-// The light sums below are written out as 16 steps at constant indices, each step kept only
-// below MAX_LIGHTS (folded at compile time) and a light at or past uNumLights dropped by a
-// select, not a branch; a loop takes any capacity past 16. The same sums as a loop over i with a
-// break at uNumLights, in the same order, so the same rounding. Why: on Mesa's llvmpipe that
-// straight-line code shades 16 lights 1.15-1.3x faster (docs/harness.md, Benchmark).
-
-// Light i's share of pp_light's two sums, added to ambient_diffuse and specular when i < uNumLights.
-void pp_light_step(int i, vec3 p, vec3 n, vec3 v, PPMaterial m, inout vec3 ambient_diffuse, inout vec3 specular) {
-    if (i >= MAX_LIGHTS) return;
-    vec3 ambient, diffuse, highlight;
-    float attenuation;
-    pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
-    // The per-light ambient stands outside the attenuation fraction.
-    vec3 ambient_diffuse_i = ambient_diffuse + (ambient + diffuse * attenuation);
-    vec3 specular_i = specular + highlight * attenuation;
-    bool live = i < uNumLights;
-    ambient_diffuse = live ? ambient_diffuse_i : ambient_diffuse;
-    specular = live ? specular_i : specular;
-}
-
 // The equation without emission, split where a map multiplies: ambient_diffuse =
 // sum_i m_amb*s_amb_i + max(n.l, 0) m_diff*s_diff_i att_i and specular = sum_i f_i spec_i
 // m_spec*s_spec_i att_i, at world point p with normal n_in (renormalised here), seen from uCameraPos.
@@ -180,35 +160,15 @@ void pp_light(vec3 p, vec3 n_in, PPMaterial m, out vec3 ambient_diffuse, out vec
     vec3 v = pp_safe_normalize(uCameraPos - p);
     ambient_diffuse = vec3(0.0);
     specular = vec3(0.0);
-    pp_light_step(0, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(1, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(2, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(3, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(4, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(5, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(6, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(7, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(8, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(9, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(10, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(11, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(12, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(13, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(14, p, n, v, m, ambient_diffuse, specular);
-    pp_light_step(15, p, n, v, m, ambient_diffuse, specular);
-    for (int i = 16; i < MAX_LIGHTS; ++i) pp_light_step(i, p, n, v, m, ambient_diffuse, specular);
-}
-
-// color plus light i's term of pp_shade when i < uNumLights, else color.
-vec3 pp_shade_step(int i, vec3 p, vec3 n, vec3 v, PPMaterial m, vec3 color_in) {
-    if (i >= MAX_LIGHTS) return color_in;
-    vec3 color = color_in;
-    vec3 ambient, diffuse, highlight;
-    float attenuation;
-    pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
-    // The per-light ambient stands outside the attenuation fraction.
-    color += ambient + (diffuse + highlight) * attenuation;
-    return i < uNumLights ? color : color_in;
+    for (int i = 0; i < MAX_LIGHTS; ++i) {
+        if (i >= uNumLights) break;
+        vec3 ambient, diffuse, highlight;
+        float attenuation;
+        pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
+        // The per-light ambient stands outside the attenuation fraction.
+        ambient_diffuse += ambient + diffuse * attenuation;
+        specular += highlight * attenuation;
+    }
 }
 
 // Unclamped linear colour i = m.emission + ambient_diffuse + specular of pp_light, at world point p
@@ -218,23 +178,14 @@ vec3 pp_shade(vec3 p, vec3 n_in, PPMaterial m) {
     vec3 n = pp_safe_normalize(n_in);
     vec3 v = pp_safe_normalize(uCameraPos - p);
     vec3 color = m.emission;
-    color = pp_shade_step(0, p, n, v, m, color);
-    color = pp_shade_step(1, p, n, v, m, color);
-    color = pp_shade_step(2, p, n, v, m, color);
-    color = pp_shade_step(3, p, n, v, m, color);
-    color = pp_shade_step(4, p, n, v, m, color);
-    color = pp_shade_step(5, p, n, v, m, color);
-    color = pp_shade_step(6, p, n, v, m, color);
-    color = pp_shade_step(7, p, n, v, m, color);
-    color = pp_shade_step(8, p, n, v, m, color);
-    color = pp_shade_step(9, p, n, v, m, color);
-    color = pp_shade_step(10, p, n, v, m, color);
-    color = pp_shade_step(11, p, n, v, m, color);
-    color = pp_shade_step(12, p, n, v, m, color);
-    color = pp_shade_step(13, p, n, v, m, color);
-    color = pp_shade_step(14, p, n, v, m, color);
-    color = pp_shade_step(15, p, n, v, m, color);
-    for (int i = 16; i < MAX_LIGHTS; ++i) color = pp_shade_step(i, p, n, v, m, color);
+    for (int i = 0; i < MAX_LIGHTS; ++i) {
+        if (i >= uNumLights) break;
+        vec3 ambient, diffuse, highlight;
+        float attenuation;
+        pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
+        // The per-light ambient stands outside the attenuation fraction.
+        color += ambient + (diffuse + highlight) * attenuation;
+    }
     return color;
 }
 // end chunks/lighting.glsl
