@@ -243,7 +243,7 @@ def docs_blocks(text: str) -> dict[str, str]:
 
 def test_the_docs_c_snippets_are_the_programs_own_code():
     regions = source_regions(SOURCE.read_text())
-    assert {"context", "compile", "target", "buffers", "matrices", "uniforms", "draw"} <= set(regions)
+    assert {"headers", "scene", "context", "compile", "target", "buffers", "matrices", "uniforms", "draw"} <= set(regions)
     blocks = docs_blocks(DOCS.read_text())
     assert sorted(blocks) == sorted(regions)
     for name, body in regions.items():

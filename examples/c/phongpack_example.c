@@ -21,15 +21,17 @@
 #include <string.h>
 #include <time.h>
 
+/* [docs:headers] */
 #include <EGL/egl.h>
-#include <EGL/eglext.h>
+#include <EGL/eglext.h> /* eglGetPlatformDisplayEXT, EGL_PLATFORM_SURFACELESS_MESA */
 #ifdef PP_GLES
 #include <GLES3/gl3.h>
 #else
-#define GL_GLEXT_PROTOTYPES 1
+#define GL_GLEXT_PROTOTYPES 1 /* GL 3.3 entry points straight from libGL (Mesa, NVIDIA) */
 #include <GL/gl.h>
 #include <GL/glext.h>
 #endif
+/* [/docs] */
 
 #define MAX_SCENE_LIGHTS 16 /* the dist files' MAX_LIGHTS; a shader with fewer is checked below */
 #define EXIT_BAD_INPUT 2
@@ -72,6 +74,7 @@ static char *read_file(const char *path, const char *what) {
 
 /* ------------------------------------------------------------------ the scene file */
 
+/* [docs:scene] */
 typedef struct {
     float position[3], ambient[3], diffuse[3], specular[3], attenuation[3];
 } Light;
@@ -87,6 +90,7 @@ typedef struct {
     int light_lines;  /* `light` lines given: uploaded into slots 0 .. light_lines - 1 */
     int light_count;  /* u_light_count: lights in use (default light_lines) */
 } Scene;
+/* [/docs] */
 
 /* Reads exactly n numbers from `text` into out (double); 0 when there are more or fewer. */
 static int numbers(const char *text, double *out, int n) {
