@@ -136,6 +136,18 @@ def first_frame_pyrender(model: Path, size: int) -> float:
     return float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
 
 
+def image_size(text: str) -> tuple[int, int]:
+    """``N`` (N x N) or ``WxH``, for --sizes."""
+    try:
+        width, sep, height = text.lower().partition("x")
+        size = (int(width), int(height) if sep else int(width))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected N or WxH (e.g. 512 or 3840x2160); got {text!r}") from None
+    if min(size) < 1:
+        raise argparse.ArgumentTypeError(f"expected sizes of at least 1 pixel; got {text!r}")
+    return size
+
+
 def batch_figures(model: Path, size: int = 256, views: int = 36) -> None:
     """Frames per second of ``views`` cameras around a model: Renderer.render_many against one
     render call per view, from the file path and from a loaded mesh (medians of 3, interleaved)."""
@@ -200,17 +212,17 @@ def scale_table(args) -> int:
           f"{'pyrender':>8}  ratios g / p / b")
     for label, loaded in scale_meshes():
         centre, radius = bounding_sphere(loaded.positions)
-        for size in args.sizes:
-            offscreen = peer.offscreen(size, size)
+        for width, height in args.sizes:
+            offscreen = peer.offscreen(width, height)
             for count in args.lights:
-                scene = Scene(camera=frame_camera(loaded.positions, size, size), lights=lights_for(centre, radius, count),
-                              width=size, height=size)
+                scene = Scene(camera=frame_camera(loaded.positions, width, height), lights=lights_for(centre, radius, count),
+                              width=width, height=height)
                 pr_scene = peer.pyrender_scene(*ours.resolve(loaded, scene))
                 contenders = {"pyrender": lambda: offscreen.render(pr_scene),
                               **{v: (lambda v=v: ours.render(loaded, scene, shading=v)) for v in VARIANTS}}
                 fps = interleaved(contenders, args.seconds, args.rounds)
                 ratios = " / ".join(f"{fps[v] / fps['pyrender']:.2f}x" for v in VARIANTS)
-                print(f"{label:>15} {len(loaded.faces):>10} {size:>4}x{size:<4} {count:>6} {fps['gouraud']:>8.1f} "
+                print(f"{label:>15} {len(loaded.faces):>10} {width:>4}x{height:<4} {count:>6} {fps['gouraud']:>8.1f} "
                       f"{fps['phong']:>8.1f} {fps['blinn-phong']:>8.1f} {fps['pyrender']:>8.1f}  {ratios}", flush=True)
     ours.release()
     return 0
@@ -230,10 +242,10 @@ def quick_table(args) -> int:
     print(f"model: {args.model.name} ({len(loaded.faces)} faces); GL: {ours.info['GL_RENDERER']}; {os.cpu_count()} CPUs; "
           f"{args.rounds} rounds of {args.seconds / args.rounds:.2f} s per contender; load average {os.getloadavg()[0]:.1f}")
     print(f"{'size':>9} {'lights':>6} {'program':>36} {'fps':>8} {'/ bound-ours (wall)':>20} {'(cpu)':>7}")
-    for size in args.sizes:
+    for width, height in args.sizes:
         for count in args.lights:
-            scene = Scene(camera=frame_camera(loaded.positions, size, size), lights=lights_for(centre, radius, count),
-                          width=size, height=size)
+            scene = Scene(camera=frame_camera(loaded.positions, width, height), lights=lights_for(centre, radius, count),
+                          width=width, height=height)
             resolved, frame = ours.resolve(loaded, scene)
             contenders = {v: (lambda v=v: ours.render(loaded, scene, shading=v)) for v in VARIANTS}
             for folder in args.glsl_dirs:
@@ -248,7 +260,7 @@ def quick_table(args) -> int:
             wall: dict[str, list[float]] = {name: [] for name in contenders}
             cpu: dict[str, list[float]] = {name: [] for name in contenders}
             order = list(contenders)
-            shuffle = random.Random(count * 7919 + size)
+            shuffle = random.Random(count * 7919 + width * 31 + height)
             for _ in range(args.rounds):
                 shuffle.shuffle(order)  # no contender always runs right after another
                 for name in order:
@@ -257,7 +269,7 @@ def quick_table(args) -> int:
                     cpu[name].append(cpu_fps)
             bound_wall, bound_cpu = np.array(wall["bound-ours"]), np.array(cpu["bound-ours"])
             for name in contenders:
-                print(f"{size:>4}x{size:<4} {count:>6} {name:>36} {np.median(wall[name]):>8.1f} "
+                print(f"{width:>4}x{height:<4} {count:>6} {name:>36} {np.median(wall[name]):>8.1f} "
                       f"{np.median(np.array(wall[name]) / bound_wall):>20.3f} {np.median(np.array(cpu[name]) / bound_cpu):>7.3f}",
                       flush=True)
     print(f"load average at the end {os.getloadavg()[0]:.1f}")
@@ -284,7 +296,7 @@ def main() -> int:
     parser.add_argument("--model", type=Path, default=ROOT / "models" / "sphere_high.obj")
     parser.add_argument("--seconds", type=float, default=1.5, help="time per figure, split over the rounds")
     parser.add_argument("--rounds", type=int, default=5, help="rounds the contenders take turns in")
-    parser.add_argument("--sizes", type=int, nargs="+", help="default 512 1024 (--quick: 512)")
+    parser.add_argument("--sizes", type=image_size, nargs="+", help="N (square) or WxH; default 512 1024 (--quick: 512)")
     parser.add_argument("--lights", type=int, nargs="+", help="default 1 4 16 (--quick: 4 16)")
     parser.add_argument("--scale", action="store_true", help="the triangle-count table (shorter figures)")
     parser.add_argument("--quick", action="store_true",
@@ -294,7 +306,7 @@ def main() -> int:
     args = parser.parse_args()
     if args.glsl_dirs and not args.quick:
         parser.error("--glsl-dirs needs --quick")
-    args.sizes = args.sizes or ([512] if args.quick else [512, 1024])
+    args.sizes = args.sizes or ([(512, 512)] if args.quick else [(512, 512), (1024, 1024)])
     args.lights = args.lights or ([4, 16] if args.quick else [1, 4, 16])
     if args.quick:
         if args.seconds == parser.get_default("seconds"):
@@ -319,12 +331,12 @@ def main() -> int:
     print(f"{'size':>9} {'lights':>6} {'variant':>12} {'phongpack fps':>14} {'pyrender fps':>13} {'ratio':>7}")
     ratios = []
     bounds = []
-    for size in args.sizes:
+    for width, height in args.sizes:
         # phongpack.verify.peer keeps one pyrender renderer: its delete() terminates the shared EGL display.
-        offscreen = peer.offscreen(size, size)
+        offscreen = peer.offscreen(width, height)
         for count in args.lights:
-            scene = Scene(camera=frame_camera(loaded.positions, size, size), lights=lights_for(centre, radius, count),
-                          width=size, height=size)
+            scene = Scene(camera=frame_camera(loaded.positions, width, height), lights=lights_for(centre, radius, count),
+                          width=width, height=height)
             pr_scene = peer.pyrender_scene(*ours.resolve(loaded, scene))  # same camera, lights, material
             resolved, frame = ours.resolve(loaded, scene)
             bounds_here = {name: bound_program(ours, count, colours) for name, colours in BOUNDS.items()}
@@ -337,14 +349,14 @@ def main() -> int:
             peer_fps = fps["pyrender"]
             for variant in VARIANTS:
                 ratios.append(fps[variant] / peer_fps)
-                print(f"{size:>4}x{size:<4} {count:>6} {variant:>12} {fps[variant]:>14.1f} {peer_fps:>13.1f} "
+                print(f"{width:>4}x{height:<4} {count:>6} {variant:>12} {fps[variant]:>14.1f} {peer_fps:>13.1f} "
                       f"{fps[variant] / peer_fps:>6.2f}x")
-            bounds.extend((size, count, name, fps[name], peer_fps) for name in BOUNDS)
+            bounds.extend((width, height, count, name, fps[name], peer_fps) for name in BOUNDS)
     ours.release()
     print("lower bounds for per-fragment shading on this GL (one dot product per light, see bound_program): "
           "bound-any reads each light's position and one colour, bound-ours every light uniform phongpack has")
-    for size, count, name, bound_fps, peer_fps in bounds:
-        print(f"{size:>4}x{size:<4} {count:>6} {name:>12} {bound_fps:>14.1f} {peer_fps:>13.1f} {bound_fps / peer_fps:>6.2f}x")
+    for width, height, count, name, bound_fps, peer_fps in bounds:
+        print(f"{width:>4}x{height:<4} {count:>6} {name:>12} {bound_fps:>14.1f} {peer_fps:>13.1f} {bound_fps / peer_fps:>6.2f}x")
     print(f"ratio phongpack/pyrender: min {min(ratios):.2f}x, geometric mean {np.exp(np.mean(np.log(ratios))):.2f}x")
     from pyrender.constants import MAX_N_LIGHTS
 
