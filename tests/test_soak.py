@@ -20,7 +20,7 @@ import trimesh
 from phongpack import Renderer
 from phongpack.gl.textures import _WHITE_ATTR
 from phongpack.model.meshes import LoadedMesh, as_loaded
-from phongpack.model.scene import Light, Scene
+from phongpack.model.scene import Camera, Light, Scene
 
 from conftest import GLSL, MODELS
 
@@ -144,3 +144,22 @@ def test_framebuffers_kept_for_the_last_sizes(soak_renderer: Renderer) -> None:
     assert list(r._targets) == [sizes[-2], sizes[-1], sizes[-4], (5, 7)]
     image = r.render(sphere, Scene(width=sizes[0][0], height=sizes[0][1]))
     assert image.shape == (sizes[0][1], sizes[0][0], 4) and (image[..., 3] == 1).any()
+
+
+def test_each_image_is_the_callers_own(soak_renderer: Renderer) -> None:
+    # The read-back is a new array each frame (handed back as a flipped view, not copied): a
+    # later render must never write into an image already returned.
+    r = soak_renderer
+    sphere = as_loaded(MODELS / "sphere_low.obj")
+    first = r.render(sphere, Scene(width=24, height=16), shading="phong")
+    kept = first.copy()
+    second = r.render(sphere, Scene(width=24, height=16, background=np.array([0.5, 0.25, 0.0])), shading="phong")
+    assert not np.shares_memory(first, second)
+    np.testing.assert_array_equal(first, kept)
+    assert first[..., 3].sum() > 20 and second[0, 0, 0] == np.float32(0.5)
+    # Row 0 is the top: a small sphere above the camera's axis covers top rows only.
+    camera = Camera(eye=np.array([0.0, 0.0, 4.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0]))
+    up = r.render(sphere, Scene(width=24, height=16, camera=camera, model_matrix=np.array(
+        [[0.3, 0, 0, 0], [0, 0.3, 0, 0.8], [0, 0, 0.3, 0], [0, 0, 0, 1.0]])), shading="phong")
+    rows = np.nonzero(up[..., 3].any(axis=1))[0]
+    assert len(rows) > 0 and rows.max() < 8
