@@ -425,6 +425,26 @@ def test_a_loaded_mesh_is_read_only_and_a_new_one_is_drawn_anew(renderer):
     assert np.abs(first - second).max() > 0.05
 
 
+def test_a_mesh_frozen_in_part_is_frozen_whole_and_checked(renderer):
+    # A LoadedMesh built by hand with read-only positions but writable faces: the first render
+    # freezes every array, so a bad index can never slip past the check made once.
+    from dataclasses import replace
+
+    from phongpack.errors import MeshError
+
+    loaded = load_mesh(MODELS / "cube.obj")
+    faces = np.array(loaded.faces)  # writable copy
+    mesh = replace(loaded, faces=faces)
+    assert not mesh.positions.flags.writeable and faces.flags.writeable
+    renderer.render(mesh, SMALL, "phong")
+    assert not faces.flags.writeable
+    with pytest.raises(ValueError):
+        faces[0, 0] = 10 ** 6
+    bad = replace(loaded, faces=np.where(faces == 0, 10 ** 6, faces))
+    with pytest.raises(MeshError, match="faces"):
+        renderer.render(bad, SMALL, "phong")
+
+
 def test_every_new_texture_object_is_uploaded(renderer):
     from dataclasses import replace
 

@@ -682,7 +682,7 @@ def check_arrays(loaded: LoadedMesh, name: str = "mesh") -> LoadedMesh:
     """
     parts = loaded._parts()
     if len(loaded._checked) == len(parts) and all(a is b for a, b in zip(loaded._checked, parts)) \
-            and not loaded.positions.flags.writeable:
+            and not any(array.flags.writeable for array in parts[:5]):
         return loaded
     count = len(loaded.positions)
     for field_name, array, width in (("positions", loaded.positions, 3), ("normals", loaded.normals, 3),
@@ -712,8 +712,7 @@ def check_arrays(loaded: LoadedMesh, name: str = "mesh") -> LoadedMesh:
         if len(block) and (block.min() < prim.vertex_start or block.max() >= prim.vertex_stop):
             raise MeshError(f"{name}: primitives[{i}]: faces index vertices outside its vertex range")
         face_at, vertex_at = prim.face_stop, prim.vertex_stop
-    if loaded.positions.flags.writeable:
-        loaded.freeze()
+    loaded.freeze()  # every array, also where the caller froze only some
     loaded._checked = parts
     return loaded
 
