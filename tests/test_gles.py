@@ -230,6 +230,33 @@ def test_es_files_are_refused_on_desktop_gl_in_one_line(tmp_path, capsys):
     assert "--api gles)" in err
 
 
+def test_glsl_es_100_files_are_named_es_on_desktop_gl(tmp_path, capsys):
+    # "#version 100" is GLSL ES 1.00 (no profile word): refused on desktop GL as ES, not as desktop.
+    for name in ("a.vert", "a.frag"):
+        (tmp_path / name).write_text("#version 100\nvoid main() {}\n")
+    code = main(["render", str(MODELS / "quad.obj"), "--api", "gl", "--vertex", str(tmp_path / "a.vert"),
+                 "--fragment", str(tmp_path / "a.frag"), "-o", str(tmp_path / "o.png")])
+    assert code == 2
+    assert "#version 100 is OpenGL ES GLSL" in one_error_line(capsys)
+
+
+def test_a_source_layout_opening_with_comments_runs_on_es(tmp_path, renderer, gles_renderer):
+    # GLSL wants #version first among the tokens, not on the first line: a folder of the source
+    # layout whose files open with a comment draws on ES as on desktop GL.
+    import shutil
+
+    folder = tmp_path / "glsl"
+    shutil.copytree(GLSL, folder, ignore=shutil.ignore_patterns("dist"))
+    for name in ("phong.vert", "phong.frag"):
+        path = folder / name
+        path.write_text("// my copy, edited\n// second comment\n" + path.read_text())
+    with phongpack.Renderer(api="gles", glsl_dir=folder) as es, phongpack.Renderer(glsl_dir=folder) as gl:
+        a = es.render(MODELS / "torus.obj", scene(3), "phong")
+        b = gl.render(MODELS / "torus.obj", scene(3), "phong")
+    assert a[..., 3].sum() > 50
+    np.testing.assert_array_equal(a, b)
+
+
 def test_a_file_without_a_version_line_is_refused_on_es(tmp_path):
     (tmp_path / "a.vert").write_text("void main() { gl_Position = vec4(0.0); }\n")
     (tmp_path / "a.frag").write_text("void main() {}\n")

@@ -32,7 +32,7 @@ DROP_IN_FILES = {v: (f"{v}.vert", f"{v}.frag") for v in VARIANTS}
 MAX_INCLUDE_DEPTH = 8
 
 _INCLUDE_RE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
-_VERSION_RE = re.compile(r"^\s*#\s*version\s+(\d+)(?:\s+(\w+))?", re.MULTILINE)
+_VERSION_RE = re.compile(r"^[ \t]*#[ \t]*version[ \t]+(\d+)(?:[ \t]+(\w+))?", re.MULTILINE)  # one line only
 _SHADER_SUFFIXES = (".vert", ".frag", ".glsl")
 
 
@@ -130,7 +130,7 @@ def check_glsl_api(source: "Source", api: str = "gl") -> None:
     like), ``gles`` takes ES GLSL (300 es and newer). A shipped file is compiled as it is, never
     rewritten to another version, so a file for the other API cannot run."""
     number, profile = glsl_version(source.text)
-    is_es = profile == "es"
+    is_es = profile == "es" or number == 100  # GLSL ES 1.00 is "#version 100", no profile word
     if is_es == (api == "gles"):
         return
     found = _VERSION_RE.search(source.text)
@@ -152,8 +152,9 @@ def version_header(api: str) -> list[str]:
 
 
 def for_api(source: "Source", api: str, *, line_directives: bool = True) -> "Source":
-    """``source`` (of the pack's source layout or an internal pass) with its first line, the
-    ``#version`` line, replaced by :func:`version_header` of ``api``; unchanged for ``gl``.
+    """``source`` (of the pack's source layout or an internal pass) with its ``#version`` line
+    (the first, or the first after comments) replaced by :func:`version_header` of ``api``;
+    unchanged for ``gl``.
 
     With ``line_directives`` a ``#line 2 0`` follows the header, so compiler logs keep naming
     the source's own line numbers.
@@ -161,10 +162,12 @@ def for_api(source: "Source", api: str, *, line_directives: bool = True) -> "Sou
     if api != "gles":
         return source
     lines = source.text.split("\n")
-    if not lines or not _VERSION_RE.match(lines[0]):
-        raise ShaderError(f"{source.describe(0)}: first line must be #version (replaced for OpenGL ES)")
-    header = version_header(api) + (["#line 2 0"] if line_directives else [])
-    return Source(text="\n".join(header + lines[1:]), files=list(source.files))
+    # The #version line may follow comments (GLSL wants it first among the tokens only).
+    at = next((k for k, line in enumerate(lines) if _VERSION_RE.match(line)), None)
+    if at is None:
+        raise ShaderError(f"{source.describe(0)}: expected a #version line (replaced for OpenGL ES); found none")
+    header = version_header(api) + ([f"#line {at + 2} 0"] if line_directives else [])
+    return Source(text="\n".join(lines[:at] + header + lines[at + 1:]), files=list(source.files))
 
 
 @dataclass
