@@ -21,6 +21,8 @@ def test_egl_context(renderer):
 
 def test_osmesa_renders_what_egl_renders(renderer, osmesa_renderer):
     assert osmesa_renderer.backend == "osmesa"
+    if "llvmpipe" not in renderer.info["GL_RENDERER"]:
+        pytest.skip(f"EGL runs {renderer.info['GL_RENDERER']} here, OSMesa llvmpipe: different drivers")
     scene = Scene(width=24, height=20)
     for shading in ("gouraud", "phong", "blinn-phong"):
         a = renderer.render(MODELS / "torus.obj", scene, shading=shading)

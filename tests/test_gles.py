@@ -198,7 +198,10 @@ def test_sampler_precision_is_what_parts_the_textured_images(tmp_path, renderer,
         images[precision] = gles_renderer.render_frame(loaded, frame, program)
     assert gl[..., 3].sum() > 100
     np.testing.assert_array_equal(images["highp"], gl)
-    assert 0 < np.abs(images["lowp"] - gl).max() <= LOWP_SAMPLER_BOUND
+    lowp = np.abs(images["lowp"] - gl).max()
+    assert lowp <= LOWP_SAMPLER_BOUND
+    if "llvmpipe" in gles_renderer.info["GL_RENDERER"]:
+        assert lowp > 0  # measured there; a driver may run lowp samplers at full precision
 
 
 # --- files for the other API, and an ES context that cannot be made ---------------------------
@@ -304,7 +307,7 @@ def test_an_es_context_without_float_targets_is_refused_in_one_line(monkeypatch,
     from phongpack.gl import context
 
     monkeypatch.setattr(context, "GLES_FLOAT_TARGET", "GL_EXT_not_there")
-    with pytest.raises(BackendError, match=r"^no OpenGL ES 3 context could be created: llvmpipe.* has no "
+    with pytest.raises(BackendError, match=r"^no OpenGL ES 3 context could be created: .+ has no "
                                            r"GL_EXT_not_there, which the float32 \(RGBA32F\) render target needs"):
         phongpack.Renderer(api="gles")
     # The refused context is gone and the desktop one still draws.

@@ -52,9 +52,12 @@ export PYTHONUNBUFFERED=1
 
 { command -v nvidia-smi >/dev/null && nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv; } > "$out/gpu.txt" 2>&1
 step "phongpack info" "$out/info.txt" "$py" -m phongpack info
-# The harness must be on the GPU, not on a software rasteriser that happens to be there too.
-if grep -q -i 'llvmpipe\|softpipe\|swrast' "$out/info.txt" && ! grep -q -i 'nvidia' "$out/info.txt"; then
-  echo "device-check: EGL gave a software rasteriser, not the GPU (see $out/info.txt)" | tee -a "$summary"
+# The harness must be on the GPU, desktop GL and OpenGL ES both, not on a software rasteriser
+# that happens to be there too (OSMesa is always llvmpipe: its block is not read).
+egl_renderers=$(awk '/^backend /{keep = ($2 == "egl:" || $2 == "egl,")} keep && /^  renderer:/' "$out/info.txt")
+echo "$egl_renderers" > "$out/egl-renderers.txt"
+if [ "$(grep -c . "$out/egl-renderers.txt")" -lt 2 ] || grep -q -i 'llvmpipe\|softpipe\|swrast\|swiftshader' "$out/egl-renderers.txt"; then
+  echo "device-check: EGL did not give the GPU for both desktop GL and OpenGL ES (see $out/egl-renderers.txt)" | tee -a "$summary"
   failed=$((failed + 1))
 fi
 # Left out there: the tests that drive Chromium (a GPU image has none) and the one that builds

@@ -1,4 +1,4 @@
-"""An OpenGL ES 3 context with no display (EGL on Mesa's surfaceless platform), for ``moderngl.init_context``.
+"""An OpenGL ES 3 context with no display (EGL's first device, else Mesa's surfaceless platform), for ``moderngl.init_context``.
 
 glcontext's EGL backend binds the desktop OpenGL API only, so the ES context is made here with
 ctypes: ``eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA)``, ``eglBindAPI(EGL_OPENGL_ES_API)``
@@ -18,6 +18,7 @@ import functools
 import os
 
 EGL_PLATFORM_SURFACELESS_MESA = 0x31DD
+EGL_PLATFORM_DEVICE_EXT = 0x313F
 EGL_OPENGL_ES_API = 0x30A0
 EGL_CLIENT_APIS = 0x308D
 EGL_EXTENSIONS = 0x3055
@@ -79,7 +80,7 @@ def _libegl() -> ctypes.CDLL:
 
 
 class GLESLoader:
-    """An OpenGL ES 3 context on EGL's surfaceless display; moderngl loads GL through it.
+    """An OpenGL ES 3 context on an EGL display with no window system; moderngl loads GL through it.
 
     moderngl calls ``load_opengl_function`` for every GL entry point, ``__enter__``/``__exit__``
     around ``with ctx:`` and ``release`` on ``ctx.release()``. There is no surface: the harness
@@ -95,21 +96,43 @@ class GLESLoader:
         except OSError as exc:
             raise OSError(f"libEGL not found ({exc})") from None
         self._egl = egl
+        display = self._display_for(egl)
+        apis = (egl.eglQueryString(display, EGL_CLIENT_APIS) or b"").decode()
+        if "OpenGL_ES" not in apis.split():
+            raise OSError(f"this EGL offers no OpenGL ES (client APIs: {apis.strip() or 'none'})")
+        # The display is never terminated: EGL keeps one per platform and device, and the
+        # desktop context of this process may be on the same one.
+        self._display = display
+        self._handle = self._create(display, major, minor)
+        self._saved: tuple = ()
+        try:
+            self.__enter__()
+        except BaseException:
+            egl.eglDestroyContext(display, self._handle)
+            raise
+
+    @staticmethod
+    def _display_for(egl: ctypes.CDLL) -> int:
+        """An initialised EGL display with no window system: EGL's first device (what moderngl's
+        desktop EGL context takes, so both APIs run on the same GPU), else Mesa's surfaceless
+        platform (which NVIDIA's EGL lacks, Mesa's has)."""
         address = egl.eglGetProcAddress(b"eglGetPlatformDisplayEXT")
         if not address:
             raise OSError("libEGL has no eglGetPlatformDisplayEXT (EGL_EXT_platform_base)")
         get_display = ctypes.CFUNCTYPE(_V, ctypes.c_uint, _V, _V)(address)
+        query = egl.eglGetProcAddress(b"eglQueryDevicesEXT")
+        if query:
+            devices, count = (_V * 1)(), ctypes.c_int(0)
+            if ctypes.CFUNCTYPE(ctypes.c_uint, ctypes.c_int, _V, ctypes.POINTER(ctypes.c_int))(query)(
+                    1, devices, ctypes.byref(count)) and count.value:
+                display = get_display(EGL_PLATFORM_DEVICE_EXT, devices[0], None)
+                if display and egl.eglInitialize(display, None, None):
+                    return display
         display = get_display(EGL_PLATFORM_SURFACELESS_MESA, None, None)
         if not display or not egl.eglInitialize(display, None, None):
-            raise OSError(f"EGL's surfaceless platform (EGL_MESA_platform_surfaceless) gave no display "
-                          f"(EGL error 0x{egl.eglGetError():04X})")
-        apis = (egl.eglQueryString(display, EGL_CLIENT_APIS) or b"").decode()
-        if "OpenGL_ES" not in apis.split():
-            raise OSError(f"this EGL offers no OpenGL ES (client APIs: {apis.strip() or 'none'})")
-        self._display = display
-        self._handle = self._create(display, major, minor)
-        self._saved: tuple = ()
-        self.__enter__()
+            raise OSError(f"EGL gave no display: no device (EGL_EXT_device_enumeration) and no surfaceless "
+                          f"platform (EGL_MESA_platform_surfaceless) (EGL error 0x{egl.eglGetError():04X})")
+        return display
 
     def _create(self, display: int, major: int, minor: int) -> int:
         """An ES ``major.minor`` context: with no config where EGL allows it, else an ES3 one."""
