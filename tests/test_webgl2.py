@@ -74,26 +74,29 @@ def three_installed():
 
 @pytest.fixture(scope="module")
 def case(scratch):
-    """case(model, lights, shininess=64, turn=False): its scene JSON and oracle images, made once
-    per module; ``turn`` puts the model under :func:`turned`."""
+    """case(model, lights, shininess=64, turn=False, background=(0, 0, 0)): its scene JSON and
+    oracle images, made once per module; ``turn`` puts the model under :func:`turned`."""
     made: dict = {}
 
-    def get(model: str, lights: int, shininess: float = 64.0, turn: bool = False) -> Served:
-        key = (model, lights, shininess, turn)
+    def get(model: str, lights: int, shininess: float = 64.0, turn: bool = False,
+            background: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> Served:
+        key = (model, lights, shininess, turn, background)
         if key not in made:
-            made[key] = make_case(scratch, model, lights, shininess, turn)
+            made[key] = make_case(scratch, model, lights, shininess, turn, background)
         return made[key]
 
     return get
 
 
-def make_case(scratch: Path, model: str, lights: int, shininess: float, turn: bool) -> Served:
+def make_case(scratch: Path, model: str, lights: int, shininess: float, turn: bool,
+              background: tuple[float, float, float]) -> Served:
     """The scene JSON (written into ``scratch``) and the oracle's side for ``model``."""
     loaded = load_mesh(ROOT / "models" / model)
     scene = Scene(width=WIDTH, height=HEIGHT, material=Material(shininess=shininess),
-                  model_matrix=turned() if turn else np.eye(4))
+                  model_matrix=turned() if turn else np.eye(4), background=np.array(background))
     frame = with_lights(resolve_frame(loaded, scene, DEFAULT_MAX_LIGHTS), lights)
-    name = f"{Path(model).stem}-{lights}-{shininess:g}{'-turned' if turn else ''}.json"
+    bg = "" if not any(background) else "-bg" + "_".join(f"{v:g}" for v in background)
+    name = f"{Path(model).stem}-{lights}-{shininess:g}{'-turned' if turn else ''}{bg}.json"
     (scratch / name).write_text(json.dumps(scene_json(loaded, frame)))
     return Served(url=f"/scratch/{name}", case=oracle_case(loaded, frame))
 
@@ -135,6 +138,32 @@ def test_other_models_and_shininess(browser, site, case, model, shininess):
         out = drive.render_page(browser, f"{site}/examples/webgl2/index.html", c.url, variant)
         verdict = judge(out.image, c.case, variant)
         assert verdict.passed, f"{model} shininess {shininess:g} {variant}: {verdict}"
+
+
+#: Not black, so a page that clears to (0, 0, 0, 0) instead of (background, 0) shows.
+BACKGROUND = (0.2, 0.4, 0.6)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_background_and_the_pages_agree(browser, site, case, three_installed, variant):
+    """Where nothing is drawn both pages leave (background, 0), the scene's background as float32
+    (three premultiplies its clear colour by alpha unless told not to), and the two pages' float
+    images are the same bits: the same shader text, the same float32 uniforms, the same clear."""
+    c = case("torus.obj", 3, background=BACKGROUND)
+    images = {page: drive.render_page(browser, f"{site}/examples/webgl2/{page}", c.url, variant).image
+              for page in PAGES}
+    clear = np.array([*BACKGROUND, 0.0], dtype=np.float32)
+    for page, image in images.items():
+        uncovered = image[..., 3] == 0.0
+        # The oracle's uncovered pixels, give or take the coverage gate: a real share of the image.
+        assert np.count_nonzero(uncovered != (c.case.oracle[variant].image[..., 3] < 0.5)) <= MAX_COVERAGE_MISMATCH
+        assert 0.2 * WIDTH * HEIGHT < uncovered.sum() < 0.8 * WIDTH * HEIGHT, page
+        np.testing.assert_array_equal(image[uncovered], np.broadcast_to(clear, (uncovered.sum(), 4)), err_msg=page)
+        verdict = judge(image, c.case, variant)
+        assert verdict.passed, f"{page} {variant} background {BACKGROUND}: {verdict}"
+    index, three = images["index.html"], images["three.html"]
+    assert np.array_equal(index.view(np.uint32), three.view(np.uint32)), \
+        f"{variant}: {np.count_nonzero(index != three)} values differ between the pages"
 
 
 def test_matrices_are_the_harness_ones(browser, site, case, three_installed):

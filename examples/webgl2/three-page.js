@@ -20,7 +20,9 @@ async function main() {
   const [scene, src] = await Promise.all([loadScene(q.scene), loadShaders(q.glsl, q.variant)]);
   const { width, height } = scene;
   const canvas = document.getElementById("canvas");
-  const renderer = new THREE.WebGLRenderer({ canvas, antialias: false });
+  // premultipliedAlpha: false, or three multiplies the clear colour by its alpha (0) and clears to
+  // (0, 0, 0, 0); the plain page clears to (background, 0) and the two must agree bit for bit.
+  const renderer = new THREE.WebGLRenderer({ canvas, antialias: false, premultipliedAlpha: false });
   renderer.sortObjects = false;  // one mesh; sorting would ask for a "position" attribute
 
   const camera = new THREE.PerspectiveCamera(scene.camera.fov_y, width / height, scene.camera.near, scene.camera.far);
@@ -77,6 +79,7 @@ async function main() {
     minFilter: THREE.NearestFilter, magFilter: THREE.NearestFilter, generateMipmaps: false,
   });
   const bg = scene.background;
+  // Linear values as they are: a render target (NoColorSpace) gets no colour-space conversion.
   renderer.setClearColor(new THREE.Color(bg[0], bg[1], bg[2]), 0);
   renderer.setRenderTarget(target);
   renderer.render(world, camera);
