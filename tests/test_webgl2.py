@@ -9,9 +9,11 @@ wrong aspect and a 1% change of the diffuse term.
 
 from __future__ import annotations
 
+import http.client
 import json
 import shutil
 import sys
+import urllib.parse
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -211,6 +213,43 @@ def test_a_shader_error_is_reported(browser, site, scratch, case):
     with pytest.raises(drive.PageError, match=r"phong\.frag: .*o_color"):
         drive.render_page(browser, f"{site}/examples/webgl2/index.html", case("torus.obj", 1).url, "phong",
                           glsl="/scratch/bad-glsl/")
+
+
+# --- drive.py: the test server and the pages ------------------------------------------------------
+
+def _get(base: str, path: str) -> tuple[int, bytes]:
+    """GET ``path`` sent as it is (no client-side normalisation): the status and the body."""
+    conn = http.client.HTTPConnection(urllib.parse.urlsplit(base).netloc, timeout=10)
+    try:
+        conn.request("GET", path)
+        response = conn.getresponse()
+        return response.status, response.read()
+    finally:
+        conn.close()
+
+
+def test_server_serves_nothing_outside_its_folders(tmp_path):
+    """Absolute paths after a prefix, ``..`` (plain or %-encoded) and symlinks out of a folder: 404."""
+    secret = tmp_path / "secret.txt"
+    secret.write_text("secret")
+    root, extra = tmp_path / "root", tmp_path / "extra"
+    root.mkdir()
+    extra.mkdir()
+    (root / "a.txt").write_text("root file")
+    (extra / "b.txt").write_text("extra file")
+    (root / "link.txt").symlink_to(secret)
+    (extra / "link.txt").symlink_to(secret)
+    with drive.serve(root, {"/scratch/": extra}) as base:
+        # The control: what is inside is served.
+        assert _get(base, "/a.txt") == (200, b"root file")
+        assert _get(base, "/scratch/b.txt") == (200, b"extra file")
+        for path in (f"/scratch/{secret}", f"/scratch///{secret}", f"/scratch/%2F{secret}",
+                     "/scratch/../secret.txt", "/scratch/%2e%2e/secret.txt", "/scratch/..%2fsecret.txt",
+                     "/scratch/link.txt", "/link.txt", "/../secret.txt", f"/{secret}"):
+            status, body = _get(base, path)
+            assert (status, b"secret" in body) == (404, False), path
+        # A ``..`` that stays inside its folder is no escape.
+        assert _get(base, "/scratch/sub/../b.txt") == (200, b"extra file")
 
 
 # --- the gates catch a broken page ----------------------------------------------------------------

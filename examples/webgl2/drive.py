@@ -21,6 +21,7 @@ import tempfile
 import threading
 import urllib.parse
 from dataclasses import dataclass
+from http import HTTPStatus
 from pathlib import Path
 from typing import Iterator
 
@@ -38,19 +39,40 @@ def chromium_path() -> str | None:
 
 
 class _Handler(http.server.SimpleHTTPRequestHandler):
-    """Files under ``root``, and under ``extra``'s folders for their URL prefixes; no logging."""
+    """Files under ``root``, and under ``extra``'s folders for their URL prefixes; no logging.
+
+    Nothing outside the folder a URL maps to is served, symlinks resolved: a request for
+    ``/scratch//etc/hostname``, ``/scratch/../x`` or a link pointing out of the folder gets 404.
+    """
 
     extra: dict[str, Path] = {}
 
-    def translate_path(self, path: str) -> str:
+    def _served(self, path: str) -> Path | None:
+        """The resolved file ``path`` (a request's URL path) names, or None where it leaves its folder."""
         clean = urllib.parse.unquote(urllib.parse.urlsplit(path).path)
         for prefix, folder in self.extra.items():
             if clean.startswith(prefix):
-                rest = Path(clean[len(prefix):])
-                if ".." in rest.parts:
-                    return str(Path(folder) / "missing")
-                return str(Path(folder) / rest)
-        return super().translate_path(path)
+                base = Path(folder).resolve()
+                # Leading slashes out: Path(folder) / "/etc/hostname" would be /etc/hostname.
+                target = (base / clean[len(prefix):].lstrip("/")).resolve()
+                break
+        else:
+            base = Path(self.directory).resolve()
+            target = Path(super().translate_path(path)).resolve()
+        return target if target.is_relative_to(base) else None
+
+    def translate_path(self, path: str) -> str:
+        target = self._served(path)
+        if target is None:
+            return ""  # send_head answers 404 before this is used
+        # resolve() drops a trailing slash; send_head needs it to tell "dir/" from "file/".
+        return str(target) + ("/" if urllib.parse.urlsplit(path).path.endswith("/") else "")
+
+    def send_head(self):
+        if self._served(self.path) is None:
+            self.send_error(HTTPStatus.NOT_FOUND, "File not found")
+            return None
+        return super().send_head()
 
     def end_headers(self) -> None:
         self.send_header("Cache-Control", "no-store")  # a mutated file must not be served from cache
