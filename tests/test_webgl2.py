@@ -252,6 +252,23 @@ def test_server_serves_nothing_outside_its_folders(tmp_path):
         assert _get(base, "/scratch/sub/../b.txt") == (200, b"extra file")
 
 
+def test_open_page_closes_the_page_on_a_timeout_or_a_failed_load(browser, site, scratch):
+    """A page that never publishes a result (a timeout) and a URL that does not load: no page left open."""
+    from playwright.sync_api import Error as PlaywrightError
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    (scratch / "silent.html").write_text("<!doctype html><title>no result</title>\n")
+    before = len(browser.pages)
+    with pytest.raises(PlaywrightTimeout):
+        drive.open_page(browser, f"{site}/scratch/silent.html", timeout_ms=200)
+    assert len(browser.pages) == before
+    with drive.serve(scratch) as gone:
+        pass  # the server is shut down: its port refuses connections
+    with pytest.raises(PlaywrightError):
+        drive.open_page(browser, f"{gone}/silent.html")
+    assert len(browser.pages) == before
+
+
 # --- the gates catch a broken page ----------------------------------------------------------------
 
 #: Edits of webgl2.js: (variant drawn, old, new), each a bug a hand-written WebGL2 app could have.

@@ -133,16 +133,24 @@ class PageError(RuntimeError):
 
 
 def open_page(browser, url: str, timeout_ms: float = 60_000):
-    """A new page at ``url`` once it has published window.result; raises PageError on window.pageError."""
+    """A new page at ``url`` once it has published window.result; raises PageError on window.pageError.
+
+    The caller closes the page it gets; on any error here (PageError, a timeout, a failed goto)
+    the page is closed before the error leaves, so a browser driven for long keeps no stray pages.
+    """
     page = browser.new_page()
-    messages: list[str] = []
-    page.on("console", lambda m: messages.append(m.text))
-    page.goto(url)
-    page.wait_for_function("() => window.result !== undefined || window.pageError !== undefined", timeout=timeout_ms)
-    error = page.evaluate("() => window.pageError")
-    if error is not None:
+    try:
+        messages: list[str] = []
+        page.on("console", lambda m: messages.append(m.text))
+        page.goto(url)
+        page.wait_for_function("() => window.result !== undefined || window.pageError !== undefined",
+                               timeout=timeout_ms)
+        error = page.evaluate("() => window.pageError")
+        if error is not None:
+            raise PageError(f"{url}: {error}" + (f" (console: {' | '.join(messages)})" if messages else ""))
+    except BaseException:
         page.close()
-        raise PageError(f"{url}: {error}" + (f" (console: {' | '.join(messages)})" if messages else ""))
+        raise
     return page
 
 
