@@ -25,7 +25,8 @@ sys.path.insert(0, str(ROOT / "examples" / "webgl2"))
 import drive  # noqa: E402
 from export_scene import scene_json, with_lights  # noqa: E402
 from phongpack import Scene, load_mesh  # noqa: E402
-from phongpack.model.frame import resolve_frame  # noqa: E402
+from phongpack.model.frame import Frame, resolve_frame  # noqa: E402
+from phongpack.model.meshes import LoadedMesh  # noqa: E402
 from phongpack.model.variants import DEFAULT_MAX_LIGHTS  # noqa: E402
 
 VARIANTS = ("gouraud", "phong", "blinn-phong")
@@ -42,7 +43,13 @@ def main() -> None:
     width, height = (int(v) for v in args.size.lower().split("x"))
     loaded = load_mesh(args.model)
     frame = resolve_frame(loaded, Scene(width=width, height=height), DEFAULT_MAX_LIGHTS)
-    scratch = Path(tempfile.mkdtemp(prefix="phongpack-bench-webgl2-"))
+    with tempfile.TemporaryDirectory(prefix="phongpack-bench-webgl2-") as tmp:
+        print_table(args, loaded, frame, width, height, Path(tmp))
+
+
+def print_table(args: argparse.Namespace, loaded: LoadedMesh, frame: Frame, width: int, height: int,
+                scratch: Path) -> None:
+    """Write the scene JSONs into ``scratch``, serve it as /scratch/ and print the table."""
     for count in LIGHTS:
         (scratch / f"scene-{count}.json").write_text(json.dumps(scene_json(loaded, with_lights(frame, count))))
     print(f"{args.model.name} ({len(loaded.faces)} triangles) at {width}x{height}, "

@@ -41,7 +41,12 @@ def main() -> None:
     parser.add_argument("--size", default="96x80")
     args = parser.parse_args()
     width, height = (int(v) for v in args.size.split("x"))
-    scratch = Path(tempfile.mkdtemp(prefix="phongpack-webgl2-"))
+    with tempfile.TemporaryDirectory(prefix="phongpack-webgl2-") as tmp:
+        print_table(width, height, Path(tmp))
+
+
+def print_table(width: int, height: int, scratch: Path) -> None:
+    """Write each case's scene JSON into ``scratch``, serve it as /scratch/ and print a row per page."""
     print(f"{'model':<16} {'L':>2} {'shi':>4} {'variant':<12} {'page':<11} {'cov':>4} {'interior':>9} "
           f"{'sil>gate':>8} {'max':>9} {'median':>9}")
     with drive.serve(ROOT, {"/scratch/": scratch}) as base, drive.chromium() as browser:
