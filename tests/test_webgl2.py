@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import http.client
 import json
+import os
 import shutil
+import stat
 import sys
 import urllib.parse
 from dataclasses import dataclass
@@ -363,6 +365,24 @@ def test_export_scene_bad_input(tmp_path, capsys, model, args, message):
     assert status == 2 and message in err and "Traceback" not in err, err
     assert len(err.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o002])
+def test_export_scene_file_mode(tmp_path, capsys, umask):
+    """A new scene.json gets 0o666 less the umask, as open() would give it (not mkstemp's 0600);
+    a replaced one keeps its own mode."""
+    out = tmp_path / "scene.json"
+    old = os.umask(umask)
+    try:
+        status, err = _export(capsys, str(ROOT / "models" / "sphere_low.obj"), "-o", str(out))
+    finally:
+        os.umask(old)
+    assert status == 0, err
+    assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~umask
+    out.chmod(0o640)
+    status, err = _export(capsys, str(ROOT / "models" / "sphere_low.obj"), "-o", str(out), "--overwrite")
+    assert status == 0, err
+    assert stat.S_IMODE(out.stat().st_mode) == 0o640
 
 
 def test_export_scene_keeps_an_existing_file(tmp_path, capsys):

@@ -99,11 +99,20 @@ def turned() -> np.ndarray:
 
 
 def write_json(path: Path, data: dict) -> None:
-    """Write ``data`` to ``path`` atomically (a temporary file beside it, then a rename)."""
+    """Write ``data`` to ``path`` atomically (a temporary file beside it, then a rename), with the
+    mode a plain ``open(path, "w")`` would give it (0o666 less the umask) or the replaced file's."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w") as f:
             json.dump(data, f)
+        # mkstemp makes the file 0600, which a web server run as another user could not read.
+        try:
+            mode = path.stat().st_mode & 0o777
+        except OSError:
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        os.chmod(tmp, mode)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
