@@ -9,9 +9,13 @@ wrong aspect and a 1% change of the diffuse term.
 
 from __future__ import annotations
 
+import http.client
 import json
+import os
 import shutil
+import stat
 import sys
+import urllib.parse
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -74,26 +78,29 @@ def three_installed():
 
 @pytest.fixture(scope="module")
 def case(scratch):
-    """case(model, lights, shininess=64, turn=False): its scene JSON and oracle images, made once
-    per module; ``turn`` puts the model under :func:`turned`."""
+    """case(model, lights, shininess=64, turn=False, background=(0, 0, 0)): its scene JSON and
+    oracle images, made once per module; ``turn`` puts the model under :func:`turned`."""
     made: dict = {}
 
-    def get(model: str, lights: int, shininess: float = 64.0, turn: bool = False) -> Served:
-        key = (model, lights, shininess, turn)
+    def get(model: str, lights: int, shininess: float = 64.0, turn: bool = False,
+            background: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> Served:
+        key = (model, lights, shininess, turn, background)
         if key not in made:
-            made[key] = make_case(scratch, model, lights, shininess, turn)
+            made[key] = make_case(scratch, model, lights, shininess, turn, background)
         return made[key]
 
     return get
 
 
-def make_case(scratch: Path, model: str, lights: int, shininess: float, turn: bool) -> Served:
+def make_case(scratch: Path, model: str, lights: int, shininess: float, turn: bool,
+              background: tuple[float, float, float]) -> Served:
     """The scene JSON (written into ``scratch``) and the oracle's side for ``model``."""
     loaded = load_mesh(ROOT / "models" / model)
     scene = Scene(width=WIDTH, height=HEIGHT, material=Material(shininess=shininess),
-                  model_matrix=turned() if turn else np.eye(4))
+                  model_matrix=turned() if turn else np.eye(4), background=np.array(background))
     frame = with_lights(resolve_frame(loaded, scene, DEFAULT_MAX_LIGHTS), lights)
-    name = f"{Path(model).stem}-{lights}-{shininess:g}{'-turned' if turn else ''}.json"
+    bg = "" if not any(background) else "-bg" + "_".join(f"{v:g}" for v in background)
+    name = f"{Path(model).stem}-{lights}-{shininess:g}{'-turned' if turn else ''}{bg}.json"
     (scratch / name).write_text(json.dumps(scene_json(loaded, frame)))
     return Served(url=f"/scratch/{name}", case=oracle_case(loaded, frame))
 
@@ -135,6 +142,32 @@ def test_other_models_and_shininess(browser, site, case, model, shininess):
         out = drive.render_page(browser, f"{site}/examples/webgl2/index.html", c.url, variant)
         verdict = judge(out.image, c.case, variant)
         assert verdict.passed, f"{model} shininess {shininess:g} {variant}: {verdict}"
+
+
+#: Not black, so a page that clears to (0, 0, 0, 0) instead of (background, 0) shows.
+BACKGROUND = (0.2, 0.4, 0.6)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_background_and_the_pages_agree(browser, site, case, three_installed, variant):
+    """Where nothing is drawn both pages leave (background, 0), the scene's background as float32
+    (three premultiplies its clear colour by alpha unless told not to), and the two pages' float
+    images are the same bits: the same shader text, the same float32 uniforms, the same clear."""
+    c = case("torus.obj", 3, background=BACKGROUND)
+    images = {page: drive.render_page(browser, f"{site}/examples/webgl2/{page}", c.url, variant).image
+              for page in PAGES}
+    clear = np.array([*BACKGROUND, 0.0], dtype=np.float32)
+    for page, image in images.items():
+        uncovered = image[..., 3] == 0.0
+        # The oracle's uncovered pixels, give or take the coverage gate: a real share of the image.
+        assert np.count_nonzero(uncovered != (c.case.oracle[variant].image[..., 3] < 0.5)) <= MAX_COVERAGE_MISMATCH
+        assert 0.2 * WIDTH * HEIGHT < uncovered.sum() < 0.8 * WIDTH * HEIGHT, page
+        np.testing.assert_array_equal(image[uncovered], np.broadcast_to(clear, (uncovered.sum(), 4)), err_msg=page)
+        verdict = judge(image, c.case, variant)
+        assert verdict.passed, f"{page} {variant} background {BACKGROUND}: {verdict}"
+    index, three = images["index.html"], images["three.html"]
+    assert np.array_equal(index.view(np.uint32), three.view(np.uint32)), \
+        f"{variant}: {np.count_nonzero(index != three)} values differ between the pages"
 
 
 def test_matrices_are_the_harness_ones(browser, site, case, three_installed):
@@ -182,6 +215,60 @@ def test_a_shader_error_is_reported(browser, site, scratch, case):
     with pytest.raises(drive.PageError, match=r"phong\.frag: .*o_color"):
         drive.render_page(browser, f"{site}/examples/webgl2/index.html", case("torus.obj", 1).url, "phong",
                           glsl="/scratch/bad-glsl/")
+
+
+# --- drive.py: the test server and the pages ------------------------------------------------------
+
+def _get(base: str, path: str) -> tuple[int, bytes]:
+    """GET ``path`` sent as it is (no client-side normalisation): the status and the body."""
+    conn = http.client.HTTPConnection(urllib.parse.urlsplit(base).netloc, timeout=10)
+    try:
+        conn.request("GET", path)
+        response = conn.getresponse()
+        return response.status, response.read()
+    finally:
+        conn.close()
+
+
+def test_server_serves_nothing_outside_its_folders(tmp_path):
+    """Absolute paths after a prefix, ``..`` (plain or %-encoded) and symlinks out of a folder: 404."""
+    secret = tmp_path / "secret.txt"
+    secret.write_text("secret")
+    root, extra = tmp_path / "root", tmp_path / "extra"
+    root.mkdir()
+    extra.mkdir()
+    (root / "a.txt").write_text("root file")
+    (extra / "b.txt").write_text("extra file")
+    (root / "link.txt").symlink_to(secret)
+    (extra / "link.txt").symlink_to(secret)
+    with drive.serve(root, {"/scratch/": extra}) as base:
+        # The control: what is inside is served.
+        assert _get(base, "/a.txt") == (200, b"root file")
+        assert _get(base, "/scratch/b.txt") == (200, b"extra file")
+        for path in (f"/scratch/{secret}", f"/scratch///{secret}", f"/scratch/%2F{secret}",
+                     "/scratch/../secret.txt", "/scratch/%2e%2e/secret.txt", "/scratch/..%2fsecret.txt",
+                     "/scratch/link.txt", "/link.txt", "/../secret.txt", f"/{secret}"):
+            status, body = _get(base, path)
+            assert (status, b"secret" in body) == (404, False), path
+        # A ``..`` that stays inside its folder is no escape.
+        assert _get(base, "/scratch/sub/../b.txt") == (200, b"extra file")
+
+
+def test_open_page_closes_the_page_on_a_timeout_or_a_failed_load(browser, site, scratch):
+    """A page that never publishes a result (a timeout) and a URL that does not load: no page left open."""
+    from playwright.sync_api import Error as PlaywrightError
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    (scratch / "silent.html").write_text("<!doctype html><title>no result</title>\n")
+    before = len(browser.pages)
+    with pytest.raises(PlaywrightTimeout):
+        drive.open_page(browser, f"{site}/scratch/silent.html", timeout_ms=200)
+    assert len(browser.pages) == before
+    with drive.serve(scratch) as gone:
+        pass  # the server is shut down: its port refuses connections
+    with pytest.raises(PlaywrightError):
+        drive.open_page(browser, f"{gone}/silent.html")
+    assert len(browser.pages) == before
 
 
 # --- the gates catch a broken page ----------------------------------------------------------------
@@ -278,6 +365,24 @@ def test_export_scene_bad_input(tmp_path, capsys, model, args, message):
     assert status == 2 and message in err and "Traceback" not in err, err
     assert len(err.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o002])
+def test_export_scene_file_mode(tmp_path, capsys, umask):
+    """A new scene.json gets 0o666 less the umask, as open() would give it (not mkstemp's 0600);
+    a replaced one keeps its own mode."""
+    out = tmp_path / "scene.json"
+    old = os.umask(umask)
+    try:
+        status, err = _export(capsys, str(ROOT / "models" / "sphere_low.obj"), "-o", str(out))
+    finally:
+        os.umask(old)
+    assert status == 0, err
+    assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~umask
+    out.chmod(0o640)
+    status, err = _export(capsys, str(ROOT / "models" / "sphere_low.obj"), "-o", str(out), "--overwrite")
+    assert status == 0, err
+    assert stat.S_IMODE(out.stat().st_mode) == 0o640
 
 
 def test_export_scene_keeps_an_existing_file(tmp_path, capsys):
