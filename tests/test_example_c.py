@@ -88,6 +88,10 @@ def scene_text(model: Path, build: str, variant: str, light_set: tuple[Light, ..
     return "\n".join(lines) + "\n" + extra
 
 
+#: Lines scene_text writes before ``extra`` with one light: 12 scene, 5 material, 1 light.
+SCENE_LINES = 18
+
+
 def read_pfm(path: Path) -> np.ndarray:
     """(H, W, 3) float32 of a little-endian colour PFM, row 0 at the top (the file has it last)."""
     data = path.read_bytes()
@@ -155,17 +159,26 @@ def test_the_gles_build_runs_on_an_es_context_and_the_gl_build_on_core(example, 
 @pytest.mark.parametrize("variant", ["gouraud", "phong"])
 def test_unused_light_slots_may_hold_anything(example, tmp_path, variant):
     """Slots from u_light_count on are never read: huge values and NaN there give the image that
-    zeros give (measured: bit-identical on llvmpipe)."""
+    zeros give (measured: bit-identical on llvmpipe). Only the lights in use are checked as the
+    harness checks them, so a NaN light counted in is refused."""
     used = lights(2)
+    spare = lights(3)[2]  # a valid light, uploaded into slot 2
+    valid = (f"light = {_numbers(spare.position)}  {_numbers(spare.ambient)}  {_numbers(spare.diffuse)}  "
+             f"{_numbers(spare.specular)}  {_numbers(spare.attenuation)}\n")
     garbage = "".join(f"light = {' '.join(['nan'] * 3 if i % 2 else ['1e30', '-1e30', '7'])}  "
-                      f"{' '.join(['nan', '1e30', '-5'] * 4)}\n" for i in range(16 - len(used)))
+                      f"{' '.join(['nan', '1e30', '-5'] * 4)}\n" for i in range(16 - len(used) - 1))
     zeros = render(example, "gl", tmp_path, MODELS / "torus.obj", variant, used)
-    filled = render(example, "gl", tmp_path, MODELS / "torus.obj", variant, used, garbage + "light_count = 2\n")
+    filled = render(example, "gl", tmp_path, MODELS / "torus.obj", variant, used, valid + garbage + "light_count = 2\n")
     assert np.isfinite(zeros).all()
     assert np.array_equal(filled, zeros)
-    # The extra lines do reach the shader: counted in, they change the picture.
-    counted = render(example, "gl", tmp_path, MODELS / "torus.obj", variant, used, garbage + "light_count = 3\n")
+    # The lines past light_count do reach the shader: counted in, the valid one changes the picture.
+    counted = render(example, "gl", tmp_path, MODELS / "torus.obj", variant, used, valid + garbage + "light_count = 3\n")
     assert not np.array_equal(counted, zeros)
+    done, out = run(example["gl"], scene_text(MODELS / "torus.obj", "gl", variant, used, garbage + "light_count = 3\n"),
+                    tmp_path)
+    assert done.returncode == 2
+    assert done.stderr.endswith(f"line {SCENE_LINES + 2}: light: expected 15 finite numbers (a light in use)\n")
+    assert not out.exists()
 
 
 @pytest.mark.parametrize(("mesh", "scene_extra", "message"), [
@@ -174,8 +187,37 @@ def test_unused_light_slots_may_hold_anything(example, tmp_path, variant):
     ("out_of_range.obj", "", "face corner '9//1' names a vertex or normal that is not there"),
     ("no_faces.obj", "", "no faces"),
     ("good.obj", "colour = 1 1 1\n", "unknown key 'colour'"),
-    ("good.obj", "eye = 1 2\n", "eye: expected 3 numbers; got '1 2'"),
+    ("good.obj", "eye = 1 2\n", "eye: expected 3 finite numbers; got '1 2'"),
     ("good.obj", "vertex = {dir}/none.vert\n", "vertex: cannot open {dir}/none.vert"),
+    # The key is the whole text before '=': a wrong case, a suffix or extra words name no key.
+    ("good.obj", "Size = 128 128\n", f"line {SCENE_LINES + 1}: unknown key 'Size'"),
+    ("good.obj", "size2 = 100 100\n", f"line {SCENE_LINES + 1}: unknown key 'size2'"),
+    ("good.obj", "# a comment\nmesh foo = x\n", f"line {SCENE_LINES + 2}: unknown key 'mesh foo'"),
+    ("good.obj", "= 1 2 3\n", f"line {SCENE_LINES + 1}: unknown key ''"),
+    ("good.obj", "eye 1 2 3\n", f"line {SCENE_LINES + 1}: expected key = value; got 'eye 1 2 3'"),
+    # Numbers are finite, and every value is in the range the harness takes.
+    ("good.obj", "eye = nan 0 1\n", "eye: expected 3 finite numbers; got 'nan 0 1'"),
+    ("good.obj", "diffuse = 0.5 inf 0.5\n", "diffuse: expected 3 finite numbers >= 0; got '0.5 inf 0.5'"),
+    ("good.obj", "specular = 0.5 -0.1 0.5\n", "specular: expected 3 finite numbers >= 0; got '0.5 -0.1 0.5'"),
+    ("good.obj", "shininess = -1\n", "shininess: expected a finite number >= 0; got '-1'"),
+    ("good.obj", "near = nan\n", "near: expected a finite number; got 'nan'"),
+    ("good.obj", "size = 100000 8\n", "size: expected WIDTH HEIGHT of at most GL_MAX_RENDERBUFFER_SIZE"),
+    ("good.obj", "size = 1e20 8\n", "size: expected WIDTH HEIGHT, integers >= 1; got '1e20 8'"),
+    ("good.obj", "size = 64.5 8\n", "size: expected WIDTH HEIGHT, integers >= 1; got '64.5 8'"),
+    ("good.obj", f"target = {_numbers(CAMERA.eye)}\n", "target: expected a point other than eye"),
+    ("good.obj", f"up = {_numbers(2 * (CAMERA.eye - CAMERA.target))}\n",
+     "up: expected a direction not parallel to target - eye"),
+    ("good.obj", "up = 0 0 0\n", "up: expected a direction not parallel to target - eye"),
+    ("good.obj", "near = 2\nfar = 1\n", "near, far: expected 0 < near < far"),
+    ("good.obj", "fov_y = 180\n", "fov_y: expected degrees in (0, 180)"),
+    ("good.obj", "light_count = 1e20\n", "light_count: expected an integer from 0 to 16; got '1e20'"),
+    ("good.obj", "light_count = -2147483649\n", "light_count: expected an integer from 0 to 16"),
+    ("good.obj", "model = 1 0 0 0  0 1 0 0  0 0 0 0  0 0 0 1\n", "model: expected an invertible upper 3x3"),
+    ("good.obj", "model = 1 0 0 0  0 1 0 0  0 0 1 0  0 0 1 1\n", "model: expected an affine matrix"),
+    ("good.obj", "light = 0 0 2  0 0 0  1 -1 1  0 0 0  1 0 0\n",
+     f"line {SCENE_LINES + 1}: light: expected ambient, diffuse, specular >= 0 and attenuation >= 0"),
+    ("good.obj", "light = 0 0 2  0 0 0  1 1 1  0 0 0  0 0 0\n", "not all zero"),
+    ("good.obj", "light = nan 0 2  0 0 0  1 1 1  0 0 0  1 0 0\n", "light: expected 15 finite numbers"),
 ])
 def test_bad_input_exits_2_with_one_line_and_no_output(example, tmp_path, mesh, scene_extra, message):
     files = {
@@ -186,6 +228,7 @@ def test_bad_input_exits_2_with_one_line_and_no_output(example, tmp_path, mesh, 
     }
     for name, text in files.items():
         (tmp_path / name).write_text(text)
+    assert scene_text(tmp_path / mesh, "gl", "phong", lights(1)).count("\n") == SCENE_LINES
     for build in BUILDS:
         done, out = run(example[build], scene_text(tmp_path / mesh, build, "phong", lights(1),
                                                    scene_extra.format(dir=tmp_path)), tmp_path)
@@ -193,7 +236,53 @@ def test_bad_input_exits_2_with_one_line_and_no_output(example, tmp_path, mesh, 
         lines = done.stderr.splitlines()
         assert len(lines) == 1 and lines[0].startswith("phongpack_example: "), done.stderr
         assert message.format(dir=tmp_path) in lines[0]
-        assert not out.exists() and not out.with_name(out.name + ".tmp").exists()
+        assert list(tmp_path.glob("out.pfm*")) == []  # no image, no temporary file
+
+
+@pytest.mark.parametrize("frames", ["4294967297", "2147483648", "-1", "0", "1e3", "", "3x"])
+def test_frames_takes_an_integer_from_1_to_int_max(example, tmp_path, frames):
+    """--frames is range-checked before it becomes an int: 2^32 + 1 is not 1 frame."""
+    done, out = run(example["gl"], scene_text(MODELS / "cube.obj", "gl", "phong", lights(1)), tmp_path,
+                    "--frames", frames)
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert done.stdout == ""
+    assert done.stderr == f"phongpack_example: --frames: expected an integer from 1 to 2147483647; got '{frames}'\n"
+    assert not out.exists()
+
+
+def test_the_image_is_written_through_its_own_temporary_file(example, tmp_path):
+    """The temporary name is unique (a file called OUT.pfm.tmp is the user's, left alone), the image
+    gets the mode a new file gets under the umask (not mkstemp's 0600), and a path longer than any
+    fixed buffer is written whole."""
+    theirs = tmp_path / "out.pfm.tmp"
+    theirs.write_text("mine")
+    done, out = run(example["gl"], scene_text(MODELS / "cube.obj", "gl", "phong", lights(1)), tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert theirs.read_text() == "mine"
+    assert sorted(p.name for p in tmp_path.glob("out.pfm*")) == ["out.pfm", "out.pfm.tmp"]
+    mask = os.umask(0)
+    os.umask(mask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~mask
+    assert read_pfm(out).shape == (HEIGHT, WIDTH, 3)
+
+    deep = tmp_path.joinpath(*["d" * 200] * 6)  # about 1,200 characters
+    deep.mkdir(parents=True)
+    done, out = run(example["gl"], scene_text(MODELS / "cube.obj", "gl", "phong", lights(1)), deep)
+    assert done.returncode == 0, done.stderr
+    assert len(str(out)) > 1100
+    assert read_pfm(out).shape == (HEIGHT, WIDTH, 3)
+    assert sorted(p.name for p in deep.iterdir()) == ["out.pfm", "scene.txt"]
+
+
+def test_an_output_folder_that_is_not_there_exits_2_and_leaves_nothing(example, tmp_path):
+    scene = tmp_path / "scene.txt"
+    scene.write_text(scene_text(MODELS / "cube.obj", "gl", "phong", lights(1)))
+    out = tmp_path / "missing" / "out.pfm"
+    done = subprocess.run([str(example["gl"]), str(scene), str(out)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.startswith(f"phongpack_example: output: cannot create a file next to {out} (")
+    assert done.stderr.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.txt"]
 
 
 def test_a_shader_that_does_not_compile_prints_its_log_and_exits_2(example, tmp_path):

@@ -12,14 +12,17 @@
  * Exit status: 0 done; 2 bad input (the scene file, a file it names, the mesh, a shader that
  * does not compile or link), with one line naming what is wrong; 1 no usable EGL/GL here.
  */
-#define _POSIX_C_SOURCE 200809L /* clock_gettime */
+#define _POSIX_C_SOURCE 200809L /* clock_gettime, mkstemp, fchmod */
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <sys/stat.h> /* fchmod, umask */
+#include <unistd.h>   /* close */
 
 /* [docs:headers] */
 #include <EGL/egl.h>
@@ -92,19 +95,76 @@ typedef struct {
 } Scene;
 /* [/docs] */
 
-/* Reads exactly n numbers from `text` into out (double); 0 when there are more or fewer. */
-static int numbers(const char *text, double *out, int n) {
+/* Reads exactly n numbers from `text` into out (double); 0 when there are more or fewer, or, with
+ * `finite`, when one is NaN or infinite (strtod takes "nan" and "inf"; the harness does not). */
+static int numbers(const char *text, double *out, int n, int finite) {
     char *end;
     for (int i = 0; i < n; i++) {
         out[i] = strtod(text, &end);
-        if (end == text) return 0;
+        if (end == text || (finite && !isfinite(out[i]))) return 0;
         text = end;
     }
     while (*text == ' ' || *text == '\t') text++;
     return *text == '\0';
 }
 
-/* `key = value` lines; '#' starts a comment. Every key is in examples/c/README.md. */
+/* 1 when all n values are finite. */
+static int all_finite(const double *v, int n) {
+    for (int i = 0; i < n; i++)
+        if (!isfinite(v[i])) return 0;
+    return 1;
+}
+
+/* 1 when all n values are >= 0 (NaN is not). */
+static int non_negative(const double *v, int n) {
+    for (int i = 0; i < n; i++)
+        if (!(v[i] >= 0)) return 0;
+    return 1;
+}
+
+/* 1 when v is an integer in [low, high]: checked while still a double, since a cast of a value
+ * outside int's range is undefined (1e20 or 2^32 + 1 must not become some int). */
+static int integer_in(double v, double low, double high) {
+    return v >= low && v <= high && v == floor(v);
+}
+
+/* `text` without the spaces, tabs and carriage returns at either end (cut in place). */
+static char *trim(char *text) {
+    while (*text == ' ' || *text == '\t' || *text == '\r') text++;
+    size_t len = strlen(text);
+    while (len && (text[len - 1] == ' ' || text[len - 1] == '\t' || text[len - 1] == '\r')) text[--len] = '\0';
+    return text;
+}
+
+static void cross3(const double a[3], const double b[3], double out[3]); /* with the matrices below */
+
+static double length3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
+/* 1 when the model matrix is affine: last row 0 0 0 1, to numpy.allclose's tolerance (the harness's). */
+static int model_affine(const double m[4][4]) {
+    for (int c = 0; c < 4; c++)
+        if (!(fabs(m[3][c] - (c == 3)) <= 1e-8 + 1e-5 * (c == 3))) return 0;
+    return 1;
+}
+
+/* 1 when the upper 3x3 is invertible well enough for the normal matrix. The harness refuses a 2-norm
+ * condition number over 1e12; the Frobenius one, ||A|| ||A^-1|| (A^-1 = transpose(cofactors) / det),
+ * is 1 to 3 times that, so refusing it over 3e12 refuses no matrix the harness takes. */
+static int model_invertible(const double m[4][4]) {
+    double cof[3][3], a2 = 0, cof2 = 0;
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) {
+            int r1 = (r + 1) % 3, r2 = (r + 2) % 3, c1 = (c + 1) % 3, c2 = (c + 2) % 3;
+            cof[r][c] = m[r1][c1] * m[r2][c2] - m[r1][c2] * m[r2][c1];
+            a2 += m[r][c] * m[r][c];
+            cof2 += cof[r][c] * cof[r][c];
+        }
+    double det = m[0][0] * cof[0][0] + m[0][1] * cof[0][1] + m[0][2] * cof[0][2];
+    return det != 0.0 && sqrt(a2) * sqrt(cof2) <= 3e12 * fabs(det);
+}
+
+/* `key = value` lines; '#' starts a comment. Every key is in examples/c/README.md. The key is the
+ * whole text before '=' (trimmed): `Size`, `size2` or `mesh foo` is no key, and is refused. */
 static void load_scene(const char *path, Scene *s) {
     char *text = read_file(path, "scene");
     memset(s, 0, sizeof *s);
@@ -119,6 +179,10 @@ static void load_scene(const char *path, Scene *s) {
         s->ambient[i] = 0.1f, s->diffuse[i] = 0.7f, s->specular[i] = 0.5f;
     s->shininess = 32.0f;
     s->light_count = -1;
+    /* `light` lines as read, checked once light_count is known: a slot past it is never read by
+     * the shaders, so it may hold anything (NaN included), which is how a test fills one. */
+    double light_values[MAX_SCENE_LIGHTS][15];
+    int light_line_no[MAX_SCENE_LIGHTS];
 
     int line_no = 0;
     for (char *line = text, *end; line && *line; line = end) {
@@ -127,14 +191,13 @@ static void load_scene(const char *path, Scene *s) {
         line_no++;
         char *hash = strchr(line, '#');
         if (hash) *hash = '\0';
+        line = trim(line);
+        if (!*line) continue;  /* blank or comment */
         char *eq = strchr(line, '=');
-        char key[64];
-        if (sscanf(line, " %63[a-z_]", key) != 1) continue;  /* blank or comment */
-        if (!eq) die(EXIT_BAD_INPUT, "%s: line %d: expected key = value", path, line_no);
-        char *value = eq + 1;
-        while (*value == ' ' || *value == '\t') value++;
+        if (!eq) die(EXIT_BAD_INPUT, "%s: line %d: expected key = value; got '%s'", path, line_no, line);
+        *eq = '\0';
+        char *key = trim(line), *value = trim(eq + 1);
         size_t len = strlen(value);
-        while (len && (value[len - 1] == ' ' || value[len - 1] == '\r' || value[len - 1] == '\t')) value[--len] = '\0';
         double v[16];
         char *strings[] = {s->mesh, s->vertex, s->fragment};
         const char *string_keys[] = {"mesh", "vertex", "fragment"};
@@ -150,57 +213,85 @@ static void load_scene(const char *path, Scene *s) {
             }
         for (int i = 0; i < 4 && !done; i++)
             if (!strcmp(key, vec3_keys[i])) {
-                if (!numbers(value, vec3s[i], 3)) die(EXIT_BAD_INPUT, "%s: %s: expected 3 numbers; got '%s'", path, key, value);
+                if (!numbers(value, vec3s[i], 3, 1))
+                    die(EXIT_BAD_INPUT, "%s: %s: expected 3 finite numbers; got '%s'", path, key, value);
                 done = 1;
             }
         for (int i = 0; i < 4 && !done; i++)
             if (!strcmp(key, mat_keys[i])) {
-                if (!numbers(value, v, 3)) die(EXIT_BAD_INPUT, "%s: %s: expected 3 numbers; got '%s'", path, key, value);
+                if (!numbers(value, v, 3, 1) || !non_negative(v, 3))
+                    die(EXIT_BAD_INPUT, "%s: %s: expected 3 finite numbers >= 0; got '%s'", path, key, value);
                 for (int k = 0; k < 3; k++) mat3s[i][k] = (float)v[k];
                 done = 1;
             }
         if (done) continue;
         if (!strcmp(key, "size")) {
-            if (!numbers(value, v, 2) || v[0] < 1 || v[1] < 1 || v[0] > 16384 || v[1] > 16384 ||
-                v[0] != (int)v[0] || v[1] != (int)v[1])
-                die(EXIT_BAD_INPUT, "%s: size: expected WIDTH HEIGHT, integers from 1 to 16384; got '%s'", path, value);
+            /* The upper bound is the GL's (GL_MAX_RENDERBUFFER_SIZE), checked once a context exists. */
+            if (!numbers(value, v, 2, 1) || !integer_in(v[0], 1, INT_MAX) || !integer_in(v[1], 1, INT_MAX))
+                die(EXIT_BAD_INPUT, "%s: size: expected WIDTH HEIGHT, integers >= 1; got '%s'", path, value);
             s->width = (int)v[0], s->height = (int)v[1];
-        } else if (!strcmp(key, "fov_y") || !strcmp(key, "near") || !strcmp(key, "far") ||
-                   !strcmp(key, "shininess")) {
-            if (!numbers(value, v, 1)) die(EXIT_BAD_INPUT, "%s: %s: expected a number; got '%s'", path, key, value);
+        } else if (!strcmp(key, "fov_y") || !strcmp(key, "near") || !strcmp(key, "far")) {
+            if (!numbers(value, v, 1, 1)) die(EXIT_BAD_INPUT, "%s: %s: expected a finite number; got '%s'", path, key, value);
             if (!strcmp(key, "fov_y")) s->fov_y = v[0];
             else if (!strcmp(key, "near")) s->near = v[0];
-            else if (!strcmp(key, "far")) s->far = v[0];
-            else s->shininess = (float)v[0];
+            else s->far = v[0];
+        } else if (!strcmp(key, "shininess")) {
+            if (!numbers(value, v, 1, 1) || !non_negative(v, 1))
+                die(EXIT_BAD_INPUT, "%s: shininess: expected a finite number >= 0; got '%s'", path, value);
+            s->shininess = (float)v[0];
         } else if (!strcmp(key, "model")) {
-            if (!numbers(value, v, 16)) die(EXIT_BAD_INPUT, "%s: model: expected 16 numbers, row by row; got '%s'", path, value);
+            if (!numbers(value, v, 16, 1))
+                die(EXIT_BAD_INPUT, "%s: model: expected 16 finite numbers, row by row; got '%s'", path, value);
             for (int i = 0; i < 16; i++) s->model[i / 4][i % 4] = v[i];
         } else if (!strcmp(key, "light")) {
             if (s->light_lines == MAX_SCENE_LIGHTS)
                 die(EXIT_BAD_INPUT, "%s: light: expected at most %d light lines", path, MAX_SCENE_LIGHTS);
-            if (!numbers(value, v, 15))
+            if (!numbers(value, v, 15, 0))
                 die(EXIT_BAD_INPUT, "%s: light: expected 15 numbers (position, ambient, diffuse, specular, "
                     "attenuation: 3 each); got '%s'", path, value);
+            memcpy(light_values[s->light_lines], v, 15 * sizeof(double));
+            light_line_no[s->light_lines] = line_no;
             Light *l = &s->lights[s->light_lines++];
             float *fields[5] = {l->position, l->ambient, l->diffuse, l->specular, l->attenuation};
             for (int i = 0; i < 15; i++) fields[i / 3][i % 3] = (float)v[i];
         } else if (!strcmp(key, "light_count")) {
-            if (!numbers(value, v, 1) || v[0] < 0 || v[0] != (int)v[0])
-                die(EXIT_BAD_INPUT, "%s: light_count: expected an integer >= 0; got '%s'", path, value);
+            if (!numbers(value, v, 1, 1) || !integer_in(v[0], 0, MAX_SCENE_LIGHTS))
+                die(EXIT_BAD_INPUT, "%s: light_count: expected an integer from 0 to %d; got '%s'", path,
+                    MAX_SCENE_LIGHTS, value);
             s->light_count = (int)v[0];
         } else {
             die(EXIT_BAD_INPUT, "%s: line %d: unknown key '%s' (see examples/c/README.md)", path, line_no, key);
         }
     }
     free(text);
+    /* What the harness refuses in a scene, refused here too (docs/harness.md, Scene files). */
     if (!s->mesh[0] || !s->vertex[0] || !s->fragment[0])
         die(EXIT_BAD_INPUT, "%s: mesh, vertex and fragment: expected a path each", path);
+    double forward[3] = {s->target[0] - s->eye[0], s->target[1] - s->eye[1], s->target[2] - s->eye[2]}, side[3];
+    if (!(length3(forward) >= 1e-9))
+        die(EXIT_BAD_INPUT, "%s: target: expected a point other than eye (%g %g %g)", path, s->eye[0], s->eye[1], s->eye[2]);
+    cross3(forward, s->up, side);
+    if (!(length3(side) >= 1e-9 * length3(forward) * fmax(length3(s->up), 1e-300)))
+        die(EXIT_BAD_INPUT, "%s: up: expected a direction not parallel to target - eye; got %g %g %g", path,
+            s->up[0], s->up[1], s->up[2]);
     if (!(s->fov_y > 0 && s->fov_y < 180)) die(EXIT_BAD_INPUT, "%s: fov_y: expected degrees in (0, 180)", path);
     if (!(s->near > 0 && s->far > s->near)) die(EXIT_BAD_INPUT, "%s: near, far: expected 0 < near < far", path);
+    if (!model_affine(s->model))
+        die(EXIT_BAD_INPUT, "%s: model: expected an affine matrix (last row 0 0 0 1)", path);
+    if (!model_invertible(s->model))
+        die(EXIT_BAD_INPUT, "%s: model: expected an invertible upper 3x3 (normals need its inverse)", path);
     if (s->light_count < 0) s->light_count = s->light_lines;
     if (s->light_count > s->light_lines)
         die(EXIT_BAD_INPUT, "%s: light_count: expected at most the %d light lines given; got %d", path,
             s->light_lines, s->light_count);
+    for (int i = 0; i < s->light_count; i++) {
+        const double *l = light_values[i];
+        if (!all_finite(l, 15))
+            die(EXIT_BAD_INPUT, "%s: line %d: light: expected 15 finite numbers (a light in use)", path, light_line_no[i]);
+        if (!non_negative(l + 3, 12) || !(l[12] > 0 || l[13] > 0 || l[14] > 0))
+            die(EXIT_BAD_INPUT, "%s: line %d: light: expected ambient, diffuse, specular >= 0 and attenuation "
+                ">= 0, not all zero", path, light_line_no[i]);
+    }
 }
 
 /* ------------------------------------------------------------------ the mesh */
@@ -582,24 +673,39 @@ static void draw_frame(const Scene *s, GLuint vao, int index_count, float *pixel
 /* ------------------------------------------------------------------ the image */
 
 /* PFM, colour ("PF"): a text header "PF\nW H\n-1.0\n" (negative scale: little-endian), then
- * RGB float32 rows, the BOTTOM row first. Written to OUT.tmp and renamed: never half a file. */
+ * RGB float32 rows, the BOTTOM row first. Written to a temporary file of its own next to OUT
+ * (mkstemp: OUT.XXXXXX, so no other file is touched, whatever its name) and renamed over OUT:
+ * never half a file; on failure the temporary file is removed. */
 static void write_pfm(const char *path, const float *rgba, int width, int height) {
-    char tmp[1100];
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    FILE *f = fopen(tmp, "wb");
-    if (!f) die(EXIT_BAD_INPUT, "output: cannot create %s (%s)", tmp, strerror(errno));
-    int ok = fprintf(f, "PF\n%d %d\n-1.0\n", width, height) > 0;
+    size_t len = strlen(path);
+    char *tmp = malloc(len + sizeof ".XXXXXX");
+    if (!tmp) die(EXIT_BAD_INPUT, "output: out of memory");
+    memcpy(tmp, path, len);
+    memcpy(tmp + len, ".XXXXXX", sizeof ".XXXXXX");
+    int fd = mkstemp(tmp);
+    if (fd < 0) die(EXIT_BAD_INPUT, "output: cannot create a file next to %s (%s)", path, strerror(errno));
+    /* mkstemp makes the file 0600; the image gets what any new file gets: 0666 less the umask. */
+    mode_t mask = umask(0);
+    umask(mask);
+    FILE *f = fdopen(fd, "wb");
+    int ok = f && fchmod(fd, 0666 & ~mask) == 0;
+    if (!f) close(fd);
+    ok = ok && fprintf(f, "PF\n%d %d\n-1.0\n", width, height) > 0;
     float *row = malloc((size_t)width * 3 * sizeof(float));
-    for (int y = 0; y < height && ok && row; y++) {
+    ok = ok && row;
+    for (int y = 0; y < height && ok; y++) {
         for (int x = 0; x < width; x++) memcpy(row + 3 * x, rgba + 4 * ((size_t)y * width + x), 3 * sizeof(float));
         ok = fwrite(row, sizeof(float), (size_t)width * 3, f) == (size_t)width * 3;
     }
     free(row);
-    ok = (fclose(f) == 0) && ok && row;
-    if (!ok || rename(tmp, path) != 0) {
+    int error = errno;
+    if (f && fclose(f) != 0 && ok) ok = 0, error = errno;
+    if (ok && rename(tmp, path) != 0) ok = 0, error = errno;
+    if (!ok) {
         remove(tmp);
-        die(EXIT_BAD_INPUT, "output: cannot write %s", path);
+        die(EXIT_BAD_INPUT, "output: cannot write %s (%s)", path, strerror(error));
     }
+    free(tmp);
 }
 
 static double now_seconds(void) {
@@ -612,8 +718,11 @@ int main(int argc, char **argv) {
     int frames = 0;
     if (argc == 5 && !strcmp(argv[3], "--frames")) {
         char *end;
+        errno = 0;
         long n = strtol(argv[4], &end, 10);
-        if (*end || n < 1) die(EXIT_BAD_INPUT, "--frames: expected an integer >= 1; got '%s'", argv[4]);
+        /* Range-checked as a long: (int)4294967297 would be 1. */
+        if (end == argv[4] || *end || errno == ERANGE || n < 1 || n > INT_MAX)
+            die(EXIT_BAD_INPUT, "--frames: expected an integer from 1 to %d; got '%s'", INT_MAX, argv[4]);
         frames = (int)n;
     } else if (argc != 3) {
         fprintf(stderr, "usage: %s SCENE.txt OUT.pfm [--frames N]\n", argv[0]);
@@ -624,6 +733,11 @@ int main(int argc, char **argv) {
     Mesh mesh = load_obj(scene.mesh);
 
     create_context();
+    GLint max_size = 0; /* the largest renderbuffer side this GL makes */
+    glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_size);
+    if (scene.width > max_size || scene.height > max_size)
+        die(EXIT_BAD_INPUT, "%s: size: expected WIDTH HEIGHT of at most GL_MAX_RENDERBUFFER_SIZE (%d here); "
+            "got %d %d", argv[1], max_size, scene.width, scene.height);
     GLuint program = link_program(scene.vertex, scene.fragment);
     int capacity = light_capacity(program);
     if (scene.light_lines > capacity)
