@@ -17,6 +17,8 @@ import ctypes
 import functools
 import os
 
+from .libload import load_first
+
 EGL_PLATFORM_SURFACELESS_MESA = 0x31DD
 EGL_PLATFORM_DEVICE_EXT = 0x313F
 EGL_OPENGL_ES_API = 0x30A0
@@ -48,13 +50,7 @@ def find_library() -> ctypes.CDLL:
     """Load libGLESv2 (PHONGPACK_GLES_LIBRARY overrides the search); OSError when none loads."""
     override = os.environ.get("PHONGPACK_GLES_LIBRARY")
     names = [override] if override else list(_CANDIDATES)  # an override is exactly this library
-    errors = []
-    for name in names:
-        try:
-            return ctypes.CDLL(name)
-        except OSError as exc:
-            errors.append(str(exc))
-    raise OSError("libGLESv2 not found (" + "; ".join(dict.fromkeys(errors)) + ")")
+    return load_first(names, "libGLESv2")
 
 
 @functools.lru_cache(maxsize=1)

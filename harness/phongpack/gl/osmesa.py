@@ -12,6 +12,8 @@ import functools
 import ctypes.util
 import os
 
+from .libload import load_first
+
 # From GL/osmesa.h.
 OSMESA_RGBA = 0x1908
 OSMESA_FORMAT = 0x22
@@ -35,13 +37,7 @@ def find_library() -> ctypes.CDLL:
     else:
         found = ctypes.util.find_library("OSMesa")
         names = list(_CANDIDATES) + ([found] if found else [])
-    errors = []
-    for name in names:
-        try:
-            return ctypes.CDLL(name)
-        except OSError as exc:
-            errors.append(str(exc))
-    raise OSError("libOSMesa not found (" + "; ".join(dict.fromkeys(errors)) + ")")
+    return load_first(names, "libOSMesa")
 
 
 EGL_DRAW, EGL_READ = 0x3059, 0x305A
