@@ -347,13 +347,16 @@ def test_an_edited_region_shows_as_drift():
 
 
 def test_the_readme_scene_runs_from_the_repository_root(example, tmp_path):
-    """examples/c/scene.txt (the README's command) with both builds: the same image, lit, framed."""
+    """examples/c/scene.txt and scene-gles.txt (the README's commands), each with its build: the
+    same image, lit, framed; the two files differ only in the shader folder (and their comment)."""
+    gl_text, es_text = (EXAMPLE / "scene.txt").read_text(), (EXAMPLE / "scene-gles.txt").read_text()
+    body = [line for line in gl_text.splitlines() if not line.startswith("#")]
+    assert [line.replace("glsl/dist/330/", "glsl/dist/300es/") for line in body] == \
+        [line for line in es_text.splitlines() if not line.startswith("#")]
     images = []
-    for build, dist in BUILDS.items():
-        scene = (EXAMPLE / "scene.txt").read_text().replace("glsl/dist/330/", f"glsl/dist/{dist}/")
-        (tmp_path / "scene.txt").write_text(scene)
+    for build, name in (("gl", "scene.txt"), ("gles", "scene-gles.txt")):
         out = tmp_path / f"{build}.pfm"
-        done = subprocess.run([str(example[build]), str(tmp_path / "scene.txt"), str(out)], cwd=ROOT,
+        done = subprocess.run([str(example[build]), str(EXAMPLE / name), str(out)], cwd=ROOT,
                               capture_output=True, text=True, timeout=60)
         assert done.returncode == 0, done.stderr
         images.append(read_pfm(out))
@@ -363,6 +366,21 @@ def test_the_readme_scene_runs_from_the_repository_root(example, tmp_path):
     background = np.all(image == np.float32([0.02, 0.02, 0.03]), axis=-1)
     assert 0.2 < 1 - background.mean() < 0.8  # the torus covers part of the picture
     assert image[~background].max() > 0.5  # and is lit
+
+
+def test_a_file_for_the_other_api_is_one_line(example, tmp_path):
+    # The GLES build given the 330 files (and the GL build the 300 es ones): one line naming the
+    # file and the folder to take, exit 2, no image; not a link error from the driver.
+    for build, other in (("gles", "glsl/dist/300es/"), ("gl", "glsl/dist/330/")):
+        wrong = "glsl/dist/330/" if build == "gles" else "glsl/dist/300es/"
+        scene = (EXAMPLE / "scene.txt").read_text().replace("glsl/dist/330/", wrong)
+        (tmp_path / "scene.txt").write_text(scene)
+        out = tmp_path / "out.pfm"
+        done = subprocess.run([str(example[build]), str(tmp_path / "scene.txt"), str(out)], cwd=ROOT,
+                              capture_output=True, text=True, timeout=60)
+        assert done.returncode == 2
+        assert done.stderr.count("\n") == 1 and "blinn-phong.vert: expected a file opening with" in done.stderr
+        assert other.rstrip("/") in done.stderr and not out.exists()
 
 
 def test_no_egl_exits_1_with_one_line(example, tmp_path):

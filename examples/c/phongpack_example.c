@@ -501,6 +501,22 @@ static void create_context(void) {
 }
 /* [/docs] */
 
+/* The GLSL this build compiles: the dist folder's #version line. A file for the other API
+ * would fail only at link time on Mesa ("lacks main"); say which folder to take instead. */
+static void check_version(const char *path, const char *what) {
+#ifdef PP_GLES
+    const char *wanted = "#version 300 es", *folder = "glsl/dist/300es";
+#else
+    const char *wanted = "#version 330", *folder = "glsl/dist/330";
+#endif
+    char *text = read_file(path, what);
+    const char *line = text;
+    while (*line == ' ' || *line == '\t' || *line == '\n' || *line == '\r') line++;
+    int ok = strncmp(line, wanted, strlen(wanted)) == 0;
+    free(text);
+    if (!ok) die(EXIT_BAD_INPUT, "%s: %s: expected a file opening with %s (%s) for this build", what, path, wanted, folder);
+}
+
 /* [docs:compile] */
 /* Compiles one stage; on failure prints the driver's log, names the file, and exits 2. */
 static GLuint compile(GLenum stage, const char *path) {
@@ -738,6 +754,8 @@ int main(int argc, char **argv) {
     if (scene.width > max_size || scene.height > max_size)
         die(EXIT_BAD_INPUT, "%s: size: expected WIDTH HEIGHT of at most GL_MAX_RENDERBUFFER_SIZE (%d here); "
             "got %d %d", argv[1], max_size, scene.width, scene.height);
+    check_version(scene.vertex, "vertex");
+    check_version(scene.fragment, "fragment");
     GLuint program = link_program(scene.vertex, scene.fragment);
     int capacity = light_capacity(program);
     if (scene.light_lines > capacity)
