@@ -59,6 +59,10 @@ def gl_sample(renderer, texture: Texture, uv: np.ndarray) -> np.ndarray:
     program = renderer.cached_program("texprobe", *_sources(renderer.api))
     ctx = renderer.ctx
     with ctx:
+        # moderngl rebinds the framebuffer it last bound whenever it makes a new one: give the
+        # caller's back before releasing ours, or the next one made rebinds a deleted name
+        # (GL_INVALID_OPERATION, left for whoever reads the error flag next).
+        previous = ctx.detect_framebuffer()
         gl_map = upload(ctx, texture)
         coords = ctx.texture((width, height), 2, grid.tobytes(), dtype="f4")
         coords.filter = (moderngl.NEAREST, moderngl.NEAREST)
@@ -75,6 +79,9 @@ def gl_sample(renderer, texture: Texture, uv: np.ndarray) -> np.ndarray:
             vao.render(moderngl.TRIANGLES, vertices=3)
             out = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
         finally:
+            previous.use()
             for thing in (vao, fbo, colour, coords, gl_map):
                 thing.release()
+        error = ctx.error
+    assert error == "GL_NO_ERROR", f"the texture probe left {error}"
     return out.reshape(-1, 4)[:n, :3]
