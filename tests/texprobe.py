@@ -63,6 +63,7 @@ def gl_sample(renderer, texture: Texture, uv: np.ndarray) -> np.ndarray:
         # caller's back before releasing ours, or the next one made rebinds a deleted name
         # (GL_INVALID_OPERATION, left for whoever reads the error flag next).
         previous = ctx.detect_framebuffer()
+        before = ctx.error  # reading it clears it: what follows is this probe's alone
         gl_map = upload(ctx, texture)
         coords = ctx.texture((width, height), 2, grid.tobytes(), dtype="f4")
         coords.filter = (moderngl.NEAREST, moderngl.NEAREST)
@@ -83,5 +84,5 @@ def gl_sample(renderer, texture: Texture, uv: np.ndarray) -> np.ndarray:
             for thing in (vao, fbo, colour, coords, gl_map):
                 thing.release()
         error = ctx.error
-    assert error == "GL_NO_ERROR", f"the texture probe left {error}"
+    assert error == "GL_NO_ERROR", f"the texture probe left {error} (before it: {before})"
     return out.reshape(-1, 4)[:n, :3]
