@@ -32,35 +32,23 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "harness"))
 sys.path.insert(0, str(ROOT / "bench"))
+sys.path.insert(0, str(ROOT / "examples" / "c"))
 
 import phongpack  # noqa: E402
 from phongpack.model.camera import bounding_sphere, frame_camera  # noqa: E402
 from phongpack.model.scene import Material, Scene  # noqa: E402
 
 from bench_render import lights_for  # noqa: E402
+import scene_file  # noqa: E402  (examples/c/scene_file.py)
 
 VARIANTS = ("gouraud", "phong", "blinn-phong")
 MODEL = ROOT / "models" / "sphere_high.obj"
 
 
-def _numbers(values) -> str:
-    """Float64 values as the scene file takes them (repr round-trips exactly)."""
-    return " ".join(repr(float(v)) for v in np.ravel(values))
-
-
 def scene_text(scene: Scene, variant: str, material: Material) -> str:
-    """``scene`` (explicit camera and lights, identity model) in the C program's key = value format."""
-    cam = scene.camera
+    """``scene`` drawn with the 330 ``variant`` files on MODEL, in the C program's format."""
     dist = ROOT / "glsl" / "dist" / "330"
-    lines = [f"mesh = {MODEL}", f"vertex = {dist / (variant + '.vert')}", f"fragment = {dist / (variant + '.frag')}",
-             f"size = {scene.width} {scene.height}", f"background = {_numbers(scene.background)}",
-             f"eye = {_numbers(cam.eye)}", f"target = {_numbers(cam.target)}", f"up = {_numbers(cam.up)}",
-             f"fov_y = {float(cam.fov_y)!r}", f"near = {float(cam.near)!r}", f"far = {float(cam.far)!r}",
-             f"shininess = {float(material.shininess)!r}"]
-    lines += [f"{key} = {_numbers(getattr(material, key))}" for key in ("ambient", "diffuse", "specular", "emission")]
-    lines += [f"light = {_numbers(l.position)} {_numbers(l.ambient)} {_numbers(l.diffuse)} {_numbers(l.specular)} "
-              f"{_numbers(l.attenuation)}" for l in scene.lights]
-    return "\n".join(lines) + "\n"
+    return scene_file.scene_text(MODEL, dist / f"{variant}.vert", dist / f"{variant}.frag", scene, material)
 
 
 def read_pfm(path: Path) -> np.ndarray:

@@ -12,6 +12,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,9 @@ import pytest
 from phongpack.model.scene import Camera, Light, Material, Scene
 
 from conftest import MODELS, ROOT
+
+sys.path.insert(0, str(ROOT / "examples" / "c"))
+import scene_file  # noqa: E402  (examples/c/scene_file.py: the C program's scene format)
 
 EXAMPLE = ROOT / "examples" / "c"
 SOURCE = EXAMPLE / "phongpack_example.c"
@@ -67,25 +71,15 @@ def harness_scene(light_set: tuple[Light, ...]) -> Scene:
                  width=WIDTH, height=HEIGHT, background=BACKGROUND)
 
 
-def _numbers(values) -> str:
-    """Numbers as the scene file takes them: repr of each float64 (round-trips exactly)."""
-    return " ".join(repr(float(v)) for v in np.ravel(values))
+_numbers = scene_file.numbers
 
 
 def scene_text(model: Path, build: str, variant: str, light_set: tuple[Light, ...],
                extra: str = "") -> str:
     """The same scene as :func:`harness_scene`, in the C program's key = value format."""
     dist = ROOT / "glsl" / "dist" / BUILDS[build]
-    lines = [f"mesh = {model}", f"vertex = {dist / (variant + '.vert')}", f"fragment = {dist / (variant + '.frag')}",
-             f"size = {WIDTH} {HEIGHT}", f"background = {_numbers(BACKGROUND)}",
-             f"eye = {_numbers(CAMERA.eye)}", f"target = {_numbers(CAMERA.target)}", f"up = {_numbers(CAMERA.up)}",
-             f"fov_y = {CAMERA.fov_y!r}", f"near = {CAMERA.near!r}", f"far = {CAMERA.far!r}",
-             f"model = {_numbers(MODEL)}"]
-    lines += [f"{key} = {_numbers(getattr(MATERIAL, key))}" for key in ("ambient", "diffuse", "specular", "emission")]
-    lines.append(f"shininess = {MATERIAL.shininess!r}")
-    lines += [f"light = {_numbers(l.position)}  {_numbers(l.ambient)}  {_numbers(l.diffuse)}  "
-              f"{_numbers(l.specular)}  {_numbers(l.attenuation)}" for l in light_set]
-    return "\n".join(lines) + "\n" + extra
+    return scene_file.scene_text(model, dist / f"{variant}.vert", dist / f"{variant}.frag",
+                                 harness_scene(light_set), MATERIAL) + extra
 
 
 #: Lines scene_text writes before ``extra`` with one light: 12 scene, 5 material, 1 light.
@@ -163,8 +157,7 @@ def test_unused_light_slots_may_hold_anything(example, tmp_path, variant):
     harness checks them, so a NaN light counted in is refused."""
     used = lights(2)
     spare = lights(3)[2]  # a valid light, uploaded into slot 2
-    valid = (f"light = {_numbers(spare.position)}  {_numbers(spare.ambient)}  {_numbers(spare.diffuse)}  "
-             f"{_numbers(spare.specular)}  {_numbers(spare.attenuation)}\n")
+    valid = scene_file.light_line(spare)
     garbage = "".join(f"light = {' '.join(['nan'] * 3 if i % 2 else ['1e30', '-1e30', '7'])}  "
                       f"{' '.join(['nan', '1e30', '-5'] * 4)}\n" for i in range(16 - len(used) - 1))
     zeros = render(example, "gl", tmp_path, MODELS / "torus.obj", variant, used)
