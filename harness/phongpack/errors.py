@@ -27,6 +27,11 @@ class MeshError(PhongpackError):
     """A model file is missing, unreadable, or not a usable triangle mesh."""
 
 
+class EnvMapError(PhongpackError):
+    """An environment map (cube faces, an equirectangular image) or an optics value (an index of
+    refraction) is missing, unreadable or malformed."""
+
+
 class ShaderError(PhongpackError):
     """Shader sources are missing, or failed to compile or link (the log names file and line)."""
 
