@@ -31,7 +31,7 @@ from phongpack.model.camera import bounding_sphere  # noqa: E402
 from phongpack.reference.oracle import shade_details, shade_visibility  # noqa: E402
 from phongpack.verify.check import (SLACK_PIXELS, DEFAULT_TOL, check_variant, compute_visibility,  # noqa: E402
                                     default_max_abs, edge_neighbours, gated_error, run_check)
-from phongpack.model.variants import VARIANTS  # noqa: E402
+from phongpack.model.variants import LIT_VARIANTS as VARIANTS  # noqa: E402 (the lit gate; environment: measure_env_error.py)
 
 SHININESS = (0.0, 1.0, 8.0, 32.0, 128.0, 512.0, 2000.0)
 SIZES = (64, 256)

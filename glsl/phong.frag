@@ -3,6 +3,8 @@
 #define PP_SPECULAR_BLINN 0
 #include "chunks/lighting.glsl"
 #include "chunks/maps.glsl"
+// Read only with PP_REFLECTION on; otherwise the compiler drops its sampler and uniforms.
+#include "chunks/environment.glsl"
 
 in vec3 v_world_position;               // p
 in vec3 v_world_normal;                 // interpolated normal, renormalised by pp_shade
@@ -29,7 +31,15 @@ PPMaterial pp_surface_material() {
     return m;
 }
 
-// Shades the fragment with the interpolated position and normal.
+// Shades the fragment with the interpolated position and normal. With PP_REFLECTION the mirror
+// reflection is mixed in, mix(lit, E(reflect(-v, n)), rho): the mirror-to-diffuse continuum.
 void main() {
+#if PP_REFLECTION
+    vec3 lit = pp_shade(v_world_position, v_world_normal, pp_surface_material());
+    vec3 n = pp_facing_normal(pp_safe_normalize(v_world_normal));
+    vec3 v = pp_safe_normalize(u_eye - v_world_position);
+    o_color = vec4(mix(lit, pp_mirror(n, v), u_material_reflectivity), 1.0);
+#else
     o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);
+#endif
 }

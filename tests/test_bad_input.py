@@ -192,14 +192,14 @@ def test_glsl_dir_shader_that_fails_to_compile(tmp_path, capsys):
     shutil.copytree(GLSL, glsl)
     frag = glsl / "phong.frag"
     lines = frag.read_text().splitlines()
-    idx = next(i for i, line in enumerate(lines) if "o_color = vec4(" in line)
+    idx = max(i for i, line in enumerate(lines) if "o_color = vec4(" in line)  # the one compiled by default
     lines[idx] = "    o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0)  // missing semicolon"
     frag.write_text("\n".join(lines) + "\n")
     out = tmp_path / "o.png"
     code, _, err = run(["render", QUAD, "--glsl-dir", str(glsl), "-o", str(out)], capsys)
     assert code == 2 and err.count("\n") == 1
-    # The error is reported at the next line (the closing brace) by Mesa: within two lines.
-    assert any(f"{frag.resolve()}:{n}" in err for n in (idx + 1, idx + 2)), err
+    # Mesa reports it at the next token, the closing brace after the #endif: within three lines.
+    assert any(f"{frag.resolve()}:{n}" in err for n in (idx + 1, idx + 2, idx + 3)), err
     assert not out.exists()
 
 

@@ -13,6 +13,7 @@ from phongpack.verify.metrics import heatmap_rgb
 from phongpack.resources import DEMO_MODELS
 
 from conftest import BUNDLED, MODELS
+from phongpack.model.variants import ENVIRONMENT_VARIANTS, VARIANTS
 
 TWO = [str(MODELS / "sphere_low.obj"), str(MODELS / "torus.obj")]
 
@@ -27,9 +28,9 @@ def test_grid_size_and_tiles_equal_render(tmp_path, capsys):
     code, out = grid(tmp_path)
     assert code == 0
     picture = np.asarray(Image.open(out).convert("RGB"))
-    assert picture.shape == (LABEL_H + 2 * 32 + CAPTION_H, LABEL_W + 3 * 40, 3)
+    assert picture.shape == (LABEL_H + 2 * 32 + CAPTION_H, LABEL_W + len(VARIANTS) * 40, 3)
     for r, model in enumerate(TWO):
-        for c, variant in enumerate(["gouraud", "phong", "blinn-phong"]):
+        for c, variant in enumerate(VARIANTS):  # every variant by default, lit and environment
             png = tmp_path / f"{r}{c}.png"
             code = main(["render", model, "--shading", variant, "--size", "40x32", "-o", str(png)])
             assert code == 0
@@ -43,7 +44,8 @@ def test_all_columns_and_labels(tmp_path, capsys):
     code, out = grid(tmp_path, "--oracle", "--diff", "--pyrender")
     assert code == 0
     picture = np.asarray(Image.open(out).convert("RGB")).astype(int)
-    columns = 3 + 3 + 3 + 1
+    n = len(VARIANTS)
+    columns = n + n + n + 1
     assert picture.shape[1] == LABEL_W + columns * 40
     # Every column header and row label holds drawn text (pixels unlike the background).
     for c in range(columns):
@@ -57,14 +59,18 @@ def test_all_columns_and_labels(tmp_path, capsys):
     patch = np.zeros((1, 1, 4))
     patch[..., 3] = 1.0
     red = int(heatmap_rgb(patch + [3e-5, 0, 0, 0], patch, SCALE_LOW, SCALE_TOP)[0, 0, 0])
+    # An environment lookup moves with the shading point's sub-pixel shift (docs/oracle.md):
+    # its tiles stay under the check's tolerance, 1e-3.
+    red_env = int(heatmap_rgb(patch + [1e-3, 0, 0, 0], patch, SCALE_LOW, SCALE_TOP)[0, 0, 0])
     for r in range(2):
         row = picture[LABEL_H + r * 32:LABEL_H + (r + 1) * 32]
         tile = lambda c: row[:, LABEL_W + c * 40:LABEL_W + (c + 1) * 40]  # noqa: E731
-        assert (tile(9).max(axis=-1) > 40).mean() > 0.1
-        for v in range(3):
-            assert np.abs(tile(v) - tile(3 + v)).max() <= 1
-            assert tile(6 + v)[..., 0].max() < red
-    assert "2 models x 10 columns" in capsys.readouterr().out
+        assert (tile(3 * n).max(axis=-1) > 40).mean() > 0.1
+        for v in range(n):
+            assert np.abs(tile(v) - tile(n + v)).max() <= 1
+            limit = red_env if list(VARIANTS)[v] in ENVIRONMENT_VARIANTS else red
+            assert tile(2 * n + v)[..., 0].max() < limit, list(VARIANTS)[v]
+    assert f"2 models x {3 * n + 1} columns" in capsys.readouterr().out
 
 
 def test_default_models_and_skipped_files(tmp_path, capsys):
@@ -97,7 +103,7 @@ def test_turntable_and_html(tmp_path, capsys):
     assert np.abs(frames[0] - frames[1]).sum() > 0  # the model turned
     page = (tmp_path / "g.html").read_text()
     assert '<img src="g.png"' in page
-    assert page.count("<tr>") == 1 + 3  # header + one row per tile
+    assert page.count("<tr>") == 1 + len(VARIANTS)  # header + one row per tile
     assert "max_abs" in page and "e-0" in page
 
 

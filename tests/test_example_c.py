@@ -280,8 +280,9 @@ def test_an_output_folder_that_is_not_there_exits_2_and_leaves_nothing(example, 
 
 def test_a_shader_that_does_not_compile_prints_its_log_and_exits_2(example, tmp_path):
     broken = tmp_path / "phong.frag"
-    broken.write_text((ROOT / "glsl" / "dist" / "330" / "phong.frag").read_text().replace(
-        "o_color = vec4(", "o_color = vec5(", 1))
+    # The last assignment is the one compiled by default (the first sits under PP_REFLECTION).
+    broken.write_text("o_color = vec5(".join((ROOT / "glsl" / "dist" / "330" / "phong.frag").read_text()
+                                             .rsplit("o_color = vec4(", 1)))
     scene = scene_text(MODELS / "cube.obj", "gl", "phong", lights(1)).replace(
         str(ROOT / "glsl" / "dist" / "330" / "phong.frag"), str(broken))
     done, out = run(example["gl"], scene, tmp_path)

@@ -137,9 +137,10 @@ def test_the_source_layout_on_es_is_the_text_of_the_300es_copies():
         stages = program_sources(GLSL, variant, defines, line_directives=False, api="gles")
         for stage, src in zip(("vert", "frag"), stages):
             shipped = dist[f"300es/{variant}.{stage}"].splitlines()
-            opening = ["#version 300 es", "precision highp float;", "precision highp int;", "precision highp sampler2D;"]
-            assert shipped[:4] == opening
-            body = [line for k, line in enumerate(shipped) if not (4 <= k < 8 and line.startswith("//"))]
+            opening = ["#version 300 es", "precision highp float;", "precision highp int;", "precision highp sampler2D;",
+                       "precision highp samplerCube;"]
+            assert shipped[:5] == opening
+            body = [line for k, line in enumerate(shipped) if not (5 <= k < 9 and line.startswith("//"))]
             assert src.text.splitlines() == body, (variant, stage)
             assert (ES / f"{variant}.{stage}").read_text() == dist[f"300es/{variant}.{stage}"]
         desktop = program_sources(GLSL, variant, defines, line_directives=False)
@@ -152,7 +153,7 @@ def test_a_compile_error_on_es_names_the_source_file_and_line(tmp_path):
     shutil.copytree(GLSL, tmp_path / "glsl", ignore=shutil.ignore_patterns("dist"))
     frag = tmp_path / "glsl" / "phong.frag"
     lines = frag.read_text().splitlines()
-    target = next(k for k, line in enumerate(lines) if "o_color =" in line)
+    target = max(k for k, line in enumerate(lines) if "o_color =" in line)  # the one compiled by default
     lines[target] = lines[target].replace("o_color =", "o_colour =")
     frag.write_text("\n".join(lines) + "\n")
     with phongpack.Renderer(backend="egl", api="gles", glsl_dir=tmp_path / "glsl") as r:

@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 import shutil
 import subprocess
 from concurrent.futures import ThreadPoolExecutor
@@ -30,7 +31,7 @@ from phongpack.errors import PhongpackError, ShaderError
 from phongpack.gl.dist import TARGETS
 from phongpack.gl.shaders import apply_defines
 from phongpack.model.program import OPTIONAL_NAMES, parse_interface
-from phongpack.model.variants import VARIANTS, Features
+from phongpack.model.variants import LIT_VARIANTS, REFLECTING_VARIANTS, VARIANTS, Features
 
 from conftest import GLSL, MODELS, ROOT
 
@@ -59,7 +60,11 @@ def test_glslang_validator_accepts_every_combination(tmp_path):
     exe = shutil.which("glslangValidator")
     assert exe is not None, "glslangValidator missing: make test installs glslang-tools"
     pairs = []
-    for target, features, variant in itertools.product(TARGETS, COMBINATIONS, VARIANTS):
+    # The lit variants with every combination of the four; phong and blinn-phong also with
+    # PP_REFLECTION on (gouraud has no use for it).
+    cases = [(t, f, v) for t, f, v in itertools.product(TARGETS, COMBINATIONS, LIT_VARIANTS)]
+    cases += [(t, replace(f, reflection=True), v) for t, f, v in itertools.product(TARGETS, COMBINATIONS, REFLECTING_VARIANTS)]
+    for target, features, variant in cases:
         folder = tmp_path / target / label(features)
         folder.mkdir(parents=True, exist_ok=True)
         pair = []
@@ -69,7 +74,7 @@ def test_glslang_validator_accepts_every_combination(tmp_path):
             path.write_text(apply_defines(source.read_text(), features.defines(), origin=str(source)))
             pair.append(path)
         pairs.append(pair)
-    assert len(pairs) == 2 * 16 * 3
+    assert len(pairs) == 2 * 16 * 3 + 2 * 16 * 2
 
     def validate(pair):
         result = subprocess.run([exe, "-l", *map(str, pair)], capture_output=True, text=True)
@@ -80,7 +85,7 @@ def test_glslang_validator_accepts_every_combination(tmp_path):
     assert failed == []
 
 
-@pytest.mark.parametrize("variant", list(VARIANTS))
+@pytest.mark.parametrize("variant", list(LIT_VARIANTS))
 def test_each_combination_links_with_exactly_its_interface(renderer, variant):
     plain = set(renderer.program(variant))
     assert not plain & set(OPTIONAL_NAMES)
@@ -277,7 +282,7 @@ SINGLE = [Features(vertex_color=True), Features(diffuse_map=True), Features(spec
 
 
 @pytest.mark.parametrize("features", [Features(), *SINGLE, Features(True, True, True, True)], ids=label)
-@pytest.mark.parametrize("shading", list(VARIANTS))
+@pytest.mark.parametrize("shading", list(LIT_VARIANTS))
 def test_each_option_multiplies_exactly_its_terms(renderer, decoded, shading, features):
     image = draw(renderer, renderer.program(shading, features=features))
     assert (image[..., 3] == 1.0).all()
@@ -302,7 +307,7 @@ def test_the_scene_tells_each_rule_from_every_other(features):
 # --- 3. every option off: the plain programs ----------------------------------------------------
 
 
-@pytest.mark.parametrize("shading", list(VARIANTS))
+@pytest.mark.parametrize("shading", list(LIT_VARIANTS))
 def test_options_off_render_bit_identical_to_the_plain_programs(renderer, shading):
     scene = Scene(width=24, height=24)
     for model in ("torus.obj", "sphere_low.obj"):
@@ -336,11 +341,11 @@ def dist_renderer():
     r.release()
 
 
-@pytest.mark.parametrize("shading", list(VARIANTS))
+@pytest.mark.parametrize("shading", list(LIT_VARIANTS))
 def test_drop_in_files_get_the_options_that_are_on(decoded, dist_renderer, shading):
     features = Features(True, True, True, True)
     program = dist_renderer.program(shading, features=features)
-    assert set(program) == set(dist_renderer.program(shading)) | set(OPTIONAL_NAMES)
+    assert set(program) == set(dist_renderer.program(shading)) | (set(OPTIONAL_NAMES) - {"u_environment", "u_material_reflectivity"})
     assert dist_renderer.program(shading, features=features) is program  # cached by its options
     np.testing.assert_allclose(draw(dist_renderer, program)[..., :3], expected(shading, features, decoded),
                                atol=TOL, rtol=0)
@@ -386,7 +391,7 @@ def test_a_source_folder_without_the_options_draws_plain_and_refuses_an_option(r
     try:
         assert r.shaders.layout == "source"
         scene = Scene(width=16, height=16)
-        for shading in VARIANTS:
+        for shading in LIT_VARIANTS:
             image = r.render(MODELS / "torus.obj", scene, shading=shading)
             assert np.array_equal(image, renderer.render(MODELS / "torus.obj", scene, shading=shading)), shading
         with pytest.raises(ShaderError) as info:

@@ -32,7 +32,8 @@ def renderer(api_renderer):
     return api_renderer
 
 
-VARIANTS = ["gouraud", "phong", "blinn-phong"]
+VARIANTS = ["gouraud", "phong", "blinn-phong"]  # the lit ones; check's default is every variant
+from phongpack.model.variants import VARIANTS as ALL_VARIANTS  # noqa: E402
 CHECK_SCENE = ROOT / "tests" / "data" / "check_scene.toml"
 
 
@@ -315,9 +316,9 @@ def test_check_command_and_report(tmp_path, capsys):
     code = main(["check", str(MODELS / "torus.obj"), "--size", "32x24", "--report", str(report)])
     out = capsys.readouterr().out
     assert code == 0
-    assert out.count(" pass") == 3 and "max_abs" in out and "psnr" in out
+    assert out.count(" pass") == len(ALL_VARIANTS) and "max_abs" in out and "psnr" in out
     metrics = json.loads((report / "metrics.json").read_text())
-    assert set(metrics["variants"]) == set(VARIANTS)
+    assert set(metrics["variants"]) == set(ALL_VARIANTS)
     for entry in metrics["variants"].values():
         wanted = {"max_abs", "mean_abs", "rmse", "psnr", "over_tol_fraction", "coverage_mismatch", "pass"}
         assert wanted <= set(entry)

@@ -74,4 +74,4 @@ def test_installed_package_renders_and_compares(installed, tmp_path):
     compare = run_installed(installed, tmp_path, "-m", "phongpack", "compare", "--tile", "16x16",
                             "-o", str(tmp_path / "c.png"))
     assert compare.returncode == 0, compare.stderr
-    assert f"{len(DEMO_MODELS)} models x 3 columns" in compare.stdout  # textures and materials packaged too
+    assert f"{len(DEMO_MODELS)} models x 6 columns" in compare.stdout  # textures and materials packaged too

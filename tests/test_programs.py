@@ -14,7 +14,7 @@ from phongpack.cli import main
 from phongpack.errors import PhongpackError, ShaderError
 from phongpack.gl.shaders import open_shader_folder
 from phongpack.model.program import OUR_ATTRIBUTES, OUR_UNIFORMS, Interface, ProgramSpec
-from phongpack.model.variants import VARIANTS
+from phongpack.model.variants import LIT_VARIANTS, VARIANTS, variant_features
 
 from conftest import GLSL, MODELS
 
@@ -65,7 +65,7 @@ def cases_file(folder: Path, body: str, header: str = "") -> Path:
 def variant_cases(files_dir: str | None = None, uniforms: str = "") -> str:
     """One case per variant on the torus; with ``files_dir``, by files of that folder."""
     out = []
-    for v in VARIANTS:
+    for v in LIT_VARIANTS:
         program = (f'vertex = "{files_dir}/{v}.vert"\nfragment = "{files_dir}/{v}.frag"\n' if files_dir
                    else f'shading = "{v}"\n')
         out.append(f'[[cases]]\nname = "torus-{v}"\nmodel = "{MODELS / "torus.obj"}"\n{program}{uniforms}')
@@ -130,7 +130,8 @@ def test_files_no_case_reads_are_named_in_one_warning(tmp_path, capsys):
         err = capsys.readouterr().err
         warnings = [line for line in err.splitlines() if "warning" in line]
         assert len(warnings) == 1, err
-        assert warnings[0].endswith("no case reads blinn-phong.frag, blinn-phong.vert, gouraud.frag, gouraud.vert")
+        assert warnings[0].endswith("no case reads blinn-phong.frag, blinn-phong.vert, dispersion.frag, dispersion.vert, "
+                                    "glass.frag, glass.vert, gouraud.frag, gouraud.vert, mirror.frag, mirror.vert")
         assert f"--glsl-dir {shaders}" in warnings[0]
 
 
@@ -313,7 +314,7 @@ def test_check_of_a_cases_file_writes_regress_style_report(tmp_path, capsys):
     assert '<span id="passed">3</span>' in page and page.count("data-case=") == 3
     assert "<th>oracle (hover: new)</th>" in page and "phongpack check report" in page
     written = {p.name for p in (report / "img").iterdir()}
-    assert {f"torus-{v}.{k}.png" for v in VARIANTS for k in ("baseline", "new", "diff")} <= written
+    assert {f"torus-{v}.{k}.png" for v in LIT_VARIANTS for k in ("baseline", "new", "diff")} <= written
 
 
 # --- the interface constants are the shaders' own --------------------------------------------------
@@ -323,11 +324,12 @@ def test_interface_constants_are_the_programs_active_names(renderer):
     from phongpack.model.variants import Features
 
     plain, full = set(), set()
-    for v in VARIANTS:
+    for v in VARIANTS:  # every option on where the variant takes it, as the harness compiles it
         plain |= set(renderer.program(v))
-        full |= set(renderer.program(v, features=Features(True, True, True, True)))
+        full |= set(renderer.program(v, features=variant_features(v, Features(True, True, True, True), 1.0)))
     assert full == set(OUR_UNIFORMS) | set(OUR_ATTRIBUTES)
-    assert plain == full - set(OPTIONAL_NAMES)
+    # u_environment is no option's alone: the environment variants read it plainly.
+    assert plain == full - (set(OPTIONAL_NAMES) - {"u_environment"})
 
 
 def test_program_spec_validation():

@@ -19,7 +19,7 @@ from phongpack.gl.shaders import (DEFAULT_MAX_LIGHTS, VARIANTS, apply_defines, o
 from conftest import GLSL, MODELS, ROOT
 
 GL_TYPES = {"vec2": 0x8B50, "vec3": 0x8B51, "mat3": 0x8B5B, "mat4": 0x8B5C, "float": 0x1406, "int": 0x1404,
-            "sampler2D": 0x8B5E}
+            "sampler2D": 0x8B5E, "samplerCube": 0x8B60}
 
 
 def test_checked_in_copies_match_sources():
@@ -65,14 +65,24 @@ def parse_interface_table() -> dict[str, tuple[str, int | None, str]]:
 @pytest.mark.parametrize("options", ["off", "on"])
 @pytest.mark.parametrize("variant", list(VARIANTS))
 def test_program_interface_matches_docs(renderer, variant, options):
-    from phongpack.model.program import OPTIONAL_NAMES
-    from phongpack.model.variants import Features
+    from phongpack.model.program import ENVIRONMENT_ONLY, OPTIONAL_NAMES, expected_names
+    from phongpack.model.variants import ENVIRONMENT_VARIANTS, REFLECTING_VARIANTS, Features, variant_features
 
     table = parse_interface_table()
-    assert len(table) == 23 and set(OPTIONAL_NAMES) <= set(table)
-    if options == "off":  # the plain interface: the table without the options' names
-        table = {k: v for k, v in table.items() if k not in OPTIONAL_NAMES}
-    program = renderer.program(variant, features=Features(*[options == "on"] * 4))
+    assert len(table) == 26 and set(OPTIONAL_NAMES) <= set(table) and set(ENVIRONMENT_ONLY) <= set(table)
+    on = options == "on"
+    # What the harness compiles: every option on where the variant takes it (variant_features).
+    features = variant_features(variant, Features(*[on] * 4), reflectivity=1.0 if on else 0.0)
+    if variant in ENVIRONMENT_VARIANTS:  # the environment variants: their own short list, options or not
+        uniforms, attributes = expected_names(variant)
+        table = {k: v for k, v in table.items() if k in uniforms + attributes}
+    else:
+        table = {k: v for k, v in table.items() if k not in ENVIRONMENT_ONLY}
+        if not on:  # the plain interface: the table without the options' names
+            table = {k: v for k, v in table.items() if k not in OPTIONAL_NAMES}
+        elif variant not in REFLECTING_VARIANTS:
+            table = {k: v for k, v in table.items() if k not in ("u_environment", "u_material_reflectivity")}
+    program = renderer.program(variant, features=features)
     active = {}
     for name in program:
         member = program[name]

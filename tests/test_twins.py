@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 
 from phongpack import Light, Material, Scene, oracle
 from phongpack.model.scene import Camera
-from phongpack.model.variants import DEFAULT_MAX_LIGHTS, OPTION_DEFINES, VARIANTS
+from phongpack.model.variants import DEFAULT_MAX_LIGHTS, ENVIRONMENT_VARIANTS, LIT_VARIANTS, OPTION_DEFINES, VARIANTS
 from phongpack.reference.oracle import EPS
 
 from conftest import GLSL, MODELS
@@ -78,16 +78,28 @@ def test_pp_eps_equals_the_oracles_eps():
 def test_max_lights_default_equals_the_variant_table():
     assert max_lights_defaults(read(GLSL / "chunks" / "lighting.glsl")) == [DEFAULT_MAX_LIGHTS]
     for folder in DIST:
-        for name in VARIANTS:
+        for name in LIT_VARIANTS:
             stage = "gouraud.vert" if name == "gouraud" else f"{name}.frag"
             assert max_lights_defaults(read(folder / stage)) == [DEFAULT_MAX_LIGHTS], folder / stage
+        for name in ENVIRONMENT_VARIANTS:  # no light arrays, so no capacity
+            assert max_lights_defaults(read(folder / f"{name}.frag")) == [], folder / name
+
+
+def test_optics_define_per_variant_file_equals_the_variant_table():
+    # environment.frag's own default is mirror; each copy fixes its variant's value.
+    assert re.findall(r"(?m)^#define PP_OPTICS (\d+)$", read(GLSL / "environment.frag")) == ["1"]
+    for folder in DIST:
+        for name, value in ENVIRONMENT_VARIANTS.items():
+            assert re.findall(r"(?m)^#define PP_OPTICS (\d+)$", read(folder / f"{name}.frag")) == [str(value)], name
+    assert sorted(ENVIRONMENT_VARIANTS.values()) == [1, 2, 3]
+    assert all(VARIANTS[name][:2] == ("phong.vert", "environment.frag") for name in ENVIRONMENT_VARIANTS)
 
 
 def test_surface_options_are_off_by_default_in_every_file():
     # Each option the harness knows (OPTION_DEFINES) is one #ifndef-guarded #define 0 line, and
     # the commented line a user uncomments turns it on.
     files = [GLSL / "chunks" / "common.glsl"] + [path for folder in DIST for path in sorted(folder.glob("*"))]
-    assert len(files) == 13
+    assert len(files) == 1 + 2 * 2 * len(VARIANTS)
     for path in files:
         text = read(path)
         for name in OPTION_DEFINES:
@@ -101,7 +113,8 @@ def test_surface_options_are_off_by_default_in_every_file():
 def test_specular_model_per_variant_file_equals_the_variant_table():
     # The stage that includes lighting.glsl defines PP_SPECULAR_BLINN before the include; the
     # chunk's own #ifndef default is the second occurrence and must not contradict it.
-    for name, (vert, frag, blinn) in VARIANTS.items():
+    for name in LIT_VARIANTS:
+        vert, frag, blinn = VARIANTS[name]
         assert (GLSL / vert).is_file() and (GLSL / frag).is_file()
         shading_stage = vert if name == "gouraud" else frag
         if name != "blinn-phong":  # blinn-phong is phong.frag with the define overridden by the harness

@@ -36,7 +36,7 @@ def make_one(text: str, fragment: bool) -> str:
         assert text.count(out) == 1, "the dist fragment shader's output declaration moved"
         text = text.replace(out, f"{EXPOSURE}\n{out}")
         text, n = re.subn(r"o_color = vec4\((.*), 1\.0\);", r"o_color = vec4(uExposure * \1, 1.0);", text)
-        assert n == 1, "the dist fragment shader's output assignment moved"
+        assert n >= 1, "the dist fragment shader's output assignment moved"  # phong.frag: one per branch
     return text
 
 

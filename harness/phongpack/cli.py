@@ -304,7 +304,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     with make_renderer(args) as renderer:
         loaded, frame = renderer.resolve(loaded, scene)
         image = renderer.render_spec(loaded, frame, spec)
-        notes = renderer.program_notes(renderer.last_program, spec.interface, loaded)
+        notes = renderer.program_notes(renderer.last_program, spec.interface, loaded, spec.shading)
         backend = renderer.backend + (" (OpenGL ES)" if renderer.api == "gles" else "")
     for note in notes:
         print(f"note: {note}")
@@ -356,7 +356,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         loaded, frame = renderer.resolve(loaded, scene)
         results = run_check(renderer, loaded, frame, variants, args.specular, args.visibility, gates.tol,
                             gates.max_over, gates.max_coverage_mismatch, spec=spec, max_abs=gates.max_abs)
-        notes = renderer.program_notes(renderer.last_program, spec.interface, loaded)
+        notes = renderer.program_notes(renderer.last_program, spec.interface, loaded, variants[-1])
         context = {"model": str(args.model), "scene": str(args.scene) if args.scene else None,
                    "visibility": args.visibility, "size": [frame.width, frame.height], "lights": len(frame.lights),
                    "backend": renderer.backend, "api": renderer.api, "gl_renderer": renderer.info["GL_RENDERER"],

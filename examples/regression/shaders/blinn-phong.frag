@@ -47,6 +47,11 @@
 #define PP_EMISSION_MAP 0
 #endif
 
+// #define PP_REFLECTION 1  // phong.frag: mix u_material_reflectivity of the mirror (u_environment, unit 3)
+#ifndef PP_REFLECTION
+#define PP_REFLECTION 0
+#endif
+
 // 1 when any map is sampled: the program then reads a_texcoord (location 2).
 #define PP_ANY_MAP (PP_DIFFUSE_MAP || PP_SPECULAR_MAP || PP_EMISSION_MAP)
 
@@ -207,6 +212,63 @@ uniform sampler2D u_specular_map;  // T_s, texture unit 1: multiplies m_spec
 uniform sampler2D u_emission_map;  // T_e, texture unit 2: multiplies m_emi
 #endif
 // end chunks/maps.glsl
+// Read only with PP_REFLECTION on; otherwise the compiler drops its sampler and uniforms.
+// begin chunks/environment.glsl
+// environment.glsl: mirror and glass optics against an environment cube map (docs/equation.md).
+// For the fragment stages that see the environment: environment.frag (the mirror, glass and
+// dispersion variants) and phong.frag with PP_REFLECTION on. The float64 twins are
+// harness/phongpack/reference/environment.py (optics, cube sampling) and oracle.py (the variants).
+// One bounce: a reflected or refracted ray goes straight to the environment, never through the
+// object again.
+
+uniform samplerCube u_environment;     // E: linear RGB, texture unit 3, GL_LINEAR, seamless filtering
+uniform vec3 u_material_ior;           // eta_r, eta_g, eta_b: the index of refraction per channel
+uniform float u_material_reflectivity; // rho: the share of mirror reflection (phong.frag)
+
+// The environment seen along d (any length, not zero).
+vec3 pp_environment(vec3 d) {
+    return texture(u_environment, d).rgb;
+}
+
+// The normal on the viewer's side: n on a front face, -n on a back face (seen from inside).
+vec3 pp_facing_normal(vec3 n) {
+    return gl_FrontFacing ? n : -n;
+}
+
+// Mirror: the environment along r = reflect(-v, n), unit normal n on the viewer's side, unit v.
+vec3 pp_mirror(vec3 n, vec3 v) {
+    return pp_environment(reflect(-v, n));
+}
+
+// The exact reflectance of unpolarised light at a dielectric boundary, (Rs + Rp) / 2, from the
+// cosines of the incidence and transmission angles and eta = n1 / n2. Each denominator is
+// floored at PP_EPS (both cosines 0 happens only at eta = 1, grazing: there F = 0).
+float pp_fresnel(float cos_i, float cos_t, float eta) {
+    float rs = (eta * cos_i - cos_t) / max(eta * cos_i + cos_t, PP_EPS);
+    float rp = (eta * cos_t - cos_i) / max(eta * cos_t + cos_i, PP_EPS);
+    return 0.5 * (rs * rs + rp * rp);
+}
+
+// Glass of index ior: a front face is entered from air (n1 = 1, n2 = ior), a back face left
+// (n1 = ior, n2 = 1). The refracted ray t = refract(-v, n, n1 / n2) (Snell's law) and the
+// reflected ray r are mixed by the exact Fresnel reflectance F: (1 - F) E(t) + F E(r). Past the
+// critical angle refract gives 0 (total internal reflection) and the colour is E(r).
+// n: unit normal as interpolated (not yet turned to the viewer), v: unit view vector.
+vec3 pp_glass(vec3 n, vec3 v, float ior) {
+    vec3 nf = pp_facing_normal(n);
+    float eta = gl_FrontFacing ? 1.0 / ior : ior;
+    vec3 r = reflect(-v, nf);
+    vec3 t = refract(-v, nf, eta);
+    if (t == vec3(0.0)) return pp_environment(r);
+    float fresnel = pp_fresnel(max(dot(nf, v), 0.0), max(-dot(nf, t), 0.0), eta);
+    return mix(pp_environment(t), pp_environment(r), fresnel);
+}
+
+// Dispersion: glass with its own index per colour channel, each channel taken from its own ray.
+vec3 pp_dispersion(vec3 n, vec3 v, vec3 ior) {
+    return vec3(pp_glass(n, v, ior.r).r, pp_glass(n, v, ior.g).g, pp_glass(n, v, ior.b).b);
+}
+// end chunks/environment.glsl
 
 in vec3 v_world_position;               // p
 in vec3 v_world_normal;                 // interpolated normal, renormalised by pp_shade
@@ -234,7 +296,15 @@ PPMaterial pp_surface_material() {
     return m;
 }
 
-// Shades the fragment with the interpolated position and normal.
+// Shades the fragment with the interpolated position and normal. With PP_REFLECTION the mirror
+// reflection is mixed in, mix(lit, E(reflect(-v, n)), rho): the mirror-to-diffuse continuum.
 void main() {
+#if PP_REFLECTION
+    vec3 lit = pp_shade(v_world_position, v_world_normal, pp_surface_material());
+    vec3 n = pp_facing_normal(pp_safe_normalize(v_world_normal));
+    vec3 v = pp_safe_normalize(uCameraPos - v_world_position);
+    o_color = vec4(uExposure * mix(lit, pp_mirror(n, v), u_material_reflectivity), 1.0);
+#else
     o_color = vec4(uExposure * pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);
+#endif
 }

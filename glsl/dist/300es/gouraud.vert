@@ -2,6 +2,7 @@
 precision highp float;
 precision highp int;
 precision highp sampler2D;
+precision highp samplerCube;
 // phongpack gouraud vertex shader, self-contained (300 es).
 // Generated from glsl/gouraud.vert by `make dist`; edit the sources, not this file.
 // Interface: docs/shaders.md. Raise MAX_LIGHTS by editing its #define below;
@@ -69,6 +70,11 @@ vec4 pp_clip_position(vec4 world) {
 // #define PP_EMISSION_MAP 1  // u_emission_map (unit 2) at a_texcoord multiplies m_emi
 #ifndef PP_EMISSION_MAP
 #define PP_EMISSION_MAP 0
+#endif
+
+// #define PP_REFLECTION 1  // phong.frag: mix u_material_reflectivity of the mirror (u_environment, unit 3)
+#ifndef PP_REFLECTION
+#define PP_REFLECTION 0
 #endif
 
 // 1 when any map is sampled: the program then reads a_texcoord (location 2).

@@ -29,6 +29,11 @@
 #define PP_EMISSION_MAP 0
 #endif
 
+// #define PP_REFLECTION 1  // phong.frag: mix u_material_reflectivity of the mirror (u_environment, unit 3)
+#ifndef PP_REFLECTION
+#define PP_REFLECTION 0
+#endif
+
 // 1 when any map is sampled: the program then reads a_texcoord (location 2).
 #define PP_ANY_MAP (PP_DIFFUSE_MAP || PP_SPECULAR_MAP || PP_EMISSION_MAP)
 

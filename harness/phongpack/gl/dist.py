@@ -15,9 +15,10 @@ from .shaders import DEFAULT_MAX_LIGHTS, VARIANTS, default_glsl_dir, program_sou
 #: Target folder -> the #version line and what follows it.
 TARGETS = {
     "330": ("#version 330 core", []),
-    # sampler2D's ES default in the fragment stage is lowp, and Mesa honours it in the texel
+    # The samplers' ES default in the fragment stage is lowp, and Mesa honours it in the texel
     # fetch (textured pixels then differ from desktop GL by up to 4.3e-4): declare highp.
-    "300es": ("#version 300 es", ["precision highp float;", "precision highp int;", "precision highp sampler2D;"]),
+    "300es": ("#version 300 es", ["precision highp float;", "precision highp int;", "precision highp sampler2D;",
+              "precision highp samplerCube;"]),
 }
 
 

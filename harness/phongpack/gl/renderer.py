@@ -17,7 +17,7 @@ import numpy as np
 import trimesh
 
 from .context import GLContext, create_context
-from ..errors import PhongpackError, SceneError, ShaderError, opt
+from ..errors import EnvMapError, PhongpackError, SceneError, ShaderError, opt
 from ..model.frame import Frame, resolve_frame
 from ..model.camera import normal_matrix
 from ..model.meshes import LoadedMesh, as_loaded
@@ -25,8 +25,8 @@ from ..model.scene import Material, Scene, load_scene
 from ..model.textures import Texture
 from ..model.variants import Features
 from ..reference.visibility import Visibility
-from ..model.program import OPTIONAL_NAMES, OUR_ATTRIBUTES, OUR_UNIFORMS, Interface, ProgramSpec
-from ..model.variants import VARIANTS
+from ..model.program import OUR_UNIFORMS, Interface, ProgramSpec, expected_names
+from ..model.variants import ENVIRONMENT_VARIANTS, VARIANTS, variant_features
 from .shaders import (DEFAULT_MAX_LIGHTS, ProgramCache, default_glsl_dir, open_shader_folder, source_hash,
                       variant_defines)
 
@@ -175,6 +175,10 @@ class _GpuMesh:
 #: Sampler uniform -> (texture unit, the Material attribute holding its map).
 SAMPLERS = {"u_diffuse_map": (0, "diffuse_map"), "u_specular_map": (1, "specular_map"),
             "u_emission_map": (2, "emission_map")}
+#: glEnable name of GL_TEXTURE_CUBE_MAP_SEAMLESS (OpenGL 3.2 core and later).
+GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
+#: The texture unit of u_environment, the scene's environment cube map.
+ENVIRONMENT_UNIT = 3
 
 
 @dataclass(frozen=True)
@@ -233,6 +237,7 @@ class Renderer:
         self.last_camera = None  # the camera of that frame (a baseline records it)
         # Programs that light in the vertex stage (the gouraud variants): drawn in one pass.
         self._vertex_lit: set[int] = set()
+        self._environments: list[tuple[object, moderngl.TextureCube]] = []  # (CubeMap, its GL texture)
 
     @property
     def backend(self) -> str:
@@ -264,6 +269,8 @@ class Renderer:
         """
         capacity = self.max_lights if lights is None else self.light_capacity(lights)
         defines = {**variant_defines(shading, specular, capacity), **features.defines()}
+        if shading in ENVIRONMENT_VARIANTS:
+            specular = None  # nothing to choose: the environment variants draw no highlight
         if self.shaders.layout == "drop-in" and specular is not None and specular != ("blinn" if VARIANTS[shading][2] else "phong"):
             raise ShaderError(f"specular: {self.shaders.path} holds drop-in files, compiled as they are; "
                               f"its {shading} files fix their highlight, so {specular} cannot be chosen")
@@ -280,23 +287,25 @@ class Renderer:
         return self.program(spec.shading, spec.specular, lights=lights)
 
     def program_notes(self, program: moderngl.Program, interface: Interface | None = None,
-                      loaded: LoadedMesh | None = None) -> list[str]:
-        """Our uniforms and attributes that ``program`` does not use (never set), and with
-        ``loaded`` what the model has that the program does not read: notes, not errors."""
+                      loaded: LoadedMesh | None = None, shading: str | None = None) -> list[str]:
+        """Our uniforms and attributes that ``program`` (drawing ``shading``; None: a lit variant)
+        does not use (never set), and with ``loaded`` what the model has that the program does
+        not read: notes, not errors."""
         interface = interface or Interface()
         # A program without a map or vertex colour has that option off, not a name missing.
+        uniforms, attributes = expected_names(shading)
         unused = [f"{ours}" + (f" ({interface.uniform(ours)})" if interface.uniform(ours) != ours else "")
-                  for ours in OUR_UNIFORMS if ours not in OPTIONAL_NAMES and interface.uniform(ours) not in program]
+                  for ours in uniforms if interface.uniform(ours) not in program]
         unused += [f"{ours}" + (f" ({interface.attribute(ours)})" if interface.attribute(ours) != ours else "")
-                   for ours in OUR_ATTRIBUTES
-                   if ours not in OPTIONAL_NAMES and interface.attribute(ours) not in program]
+                   for ours in attributes if interface.attribute(ours) not in program]
         info = self.programs.info.get(program.glo)
         label = info.label if info else "program"
         notes = [f"{label} does not use {', '.join(unused)} (never set)"] if unused else []
         if loaded is not None:
             # The programs the last frame drew each primitive with, when it drew this model.
             drawn = self.last_programs if len(self.last_programs) == len(loaded.primitives) else []
-            notes += self.feature_notes(drawn or [program] * len(loaded.primitives), loaded, interface, label)
+            if shading not in ENVIRONMENT_VARIANTS:  # which read no map or colour by design
+                notes += self.feature_notes(drawn or [program] * len(loaded.primitives), loaded, interface, label)
         return notes
 
     @staticmethod
@@ -531,16 +540,19 @@ class Renderer:
             resolved, frame = self.resolve(loaded, scene)
             yield self.render_frame(resolved, frame, spec)
 
-    def programs_for(self, spec: ProgramSpec, loaded: LoadedMesh, lights: int) -> list[moderngl.Program]:
+    def programs_for(self, spec: ProgramSpec, loaded: LoadedMesh, lights: int,
+                     materials: "Sequence[Material] | None" = None) -> list[moderngl.Program]:
         """One program per primitive: ``spec``'s two files for all, or the variant of the shader
-        folder with the options each primitive needs (``LoadedMesh.features``)."""
+        folder with the options each primitive needs (:func:`~phongpack.model.variants.variant_features`
+        of ``LoadedMesh.features`` and the frame's ``materials``; None: the model's own)."""
         if spec.from_files:
             program = self.program_for(spec, lights=lights)
             return [program] * len(loaded.primitives)
+        materials = materials if materials is not None else (loaded.materials or (Material(),))
         cache: dict[Features, moderngl.Program] = {}
         out = []
-        for i in range(len(loaded.primitives)):
-            features = loaded.features(i)
+        for i, prim in enumerate(loaded.primitives):
+            features = variant_features(spec.shading, loaded.features(i), materials[prim.material].reflectivity)
             if features not in cache:
                 cache[features] = self.program(spec.shading, spec.specular, lights=lights, features=features)
             out.append(cache[features])
@@ -561,7 +573,7 @@ class Renderer:
         """
         if isinstance(program, ProgramSpec):
             interface = interface or program.interface
-            programs = self.programs_for(program, loaded, len(frame.lights))
+            programs = self.programs_for(program, loaded, len(frame.lights), frame.materials)
         elif isinstance(program, moderngl.Program):
             programs = [program] * len(loaded.primitives)
         else:
@@ -594,11 +606,53 @@ class Renderer:
                                             frame.materials[prim.material], interface)
                 items.append((gpu.vao(self.ctx, prog, interface), 3 * prim.face_start, 3 * prim.face_count,
                               front_face(model), prepare))
+            environment = interface.uniform("u_environment")
+            if any(environment in self._members(prog) for prog in programs):
+                self._bind_environment(frame, [prog for prog in dict.fromkeys(programs)
+                                               if environment in self._members(prog)], environment)
             clear = (*(float(c) for c in frame.background), 0.0)
             # The front-then-back split saves fragment shading and costs a second vertex stage:
             # worth it only where the fragments do the lighting (bench/bench_render.py).
             split = not all(prog.glo in self._vertex_lit for prog in programs)
             return self.draw(items, frame.width, frame.height, clear, split=split)
+
+    def environment_texture(self, cube) -> moderngl.TextureCube:
+        """The GL cube map of a :class:`~phongpack.reference.environment.CubeMap` (uploaded once; the
+        last few are kept): its faces as float32 RGBA, GL_LINEAR, no mipmaps, clamped to the edge.
+        Float texels keep the oracle's faces to float32 rounding; OpenGL ES filters them only with
+        OES_texture_float_linear, and without it half floats are uploaded (rounding 2^-11 relative)."""
+        for known, texture in self._environments:
+            if known is cube:
+                return texture
+        dtype = "f4"
+        if self.api == "gles" and "GL_OES_texture_float_linear" not in self.ctx.extensions:
+            dtype = "f2"
+        limit = int(self.info.get("GL_MAX_CUBE_MAP_TEXTURE_SIZE", 2048))
+        if cube.size > limit:
+            raise EnvMapError(f"environment: {cube.size} x {cube.size} cube faces are larger than this "
+                              f"OpenGL's GL_MAX_CUBE_MAP_TEXTURE_SIZE ({limit}); give a smaller [environment] size")
+        # RGBA: OpenGL ES has no filterable three-channel float format to ask for by size.
+        data = np.ones((6, cube.size, cube.size, 4), dtype=np.float32 if dtype == "f4" else np.float16)
+        data[..., :3] = cube.faces
+        texture = self.ctx.texture_cube((cube.size, cube.size), 4, data.tobytes(), dtype=dtype)
+        texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        texture.repeat_x = texture.repeat_y = False  # GL_CLAMP_TO_EDGE (seamless filtering reads across)
+        self._environments.append((cube, texture))
+        if len(self._environments) > 2:
+            self._environments.pop(0)[1].release()
+        return texture
+
+    def _bind_environment(self, frame: Frame, programs: list[moderngl.Program], name: str) -> None:
+        """Bind the frame's environment to ENVIRONMENT_UNIT for ``programs`` (whose sampler is
+        ``name``) and turn seamless cube-map filtering on: OpenGL ES always filters seamlessly,
+        and desktop GL does once GL_TEXTURE_CUBE_MAP_SEAMLESS is enabled (the oracle assumes it)."""
+        from ..reference.environment import cube_map
+
+        self.environment_texture(cube_map(frame.environment)).use(location=ENVIRONMENT_UNIT)
+        for prog in programs:
+            prog[name].value = ENVIRONMENT_UNIT
+        if self.api == "gl":
+            self.ctx.enable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)
 
     def _members(self, program: moderngl.Program) -> frozenset:
         """The names of ``program``'s active uniforms and attributes (kept when it was linked)."""
@@ -617,6 +671,8 @@ class Renderer:
             "u_material_specular": np.asarray(material.specular, dtype=np.float32).tobytes(),
             "u_material_shininess": np.float32(material.shininess).tobytes(),
             "u_material_emission": np.asarray(material.emission, dtype=np.float32).tobytes(),
+            "u_material_ior": np.asarray(material.ior, dtype=np.float32).tobytes(),
+            "u_material_reflectivity": np.float32(material.reflectivity).tobytes(),
         }
         members = self._members(program)
         for ours, data in values.items():
@@ -679,6 +735,9 @@ class Renderer:
                     rb.release()
                 fbo.release()
             self._targets.clear()
+            for _, texture in self._environments:
+                texture.release()
+            self._environments.clear()
             self.programs.clear()
         self.gl.release()
 

@@ -13,7 +13,7 @@ import numpy as np
 from .camera import look_at, normal_matrix, perspective, resolve_view
 from ..errors import SceneError, opt
 from .meshes import LoadedMesh, suspicious
-from .scene import MATERIAL_KEYS, Camera, Light, Material, Scene
+from .scene import DEFAULT_ENVIRONMENT, MATERIAL_KEYS, Camera, Environment, Light, Material, Scene
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,7 @@ class Frame:
     height: int
     background: np.ndarray  # (3,)
     primitive_models: tuple[np.ndarray, ...] = ()  # (4, 4) per primitive: model @ its node transform
+    environment: Environment = DEFAULT_ENVIRONMENT  # what mirror, glass and reflectivity see
 
     @property
     def material(self) -> Material:
@@ -117,4 +118,5 @@ def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
         height=scene.height,
         background=scene.background,
         primitive_models=models,
+        environment=scene.environment or DEFAULT_ENVIRONMENT,
     )

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ..errors import PhongpackError
-from .variants import VARIANTS
+from .variants import ENVIRONMENT_VARIANTS, VARIANTS
 
 #: The uniforms the harness sets, by their names in the pack's shaders (docs/shaders.md).
 OUR_UNIFORMS = (
@@ -24,12 +24,29 @@ OUR_UNIFORMS = (
     "u_material_ambient", "u_material_diffuse", "u_material_specular", "u_material_shininess",
     "u_material_emission", "u_light_count", "u_light_position", "u_light_ambient", "u_light_diffuse",
     "u_light_specular", "u_light_attenuation", "u_diffuse_map", "u_specular_map", "u_emission_map",
+    "u_environment", "u_material_ior", "u_material_reflectivity",
 )
 #: The vertex attributes the harness feeds.
 OUR_ATTRIBUTES = ("a_position", "a_normal", "a_texcoord", "a_color")
 #: Those of ours that only a program with a surface option on declares (Features): a program
 #: without them simply has the option off, which is worth no note.
-OPTIONAL_NAMES = ("u_diffuse_map", "u_specular_map", "u_emission_map", "a_texcoord", "a_color")
+OPTIONAL_NAMES = ("u_diffuse_map", "u_specular_map", "u_emission_map", "a_texcoord", "a_color",
+                  "u_environment", "u_material_reflectivity")
+#: Ours that only the environment variants read (a lit program never needs them).
+ENVIRONMENT_ONLY = ("u_material_ior",)
+#: What an environment variant reads: the transforms, the eye and the environment.
+ENVIRONMENT_UNIFORMS = ("u_model", "u_view", "u_projection", "u_normal_matrix", "u_eye", "u_environment")
+
+
+def expected_names(shading: str | None) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(uniforms, attributes) of ours that a program drawing ``shading`` reads whatever the
+    model: a program without one of them leaves it unset, which is worth a note."""
+    if shading in ENVIRONMENT_VARIANTS:
+        ior = () if shading == "mirror" else ("u_material_ior",)
+        return ENVIRONMENT_UNIFORMS + ior, ("a_position", "a_normal")
+    skip = set(OPTIONAL_NAMES) | set(ENVIRONMENT_ONLY)
+    return (tuple(u for u in OUR_UNIFORMS if u not in skip),
+            tuple(a for a in OUR_ATTRIBUTES if a not in skip))
 
 _IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 

@@ -53,10 +53,54 @@ class Material:
     specular_map: Texture | None = None  # multiplies m_spec
     emission_map: Texture | None = None  # multiplies m_emi
     name: str = ""  # the file's name for it, for messages
+    # Optics (the environment variants, docs/equation.md): the index of refraction per channel
+    # (red, green, blue; glass uses green's) and the share of mirror reflection mixed into the
+    # per-fragment lighting.
+    ior: np.ndarray = field(default_factory=lambda: DEFAULT_IOR.copy())  # (3,) eta_r, eta_g, eta_b
+    reflectivity: float = 0.0  # 0: the lighting alone; 1: the mirror alone
 
+
+#: The index of refraction a material has when nothing sets it: crown glass in green (1.5), with
+#: a dispersion about six times a real glass's so that the colour split is plainly visible.
+DEFAULT_IOR = np.array([1.47, 1.50, 1.53])
 
 #: The material keys a scene's [material] table may give (each overrides only itself).
-MATERIAL_KEYS = ("ambient", "diffuse", "specular", "shininess", "emission")
+MATERIAL_KEYS = ("ambient", "diffuse", "specular", "shininess", "emission", "ior", "reflectivity")
+
+#: Procedural environments built in (no image files needed).
+PROCEDURAL_ENVIRONMENTS = ("checker", "sky")
+#: Texels per cube face side of a procedural environment when [environment] size is not given.
+DEFAULT_ENVIRONMENT_SIZE = 256
+#: The largest cube face side accepted.
+MAX_ENVIRONMENT_SIZE = 4096
+
+
+@dataclass(frozen=True)
+class Environment:
+    """What surrounds the scene, for the mirror, glass and dispersion variants and reflectivity.
+
+    kind : "procedural" (``value`` is "checker" or "sky"), "cube" (``value`` is six image paths in
+    GL's face order +x, -x, +y, -y, +z, -z) or "equirect" (``value`` is one 2:1 image path).
+    size : texels per cube face side; None: DEFAULT_ENVIRONMENT_SIZE for procedural, the face
+    images' own size for cube, a quarter of the image's width for equirect.
+    """
+
+    kind: str = "procedural"
+    value: "str | tuple[Path, ...] | Path" = "checker"
+    size: int | None = None
+
+    @property
+    def label(self) -> str:
+        """"checker", "cube px.png ..." or "equirect hall.png": what a report names."""
+        if self.kind == "procedural":
+            return str(self.value)
+        if self.kind == "cube":
+            return "cube " + ", ".join(Path(p).name for p in self.value)
+        return f"equirect {Path(self.value).name}"
+
+
+#: The environment used where a scene gives none.
+DEFAULT_ENVIRONMENT = Environment()
 
 
 @dataclass(frozen=True)
@@ -89,13 +133,15 @@ class Scene:
     height: int = 512
     background: np.ndarray = field(default_factory=lambda: np.zeros(3))  # (3,) linear RGB
     source: Path | None = None  # the file it came from, if any
+    environment: Environment | None = None  # None: DEFAULT_ENVIRONMENT where one is needed
 
     def with_size(self, width: int, height: int) -> "Scene":
         """A copy rendering at ``width`` x ``height`` (validated like the file's values)."""
         return replace(self, width=_size(width, f"{opt('size')} width"), height=_size(height, f"{opt('size')} height"))
 
 
-_SECTIONS = {"camera", "material", "lights", "model", "render"}
+_SECTIONS = {"camera", "material", "lights", "model", "render", "environment"}
+_ENVIRONMENT_KEYS = {"cube", "equirect", "procedural", "size"}
 _CAMERA_KEYS = {"eye", "target", "up", "fov_y", "near", "far"}
 _MATERIAL_KEYS = set(MATERIAL_KEYS)
 _LIGHT_KEYS = {"position", "ambient", "diffuse", "specular", "attenuation"}
@@ -196,7 +242,59 @@ def parse_material(data: Any, where: str = "material") -> Material:
         specular=_vector(data["specular"], f"{where}.specular", nonneg=True) if "specular" in data else base.specular,
         shininess=_number(data["shininess"], f"{where}.shininess", low=0) if "shininess" in data else base.shininess,
         emission=_vector(data["emission"], f"{where}.emission", nonneg=True) if "emission" in data else base.emission,
+        ior=parse_ior(data["ior"], f"{where}.ior") if "ior" in data else base.ior,
+        reflectivity=(_number(data["reflectivity"], f"{where}.reflectivity", low=0, high=1)
+                      if "reflectivity" in data else base.reflectivity),
     )
+
+
+def parse_ior(value: Any, where: str = "material.ior") -> np.ndarray:
+    """An index of refraction: one number (every channel) or three (red, green, blue), each
+    finite and > 0. Returns (3,) float64."""
+    what = "expected an index of refraction > 0: one number, or three (red, green, blue)"
+    items = value if isinstance(value, list) else [value]
+    if len(items) not in (1, 3) or not all(_is_number(v) and math.isfinite(v) and v > 0 for v in items):
+        raise SceneError(f"{where}: {what}; got {_show(value)}")
+    return np.asarray(items * 3 if len(items) == 1 else items, dtype=np.float64)
+
+
+def parse_environment(data: Any, base_dir: Path | None = None, where: str = "environment") -> Environment:
+    """Validate an ``[environment]`` table: exactly one of cube, equirect and procedural, and an
+    optional size. Image paths resolve against ``base_dir`` and must exist (their contents are
+    read when the environment is first used)."""
+    data = _table(data, where, _ENVIRONMENT_KEYS)
+    given = [key for key in ("cube", "equirect", "procedural") if key in data]
+    if len(given) != 1:
+        got = "none" if not given else " and ".join(given)
+        raise SceneError(f"{where}: expected exactly one of cube, equirect and procedural; got {got}")
+    kind = given[0]
+    size = None
+    if "size" in data:
+        size = data["size"]
+        if not isinstance(size, int) or isinstance(size, bool) or not 1 <= size <= MAX_ENVIRONMENT_SIZE:
+            raise SceneError(f"{where}.size: expected texels per cube face side, an integer from 1 to "
+                             f"{MAX_ENVIRONMENT_SIZE}; got {_show(size)}")
+
+    def image(raw: Any, field_name: str) -> Path:
+        if not isinstance(raw, str) or not raw:
+            raise SceneError(f"{field_name}: expected an image file path string; got {_show(raw)}")
+        path = Path(raw)
+        path = path if path.is_absolute() or base_dir is None else base_dir / path
+        if not path.is_file():
+            raise SceneError(f"{field_name}: {path}: {'not a file' if path.exists() else 'image not found'}")
+        return path
+
+    if kind == "procedural":
+        return Environment("procedural", parse_choice(data["procedural"], f"{where}.procedural",
+                                                      PROCEDURAL_ENVIRONMENTS), size)
+    if kind == "equirect":
+        return Environment("equirect", image(data["equirect"], f"{where}.equirect"), size)
+    faces = data["cube"]
+    if not isinstance(faces, list) or len(faces) != 6:
+        count = f"{len(faces)} paths" if isinstance(faces, list) else _show(faces)
+        raise SceneError(f"{where}.cube: expected six image paths [px, nx, py, ny, pz, nz] (GL's face "
+                         f"order +x, -x, +y, -y, +z, -z); got {count}")
+    return Environment("cube", tuple(image(raw, f"{where}.cube[{i}]") for i, raw in enumerate(faces)), size)
 
 
 def parse_light(data: Any, where: str) -> Light:
@@ -277,6 +375,8 @@ def scene_from_dict(data: Any, base_dir: Path | None = None, source: Path | None
         for key, choices in (("up", UP_AXES), ("normals", NORMAL_SOURCES)):
             if key in model:
                 kwargs[key] = parse_choice(model[key], f"model.{key}", choices)
+    if "environment" in data:
+        kwargs["environment"] = parse_environment(data["environment"], base_dir)
     if "render" in data:
         render = _table(data["render"], "render", _RENDER_KEYS)
         if "width" in render:

@@ -7,7 +7,7 @@ the same table, so the two halves cannot disagree about what a variant name mean
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ..errors import ShaderError
 
@@ -19,13 +19,29 @@ VARIANTS: dict[str, tuple[str, str, bool]] = {
     "gouraud": ("gouraud.vert", "gouraud.frag", True),
     "phong": ("phong.vert", "phong.frag", False),
     "blinn-phong": ("phong.vert", "phong.frag", True),
+    "mirror": ("phong.vert", "environment.frag", False),
+    "glass": ("phong.vert", "environment.frag", False),
+    "dispersion": ("phong.vert", "environment.frag", False),
 }
+
+#: The variants lit by the light equation, in the order tools list them.
+LIT_VARIANTS = ("gouraud", "phong", "blinn-phong")
+#: The variants that show the environment instead (no light): their PP_OPTICS value in
+#: glsl/environment.frag; keep in sync.
+ENVIRONMENT_VARIANTS: dict[str, int] = {"mirror": 1, "glass": 2, "dispersion": 3}
+#: The variants that may mix in a mirror reflection (material reflectivity > 0, PP_REFLECTION).
+REFLECTING_VARIANTS = ("phong", "blinn-phong")
 
 
 def variant_defines(shading: str, specular: str | None, max_lights: int) -> dict[str, object]:
-    """The define overrides for a variant: PP_SPECULAR_BLINN and MAX_LIGHTS."""
+    """The define overrides for a variant: PP_SPECULAR_BLINN and MAX_LIGHTS for a lit variant,
+    PP_OPTICS for an environment variant (which has no highlight to choose)."""
     if shading not in VARIANTS:
         raise ShaderError(f"shading: expected one of {', '.join(VARIANTS)}; got {shading!r}")
+    if shading in ENVIRONMENT_VARIANTS:
+        if specular is not None:
+            raise ShaderError(f"specular: the {shading} variant has no highlight to choose; got {specular!r}")
+        return {"PP_OPTICS": ENVIRONMENT_VARIANTS[shading]}
     blinn = VARIANTS[shading][2]
     if specular is not None:
         if specular not in ("phong", "blinn"):
@@ -36,7 +52,7 @@ def variant_defines(shading: str, specular: str | None, max_lights: int) -> dict
 
 #: The opt-in surface options of the shaders, each a ``#define NAME 0`` line in
 #: glsl/chunks/common.glsl that the harness sets to 1 where a primitive needs it.
-OPTION_DEFINES = ("PP_VERTEX_COLOR", "PP_DIFFUSE_MAP", "PP_SPECULAR_MAP", "PP_EMISSION_MAP")
+OPTION_DEFINES = ("PP_VERTEX_COLOR", "PP_DIFFUSE_MAP", "PP_SPECULAR_MAP", "PP_EMISSION_MAP", "PP_REFLECTION")
 
 
 @dataclass(frozen=True)
@@ -46,13 +62,15 @@ class Features:
     ``vertex_color``: a_color multiplies m_amb and m_diff; ``diffuse_map``: u_diffuse_map
     (unit 0) multiplies m_amb and m_diff; ``specular_map``: u_specular_map (unit 1) multiplies
     m_spec; ``emission_map``: u_emission_map (unit 2) multiplies m_emi. Maps are sampled at
-    a_texcoord.
+    a_texcoord. ``reflection``: the fragment mixes in u_material_reflectivity of the mirror
+    reflection of u_environment (unit 3).
     """
 
     vertex_color: bool = False
     diffuse_map: bool = False
     specular_map: bool = False
     emission_map: bool = False
+    reflection: bool = False
 
     @property
     def any_map(self) -> bool:
@@ -61,5 +79,15 @@ class Features:
 
     def defines(self) -> dict[str, int]:
         """The option defines, 0 or 1 each, in OPTION_DEFINES order."""
-        flags = (self.vertex_color, self.diffuse_map, self.specular_map, self.emission_map)
+        flags = (self.vertex_color, self.diffuse_map, self.specular_map, self.emission_map, self.reflection)
         return {name: int(flag) for name, flag in zip(OPTION_DEFINES, flags)}
+
+
+def variant_features(shading: str | None, mesh_features: Features, reflectivity: float) -> Features:
+    """What a variant's program reads for one primitive: the mesh's inputs (vertex colours,
+    maps) for a lit variant, plus the reflection where the variant mixes one in and the
+    material's reflectivity is above 0; nothing for an environment variant, which reads only
+    position and normal. The renderer and the oracle both ask this."""
+    if shading in ENVIRONMENT_VARIANTS:
+        return Features()
+    return replace(mesh_features, reflection=shading in REFLECTING_VARIANTS and reflectivity > 0.0)

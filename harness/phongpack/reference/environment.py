@@ -39,13 +39,16 @@ a face image's top row is t = 0 (cube map faces' t runs down, as skybox images a
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
 
 from ..errors import EnvMapError
 from ..model.textures import Texture
 from .texture import decode, sample as sample_texture
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..model.scene import Environment
 
 #: The faces in GL order (GL_TEXTURE_CUBE_MAP_POSITIVE_X + index).
 FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
@@ -276,12 +279,14 @@ class CubeMap:
         self._clamped = np.pad(self.faces, ((0, 0), (1, 1), (1, 1), (0, 0)), mode="edge")
         self._seamless = _seamless_border(self.faces)
 
-    def sample(self, directions: np.ndarray, seamless: bool = False) -> np.ndarray:
+    def sample(self, directions: np.ndarray, seamless: bool = False, *, contrast: bool = False):
         """What GL's texture(cube, d).rgb returns for each direction.
 
         directions : (N, 3) float, finite and non-zero.
         seamless : whether GL_TEXTURE_CUBE_MAP_SEAMLESS is enabled (always so in OpenGL ES 3).
-        Returns (N, 3) float64 linear RGB.
+        Returns (N, 3) float64 linear RGB; with ``contrast`` also (N,) float64: the largest range
+        of one channel over the 2 x 2 texels filtered, which bounds the change of the sample per
+        texel the direction moves (what float32 rounding of the direction can move it by).
         """
         face, s, t = select_face(directions)
         padded = self._seamless if seamless else self._clamped
@@ -294,9 +299,15 @@ class CubeMap:
         # s, t in [0, 1] put i0, j0 in [-1, S - 1]: with the border, +1 indexes padded directly.
         i0 = i0.astype(np.intp) + 1
         j0 = j0.astype(np.intp) + 1
-        low = padded[face, j0, i0] * (1.0 - a) + padded[face, j0, i0 + 1] * a
-        high = padded[face, j0 + 1, i0] * (1.0 - a) + padded[face, j0 + 1, i0 + 1] * a
-        return low * (1.0 - b) + high * b
+        c00, c01 = padded[face, j0, i0], padded[face, j0, i0 + 1]
+        c10, c11 = padded[face, j0 + 1, i0], padded[face, j0 + 1, i0 + 1]
+        low = c00 * (1.0 - a) + c01 * a
+        high = c10 * (1.0 - a) + c11 * a
+        out = low * (1.0 - b) + high * b
+        if not contrast:
+            return out
+        corners = np.stack([c00, c01, c10, c11])
+        return out, (corners.max(axis=0) - corners.min(axis=0)).max(axis=1)
 
 
 # --- environments: procedural, equirectangular, face images -----------------------------------------
@@ -412,3 +423,159 @@ def load_faces(paths: Mapping[str, str | Path] | Sequence[str | Path]) -> CubeMa
     if h != w:
         raise EnvMapError(f"faces: expected square face images; got {w} x {h} ({ordered[0]})")
     return CubeMap(np.stack(linear))
+
+
+# --- a scene's environment ---------------------------------------------------------------------------
+
+_CUBE_MAPS: "dict[tuple, CubeMap]" = {}
+#: Environments kept built (a suite renders a few environments many times).
+_KEEP = 4
+
+
+def _stamp(path: Path) -> tuple:
+    """What says a file changed: its size and modification time (0s when it vanished)."""
+    try:
+        st = Path(path).stat()
+        return (st.st_size, st.st_mtime_ns)
+    except OSError:
+        return (0, 0)
+
+
+def cube_map(environment: "Environment") -> CubeMap:
+    """The cube map of a scene's ``[environment]`` (:class:`phongpack.model.scene.Environment`),
+    built on first use and kept while its files are unchanged. The renderer uploads exactly these
+    faces and the oracle samples them, so the two halves see one environment.
+
+    Procedural: :func:`bake` at ``environment.size`` (default 256). Cube: :func:`load_faces`
+    (``size``, when given, must equal the images' own). Equirect: :func:`equirect_to_faces` at
+    ``size`` (default a quarter of the image's width).
+    """
+    from ..model.scene import DEFAULT_ENVIRONMENT_SIZE
+
+    paths = environment.value if environment.kind == "cube" else (
+        (environment.value,) if environment.kind == "equirect" else ())
+    key = (environment, tuple(_stamp(p) for p in paths))
+    cube = _CUBE_MAPS.get(key)
+    if cube is not None:
+        return cube
+    if environment.kind == "procedural":
+        cube = CubeMap(bake(str(environment.value), environment.size or DEFAULT_ENVIRONMENT_SIZE))
+    elif environment.kind == "cube":
+        cube = load_faces(list(environment.value))
+        if environment.size is not None and environment.size != cube.size:
+            raise EnvMapError(f"environment.size: {environment.size} differs from the cube face images' "
+                              f"{cube.size} x {cube.size}; leave size out for cube images")
+    elif environment.kind == "equirect":
+        pixels = _read_rgba(environment.value, "equirectangular image")
+        size = environment.size or max(1, pixels.shape[1] // 4)
+        cube = CubeMap(equirect_to_faces(Texture(pixels, "repeat", "clamp", str(environment.value)), size))
+    else:
+        raise EnvMapError(f"environment: unknown kind {environment.kind!r}; expected procedural, cube or equirect")
+    if len(_CUBE_MAPS) >= _KEEP:
+        _CUBE_MAPS.pop(next(iter(_CUBE_MAPS)))
+    _CUBE_MAPS[key] = cube
+    return cube
+
+
+# --- the environment variants (the float64 twin of glsl/chunks/environment.glsl) -----------------
+
+def fresnel_cosines(cos_i: np.ndarray, cos_t: np.ndarray, eta: np.ndarray) -> np.ndarray:
+    """pp_fresnel: (Rs + Rp) / 2 from the cosines of incidence and transmission (N,) and
+    eta = n1 / n2 (N,), each denominator floored at EPS. Returns (N,) float64."""
+    from .oracle import EPS
+
+    rs = (eta * cos_i - cos_t) / np.maximum(eta * cos_i + cos_t, EPS)
+    rp = (eta * cos_t - cos_i) / np.maximum(eta * cos_t + cos_i, EPS)
+    return 0.5 * (rs * rs + rp * rp)
+
+
+#: One environment lookup of a variant, for the check's allowance: the directions sampled
+#: (N, 3) and, per row, the lookup's share of the colour times its texel contrast (N,).
+Lookup = tuple[np.ndarray, np.ndarray]
+
+
+def mirror_colour(cube: CubeMap, n: np.ndarray, v: np.ndarray, seamless: bool = True
+                  ) -> tuple[np.ndarray, list[Lookup]]:
+    """pp_mirror: E(reflect(-v, n)). n (N, 3) unit normals on the viewer's side, v (N, 3) unit
+    view vectors. Returns the (N, 3) float64 colour and its one lookup."""
+    r = reflect(-v, n)
+    colour, contrast = cube.sample(r, seamless, contrast=True)
+    return colour, [(r, contrast)]
+
+
+def glass_colour(cube: CubeMap, n: np.ndarray, v: np.ndarray, front: np.ndarray, ior: float,
+                 seamless: bool = True) -> tuple[np.ndarray, list[Lookup]]:
+    """pp_glass: (1 - F) E(t) + F E(r), or E(r) under total internal reflection.
+
+    n : (N, 3) unit normals as interpolated (turned to the viewer here: -n where not ``front``).
+    v : (N, 3) unit view vectors.  front : (N,) bool, the fragment's gl_FrontFacing (a front face
+    is entered from air, eta = 1 / ior; a back face is left, eta = ior).  ior : the index, > 0.
+    Returns the (N, 3) float64 colour and its two lookups (reflected, refracted).
+    """
+    ior = float(check_ior("ior", ior))
+    nf = np.where(front[:, None], n, -n)
+    eta = np.where(front, 1.0 / ior, ior)
+    r = reflect(-v, nf)
+    t = refract(-v, nf, eta)
+    tir = ~t.any(axis=1)
+    out, r_contrast = cube.sample(r, seamless, contrast=True)
+    fresnel = np.ones(len(out))
+    t_contrast = np.zeros(len(out))
+    t_seen = r.copy()  # under total internal reflection nothing is refracted: r stands in
+    through = np.flatnonzero(~tir)
+    if len(through):
+        nt, vt, tt = nf[through], v[through], t[through]
+        fresnel[through] = fresnel_cosines(np.maximum(np.einsum("ij,ij->i", nt, vt), 0.0),
+                                           np.maximum(-np.einsum("ij,ij->i", nt, tt), 0.0), eta[through])
+        refracted, t_contrast[through] = cube.sample(tt, seamless, contrast=True)
+        f = fresnel[through][:, None]
+        out[through] = refracted * (1.0 - f) + out[through] * f
+        t_seen[through] = tt
+    return out, [(r, fresnel * r_contrast), (t_seen, (1.0 - fresnel) * t_contrast)]
+
+
+def environment_colour(shading: str, cube: CubeMap, n: np.ndarray, v: np.ndarray, front: np.ndarray,
+                       ior: np.ndarray, seamless: bool = True) -> tuple[np.ndarray, list[Lookup]]:
+    """What an environment variant (mirror, glass, dispersion) shows: the (N, 3) float64 colour
+    and its lookups (a fixed number per variant).
+
+    n, v : (N, 3) the safe-normalised interpolated normal and view vector; front : (N,) bool;
+    ior : (3,) the material's index per channel (glass uses green's).
+    """
+    if shading == "mirror":
+        return mirror_colour(cube, np.where(front[:, None], n, -n), v, seamless)
+    if shading == "glass":
+        return glass_colour(cube, n, v, front, float(ior[1]), seamless)
+    if shading == "dispersion":
+        channels = [glass_colour(cube, n, v, front, float(ior[c]), seamless) for c in range(3)]
+        colour = np.stack([channels[c][0][:, c] for c in range(3)], axis=1)
+        return colour, [lookup for _, lookups in channels for lookup in lookups]
+    raise EnvMapError(f"shading: expected mirror, glass or dispersion; got {shading!r}")
+
+
+#: How far (pixels) the point a fragment is shaded at may lie from the oracle's, per visibility
+#: source: float32 rounding of the interpolation (gpu) and the rasteriser's sub-pixel snapping
+#: (raycast). An environment lookup's direction can turn fast across the screen (at a sphere's
+#: rim, a mirror's reflection sweeps tenths of a radian per pixel), so this shift moves the
+#: sample; measured by bench/measure_env_error.py (docs/oracle.md).
+SHIFT_PX = {"gpu": 2e-3, "raycast": 8e-3}
+
+
+def direction_rate(directions: np.ndarray, covered: np.ndarray) -> np.ndarray:
+    """How fast a field of unit-ish directions turns across the screen: (H, W) float64 radians
+    per pixel, the largest angle to a covered 4-neighbour (0 where none is covered).
+
+    directions : (H, W, 3) float64 (any length, not zero where covered); covered : (H, W) bool.
+    """
+    d = directions / np.maximum(np.linalg.norm(directions, axis=2, keepdims=True), 1e-300)
+    rate = np.zeros(covered.shape)
+    for axis in (0, 1):
+        a = [slice(None)] * 2
+        b = [slice(None)] * 2
+        a[axis], b[axis] = slice(1, None), slice(None, -1)
+        both = covered[tuple(a)] & covered[tuple(b)]
+        chord = np.linalg.norm(d[tuple(a)] - d[tuple(b)], axis=2)
+        angle = np.where(both, 2.0 * np.arcsin(np.clip(chord / 2.0, 0.0, 1.0)), 0.0)
+        rate[tuple(a)] = np.maximum(rate[tuple(a)], angle)
+        rate[tuple(b)] = np.maximum(rate[tuple(b)], angle)
+    return rate

@@ -20,7 +20,7 @@ from ..errors import PhongpackError
 from ..model.frame import Frame, resolve_frame
 from ..model.meshes import LoadedMesh, as_loaded
 from ..model.scene import Light, Material, Scene, load_scene
-from ..model.variants import DEFAULT_MAX_LIGHTS, Features, variant_defines
+from ..model.variants import DEFAULT_MAX_LIGHTS, ENVIRONMENT_VARIANTS, Features, variant_defines, variant_features
 from .visibility import LastOf, Visibility, raycast_visibility, world_positions
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -186,14 +186,28 @@ def world_normals(loaded: LoadedMesh, frame: Frame) -> np.ndarray:
     return _world_normals(loaded, frame)
 
 
-def _groups(loaded: LoadedMesh) -> tuple[np.ndarray, list[tuple[int, Features]]]:
+def _groups(loaded: LoadedMesh, frame: Frame, shading: str) -> tuple[np.ndarray, list[tuple[int, Features]]]:
     """Primitives grouped by what shades them: ((P,) group of each primitive, per group its
     material index and features). Each group is one material and one set of options."""
     keys: dict[tuple[int, Features], int] = {}
     of_primitive = np.empty(len(loaded.primitives), dtype=np.int64)
     for i, prim in enumerate(loaded.primitives):
-        of_primitive[i] = keys.setdefault((prim.material, loaded.features(i)), len(keys))
+        features = variant_features(shading, loaded.features(i), frame.materials[prim.material].reflectivity)
+        of_primitive[i] = keys.setdefault((prim.material, features), len(keys))
     return of_primitive, list(keys)
+
+
+def front_facing(loaded: LoadedMesh, frame: Frame, triangles: np.ndarray) -> np.ndarray:
+    """(N,) bool: GL's gl_FrontFacing for each triangle index (N,): its corners counter-clockwise
+    as seen from the eye, or clockwise where the primitive's model matrix mirrors (the renderer
+    then declares clockwise the front, so the file's outside stays the front)."""
+    positions = world_positions(loaded, frame)
+    corners = loaded.faces[triangles]
+    a, b, c = (positions[corners[:, k]] for k in range(3))
+    g = np.cross(b - a, c - a)
+    towards = np.einsum("ij,ij->i", g, np.asarray(frame.camera.eye, dtype=np.float64) - a) > 0.0
+    mirrored = np.array([np.linalg.det(frame.primitive_model(i)[:3, :3]) < 0.0 for i in range(len(loaded.primitives))])
+    return towards != mirrored[loaded.face_primitive[triangles]]
 
 
 def _vertex_ranges(loaded: LoadedMesh, group_of_primitive: np.ndarray, group: int) -> np.ndarray:
@@ -243,7 +257,8 @@ def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: st
     :func:`phongpack.reference.texture.sample` at the perspective-correct texture coordinates.
 
     """
-    blinn = bool(variant_defines(shading, specular, DEFAULT_MAX_LIGHTS)["PP_SPECULAR_BLINN"])
+    defines = variant_defines(shading, specular, DEFAULT_MAX_LIGHTS)
+    blinn = bool(defines.get("PP_SPECULAR_BLINN", 0))
     eye = np.asarray(frame.camera.eye, dtype=np.float64)
     image = np.zeros((frame.height, frame.width, 4))
     image[..., :3] = frame.background
@@ -260,7 +275,7 @@ def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: st
     weights = np.stack([flat_bary[:, k][pixels] for k in range(3)])  # (3, N): one row per corner
     positions = world_positions(loaded, frame)
     normals = world_normals(loaded, frame)
-    group_of_primitive, groups = _groups(loaded)
+    group_of_primitive, groups = _groups(loaded, frame, shading)
     pixel_group = group_of_primitive[loaded.face_primitive[triangles]]
 
     def interpolate(columns: np.ndarray) -> np.ndarray:
@@ -295,11 +310,34 @@ def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: st
         p_all = interpolate(np.ascontiguousarray(positions.T))
         n_all = interpolate(np.ascontiguousarray(normals.T))
         c_all = interpolate(np.ascontiguousarray(loaded.colors.T)) if any_color else None
+    seen = None  # (n, v, front) at every pixel: what the environment is seen along
+    if shading in ENVIRONMENT_VARIANTS or any(f.reflection for _, f in groups):
+        from .environment import cube_map
+
+        cube = cube_map(frame.environment)
+        seen = (_normalize_columns(n_all).T, _normalize_columns(eye[:, None] - p_all).T,
+                front_facing(loaded, frame, triangles))
+    lookups: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # per slot: directions, weight, filled
+
+    def note_lookups(idx: np.ndarray, found) -> None:
+        """Keep each environment lookup of pixels ``idx`` in its slot, for the allowance below."""
+        while len(lookups) < len(found):
+            lookups.append((np.zeros((len(pixels), 3)), np.zeros(len(pixels)), np.zeros(len(pixels), dtype=bool)))
+        for (directions, weight), (all_d, all_w, filled) in zip(found, lookups):
+            all_d[idx], all_w[idx], filled[idx] = directions, weight, True
     for g, (material_index, features) in enumerate(groups):
         idx = np.flatnonzero(pixel_group == g)
         if not len(idx):
             continue
         material = frame.materials[material_index]
+        if shading in ENVIRONMENT_VARIANTS:
+            from .environment import environment_colour
+
+            n, v, front = (part[idx] for part in seen)
+            shown, found = environment_colour(shading, cube, n, v, front, material.ior)
+            colour[:, idx] = shown.T
+            note_lookups(idx, found)
+            continue
         if shading == "gouraud":
             ad, spec = ad_all[:, idx], spec_all[:, idx]
         else:
@@ -324,6 +362,29 @@ def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: st
                 emission *= sample(material.emission_map, uv).T
             slack[idx] = DECODE_TOL * mapped.max(axis=0)
         colour[:, idx] = emission + ad + spec
+        if features.reflection:
+            from .environment import mirror_colour
+
+            n, v, front = (part[idx] for part in seen)
+            rho = float(material.reflectivity)
+            mirrored, found = mirror_colour(cube, np.where(front[:, None], n, -n), v)
+            colour[:, idx] = colour[:, idx] * (1.0 - rho) + mirrored.T * rho
+            note_lookups(idx, [(d, w * rho) for d, w in found])
+    if lookups:
+        # A lookup's direction may turn fast across the screen; the shading point's sub-pixel
+        # shift (SHIFT_PX) then moves the sample by rate * shift radians, S texels per radian
+        # at most, each texel changing the colour by at most the contrast times its share.
+        from .environment import SHIFT_PX, direction_rate
+
+        shift = SHIFT_PX.get(vis.source, max(SHIFT_PX.values()))
+        for directions, weight, filled in lookups:
+            field = np.zeros((frame.height * frame.width, 3))
+            field[pixels] = directions
+            mask = np.zeros(frame.height * frame.width, dtype=bool)
+            mask[pixels[filled]] = True
+            rate = direction_rate(field.reshape(frame.height, frame.width, 3),
+                                  mask.reshape(frame.height, frame.width)).reshape(-1)[pixels]
+            slack += shift * rate * cube.size * weight
     flat = image.reshape(-1, 4)
     for c in range(3):
         flat[pixels, c] = colour[c]

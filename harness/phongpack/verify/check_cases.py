@@ -91,7 +91,7 @@ def check_case(renderer, case: Case, visibility: str, gates: CheckGates, meshes:
     except PhongpackError as exc:
         raise type(exc)(f"case {case.name!r}: {exc}") from None
     program = renderer.last_program
-    facts = {**renderer.facts(program), "notes": renderer.program_notes(program, case.program.interface, loaded),
+    facts = {**renderer.facts(program), "notes": renderer.program_notes(program, case.program.interface, loaded, case.program.shading),
              "warnings": load_warnings(loaded, frame)}
     return CaseResult(case=case, result=result, lights=len(frame.lights), facts=facts, gates=gates.as_dict())
 

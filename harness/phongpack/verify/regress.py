@@ -61,7 +61,7 @@ def render_case(renderer, case: Case, meshes: dict | None = None) -> tuple[np.nd
         raise type(exc)(f"case {case.name!r}: {ValueError.__str__(exc)}") from None
     # The hash covers exactly the sources of the program that drew the image.
     facts = {**renderer.facts(programs), "warnings": load_warnings(loaded, frame), "glsl_dir": str(renderer.glsl_dir), "lights": lights,
-             "notes": renderer.program_notes(program, case.program.interface, loaded),
+             "notes": renderer.program_notes(program, case.program.interface, loaded, case.program.shading),
              "files": sorted({str(f) for p in programs for f in renderer.programs.info[p.glo].files})}
     return image, facts
 

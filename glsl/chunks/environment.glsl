@@ -1,0 +1,54 @@
+// environment.glsl: mirror and glass optics against an environment cube map (docs/equation.md).
+// For the fragment stages that see the environment: environment.frag (the mirror, glass and
+// dispersion variants) and phong.frag with PP_REFLECTION on. The float64 twins are
+// harness/phongpack/reference/environment.py (optics, cube sampling) and oracle.py (the variants).
+// One bounce: a reflected or refracted ray goes straight to the environment, never through the
+// object again.
+
+uniform samplerCube u_environment;     // E: linear RGB, texture unit 3, GL_LINEAR, seamless filtering
+uniform vec3 u_material_ior;           // eta_r, eta_g, eta_b: the index of refraction per channel
+uniform float u_material_reflectivity; // rho: the share of mirror reflection (phong.frag)
+
+// The environment seen along d (any length, not zero).
+vec3 pp_environment(vec3 d) {
+    return texture(u_environment, d).rgb;
+}
+
+// The normal on the viewer's side: n on a front face, -n on a back face (seen from inside).
+vec3 pp_facing_normal(vec3 n) {
+    return gl_FrontFacing ? n : -n;
+}
+
+// Mirror: the environment along r = reflect(-v, n), unit normal n on the viewer's side, unit v.
+vec3 pp_mirror(vec3 n, vec3 v) {
+    return pp_environment(reflect(-v, n));
+}
+
+// The exact reflectance of unpolarised light at a dielectric boundary, (Rs + Rp) / 2, from the
+// cosines of the incidence and transmission angles and eta = n1 / n2. Each denominator is
+// floored at PP_EPS (both cosines 0 happens only at eta = 1, grazing: there F = 0).
+float pp_fresnel(float cos_i, float cos_t, float eta) {
+    float rs = (eta * cos_i - cos_t) / max(eta * cos_i + cos_t, PP_EPS);
+    float rp = (eta * cos_t - cos_i) / max(eta * cos_t + cos_i, PP_EPS);
+    return 0.5 * (rs * rs + rp * rp);
+}
+
+// Glass of index ior: a front face is entered from air (n1 = 1, n2 = ior), a back face left
+// (n1 = ior, n2 = 1). The refracted ray t = refract(-v, n, n1 / n2) (Snell's law) and the
+// reflected ray r are mixed by the exact Fresnel reflectance F: (1 - F) E(t) + F E(r). Past the
+// critical angle refract gives 0 (total internal reflection) and the colour is E(r).
+// n: unit normal as interpolated (not yet turned to the viewer), v: unit view vector.
+vec3 pp_glass(vec3 n, vec3 v, float ior) {
+    vec3 nf = pp_facing_normal(n);
+    float eta = gl_FrontFacing ? 1.0 / ior : ior;
+    vec3 r = reflect(-v, nf);
+    vec3 t = refract(-v, nf, eta);
+    if (t == vec3(0.0)) return pp_environment(r);
+    float fresnel = pp_fresnel(max(dot(nf, v), 0.0), max(-dot(nf, t), 0.0), eta);
+    return mix(pp_environment(t), pp_environment(r), fresnel);
+}
+
+// Dispersion: glass with its own index per colour channel, each channel taken from its own ray.
+vec3 pp_dispersion(vec3 n, vec3 v, vec3 ior) {
+    return vec3(pp_glass(n, v, ior.r).r, pp_glass(n, v, ior.g).g, pp_glass(n, v, ior.b).b);
+}
