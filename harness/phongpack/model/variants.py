@@ -35,12 +35,13 @@ REFLECTING_VARIANTS = ("phong", "blinn-phong")
 
 def variant_defines(shading: str, specular: str | None, max_lights: int) -> dict[str, object]:
     """The define overrides for a variant: PP_SPECULAR_BLINN and MAX_LIGHTS for a lit variant,
-    PP_OPTICS for an environment variant (which has no highlight to choose)."""
+    PP_OPTICS for an environment variant (which has no highlight: ``specular`` leaves it as it is,
+    so ``check --specular phong`` of every variant stays possible)."""
     if shading not in VARIANTS:
         raise ShaderError(f"shading: expected one of {', '.join(VARIANTS)}; got {shading!r}")
-    if shading in ENVIRONMENT_VARIANTS:
-        if specular is not None:
-            raise ShaderError(f"specular: the {shading} variant has no highlight to choose; got {specular!r}")
+    if shading in ENVIRONMENT_VARIANTS:  # no highlight, so ``specular`` has nothing to choose
+        if specular not in (None, "phong", "blinn"):
+            raise ShaderError(f"specular: expected phong or blinn; got {specular!r}")
         return {"PP_OPTICS": ENVIRONMENT_VARIANTS[shading]}
     blinn = VARIANTS[shading][2]
     if specular is not None:
