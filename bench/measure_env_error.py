@@ -11,8 +11,9 @@ lookup's weight in the colour; contrast: the range of the 2 x 2 texels filtered)
 renders every bundled model (and PHONGPACK_EXTRA_MODELS when set) with mirror, glass,
 dispersion and Phong with reflectivity 0.5, in the checker and sky environments, at 64 and 256
 pixels (512 without --quick), and prints, per visibility source, the shift each pixel's error
-implies (error beyond the float32 floor over the allowance per pixel of shift), its largest value
-against SHIFT_PX, and the share of pixels whose allowance exceeds the tolerance.
+implies (error beyond the float32 floor and the other allowances, over the lookups' allowance
+per pixel of shift), its largest value against SHIFT_PX, and the share of pixels whose lookup
+allowance at SHIFT_PX exceeds the tolerance.
 
     PHONGPACK_EXTRA_MODELS=/path/to/meshes python bench/measure_env_error.py [--quick]
 """
@@ -77,16 +78,19 @@ def main() -> None:
                         neighbours = edge_neighbours(loaded, frame, vis) if source == "raycast" else []
                         for variant in VARIANTS:
                             gpu = renderer.render_spec(loaded, frame, ProgramSpec(shading=variant))
-                            environment.SHIFT_PX = {s: 1.0 for s in SOURCES}  # the allowance per pixel of shift
-                            try:
-                                per_px = shade_details(loaded, frame, vis, variant).slack
-                            finally:
-                                environment.SHIFT_PX = shipped
+                            slack = {}
+                            for shift in (0.0, 1.0):  # the other allowances alone, then plus one pixel's shift
+                                environment.SHIFT_PX = {s: shift for s in SOURCES}
+                                try:
+                                    slack[shift] = shade_details(loaded, frame, vis, variant).slack
+                                finally:
+                                    environment.SHIFT_PX = shipped
+                            per_px = slack[1.0] - slack[0.0]  # the lookups' allowance per pixel of shift
                             details = shade_details(loaded, frame, vis, variant)
                             alternatives = [shade_visibility(loaded, frame, n, variant) for n in neighbours
                                             if n.covered.any()]
                             excuse = details.jump > DEFAULT_TOL
-                            error = gated_error(gpu, details.image, alternatives, excuse)
+                            error = gated_error(gpu, details.image, alternatives, excuse, slack[0.0])
                             moved = (error > FLOOR) & (per_px > 0)
                             implied = np.where(moved, (error - FLOOR) / np.where(per_px > 0, per_px, 1.0), 0.0)
                             unexplained = int(np.count_nonzero((error > DEFAULT_TOL) & (per_px == 0)))
@@ -97,11 +101,11 @@ def main() -> None:
                             if value > worst[source][0]:
                                 worst[source] = (value, where)
                             covered = details.image[..., 3] > 0.5
-                            loose[source][0] += int(np.count_nonzero(details.slack[covered] > DEFAULT_TOL))
+                            loose[source][0] += int(np.count_nonzero(shipped[source] * per_px[covered] > DEFAULT_TOL))
                             loose[source][1] += int(np.count_nonzero(covered))
             print(f"done {path.name}", flush=True)
     print("\nshift implied by the error (px): the 3rd largest per image, the largest over all images")
-    print(f"{'source':<8} {'implied':>9} {'SHIFT_PX':>9} {'margin':>7}  allowance > tol   where")
+    print(f"{'source':<8} {'implied':>9} {'SHIFT_PX':>9} {'margin':>7}  lookup allowance > tol   where")
     for source in SOURCES:
         value, where = worst[source]
         over, total = loose[source]

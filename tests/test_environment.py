@@ -16,6 +16,7 @@ from phongpack.reference.environment import (
 )
 from phongpack.reference.texture import srgb_to_linear
 
+from conftest import MODELS
 from cubeprobe import gl_cube_sample, gl_optics
 
 UP = np.array([[0.0, 1.0, 0.0]])
@@ -353,3 +354,51 @@ def test_bad_faces_are_one_clear_error(tmp_path):
         CubeMap(np.zeros((6, 3, 4, 3)))
     with pytest.raises(EnvMapError, match=r"^faces: expected a \(6, S, S, 3\) array"):
         CubeMap(np.zeros((5, 3, 3, 3)))
+
+
+# --- the environment behind the model -----------------------------------------------------------
+
+@pytest.mark.parametrize("api", ["gl", "gles"])
+def test_background_is_the_environment_along_each_pixel_ray(renderer, gles_renderer, api):
+    from phongpack.model.meshes import as_loaded
+    from phongpack.model.program import ProgramSpec
+    from phongpack.model.scene import Environment, Scene
+    from phongpack.reference.oracle import shade_details
+
+    r = renderer if api == "gl" else gles_renderer
+    model = as_loaded(MODELS / "torus.obj", None)
+    drawn = {}
+    for background in (True, False):
+        scene = Scene(environment=Environment("procedural", "sky", 32, background=background),
+                      background=np.array([0.2, 0.1, 0.3]), width=48, height=40)
+        loaded, frame = r.resolve(model, scene)
+        for variant in ("phong", "glass", "gouraud"):
+            gpu = r.render_spec(loaded, frame, ProgramSpec(shading=variant))
+            oracle = shade_details(loaded, frame, r.id_pass(loaded, frame), variant).image
+            empty = gpu[..., 3] == 0
+            assert 0.3 < empty.mean() < 0.9  # the torus covers part of the image
+            np.testing.assert_array_equal(gpu[..., 3], oracle[..., 3])  # the background is no surface
+            np.testing.assert_allclose(gpu[empty, :3], oracle[empty, :3], atol=2e-6)
+            drawn[background, variant] = gpu
+        # Off: the [render] colour, exactly as before; on: the sky, a different colour per row.
+        off = drawn.get((False, "phong"))
+        if off is not None:
+            np.testing.assert_array_equal(off[off[..., 3] == 0, :3], np.float32([0.2, 0.1, 0.3])[None].repeat(
+                int((off[..., 3] == 0).sum()), 0))
+    on = drawn[True, "phong"]
+    assert np.ptp(on[on[..., 3] == 0, 2]) > 0.2
+    # The surface pixels are the same with and without the background behind them.
+    for variant in ("phong", "glass", "gouraud"):
+        covered = drawn[True, variant][..., 3] == 1
+        np.testing.assert_array_equal(drawn[True, variant][covered], drawn[False, variant][covered])
+
+
+def test_background_key_is_validated():
+    from phongpack.errors import SceneError
+    from phongpack.model.scene import scene_from_dict
+
+    scene = scene_from_dict({"environment": {"procedural": "sky", "background": True}})
+    assert scene.environment.background is True
+    assert scene_from_dict({"environment": {"procedural": "sky"}}).environment.background is False
+    with pytest.raises(SceneError, match=r"^environment\.background: expected true or false; got 1$"):
+        scene_from_dict({"environment": {"procedural": "sky", "background": 1}})

@@ -238,6 +238,7 @@ class Renderer:
         # Programs that light in the vertex stage (the gouraud variants): drawn in one pass.
         self._vertex_lit: set[int] = set()
         self._environments: list[tuple[object, moderngl.TextureCube]] = []  # (CubeMap, its GL texture)
+        self._background_vao: moderngl.VertexArray | None = None
 
     @property
     def backend(self) -> str:
@@ -433,6 +434,7 @@ class Renderer:
                     prepare()
                 item_vao.render(moderngl.TRIANGLES, vertices=count, first=first)
         # Back to GL's defaults: the pytest plugin hands this renderer, context included, to users' code.
+        ctx.depth_func = "<"
         ctx.disable(moderngl.CULL_FACE)
         ctx.front_face = "ccw"
         ctx.cull_face = "back"
@@ -587,6 +589,7 @@ class Renderer:
         self.last_programs = programs
         self.last_camera = frame.camera
         ours = {interface.uniform(name) for name in OUR_UNIFORMS}
+        background = self._background_program() if frame.environment.background else None
         with self.ctx:
             for prog in dict.fromkeys(programs):
                 self._set_frame_uniforms(prog, frame, interface)
@@ -610,6 +613,8 @@ class Renderer:
             if any(environment in self._members(prog) for prog in programs):
                 self._bind_environment(frame, [prog for prog in dict.fromkeys(programs)
                                                if environment in self._members(prog)], environment)
+            if background is not None:
+                items.append(self._background_item(frame, background))
             clear = (*(float(c) for c in frame.background), 0.0)
             # The front-then-back split saves fragment shading and costs a second vertex stage:
             # worth it only where the fragments do the lighting (bench/bench_render.py).
@@ -653,6 +658,28 @@ class Renderer:
             prog[name].value = ENVIRONMENT_UNIT
         if self.api == "gl":
             self.ctx.enable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)
+
+    def _background_program(self) -> moderngl.Program:
+        """The background pass's program (compiled once; call it outside ``with ctx``: compiling
+        enters the context itself, and glcontext's exit leaves no context current)."""
+        from .background import sources
+
+        return self.cached_program(f"background-{self.api}", *sources(self.api))
+
+    def _background_item(self, frame: Frame, program: moderngl.Program) -> DrawItem:
+        """The draw of the environment behind the model: a viewport-filling triangle on the far
+        plane, drawn after the model with the depth test <= so it lands only where nothing did."""
+        vao = self._background_vao
+        if vao is None or vao.program is not program:
+            vao = self._background_vao = self.ctx.vertex_array(program, [])
+
+        def prepare() -> None:
+            self._bind_environment(frame, [program], "u_environment")
+            program["u_inverse_view_projection"].write(_mat4(np.linalg.inv(frame.projection @ frame.view)))
+            program["u_eye"].write(np.asarray(frame.camera.eye, dtype=np.float32).tobytes())
+            self.ctx.depth_func = "<="  # draw() sets "<" back before it returns
+
+        return (vao, 0, 3, "ccw", prepare)
 
     def _members(self, program: moderngl.Program) -> frozenset:
         """The names of ``program``'s active uniforms and attributes (kept when it was linked)."""
@@ -738,6 +765,9 @@ class Renderer:
             for _, texture in self._environments:
                 texture.release()
             self._environments.clear()
+            if self._background_vao is not None:
+                self._background_vao.release()
+                self._background_vao = None
             self.programs.clear()
         self.gl.release()
 

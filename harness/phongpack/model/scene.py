@@ -83,11 +83,14 @@ class Environment:
     GL's face order +x, -x, +y, -y, +z, -z) or "equirect" (``value`` is one 2:1 image path).
     size : texels per cube face side; None: DEFAULT_ENVIRONMENT_SIZE for procedural, the face
     images' own size for cube, a quarter of the image's width for equirect.
+    background : whether the environment is also drawn behind the model, along each pixel's
+    camera ray (else the [render] background colour is).
     """
 
     kind: str = "procedural"
     value: "str | tuple[Path, ...] | Path" = "checker"
     size: int | None = None
+    background: bool = False  # drawn behind the model too (alpha stays 0 there)
 
     @property
     def label(self) -> str:
@@ -141,7 +144,7 @@ class Scene:
 
 
 _SECTIONS = {"camera", "material", "lights", "model", "render", "environment"}
-_ENVIRONMENT_KEYS = {"cube", "equirect", "procedural", "size"}
+_ENVIRONMENT_KEYS = {"cube", "equirect", "procedural", "size", "background"}
 _CAMERA_KEYS = {"eye", "target", "up", "fov_y", "near", "far"}
 _MATERIAL_KEYS = set(MATERIAL_KEYS)
 _LIGHT_KEYS = {"position", "ambient", "diffuse", "specular", "attenuation"}
@@ -269,6 +272,9 @@ def parse_environment(data: Any, base_dir: Path | None = None, where: str = "env
         raise SceneError(f"{where}: expected exactly one of cube, equirect and procedural; got {got}")
     kind = given[0]
     size = None
+    background = data.get("background", False)
+    if not isinstance(background, bool):
+        raise SceneError(f"{where}.background: expected true or false; got {_show(background)}")
     if "size" in data:
         size = data["size"]
         if not isinstance(size, int) or isinstance(size, bool) or not 1 <= size <= MAX_ENVIRONMENT_SIZE:
@@ -286,15 +292,15 @@ def parse_environment(data: Any, base_dir: Path | None = None, where: str = "env
 
     if kind == "procedural":
         return Environment("procedural", parse_choice(data["procedural"], f"{where}.procedural",
-                                                      PROCEDURAL_ENVIRONMENTS), size)
+                                                      PROCEDURAL_ENVIRONMENTS), size, background)
     if kind == "equirect":
-        return Environment("equirect", image(data["equirect"], f"{where}.equirect"), size)
+        return Environment("equirect", image(data["equirect"], f"{where}.equirect"), size, background)
     faces = data["cube"]
     if not isinstance(faces, list) or len(faces) != 6:
         count = f"{len(faces)} paths" if isinstance(faces, list) else _show(faces)
         raise SceneError(f"{where}.cube: expected six image paths [px, nx, py, ny, pz, nz] (GL's face "
                          f"order +x, -x, +y, -y, +z, -z); got {count}")
-    return Environment("cube", tuple(image(raw, f"{where}.cube[{i}]") for i, raw in enumerate(faces)), size)
+    return Environment("cube", tuple(image(raw, f"{where}.cube[{i}]") for i, raw in enumerate(faces)), size, background)
 
 
 def parse_light(data: Any, where: str) -> Light:

@@ -454,7 +454,9 @@ def cube_map(environment: "Environment") -> CubeMap:
 
     paths = environment.value if environment.kind == "cube" else (
         (environment.value,) if environment.kind == "equirect" else ())
-    key = (environment, tuple(_stamp(p) for p in paths))
+    from dataclasses import replace
+
+    key = (replace(environment, background=False), tuple(_stamp(p) for p in paths))
     cube = _CUBE_MAPS.get(key)
     if cube is not None:
         return cube

@@ -265,6 +265,14 @@ def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: st
     jump_image = np.zeros((frame.height, frame.width))
     slack_image = np.zeros((frame.height, frame.width))
     covered = vis.covered
+    if frame.environment.background:
+        # The environment behind the model, along each uncovered pixel's camera ray (alpha 0).
+        from .environment import cube_map
+        from .visibility import pixel_rays
+
+        empty = np.flatnonzero(~covered)
+        if len(empty):
+            image.reshape(-1, 4)[empty, :3] = cube_map(frame.environment).sample(pixel_rays(frame, empty)[1], True)
     if not covered.any():
         return OracleImage(image, jump_image, slack_image)
     pixels = np.flatnonzero(covered)  # 1-D indices: cheaper to gather and scatter than a 2-D mask
