@@ -5,8 +5,8 @@ precision highp sampler2D;
 precision highp samplerCube;
 // phongpack mirror vertex shader, self-contained (300 es).
 // Generated from glsl/phong.vert by `make dist`; edit the sources, not this file.
-// Interface: docs/shaders.md. Raise MAX_LIGHTS by editing its #define below;
-// turn a surface option on by uncommenting its #define PP_... 1 line below (in both files).
+// Interface: docs/shaders.md. Reads the environment cube map u_environment (no lights);
+// bind it as docs/shaders.md's conventions say (linear texels, seamless filtering).
 // phong.vert: per-fragment shading (Phong and Blinn-Phong); passes world position and normal on.
 // begin chunks/common.glsl
 // common.glsl: the surface options, the numerical-policy threshold and the safe normalisation.

@@ -1,8 +1,8 @@
 #version 330 core
 // phongpack mirror fragment shader, self-contained (330 core).
 // Generated from glsl/environment.frag by `make dist`; edit the sources, not this file.
-// Interface: docs/shaders.md. Raise MAX_LIGHTS by editing its #define below;
-// turn a surface option on by uncommenting its #define PP_... 1 line below (in both files).
+// Interface: docs/shaders.md. Reads the environment cube map u_environment (no lights);
+// bind it as docs/shaders.md's conventions say (linear texels, seamless filtering).
 // environment.frag: the environment variants; PP_OPTICS picks mirror (1), glass (2) or dispersion (3).
 // Drawn with phong.vert. Reads no light: the colour is what the surface shows of the environment.
 #define PP_OPTICS 1

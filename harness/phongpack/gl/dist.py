@@ -10,6 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..model.variants import ENVIRONMENT_VARIANTS
 from .shaders import DEFAULT_MAX_LIGHTS, VARIANTS, default_glsl_dir, program_sources, variant_defines
 
 #: Target folder -> the #version line and what follows it.
@@ -40,8 +41,11 @@ def build(glsl_dir: Path) -> dict[str, str]:
                     f"// phongpack {variant} {'vertex' if stage == 'vert' else 'fragment'} shader, "
                     f"self-contained ({version[9:]}).",
                     f"// Generated from glsl/{name} by `make dist`; edit the sources, not this file.",
-                    "// Interface: docs/shaders.md. Raise MAX_LIGHTS by editing its #define below;",
-                    "// turn a surface option on by uncommenting its #define PP_... 1 line below (in both files).",
+                    *(["// Interface: docs/shaders.md. Reads the environment cube map u_environment (no lights);",
+                       "// bind it as docs/shaders.md's conventions say (linear texels, seamless filtering)."]
+                      if variant in ENVIRONMENT_VARIANTS else
+                      ["// Interface: docs/shaders.md. Raise MAX_LIGHTS by editing its #define below;",
+                       "// turn a surface option on by uncommenting its #define PP_... 1 line below (in both files)."]),
                 ]
                 files[f"{target}/{variant}.{stage}"] = "\n".join(header + body).rstrip() + "\n"
     return files

@@ -556,11 +556,13 @@ def environment_colour(shading: str, cube: CubeMap, n: np.ndarray, v: np.ndarray
 
 
 #: How far (pixels) the point a fragment is shaded at may lie from the oracle's, per visibility
-#: source: float32 rounding of the interpolation (gpu) and the rasteriser's sub-pixel snapping
-#: (raycast). An environment lookup's direction can turn fast across the screen (at a sphere's
-#: rim, a mirror's reflection sweeps tenths of a radian per pixel), so this shift moves the
-#: sample; measured by bench/measure_env_error.py (docs/oracle.md).
-SHIFT_PX = {"gpu": 2e-3, "raycast": 8e-3}
+#: source: float32 rounding of the interpolation (gpu) and, with raycast, the rasteriser's
+#: sub-pixel snapping of the vertices. An environment lookup's direction can turn fast across the
+#: screen (at a sphere's rim a mirror's reflection sweeps tenths of a radian per pixel), so that
+#: shift moves the sample. bench/measure_env_error.py measured at most 9.8e-5 px (gpu) and
+#: 2.4e-4 px (raycast) over the bundled and real models, both procedural environments, 64 and
+#: 256 pixels; these are about three times that (docs/oracle.md).
+SHIFT_PX = {"gpu": 3e-4, "raycast": 8e-4}
 
 
 def direction_rate(directions: np.ndarray, covered: np.ndarray) -> np.ndarray:
