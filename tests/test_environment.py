@@ -16,7 +16,7 @@ from phongpack.reference.environment import (
 )
 from phongpack.reference.texture import srgb_to_linear
 
-from conftest import MODELS
+from conftest import MODELS, ROOT
 from cubeprobe import gl_cube_sample, gl_optics
 
 UP = np.array([[0.0, 1.0, 0.0]])
@@ -402,3 +402,27 @@ def test_background_key_is_validated():
     assert scene_from_dict({"environment": {"procedural": "sky"}}).environment.background is False
     with pytest.raises(SceneError, match=r"^environment\.background: expected true or false; got 1$"):
         scene_from_dict({"environment": {"procedural": "sky", "background": 1}})
+
+
+def test_a_copy_from_before_the_environment_variants_checks_and_compares_what_it_has(tmp_path, capsys):
+    import shutil
+
+    from phongpack.cli import main
+
+    old = tmp_path / "my_shaders"
+    old.mkdir()
+    for name in ("gouraud", "phong", "blinn-phong"):
+        for stage in ("vert", "frag"):
+            shutil.copy(ROOT / "glsl" / "dist" / "330" / f"{name}.{stage}", old)
+    assert main(["check", str(MODELS / "torus.obj"), "--glsl-dir", str(old), "--size", "24x16"]) == 0
+    out = capsys.readouterr().out
+    assert f"note: {old} has no files for mirror, glass, dispersion; checking gouraud, phong, blinn-phong" in out
+    assert out.count(" pass") == 3
+    assert main(["compare", str(MODELS / "torus.obj"), "--glsl-dir", str(old), "--tile", "16x16",
+                 "-o", str(tmp_path / "g.png")]) == 0
+    captured = capsys.readouterr()
+    assert "1 models x 3 columns" in captured.out and "has no files for mirror, glass, dispersion" in captured.err
+    # Named, a variant the copy lacks is refused in one line naming the missing file.
+    assert main(["check", str(MODELS / "torus.obj"), "--glsl-dir", str(old), "--shading", "glass"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "glass.vert or glass.frag" in err

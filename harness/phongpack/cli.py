@@ -177,7 +177,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare = sub.add_parser("compare", help="models x shading variants in one labelled picture")
     compare.add_argument("models", type=Path, nargs="*", metavar="MODEL", help="meshes (default: the bundled models)")
     compare.add_argument("--scene", type=Path, help="scene file (.toml or .json)")
-    compare.add_argument("--shading", default=None, help="comma-separated variants (default: all three)")
+    compare.add_argument("--shading", default=None, help="comma-separated variants (default: all six: gouraud, phong, blinn-phong, mirror, glass, dispersion)")
     compare.add_argument("--specular", choices=("phong", "blinn"), help="override the variants' highlight model")
     compare.add_argument("--oracle", action="store_true", help="add the oracle's image of each variant")
     compare.add_argument("--diff", action="store_true", help="add the |GPU - oracle| heatmap of each variant")
@@ -344,10 +344,17 @@ def cmd_check(args: argparse.Namespace) -> int:
         shading = args.shading or (infer_shading(args.fragment) if args.fragment else None)
         if shading is None or "," in shading or shading == "all":
             raise PhongpackError("--shading: with --vertex/--fragment, name the one variant the files implement "
-                                 "(gouraud, phong or blinn-phong)")
+                                 f"({', '.join(VARIANTS)})")
         variants = parse_variants(shading)
     else:
         variants = parse_variants(args.shading or "all")
+        if args.shading in (None, "all"):  # every variant the shader folder draws
+            from .gl.shaders import default_glsl_dir, drawable_variants
+
+            variants, lacking = drawable_variants(args.glsl_dir)
+            if lacking:
+                print(f"note: {args.glsl_dir or default_glsl_dir()} has no files for {', '.join(lacking)}; "
+                      f"checking {', '.join(variants)}")
     spec = program_spec(args, variants[0])
     report = check_report_dir(args.report, args.overwrite) if args.report else None
     gates = _check_gates(args)

@@ -76,12 +76,26 @@ class ShaderFolder:
             raise ShaderError(f"{opt('glsl_dir')} {self.path}: no {' or '.join(missing)}, which draws {shading}")
         return files
 
+    def draws(self, shading: str) -> bool:
+        """Whether this folder holds the files that draw ``shading`` (a copy made before the
+        environment variants holds only the lit ones)."""
+        names = VARIANTS[shading][:2] if self.layout == "source" else DROP_IN_FILES[shading]
+        return all((self.path / name).is_file() for name in names)
+
     def shader_files(self) -> list[Path]:
         """Every shader file a user would expect to be tested: the folder's own (and chunks/ of
         the source layout), not sub-folders such as dist/."""
         folders = [self.path] + ([self.path / "chunks"] if self.layout == "source" else [])
         return sorted(p.resolve() for folder in folders if folder.is_dir() for p in folder.iterdir()
                       if p.is_file() and p.suffix in _SHADER_SUFFIXES)
+
+
+def drawable_variants(glsl_dir: "str | os.PathLike[str] | None") -> tuple[list[str], list[str]]:
+    """(variants the folder draws, variants it has no files for), each in VARIANTS order: what
+    "every variant" means for a folder (``None``: the default folder)."""
+    folder = open_shader_folder(glsl_dir if glsl_dir is not None else default_glsl_dir())
+    kept = [v for v in VARIANTS if folder.draws(v)]
+    return kept, [v for v in VARIANTS if v not in kept]
 
 
 def unread_warning(glsl_dir: str | os.PathLike[str], read: "set[Path] | list[str]") -> str | None:

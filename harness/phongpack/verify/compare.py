@@ -264,7 +264,7 @@ class CompareOptions:
     output: Path  # the picture (.png, .jpg, .webp, ...)
     models: list[Path] = field(default_factory=list)  # meshes or globs; empty: the bundled models
     scene: Path | None = None
-    shading: str | None = None  # comma-separated variants; None: all three
+    shading: str | None = None  # comma-separated variants; None: every variant the shader folder draws
     specular: str | None = None
     oracle: bool = False  # add each variant's oracle image
     diff: bool = False  # add each variant's |GPU - oracle| heatmap
@@ -285,7 +285,15 @@ def run(options: "CompareOptions") -> int:
     from ..model.scene import load_scene
     from ..model.variants import VARIANTS
 
-    variants = parse_variants(options.shading) if options.shading else list(VARIANTS)
+    if options.shading:
+        variants = parse_variants(options.shading)
+    else:  # every variant the shader folder draws (a copy may predate some)
+        from ..gl.shaders import default_glsl_dir, drawable_variants
+
+        variants, lacking = drawable_variants(options.renderer.glsl_dir)
+        if lacking:
+            print(f"phongpack compare: note: {options.renderer.glsl_dir or default_glsl_dir()} has no files for {', '.join(lacking)}; "
+                  f"drawing {', '.join(variants)}", file=sys.stderr)
     out = check_picture_output(options.output, options.overwrite)
     if options.html and Path(options.html).suffix.lower() not in (".html", ".htm"):
         raise PhongpackError(f"{opt('html')} {options.html}: expected a .html file")
