@@ -12,7 +12,7 @@ MODELS := models/cube.obj models/quad.obj models/sphere_high.obj models/sphere_l
           models/checker.obj models/colored.ply models/two_materials.obj models/scene.glb
 # Real models nobody here made, for `make figures` (the README's first picture); unset: skipped.
 PHONGPACK_EXTRA_MODELS ?=
-VARIANTS := gouraud phong blinn-phong
+VARIANTS := gouraud phong blinn-phong mirror glass dispersion
 
 .PHONY: demo test system-deps venv webgl-deps dist dist-check models bench figures device-check example-c clean
 
@@ -27,8 +27,10 @@ demo: venv
 	@for m in $(MODELS); do n=$$(basename $$m); n=$${n%.*}; \
 	  $(BIN)/phongpack check $$m --size $(SIZE) --report $(OUT)/check-$$n --overwrite || exit 1; \
 	done
-	$(BIN)/phongpack compare --diff --pyrender --tile 200x200 \
+	$(BIN)/phongpack compare --shading gouraud,phong,blinn-phong --diff --pyrender --tile 200x200 \
 	  -o $(OUT)/compare.png --html $(OUT)/compare.html --overwrite
+	$(BIN)/phongpack compare models/sphere_high.obj models/torus.obj --scene docs/environment.toml \
+	  --shading blinn-phong,mirror,glass,dispersion --diff --tile 200x200 -o $(OUT)/environment.png --overwrite
 
 ## test: the whole test suite (what .ci/run calls)
 test: venv webgl-deps
@@ -87,11 +89,14 @@ device-check: venv
 ## figures: the pictures in README.md and docs/ (the real-models grid needs PHONGPACK_EXTRA_MODELS=DIR)
 figures: venv
 	mkdir -p docs/img
-	$(BIN)/phongpack compare --diff --pyrender --tile 200x200 \
+	$(BIN)/phongpack compare --shading gouraud,phong,blinn-phong --diff --pyrender --tile 200x200 \
 	  -o docs/img/compare.png --overwrite
+	$(BIN)/phongpack compare models/sphere_high.obj models/torus.obj --scene docs/environment.toml \
+	  --shading blinn-phong,mirror,glass,dispersion --diff --tile 200x200 -o docs/img/environment.png --overwrite
 	@if [ -n "$(PHONGPACK_EXTRA_MODELS)" ]; then \
 	  $(BIN)/phongpack compare $(PHONGPACK_EXTRA_MODELS)/*.glb $(PHONGPACK_EXTRA_MODELS)/*.obj \
-	    $(PHONGPACK_EXTRA_MODELS)/*.ply $(PHONGPACK_EXTRA_MODELS)/*.stl --diff --tile 200x200 \
+	    $(PHONGPACK_EXTRA_MODELS)/*.ply $(PHONGPACK_EXTRA_MODELS)/*.stl --shading gouraud,phong,blinn-phong \
+	    --diff --tile 200x200 \
 	    -o docs/img/real-models.png --overwrite && \
 	  $(BIN)/phongpack render $(PHONGPACK_EXTRA_MODELS)/fuze.obj --scene docs/fuze_shininess.toml \
 	    --size 200x200 --overwrite -o docs/img/fuze-shininess.png; \
