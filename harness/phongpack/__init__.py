@@ -29,6 +29,7 @@ __version__ = "0.1.0"
 #: Public name -> the module that defines it.
 _EXPORTS = {
     "Camera": "model.scene", "Light": "model.scene", "Material": "model.scene", "Scene": "model.scene",
+    "Environment": "model.scene",
     "load_scene": "model.scene", "LoadedMesh": "model.meshes", "load_mesh": "model.meshes",
     "Renderer": "gl.renderer", "PhongpackError": "errors",
 }
@@ -40,7 +41,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .errors import PhongpackError
     from .gl.renderer import Renderer
     from .model.meshes import LoadedMesh, load_mesh
-    from .model.scene import Camera, Light, Material, Scene, load_scene
+    from .model.scene import Camera, Environment, Light, Material, Scene, load_scene
     from .reference import oracle
 
 
