@@ -88,6 +88,9 @@ class Environment:
     kind: str = "procedural"
     value: "str | tuple[Path, ...] | Path" = "checker"
     size: int | None = None
+    # The scene file that gave it, for messages when its images are decoded (no part of its
+    # identity: two scenes naming the same files share one built cube map).
+    source: Path | None = field(default=None, compare=False)
 
     @property
     def label(self) -> str:
@@ -260,8 +263,10 @@ def parse_ior(value: Any, where: str = "material.ior") -> np.ndarray:
 
 def parse_environment(data: Any, base_dir: Path | None = None, where: str = "environment") -> Environment:
     """Validate an ``[environment]`` table: exactly one of cube, equirect and procedural, and an
-    optional size. Image paths resolve against ``base_dir`` and must exist (their contents are
-    read when the environment is first used)."""
+    optional size. Image paths resolve against ``base_dir``; each must be an image whose header
+    gives the shape its key needs (six square faces of one size, equal to size when given; a 2:1
+    equirect). Texels are decoded when the environment is first used (a file unreadable past its
+    header fails then, naming the same field)."""
     data = _table(data, where, _ENVIRONMENT_KEYS)
     given = [key for key in ("cube", "equirect", "procedural") if key in data]
     if len(given) != 1:
@@ -275,26 +280,61 @@ def parse_environment(data: Any, base_dir: Path | None = None, where: str = "env
             raise SceneError(f"{where}.size: expected texels per cube face side, an integer from 1 to "
                              f"{MAX_ENVIRONMENT_SIZE}; got {_show(size)}")
 
-    def image(raw: Any, field_name: str) -> Path:
+    def image(raw: Any, field_name: str) -> tuple[Path, tuple[int, int]]:
         if not isinstance(raw, str) or not raw:
             raise SceneError(f"{field_name}: expected an image file path string; got {_show(raw)}")
         path = Path(raw)
         path = path if path.is_absolute() or base_dir is None else base_dir / path
         if not path.is_file():
             raise SceneError(f"{field_name}: {path}: {'not a file' if path.exists() else 'image not found'}")
-        return path
+        return path, image_size(path, field_name)
 
     if kind == "procedural":
         return Environment("procedural", parse_choice(data["procedural"], f"{where}.procedural",
                                                       PROCEDURAL_ENVIRONMENTS), size)
     if kind == "equirect":
-        return Environment("equirect", image(data["equirect"], f"{where}.equirect"), size)
+        path, (w, h) = image(data["equirect"], f"{where}.equirect")
+        if w != 2 * h:
+            raise SceneError(f"{where}.equirect: {path}: expected an equirectangular image twice as wide as "
+                             f"it is high (2:1); got {w} x {h}")
+        if size is None and w // 4 > MAX_ENVIRONMENT_SIZE:
+            raise SceneError(f"{where}.equirect: {path}: a {w} x {h} image makes faces of {w // 4} texels, "
+                             f"above {MAX_ENVIRONMENT_SIZE}; give {where}.size")
+        return Environment("equirect", path, size)
     faces = data["cube"]
     if not isinstance(faces, list) or len(faces) != 6:
         count = f"{len(faces)} paths" if isinstance(faces, list) else _show(faces)
         raise SceneError(f"{where}.cube: expected six image paths [px, nx, py, ny, pz, nz] (GL's face "
                          f"order +x, -x, +y, -y, +z, -z); got {count}")
-    return Environment("cube", tuple(image(raw, f"{where}.cube[{i}]") for i, raw in enumerate(faces)), size)
+    images = [image(raw, f"{where}.cube[{i}]") for i, raw in enumerate(faces)]
+    (first, (w, h)) = images[0]
+    if w != h:
+        raise SceneError(f"{where}.cube[0]: {first}: expected a square face image; got {w} x {h}")
+    for i, (path, shape) in enumerate(images[1:], start=1):
+        if shape != (w, h):
+            raise SceneError(f"{where}.cube[{i}]: {path}: expected {w} x {h} like {where}.cube[0] (six faces of "
+                             f"one size); got {shape[0]} x {shape[1]}")
+    if w > MAX_ENVIRONMENT_SIZE:
+        raise SceneError(f"{where}.cube: faces of {w} x {h} texels; expected at most "
+                         f"{MAX_ENVIRONMENT_SIZE} x {MAX_ENVIRONMENT_SIZE}")
+    if size is not None and size != w:
+        raise SceneError(f"{where}.size: expected the cube face images' own size {w} (or no size); got {size}")
+    return Environment("cube", tuple(path for path, _ in images), size)
+
+
+def image_size(path: Path, where: str) -> tuple[int, int]:
+    """(width, height) from an image file's header (its texels are not decoded), or SceneError
+    naming ``where`` and the file."""
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as picture:
+            return int(picture.width), int(picture.height)
+    except (UnidentifiedImageError, SyntaxError, ValueError):
+        raise SceneError(f"{where}: {path}: not an image Pillow can read (expected PNG, JPEG or another "
+                         f"image format)") from None
+    except OSError as exc:
+        raise SceneError(f"{where}: {path}: cannot read image ({exc.strerror or exc})") from None
 
 
 def parse_light(data: Any, where: str) -> Light:
@@ -376,7 +416,7 @@ def scene_from_dict(data: Any, base_dir: Path | None = None, source: Path | None
             if key in model:
                 kwargs[key] = parse_choice(model[key], f"model.{key}", choices)
     if "environment" in data:
-        kwargs["environment"] = parse_environment(data["environment"], base_dir)
+        kwargs["environment"] = replace(parse_environment(data["environment"], base_dir), source=source)
     if "render" in data:
         render = _table(data["render"], "render", _RENDER_KEYS)
         if "width" in render:

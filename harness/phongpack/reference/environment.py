@@ -353,33 +353,40 @@ def bake(name: str, size: int) -> np.ndarray:
     return np.broadcast_to(colours[odd], (6, size, size, 3)).copy()
 
 
-def _read_rgba(path: str | Path, what: str) -> np.ndarray:
-    """An image file as (H, W, 4) uint8 in file row order (top row first), or EnvMapError."""
+def _read_rgba(path: str | Path, what: str, field: str | None = None) -> np.ndarray:
+    """An image file as (H, W, 4) uint8 in file row order (top row first), or EnvMapError naming
+    the file (after ``field``, the scene field that gave it, when known)."""
     from PIL import Image, UnidentifiedImageError
 
     path = Path(path)
+    where = f"{field}: {path}" if field else str(path)
     if not path.is_file():
-        raise EnvMapError(f"{path}: {what} not found" if not path.exists() else f"{path}: {what} is not a file")
+        raise EnvMapError(f"{where}: {what} not found" if not path.exists() else f"{where}: {what} is not a file")
     try:
         with Image.open(path) as image:
             return np.asarray(image.convert("RGBA"), dtype=np.uint8)
     except (UnidentifiedImageError, SyntaxError, ValueError):
-        raise EnvMapError(f"{path}: {what} is not an image Pillow can read (expected PNG, JPEG or "
+        raise EnvMapError(f"{where}: {what} is not an image Pillow can read (expected PNG, JPEG or "
                           f"another image format)") from None
     except OSError as exc:
-        raise EnvMapError(f"{path}: cannot read {what} ({exc.strerror or type(exc).__name__})") from None
+        # A file whose header reads but whose data does not (truncated, corrupt) has no errno:
+        # Pillow's own words say what went wrong.
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        raise EnvMapError(f"{where}: cannot read {what} ({reason})") from None
 
 
-def equirect_to_faces(texture: Texture, size: int) -> np.ndarray:
+def equirect_to_faces(texture: Texture, size: int, where: str | None = None) -> np.ndarray:
     """Cube faces (6, S, S, 3) float64 sampled from an equirectangular (2:1) texture.
 
     Each texel takes the map's bilinear sample (repeating in longitude, clamped in latitude) at its
     centre's direction d (unit): u = 1/2 + atan2(dx, -dz) / 2 pi (the image's centre column looks
     along -z, +x a quarter to its right), v = 1/2 + asin(dy) / pi (v = 0 the bottom row, straight down).
+    ``where``: the scene field that gave the image, for messages.
     """
     h, w = texture.pixels.shape[:2]
     if w != 2 * h:
-        raise EnvMapError(f"{texture.source or 'equirect'}: expected an equirectangular image twice as "
+        name = ": ".join(part for part in (where, texture.source) if part) or "equirect"
+        raise EnvMapError(f"{name}: expected an equirectangular image twice as "
                           f"wide as it is high (2:1); got {w} x {h}")
     if not isinstance(size, (int, np.integer)) or isinstance(size, bool) or size < 1:
         raise EnvMapError(f"size: expected a whole number of texels >= 1; got {size!r}")
@@ -396,32 +403,37 @@ def load_equirect(path: str | Path, size: int) -> CubeMap:
     return CubeMap(equirect_to_faces(Texture(pixels, "repeat", "clamp", str(path)), size))
 
 
-def load_faces(paths: Mapping[str, str | Path] | Sequence[str | Path]) -> CubeMap:
+def load_faces(paths: Mapping[str, str | Path] | Sequence[str | Path], where: str = "faces") -> CubeMap:
     """A cube map from six face images: a mapping face name (:data:`FACES`) -> path, or six paths
-    in GL order. Each is sRGB-decoded; a face image's top row is t = 0."""
+    in GL order. Each is sRGB-decoded; a face image's top row is t = 0.
+
+    ``where`` names the faces in messages: "faces" (the default) or a scene field such as
+    "environment.cube", whose face k a message then names as ``environment.cube[k]``."""
     if isinstance(paths, Mapping):
         unknown = [name for name in paths if name not in FACES]
         if unknown:
-            raise EnvMapError(f"faces: unknown face {unknown[0]!r}; expected the faces {', '.join(FACES)}")
+            raise EnvMapError(f"{where}: unknown face {unknown[0]!r}; expected the faces {', '.join(FACES)}")
         missing = [name for name in FACES if name not in paths]
         if missing:
-            raise EnvMapError(f"faces: missing face {missing[0]}; expected the six faces {', '.join(FACES)}")
+            raise EnvMapError(f"{where}: missing face {missing[0]}; expected the six faces {', '.join(FACES)}")
         ordered = [paths[name] for name in FACES]
     else:
         ordered = list(paths)
         if len(ordered) != 6:
-            raise EnvMapError(f"faces: expected six face images ({', '.join(FACES)}); got {len(ordered)}")
+            raise EnvMapError(f"{where}: expected six face images ({', '.join(FACES)}); got {len(ordered)}")
+    field = None if where == "faces" else where
     linear = []
-    for name, path in zip(FACES, ordered):
+    for k, (name, path) in enumerate(zip(FACES, ordered)):
         # decode() gives GL's 2D row order (bottom row first); a cube face's t runs down the image.
-        linear.append(decode(Texture(_read_rgba(path, f"cube face {name}"), source=str(path)))[::-1])
+        pixels = _read_rgba(path, f"cube face {name}", field and f"{field}[{k}]")
+        linear.append(decode(Texture(pixels, source=str(path)))[::-1])
     sizes = {face.shape[:2] for face in linear}
     if len(sizes) != 1:
         listing = ", ".join(f"{name} {f.shape[1]} x {f.shape[0]}" for name, f in zip(FACES, linear))
-        raise EnvMapError(f"faces: expected six faces of one size; got {listing}")
+        raise EnvMapError(f"{where}: expected six faces of one size; got {listing}")
     h, w = linear[0].shape[:2]
     if h != w:
-        raise EnvMapError(f"faces: expected square face images; got {w} x {h} ({ordered[0]})")
+        raise EnvMapError(f"{where}: expected square face images; got {w} x {h} ({ordered[0]})")
     return CubeMap(np.stack(linear))
 
 
@@ -433,12 +445,13 @@ _KEEP = 4
 
 
 def _stamp(path: Path) -> tuple:
-    """What says a file changed: its size and modification time (0s when it vanished)."""
+    """What says a file changed: its size, modification and change times and inode (an editor
+    that saves by renaming a new file over the old gives a new inode); 0s when it vanished."""
     try:
         st = Path(path).stat()
-        return (st.st_size, st.st_mtime_ns)
+        return (st.st_size, st.st_mtime_ns, st.st_ctime_ns, st.st_ino)
     except OSError:
-        return (0, 0)
+        return (0, 0, 0, 0)
 
 
 def cube_map(environment: "Environment") -> CubeMap:
@@ -448,32 +461,47 @@ def cube_map(environment: "Environment") -> CubeMap:
 
     Procedural: :func:`bake` at ``environment.size`` (default 256). Cube: :func:`load_faces`
     (``size``, when given, must equal the images' own). Equirect: :func:`equirect_to_faces` at
-    ``size`` (default a quarter of the image's width).
+    ``size`` (default a quarter of the image's width). An EnvMapError names the scene field
+    (``environment.cube[3]: ...``) and, where ``environment.source`` is known, the scene file.
     """
-    from ..model.scene import DEFAULT_ENVIRONMENT_SIZE
-
     paths = environment.value if environment.kind == "cube" else (
         (environment.value,) if environment.kind == "equirect" else ())
     key = (environment, tuple(_stamp(p) for p in paths))
     cube = _CUBE_MAPS.get(key)
     if cube is not None:
         return cube
-    if environment.kind == "procedural":
-        cube = CubeMap(bake(str(environment.value), environment.size or DEFAULT_ENVIRONMENT_SIZE))
-    elif environment.kind == "cube":
-        cube = load_faces(list(environment.value))
-        if environment.size is not None and environment.size != cube.size:
-            raise EnvMapError(f"environment.size: {environment.size} differs from the cube face images' "
-                              f"{cube.size} x {cube.size}; leave size out for cube images")
-    elif environment.kind == "equirect":
-        pixels = _read_rgba(environment.value, "equirectangular image")
-        size = environment.size or max(1, pixels.shape[1] // 4)
-        cube = CubeMap(equirect_to_faces(Texture(pixels, "repeat", "clamp", str(environment.value)), size))
-    else:
-        raise EnvMapError(f"environment: unknown kind {environment.kind!r}; expected procedural, cube or equirect")
+    try:
+        cube = _build(environment)
+    except EnvMapError as exc:
+        if environment.source is None:
+            raise
+        # Read after the scene loaded: name its file as the scene's own checks do.
+        raise EnvMapError(f"{environment.source}: {exc}") from None
     if len(_CUBE_MAPS) >= _KEEP:
         _CUBE_MAPS.pop(next(iter(_CUBE_MAPS)))
     _CUBE_MAPS[key] = cube
+    return cube
+
+
+def _build(environment: "Environment") -> CubeMap:
+    """The cube map of ``environment``, built from its files or procedure (see :func:`cube_map`)."""
+    from ..model.scene import DEFAULT_ENVIRONMENT_SIZE
+
+    if environment.kind == "procedural":
+        cube = CubeMap(bake(str(environment.value), environment.size or DEFAULT_ENVIRONMENT_SIZE))
+    elif environment.kind == "cube":
+        # The scene's field names each file: the messages say which of the six keys to fix.
+        cube = load_faces(list(environment.value), where="environment.cube")
+        if environment.size is not None and environment.size != cube.size:
+            raise EnvMapError(f"environment.size: expected the cube face images' own size {cube.size} "
+                              f"(or no size); got {environment.size}")
+    elif environment.kind == "equirect":
+        pixels = _read_rgba(environment.value, "equirectangular image", "environment.equirect")
+        size = environment.size or max(1, pixels.shape[1] // 4)
+        cube = CubeMap(equirect_to_faces(Texture(pixels, "repeat", "clamp", str(environment.value)), size,
+                                         "environment.equirect"))
+    else:
+        raise EnvMapError(f"environment: unknown kind {environment.kind!r}; expected procedural, cube or equirect")
     return cube
 
 
