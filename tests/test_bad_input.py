@@ -322,3 +322,139 @@ def test_a_mesh_the_gl_cannot_hold_is_one_line(tmp_path, capsys, monkeypatch):
     assert code == 2 and err.count("\n") == 1
     assert "80 triangles and 42 vertices need" in err and "GL_OUT_OF_MEMORY" in err
     assert not (tmp_path / "o.png").exists()
+
+
+# --- [environment] and the optics keys of [material] ----------------------------------------------
+
+SPHERE = str(MODELS / "sphere_low.obj")
+FACES6 = '["px.png", "nx.png", "py.png", "ny.png", "pz.png", "nz.png"]'
+
+
+def env_files(folder: Path) -> None:
+    """Six 4 x 4 faces, an 8 x 8 one, a 4 x 2 one, a 2:1 equirect, a text file and a PNG whose
+    header reads but whose data is cut off (what an environment's bad files look like)."""
+    from PIL import Image
+
+    for k, name in enumerate(("px", "nx", "py", "ny", "pz", "nz")):
+        Image.fromarray(np.full((4, 4, 3), 40 * k, np.uint8)).save(folder / f"{name}.png")
+    Image.fromarray(np.zeros((8, 8, 3), np.uint8)).save(folder / "big.png")
+    Image.fromarray(np.zeros((2, 4, 3), np.uint8)).save(folder / "wide.png")
+    Image.fromarray(np.zeros((4, 8, 3), np.uint8)).save(folder / "equirect.png")
+    (folder / "notes.png").write_text("not an image\n")
+    # The signature and IHDR (33 bytes) and IDAT's chunk header (8): Pillow opens it, decoding fails.
+    (folder / "cut.png").write_bytes((folder / "pz.png").read_bytes()[:45])
+
+
+def faces(**swap: str) -> str:
+    """The cube key with face ``name`` replaced by ``swap[name]``."""
+    names = ["px", "nx", "py", "ny", "pz", "nz"]
+    return "[" + ", ".join(f'"{swap.get(n, n + ".png")}"' for n in names) + "]"
+
+
+# (name, scene text, expected message after "<scene>: "); {dir} is the scene's folder.
+ENV_CASES = [
+    ("ior-zero", "[material]\nior = 0\n",
+     "material.ior: expected an index of refraction > 0: one number, or three (red, green, blue); got 0"),
+    ("ior-negative-channel", "[material]\nior = [1.5, -1.0, 1.5]\n", "material.ior: expected an index of refraction > 0"),
+    ("ior-two-numbers", "[material]\nior = [1.2, 1.3]\n",
+     "material.ior: expected an index of refraction > 0: one number, or three (red, green, blue); got [1.2, 1.3]"),
+    ("ior-bool", "[material]\nior = true\n", "material.ior: expected an index of refraction > 0"),
+    ("reflectivity-negative", "[material]\nreflectivity = -0.1\n",
+     "material.reflectivity: expected a finite number >= 0 and <= 1; got -0.1"),
+    ("reflectivity-above-one", "[material]\nreflectivity = 1.5\n",
+     "material.reflectivity: expected a finite number >= 0 and <= 1; got 1.5"),
+    ("two-sources", '[environment]\nprocedural = "sky"\nequirect = "equirect.png"\n',
+     "environment: expected exactly one of cube, equirect and procedural; got equirect and procedural"),
+    ("no-source", "[environment]\nsize = 8\n",
+     "environment: expected exactly one of cube, equirect and procedural; got none"),
+    ("unknown-procedural", '[environment]\nprocedural = "mirror"\n',
+     "environment.procedural: expected one of 'checker', 'sky'; got \"mirror\""),
+    *[(f"size-{label}", f'[environment]\nprocedural = "sky"\nsize = {value}\n',
+       f"environment.size: expected texels per cube face side, an integer from 1 to 4096; got {shown}")
+      for label, value, shown in (("zero", "0", "0"), ("5000", "5000", "5000"), ("fraction", "1.5", "1.5"),
+                                  ("bool", "true", "true"))],
+    ("cube-five-paths", '[environment]\ncube = ["px.png", "nx.png", "py.png", "ny.png", "pz.png"]\n',
+     "environment.cube: expected six image paths [px, nx, py, ny, pz, nz] (GL's face order +x, -x, +y, -y, "
+     "+z, -z); got 5 paths"),
+    ("cube-not-a-list", '[environment]\ncube = "px.png"\n', 'environment.cube: expected six image paths'),
+    ("face-not-a-string", "[environment]\ncube = " + faces(py="").replace('""', "3") + "\n",
+     "environment.cube[2]: expected an image file path string; got 3"),
+    ("face-missing", "[environment]\ncube = " + faces(ny="gone.png") + "\n",
+     "environment.cube[3]: {dir}/gone.png: image not found"),
+    ("face-is-a-folder", "[environment]\ncube = " + faces(nz=".") + "\n", "environment.cube[5]: {dir}: not a file"),
+    ("faces-differ-in-size", "[environment]\ncube = " + faces(ny="big.png") + "\n",
+     "environment.cube[3]: {dir}/big.png: expected 4 x 4 like environment.cube[0] (six faces of one size); got 8 x 8"),
+    ("faces-not-square", "[environment]\ncube = " + faces(**{n: "wide.png" for n in ("px", "nx", "py", "ny", "pz", "nz")}) + "\n",
+     "environment.cube[0]: {dir}/wide.png: expected a square face image; got 4 x 2"),
+    ("face-is-text", "[environment]\ncube = " + faces(pz="notes.png") + "\n",
+     "environment.cube[4]: {dir}/notes.png: not an image Pillow can read (expected PNG, JPEG or another image format)"),
+    ("face-is-the-bundled-non-image", "[environment]\ncube = " + faces(px=str(MODELS / "not_an_image.png")) + "\n",
+     f"environment.cube[0]: {MODELS / 'not_an_image.png'}: not an image Pillow can read"),
+    ("equirect-not-2-to-1", '[environment]\nequirect = "px.png"\n',
+     "environment.equirect: {dir}/px.png: expected an equirectangular image twice as wide as it is high (2:1); got 4 x 4"),
+    ("equirect-is-text", '[environment]\nequirect = "notes.png"\n',
+     "environment.equirect: {dir}/notes.png: not an image Pillow can read"),
+    ("cube-size-disagrees", f"[environment]\ncube = {FACES6}\nsize = 8\n",
+     "environment.size: expected the cube face images' own size 4 (or no size); got 8"),
+    ("unknown-environment-key", '[environment]\nprocedural = "sky"\nsizes = 8\n',
+     "environment.sizes: unknown key; did you mean 'size'?"),
+    # Read past the header only when the environment is used: the same one line, naming the field.
+    ("face-cut-short", "[environment]\ncube = " + faces(pz="cut.png") + "\n",
+     "environment.cube[4]: {dir}/cut.png: cannot read cube face +z (image file is truncated"),
+]
+
+# Each command that reads a scene, with a mirror (the variant that samples the environment).
+ENV_COMMANDS = {
+    "render": lambda scene, out: ["render", SPHERE, "--scene", scene, "--shading", "mirror", "--size", "8x8", "-o", str(out / "o.png")],
+    "check": lambda scene, out: ["check", SPHERE, "--scene", scene, "--shading", "mirror", "--size", "8x8",
+                                 "--report", str(out / "report")],
+    "compare": lambda scene, out: ["compare", SPHERE, "--scene", scene, "--shading", "mirror", "--tile", "8x8",
+                                   "-o", str(out / "grid.png"), "--html", str(out / "grid.html")],
+}
+
+
+@pytest.mark.parametrize("command", sorted(ENV_COMMANDS))
+@pytest.mark.parametrize("name,text,message", ENV_CASES, ids=[c[0] for c in ENV_CASES])
+def test_bad_environment_or_optics(tmp_path, capsys, command, name, text, message):
+    env_files(tmp_path)
+    scene = scene_file(tmp_path, text)
+    before = sorted(tmp_path.iterdir())
+    code, _, err = run(ENV_COMMANDS[command](scene, tmp_path), capsys)
+    assert code == 2
+    assert err.startswith(f"phongpack: error: {scene}: {message.format(dir=tmp_path)}"), err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert sorted(tmp_path.iterdir()) == before  # no image, report folder or page left behind
+
+
+def test_nan_ior_in_a_json_scene(tmp_path, capsys):
+    # JSON has no NaN, but Python's reader (like many writers) takes the bare literal.
+    scene = scene_file(tmp_path, '{"material": {"ior": [1.5, NaN, 1.5]}}', "s.json")
+    code, _, err = run(["render", SPHERE, "--scene", scene, "--shading", "glass", "-o", str(tmp_path / "o.png")], capsys)
+    assert code == 2 and err.count("\n") == 1
+    assert f"{scene}: material.ior: expected an index of refraction > 0: one number, or three (red, green, blue); " \
+           "got [1.5, NaN, 1.5]" in err
+    assert not (tmp_path / "o.png").exists()
+
+
+def test_a_bad_face_fails_even_where_the_variant_reads_no_environment(tmp_path, capsys):
+    """The scene is checked when it loads: phong without reflectivity samples no environment, yet
+    a face that is not an image is still the one line (not an image rendered as if it were fine)."""
+    env_files(tmp_path)
+    scene = scene_file(tmp_path, "[environment]\ncube = " + faces(nx="notes.png") + "\n")
+    code, _, err = run(["render", SPHERE, "--scene", scene, "--size", "8x8", "-o", str(tmp_path / "o.png")], capsys)
+    assert code == 2 and err.count("\n") == 1
+    assert f"environment.cube[1]: {tmp_path}/notes.png: not an image" in err
+    assert not (tmp_path / "o.png").exists()
+
+
+def test_a_face_broken_after_the_scene_loaded_still_names_the_field(tmp_path):
+    """A Python caller may load the scene, then the file changes: the decode names the field too."""
+    from phongpack import Renderer, load_scene
+
+    env_files(tmp_path)
+    scene = load_scene(scene_file(tmp_path, f"[environment]\ncube = {FACES6}\n"))
+    (tmp_path / "py.png").write_text("overwritten\n")
+    with Renderer(backend="egl") as r, pytest.raises(PhongpackError) as exc:
+        r.render(SPHERE, scene.with_size(8, 8), shading="mirror")
+    assert str(exc.value) == (f"{tmp_path / 's.toml'}: environment.cube[2]: {tmp_path / 'py.png'}: cube face +y is "
+                              "not an image Pillow can read (expected PNG, JPEG or another image format)")
