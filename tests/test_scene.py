@@ -158,3 +158,93 @@ def test_bounding_sphere_and_default_rig():
     lights = default_lights(centre, radius)
     assert len(lights) == 3
     np.testing.assert_allclose(lights[0].position, radius * np.array([2.0, 2.5, 3.5]))
+
+
+# --- [environment] and the optics keys of [material] ----------------------------------------------
+
+OPTICS_EXAMPLE = """
+[material]
+ior = [1.45, 1.5, 1.55]
+reflectivity = 0.25
+
+[environment]
+{environment}
+"""
+
+
+def write_tiny_images(folder) -> None:
+    from PIL import Image
+
+    for name in ("px", "nx", "py", "ny", "pz", "nz"):
+        Image.fromarray(np.full((2, 2, 3), 9, np.uint8)).save(folder / f"{name}.png")
+    Image.fromarray(np.full((2, 4, 3), 9, np.uint8)).save(folder / "hall.png")
+
+
+@pytest.mark.parametrize("environment, kind, value, size", [
+    ('procedural = "sky"\nsize = 64', "procedural", "sky", 64),
+    ('procedural = "checker"', "procedural", "checker", None),
+    ('cube = ["px.png", "nx.png", "py.png", "ny.png", "pz.png", "nz.png"]\nsize = 2', "cube",
+     ("px", "nx", "py", "ny", "pz", "nz"), 2),
+    ('equirect = "hall.png"\nsize = 3', "equirect", "hall", 3),
+    ('equirect = "hall.png"', "equirect", "hall", None),
+], ids=["sky-64", "checker", "cube", "equirect-3", "equirect"])
+def test_optics_and_environment_load_from_toml_and_json(tmp_path, environment, kind, value, size):
+    from phongpack.model.scene import Environment
+
+    write_tiny_images(tmp_path)
+    text = OPTICS_EXAMPLE.format(environment=environment)
+    (tmp_path / "s.toml").write_text(text)
+    (tmp_path / "s.json").write_text(json.dumps(tomllib.loads(text)))
+    a, b = load_scene(tmp_path / "s.toml"), load_scene(tmp_path / "s.json")
+    for scene in (a, b):
+        np.testing.assert_array_equal(scene.material.ior, [1.45, 1.5, 1.55])
+        assert scene.material.reflectivity == 0.25
+        env = scene.environment
+        assert (env.kind, env.size) == (kind, size)
+        if kind == "cube":  # GL's face order, each relative to the scene file
+            assert env.value == tuple(tmp_path / f"{name}.png" for name in value)
+        elif kind == "equirect":
+            assert env.value == tmp_path / f"{value}.png"
+        else:
+            assert env.value == value
+    assert (a.environment.source, b.environment.source) == (tmp_path / "s.toml", tmp_path / "s.json")
+    # The file it came from names it in messages but is no part of what it is (one cube map for both).
+    assert a.environment == b.environment == Environment(kind, b.environment.value, size)
+    assert hash(a.environment) == hash(b.environment)
+
+
+def test_one_ior_is_every_channels_and_defaults_hold():
+    from phongpack.model.scene import DEFAULT_ENVIRONMENT, DEFAULT_IOR
+    from phongpack.reference.environment import cube_map
+
+    scene = scene_from_dict({"material": {"ior": 1.33}})
+    np.testing.assert_array_equal(scene.material.ior, [1.33, 1.33, 1.33])
+    assert scene.material.reflectivity == 0.0
+    assert scene_from_dict({"material": {"ior": [2]}}).material.ior.tolist() == [2.0, 2.0, 2.0]
+    # No [material] ior: the default's dispersion; no [environment]: the procedural checker at 256.
+    np.testing.assert_array_equal(scene_from_dict({"material": {}}).material.ior, DEFAULT_IOR)
+    plain = scene_from_dict({})
+    assert plain.environment is None
+    frame = resolve_frame(load_mesh(MODELS / "quad.obj"), plain, 16)
+    assert frame.environment == DEFAULT_ENVIRONMENT
+    assert (DEFAULT_ENVIRONMENT.kind, DEFAULT_ENVIRONMENT.value) == ("procedural", "checker")
+    assert cube_map(frame.environment).size == 256
+
+
+def test_a_material_table_of_optics_only_keeps_the_files_other_keys(tmp_path):
+    (tmp_path / "m.mtl").write_text("newmtl red\nKa 0.2 0 0\nKd 0.8 0.1 0.1\nKs 0.4 0.4 0.4\nNs 64\nKe 0.1 0 0\n")
+    (tmp_path / "q.obj").write_text("mtllib m.mtl\nusemtl red\n" + (MODELS / "quad.obj").read_text())
+    loaded = load_mesh(tmp_path / "q.obj")
+    for table in ('ior = 1.2', 'reflectivity = 0.5', 'ior = [1.1, 1.2, 1.3]\nreflectivity = 1.0'):
+        (tmp_path / "s.toml").write_text("[material]\n" + table + "\n")
+        (tmp_path / "s.json").write_text(json.dumps({"material": tomllib.loads(table)}))
+        for name in ("s.toml", "s.json"):
+            scene = load_scene(tmp_path / name)
+            (material,) = resolve_frame(loaded, scene, 16).materials
+            for key in ("ambient", "diffuse", "specular", "emission"):
+                np.testing.assert_array_equal(getattr(material, key), getattr(loaded.material, key), err_msg=key)
+            assert material.shininess == 64 and material.name == "red"
+            given = tomllib.loads(table)
+            ior = given.get("ior", loaded.material.ior)
+            np.testing.assert_array_equal(material.ior, np.broadcast_to(ior, 3))
+            assert material.reflectivity == given.get("reflectivity", 0.0)
