@@ -248,3 +248,20 @@ def test_a_material_table_of_optics_only_keeps_the_files_other_keys(tmp_path):
             ior = given.get("ior", loaded.material.ior)
             np.testing.assert_array_equal(material.ior, np.broadcast_to(ior, 3))
             assert material.reflectivity == given.get("reflectivity", 0.0)
+
+
+def test_the_documented_scene_file_loads_with_the_defaults_it_states():
+    """docs/harness.md's scene file gives every key at its default: it parses, and its optics and
+    environment values are the ones a scene without them gets."""
+    import re
+    from dataclasses import replace
+
+    from phongpack.model.scene import DEFAULT_ENVIRONMENT, DEFAULT_ENVIRONMENT_SIZE, DEFAULT_IOR
+    from conftest import ROOT
+
+    docs = (ROOT / "docs" / "harness.md").read_text()
+    block = re.search(r"## Scene files\n.*?```toml\n(.*?)```", docs, re.S).group(1)
+    scene = scene_from_dict(tomllib.loads(block))
+    np.testing.assert_array_equal(scene.material.ior, DEFAULT_IOR)
+    assert scene.material.reflectivity == 0.0
+    assert scene.environment == replace(DEFAULT_ENVIRONMENT, size=DEFAULT_ENVIRONMENT_SIZE)
