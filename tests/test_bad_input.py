@@ -343,6 +343,20 @@ def env_files(folder: Path) -> None:
     (folder / "notes.png").write_text("not an image\n")
     # The signature and IHDR (33 bytes) and IDAT's chunk header (8): Pillow opens it, decoding fails.
     (folder / "cut.png").write_bytes((folder / "pz.png").read_bytes()[:45])
+    (folder / "face4100.png").write_bytes(png_header(4100, 4100))
+    (folder / "equirect16k.png").write_bytes(png_header(16392, 8196))  # past Pillow's warning size
+    (folder / "equirect20k.png").write_bytes(png_header(20000, 10000))  # past Pillow's refusal size
+
+
+def png_header(width: int, height: int) -> bytes:
+    """A PNG's signature, IHDR and an empty IDAT: what Pillow reads to open it (no texels)."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)) + chunk(b"IDAT", b"")
 
 
 def faces(**swap: str) -> str:
@@ -394,6 +408,13 @@ ENV_CASES = [
      "environment.equirect: {dir}/px.png: expected an equirectangular image twice as wide as it is high (2:1); got 4 x 4"),
     ("equirect-is-text", '[environment]\nequirect = "notes.png"\n',
      "environment.equirect: {dir}/notes.png: not an image Pillow can read"),
+    ("faces-too-large", "[environment]\ncube = " + faces(**{n: "face4100.png" for n in ("px", "nx", "py", "ny", "pz", "nz")}) + "\n",
+     "environment.cube: faces of 4100 x 4100 texels; expected at most 4096 x 4096"),
+    ("equirect-faces-too-large", '[environment]\nequirect = "equirect16k.png"\n',
+     "environment.equirect: {dir}/equirect16k.png: a 16392 x 8196 image makes faces of 4098 texels, above 4096; "
+     "give environment.size"),
+    ("equirect-past-pillows-limit", '[environment]\nequirect = "equirect20k.png"\nsize = 4\n',
+     "environment.equirect: {dir}/equirect20k.png: too large for Pillow to read (Image size (200000000 pixels) exceeds limit"),
     ("cube-size-disagrees", f"[environment]\ncube = {FACES6}\nsize = 8\n",
      "environment.size: expected the cube face images' own size 4 (or no size); got 8"),
     ("unknown-environment-key", '[environment]\nprocedural = "sky"\nsizes = 8\n',
@@ -433,6 +454,19 @@ def test_nan_ior_in_a_json_scene(tmp_path, capsys):
     assert code == 2 and err.count("\n") == 1
     assert f"{scene}: material.ior: expected an index of refraction > 0: one number, or three (red, green, blue); " \
            "got [1.5, NaN, 1.5]" in err
+    assert not (tmp_path / "o.png").exists()
+
+
+def test_a_big_equirect_is_read_without_pillows_warning(tmp_path):
+    """Pillow warns on stderr past 89 million pixels; a 16k equirect is what the user asked for, so
+    the one line stays one line (here the file's texels are cut off: the decode fails)."""
+    env_files(tmp_path)
+    scene = scene_file(tmp_path, '[environment]\nequirect = "equirect16k.png"\nsize = 4\n')
+    result = subprocess.run([sys.executable, "-m", "phongpack", "render", SPHERE, "--scene", scene, "--shading", "mirror",
+                             "--size", "8x8", "-o", str(tmp_path / "o.png")], capture_output=True, text=True, cwd=ROOT)
+    assert result.returncode == 2
+    assert result.stderr == (f"phongpack: error: {scene}: environment.equirect: {tmp_path}/equirect16k.png: cannot read "
+                             "equirectangular image (image file is truncated)\n")
     assert not (tmp_path / "o.png").exists()
 
 

@@ -325,11 +325,18 @@ def parse_environment(data: Any, base_dir: Path | None = None, where: str = "env
 def image_size(path: Path, where: str) -> tuple[int, int]:
     """(width, height) from an image file's header (its texels are not decoded), or SceneError
     naming ``where`` and the file."""
+    import warnings
+
     from PIL import Image, UnidentifiedImageError
 
     try:
-        with Image.open(path) as picture:
-            return int(picture.width), int(picture.height)
+        # A big environment (a 16k equirect) passes Pillow's warning size: it is what was asked for.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            with Image.open(path) as picture:
+                return int(picture.width), int(picture.height)
+    except Image.DecompressionBombError as exc:
+        raise SceneError(f"{where}: {path}: too large for Pillow to read ({exc})") from None
     except (UnidentifiedImageError, SyntaxError, ValueError):
         raise SceneError(f"{where}: {path}: not an image Pillow can read (expected PNG, JPEG or another "
                          f"image format)") from None

@@ -356,6 +356,8 @@ def bake(name: str, size: int) -> np.ndarray:
 def _read_rgba(path: str | Path, what: str, field: str | None = None) -> np.ndarray:
     """An image file as (H, W, 4) uint8 in file row order (top row first), or EnvMapError naming
     the file (after ``field``, the scene field that gave it, when known)."""
+    import warnings
+
     from PIL import Image, UnidentifiedImageError
 
     path = Path(path)
@@ -363,8 +365,13 @@ def _read_rgba(path: str | Path, what: str, field: str | None = None) -> np.ndar
     if not path.is_file():
         raise EnvMapError(f"{where}: {what} not found" if not path.exists() else f"{where}: {what} is not a file")
     try:
-        with Image.open(path) as image:
-            return np.asarray(image.convert("RGBA"), dtype=np.uint8)
+        # A big environment (a 16k equirect) passes Pillow's warning size: it is what was asked for.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            with Image.open(path) as image:
+                return np.asarray(image.convert("RGBA"), dtype=np.uint8)
+    except Image.DecompressionBombError as exc:
+        raise EnvMapError(f"{where}: {what} too large for Pillow to read ({exc})") from None
     except (UnidentifiedImageError, SyntaxError, ValueError):
         raise EnvMapError(f"{where}: {what} is not an image Pillow can read (expected PNG, JPEG or "
                           f"another image format)") from None
