@@ -297,12 +297,16 @@ PPMaterial pp_surface_material() {
 
 // Shades the fragment with the interpolated position and normal. With PP_REFLECTION the mirror
 // reflection is mixed in, mix(lit, E(reflect(-v, n)), rho): the mirror-to-diffuse continuum.
+// Written out as lit (1 - rho) + E rho, not mix(): llvmpipe's mix is lit + (E - lit) rho, which
+// at rho = 1 misses E by an ulp; this form gives lit exactly at rho = 0 and the mirror at rho = 1.
 void main() {
 #if PP_REFLECTION
     vec3 lit = pp_shade(v_world_position, v_world_normal, pp_surface_material());
     vec3 n = pp_facing_normal(pp_safe_normalize(v_world_normal));
     vec3 v = pp_safe_normalize(u_eye - v_world_position);
-    o_color = vec4(mix(lit, pp_mirror(n, v), u_material_reflectivity), 1.0);
+    float rho = u_material_reflectivity;
+    vec3 color = lit * (1.0 - rho) + pp_mirror(n, v) * rho;
+    o_color = vec4(color, 1.0);
 #else
     o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);
 #endif
