@@ -37,11 +37,38 @@ MUTANTS = {
                                       "                   : pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);")],
 }
 
+#: The environment optics (chunks/environment.glsl, phong.frag's reflection), one rule broken each.
+#: Kept apart from MUTANTS: the lit variants without reflection do not read these lines.
+OPTICS_MUTANTS = {
+    "eta-not-inverted-on-front-faces": [("chunks/environment.glsl", "float eta = gl_FrontFacing ? 1.0 / ior : ior;",
+                                         "float eta = ior;")],
+    "fresnel-schlick": [("chunks/environment.glsl",
+                         "    float rs = (eta * cos_i - cos_t) / max(eta * cos_i + cos_t, PP_EPS);\n"
+                         "    float rp = (eta * cos_t - cos_i) / max(eta * cos_t + cos_i, PP_EPS);\n"
+                         "    return 0.5 * (rs * rs + rp * rp);",
+                         "    float r0 = (1.0 - eta) / (1.0 + eta);\n"
+                         "    r0 *= r0;\n"
+                         "    float c = 1.0 - (eta <= 1.0 ? cos_i : cos_t);\n"
+                         "    return r0 + (1.0 - r0) * c * c * c * c * c;")],
+    "back-face-normal-not-flipped": [("chunks/environment.glsl", "return gl_FrontFacing ? n : -n;", "return n;")],
+    "mirror-reflects-v": [("chunks/environment.glsl", "return pp_environment(reflect(-v, n));",
+                           "return pp_environment(reflect(v, n));")],
+    "glass-reflects-v": [("chunks/environment.glsl", "vec3 r = reflect(-v, nf);", "vec3 r = reflect(v, nf);")],
+    "dispersion-red-blue-swapped": [("chunks/environment.glsl",
+                                     "pp_glass(n, v, ior.r).r, pp_glass(n, v, ior.g).g, pp_glass(n, v, ior.b).b",
+                                     "pp_glass(n, v, ior.b).r, pp_glass(n, v, ior.g).g, pp_glass(n, v, ior.r).b")],
+    "fresnel-mix-reversed": [("chunks/environment.glsl", "mix(pp_environment(t), pp_environment(r), fresnel)",
+                              "mix(pp_environment(r), pp_environment(t), fresnel)")],
+    "reflectivity-mix-reversed": [("phong.frag", "lit * (1.0 - rho) + pp_mirror(n, v) * rho",
+                                   "pp_mirror(n, v) * (1.0 - rho) + lit * rho")],
+}
+
 
 def make_mutant(source: Path, target: Path, name: str) -> Path:
-    """Copy ``source`` (a glsl folder) to ``target`` and apply mutant ``name``."""
+    """Copy ``source`` (a glsl folder) to ``target`` and apply mutant ``name`` (of MUTANTS or
+    OPTICS_MUTANTS)."""
     shutil.copytree(source, target)
-    for rel, old, new in MUTANTS[name]:
+    for rel, old, new in {**MUTANTS, **OPTICS_MUTANTS}[name]:
         path = target / rel
         text = path.read_text()
         if text.count(old) != 1:
