@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ..errors import PhongpackError
 from ..model.frame import load_warnings
+from ..model.variants import VARIANTS
 from .baselines import Outcome
 from .cases import Case, resolve_case
 from .check import (DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, DEFAULT_TOL, SLACK_PIXELS, VariantResult,
@@ -82,7 +83,7 @@ def check_case(renderer, case: Case, visibility: str, gates: CheckGates, meshes:
     :func:`phongpack.verify.cases.resolve_case`)."""
     if case.shading is None:
         raise PhongpackError(f"case {case.name!r}.shading: required for check with vertex/fragment files: "
-                             f"the equation they implement (gouraud, phong or blinn-phong)")
+                             f"the equation they implement ({', '.join(VARIANTS)})")
     loaded, frame = resolve_case(renderer, case, meshes)
     try:
         result = check_variant(renderer, loaded, frame, case.shading, case.specular, visibility, gates.tol,
