@@ -62,9 +62,6 @@ SHIPPED = {
     "glass": ("glass", False),
     "dispersion": ("dispersion", False),
 }
-#: Cube lookups per fragment of each (on every pixel; glass's refracted one is skipped only
-#: under total internal reflection, which llvmpipe's SIMD lanes rarely all agree on).
-LOOKUPS = {"phong refl 0.5": 1, "mirror": 1, "glass": 2, "dispersion": 6}
 #: The lookup counts of the "lookups xK" split programs.
 LOOKUP_COUNTS = (1, 2, 6)
 
@@ -114,10 +111,12 @@ def split_programs(renderer: phongpack.Renderer) -> dict:
     derived from glsl/environment.frag by one textual substitution (not shaders to use):
 
     - flat: writes the normal; what every contender pays (raster, varyings, readback).
-    - lookups xK: the mirror summing K lookups along K different directions near r (distinct,
-      so the compiler cannot merge them; as close together as dispersion's rays).
+    - lookups xK: the mirror summing K lookups along K directions 0.002 apart near r (distinct,
+      so the compiler cannot merge them; they read mostly the texels the first one reads).
+    - lookups x6 spread: six lookups along directions far apart (other texels, often other
+      faces): whether texels shared between the lookups (memory) make x6 cheap.
     - lookups x6 same: six lookups along one direction: as cheap as x1 when the compiler
-      merges identical lookups (as it may merge dispersion's three lookups of the same r).
+      merges identical lookups.
     - glass shared r: pp_glass with E(r) looked up once before its total-internal-reflection
       branch rather than once on each side of it (_GLASS_SHARED).
     - dispersion shared r: the reflected ray's lookup written once for all three channels
@@ -142,6 +141,9 @@ def split_programs(renderer: phongpack.Renderer) -> dict:
     same = mirror.text.replace(_MIRROR, "vec3 r = reflect(-v, n); return (" + " + ".join(["pp_environment(r)"] * 6)
                                + ") / 6.0;")
     out["lookups x6 same"] = renderer.cached_program("bench-env-lookups-same", vertex.text, same)
+    terms = " + ".join(f"pp_environment(r + vec3({0.3 * i:.1f}, {-0.2 * i:.1f}, {0.1 * i:.1f}))" for i in range(6))
+    spread = mirror.text.replace(_MIRROR, f"vec3 r = reflect(-v, n); return ({terms}) / 6.0;")
+    out["lookups x6 spread"] = renderer.cached_program("bench-env-lookups-spread", vertex.text, spread)
     _, dispersion = program_sources(renderer.glsl_dir, "dispersion", variant_defines("dispersion", None, 0))
     shared = dispersion.text.replace(_DISPERSION, _DISPERSION_SHARED)
     if shared == dispersion.text:
@@ -230,7 +232,8 @@ def gpu_table(renderer: phongpack.Renderer, args) -> None:
                       f"{np.median(w / ref_wall):>14.2f}x {np.median(c / ref_cpu):>6.2f}x {cms[name] - cms['flat']:>17.2f}")
             over = {name: cms[name] - cms["flat"] for name in cms}
             print(f"  split (cpu ms over flat): lookups x1 {over['lookups x1']:.2f}, each further lookup "
-                  f"~{(over['lookups x6'] - over['lookups x1']) / 5.0:.2f} ((x6 - x1) / 5), x6 same / x1 "
+                  f"~{(over['lookups x6'] - over['lookups x1']) / 5.0:.2f} ((x6 - x1) / 5), spread "
+                  f"~{(over['lookups x6 spread'] - over['lookups x1']) / 5.0:.2f}, x6 same / x1 "
                   f"{over['lookups x6 same'] / max(over['lookups x1'], 1e-9):.2f}x; glass = optics "
                   f"{over['glass no-env']:.2f} + lookups {cms['glass'] - cms['glass no-env']:.2f}; dispersion = optics "
                   f"{over['dispersion no-env']:.2f} + lookups {cms['dispersion'] - cms['dispersion no-env']:.2f}; "
@@ -271,12 +274,37 @@ def sampler_table(args) -> None:
                   f"{f'{rate(contrast_t):.1f} ({rate(contrast_best):.1f})':>16}")
 
 
+def sampling_share(fn) -> tuple[float, int]:
+    """(share of ``fn()``'s wall time spent in CubeMap.sample, directions it sampled), from one
+    run with the method wrapped (not one of the timed runs)."""
+    spent, rows = [0.0], [0]
+    original = CubeMap.sample
+
+    def counted(self, directions, *args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return original(self, directions, *args, **kwargs)
+        finally:
+            spent[0] += time.perf_counter() - start
+            rows[0] += len(directions)
+
+    CubeMap.sample = counted
+    try:
+        start = time.perf_counter()
+        fn()
+        total = time.perf_counter() - start
+    finally:
+        CubeMap.sample = original
+    return spent[0] / total, rows[0]
+
+
 def oracle_table(renderer: phongpack.Renderer, args) -> None:
     """Part 3: shade_details pixels per second per variant (visibility from the ID pass, untimed)."""
     width, height = args.oracle_size
     print(f"\noracle shade_details, {width}x{height}, GPU visibility (ID pass, not timed), checker environment; "
-          f"{args.repeats} interleaved rounds, median (fastest)")
-    print(f"{'model':>16} {'variant':>15} {'pixels':>7} {'lookups/px':>10} {'s':>16} {'Mpx/s':>7} {'/ blinn s':>9}")
+          f"{args.repeats} interleaved rounds, median (fastest); samples/px: CubeMap.sample rows per pixel, "
+          f"in sample: its share of the time (one more run, instrumented)")
+    print(f"{'model':>16} {'variant':>15} {'pixels':>7} {'samples/px':>10} {'in sample':>9} {'s':>16} {'Mpx/s':>7} {'/ blinn s':>9}")
     for path in args.models:
         base = phongpack.load_mesh(path)
         plain_scene, refl_scene = scenes(width, height)
@@ -296,9 +324,10 @@ def oracle_table(renderer: phongpack.Renderer, args) -> None:
                 fn()
                 times[label].append(time.perf_counter() - start)
         ref = float(np.median(times["blinn-phong"]))
-        for label, (_, pixels) in jobs.items():
+        for label, (fn, pixels) in jobs.items():
             t = float(np.median(times[label]))
-            print(f"{path.name:>16} {label:>15} {pixels:>7} {LOOKUPS.get(label, 0):>10} "
+            share, rows = sampling_share(fn)
+            print(f"{path.name:>16} {label:>15} {pixels:>7} {rows / pixels:>10.2f} {100 * share:>8.0f}% "
                   f"{f'{t:.3f} ({min(times[label]):.3f})':>16} {pixels / t / 1e6:>7.2f} {t / ref:>8.2f}x")
 
 
@@ -309,7 +338,10 @@ def main() -> int:
     parser.add_argument("--sizes", type=image_size, nargs="+", help="GPU: N or WxH; default 512 1024 (--quick: 512)")
     parser.add_argument("--quick", action="store_true",
                         help="a fast run: 512x512, the sphere only, shorter figures, smaller sampler runs")
+    parser.add_argument("--only", choices=("gpu", "sampler", "oracle"), nargs="+",
+                        help="run only these parts (default: all three)")
     args = parser.parse_args()
+    parts = set(args.only or ("gpu", "sampler", "oracle"))
     args.sizes = args.sizes or ([(512, 512)] if args.quick else [(512, 512), (1024, 1024)])
     args.models = models()[:1] if args.quick else models()
     if args.quick:
@@ -323,9 +355,12 @@ def main() -> int:
     args.oracle_size = (256, 256) if args.quick else (512, 512)
     with phongpack.Renderer(backend="egl") as renderer:
         print(f"GL: {renderer.info['GL_RENDERER']}; {os.cpu_count()} CPUs; load average {os.getloadavg()[0]:.1f}")
-        gpu_table(renderer, args)
-        sampler_table(args)
-        oracle_table(renderer, args)
+        if "gpu" in parts:
+            gpu_table(renderer, args)
+        if "sampler" in parts:
+            sampler_table(args)
+        if "oracle" in parts:
+            oracle_table(renderer, args)
     print(f"\nload average at the end {os.getloadavg()[0]:.1f}")
     return 0
 
