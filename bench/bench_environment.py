@@ -13,6 +13,7 @@
    mirror with K cube lookups a fragment: what one lookup costs), and glass and dispersion
    with the lookup replaced by arithmetic ("no-env": the optics alone); and mirror and dispersion
    with seamless cube filtering off ("seamless off": what seamless filtering costs on this GL).
+   Then mirror and dispersion with cube faces of 64, 256 and 1024 texels (memory traffic).
 2. The oracle's cube sampler (CubeMap.sample, float64): samples per second for faces of 64, 256
    and 1024 texels, seamless filtering off and on, random directions; with contrast=True as
    shade_details asks for it; and the face selection alone.
@@ -62,6 +63,8 @@ SHIPPED = {
     "glass": ("glass", False),
     "dispersion": ("dispersion", False),
 }
+#: Cube face sizes of environment_size_table.
+ENV_SIZES = (64, 256, 1024)
 #: The lookup counts of the "lookups xK" split programs.
 LOOKUP_COUNTS = (1, 2, 6)
 
@@ -242,6 +245,40 @@ def gpu_table(renderer: phongpack.Renderer, args) -> None:
                   f"{over['dispersion shared r'] / max(over['dispersion'], 1e-9):.2f}x", flush=True)
 
 
+def environment_size_table(renderer: phongpack.Renderer, args) -> None:
+    """Frames per second of mirror and dispersion per cube face size (the default scene, the
+    first of --sizes): what the texels' memory traffic costs, as the faces outgrow the caches."""
+    width, height = args.sizes[0]
+    print(f"\nGPU by cube face size (checker, S texels a side; default 256), {width}x{height}, same timing; "
+          "fps median (cpu ms/frame)")
+    print(f"{'model':>16} {'variant':>11} " + " ".join(f"{f'S={size}':>16}" for size in ENV_SIZES))
+    for path in args.models:
+        base = phongpack.load_mesh(path)
+        contenders = {}
+        for size in ENV_SIZES:
+            scene = replace(scenes(width, height)[0], environment=replace(CHECKER, size=size))
+            loaded, frame = renderer.resolve(base, scene)
+            for shading in ("mirror", "dispersion"):
+                contenders[shading, size] = lambda l=loaded, f=frame, s=shading: renderer.render_frame(
+                    l, f, ProgramSpec(shading=s))
+        for fn in contenders.values():
+            fn()  # bake and upload each environment
+        wall: dict = {key: [] for key in contenders}
+        cpu: dict = {key: [] for key in contenders}
+        order = list(contenders)
+        shuffle = random.Random(len(base.faces))
+        for _ in range(args.rounds):
+            shuffle.shuffle(order)
+            for key in order:
+                fps, cpu_fps = timed_both(contenders[key], args.seconds / args.rounds)
+                wall[key].append(fps)
+                cpu[key].append(cpu_fps)
+        for shading in ("mirror", "dispersion"):
+            cells = [f"{np.median(wall[shading, size]):.1f} ({1e3 / np.median(cpu[shading, size]):.1f})"
+                     for size in ENV_SIZES]
+            print(f"{path.name:>16} {shading:>11} " + " ".join(f"{cell:>16}" for cell in cells), flush=True)
+
+
 def median_fastest(fn, repeats: int) -> tuple[float, float]:
     """(median, smallest) wall seconds of ``repeats`` calls of ``fn``."""
     times = []
@@ -357,6 +394,7 @@ def main() -> int:
         print(f"GL: {renderer.info['GL_RENDERER']}; {os.cpu_count()} CPUs; load average {os.getloadavg()[0]:.1f}")
         if "gpu" in parts:
             gpu_table(renderer, args)
+            environment_size_table(renderer, args)
         if "sampler" in parts:
             sampler_table(args)
         if "oracle" in parts:
