@@ -53,12 +53,13 @@ OPTICS_MUTANTS = {
     "back-face-normal-not-flipped": [("chunks/environment.glsl", "return gl_FrontFacing ? n : -n;", "return n;")],
     "mirror-reflects-v": [("chunks/environment.glsl", "return pp_environment(reflect(-v, n));",
                            "return pp_environment(reflect(v, n));")],
-    "glass-reflects-v": [("chunks/environment.glsl", "vec3 r = reflect(-v, nf);", "vec3 r = reflect(v, nf);")],
     "dispersion-red-blue-swapped": [("chunks/environment.glsl",
-                                     "pp_glass(n, v, ior.r).r, pp_glass(n, v, ior.g).g, pp_glass(n, v, ior.b).b",
-                                     "pp_glass(n, v, ior.b).r, pp_glass(n, v, ior.g).g, pp_glass(n, v, ior.r).b")],
-    "fresnel-mix-reversed": [("chunks/environment.glsl", "mix(pp_environment(t), pp_environment(r), fresnel)",
-                              "mix(pp_environment(r), pp_environment(t), fresnel)")],
+                                     "pp_glass_with(n, v, ior.r, reflected).r, pp_glass_with(n, v, ior.g, reflected).g,\n"
+                                     "                pp_glass_with(n, v, ior.b, reflected).b",
+                                     "pp_glass_with(n, v, ior.b, reflected).r, pp_glass_with(n, v, ior.g, reflected).g,\n"
+                                     "                pp_glass_with(n, v, ior.r, reflected).b")],
+    "fresnel-mix-reversed": [("chunks/environment.glsl", "mix(pp_environment(t), reflected, fresnel)",
+                              "mix(reflected, pp_environment(t), fresnel)")],
     "reflectivity-mix-reversed": [("phong.frag", "lit * (1.0 - rho) + pp_mirror(n, v) * rho",
                                    "pp_mirror(n, v) * (1.0 - rho) + lit * rho")],
 }

@@ -388,8 +388,7 @@ MUST_FAIL = {
     "eta-not-inverted-on-front-faces": {"glass", "dispersion"},
     "fresnel-schlick": {"glass", "dispersion"},
     "back-face-normal-not-flipped": {"glass", "dispersion"},
-    "mirror-reflects-v": {"mirror", "phong"},
-    "glass-reflects-v": {"glass", "dispersion"},
+    "mirror-reflects-v": {"mirror", "phong", "glass", "dispersion"},  # glass reflects through pp_mirror
     "dispersion-red-blue-swapped": {"dispersion"},
     "fresnel-mix-reversed": {"glass", "dispersion"},
     "reflectivity-mix-reversed": {"phong"},

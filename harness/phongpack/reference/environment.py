@@ -541,21 +541,24 @@ def mirror_colour(cube: CubeMap, n: np.ndarray, v: np.ndarray, seamless: bool = 
 
 
 def glass_colour(cube: CubeMap, n: np.ndarray, v: np.ndarray, front: np.ndarray, ior: float,
-                 seamless: bool = True) -> tuple[np.ndarray, list[Lookup]]:
+                 seamless: bool = True, reflected: "tuple[np.ndarray, np.ndarray, np.ndarray] | None" = None
+                 ) -> tuple[np.ndarray, list[Lookup]]:
     """pp_glass: (1 - F) E(t) + F E(r), or E(r) under total internal reflection.
 
     n : (N, 3) unit normals as interpolated (turned to the viewer here: -n where not ``front``).
     v : (N, 3) unit view vectors.  front : (N,) bool, the fragment's gl_FrontFacing (a front face
     is entered from air, eta = 1 / ior; a back face is left, eta = ior).  ior : the index, > 0.
+    reflected : (r, E(r), contrast) when already looked up (:func:`reflected_ray`): the reflected
+    ray holds no index, so dispersion's channels share it, as pp_dispersion does.
     Returns the (N, 3) float64 colour and its two lookups (reflected, refracted).
     """
     ior = float(check_ior("ior", ior))
     nf = np.where(front[:, None], n, -n)
     eta = np.where(front, 1.0 / ior, ior)
-    r = reflect(-v, nf)
+    r, out, r_contrast = reflected if reflected is not None else reflected_ray(cube, n, v, front, seamless)
+    out = out.copy()
     t = refract(-v, nf, eta)
     tir = ~t.any(axis=1)
-    out, r_contrast = cube.sample(r, seamless, contrast=True)
     fresnel = np.ones(len(out))
     t_contrast = np.zeros(len(out))
     t_seen = r.copy()  # under total internal reflection nothing is refracted: r stands in
@@ -571,6 +574,14 @@ def glass_colour(cube: CubeMap, n: np.ndarray, v: np.ndarray, front: np.ndarray,
     return out, [(r, fresnel * r_contrast), (t_seen, (1.0 - fresnel) * t_contrast)]
 
 
+def reflected_ray(cube: CubeMap, n: np.ndarray, v: np.ndarray, front: np.ndarray, seamless: bool = True
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Glass's reflected ray r = reflect(-v, n_f) (N, 3), E(r) (N, 3) and its texel contrast (N,)."""
+    r = reflect(-v, np.where(front[:, None], n, -n))
+    colour, contrast = cube.sample(r, seamless, contrast=True)
+    return r, colour, contrast
+
+
 def environment_colour(shading: str, cube: CubeMap, n: np.ndarray, v: np.ndarray, front: np.ndarray,
                        ior: np.ndarray, seamless: bool = True) -> tuple[np.ndarray, list[Lookup]]:
     """What an environment variant (mirror, glass, dispersion) shows: the (N, 3) float64 colour
@@ -584,7 +595,8 @@ def environment_colour(shading: str, cube: CubeMap, n: np.ndarray, v: np.ndarray
     if shading == "glass":
         return glass_colour(cube, n, v, front, float(ior[1]), seamless)
     if shading == "dispersion":
-        channels = [glass_colour(cube, n, v, front, float(ior[c]), seamless) for c in range(3)]
+        reflected = reflected_ray(cube, n, v, front, seamless)  # one lookup for the three channels
+        channels = [glass_colour(cube, n, v, front, float(ior[c]), seamless, reflected) for c in range(3)]
         colour = np.stack([channels[c][0][:, c] for c in range(3)], axis=1)
         return colour, [lookup for _, lookups in channels for lookup in lookups]
     raise EnvMapError(f"shading: expected mirror, glass or dispersion; got {shading!r}")
