@@ -426,3 +426,30 @@ def test_a_copy_from_before_the_environment_variants_checks_and_compares_what_it
     assert main(["check", str(MODELS / "torus.obj"), "--glsl-dir", str(old), "--shading", "glass"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "glass.vert or glass.frag" in err
+
+
+def test_background_leaves_the_depth_test_of_the_back_faces_as_it_was(renderer):
+    # Two coincident triangles, one facing the camera and one away: an exact depth tie, which
+    # the front face wins (Renderer.draw: front faces first, the back ones with the test <).
+    # The background pass draws with <=; the back-face pass after it must not inherit that.
+    import trimesh
+
+    from phongpack.model.program import ProgramSpec
+    from phongpack.model.scene import Camera, Environment, Scene
+
+    corners = np.array([[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]])
+    mesh = trimesh.Trimesh(np.concatenate([corners, corners]), [[0, 1, 2], [3, 5, 4]], process=False)
+    # Seen at about 50 degrees: the back face (inside the glass, past the critical angle) shows
+    # E(r), the front face E(t) and E(r) mixed, far apart in the checker.
+    camera = Camera(eye=np.array([0.0, -2.5, 2.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0]))
+    drawn = {}
+    for background in (False, True):
+        scene = Scene(camera=camera, environment=Environment("procedural", "checker", 16, background=background),
+                      width=24, height=24, normals="flat")  # smooth would average +z and -z to 0
+        loaded, frame = renderer.resolve(mesh, scene)
+        for variant in ("phong", "glass"):
+            drawn[background, variant] = renderer.render_spec(loaded, frame, ProgramSpec(shading=variant))
+    for variant in ("glass", "phong"):
+        covered = drawn[False, variant][..., 3] == 1
+        assert covered.mean() > 0.2
+        np.testing.assert_array_equal(drawn[True, variant][covered], drawn[False, variant][covered])

@@ -430,6 +430,7 @@ class Renderer:
                 ctx.cull_face = culled
             for item_vao, first, count, item_winding, prepare in items:
                 ctx.front_face = item_winding
+                ctx.depth_func = "<"  # a prepare may change it for its own item only (the background's <=)
                 if prepare is not None:
                     prepare()
                 item_vao.render(moderngl.TRIANGLES, vertices=count, first=first)
@@ -677,7 +678,7 @@ class Renderer:
             self._bind_environment(frame, [program], "u_environment")
             program["u_inverse_view_projection"].write(_mat4(np.linalg.inv(frame.projection @ frame.view)))
             program["u_eye"].write(np.asarray(frame.camera.eye, dtype=np.float32).tobytes())
-            self.ctx.depth_func = "<="  # draw() sets "<" back before it returns
+            self.ctx.depth_func = "<="  # this item only: draw() sets "<" before each item
 
         return (vao, 0, 3, "ccw", prepare)
 
