@@ -92,13 +92,15 @@ def _draw(renderer, program: moderngl.Program, inputs: list[np.ndarray], setup=N
     return out.reshape(-1, 4)[:n]
 
 
-def gl_cube_sample(renderer, faces: np.ndarray, directions: np.ndarray, seamless: bool,
+def gl_cube_sample(renderer, faces: np.ndarray, directions: np.ndarray, seamless: bool | None,
                    dtype: str = "f1") -> np.ndarray:
     """GL's texture(cube, d).rgb with GL_LINEAR, CLAMP_TO_EDGE, no mipmaps.
 
     faces : (6, S, S, 3) in [0, 1], GL face order (+x, -x, +y, -y, +z, -z), row 0 = t = 0;
     uploaded as RGBA8 unorm (``dtype="f1"``, rounded to k/255) or RGBA32F (``"f4"``).
     directions : (N, 3), rounded to float32 as GL receives them.  Returns (N, 3) float32.
+    seamless : GL_TEXTURE_CUBE_MAP_SEAMLESS on or off for the probe (then off again, GL's
+    default); None leaves it as the probe finds it (what a user's draw after ours would see).
     """
     size = faces.shape[1]
     rgba = np.concatenate([faces, np.ones(faces.shape[:3] + (1,))], axis=3)
@@ -113,6 +115,8 @@ def gl_cube_sample(renderer, faces: np.ndarray, directions: np.ndarray, seamless
         sampler.use(0)
         cube.use(0)
         prog["u_cube"].value = 0
+        if seamless is None:
+            return [sampler, cube]
         (ctx.enable_direct if seamless else ctx.disable_direct)(GL_TEXTURE_CUBE_MAP_SEAMLESS)
         return [_Restore(ctx), sampler, cube]
 

@@ -453,3 +453,23 @@ def test_background_leaves_the_depth_test_of_the_back_faces_as_it_was(renderer):
         covered = drawn[False, variant][..., 3] == 1
         assert covered.mean() > 0.2
         np.testing.assert_array_equal(drawn[True, variant][covered], drawn[False, variant][covered])
+
+
+def test_render_leaves_seamless_filtering_off_for_the_next_user(gl_renderer):
+    # The renderer turns GL_TEXTURE_CUBE_MAP_SEAMLESS on for its draw; the pytest plugin hands
+    # this renderer's context to users' code, whose cube maps must sample as GL's default
+    # (seamless off) says, not as our last draw left it.
+    from phongpack.model.program import ProgramSpec
+    from phongpack.model.scene import Environment, Scene
+
+    loaded, frame = gl_renderer.resolve(MODELS / "sphere_low.obj",
+                                        Scene(environment=Environment("procedural", "checker", 8), width=16, height=16))
+    gl_renderer.render_spec(loaded, frame, ProgramSpec(shading="mirror"))
+    faces = random_faces()
+    rng = np.random.default_rng(9)
+    d = np.sign(rng.normal(size=(500, 3)))  # corners and edges: where seamless filtering shows
+    d[:250, 2] = rng.uniform(-1, 1, 250)
+    gl = gl_cube_sample(gl_renderer, faces, d.astype(np.float32).astype(np.float64), None, "f4")
+    cube = CubeMap(faces)
+    assert np.abs(gl - cube.sample(d, False)).max() < GPU_TOL["f4", False]
+    assert np.abs(gl - cube.sample(d, True)).max() > 0.1

@@ -620,7 +620,12 @@ class Renderer:
             # The front-then-back split saves fragment shading and costs a second vertex stage:
             # worth it only where the fragments do the lighting (bench/bench_render.py).
             split = not all(prog.glo in self._vertex_lit for prog in programs)
-            return self.draw(items, frame.width, frame.height, clear, split=split)
+            image = self.draw(items, frame.width, frame.height, clear, split=split)
+            if self.api == "gl":
+                # Back to GL's default (off), as draw() leaves its state: the pytest plugin hands
+                # this context to users' code, whose own cube maps would otherwise filter seamlessly.
+                self.ctx.disable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)
+            return image
 
     def environment_texture(self, cube) -> moderngl.TextureCube:
         """The GL cube map of a :class:`~phongpack.reference.environment.CubeMap` (uploaded once; the
