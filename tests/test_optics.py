@@ -103,7 +103,7 @@ def oracle_fragments(mesh, scene: Scene):
     p = np.einsum("nk,nkc->nc", b, world_positions(loaded, frame)[corners])
     n = np.einsum("nk,nkc->nc", b, world_normals(loaded, frame)[corners])
     n /= np.linalg.norm(n, axis=1, keepdims=True)
-    v = scene.camera.eye - p
+    v = frame.camera.eye - p  # the resolved camera: a scene may leave it to the framing
     v /= np.linalg.norm(v, axis=1, keepdims=True)
     return vis.covered, n, v, front_facing(loaded, frame, tri)
 
@@ -439,3 +439,40 @@ def test_back_face_scene_holds_back_faces_past_the_critical_angle():
     assert covered.all() and not front.any()
     theta1 = np.degrees(angle(v, -n))
     assert theta1.min() < CRITICAL - 10 and theta1.max() > CRITICAL + 10
+
+
+# --- 7. a mirroring model matrix, and the allowance's reach ------------------------------------------
+
+MIRRORING = np.diag([-1.0, 1.0, 1.0, 1.0])
+
+
+@pytest.mark.parametrize("source", ["gpu", "raycast"])
+def test_a_mirroring_model_matrix_keeps_the_outside_the_front(renderer, source):
+    # det < 0 turns every triangle's winding: the renderer then declares clockwise the front, and
+    # the oracle's front_facing must say the same, or glass is entered where GL leaves it.
+    # The sphere seen from outside is all front faces, the slab seen from inside all back faces.
+    from dataclasses import replace
+
+    for (mesh, scene), outside in zip(mutation_scenes(), (True, False)):
+        scene = replace(scene, model_matrix=MIRRORING)
+        loaded, frame = renderer.resolve(mesh, scene)
+        for res in run_check(renderer, loaded, frame, ["glass", "dispersion"], visibility_source=source):
+            assert res.passed, (res.variant, res.gated_max_abs, res.metrics.over_tol_pixels)
+        covered, _, _, front = oracle_fragments(mesh, scene)
+        assert covered.sum() > 1000 and (front == outside).all()
+
+
+def test_the_lookup_allowance_stays_at_the_environments_edges():
+    # SHIFT_PX lets a pixel differ where a sharp environment edge sweeps fast past it; on a
+    # sphere at 256 px that is a thin line of pixels, and more than 1e-2 (ten tolerances) almost
+    # nowhere. An allowance grown tenfold would cover whole edges and hide real errors there.
+    scene = Scene(width=256, height=256, environment=CHECKER, material=Material(reflectivity=0.5))
+    loaded = as_loaded(MODELS / "sphere_high.obj")
+    frame = resolve_frame(loaded, scene, DEFAULT_MAX_LIGHTS)
+    vis = raycast_visibility(loaded, frame)
+    from phongpack.reference.oracle import shade_details
+
+    for variant in ("mirror", "glass", "phong"):
+        slack = shade_details(loaded, frame, vis, variant).slack[vis.covered]
+        assert (slack > 0).mean() > 0.005, variant  # the checker's edges are in view
+        assert (slack > 1e-2).mean() < 0.005, (variant, (slack > 1e-2).mean())
