@@ -285,9 +285,9 @@ def run(options: "CompareOptions") -> int:
     from ..model.scene import load_scene
     from ..model.variants import VARIANTS
 
-    if options.shading:
+    if options.shading and options.shading != "all":
         variants = parse_variants(options.shading)
-    else:  # every variant the shader folder draws (a copy may predate some)
+    else:  # every variant the shader folder draws (a copy may predate some), as check's "all"
         from ..gl.shaders import default_glsl_dir, drawable_variants
 
         variants, lacking = drawable_variants(options.renderer.glsl_dir)
