@@ -422,7 +422,60 @@ def test_a_copy_from_before_the_environment_variants_checks_and_compares_what_it
                  "-o", str(tmp_path / "g.png")]) == 0
     captured = capsys.readouterr()
     assert "1 models x 3 columns" in captured.out and "has no files for mirror, glass, dispersion" in captured.err
+    # --shading all means the same in both commands: every variant the folder draws.
+    assert main(["check", str(MODELS / "torus.obj"), "--glsl-dir", str(old), "--size", "24x16", "--shading", "all"]) == 0
+    assert capsys.readouterr().out.count(" pass") == 3
+    assert main(["compare", str(MODELS / "torus.obj"), "--glsl-dir", str(old), "--tile", "16x16", "--shading", "all",
+                 "-o", str(tmp_path / "all.png")]) == 0
+    assert "1 models x 3 columns" in capsys.readouterr().out
     # Named, a variant the copy lacks is refused in one line naming the missing file.
     assert main(["check", str(MODELS / "torus.obj"), "--glsl-dir", str(old), "--shading", "glass"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "glass.vert or glass.frag" in err
+
+
+def test_background_leaves_the_depth_test_of_the_back_faces_as_it_was(renderer):
+    # Two coincident triangles, one facing the camera and one away: an exact depth tie, which
+    # the front face wins (Renderer.draw: front faces first, the back ones with the test <).
+    # The background pass draws with <=; the back-face pass after it must not inherit that.
+    import trimesh
+
+    from phongpack.model.program import ProgramSpec
+    from phongpack.model.scene import Camera, Environment, Scene
+
+    corners = np.array([[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]])
+    mesh = trimesh.Trimesh(np.concatenate([corners, corners]), [[0, 1, 2], [3, 5, 4]], process=False)
+    # Seen at about 50 degrees: the back face (inside the glass, past the critical angle) shows
+    # E(r), the front face E(t) and E(r) mixed, far apart in the checker.
+    camera = Camera(eye=np.array([0.0, -2.5, 2.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0]))
+    drawn = {}
+    for background in (False, True):
+        scene = Scene(camera=camera, environment=Environment("procedural", "checker", 16, background=background),
+                      width=24, height=24, normals="flat")  # smooth would average +z and -z to 0
+        loaded, frame = renderer.resolve(mesh, scene)
+        for variant in ("phong", "glass"):
+            drawn[background, variant] = renderer.render_spec(loaded, frame, ProgramSpec(shading=variant))
+    for variant in ("glass", "phong"):
+        covered = drawn[False, variant][..., 3] == 1
+        assert covered.mean() > 0.2
+        np.testing.assert_array_equal(drawn[True, variant][covered], drawn[False, variant][covered])
+
+
+def test_render_leaves_seamless_filtering_off_for_the_next_user(gl_renderer):
+    # The renderer turns GL_TEXTURE_CUBE_MAP_SEAMLESS on for its draw; the pytest plugin hands
+    # this renderer's context to users' code, whose cube maps must sample as GL's default
+    # (seamless off) says, not as our last draw left it.
+    from phongpack.model.program import ProgramSpec
+    from phongpack.model.scene import Environment, Scene
+
+    loaded, frame = gl_renderer.resolve(MODELS / "sphere_low.obj",
+                                        Scene(environment=Environment("procedural", "checker", 8), width=16, height=16))
+    gl_renderer.render_spec(loaded, frame, ProgramSpec(shading="mirror"))
+    faces = random_faces()
+    rng = np.random.default_rng(9)
+    d = np.sign(rng.normal(size=(500, 3)))  # corners and edges: where seamless filtering shows
+    d[:250, 2] = rng.uniform(-1, 1, 250)
+    gl = gl_cube_sample(gl_renderer, faces, d.astype(np.float32).astype(np.float64), None, "f4")
+    cube = CubeMap(faces)
+    assert np.abs(gl - cube.sample(d, False)).max() < GPU_TOL["f4", False]
+    assert np.abs(gl - cube.sample(d, True)).max() > 0.1

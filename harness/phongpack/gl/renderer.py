@@ -430,6 +430,7 @@ class Renderer:
                 ctx.cull_face = culled
             for item_vao, first, count, item_winding, prepare in items:
                 ctx.front_face = item_winding
+                ctx.depth_func = "<"  # a prepare may change it for its own item only (the background's <=)
                 if prepare is not None:
                     prepare()
                 item_vao.render(moderngl.TRIANGLES, vertices=count, first=first)
@@ -619,7 +620,12 @@ class Renderer:
             # The front-then-back split saves fragment shading and costs a second vertex stage:
             # worth it only where the fragments do the lighting (bench/bench_render.py).
             split = not all(prog.glo in self._vertex_lit for prog in programs)
-            return self.draw(items, frame.width, frame.height, clear, split=split)
+            image = self.draw(items, frame.width, frame.height, clear, split=split)
+            if self.api == "gl":
+                # Back to GL's default (off), as draw() leaves its state: the pytest plugin hands
+                # this context to users' code, whose own cube maps would otherwise filter seamlessly.
+                self.ctx.disable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)
+            return image
 
     def environment_texture(self, cube) -> moderngl.TextureCube:
         """The GL cube map of a :class:`~phongpack.reference.environment.CubeMap` (uploaded once; the
@@ -677,7 +683,7 @@ class Renderer:
             self._bind_environment(frame, [program], "u_environment")
             program["u_inverse_view_projection"].write(_mat4(np.linalg.inv(frame.projection @ frame.view)))
             program["u_eye"].write(np.asarray(frame.camera.eye, dtype=np.float32).tobytes())
-            self.ctx.depth_func = "<="  # draw() sets "<" back before it returns
+            self.ctx.depth_func = "<="  # this item only: draw() sets "<" before each item
 
         return (vao, 0, 3, "ccw", prepare)
 
