@@ -11,8 +11,8 @@ lookup's weight in the colour; contrast: the range of the 2 x 2 texels filtered)
 renders every bundled model (and PHONGPACK_EXTRA_MODELS when set) with mirror, glass,
 dispersion and Phong with reflectivity 0.5, in the checker and sky environments, at 64 and 256
 pixels (512 without --quick), and prints, per visibility source, the shift each pixel's error
-implies (error beyond the float32 floor and the other allowances, over the lookups' allowance
-per pixel of shift), its largest value against SHIFT_PX, and the share of pixels whose lookup
+implies (its error beyond check's max-abs gate and the other allowances, over the lookups'
+allowance per pixel of shift: the shift check needs to pass it), its largest value against SHIFT_PX, and the share of pixels whose lookup
 allowance at SHIFT_PX exceeds the tolerance.
 
     PHONGPACK_EXTRA_MODELS=/path/to/meshes python bench/measure_env_error.py [--quick]
@@ -37,13 +37,12 @@ from phongpack.model.program import ProgramSpec  # noqa: E402
 from phongpack.reference import environment  # noqa: E402
 from phongpack.reference.oracle import shade_details, shade_visibility  # noqa: E402
 from phongpack.resources import DEMO_MODELS  # noqa: E402
-from phongpack.verify.check import DEFAULT_TOL, compute_visibility, edge_neighbours, gated_error  # noqa: E402
+from phongpack.verify.check import (DEFAULT_TOL, compute_visibility, default_max_abs, edge_neighbours,  # noqa: E402
+                                    gated_error)
 
 SOURCES = ("gpu", "raycast")
 VARIANTS = ("mirror", "glass", "dispersion", "phong")  # phong with reflectivity 0.5
 ENVIRONMENTS = ("checker", "sky")
-#: Errors below this are float32 rounding of the colour itself, not a moved sample.
-FLOOR = 5e-5
 
 
 def meshes() -> list[Path]:
@@ -91,8 +90,10 @@ def main() -> None:
                                             if n.covered.any()]
                             excuse = details.jump > DEFAULT_TOL
                             error = gated_error(gpu, details.image, alternatives, excuse, slack[0.0])
-                            moved = (error > FLOOR) & (per_px > 0)
-                            implied = np.where(moved, (error - FLOOR) / np.where(per_px > 0, per_px, 1.0), 0.0)
+                            # What check judges: the error beyond the max-abs gate must be covered.
+                            gate = default_max_abs(source, max(m.shininess for m in frame.materials))
+                            moved = (error > gate) & (per_px > 0)
+                            implied = np.where(moved, (error - gate) / np.where(per_px > 0, per_px, 1.0), 0.0)
                             unexplained = int(np.count_nonzero((error > DEFAULT_TOL) & (per_px == 0)))
                             # The third largest: check allows SLACK_PIXELS (2) stray pixels.
                             value = float(np.sort(implied.ravel())[-3])

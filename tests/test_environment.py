@@ -479,3 +479,15 @@ def test_render_leaves_seamless_filtering_off_for_the_next_user(gl_renderer):
     cube = CubeMap(faces)
     assert np.abs(gl - cube.sample(d, False)).max() < GPU_TOL["f4", False]
     assert np.abs(gl - cube.sample(d, True)).max() > 0.1
+
+
+def test_an_es_without_float_filtering_refuses_the_environment_in_one_line(gles_renderer, tmp_path, capsys, monkeypatch):
+    from phongpack.errors import EnvMapError
+    from phongpack.model.scene import Scene
+
+    assert gles_renderer.float_cube_filtering  # llvmpipe has OES_texture_float_linear
+    monkeypatch.setattr(gles_renderer, "float_cube_filtering", False)
+    with pytest.raises(EnvMapError, match=r"^environment: this OpenGL ES has no OES_texture_float_linear.*api=gl$"):
+        gles_renderer.render(MODELS / "torus.obj", Scene(width=16, height=16), shading="glass")
+    # The lit variants need no cube map and still draw.
+    assert gles_renderer.render(MODELS / "torus.obj", Scene(width=16, height=16), shading="phong")[..., 3].any()

@@ -251,22 +251,31 @@ float pp_fresnel(float cos_i, float cos_t, float eta) {
 
 // Glass of index ior: a front face is entered from air (n1 = 1, n2 = ior), a back face left
 // (n1 = ior, n2 = 1). The refracted ray t = refract(-v, n, n1 / n2) (Snell's law) and the
-// reflected ray r are mixed by the exact Fresnel reflectance F: (1 - F) E(t) + F E(r). Past the
-// critical angle refract gives 0 (total internal reflection) and the colour is E(r).
-// n: unit normal as interpolated (not yet turned to the viewer), v: unit view vector.
-vec3 pp_glass(vec3 n, vec3 v, float ior) {
+// reflected ray r = reflect(-v, n) are mixed by the exact Fresnel reflectance F:
+// (1 - F) E(t) + F E(r). Past the critical angle refract gives 0 (total internal reflection) and
+// the colour is E(r). n: unit normal as interpolated (turned to the viewer here), v: unit view
+// vector, reflected: E(r) (pp_mirror with the turned normal; no index is in it, so the channels
+// of dispersion share one lookup of it).
+vec3 pp_glass_with(vec3 n, vec3 v, float ior, vec3 reflected) {
     vec3 nf = pp_facing_normal(n);
     float eta = gl_FrontFacing ? 1.0 / ior : ior;
-    vec3 r = reflect(-v, nf);
     vec3 t = refract(-v, nf, eta);
-    if (t == vec3(0.0)) return pp_environment(r);
+    if (t == vec3(0.0)) return reflected;
     float fresnel = pp_fresnel(max(dot(nf, v), 0.0), max(-dot(nf, t), 0.0), eta);
-    return mix(pp_environment(t), pp_environment(r), fresnel);
+    return mix(pp_environment(t), reflected, fresnel);
 }
 
-// Dispersion: glass with its own index per colour channel, each channel taken from its own ray.
+// Glass of index ior (pp_glass_with, the reflected ray looked up here).
+vec3 pp_glass(vec3 n, vec3 v, float ior) {
+    return pp_glass_with(n, v, ior, pp_mirror(pp_facing_normal(n), v));
+}
+
+// Dispersion: glass with its own index per colour channel, each channel taken from its own
+// refracted ray; the reflected ray is the same for all three.
 vec3 pp_dispersion(vec3 n, vec3 v, vec3 ior) {
-    return vec3(pp_glass(n, v, ior.r).r, pp_glass(n, v, ior.g).g, pp_glass(n, v, ior.b).b);
+    vec3 reflected = pp_mirror(pp_facing_normal(n), v);
+    return vec3(pp_glass_with(n, v, ior.r, reflected).r, pp_glass_with(n, v, ior.g, reflected).g,
+                pp_glass_with(n, v, ior.b, reflected).b);
 }
 // end chunks/environment.glsl
 

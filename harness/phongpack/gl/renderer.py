@@ -239,6 +239,8 @@ class Renderer:
         self._vertex_lit: set[int] = set()
         self._environments: list[tuple[object, moderngl.TextureCube]] = []  # (CubeMap, its GL texture)
         self._background_vao: moderngl.VertexArray | None = None
+        # Whether float cube maps filter linearly: always on desktop GL; ES needs an extension.
+        self.float_cube_filtering = self.api == "gl" or "GL_OES_texture_float_linear" in self.ctx.extensions
 
     @property
     def backend(self) -> str:
@@ -630,22 +632,23 @@ class Renderer:
     def environment_texture(self, cube) -> moderngl.TextureCube:
         """The GL cube map of a :class:`~phongpack.reference.environment.CubeMap` (uploaded once; the
         last few are kept): its faces as float32 RGBA, GL_LINEAR, no mipmaps, clamped to the edge.
-        Float texels keep the oracle's faces to float32 rounding; OpenGL ES filters them only with
-        OES_texture_float_linear, and without it half floats are uploaded (rounding 2^-11 relative)."""
+        Float texels keep the oracle's faces to float32 rounding. OpenGL ES filters them only with
+        OES_texture_float_linear; without it the environment is refused (half floats would round
+        the texels by 2^-11, which the oracle does not model)."""
+        if not self.float_cube_filtering:
+            raise EnvMapError("environment: this OpenGL ES has no OES_texture_float_linear, so it cannot filter the "
+                              f"float cube map the oracle models; use {opt('api', 'gl')}")
         for known, texture in self._environments:
             if known is cube:
                 return texture
-        dtype = "f4"
-        if self.api == "gles" and "GL_OES_texture_float_linear" not in self.ctx.extensions:
-            dtype = "f2"
         limit = int(self.info.get("GL_MAX_CUBE_MAP_TEXTURE_SIZE", 2048))
         if cube.size > limit:
             raise EnvMapError(f"environment: {cube.size} x {cube.size} cube faces are larger than this "
                               f"OpenGL's GL_MAX_CUBE_MAP_TEXTURE_SIZE ({limit}); give a smaller [environment] size")
         # RGBA: OpenGL ES has no filterable three-channel float format to ask for by size.
-        data = np.ones((6, cube.size, cube.size, 4), dtype=np.float32 if dtype == "f4" else np.float16)
+        data = np.ones((6, cube.size, cube.size, 4), dtype=np.float32)
         data[..., :3] = cube.faces
-        texture = self.ctx.texture_cube((cube.size, cube.size), 4, data.tobytes(), dtype=dtype)
+        texture = self.ctx.texture_cube((cube.size, cube.size), 4, data.tobytes(), dtype="f4")
         texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
         texture.repeat_x = texture.repeat_y = False  # GL_CLAMP_TO_EDGE (seamless filtering reads across)
         self._environments.append((cube, texture))
