@@ -606,10 +606,11 @@ def environment_colour(shading: str, cube: CubeMap, n: np.ndarray, v: np.ndarray
 #: source: float32 rounding of the interpolation (gpu) and, with raycast, the rasteriser's
 #: sub-pixel snapping of the vertices. An environment lookup's direction can turn fast across the
 #: screen (at a sphere's rim a mirror's reflection sweeps tenths of a radian per pixel), so that
-#: shift moves the sample. bench/measure_env_error.py measured at most 9.8e-5 px (gpu) and
-#: 2.4e-4 px (raycast) over the bundled and real models, both procedural environments, 64 and
-#: 256 pixels; these are about three times that (docs/oracle.md).
-SHIFT_PX = {"gpu": 3e-4, "raycast": 8e-4}
+#: shift moves the sample. bench/measure_env_error.py: the shift check needs (error beyond the
+#: max-abs gate) is at most 8.3e-5 px (gpu) and 6.4e-5 px (raycast) over the bundled and real
+#: models, both procedural environments, 64 to 512 pixels; 3e-4 is 3.6 and 4.7 times that
+#: (docs/oracle.md).
+SHIFT_PX = {"gpu": 3e-4, "raycast": 3e-4}
 
 
 def direction_rate(directions: np.ndarray, covered: np.ndarray) -> np.ndarray:
