@@ -350,6 +350,32 @@ def test_your_files_without_the_map_option_get_a_note_and_fail_the_check(tmp_pat
     assert "reads no" not in capsys.readouterr().out
 
 
+def test_your_files_without_the_reflection_option_get_a_note_and_fail_the_check(tmp_path, capsys):
+    # A scene's reflectivity is not in the model file, so only the resolved frame can tell.
+    from phongpack.resources import glsl_dir
+
+    dist = glsl_dir() / "dist" / "330"
+    (tmp_path / "shiny.toml").write_text('[environment]\nprocedural = "sky"\nsize = 8\n'
+                                         "[material]\nreflectivity = 0.5\n")
+    args = ["check", str(MODELS / "sphere_low.obj"), "--size", "32x32", "--visibility", "gpu",
+            "--scene", str(tmp_path / "shiny.toml"),
+            "--vertex", str(dist / "phong.vert"), "--fragment", str(dist / "phong.frag")]
+    assert main(args) == 1  # the copy draws no mirror; the oracle mixes half of one in
+    out = capsys.readouterr().out
+    assert "reads no u_material_reflectivity" in out and "turn on PP_REFLECTION" in out
+    for stage in ("vert", "frag"):  # turn the option on in both files, as docs/shaders.md says
+        text = (dist / f"phong.{stage}").read_text()
+        text = text.replace("// #define PP_REFLECTION 1", "#define PP_REFLECTION 1", 1)
+        (tmp_path / f"phong.{stage}").write_text(text)
+    args[-3], args[-1] = str(tmp_path / "phong.vert"), str(tmp_path / "phong.frag")
+    assert main(args) == 0
+    assert "reads no" not in capsys.readouterr().out
+    # gouraud ignores reflectivity (docs/equation.md): its files draw the oracle's colour, no note.
+    args[-3], args[-1] = str(dist / "gouraud.vert"), str(dist / "gouraud.frag")
+    assert main(args) == 0
+    assert "reads no" not in capsys.readouterr().out
+
+
 def test_no_feature_note_for_the_folder_variants_of_a_mixed_model(capsys):
     assert main(["check", str(MODELS / "scene.glb"), "--size", "24x24", "--visibility", "gpu"]) == 0
     assert "reads no" not in capsys.readouterr().out

@@ -26,7 +26,7 @@ from ..model.textures import Texture
 from ..model.variants import Features
 from ..reference.visibility import Visibility
 from ..model.program import OUR_UNIFORMS, Interface, ProgramSpec, expected_names
-from ..model.variants import ENVIRONMENT_VARIANTS, VARIANTS, variant_features
+from ..model.variants import ENVIRONMENT_VARIANTS, REFLECTING_VARIANTS, VARIANTS, variant_features
 from .shaders import (DEFAULT_MAX_LIGHTS, ProgramCache, default_glsl_dir, open_shader_folder, source_hash,
                       variant_defines)
 
@@ -235,6 +235,7 @@ class Renderer:
         self.last_program: moderngl.Program | None = None  # what render_frame drew with last
         self.last_programs: list[moderngl.Program] = []  # ... per primitive
         self.last_camera = None  # the camera of that frame (a baseline records it)
+        self.last_materials: tuple[Material, ...] = ()  # ... and its resolved materials (scene keys applied)
         # Programs that light in the vertex stage (the gouraud variants): drawn in one pass.
         self._vertex_lit: set[int] = set()
         self._environments: list[tuple[object, moderngl.TextureCube]] = []  # (CubeMap, its GL texture)
@@ -306,18 +307,25 @@ class Renderer:
             # The programs the last frame drew each primitive with, when it drew this model.
             drawn = self.last_programs if len(self.last_programs) == len(loaded.primitives) else []
             if shading not in ENVIRONMENT_VARIANTS:  # which read no map or colour by design
-                notes += self.feature_notes(drawn or [program] * len(loaded.primitives), loaded, interface, label)
+                # The frame's materials carry the scene's reflectivity; the file's do not.
+                materials = self.last_materials if drawn else ()
+                reflecting = shading in REFLECTING_VARIANTS  # gouraud ignores reflectivity
+                notes += self.feature_notes(drawn or [program] * len(loaded.primitives), loaded, interface, label,
+                                            materials if reflecting else ())
         return notes
 
     @staticmethod
     def feature_notes(programs: Sequence[moderngl.Program], loaded: LoadedMesh, interface: Interface,
-                      label: str) -> list[str]:
+                      label: str, materials: "Sequence[Material]" = ()) -> list[str]:
         """What the model has that the program drawing a primitive does not read (a map, vertex
-        colours): drawn without it, while the oracle draws the model as its file says."""
+        colours, and with ``materials``, the frame's resolved ones, a reflectivity above 0): drawn
+        without it, while the oracle draws the model as its file and scene say."""
         needs = {"a_color": "vertex colours", "u_diffuse_map": "a diffuse map",
-                 "u_specular_map": "a specular map", "u_emission_map": "an emission map"}
+                 "u_specular_map": "a specular map", "u_emission_map": "an emission map",
+                 "u_material_reflectivity": "a material reflectivity above 0"}
         option = {"a_color": "PP_VERTEX_COLOR", "u_diffuse_map": "PP_DIFFUSE_MAP",
-                  "u_specular_map": "PP_SPECULAR_MAP", "u_emission_map": "PP_EMISSION_MAP"}
+                  "u_specular_map": "PP_SPECULAR_MAP", "u_emission_map": "PP_EMISSION_MAP",
+                  "u_material_reflectivity": "PP_REFLECTION"}
         lacking: set[str] = set()
         for i, program in enumerate(programs):
             f = loaded.features(i)
@@ -326,6 +334,10 @@ class Renderer:
                 name = interface.attribute(ours) if ours.startswith("a_") else interface.uniform(ours)
                 if on and name not in program:
                     lacking.add(ours)
+            # PP_REFLECTION off drops the sampler and ρ: the oracle still mixes the mirror in.
+            name = interface.uniform("u_material_reflectivity")
+            if materials and materials[loaded.primitives[i].material].reflectivity > 0.0 and name not in program:
+                lacking.add("u_material_reflectivity")
         missing = [ours for ours in needs if ours in lacking]
         if not missing:
             return []
@@ -588,6 +600,7 @@ class Renderer:
         self.last_program = programs[0]
         self.last_programs = programs
         self.last_camera = frame.camera
+        self.last_materials = tuple(frame.materials)
         ours = {interface.uniform(name) for name in OUR_UNIFORMS}
         background = self._background_program() if frame.environment.background else None
         with self.ctx:
