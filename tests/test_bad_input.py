@@ -380,7 +380,11 @@ ENV_CASES = [
     ("two-sources", '[environment]\nprocedural = "sky"\nequirect = "equirect.png"\n',
      "environment: expected exactly one of cube, equirect and procedural; got equirect and procedural"),
     ("no-source", "[environment]\nsize = 8\n",
-     "environment: expected exactly one of cube, equirect and procedural; got none"),
+     'environment: expected exactly one of cube, equirect and procedural; got none (procedural = "checker" is '
+     'the default)\n'),
+    ("background-only", "[environment]\nbackground = true\n",
+     'environment: expected exactly one of cube, equirect and procedural; got none (procedural = "checker" is '
+     'the default)\n'),
     ("unknown-procedural", '[environment]\nprocedural = "mirror"\n',
      "environment.procedural: expected one of 'checker', 'sky'; got \"mirror\""),
     *[(f"size-{label}", f'[environment]\nprocedural = "sky"\nsize = {value}\n',

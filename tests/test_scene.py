@@ -265,3 +265,13 @@ def test_the_documented_scene_file_loads_with_the_defaults_it_states():
     np.testing.assert_array_equal(scene.material.ior, DEFAULT_IOR)
     assert scene.material.reflectivity == 0.0
     assert scene.environment == replace(DEFAULT_ENVIRONMENT, size=DEFAULT_ENVIRONMENT_SIZE)
+    # Every key the parser accepts is in the listing (cube and equirect as commented alternatives).
+    from phongpack.model import scene as scene_module
+
+    tables = {"camera": scene_module._CAMERA_KEYS, "material": scene_module._MATERIAL_KEYS,
+              "[lights]": scene_module._LIGHT_KEYS, "model": scene_module._MODEL_KEYS,
+              "render": scene_module._RENDER_KEYS, "environment": scene_module._ENVIRONMENT_KEYS}
+    for table, keys in tables.items():
+        section = re.search(rf"(?ms)^\[{re.escape(table)}\].*?(?=^\[|\Z)", block).group(0)
+        for key in keys:
+            assert re.search(rf"(?m)^#? ?{key} = ", section), f"[{table}] {key}"

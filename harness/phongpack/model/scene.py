@@ -273,7 +273,8 @@ def parse_environment(data: Any, base_dir: Path | None = None, where: str = "env
     data = _table(data, where, _ENVIRONMENT_KEYS)
     given = [key for key in ("cube", "equirect", "procedural") if key in data]
     if len(given) != 1:
-        got = "none" if not given else " and ".join(given)
+        # A table with only size or background gets no default source: name the default's key.
+        got = 'none (procedural = "checker" is the default)' if not given else " and ".join(given)
         raise SceneError(f"{where}: expected exactly one of cube, equirect and procedural; got {got}")
     kind = given[0]
     size = None
