@@ -2,11 +2,12 @@
 
 An environment lookup's direction can turn fast across the screen (a mirror sphere's rim sweeps
 tenths of a radian per pixel), so the sub-pixel distance between the point the GPU shades and
-the oracle's moves the sample. The oracle allows, per pixel,
+the oracle's moves the colour. The oracle allows, per pixel,
 
-    SHIFT_PX[source] * rate * S * share * contrast
+    SHIFT_PX[source] * rate + ANGLE_RAD[reflect or refract] * S * sum(share * contrast)
 
-(rate: radians per pixel the lookup's direction turns; S: texels per face side; share: the
+(rate: how fast the pixel's colour changes per pixel of screen, from the pixel shaded again
+1/16 pixel right and down on its own triangle's plane; S: texels per face side; share: a
 lookup's weight in the colour; contrast: the range of the 2 x 2 texels filtered). This script
 renders every bundled model (and PHONGPACK_EXTRA_MODELS when set) with mirror, glass,
 dispersion and Phong with reflectivity 0.5, in the checker and sky environments, at 64 and 256
@@ -16,6 +17,7 @@ allowance per pixel of shift: the shift check needs to pass it), its largest val
 allowance at SHIFT_PX exceeds the tolerance.
 
     PHONGPACK_EXTRA_MODELS=/path/to/meshes python bench/measure_env_error.py [--quick]
+        [--sizes 768 ...] [--models bunny.ply CesiumMilkTruck.glb ...]
 """
 
 from __future__ import annotations
@@ -50,18 +52,38 @@ def meshes() -> list[Path]:
     paths = [ROOT / "models" / name for name in DEMO_MODELS]
     extra = os.environ.get("PHONGPACK_EXTRA_MODELS")
     if extra:
-        paths += sorted(p for p in Path(extra).iterdir() if p.suffix.lower() in (".ply", ".stl", ".obj", ".off"))
+        paths += sorted(p for p in Path(extra).iterdir()
+                        if p.suffix.lower() in (".ply", ".stl", ".obj", ".off", ".glb", ".gltf"))
     return paths
 
 
+def options(argv: list[str]) -> tuple[tuple[int, ...], set[str] | None]:
+    """(sizes, model file names or None for all) from --quick, --sizes N ... and --models NAME ..."""
+    sizes: tuple[int, ...] = (64, 256) if "--quick" in argv else (64, 256, 512)
+    models = None
+    for flag in ("--sizes", "--models"):
+        if flag in argv:
+            values = []
+            for item in argv[argv.index(flag) + 1:]:
+                if item.startswith("--"):
+                    break
+                values.append(item)
+            if flag == "--sizes":
+                sizes = tuple(int(v) for v in values)
+            else:
+                models = set(values)
+    return sizes, models
+
+
 def main() -> None:
-    quick = "--quick" in sys.argv
-    sizes = (64, 256) if quick else (64, 256, 512)
+    sizes, only = options(sys.argv[1:])
     shipped = dict(environment.SHIFT_PX)
     worst: dict[str, tuple[float, str]] = defaultdict(lambda: (0.0, ""))
     loose = defaultdict(lambda: [0, 0])  # source -> [pixels whose allowance exceeds tol, pixels]
     with phongpack.Renderer(backend="egl") as renderer:
         for path in meshes():
+            if only is not None and path.name not in only:
+                continue
             try:
                 base = phongpack.load_mesh(path)
             except Exception as exc:  # a mesh trimesh cannot load is reported, not fatal

@@ -606,11 +606,19 @@ def environment_colour(shading: str, cube: CubeMap, n: np.ndarray, v: np.ndarray
 #: source: float32 rounding of the interpolation (gpu) and, with raycast, the rasteriser's
 #: sub-pixel snapping of the vertices. An environment lookup's direction can turn fast across the
 #: screen (at a sphere's rim a mirror's reflection sweeps tenths of a radian per pixel), so that
-#: shift moves the sample. bench/measure_env_error.py: the shift check needs (error beyond the
-#: max-abs gate) is at most 8.3e-5 px (gpu) and 6.4e-5 px (raycast) over the bundled and real
-#: models, both procedural environments, 64 to 512 pixels; 3e-4 is 3.6 and 4.7 times that
-#: (docs/oracle.md).
-SHIFT_PX = {"gpu": 3e-4, "raycast": 3e-4}
+#: shift moves the colour. bench/measure_env_error.py: the shift check needs (error beyond the
+#: max-abs gate and ANGLE_RAD's part) is at most 4e-5 px at 64 to 512 pixels over the bundled and
+#: real models and both procedural environments, and up to 2.8e-4 (gpu) and 4.4e-4 (raycast) px
+#: at 768 on the bunny and the milk truck; these are 1.8 times the latter (docs/oracle.md).
+SHIFT_PX = {"gpu": 5e-4, "raycast": 8e-4}
+
+#: How far (radians) the GPU's lookup direction may lie from the oracle's wherever the pixel is,
+#: by what computes it: float32 rounding of GLSL's reflect (measured to 1.7e-7, with the normal
+#: and view vector's own rounding) and refract (measured to 3.5e-6 by tests/test_environment.py's
+#: probe). A refracted ray's rounding shows: on the CesiumMilkTruck at 768 px a region of glass
+#: is off by 5e-4 in one channel, 2.3e-6 rad at S = 256, which a shift would explain only at
+#: 1.4e-3 px.
+ANGLE_RAD = {"reflect": 1e-6, "refract": 5e-6}
 
 
 def direction_rate(directions: np.ndarray, covered: np.ndarray) -> np.ndarray:

@@ -21,7 +21,7 @@ from ..model.frame import Frame, resolve_frame
 from ..model.meshes import LoadedMesh, as_loaded
 from ..model.scene import Light, Material, Scene, load_scene
 from ..model.variants import DEFAULT_MAX_LIGHTS, ENVIRONMENT_VARIANTS, Features, variant_defines, variant_features
-from .visibility import LastOf, Visibility, raycast_visibility, world_positions
+from .visibility import LastOf, Visibility, pixel_rays, raycast_visibility, world_positions
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..gl.renderer import Renderer
@@ -217,6 +217,68 @@ def _vertex_ranges(loaded: LoadedMesh, group_of_primitive: np.ndarray, group: in
     return np.concatenate(ranges) if ranges else np.zeros(0, dtype=np.int64)
 
 
+#: The step (pixels) of the finite differences behind the environment allowance: small against
+#: a pixel, so that a rate is the one at the pixel centre, large against float64 rounding.
+ALLOWANCE_STEP_PX = 1.0 / 16
+
+
+def _moved_view(loaded: LoadedMesh, frame: Frame, pixels: np.ndarray, triangles: np.ndarray,
+                offset: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """The safe-normalised interpolated normal and view vector, (K, 3) each, where the rays
+    through pixels (K,) moved by ``offset`` pixels meet the planes of triangles (K,): on the
+    triangle, or its plane beyond an edge (the interpolation extended linearly)."""
+    positions = world_positions(loaded, frame)
+    normals = world_normals(loaded, frame)
+    corners = loaded.faces[triangles]
+    a, b, c = (positions[corners[:, k]] for k in range(3))
+    eye, d = pixel_rays(frame, pixels, offset)
+    e1, e2 = b - a, c - a
+    pvec = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, pvec)
+    det = np.where(np.abs(det) < 1e-300, 1e-300, det)  # a ray in the plane: an edge-on triangle
+    tvec = eye - a
+    u = np.einsum("ij,ij->i", tvec, pvec) / det
+    qvec = np.cross(tvec, e1)
+    w = np.einsum("ij,ij->i", d, qvec) / det
+    weights = np.stack([1.0 - u - w, u, w])
+    point = sum(weights[k][:, None] * positions[corners[:, k]] for k in range(3))
+    normal = sum(weights[k][:, None] * normals[corners[:, k]] for k in range(3))
+    return safe_normalize(normal), safe_normalize(eye - point)
+
+
+def _environment_rate(evaluate, shown: np.ndarray, found: list, moves: list, size: int) -> np.ndarray:
+    """How fast the environment a pixel shows changes per pixel of screen, (K,): what a
+    sub-pixel shift of the shading point (SHIFT_PX) moves the colour by, per pixel of shift.
+
+    Two terms, each the larger over a step right and a step down (``moves``: (n, v) there): the
+    colour's own change per pixel (smooth changes, Fresnel's weight between two lookups), and per
+    lookup the angle its direction turns per pixel times ``size`` texels a radian (at most) times
+    its share and texel contrast (``found``), for edges of the environment sharper than the step.
+    ``evaluate(n, v)`` gives (colour (K, 3), lookups) as :func:`environment_colour` does.
+    """
+    rate = np.zeros(len(shown))
+    turn = [np.zeros(len(shown)) for _ in found]
+    for n, v in moves:
+        there, lookups = evaluate(n, v)
+        rate = np.maximum(rate, np.abs(there - shown).max(axis=1) / ALLOWANCE_STEP_PX)
+        for k, ((d0, _), (d1, _)) in enumerate(zip(found, lookups)):
+            cos = np.einsum("ij,ij->i", d0, d1) / np.maximum(np.linalg.norm(d0, axis=1) * np.linalg.norm(d1, axis=1), 1e-300)
+            turn[k] = np.maximum(turn[k], np.arccos(np.clip(cos, -1.0, 1.0)) / ALLOWANCE_STEP_PX)
+    for k, (_, weight) in enumerate(found):
+        rate += turn[k] * size * weight
+    return rate
+
+
+def _environment_slack(rate: np.ndarray, found: list, size: int, shift: float, rays: str) -> np.ndarray:
+    """The allowance (K,) of pixels whose environment changes by ``rate`` (K,) per pixel: the
+    shading point's shift (``shift`` pixels) and the direction's own rounding (ANGLE_RAD of
+    ``rays``, "reflect" or "refract", at most ``size`` texels a radian, times each lookup's share
+    and contrast)."""
+    from .environment import ANGLE_RAD
+
+    return shift * rate + ANGLE_RAD[rays] * size * sum((weight for _, weight in found), np.zeros(len(rate)))
+
+
 @dataclass(frozen=True)
 class OracleImage:
     """The oracle's image of a visibility and what the GPU may rightly differ by, per pixel.
@@ -325,14 +387,15 @@ def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: st
         cube = cube_map(frame.environment)
         seen = (_normalize_columns(n_all).T, _normalize_columns(eye[:, None] - p_all).T,
                 front_facing(loaded, frame, triangles))
-    lookups: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # per slot: directions, weight, filled
+        from .environment import SHIFT_PX
 
-    def note_lookups(idx: np.ndarray, found) -> None:
-        """Keep each environment lookup of pixels ``idx`` in its slot, for the allowance below."""
-        while len(lookups) < len(found):
-            lookups.append((np.zeros((len(pixels), 3)), np.zeros(len(pixels)), np.zeros(len(pixels), dtype=bool)))
-        for (directions, weight), (all_d, all_w, filled) in zip(found, lookups):
-            all_d[idx], all_w[idx], filled[idx] = directions, weight, True
+        shift = SHIFT_PX.get(vis.source, max(SHIFT_PX.values()))
+
+    def moved(idx: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(n, v) of pixels ``idx`` shaded ALLOWANCE_STEP_PX right and down of their centres, on
+        their own triangles' planes: how the environment seen there changes across the screen."""
+        return [_moved_view(loaded, frame, pixels[idx], triangles[idx], offset)
+                for offset in ((ALLOWANCE_STEP_PX, 0.0), (0.0, ALLOWANCE_STEP_PX))]
     for g, (material_index, features) in enumerate(groups):
         idx = np.flatnonzero(pixel_group == g)
         if not len(idx):
@@ -342,9 +405,14 @@ def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: st
             from .environment import environment_colour
 
             n, v, front = (part[idx] for part in seen)
-            shown, found = environment_colour(shading, cube, n, v, front, material.ior)
+
+            def evaluate(n, v, front=front, ior=material.ior):
+                return environment_colour(shading, cube, n, v, front, ior)
+
+            shown, found = evaluate(n, v)
             colour[:, idx] = shown.T
-            note_lookups(idx, found)
+            slack[idx] += _environment_slack(_environment_rate(evaluate, shown, found, moved(idx), cube.size),
+                                             found, cube.size, shift, "reflect" if shading == "mirror" else "refract")
             continue
         if shading == "gouraud":
             ad, spec = ad_all[:, idx], spec_all[:, idx]
@@ -375,24 +443,15 @@ def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: st
 
             n, v, front = (part[idx] for part in seen)
             rho = float(material.reflectivity)
-            mirrored, found = mirror_colour(cube, np.where(front[:, None], n, -n), v)
-            colour[:, idx] = colour[:, idx] * (1.0 - rho) + mirrored.T * rho
-            note_lookups(idx, [(d, w * rho) for d, w in found])
-    if lookups:
-        # A lookup's direction may turn fast across the screen; the shading point's sub-pixel
-        # shift (SHIFT_PX) then moves the sample by rate * shift radians, S texels per radian
-        # at most, each texel changing the colour by at most the contrast times its share.
-        from .environment import SHIFT_PX, direction_rate
 
-        shift = SHIFT_PX.get(vis.source, max(SHIFT_PX.values()))
-        for directions, weight, filled in lookups:
-            field = np.zeros((frame.height * frame.width, 3))
-            field[pixels] = directions
-            mask = np.zeros(frame.height * frame.width, dtype=bool)
-            mask[pixels[filled]] = True
-            rate = direction_rate(field.reshape(frame.height, frame.width, 3),
-                                  mask.reshape(frame.height, frame.width)).reshape(-1)[pixels]
-            slack += shift * rate * cube.size * weight
+            def evaluate(n, v, front=front, rho=rho):
+                mirrored, found = mirror_colour(cube, np.where(front[:, None], n, -n), v)
+                return mirrored * rho, [(d, w * rho) for d, w in found]
+
+            mirrored, found = evaluate(n, v)
+            colour[:, idx] = colour[:, idx] * (1.0 - rho) + mirrored.T
+            slack[idx] += _environment_slack(_environment_rate(evaluate, mirrored, found, moved(idx), cube.size),
+                                             found, cube.size, shift, "reflect")
     flat = image.reshape(-1, 4)
     for c in range(3):
         flat[pixels, c] = colour[c]

@@ -36,18 +36,21 @@ class Visibility:
         return self.triangle >= 0
 
 
-def pixel_rays(frame: Frame, pixels: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def pixel_rays(frame: Frame, pixels: np.ndarray | None = None,
+               offset: tuple[float, float] = (0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
     """World-space origin (3,) and unit directions (H, W, 3) through every pixel centre, or
-    (K, 3) through the pixels of the flat indices ``pixels``."""
+    (K, 3) through the pixels of the flat indices ``pixels``; ``offset`` (dx, dy) moves the
+    points that many pixels right and down from the centres."""
     w, h = frame.width, frame.height
+    dx, dy = offset
     if pixels is None:
-        x = (np.arange(w) + 0.5) / w * 2.0 - 1.0
-        y = 1.0 - (np.arange(h) + 0.5) / h * 2.0
+        x = (np.arange(w) + 0.5 + dx) / w * 2.0 - 1.0
+        y = 1.0 - (np.arange(h) + 0.5 + dy) / h * 2.0
         x, y = np.broadcast_arrays(x[None, :], y[:, None])
     else:
         rows, cols = np.divmod(np.asarray(pixels), w)
-        x = (cols + 0.5) / w * 2.0 - 1.0
-        y = 1.0 - (rows + 0.5) / h * 2.0
+        x = (cols + 0.5 + dx) / w * 2.0 - 1.0
+        y = 1.0 - (rows + 0.5 + dy) / h * 2.0
     ndc = np.stack([x, y, np.ones(x.shape), np.ones(x.shape)], axis=-1)
     inverse = np.linalg.inv(frame.projection @ frame.view)
     far = ndc @ inverse.T
