@@ -607,9 +607,10 @@ def environment_colour(shading: str, cube: CubeMap, n: np.ndarray, v: np.ndarray
 #: sub-pixel snapping of the vertices. An environment lookup's direction can turn fast across the
 #: screen (at a sphere's rim a mirror's reflection sweeps tenths of a radian per pixel), so that
 #: shift moves the colour. bench/measure_env_error.py: the shift check needs (error beyond the
-#: max-abs gate and ANGLE_RAD's part) is at most 4e-5 px at 64 to 512 pixels over the bundled and
-#: real models and both procedural environments, and up to 2.8e-4 (gpu) and 4.4e-4 (raycast) px
-#: at 768 on the bunny and the milk truck; these are 1.8 times the latter (docs/oracle.md).
+#: max-abs gate and ANGLE_RAD's part) is at most 6.9e-5 (gpu) and 5.0e-4 (raycast, the milk
+#: truck's glass) px at 64 to 512 pixels over the bundled and real models and both procedural
+#: environments, and 2.8e-4 and 4.4e-4 px at 768 on the bunny and the milk truck; these are 1.8
+#: and 1.6 times the largest (docs/oracle.md).
 SHIFT_PX = {"gpu": 5e-4, "raycast": 8e-4}
 
 #: How far (radians) the GPU's lookup direction may lie from the oracle's wherever the pixel is,
@@ -619,23 +620,3 @@ SHIFT_PX = {"gpu": 5e-4, "raycast": 8e-4}
 #: is off by 5e-4 in one channel, 2.3e-6 rad at S = 256, which a shift would explain only at
 #: 1.4e-3 px.
 ANGLE_RAD = {"reflect": 1e-6, "refract": 5e-6}
-
-
-def direction_rate(directions: np.ndarray, covered: np.ndarray) -> np.ndarray:
-    """How fast a field of unit-ish directions turns across the screen: (H, W) float64 radians
-    per pixel, the largest angle to a covered 4-neighbour (0 where none is covered).
-
-    directions : (H, W, 3) float64 (any length, not zero where covered); covered : (H, W) bool.
-    """
-    d = directions / np.maximum(np.linalg.norm(directions, axis=2, keepdims=True), 1e-300)
-    rate = np.zeros(covered.shape)
-    for axis in (0, 1):
-        a = [slice(None)] * 2
-        b = [slice(None)] * 2
-        a[axis], b[axis] = slice(1, None), slice(None, -1)
-        both = covered[tuple(a)] & covered[tuple(b)]
-        chord = np.linalg.norm(d[tuple(a)] - d[tuple(b)], axis=2)
-        angle = np.where(both, 2.0 * np.arcsin(np.clip(chord / 2.0, 0.0, 1.0)), 0.0)
-        rate[tuple(a)] = np.maximum(rate[tuple(a)], angle)
-        rate[tuple(b)] = np.maximum(rate[tuple(b)], angle)
-    return rate
