@@ -70,26 +70,13 @@ LOOKUP_COUNTS = (1, 2, 6)
 
 _LOOKUP = "return texture(u_environment, d).rgb;"
 _MIRROR = "return pp_environment(reflect(-v, n));"
-_DISPERSION = "return vec3(pp_glass(n, v, ior.r).r, pp_glass(n, v, ior.g).g, pp_glass(n, v, ior.b).b);"
-#: pp_glass with E(r) looked up once, before the branch (the same colour).
-_GLASS_SHARED = (("if (t == vec3(0.0)) return pp_environment(r);",
-                  "vec3 er = pp_environment(r);\n    if (t == vec3(0.0)) return er;"),
-                 ("mix(pp_environment(t), pp_environment(r), fresnel)", "mix(pp_environment(t), er, fresnel)"))
-#: pp_dispersion with the reflected ray looked up once (it does not depend on the index): four
-#: lookups a pixel instead of six, the same colour.
-_DISPERSION_SHARED = """vec3 nf = pp_facing_normal(n);
-    vec3 r = reflect(-v, nf);
-    vec3 er = pp_environment(r);
-    vec3 c = er;
-    for (int k = 0; k < 3; ++k) {
-        float eta = gl_FrontFacing ? 1.0 / ior[k] : ior[k];
-        vec3 t = refract(-v, nf, eta);
-        if (t != vec3(0.0)) {
-            float fresnel = pp_fresnel(max(dot(nf, v), 0.0), max(-dot(nf, t), 0.0), eta);
-            c[k] = mix(pp_environment(t)[k], er[k], fresnel);
-        }
-    }
-    return c;"""
+#: pp_dispersion as shipped: the reflected ray looked up once for the three channels.
+_DISPERSION = """vec3 reflected = pp_mirror(pp_facing_normal(n), v);
+    return vec3(pp_glass_with(n, v, ior.r, reflected).r, pp_glass_with(n, v, ior.g, reflected).g,
+                pp_glass_with(n, v, ior.b, reflected).b);"""
+#: The same colour with each channel looking the reflected ray up again (nine lookups a pixel,
+#: as an earlier pp_dispersion did): what sharing it saves.
+_DISPERSION_PER_CHANNEL = "return vec3(pp_glass(n, v, ior.r).r, pp_glass(n, v, ior.g).g, pp_glass(n, v, ior.b).b);"
 
 
 def models() -> list[Path]:
@@ -120,10 +107,8 @@ def split_programs(renderer: phongpack.Renderer) -> dict:
       faces): whether texels shared between the lookups (memory) make x6 cheap.
     - lookups x6 same: six lookups along one direction: as cheap as x1 when the compiler
       merges identical lookups.
-    - glass shared r: pp_glass with E(r) looked up once before its total-internal-reflection
-      branch rather than once on each side of it (_GLASS_SHARED).
-    - dispersion shared r: the reflected ray's lookup written once for all three channels
-      (_DISPERSION_SHARED).
+    - dispersion r per channel: each channel looks the reflected ray up again
+      (_DISPERSION_PER_CHANNEL), against the shipped single lookup.
     - glass / dispersion no-env: pp_environment(d) returns 0.5 + 0.5 d, no texture: the optics'
       arithmetic alone (the compiler may then drop the arithmetic of channels never used).
     """
@@ -148,17 +133,11 @@ def split_programs(renderer: phongpack.Renderer) -> dict:
     spread = mirror.text.replace(_MIRROR, f"vec3 r = reflect(-v, n); return ({terms}) / 6.0;")
     out["lookups x6 spread"] = renderer.cached_program("bench-env-lookups-spread", vertex.text, spread)
     _, dispersion = program_sources(renderer.glsl_dir, "dispersion", variant_defines("dispersion", None, 0))
-    shared = dispersion.text.replace(_DISPERSION, _DISPERSION_SHARED)
-    if shared == dispersion.text:
+    per_channel = dispersion.text.replace(_DISPERSION, _DISPERSION_PER_CHANNEL)
+    if per_channel == dispersion.text:
         raise SystemExit("bench_environment: chunks/environment.glsl changed; update split_programs")
-    out["dispersion shared r"] = renderer.cached_program("bench-env-dispersion-shared", vertex.text, shared)
-    _, glass = program_sources(renderer.glsl_dir, "glass", variant_defines("glass", None, 0))
-    text = glass.text
-    for old, new in _GLASS_SHARED:
-        text = text.replace(old, new)
-    if text.count("pp_environment(r)") != 1:
-        raise SystemExit("bench_environment: chunks/environment.glsl changed; update split_programs")
-    out["glass shared r"] = renderer.cached_program("bench-env-glass-shared", vertex.text, text)
+    out["dispersion r per channel"] = renderer.cached_program("bench-env-dispersion-per-channel", vertex.text,
+                                                              per_channel)
     for shading in ("glass", "dispersion"):
         _, fragment = program_sources(renderer.glsl_dir, shading, variant_defines(shading, None, 0))
         text = fragment.text.replace(_LOOKUP, "return 0.5 + 0.5 * d;")
@@ -240,9 +219,9 @@ def gpu_table(renderer: phongpack.Renderer, args) -> None:
                   f"{over['lookups x6 same'] / max(over['lookups x1'], 1e-9):.2f}x; glass = optics "
                   f"{over['glass no-env']:.2f} + lookups {cms['glass'] - cms['glass no-env']:.2f}; dispersion = optics "
                   f"{over['dispersion no-env']:.2f} + lookups {cms['dispersion'] - cms['dispersion no-env']:.2f}; "
-                  f"dispersion / glass {over['dispersion'] / max(over['glass'], 1e-9):.2f}x; shared r / as shipped: glass "
-                  f"{over['glass shared r'] / max(over['glass'], 1e-9):.2f}x, dispersion "
-                  f"{over['dispersion shared r'] / max(over['dispersion'], 1e-9):.2f}x", flush=True)
+                  f"dispersion / glass {over['dispersion'] / max(over['glass'], 1e-9):.2f}x; dispersion with r per "
+                  f"channel / as shipped {over['dispersion r per channel'] / max(over['dispersion'], 1e-9):.2f}x",
+                  flush=True)
 
 
 def environment_size_table(renderer: phongpack.Renderer, args) -> None:
