@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import random
 import sys
 import time
 from dataclasses import replace
@@ -43,7 +42,7 @@ sys.path.insert(0, str(ROOT / "harness"))
 sys.path.insert(0, str(ROOT / "bench"))
 
 import phongpack  # noqa: E402
-from bench_render import image_size, timed_both  # noqa: E402
+from bench_render import image_size, shuffled_rounds  # noqa: E402
 from phongpack.model.program import ProgramSpec  # noqa: E402
 from phongpack.model.scene import Environment, Material, Scene  # noqa: E402
 from phongpack.gl.shaders import program_sources, variant_defines  # noqa: E402
@@ -189,16 +188,7 @@ def gpu_table(renderer: phongpack.Renderer, args) -> None:
             for fn in contenders.values():
                 fn()  # compile, upload the mesh and the cube map, make the framebuffer
             covered = int(np.count_nonzero(contenders["flat"]()[..., 3] > 0))
-            wall: dict[str, list[float]] = {name: [] for name in contenders}
-            cpu: dict[str, list[float]] = {name: [] for name in contenders}
-            order = list(contenders)
-            shuffle = random.Random(width * 31 + height + len(base.faces))
-            for _ in range(args.rounds):
-                shuffle.shuffle(order)  # no contender always runs right after another
-                for name in order:
-                    fps, cpu_fps = timed_both(contenders[name], args.seconds / args.rounds)
-                    wall[name].append(fps)
-                    cpu[name].append(cpu_fps)
+            wall, cpu = shuffled_rounds(contenders, args.seconds, args.rounds, width * 31 + height + len(base.faces))
             print(f"\n{path.name} ({len(base.faces)} triangles) {width}x{height}, {covered} px covered, "
                   f"{len(plain.lights)} lights; load average {os.getloadavg()[0]:.1f}")
             print(f"{'program':>23} {'fps':>8} {'(fastest)':>10} {'ms/frame':>9} {'cpu ms':>7} {'/ blinn (wall)':>15} "
@@ -242,16 +232,7 @@ def environment_size_table(renderer: phongpack.Renderer, args) -> None:
                     l, f, ProgramSpec(shading=s))
         for fn in contenders.values():
             fn()  # bake and upload each environment
-        wall: dict = {key: [] for key in contenders}
-        cpu: dict = {key: [] for key in contenders}
-        order = list(contenders)
-        shuffle = random.Random(len(base.faces))
-        for _ in range(args.rounds):
-            shuffle.shuffle(order)
-            for key in order:
-                fps, cpu_fps = timed_both(contenders[key], args.seconds / args.rounds)
-                wall[key].append(fps)
-                cpu[key].append(cpu_fps)
+        wall, cpu = shuffled_rounds(contenders, args.seconds, args.rounds, len(base.faces))
         for shading in ("mirror", "dispersion"):
             cells = [f"{np.median(wall[shading, size]):.1f} ({1e3 / np.median(cpu[shading, size]):.1f})"
                      for size in ENV_SIZES]

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import random
 import subprocess
 import sys
 import time
@@ -232,8 +233,6 @@ def quick_table(args) -> int:
     """Ratios of the variants (and of --glsl-dirs' programs, drawn by render_frame: the
     front-then-back split for all three) to bound-ours, per round: each contender renders for
     --seconds / --rounds, in a shuffled order each round."""
-    import random
-
     from phongpack.gl.shaders import program_sources, variant_defines
 
     loaded = phongpack.load_mesh(args.model)
@@ -257,16 +256,7 @@ def quick_table(args) -> int:
             for name, colours in BOUNDS.items():
                 program = bound_program(ours, count, colours)
                 contenders[name] = lambda p=program: ours.render_frame(resolved, frame, p)
-            wall: dict[str, list[float]] = {name: [] for name in contenders}
-            cpu: dict[str, list[float]] = {name: [] for name in contenders}
-            order = list(contenders)
-            shuffle = random.Random(count * 7919 + width * 31 + height)
-            for _ in range(args.rounds):
-                shuffle.shuffle(order)  # no contender always runs right after another
-                for name in order:
-                    fps, cpu_fps = timed_both(contenders[name], args.seconds / args.rounds)
-                    wall[name].append(fps)
-                    cpu[name].append(cpu_fps)
+            wall, cpu = shuffled_rounds(contenders, args.seconds, args.rounds, count * 7919 + width * 31 + height)
             bound_wall, bound_cpu = np.array(wall["bound-ours"]), np.array(cpu["bound-ours"])
             for name in contenders:
                 print(f"{width:>4}x{height:<4} {count:>6} {name:>36} {np.median(wall[name]):>8.1f} "
@@ -289,6 +279,24 @@ def timed_both(fn, seconds: float, warmup: int = 2) -> tuple[float, float]:
         elapsed = time.perf_counter() - start
         if elapsed >= seconds and frames >= 3:
             return frames / elapsed, frames / max(time.process_time() - cpu_start, 1e-9)
+
+
+def shuffled_rounds(contenders: dict, seconds: float, rounds: int, seed: int
+                    ) -> tuple[dict[str, list[float]], dict[str, list[float]]]:
+    """(wall, CPU) frames per second of each contender, one figure per round: ``rounds`` rounds
+    of ``seconds / rounds`` each, in an order shuffled each round (seeded by ``seed``), so that
+    no contender always runs right after another and a slow spell of the machine hits them all."""
+    wall: dict[str, list[float]] = {name: [] for name in contenders}
+    cpu: dict[str, list[float]] = {name: [] for name in contenders}
+    order = list(contenders)
+    shuffle = random.Random(seed)
+    for _ in range(rounds):
+        shuffle.shuffle(order)
+        for name in order:
+            fps, cpu_fps = timed_both(contenders[name], seconds / rounds)
+            wall[name].append(fps)
+            cpu[name].append(cpu_fps)
+    return wall, cpu
 
 
 def main() -> int:
