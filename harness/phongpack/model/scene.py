@@ -332,23 +332,13 @@ def parse_environment(data: Any, base_dir: Path | None = None, where: str = "env
 def image_size(path: Path, where: str) -> tuple[int, int]:
     """(width, height) from an image file's header (its texels are not decoded), or SceneError
     naming ``where`` and the file."""
-    import warnings
-
-    from PIL import Image, UnidentifiedImageError
+    from .images import ImageProblem, opened_image
 
     try:
-        # A big environment (a 16k equirect) passes Pillow's warning size: it is what was asked for.
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
-            with Image.open(path) as picture:
-                return int(picture.width), int(picture.height)
-    except Image.DecompressionBombError as exc:
-        raise SceneError(f"{where}: {path}: too large for Pillow to read ({exc})") from None
-    except (UnidentifiedImageError, SyntaxError, ValueError):
-        raise SceneError(f"{where}: {path}: not an image Pillow can read (expected PNG, JPEG or another "
-                         f"image format)") from None
-    except OSError as exc:
-        raise SceneError(f"{where}: {path}: cannot read image ({exc.strerror or exc})") from None
+        with opened_image(path) as picture:
+            return int(picture.width), int(picture.height)
+    except ImageProblem as problem:
+        raise SceneError(f"{where}: {path}: {problem.describe()}") from None
 
 
 def parse_light(data: Any, where: str) -> Light:

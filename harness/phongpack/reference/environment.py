@@ -356,30 +356,17 @@ def bake(name: str, size: int) -> np.ndarray:
 def _read_rgba(path: str | Path, what: str, field: str | None = None) -> np.ndarray:
     """An image file as (H, W, 4) uint8 in file row order (top row first), or EnvMapError naming
     the file (after ``field``, the scene field that gave it, when known)."""
-    import warnings
-
-    from PIL import Image, UnidentifiedImageError
+    from ..model.images import ImageProblem, opened_image
 
     path = Path(path)
     where = f"{field}: {path}" if field else str(path)
     if not path.is_file():
         raise EnvMapError(f"{where}: {what} not found" if not path.exists() else f"{where}: {what} is not a file")
     try:
-        # A big environment (a 16k equirect) passes Pillow's warning size: it is what was asked for.
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
-            with Image.open(path) as image:
-                return np.asarray(image.convert("RGBA"), dtype=np.uint8)
-    except Image.DecompressionBombError as exc:
-        raise EnvMapError(f"{where}: {what} too large for Pillow to read ({exc})") from None
-    except (UnidentifiedImageError, SyntaxError, ValueError):
-        raise EnvMapError(f"{where}: {what} is not an image Pillow can read (expected PNG, JPEG or "
-                          f"another image format)") from None
-    except OSError as exc:
-        # A file whose header reads but whose data does not (truncated, corrupt) has no errno:
-        # Pillow's own words say what went wrong.
-        reason = exc.strerror or str(exc) or type(exc).__name__
-        raise EnvMapError(f"{where}: cannot read {what} ({reason})") from None
+        with opened_image(path) as image:
+            return np.asarray(image.convert("RGBA"), dtype=np.uint8)
+    except ImageProblem as problem:
+        raise EnvMapError(f"{where}: {problem.describe(what)}") from None
 
 
 def equirect_to_faces(texture: Texture, size: int, where: str | None = None) -> np.ndarray:

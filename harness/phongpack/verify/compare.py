@@ -283,7 +283,6 @@ def run(options: "CompareOptions") -> int:
     """The ``compare`` tool: the grid, its turntable and its page; returns the exit status."""
     from .check import parse_variants
     from ..model.scene import load_scene
-    from ..model.variants import VARIANTS
 
     if options.shading and options.shading != "all":
         variants = parse_variants(options.shading)
