@@ -626,9 +626,9 @@ class Renderer:
                 items.append((gpu.vao(self.ctx, prog, interface), 3 * prim.face_start, 3 * prim.face_count,
                               front_face(model), prepare))
             environment = interface.uniform("u_environment")
-            if any(environment in self._members(prog) for prog in programs):
-                self._bind_environment(frame, [prog for prog in dict.fromkeys(programs)
-                                               if environment in self._members(prog)], environment)
+            seeing = [prog for prog in dict.fromkeys(programs) if environment in self._members(prog)]
+            if seeing:
+                self._bind_environment(frame, seeing, environment)
             if background is not None:
                 items.append(self._background_item(frame, background))
             clear = (*(float(c) for c in frame.background), 0.0)
@@ -636,7 +636,7 @@ class Renderer:
             # worth it only where the fragments do the lighting (bench/bench_render.py).
             split = not all(prog.glo in self._vertex_lit for prog in programs)
             image = self.draw(items, frame.width, frame.height, clear, split=split)
-            if self.api == "gl":
+            if self.api == "gl" and (seeing or background is not None):
                 # Back to GL's default (off), as draw() leaves its state: the pytest plugin hands
                 # this context to users' code, whose own cube maps would otherwise filter seamlessly.
                 self.ctx.disable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)
