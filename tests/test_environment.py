@@ -491,3 +491,19 @@ def test_an_es_without_float_filtering_refuses_the_environment_in_one_line(gles_
         gles_renderer.render(MODELS / "torus.obj", Scene(width=16, height=16), shading="glass")
     # The lit variants need no cube map and still draw.
     assert gles_renderer.render(MODELS / "torus.obj", Scene(width=16, height=16), shading="phong")[..., 3].any()
+
+
+def test_gouraud_says_it_ignores_reflectivity(tmp_path, capsys):
+    from phongpack.cli import main
+
+    scene = tmp_path / "s.toml"
+    scene.write_text("[material]\nreflectivity = 0.5\n")
+    args = [str(MODELS / "torus.obj"), "--scene", str(scene), "--size", "24x16"]
+    assert main(["render", *args, "--shading", "gouraud", "-o", str(tmp_path / "g.png")]) == 0
+    out = capsys.readouterr().out
+    assert "note: gouraud from" in out and "ignores the material reflectivity" in out
+    assert main(["render", *args, "--shading", "phong", "-o", str(tmp_path / "p.png")]) == 0
+    assert "reflectivity" not in capsys.readouterr().out  # phong reads it: nothing to say
+    scene.write_text("[material]\nreflectivity = 0.0\n")
+    assert main(["render", *args, "--shading", "gouraud", "-o", str(tmp_path / "g0.png")]) == 0
+    assert "reflectivity" not in capsys.readouterr().out

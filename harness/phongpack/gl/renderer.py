@@ -314,6 +314,9 @@ class Renderer:
                 reflecting = shading in REFLECTING_VARIANTS  # gouraud ignores reflectivity
                 notes += self.feature_notes(drawn or [program] * len(loaded.primitives), loaded, interface, label,
                                             materials if reflecting else ())
+                if shading == "gouraud" and any(m.reflectivity > 0.0 for m in materials):
+                    notes.append(f"{label} ignores the material reflectivity (Gouraud has no per-fragment "
+                                 f"normal to reflect with); phong and blinn-phong mix it in")
         return notes
 
     @staticmethod
