@@ -112,7 +112,8 @@ def main() -> None:
                             excuse = details.jump > DEFAULT_TOL
                             error = gated_error(gpu, details.image, alternatives, excuse, slack[0.0])
                             # What check judges: the error beyond the max-abs gate must be covered.
-                            gate = default_max_abs(source, max(m.shininess for m in frame.materials))
+                            shininess = max(m.shininess for m in frame.materials) if variant == "phong" else 0.0
+                            gate = default_max_abs(source, shininess)  # as check_variant: no shininess read
                             moved = (error > gate) & (per_px > 0)
                             implied = np.where(moved, (error - gate) / np.where(per_px > 0, per_px, 1.0), 0.0)
                             unexplained = int(np.count_nonzero((error > DEFAULT_TOL) & (per_px == 0)))

@@ -25,7 +25,7 @@ from .metrics import Metrics, compare, diff_heatmap, png_bytes, side_by_side
 from ..reference.oracle import shade_details, shade_visibility
 from ..gl.renderer import Renderer
 from ..model.program import ProgramSpec
-from ..model.variants import VARIANTS
+from ..model.variants import ENVIRONMENT_VARIANTS, VARIANTS
 from ..reference.visibility import Visibility, coincident_twins, raycast_visibility
 
 #: Per-channel tolerance on linear colour: 0.3% of mid-grey is 1.5e-3; float32 errors measured
@@ -177,7 +177,9 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
         vis = compute_visibility(visibility_source, loaded, frame, renderer)
     if max_abs is not None and not 0 < max_abs < float("inf"):
         raise PhongpackError(f"max_abs: expected a positive number; got {max_abs!r}")
-    shininess = max(m.shininess for m in frame.materials)
+    # The environment variants read no shininess: their gate is the one of shininess 0.
+    reads_shininess = variant not in ENVIRONMENT_VARIANTS
+    shininess = max(m.shininess for m in frame.materials) if reads_shininess else 0.0
     gate = default_max_abs(visibility_source, shininess) if max_abs is None else float(max_abs)
     details = shade_details(loaded, frame, vis, variant, specular)
     oracle, jump, slack = details.image, details.jump, details.slack
@@ -198,7 +200,7 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
         metrics = replace(metrics, over_tol_pixels=over, over_tol_fraction=over / max(metrics.pixels, 1))
     # The same n.l jump, judged against the max-abs gate when that is the tighter of the two.
     errors = gated_error(gpu, oracle, alternatives, jump > min(tol, gate), slack)
-    if max_abs is None and len(frame.materials) > 1:
+    if max_abs is None and len(frame.materials) > 1 and reads_shininess:
         # Each pixel judged at its own material's shininess: one shiny primitive must not
         # loosen the gate for the others.
         a, b = DEFAULT_MAX_ABS[visibility_source]
