@@ -22,7 +22,6 @@ allowance at SHIFT_PX exceeds the tolerance.
 
 from __future__ import annotations
 
-import os
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -37,23 +36,13 @@ from phongpack.model.scene import Environment, Material, Scene  # noqa: E402
 from phongpack.model.program import ProgramSpec  # noqa: E402
 from phongpack.reference import environment  # noqa: E402
 from phongpack.reference.oracle import shade_details, shade_visibility  # noqa: E402
-from phongpack.resources import DEMO_MODELS  # noqa: E402
+from measure_check_error import meshes  # noqa: E402 (the same model set as the lit gate's)
 from phongpack.verify.check import (DEFAULT_TOL, compute_visibility, default_max_abs, edge_neighbours,  # noqa: E402
                                     gated_error)
 
 SOURCES = ("gpu", "raycast")
 VARIANTS = ("mirror", "glass", "dispersion", "phong")  # phong with reflectivity 0.5
 ENVIRONMENTS = ("checker", "sky")
-
-
-def meshes() -> list[Path]:
-    """The bundled models, then the extra ones that exist."""
-    paths = [ROOT / "models" / name for name in DEMO_MODELS]
-    extra = os.environ.get("PHONGPACK_EXTRA_MODELS")
-    if extra:
-        paths += sorted(p for p in Path(extra).iterdir()
-                        if p.suffix.lower() in (".ply", ".stl", ".obj", ".off", ".glb", ".gltf"))
-    return paths
 
 
 def options(argv: list[str]) -> tuple[tuple[int, ...], set[str] | None]:

@@ -12,15 +12,10 @@ import math
 import moderngl
 import numpy as np
 
+from texprobe import VERTEX  # the full-screen triangle both probes draw
+
 #: glEnable/glDisable name of GL_TEXTURE_CUBE_MAP_SEAMLESS (OpenGL 4.6, section 8.13.1).
 GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
-
-VERTEX = """#version 330
-void main() {
-    vec2 corner = vec2(float((gl_VertexID & 1) << 2), float((gl_VertexID & 2) << 1));
-    gl_Position = vec4(corner - 1.0, 0.0, 1.0);
-}
-"""
 
 CUBE = """#version 330
 uniform samplerCube u_cube;
