@@ -13,22 +13,38 @@ in vec3 v_vertex_color;                 // C, interpolated
 #endif
 layout(location = 0) out vec4 o_color;  // unclamped linear RGB, alpha 1 on the surface
 
-// The material at this fragment: the uniforms, times the vertex colour and the maps that are on.
+// The material at this fragment: the uniforms (the back material on a back face under two-sided
+// lighting), times the vertex colour and the maps that are on. Under PP_FIXED_FUNCTION the maps
+// multiply GL's two colours after lighting instead (main).
 PPMaterial pp_surface_material() {
+#if PP_TWO_SIDED
+    PPMaterial m = gl_FrontFacing ? pp_material() : pp_back_material();
+#else
     PPMaterial m = pp_material();
+#endif
 #if PP_VERTEX_COLOR
     m = pp_color_material(m, v_vertex_color);
 #endif
-#if PP_DIFFUSE_MAP
+#if PP_DIFFUSE_MAP && !PP_FIXED_FUNCTION
     m = pp_color_material(m, texture(u_diffuse_map, v_texcoord).rgb);
 #endif
-#if PP_SPECULAR_MAP
+#if PP_SPECULAR_MAP && !PP_FIXED_FUNCTION
     m.specular *= texture(u_specular_map, v_texcoord).rgb;
 #endif
-#if PP_EMISSION_MAP
+#if PP_EMISSION_MAP && !PP_FIXED_FUNCTION
     m.emission *= texture(u_emission_map, v_texcoord).rgb;
 #endif
     return m;
+}
+
+// The normal the fragment is lit with: the interpolated one, flipped on a back face under
+// two-sided lighting (the back is lit from its own side).
+vec3 pp_lit_normal() {
+#if PP_TWO_SIDED
+    return gl_FrontFacing ? v_world_normal : -v_world_normal;
+#else
+    return v_world_normal;
+#endif
 }
 
 // Shades the fragment with the interpolated position and normal. With PP_REFLECTION the mirror
@@ -36,13 +52,27 @@ PPMaterial pp_surface_material() {
 // Written out as lit (1 - rho) + E rho, not mix(): llvmpipe's mix is lit + (E - lit) rho, which
 // at rho = 1 misses E by an ulp; this form gives lit exactly at rho = 0 and the mirror at rho = 1.
 void main() {
-#if PP_REFLECTION
-    vec3 lit = pp_shade(v_world_position, v_world_normal, pp_surface_material());
+#if PP_FIXED_FUNCTION && PP_ANY_MAP
+    // GL's separate specular colour: the texture modulates the clamped primary colour, the
+    // clamped secondary is added after (GL has no emission map).
+    vec3 primary, secondary;
+    pp_light(v_world_position, pp_lit_normal(), pp_surface_material(), primary, secondary);
+#if PP_DIFFUSE_MAP
+    primary *= texture(u_diffuse_map, v_texcoord).rgb;
+#endif
+#if PP_SPECULAR_MAP
+    secondary *= texture(u_specular_map, v_texcoord).rgb;
+#endif
+    o_color = vec4(primary + secondary, 1.0);
+#elif PP_REFLECTION
+    vec3 lit = pp_shade(v_world_position, pp_lit_normal(), pp_surface_material());
     vec3 n = pp_facing_normal(pp_safe_normalize(v_world_normal));
     vec3 v = pp_safe_normalize(u_eye - v_world_position);
     float rho = u_material_reflectivity;
     vec3 color = lit * (1.0 - rho) + pp_mirror(n, v) * rho;
     o_color = vec4(color, 1.0);
+#elif PP_TWO_SIDED
+    o_color = vec4(pp_shade(v_world_position, pp_lit_normal(), pp_surface_material()), 1.0);
 #else
     o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);
 #endif

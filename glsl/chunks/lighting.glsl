@@ -25,6 +25,20 @@ uniform vec3 u_light_ambient[MAX_LIGHTS];       // s_amb_i
 uniform vec3 u_light_diffuse[MAX_LIGHTS];       // s_diff_i
 uniform vec3 u_light_specular[MAX_LIGHTS];      // s_spec_i
 uniform vec3 u_light_attenuation[MAX_LIGHTS];   // (s_c_i, s_l_i, s_q_i)
+#if PP_LIGHT_TYPES
+uniform int u_light_type[MAX_LIGHTS];           // PP_POINT_LIGHT, PP_DIRECTIONAL_LIGHT or PP_SPOT_LIGHT
+uniform vec3 u_light_direction[MAX_LIGHTS];     // unit: the way light i travels (directional, spot)
+uniform vec3 u_light_spot[MAX_LIGHTS];          // spot cone (cos outer, cos inner, exponent)
+#endif
+#if PP_FIXED_FUNCTION
+uniform vec3 u_light_model_ambient;             // GL_LIGHT_MODEL_AMBIENT
+uniform vec4 u_viewer;                          // (eye, 1): local viewer; (unit vector to the viewer, 0)
+#endif
+
+// Values of u_light_type; twins in phongpack.model.scene.LIGHT_TYPE_CODES.
+const int PP_POINT_LIGHT = 0;
+const int PP_DIRECTIONAL_LIGHT = 1;
+const int PP_SPOT_LIGHT = 2;
 
 // base^e for base >= 0: e = 0 gives 1 and base = 0 gives 0, never pow(0, 0) (undefined in GLSL).
 float pp_pow(float base, float e) {
@@ -60,56 +74,122 @@ float pp_specular(vec3 n, vec3 l, vec3 v, float shininess) {
 #endif
 }
 
+#if PP_LIGHT_TYPES
+// The spot factor of light i for the unit vector l towards it, with d = -l.axis: 0 outside the
+// outer cone (d < cos outer), d^exponent inside the inner one, times a smoothstep between the
+// two. GL's cone has inner = outer = cut-off, so a point exactly at its cut-off is lit.
+float pp_spot(int i, vec3 l) {
+    vec3 cone = u_light_spot[i];
+    float d = dot(-l, u_light_direction[i]);
+    if (d < cone.x) return 0.0;
+    float s = pp_pow(max(d, 0.0), cone.z);
+    return d < cone.y ? s * smoothstep(cone.x, cone.y, d) : s;
+}
+#endif
+
 // The terms of light i at world point p (unit normal n, unit view vector v), for the two sums
-// below: the ambient m_amb*s_amb_i (never attenuated), the diffuse max(n.l, 0) m_diff*s_diff_i and
-// the highlight f_i spec_i m_spec*s_spec_i (both still to be attenuated), and the attenuation.
+// below: the ambient m_amb*s_amb_i, the diffuse max(n.l, 0) m_diff*s_diff_i and the highlight
+// f_i spec_i m_spec*s_spec_i, and the light's falloff there: the attenuation (1 for a
+// directional light) times the spot factor. The sums decide what the falloff multiplies.
 void pp_light_terms(int i, vec3 p, vec3 n, vec3 v, PPMaterial m,
                     out vec3 ambient, out vec3 diffuse, out vec3 highlight, out float attenuation) {
-    vec3 to_light = u_light_position[i] - p;
-    float r = length(to_light);
-    vec3 l = r < PP_EPS ? n : to_light / r;       // light on the surface: l = n
+    vec3 l;
+#if PP_LIGHT_TYPES
+    int type = u_light_type[i];
+    if (type == PP_DIRECTIONAL_LIGHT) {
+        l = -u_light_direction[i];                // from infinitely far: no attenuation
+        attenuation = 1.0;
+    } else
+#endif
+    {
+        vec3 to_light = u_light_position[i] - p;
+        float r = length(to_light);
+        l = r < PP_EPS ? n : to_light / r;       // light on the surface: l = n
+        attenuation = pp_attenuation(u_light_attenuation[i], r);
+#if PP_LIGHT_TYPES
+        if (type == PP_SPOT_LIGHT) attenuation *= pp_spot(i, l);
+#endif
+    }
     float ndotl = dot(n, l);
     float f = ndotl > 0.0 ? 1.0 : 0.0;           // no highlight on a side turned away
     float spec = f * pp_specular(n, l, v, m.shininess);
     ambient = m.ambient * u_light_ambient[i];
     diffuse = max(ndotl, 0.0) * m.diffuse * u_light_diffuse[i];
     highlight = spec * m.specular * u_light_specular[i];
-    attenuation = pp_attenuation(u_light_attenuation[i], r);
+}
+
+// The unit vector v from world point p towards the viewer: the eye; under PP_FIXED_FUNCTION
+// GL_LIGHT_MODEL_LOCAL_VIEWER's choice, the eye (u_viewer.w = 1) or one direction for every
+// point (w = 0, GL's default infinite viewer).
+vec3 pp_view(vec3 p) {
+#if PP_FIXED_FUNCTION
+    return u_viewer.w != 0.0 ? pp_safe_normalize(u_viewer.xyz - p) : u_viewer.xyz;
+#else
+    return pp_safe_normalize(u_eye - p);
+#endif
 }
 
 // The equation without emission, split where a map multiplies: ambient_diffuse =
 // sum_i m_amb*s_amb_i + max(n.l, 0) m_diff*s_diff_i att_i and specular = sum_i f_i spec_i
 // m_spec*s_spec_i att_i, at world point p with normal n_in (renormalised here), seen from u_eye.
+// Under PP_FIXED_FUNCTION GL's two colours with its separate specular colour instead, each
+// clamped to [0, 1]: the primary m_emi + m_amb*a_global + sum_i att_i spot_i (ambient + diffuse)
+// (emission included) and the secondary sum_i att_i spot_i highlight.
 void pp_light(vec3 p, vec3 n_in, PPMaterial m, out vec3 ambient_diffuse, out vec3 specular) {
     vec3 n = pp_safe_normalize(n_in);
-    vec3 v = pp_safe_normalize(u_eye - p);
+    vec3 v = pp_view(p);
+#if PP_FIXED_FUNCTION
+    ambient_diffuse = m.emission + m.ambient * u_light_model_ambient;
+#else
     ambient_diffuse = vec3(0.0);
+#endif
     specular = vec3(0.0);
     for (int i = 0; i < MAX_LIGHTS; ++i) {
         if (i >= u_light_count) break;
         vec3 ambient, diffuse, highlight;
         float attenuation;
         pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
+#if PP_FIXED_FUNCTION
+        ambient_diffuse += (ambient + diffuse) * attenuation;  // GL attenuates and spots the ambient too
+#else
         // The per-light ambient stands outside the attenuation fraction.
         ambient_diffuse += ambient + diffuse * attenuation;
+#endif
         specular += highlight * attenuation;
     }
+#if PP_FIXED_FUNCTION
+    ambient_diffuse = clamp(ambient_diffuse, 0.0, 1.0);
+    specular = clamp(specular, 0.0, 1.0);
+#endif
 }
 
 // Unclamped linear colour i = m.emission + ambient_diffuse + specular of pp_light, at world point p
 // with normal n_in (renormalised here), seen from u_eye. Summed light by light as
 // emission + (ambient + (diffuse + highlight) att): the plain programs' float rounding, kept.
+// Under PP_FIXED_FUNCTION OpenGL 1.x's single colour, clamped to [0, 1]: m_emi + m_amb*a_global
+// + sum_i att_i spot_i (ambient + diffuse + highlight).
 vec3 pp_shade(vec3 p, vec3 n_in, PPMaterial m) {
     vec3 n = pp_safe_normalize(n_in);
-    vec3 v = pp_safe_normalize(u_eye - p);
+    vec3 v = pp_view(p);
+#if PP_FIXED_FUNCTION
+    vec3 color = m.emission + m.ambient * u_light_model_ambient;
+#else
     vec3 color = m.emission;
+#endif
     for (int i = 0; i < MAX_LIGHTS; ++i) {
         if (i >= u_light_count) break;
         vec3 ambient, diffuse, highlight;
         float attenuation;
         pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
+#if PP_FIXED_FUNCTION
+        color += (ambient + diffuse + highlight) * attenuation;
+#else
         // The per-light ambient stands outside the attenuation fraction.
         color += ambient + (diffuse + highlight) * attenuation;
+#endif
     }
+#if PP_FIXED_FUNCTION
+    color = clamp(color, 0.0, 1.0);
+#endif
     return color;
 }

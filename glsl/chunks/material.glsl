@@ -6,6 +6,13 @@ uniform vec3 u_material_diffuse;    // m_diff
 uniform vec3 u_material_specular;   // m_spec
 uniform float u_material_shininess; // m_shi
 uniform vec3 u_material_emission;   // m_emi
+#if PP_TWO_SIDED
+uniform vec3 u_back_material_ambient;    // the back faces' m_amb (two-sided lighting)
+uniform vec3 u_back_material_diffuse;    // the back faces' m_diff
+uniform vec3 u_back_material_specular;   // the back faces' m_spec
+uniform float u_back_material_shininess; // the back faces' m_shi
+uniform vec3 u_back_material_emission;   // the back faces' m_emi
+#endif
 
 // The material terms of the equation at one point, after any vertex colour or map.
 struct PPMaterial {
@@ -21,6 +28,14 @@ PPMaterial pp_material() {
     return PPMaterial(u_material_ambient, u_material_diffuse, u_material_specular, u_material_shininess,
                       u_material_emission);
 }
+
+#if PP_TWO_SIDED
+// The back faces' uniform material (GL_BACK of glMaterial).
+PPMaterial pp_back_material() {
+    return PPMaterial(u_back_material_ambient, u_back_material_diffuse, u_back_material_specular,
+                      u_back_material_shininess, u_back_material_emission);
+}
+#endif
 
 // Colour material (GL_AMBIENT_AND_DIFFUSE): c multiplies m_amb and m_diff, nothing else.
 PPMaterial pp_color_material(PPMaterial m, vec3 c) {

@@ -21,12 +21,12 @@ from ..errors import EnvMapError, PhongpackError, SceneError, ShaderError, opt
 from ..model.frame import Frame, resolve_frame
 from ..model.camera import normal_matrix
 from ..model.meshes import LoadedMesh, as_loaded
-from ..model.scene import Material, Scene, load_scene
+from ..model.scene import LIGHT_TYPE_CODES, Material, Scene, load_scene
 from ..model.textures import Texture
 from ..model.variants import Features
 from ..reference.visibility import Visibility
 from ..model.program import OUR_UNIFORMS, Interface, ProgramSpec, expected_names
-from ..model.variants import ENVIRONMENT_VARIANTS, REFLECTING_VARIANTS, VARIANTS, variant_features
+from ..model.variants import ENVIRONMENT_VARIANTS, REFLECTING_VARIANTS, VARIANTS, lighting_features, variant_features
 from .shaders import (DEFAULT_MAX_LIGHTS, ProgramCache, default_glsl_dir, open_shader_folder, source_hash,
                       variant_defines)
 
@@ -236,6 +236,7 @@ class Renderer:
         self.last_programs: list[moderngl.Program] = []  # ... per primitive
         self.last_camera = None  # the camera of that frame (a baseline records it)
         self.last_materials: tuple[Material, ...] = ()  # ... and its resolved materials (scene keys applied)
+        self.last_lighting: Features = Features()  # ... and its lighting options (variants.lighting_features)
         # Programs that light in the vertex stage (the gouraud variants): drawn in one pass.
         self._vertex_lit: set[int] = set()
         self._environments: list[tuple[object, moderngl.TextureCube]] = []  # (CubeMap, its GL texture)
@@ -298,6 +299,8 @@ class Renderer:
         interface = interface or Interface()
         # A program without a map or vertex colour has that option off, not a name missing.
         uniforms, attributes = expected_names(shading)
+        if interface.uniform("u_viewer") in program:  # the fixed-function model sees from u_viewer
+            uniforms = tuple(u for u in uniforms if u != "u_eye")
         unused = [f"{ours}" + (f" ({interface.uniform(ours)})" if interface.uniform(ours) != ours else "")
                   for ours in uniforms if interface.uniform(ours) not in program]
         unused += [f"{ours}" + (f" ({interface.attribute(ours)})" if interface.attribute(ours) != ours else "")
@@ -314,6 +317,14 @@ class Renderer:
                 reflecting = shading in REFLECTING_VARIANTS  # gouraud ignores reflectivity
                 notes += self.feature_notes(drawn or [program] * len(loaded.primitives), loaded, interface, label,
                                             materials if reflecting else ())
+                lighting = self.last_lighting if drawn else Features()
+                for ours, on, what, option in (
+                        ("u_light_type", lighting.light_types, "directional or spot lights", "PP_LIGHT_TYPES"),
+                        ("u_viewer", lighting.fixed_function, 'lighting.model = "fixed-function"', "PP_FIXED_FUNCTION"),
+                        ("u_back_material_diffuse", lighting.two_sided, "lighting.two_sided = true", "PP_TWO_SIDED")):
+                    if on and interface.uniform(ours) not in program:
+                        notes.append(f"{label} reads no {ours}, but the scene has {what}: drawn without, while the "
+                                     f"oracle draws them (turn on {option} in both files)")
                 if shading == "gouraud" and any(m.reflectivity > 0.0 for m in materials):
                     notes.append(f"{label} ignores the material reflectivity (Gouraud has no per-fragment "
                                  f"normal to reflect with); phong and blinn-phong mix it in")
@@ -561,10 +572,12 @@ class Renderer:
             yield self.render_frame(resolved, frame, spec)
 
     def programs_for(self, spec: ProgramSpec, loaded: LoadedMesh, lights: int,
-                     materials: "Sequence[Material] | None" = None) -> list[moderngl.Program]:
+                     materials: "Sequence[Material] | None" = None,
+                     lighting: Features = Features()) -> list[moderngl.Program]:
         """One program per primitive: ``spec``'s two files for all, or the variant of the shader
         folder with the options each primitive needs (:func:`~phongpack.model.variants.variant_features`
-        of ``LoadedMesh.features`` and the frame's ``materials``; None: the model's own)."""
+        of ``LoadedMesh.features``, the frame's ``materials`` (None: the model's own) and its
+        lighting options, :func:`~phongpack.model.variants.lighting_features`)."""
         if spec.from_files:
             program = self.program_for(spec, lights=lights)
             return [program] * len(loaded.primitives)
@@ -572,7 +585,8 @@ class Renderer:
         cache: dict[Features, moderngl.Program] = {}
         out = []
         for i, prim in enumerate(loaded.primitives):
-            features = variant_features(spec.shading, loaded.features(i), materials[prim.material].reflectivity)
+            features = variant_features(spec.shading, loaded.features(i), materials[prim.material].reflectivity,
+                                        lighting)
             if features not in cache:
                 cache[features] = self.program(spec.shading, spec.specular, lights=lights, features=features)
             out.append(cache[features])
@@ -593,7 +607,8 @@ class Renderer:
         """
         if isinstance(program, ProgramSpec):
             interface = interface or program.interface
-            programs = self.programs_for(program, loaded, len(frame.lights), frame.materials)
+            programs = self.programs_for(program, loaded, len(frame.lights), frame.materials,
+                                         lighting_features(frame.lights, frame.lighting))
         elif isinstance(program, moderngl.Program):
             programs = [program] * len(loaded.primitives)
         else:
@@ -607,6 +622,7 @@ class Renderer:
         self.last_programs = programs
         self.last_camera = frame.camera
         self.last_materials = tuple(frame.materials)
+        self.last_lighting = lighting_features(frame.lights, frame.lighting)
         ours = {interface.uniform(name) for name in OUR_UNIFORMS}
         background = self._background_program() if frame.environment.background else None
         with self.ctx:
@@ -625,7 +641,8 @@ class Renderer:
             for i, (prim, prog) in enumerate(zip(loaded.primitives, programs)):
                 model = frame.primitive_model(i)
                 prepare = functools.partial(self._prepare_primitive, prog, gpu, model,
-                                            frame.materials[prim.material], interface)
+                                            frame.materials[prim.material], interface,
+                                            frame.back_material(prim.material))
                 items.append((gpu.vao(self.ctx, prog, interface), 3 * prim.face_start, 3 * prim.face_count,
                               front_face(model), prepare))
             environment = interface.uniform("u_environment")
@@ -712,9 +729,11 @@ class Renderer:
         return info.members if info is not None and info.members else frozenset(program)
 
     def _prepare_primitive(self, program: moderngl.Program, gpu: _GpuMesh, model: np.ndarray,
-                           material: Material, interface: Interface) -> None:
-        """Set one primitive's uniforms (its model and normal matrices, its material) and bind
-        its maps to their texture units; a sampler with no map gets a white texel."""
+                           material: Material, interface: Interface, back: Material | None = None) -> None:
+        """Set one primitive's uniforms (its model and normal matrices, its material and the
+        back faces' ``back``, the front one where None) and bind its maps to their texture
+        units; a sampler with no map gets a white texel."""
+        back = back if back is not None else material
         values = {
             "u_model": _mat4(model),
             "u_normal_matrix": _mat3(normal_matrix(model)),
@@ -725,6 +744,11 @@ class Renderer:
             "u_material_emission": np.asarray(material.emission, dtype=np.float32).tobytes(),
             "u_material_ior": np.asarray(material.ior, dtype=np.float32).tobytes(),
             "u_material_reflectivity": np.float32(material.reflectivity).tobytes(),
+            "u_back_material_ambient": np.asarray(back.ambient, dtype=np.float32).tobytes(),
+            "u_back_material_diffuse": np.asarray(back.diffuse, dtype=np.float32).tobytes(),
+            "u_back_material_specular": np.asarray(back.specular, dtype=np.float32).tobytes(),
+            "u_back_material_shininess": np.float32(back.shininess).tobytes(),
+            "u_back_material_emission": np.asarray(back.emission, dtype=np.float32).tobytes(),
         }
         members = self._members(program)
         for ours, data in values.items():
@@ -756,6 +780,9 @@ class Renderer:
                 values[:count] = [getattr(light, attr) for light in frame.lights]
             return values.tobytes()
 
+        types = np.zeros(n, dtype=np.int32)
+        types[:count] = [LIGHT_TYPE_CODES[light.kind] for light in frame.lights]
+
         values: dict[str, bytes] = {
             "u_view": _mat4(frame.view),
             "u_projection": _mat4(frame.projection),
@@ -766,6 +793,11 @@ class Renderer:
             "u_light_diffuse": array("diffuse"),
             "u_light_specular": array("specular"),
             "u_light_attenuation": array("attenuation"),
+            "u_light_type": types.tobytes(),
+            "u_light_direction": array("axis"),
+            "u_light_spot": array("cone"),
+            "u_light_model_ambient": np.asarray(frame.lighting.ambient, dtype=np.float32).tobytes(),
+            "u_viewer": np.asarray(frame.viewer, dtype=np.float32).tobytes(),
         }
         for ours, data in values.items():
             # GL drops uniforms a program never reads (an edited shader may); skip only those.

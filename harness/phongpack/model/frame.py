@@ -13,7 +13,8 @@ import numpy as np
 from .camera import look_at, normal_matrix, perspective, resolve_view
 from ..errors import SceneError, opt
 from .meshes import LoadedMesh, suspicious
-from .scene import DEFAULT_ENVIRONMENT, MATERIAL_KEYS, Camera, Environment, Light, Material, Scene
+from .scene import (BACK_MATERIAL_KEYS, DEFAULT_ENVIRONMENT, DEFAULT_LIGHTING, GL_EXPONENT_MAX, MATERIAL_KEYS, Camera,
+                    Environment, Light, Lighting, Material, Scene)
 
 
 @dataclass(frozen=True)
@@ -32,6 +33,23 @@ class Frame:
     background: np.ndarray  # (3,)
     primitive_models: tuple[np.ndarray, ...] = ()  # (4, 4) per primitive: model @ its node transform
     environment: Environment = DEFAULT_ENVIRONMENT  # what mirror, glass and reflectivity see
+    lighting: Lighting = DEFAULT_LIGHTING  # the equation and its model-wide settings
+    # One per material: what back faces are lit with under two-sided lighting (None: one-sided).
+    back_materials: tuple[Material, ...] | None = None
+
+    def back_material(self, index: int) -> Material:
+        """The material back faces of material ``index`` are lit with (the front one when one-sided)."""
+        return self.back_materials[index] if self.back_materials is not None else self.materials[index]
+
+    @property
+    def viewer(self) -> np.ndarray:
+        """(4,) float64, u_viewer of the fixed-function model: (eye, 1) for a local viewer, else
+        (the unit world direction towards the viewer along the view axis, 0): GL's eye-space
+        (0, 0, 1) of GL_LIGHT_MODEL_LOCAL_VIEWER false, taken to world space."""
+        if self.lighting.local_viewer:
+            return np.array([*np.asarray(self.camera.eye, dtype=np.float64), 1.0])
+        back = self.view[2, :3]  # the view matrix's third row: eye-space +z in world coordinates
+        return np.array([*(back / np.linalg.norm(back)), 0.0])
 
     @property
     def material(self) -> Material:
@@ -106,17 +124,41 @@ def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
             f"lights: {len(lights)} lights given but MAX_LIGHTS is {max_lights}; raise it with "
             f"{opt('max_lights', len(lights))}"
         )
+    materials = resolve_materials(loaded, scene)
+    back_materials = None
+    if scene.lighting.two_sided:
+        overrides = {k: getattr(scene.back_material, k) for k in BACK_MATERIAL_KEYS
+                     if scene.back_material is not None and k in scene.back_material_keys}
+        back_materials = tuple(replace(m, **overrides) for m in materials)
+    if scene.lighting.fixed_function:
+        _check_fixed_function(scene, materials, back_materials)
     return Frame(
         model=model,
         view=look_at(camera.eye, camera.target, camera.up),
         projection=perspective(camera.fov_y, scene.width / scene.height, camera.near, camera.far),
         normal_matrix=normal_matrix(model),
         camera=camera,
-        materials=resolve_materials(loaded, scene),
+        materials=materials,
         lights=tuple(lights),
         width=scene.width,
         height=scene.height,
         background=scene.background,
         primitive_models=models,
         environment=scene.environment or DEFAULT_ENVIRONMENT,
+        lighting=scene.lighting,
+        back_materials=back_materials,
     )
+
+
+def _check_fixed_function(scene: Scene, materials: tuple[Material, ...],
+                          back_materials: "tuple[Material, ...] | None") -> None:
+    """GL's glMaterialf takes GL_SHININESS from 0 to 128 only: a fixed-function scene whose
+    material (the file's or the scene's) is shinier is refused, naming where it came from."""
+    for side, group in (("material", materials), ("material.back", back_materials or ())):
+        for m in group:
+            if m.shininess > GL_EXPONENT_MAX:
+                origin = (f"{side}.shininess" if side == "material" and scene.material_keys and "shininess" in scene.material_keys
+                          or side == "material.back" and "shininess" in scene.back_material_keys
+                          else f"{side}.shininess (material {m.name!r} of the model file)")
+                raise SceneError(f"{origin}: the fixed-function model takes GL_SHININESS from 0 to "
+                                 f"{GL_EXPONENT_MAX:g}; got {m.shininess:g}; give [{side}] shininess")

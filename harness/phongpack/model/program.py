@@ -25,13 +25,21 @@ OUR_UNIFORMS = (
     "u_material_emission", "u_light_count", "u_light_position", "u_light_ambient", "u_light_diffuse",
     "u_light_specular", "u_light_attenuation", "u_diffuse_map", "u_specular_map", "u_emission_map",
     "u_environment", "u_material_ior", "u_material_reflectivity",
+    "u_light_type", "u_light_direction", "u_light_spot", "u_light_model_ambient", "u_viewer",
+    "u_back_material_ambient", "u_back_material_diffuse", "u_back_material_specular",
+    "u_back_material_shininess", "u_back_material_emission",
 )
 #: The vertex attributes the harness feeds.
 OUR_ATTRIBUTES = ("a_position", "a_normal", "a_texcoord", "a_color")
+#: Ours that only a program with a lighting option on declares (PP_LIGHT_TYPES,
+#: PP_FIXED_FUNCTION, PP_TWO_SIDED).
+LIGHTING_OPTION_NAMES = ("u_light_type", "u_light_direction", "u_light_spot", "u_light_model_ambient", "u_viewer",
+                         "u_back_material_ambient", "u_back_material_diffuse", "u_back_material_specular",
+                         "u_back_material_shininess", "u_back_material_emission")
 #: Those of ours that only a program with a surface option on declares (Features): a program
 #: without them simply has the option off, which is worth no note.
 OPTIONAL_NAMES = ("u_diffuse_map", "u_specular_map", "u_emission_map", "a_texcoord", "a_color",
-                  "u_environment", "u_material_reflectivity")
+                  "u_environment", "u_material_reflectivity", *LIGHTING_OPTION_NAMES)
 #: Ours that only the environment variants read (a lit program never needs them).
 ENVIRONMENT_ONLY = ("u_material_ior",)
 #: What an environment variant reads: the transforms, the eye and the environment.

@@ -109,15 +109,98 @@ class Environment:
 DEFAULT_ENVIRONMENT = Environment()
 
 
+#: The light types of [[lights]] type; their codes in u_light_type are LIGHT_TYPE_CODES.
+LIGHT_TYPES = ("point", "directional", "spot")
+#: Twin of PP_POINT_LIGHT, PP_DIRECTIONAL_LIGHT and PP_SPOT_LIGHT in glsl/chunks/lighting.glsl.
+LIGHT_TYPE_CODES = {"point": 0, "directional": 1, "spot": 2}
+#: GL's bound on GL_SPOT_EXPONENT and GL_SHININESS (glLightf and glMaterialf refuse more).
+GL_EXPONENT_MAX = 128.0
+
+
 @dataclass(frozen=True)
 class Light:
-    """A point light: s_pos, s_amb, s_diff, s_spec and (s_c, s_l, s_q)."""
+    """One light: s_pos, s_amb, s_diff, s_spec and (s_c, s_l, s_q), of a ``type``.
 
-    position: np.ndarray  # (3,) world space
+    ``"point"`` shines from ``position`` in every direction; ``"directional"`` travels along
+    ``direction`` from infinitely far (GL's position with w = 0 is -direction; no position,
+    no attenuation); ``"spot"`` shines from ``position`` within a cone around ``direction``:
+    GL's hard cone (``spot_cutoff`` degrees, 180 for no cone, and ``spot_exponent``) or the
+    smooth cone of three.js and LearnOpenGL (``spot_inner`` < ``spot_outer`` degrees, a
+    smoothstep between them).
+    """
+
+    position: np.ndarray = field(default_factory=lambda: np.zeros(3))  # (3,) world space
     ambient: np.ndarray = field(default_factory=lambda: np.full(3, 0.05))
     diffuse: np.ndarray = field(default_factory=lambda: np.ones(3))
     specular: np.ndarray = field(default_factory=lambda: np.ones(3))
     attenuation: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
+    type: str = "point"
+    direction: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -1.0]))  # (3,) the way light travels
+    spot_cutoff: float = 180.0  # degrees, GL_SPOT_CUTOFF: 0 to 90, or 180 (no cone)
+    spot_exponent: float = 0.0  # GL_SPOT_EXPONENT, 0 to 128
+    spot_inner: float | None = None  # degrees: full light inside (smooth cone)
+    spot_outer: float | None = None  # degrees: no light outside (smooth cone)
+
+    @property
+    def kind(self) -> str:
+        """The type the shaders draw: a spot whose hard cone is 180 degrees is a point light (GL's
+        own rule: GL_SPOT_CUTOFF 180 turns the spot off)."""
+        if self.type == "spot" and self.spot_outer is None and self.spot_cutoff == 180.0:
+            return "point"
+        return self.type
+
+    @property
+    def axis(self) -> np.ndarray:
+        """(3,) float64: ``direction`` made unit length (what u_light_direction holds)."""
+        d = np.asarray(self.direction, dtype=np.float64)
+        return d / np.linalg.norm(d)
+
+    @property
+    def cone(self) -> np.ndarray:
+        """(3,) float64 (cos outer, cos inner, exponent), what u_light_spot holds: for GL's hard
+        cone (cos cutoff, cos cutoff, exponent), for the smooth cone (cos outer, cos inner, 0).
+        Zeros for a light that is not a spot."""
+        if self.kind != "spot":
+            return np.zeros(3)
+        if self.spot_outer is not None:
+            inner = self.spot_inner if self.spot_inner is not None else 0.0
+            return np.array([math.cos(math.radians(self.spot_outer)), math.cos(math.radians(inner)), 0.0])
+        c = math.cos(math.radians(self.spot_cutoff))
+        return np.array([c, c, float(self.spot_exponent)])
+
+
+#: [lighting] model values: the pack's own equation, or OpenGL 1.x's glLight equation.
+LIGHTING_MODELS = ("seed", "fixed-function")
+#: GL_LIGHT_MODEL_AMBIENT's default (GL's own).
+GL_MODEL_AMBIENT = (0.2, 0.2, 0.2)
+
+
+@dataclass(frozen=True)
+class Lighting:
+    """The [lighting] table: which equation lights the scene (docs/equation.md).
+
+    model : "seed" (the pack's equation) or "fixed-function" (OpenGL 1.x's).
+    ambient : (3,) GL_LIGHT_MODEL_AMBIENT, the global ambient (fixed-function only).
+    local_viewer : GL_LIGHT_MODEL_LOCAL_VIEWER: highlights seen from the eye (True) or along the
+        view axis from infinitely far (False, GL's default; fixed-function only; the seed model
+        always has a local viewer).
+    two_sided : GL_LIGHT_MODEL_TWO_SIDE: back faces lit with the flipped normal and the back
+        material (both models).
+    """
+
+    model: str = "seed"
+    ambient: np.ndarray = field(default_factory=lambda: np.array(GL_MODEL_AMBIENT))
+    local_viewer: bool = False
+    two_sided: bool = False
+
+    @property
+    def fixed_function(self) -> bool:
+        """True for the fixed-function model."""
+        return self.model == "fixed-function"
+
+
+#: The lighting used where a scene gives no [lighting] table.
+DEFAULT_LIGHTING = Lighting()
 
 
 @dataclass(frozen=True)
@@ -140,17 +223,27 @@ class Scene:
     background: np.ndarray = field(default_factory=lambda: np.zeros(3))  # (3,) linear RGB
     source: Path | None = None  # the file it came from, if any
     environment: Environment | None = None  # None: DEFAULT_ENVIRONMENT where one is needed
+    lighting: Lighting = DEFAULT_LIGHTING
+    # [material.back]: the back faces' material under two-sided lighting, over the front one
+    # (its keys replace only themselves); None: the back faces take the front material.
+    back_material: Material | None = None
+    back_material_keys: frozenset[str] = frozenset()
 
     def with_size(self, width: int, height: int) -> "Scene":
         """A copy rendering at ``width`` x ``height`` (validated like the file's values)."""
         return replace(self, width=_size(width, f"{opt('size')} width"), height=_size(height, f"{opt('size')} height"))
 
 
-_SECTIONS = {"camera", "material", "lights", "model", "render", "environment"}
+_SECTIONS = {"camera", "material", "lights", "model", "render", "environment", "lighting"}
 _ENVIRONMENT_KEYS = {"cube", "equirect", "procedural", "size", "background"}
 _CAMERA_KEYS = {"eye", "target", "up", "fov_y", "near", "far"}
 _MATERIAL_KEYS = set(MATERIAL_KEYS)
-_LIGHT_KEYS = {"position", "ambient", "diffuse", "specular", "attenuation"}
+#: The keys [material.back] may give: the lit terms (the optics are the front's).
+BACK_MATERIAL_KEYS = ("ambient", "diffuse", "specular", "shininess", "emission")
+_LIGHT_KEYS = {"type", "position", "ambient", "diffuse", "specular", "attenuation", "direction",
+               "spot_cutoff", "spot_exponent", "spot_inner", "spot_outer"}
+_LIGHTING_KEYS = {"model", "ambient", "local_viewer", "two_sided"}
+_SPOT_KEYS = ("spot_cutoff", "spot_exponent", "spot_inner", "spot_outer")
 _MODEL_KEYS = {"path", "matrix", "up", "normals"}
 #: Values of [model] up and normals.
 UP_AXES = ("auto", "y", "z")
@@ -342,12 +435,35 @@ def image_size(path: Path, where: str) -> tuple[int, int]:
 
 
 def parse_light(data: Any, where: str) -> Light:
-    """Validate one ``[[lights]]`` table; ``position`` is required."""
+    """Validate one ``[[lights]]`` table: ``type`` (default "point") decides which keys it needs
+    and which it may not have (a key another type uses is named, never ignored)."""
     data = _table(data, where, _LIGHT_KEYS)
-    if "position" not in data:
-        raise SceneError(f"{where}.position: required (3 finite numbers, world space)")
-    base = Light(position=np.zeros(3))
-    kwargs: dict[str, np.ndarray] = {"position": _vector(data["position"], f"{where}.position")}
+    kind = parse_choice(data.get("type", "point"), f"{where}.type", LIGHT_TYPES)
+    allowed = {"point": {"position", "attenuation"}, "directional": {"direction"},
+               "spot": {"position", "attenuation", "direction", *_SPOT_KEYS}}[kind]
+    for key in ("position", "attenuation", "direction", *_SPOT_KEYS):
+        if key in data and key not in allowed:
+            what = {"point": "a point light shines every way from its position",
+                    "directional": "a directional light has only a direction (no position, no attenuation)",
+                    "spot": ""}[kind]
+            raise SceneError(f"{where}.{key}: not a key of a {kind} light ({what}); "
+                             f"set {where}.type to the light's type or remove {key}")
+    base = Light()
+    kwargs: dict[str, Any] = {"type": kind}
+    if kind in ("point", "spot"):
+        if "position" not in data:
+            raise SceneError(f"{where}.position: required for a {kind} light (3 finite numbers, world space)")
+        kwargs["position"] = _vector(data["position"], f"{where}.position")
+    if kind in ("directional", "spot"):
+        if "direction" not in data:
+            raise SceneError(f"{where}.direction: required for a {kind} light (3 finite numbers, the way the "
+                             "light travels, not all zero)")
+        direction = _vector(data["direction"], f"{where}.direction")
+        length = float(np.linalg.norm(direction))
+        if not length > 1e-12 or not math.isfinite(length):
+            raise SceneError(f"{where}.direction: expected a direction of nonzero length (the way the light "
+                             f"travels); got {_show(data['direction'])}")
+        kwargs["direction"] = direction
     for key in ("ambient", "diffuse", "specular"):
         kwargs[key] = _vector(data[key], f"{where}.{key}", nonneg=True) if key in data else getattr(base, key)
     if "attenuation" in data:
@@ -360,9 +476,81 @@ def parse_light(data: Any, where: str) -> Light:
         if not np.any(att > 0):
             raise SceneError(message)
         kwargs["attenuation"] = att
-    else:
-        kwargs["attenuation"] = base.attenuation
+    if kind == "spot":
+        kwargs.update(_parse_cone(data, where))
     return Light(**kwargs)
+
+
+def _parse_cone(data: dict[str, Any], where: str) -> dict[str, Any]:
+    """A spot's cone: GL's spot_cutoff (0 to 90 degrees, or 180 for none) with an optional
+    spot_exponent (0 to 128), or the smooth cone spot_inner < spot_outer (degrees, outer at
+    most 90); one of the two forms, never both."""
+    hard = [k for k in ("spot_cutoff", "spot_exponent") if k in data]
+    smooth = [k for k in ("spot_inner", "spot_outer") if k in data]
+    if hard and smooth:
+        raise SceneError(f"{where}.{smooth[0]}: a spot has GL's cone (spot_cutoff, spot_exponent) or the smooth "
+                         f"cone (spot_inner, spot_outer), not both; got {' and '.join(hard + smooth)}")
+    if not hard and not smooth:
+        raise SceneError(f"{where}.spot_cutoff: required for a spot light (degrees, 0 to 90), or give "
+                         "spot_inner and spot_outer")
+    if smooth:
+        if len(smooth) != 2:
+            missing = "spot_outer" if "spot_inner" in data else "spot_inner"
+            raise SceneError(f"{where}.{missing}: required with {smooth[0]} (the smooth cone needs both, degrees)")
+        outer = _number(data["spot_outer"], f"{where}.spot_outer", low=0, high=90, low_open=True)
+        inner = _number(data["spot_inner"], f"{where}.spot_inner", low=0, high=outer, high_open=True)
+        return {"spot_inner": inner, "spot_outer": outer}
+    if "spot_cutoff" not in data:
+        raise SceneError(f"{where}.spot_cutoff: required with spot_exponent (degrees, 0 to 90, or 180 for no cone)")
+    cutoff = data["spot_cutoff"]
+    if not (_is_number(cutoff) and math.isfinite(cutoff) and (0 <= cutoff <= 90 or cutoff == 180)):
+        raise SceneError(f"{where}.spot_cutoff: expected degrees from 0 to 90, or exactly 180 (no cone, as "
+                         f"GL_SPOT_CUTOFF); got {_show(cutoff)}")
+    exponent = (_number(data["spot_exponent"], f"{where}.spot_exponent", low=0, high=GL_EXPONENT_MAX)
+                if "spot_exponent" in data else 0.0)
+    return {"spot_cutoff": float(cutoff), "spot_exponent": exponent}
+
+
+def parse_lighting(data: Any, where: str = "lighting") -> Lighting:
+    """Validate a ``[lighting]`` table. ``ambient`` and ``local_viewer`` belong to the
+    fixed-function model: given with the seed model they are refused, named."""
+    data = _table(data, where, _LIGHTING_KEYS)
+    model = parse_choice(data.get("model", "seed"), f"{where}.model", LIGHTING_MODELS)
+    if model == "seed":
+        for key in ("ambient", "local_viewer"):
+            if key in data:
+                raise SceneError(f"{where}.{key}: used only by {where}.model = \"fixed-function\" (the seed model "
+                                 f"has {'no global ambient' if key == 'ambient' else 'a local viewer always'}); "
+                                 f"set model or remove {key}")
+    flags = {}
+    for key in ("local_viewer", "two_sided"):
+        if key in data:
+            if not isinstance(data[key], bool):
+                raise SceneError(f"{where}.{key}: expected true or false; got {_show(data[key])}")
+            flags[key] = data[key]
+    ambient = (_vector(data["ambient"], f"{where}.ambient", nonneg=True) if "ambient" in data
+               else np.array(GL_MODEL_AMBIENT))
+    return Lighting(model=model, ambient=ambient, **flags)
+
+
+def check_lighting(lighting: Lighting, lights: "tuple[Light, ...] | None", material_keys: frozenset[str],
+                   back: Material | None, back_keys: frozenset[str]) -> None:
+    """Refuse keys the lighting model would not use, naming them: under the fixed-function
+    model the smooth cone and the reflectivity (GL 1.x has neither), a [material.back] without
+    two-sided lighting under either."""
+    if back is not None and not lighting.two_sided:
+        first = sorted(back_keys)[0] if back_keys else ""
+        raise SceneError(f"material.back{'.' + first if first else ''}: used only with [lighting] two_sided = true "
+                         "(back faces are otherwise lit with the front material); set two_sided or remove [material.back]")
+    if not lighting.fixed_function:
+        return
+    for i, light in enumerate(lights or ()):
+        if light.spot_outer is not None:
+            raise SceneError(f"lights[{i}].spot_inner: not used by lighting.model = \"fixed-function\" (GL's spot "
+                             "is spot_cutoff and spot_exponent)")
+    if "reflectivity" in material_keys:
+        raise SceneError("material.reflectivity: not used by lighting.model = \"fixed-function\" (OpenGL 1.x "
+                         "lighting has no mirror term); remove it or use the seed model")
 
 
 def parse_lights(data: Any, where: str = "lights") -> tuple[Light, ...]:
@@ -403,10 +591,20 @@ def scene_from_dict(data: Any, base_dir: Path | None = None, source: Path | None
     if "camera" in data:
         kwargs["camera"] = parse_camera(data["camera"])
     if "material" in data:
-        kwargs["material"] = parse_material(data["material"])
-        kwargs["material_keys"] = frozenset(data["material"])
+        table = data["material"]
+        if isinstance(table, dict) and "back" in table:
+            table = dict(table)
+            back = _table(table.pop("back"), "material.back", set(BACK_MATERIAL_KEYS))
+            kwargs["back_material"] = parse_material(back, "material.back")
+            kwargs["back_material_keys"] = frozenset(back)
+        kwargs["material"] = parse_material(table)
+        kwargs["material_keys"] = frozenset(table)
     if "lights" in data:
         kwargs["lights"] = parse_lights(data["lights"])
+    if "lighting" in data:
+        kwargs["lighting"] = parse_lighting(data["lighting"])
+    check_lighting(kwargs.get("lighting", DEFAULT_LIGHTING), kwargs.get("lights"), kwargs.get("material_keys", frozenset()),
+                   kwargs.get("back_material"), kwargs.get("back_material_keys", frozenset()))
     if "model" in data:
         model = _table(data["model"], "model", _MODEL_KEYS)
         if "path" in model:

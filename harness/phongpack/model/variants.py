@@ -53,7 +53,8 @@ def variant_defines(shading: str, specular: str | None, max_lights: int) -> dict
 
 #: The opt-in surface options of the shaders, each a ``#define NAME 0`` line in
 #: glsl/chunks/common.glsl that the harness sets to 1 where a primitive needs it.
-OPTION_DEFINES = ("PP_VERTEX_COLOR", "PP_DIFFUSE_MAP", "PP_SPECULAR_MAP", "PP_EMISSION_MAP", "PP_REFLECTION")
+OPTION_DEFINES = ("PP_VERTEX_COLOR", "PP_DIFFUSE_MAP", "PP_SPECULAR_MAP", "PP_EMISSION_MAP", "PP_REFLECTION",
+                  "PP_LIGHT_TYPES", "PP_FIXED_FUNCTION", "PP_TWO_SIDED")
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,11 @@ class Features:
     m_spec; ``emission_map``: u_emission_map (unit 2) multiplies m_emi. Maps are sampled at
     a_texcoord. ``reflection``: the fragment mixes in u_material_reflectivity of the mirror
     reflection of u_environment (unit 3).
+
+    The lighting options are the scene's, the same for every primitive: ``light_types``:
+    u_light_type, u_light_direction and u_light_spot (directional and spot lights);
+    ``fixed_function``: OpenGL 1.x's equation (u_light_model_ambient, u_viewer, clamped
+    colour); ``two_sided``: back faces lit with the flipped normal and u_back_material_*.
     """
 
     vertex_color: bool = False
@@ -72,6 +78,9 @@ class Features:
     specular_map: bool = False
     emission_map: bool = False
     reflection: bool = False
+    light_types: bool = False
+    fixed_function: bool = False
+    two_sided: bool = False
 
     @property
     def any_map(self) -> bool:
@@ -80,15 +89,30 @@ class Features:
 
     def defines(self) -> dict[str, int]:
         """The option defines, 0 or 1 each, in OPTION_DEFINES order."""
-        flags = (self.vertex_color, self.diffuse_map, self.specular_map, self.emission_map, self.reflection)
+        flags = (self.vertex_color, self.diffuse_map, self.specular_map, self.emission_map, self.reflection,
+                 self.light_types, self.fixed_function, self.two_sided)
         return {name: int(flag) for name, flag in zip(OPTION_DEFINES, flags)}
 
 
-def variant_features(shading: str | None, mesh_features: Features, reflectivity: float) -> Features:
+def lighting_features(lights, lighting) -> Features:
+    """The lighting options a frame's lights (:class:`~phongpack.model.scene.Light`, any
+    sequence) and :class:`~phongpack.model.scene.Lighting` need: light types only where some
+    light is not a point light, so point-light scenes draw the plain program."""
+    return Features(light_types=any(light.kind != "point" for light in lights),
+                    fixed_function=lighting.fixed_function, two_sided=lighting.two_sided)
+
+
+def variant_features(shading: str | None, mesh_features: Features, reflectivity: float,
+                     lighting: Features = Features()) -> Features:
     """What a variant's program reads for one primitive: the mesh's inputs (vertex colours,
-    maps) for a lit variant, plus the reflection where the variant mixes one in and the
-    material's reflectivity is above 0; nothing for an environment variant, which reads only
-    position and normal. The renderer and the oracle both ask this."""
+    maps) and the scene's lighting options (``lighting``, :func:`lighting_features`) for a lit
+    variant, plus the reflection where the variant mixes one in and the material's reflectivity
+    is above 0; nothing for an environment variant, which reads only position and normal. The
+    fixed-function model has no emission map and no mirror term (GL 1.x has neither). The
+    renderer and the oracle both ask this."""
     if shading in ENVIRONMENT_VARIANTS:
         return Features()
-    return replace(mesh_features, reflection=shading in REFLECTING_VARIANTS and reflectivity > 0.0)
+    ff = lighting.fixed_function
+    return replace(mesh_features, reflection=shading in REFLECTING_VARIANTS and reflectivity > 0.0 and not ff,
+                   emission_map=mesh_features.emission_map and not ff, light_types=lighting.light_types,
+                   fixed_function=ff, two_sided=lighting.two_sided)

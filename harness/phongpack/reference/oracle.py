@@ -20,7 +20,8 @@ from ..errors import PhongpackError
 from ..model.frame import Frame, resolve_frame
 from ..model.meshes import LoadedMesh, as_loaded
 from ..model.scene import Light, Material, Scene, load_scene
-from ..model.variants import DEFAULT_MAX_LIGHTS, ENVIRONMENT_VARIANTS, Features, variant_defines, variant_features
+from ..model.variants import (DEFAULT_MAX_LIGHTS, ENVIRONMENT_VARIANTS, Features, lighting_features, variant_defines,
+                              variant_features)
 from .visibility import LastOf, Visibility, pixel_rays, raycast_visibility, world_positions
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -190,9 +191,10 @@ def _groups(loaded: LoadedMesh, frame: Frame, shading: str) -> tuple[np.ndarray,
     """Primitives grouped by what shades them: ((P,) group of each primitive, per group its
     material index and features). Each group is one material and one set of options."""
     keys: dict[tuple[int, Features], int] = {}
+    lighting = lighting_features(frame.lights, frame.lighting)
     of_primitive = np.empty(len(loaded.primitives), dtype=np.int64)
     for i, prim in enumerate(loaded.primitives):
-        features = variant_features(shading, loaded.features(i), frame.materials[prim.material].reflectivity)
+        features = variant_features(shading, loaded.features(i), frame.materials[prim.material].reflectivity, lighting)
         of_primitive[i] = keys.setdefault((prim.material, features), len(keys))
     return of_primitive, list(keys)
 
