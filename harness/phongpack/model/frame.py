@@ -157,8 +157,14 @@ def _check_fixed_function(scene: Scene, materials: tuple[Material, ...],
     for side, group in (("material", materials), ("material.back", back_materials or ())):
         for m in group:
             if m.shininess > GL_EXPONENT_MAX:
-                origin = (f"{side}.shininess" if side == "material" and scene.material_keys and "shininess" in scene.material_keys
-                          or side == "material.back" and "shininess" in scene.back_material_keys
-                          else f"{side}.shininess (material {m.name!r} of the model file)")
-                raise SceneError(f"{origin}: the fixed-function model takes GL_SHININESS from 0 to "
-                                 f"{GL_EXPONENT_MAX:g}; got {m.shininess:g}; give [{side}] shininess")
+                # The scene's own key is the field (a [material] with material_keys None gives every
+                # key); a model file's material is named, with the key that overrides it.
+                if side == "material":
+                    own = scene.material is not None and (scene.material_keys is None
+                                                          or "shininess" in scene.material_keys)
+                else:
+                    own = scene.back_material is not None and "shininess" in scene.back_material_keys
+                origin = f"{side}.shininess" + ("" if own else f" (material {m.name!r} of the model file)")
+                hint = "" if own else f"; give [{side}] shininess to override it"
+                raise SceneError(f"{origin}: expected a finite number >= 0 and <= {GL_EXPONENT_MAX:g} under "
+                                 f"lighting.model = \"fixed-function\" (GL_SHININESS); got {m.shininess:g}{hint}")

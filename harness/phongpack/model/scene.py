@@ -444,7 +444,7 @@ def parse_light(data: Any, where: str) -> Light:
     for key in ("position", "attenuation", "direction", *_SPOT_KEYS):
         if key in data and key not in allowed:
             what = {"point": "a point light shines every way from its position",
-                    "directional": "a directional light has only a direction (no position, no attenuation)",
+                    "directional": "a directional light has only a direction: no position, no attenuation",
                     "spot": ""}[kind]
             raise SceneError(f"{where}.{key}: not a key of a {kind} light ({what}); "
                              f"set {where}.type to the light's type or remove {key}")
@@ -534,10 +534,11 @@ def parse_lighting(data: Any, where: str = "lighting") -> Lighting:
 
 
 def check_lighting(lighting: Lighting, lights: "tuple[Light, ...] | None", material_keys: frozenset[str],
-                   back: Material | None, back_keys: frozenset[str]) -> None:
+                   back: Material | None, back_keys: frozenset[str], material: Material | None = None) -> None:
     """Refuse keys the lighting model would not use, naming them: under the fixed-function
-    model the smooth cone and the reflectivity (GL 1.x has neither), a [material.back] without
-    two-sided lighting under either."""
+    model the smooth cone, the reflectivity (GL 1.x has neither) and a shininess above GL's
+    128 (``material``'s or ``back``'s own key; a model file's is the frame's to check), a
+    [material.back] without two-sided lighting under either."""
     if back is not None and not lighting.two_sided:
         first = sorted(back_keys)[0] if back_keys else ""
         raise SceneError(f"material.back{'.' + first if first else ''}: used only with [lighting] two_sided = true "
@@ -551,6 +552,10 @@ def check_lighting(lighting: Lighting, lights: "tuple[Light, ...] | None", mater
     if "reflectivity" in material_keys:
         raise SceneError("material.reflectivity: not used by lighting.model = \"fixed-function\" (OpenGL 1.x "
                          "lighting has no mirror term); remove it or use the seed model")
+    for side, given, keys in (("material", material, material_keys), ("material.back", back, back_keys)):
+        if given is not None and "shininess" in keys and given.shininess > GL_EXPONENT_MAX:
+            raise SceneError(f"{side}.shininess: expected a finite number >= 0 and <= {GL_EXPONENT_MAX:g} under "
+                             f"lighting.model = \"fixed-function\" (GL_SHININESS); got {given.shininess:g}")
 
 
 def parse_lights(data: Any, where: str = "lights") -> tuple[Light, ...]:
@@ -603,8 +608,9 @@ def scene_from_dict(data: Any, base_dir: Path | None = None, source: Path | None
         kwargs["lights"] = parse_lights(data["lights"])
     if "lighting" in data:
         kwargs["lighting"] = parse_lighting(data["lighting"])
-    check_lighting(kwargs.get("lighting", DEFAULT_LIGHTING), kwargs.get("lights"), kwargs.get("material_keys", frozenset()),
-                   kwargs.get("back_material"), kwargs.get("back_material_keys", frozenset()))
+    check_lighting(kwargs.get("lighting", DEFAULT_LIGHTING), kwargs.get("lights"),
+                   kwargs.get("material_keys", frozenset()), kwargs.get("back_material"),
+                   kwargs.get("back_material_keys", frozenset()), kwargs.get("material"))
     if "model" in data:
         model = _table(data["model"], "model", _MODEL_KEYS)
         if "path" in model:
