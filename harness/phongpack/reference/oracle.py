@@ -19,7 +19,7 @@ import trimesh
 from ..errors import PhongpackError
 from ..model.frame import Frame, resolve_frame
 from ..model.meshes import LoadedMesh, as_loaded
-from ..model.scene import Light, Material, Scene, load_scene
+from ..model.scene import DEFAULT_LIGHTING, Light, Lighting, Material, Scene, load_scene
 from ..model.variants import (DEFAULT_MAX_LIGHTS, ENVIRONMENT_VARIANTS, Features, lighting_features, variant_defines,
                               variant_features)
 from .visibility import LastOf, Visibility, pixel_rays, raycast_visibility, world_positions
@@ -65,82 +65,154 @@ def policy_pow(base: np.ndarray, exponent: float) -> np.ndarray:
     return np.power(base, exponent)  # base >= 0 and exponent > 0: 0^e is exactly 0
 
 
+def _viewer_columns(p: np.ndarray, eye: np.ndarray, viewer: "np.ndarray | None") -> np.ndarray:
+    """(3, N) unit view vectors at points p (3, N) (pp_view): towards ``eye``, or with
+    ``viewer`` (4,) of the fixed-function model, towards viewer[:3] when viewer[3] != 0, else
+    viewer[:3] itself at every point (GL's infinite viewer)."""
+    if viewer is not None and viewer[3] == 0.0:
+        return np.repeat(np.asarray(viewer[:3], dtype=np.float64)[:, None], p.shape[1], axis=1)
+    target = np.asarray(viewer[:3] if viewer is not None else eye, dtype=np.float64)
+    return _normalize_columns(target[:, None] - p)
+
+
 def shade(points: np.ndarray, normals: np.ndarray, eye: np.ndarray, material: Material,
-          lights: tuple[Light, ...], blinn: bool, *, gate_jump: bool = False):
+          lights: tuple[Light, ...], blinn: bool, *, gate_jump: bool = False,
+          lighting: Lighting = DEFAULT_LIGHTING, viewer: "np.ndarray | None" = None):
     """Unclamped linear colour (N, 3) at world points (N, 3) with normals (N, 3) (pp_shade).
 
     ``normals`` need not be unit length: they are renormalised, and shorter than EPS shade as
     n = 0 (only emission and ambient remain). With ``gate_jump`` also returns (N,): the largest
-    highlight any light would add or remove where |n.l| < GATE_EPS, i.e. where float32 rounding
-    may put the GPU on the other side of the n.l gate (a true discontinuity of the equation).
+    colour any light would add or remove where a discontinuity of the equation (the n.l gate of
+    the highlight, a spot's hard cut-off) is within float32 rounding, i.e. where the GPU may
+    rightly land on its other side. ``lighting``: the model (the fixed-function one is clamped
+    to [0, 1]); ``viewer`` (4,): its u_viewer (None: a local viewer at ``eye``).
     """
     colour, jump = shade_columns(np.ascontiguousarray(np.asarray(points, dtype=np.float64).T),
-                                 np.asarray(normals, dtype=np.float64).T, eye, material, lights, blinn, gate_jump)
+                                 np.asarray(normals, dtype=np.float64).T, eye, material, lights, blinn, gate_jump,
+                                 lighting=lighting, viewer=viewer)
     return (colour.T, jump) if gate_jump else colour.T
 
 
 def shade_columns(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Material,
-                  lights: tuple[Light, ...], blinn: bool, gate_jump: bool = False):
+                  lights: tuple[Light, ...], blinn: bool, gate_jump: bool = False, *,
+                  lighting: Lighting = DEFAULT_LIGHTING, viewer: "np.ndarray | None" = None):
     """:func:`shade` on (3, N) columns (each component one contiguous array); returns
     ((3, N) colour, (N,) gate jump or None). Works in blocks of BLOCK pixels."""
-    ambient_diffuse, specular, jump = shade_parts(p, n_in, eye, material, lights, blinn, gate_jump)
+    ambient_diffuse, specular, jump = shade_parts(p, n_in, eye, material, lights, blinn, gate_jump,
+                                                  lighting=lighting, viewer=viewer)
+    if lighting.fixed_function:
+        return fixed_function_colours(ambient_diffuse, specular, material.emission, False)[0], jump
     ambient_diffuse += specular
     ambient_diffuse += np.asarray(material.emission, dtype=np.float64)[:, None]
     return ambient_diffuse, jump
 
 
+def fixed_function_colours(ambient_diffuse: np.ndarray, specular: np.ndarray, emission: np.ndarray,
+                           mapped: bool) -> tuple[np.ndarray, np.ndarray]:
+    """GL's colours from :func:`shade_parts` of the fixed-function model, (3, N) each:
+    without a map the single colour clamp(m_emi + ambient_diffuse + specular) and zeros; with
+    a map the separate specular colour, clamp(m_emi + ambient_diffuse) (the primary colour,
+    which the texture modulates) and clamp(specular) (the secondary, added after)."""
+    emission = np.asarray(emission, dtype=np.float64)[:, None]
+    if mapped:
+        return np.clip(ambient_diffuse + emission, 0.0, 1.0), np.clip(specular, 0.0, 1.0)
+    return np.clip(ambient_diffuse + specular + emission, 0.0, 1.0), np.zeros_like(specular)
+
+
 def shade_parts(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Material,
-                lights: tuple[Light, ...], blinn: bool, gate_jump: bool = False):
+                lights: tuple[Light, ...], blinn: bool, gate_jump: bool = False, *,
+                lighting: Lighting = DEFAULT_LIGHTING, viewer: "np.ndarray | None" = None):
     """The two lit parts of pp_light on (3, N) columns: ((3, N) ambient + diffuse,
     (3, N) specular, (N,) gate jump or None); emission is left out. The colour-material
-    factors multiply these parts (docs/equation.md), so they are kept apart."""
+    factors multiply these parts (docs/equation.md), so they are kept apart. Under the
+    fixed-function model the first part holds the global ambient m_amb*a_global too, and
+    neither is clamped yet (:func:`fixed_function_colours` does)."""
     count = p.shape[1]
     if count > BLOCK:
-        parts = [_shade_block(p[:, i:i + BLOCK], n_in[:, i:i + BLOCK], eye, material, lights, blinn, gate_jump)
+        parts = [_shade_block(p[:, i:i + BLOCK], n_in[:, i:i + BLOCK], eye, material, lights, blinn, gate_jump,
+                              lighting, viewer)
                  for i in range(0, count, BLOCK)]
         ad = np.concatenate([a for a, _, _ in parts], axis=1)
         spec = np.concatenate([b for _, b, _ in parts], axis=1)
         jump = np.concatenate([j for _, _, j in parts]) if gate_jump else None
         return ad, spec, jump
-    return _shade_block(p, n_in, eye, material, lights, blinn, gate_jump)
+    return _shade_block(p, n_in, eye, material, lights, blinn, gate_jump, lighting, viewer)
+
+
+def smoothstep(edge0: float, edge1: float, x: np.ndarray) -> np.ndarray:
+    """GLSL's smoothstep for edge0 < edge1: t^2 (3 - 2t), t = clamp((x - edge0)/(edge1 - edge0), 0, 1)."""
+    t = np.clip((x - edge0) / (edge1 - edge0), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def spot_factor(light: Light, d: np.ndarray) -> np.ndarray:
+    """(N,) pp_spot for d = -l.axis (N,): 0 below cos outer, d^exponent inside, times a
+    smoothstep between cos outer and cos inner (GL's hard cone: inner = outer = cut-off, so
+    d exactly at the cut-off is lit)."""
+    cos_outer, cos_inner, exponent = (float(c) for c in light.cone)
+    out = policy_pow(np.maximum(d, 0.0), exponent)
+    between = d < cos_inner
+    if between.any():
+        out = np.where(between, out * smoothstep(cos_outer, cos_inner, d) if cos_inner > cos_outer else out, out)
+    out[d < cos_outer] = 0.0
+    return out
 
 
 def _shade_block(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Material,
-                 lights: tuple[Light, ...], blinn: bool, gate_jump: bool):
+                 lights: tuple[Light, ...], blinn: bool, gate_jump: bool,
+                 lighting: Lighting = DEFAULT_LIGHTING, viewer: "np.ndarray | None" = None):
     """One block of :func:`shade_columns`: the float64 twin of pp_shade.
 
     The dot products are expanded so that per light only d = s_pos - p is a (3, N) array:
     n.l = (n.s_pos - n.p)/r, l.v = (v.s_pos - v.p)/r; Phong's r.v = 2(n.l)(n.v) - l.v;
-    Blinn's n.h = (n.l + n.v)/|l + v| with |l + v|^2 = l.l + 2 l.v + v.v. The per-light
-    diffuse and highlight factors are collected as rows and coloured by one matrix product.
+    Blinn's n.h = (n.l + n.v)/|l + v| with |l + v|^2 = l.l + 2 l.v + v.v. A directional light
+    has l = -axis everywhere; a spot's d = -l.axis = (axis.p - axis.s_pos)/r. The per-light
+    ambient, diffuse and highlight factors are collected as rows and coloured by one matrix
+    product each.
     """
+    ff = lighting.fixed_function
     n = _normalize_columns(n_in)
-    v = _normalize_columns(np.asarray(eye, dtype=np.float64)[:, None] - p)
+    v = _viewer_columns(p, eye, viewer if ff else None)
     count = p.shape[1]
-    # The per-light ambient is outside the fraction, so its sum is one constant per image.
-    ambient = sum((material.ambient * light.ambient for light in lights), np.zeros(3))
     jump = np.zeros(count) if gate_jump else None
+    ka = np.array([material.ambient * light.ambient for light in lights]).reshape(-1, 3)  # (L, 3)
+    if ff:
+        global_ambient = np.asarray(material.ambient * lighting.ambient, dtype=np.float64)
+    else:
+        # The per-light ambient is outside the fraction, so its sum is one constant per image.
+        global_ambient = ka.sum(axis=0)
     if not lights:
-        return np.repeat(ambient[:, None], count, axis=1), np.zeros((3, count)), jump
+        return np.repeat(global_ambient[:, None], count, axis=1), np.zeros((3, count)), jump
     shininess = float(material.shininess)
     nn, vv, nv = _dot(n, n), _dot(v, v), _dot(n, v)
     np_, vp = _dot(n, p), _dot(v, p)
-    positions = np.array([light.position for light in lights])  # (L, 3)
-    n_dot_s = positions @ n  # (L, N)
-    v_dot_s = positions @ v
+    # Per light the point its rays come from: the position, or -axis for a directional light
+    # (whose l is that vector itself: no p subtracted, r = 1).
+    sources = np.array([light.position if light.kind != "directional" else -light.axis for light in lights])
+    n_dot_s = sources @ n  # (L, N)
+    v_dot_s = sources @ v
     diffuse_rows = np.empty((len(lights), count))
     spec_rows = np.empty((len(lights), count))
+    ambient_rows = np.empty((len(lights), count)) if ff else None
     for i, light in enumerate(lights):
-        d = light.position[:, None] - p
-        r2 = _dot(d, d)
-        r = np.sqrt(r2)
-        on_surface = r < EPS
-        inv_r = 1.0 / np.where(on_surface, 1.0, r)
-        ndotl = (n_dot_s[i] - np_) * inv_r
-        ldotv = (v_dot_s[i] - vp) * inv_r
-        if on_surface.any():  # light on the surface: l = n
-            ndotl[on_surface] = nn[on_surface]
-            ldotv[on_surface] = nv[on_surface]
+        kind = light.kind
+        if kind == "directional":
+            on_surface = np.zeros(count, dtype=bool)
+            ndotl, ldotv = n_dot_s[i].copy(), v_dot_s[i].copy()
+            attenuation = np.ones(count)
+        else:
+            d = light.position[:, None] - p
+            r2 = _dot(d, d)
+            r = np.sqrt(r2)
+            on_surface = r < EPS
+            inv_r = 1.0 / np.where(on_surface, 1.0, r)
+            ndotl = (n_dot_s[i] - np_) * inv_r
+            ldotv = (v_dot_s[i] - vp) * inv_r
+            if on_surface.any():  # light on the surface: l = n
+                ndotl[on_surface] = nn[on_surface]
+                ldotv[on_surface] = nv[on_surface]
+            sc, sl, sq = light.attenuation
+            attenuation = 1.0 / np.maximum(sc + sl * r + sq * r2, EPS)
         if blinn:
             ll = np.where(on_surface, nn, 1.0) if on_surface.any() else 1.0
             length = np.sqrt(np.maximum(ll + 2.0 * ldotv + vv, 0.0))
@@ -149,20 +221,39 @@ def _shade_block(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Mat
             spec[vanishes] = 0.0
         else:
             spec = policy_pow(np.maximum(2.0 * ndotl * nv - ldotv, 0.0), shininess)
-        sc, sl, sq = light.attenuation
-        attenuation = 1.0 / np.maximum(sc + sl * r + sq * r2, EPS)
+        lit = ndotl > 0.0  # f_i: no highlight on a side turned away from the light
+        if kind == "spot":
+            axis = light.axis
+            cos_l_axis = (axis @ p - float(axis @ light.position)) * inv_r  # d = -l.axis
+            if on_surface.any():
+                cos_l_axis[on_surface] = -(axis @ n)[on_surface]
+            spot = spot_factor(light, cos_l_axis)
+            cos_outer, cos_inner, exponent = (float(c) for c in light.cone)
+            if jump is not None and cos_outer == cos_inner:
+                # GL's hard cone: within float32 rounding of the cut-off the light is on or off.
+                edge = np.flatnonzero(np.abs(cos_l_axis - cos_outer) < GATE_EPS)
+                size = attenuation[edge] * float(policy_pow(np.array([max(cos_outer, 0.0)]), exponent)[0]) * (
+                    np.maximum(ndotl[edge], 0.0) * float(np.max(material.diffuse * light.diffuse))
+                    + spec[edge] * lit[edge] * float(np.max(material.specular * light.specular))
+                    + (float(np.max(material.ambient * light.ambient)) if ff else 0.0))
+                jump[edge] = np.maximum(jump[edge], size)
+            attenuation = attenuation * spot
         spec *= attenuation
         if jump is not None:
             near_gate = np.flatnonzero(np.abs(ndotl) < GATE_EPS)
             size = spec[near_gate] * float(np.max(material.specular * light.specular))
             jump[near_gate] = np.maximum(jump[near_gate], size)
-        spec *= ndotl > 0.0  # f_i: no highlight on a side turned away from the light
+        spec *= lit
         diffuse_rows[i] = np.maximum(ndotl, 0.0) * attenuation
         spec_rows[i] = spec
+        if ambient_rows is not None:
+            ambient_rows[i] = attenuation  # GL attenuates and spots the per-light ambient too
     kd = np.array([material.diffuse * light.diffuse for light in lights])  # (L, 3)
     ks = np.array([material.specular * light.specular for light in lights])
     ambient_diffuse = kd.T @ diffuse_rows
-    ambient_diffuse += ambient[:, None]
+    if ambient_rows is not None:
+        ambient_diffuse += ka.T @ ambient_rows
+    ambient_diffuse += global_ambient[:, None]
     return ambient_diffuse, ks.T @ spec_rows, jump
 
 
@@ -312,6 +403,44 @@ def shade_visibility(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading:
     return (details.image, details.jump) if gate_jump else details.image
 
 
+def _lit_pixels(idx: np.ndarray, material: Material, features: Features, back: bool,
+                interpolated: "tuple[np.ndarray, np.ndarray, np.ndarray] | None",
+                at_pixels: "tuple[np.ndarray, np.ndarray, np.ndarray | None] | None", lit_parts,
+                texcoords: "np.ndarray | None", ff: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The lit colour (3, K) of pixels ``idx`` (K,) of one material and set of options, with
+    their gate jump (K,) and map slack (K,). Gouraud passes the ``interpolated`` parts
+    (ambient + diffuse, specular, jump; (3, N), (3, N), (N,) over all pixels); the per-fragment
+    variants pass ``at_pixels`` (positions, normals, vertex colours; (3, N) each) and are lit here
+    (``back``: with -n, the back face of two-sided lighting). Under the fixed-function model the
+    parts are GL's clamped colours already, emission included."""
+    if interpolated is not None:
+        ad, spec, jump = (interpolated[0][:, idx], interpolated[1][:, idx], interpolated[2][idx])
+    else:
+        p_all, n_all, c_all = at_pixels
+        normal = n_all[:, idx]
+        ad, spec, jump = lit_parts(p_all[:, idx], -normal if back else normal, material, features,
+                                   c_all[:, idx] if features.vertex_color else None)
+    emission = np.repeat((np.zeros(3) if ff else np.asarray(material.emission, dtype=np.float64))[:, None],
+                         len(idx), axis=1)
+    slack = np.zeros(len(idx))
+    if features.any_map:
+        from .texture import DECODE_TOL, sample
+
+        uv = texcoords[:, idx].T
+        mapped = np.zeros((3, len(idx)))  # the terms a map multiplies, before it does
+        if features.diffuse_map:
+            mapped += np.abs(ad)
+            ad = ad * sample(material.diffuse_map, uv).T
+        if features.specular_map:
+            mapped += np.abs(spec)
+            spec = spec * sample(material.specular_map, uv).T
+        if features.emission_map:
+            mapped += emission
+            emission *= sample(material.emission_map, uv).T
+        slack = DECODE_TOL * mapped.max(axis=0)
+    return jump, slack, emission + ad + spec
+
+
 def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: str,
                   specular: str | None = None) -> OracleImage:
     """The oracle image for an already computed visibility.
@@ -364,20 +493,43 @@ def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: st
     colour = np.empty((3, len(pixels)))
     jump = np.zeros(len(pixels))
     slack = np.zeros(len(pixels))
+    lighting = frame.lighting
+    ff = lighting.fixed_function
+    viewer = frame.viewer if ff else None
+    two_sided = lighting.two_sided and shading not in ENVIRONMENT_VARIANTS
+    facing = front_facing(loaded, frame, triangles) if two_sided else None
+
+    def lit_parts(p: np.ndarray, n: np.ndarray, material: Material, features: Features,
+                  colours: "np.ndarray | None"):
+        """The two lit parts and the gate jump at (3, K) points p with normals n: shade_parts,
+        the vertex colours ``colours`` (3, K) multiplied in, and under the fixed-function model
+        folded into GL's clamped colours (emission included)."""
+        ad, spec, j = shade_parts(p, n, eye, material, frame.lights, blinn, gate_jump=True,
+                                  lighting=lighting, viewer=viewer)
+        if features.vertex_color:
+            ad *= colours
+        if ff:
+            ad, spec = fixed_function_colours(ad, spec, material.emission, features.any_map)
+        return ad, spec, j
+
+    sides = (False, True) if two_sided else (False,)
     if shading == "gouraud":
-        # The equation at the vertices (vertex colours applied there), then interpolated.
-        vertex_ad = np.empty((3, len(positions)))
-        vertex_spec = np.empty((3, len(positions)))
-        vertex_jump = np.zeros(len(positions))
-        for g, (material_index, features) in enumerate(groups):
-            verts = _vertex_ranges(loaded, group_of_primitive, g)
-            ad, spec, j = shade_parts(np.ascontiguousarray(positions[verts].T), np.ascontiguousarray(normals[verts].T),
-                                      eye, frame.materials[material_index], frame.lights, blinn, gate_jump=True)
-            if features.vertex_color:
-                ad *= loaded.colors[verts].T
-            vertex_ad[:, verts], vertex_spec[:, verts], vertex_jump[verts] = ad, spec, j
-        ad_all, spec_all = interpolate(vertex_ad), interpolate(vertex_spec)
-        jump = interpolate(vertex_jump[None])[0]
+        # The equation at the vertices (vertex colours applied there, and GL's clamp under the
+        # fixed-function model), then interpolated: per side under two-sided lighting, where a
+        # back face takes the colours lit with -n and the back material.
+        gouraud = {}
+        for back in sides:
+            vertex_ad = np.empty((3, len(positions)))
+            vertex_spec = np.empty((3, len(positions)))
+            vertex_jump = np.zeros(len(positions))
+            for g, (material_index, features) in enumerate(groups):
+                verts = _vertex_ranges(loaded, group_of_primitive, g)
+                material = frame.back_material(material_index) if back else frame.materials[material_index]
+                normal = np.ascontiguousarray(normals[verts].T)
+                ad, spec, j = lit_parts(np.ascontiguousarray(positions[verts].T), -normal if back else normal,
+                                        material, features, loaded.colors[verts].T if features.vertex_color else None)
+                vertex_ad[:, verts], vertex_spec[:, verts], vertex_jump[verts] = ad, spec, j
+            gouraud[back] = (interpolate(vertex_ad), interpolate(vertex_spec), interpolate(vertex_jump[None])[0])
     else:
         p_all = interpolate(np.ascontiguousarray(positions.T))
         n_all = interpolate(np.ascontiguousarray(normals.T))
@@ -416,30 +568,13 @@ def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: st
             slack[idx] += _environment_slack(_environment_rate(evaluate, shown, found, moved(idx), cube.size),
                                              found, cube.size, shift, "reflect" if shading == "mirror" else "refract")
             continue
-        if shading == "gouraud":
-            ad, spec = ad_all[:, idx], spec_all[:, idx]
-        else:
-            ad, spec, jump[idx] = shade_parts(p_all[:, idx], n_all[:, idx], eye, material, frame.lights, blinn,
-                                              gate_jump=True)
-            if features.vertex_color:
-                ad *= c_all[:, idx]
-        emission = np.repeat(np.asarray(material.emission, dtype=np.float64)[:, None], len(idx), axis=1)
-        if features.any_map:
-            from .texture import DECODE_TOL, sample
-
-            uv = texcoords[:, idx].T
-            mapped = np.zeros((3, len(idx)))  # the terms a map multiplies, before it does
-            if features.diffuse_map:
-                mapped += np.abs(ad)
-                ad *= sample(material.diffuse_map, uv).T
-            if features.specular_map:
-                mapped += np.abs(spec)
-                spec *= sample(material.specular_map, uv).T
-            if features.emission_map:
-                mapped += emission
-                emission *= sample(material.emission_map, uv).T
-            slack[idx] = DECODE_TOL * mapped.max(axis=0)
-        colour[:, idx] = emission + ad + spec
+        for back in sides:
+            part = idx if facing is None else idx[facing[idx] != back]
+            if len(part):
+                jump[part], slack[part], colour[:, part] = _lit_pixels(
+                    part, frame.back_material(material_index) if back else material, features, back,
+                    gouraud[back] if shading == "gouraud" else None,
+                    None if shading == "gouraud" else (p_all, n_all, c_all), lit_parts, texcoords, ff)
         if features.reflection:
             from .environment import mirror_colour
 
