@@ -64,12 +64,32 @@ OPTICS_MUTANTS = {
                                    "pp_mirror(n, v) * (1.0 - rho) + lit * rho")],
 }
 
+#: Light types, the fixed-function model and two-sided lighting, one rule broken each (the
+#: programs read these lines only with PP_LIGHT_TYPES, PP_FIXED_FUNCTION or PP_TWO_SIDED on).
+LIGHT_MUTANTS = {
+    "directional-light-reversed": [("chunks/lighting.glsl", "l = -u_light_direction[i];", "l = u_light_direction[i];")],
+    "spot-exponent-ignored": [("chunks/lighting.glsl", "float s = pp_pow(max(d, 0.0), cone.z);", "float s = 1.0;")],
+    "spot-smoothstep-dropped": [("chunks/lighting.glsl", "return d < cone.y ? s * smoothstep(cone.x, cone.y, d) : s;",
+                                 "return s;")],
+    "fixed-function-ambient-not-attenuated": [("chunks/lighting.glsl",
+                                               "color += (ambient + diffuse + highlight) * attenuation;",
+                                               "color += ambient + (diffuse + highlight) * attenuation;")],
+    "fixed-function-unclamped": [("chunks/lighting.glsl", "    color = clamp(color, 0.0, 1.0);\n", "")],
+    "fixed-function-viewer-w-ignored": [("chunks/lighting.glsl",
+                                            "return u_viewer.w != 0.0 ? pp_safe_normalize(u_viewer.xyz - p) : u_viewer.xyz;",
+                                            "return pp_safe_normalize(u_viewer.xyz - p);")],
+    "two-sided-back-material-ignored": [("phong.frag", "gl_FrontFacing ? pp_material() : pp_back_material();",
+                                         "pp_material();"),
+                                        ("gouraud.vert", "pp_shade(world.xyz, -normal, back);",
+                                         "pp_shade(world.xyz, -normal, m);")],
+}
+
 
 def make_mutant(source: Path, target: Path, name: str) -> Path:
     """Copy ``source`` (a glsl folder) to ``target`` and apply mutant ``name`` (of MUTANTS or
-    OPTICS_MUTANTS)."""
+    OPTICS_MUTANTS or LIGHT_MUTANTS)."""
     shutil.copytree(source, target)
-    for rel, old, new in {**MUTANTS, **OPTICS_MUTANTS}[name]:
+    for rel, old, new in {**MUTANTS, **OPTICS_MUTANTS, **LIGHT_MUTANTS}[name]:
         path = target / rel
         text = path.read_text()
         if text.count(old) != 1:
