@@ -30,7 +30,7 @@ from phongpack import Renderer, Scene
 from phongpack.errors import PhongpackError, ShaderError
 from phongpack.gl.dist import TARGETS
 from phongpack.gl.shaders import apply_defines
-from phongpack.model.program import OPTIONAL_NAMES, parse_interface
+from phongpack.model.program import LIGHTING_OPTION_NAMES, OPTIONAL_NAMES, parse_interface
 from phongpack.model.variants import LIT_VARIANTS, REFLECTING_VARIANTS, VARIANTS, Features
 
 from conftest import GLSL, MODELS, ROOT
@@ -345,7 +345,8 @@ def dist_renderer():
 def test_drop_in_files_get_the_options_that_are_on(decoded, dist_renderer, shading):
     features = Features(True, True, True, True)
     program = dist_renderer.program(shading, features=features)
-    assert set(program) == set(dist_renderer.program(shading)) | (set(OPTIONAL_NAMES) - {"u_environment", "u_material_reflectivity"})
+    surface = set(OPTIONAL_NAMES) - {"u_environment", "u_material_reflectivity"} - set(LIGHTING_OPTION_NAMES)
+    assert set(program) == set(dist_renderer.program(shading)) | surface
     assert dist_renderer.program(shading, features=features) is program  # cached by its options
     np.testing.assert_allclose(draw(dist_renderer, program)[..., :3], expected(shading, features, decoded),
                                atol=TOL, rtol=0)

@@ -324,9 +324,14 @@ def test_interface_constants_are_the_programs_active_names(renderer):
     from phongpack.model.variants import Features
 
     plain, full = set(), set()
-    for v in VARIANTS:  # every option on where the variant takes it, as the harness compiles it
+    # Every option on where the variant takes it, as the harness compiles it: the surface options
+    # with light types and two-sided lighting, and the fixed-function model (no reflection there).
+    lightings = (Features(light_types=True, two_sided=True), Features(light_types=True, fixed_function=True))
+    for v in VARIANTS:
         plain |= set(renderer.program(v))
-        full |= set(renderer.program(v, features=variant_features(v, Features(True, True, True, True), 1.0)))
+        for lighting in lightings:
+            full |= set(renderer.program(v, features=variant_features(v, Features(True, True, True, True), 1.0,
+                                                                      lighting)))
     assert full == set(OUR_UNIFORMS) | set(OUR_ATTRIBUTES)
     # u_environment is no option's alone: the environment variants read it plainly.
     assert plain == full - (set(OPTIONAL_NAMES) - {"u_environment"})

@@ -18,7 +18,7 @@ from phongpack.gl.shaders import (DEFAULT_MAX_LIGHTS, VARIANTS, apply_defines, o
 
 from conftest import GLSL, MODELS, ROOT
 
-GL_TYPES = {"vec2": 0x8B50, "vec3": 0x8B51, "mat3": 0x8B5B, "mat4": 0x8B5C, "float": 0x1406, "int": 0x1404,
+GL_TYPES = {"vec2": 0x8B50, "vec3": 0x8B51, "vec4": 0x8B52, "mat3": 0x8B5B, "mat4": 0x8B5C, "float": 0x1406, "int": 0x1404,
             "sampler2D": 0x8B5E, "samplerCube": 0x8B60}
 
 
@@ -62,26 +62,35 @@ def parse_interface_table() -> dict[str, tuple[str, int | None, str]]:
     return rows
 
 
-@pytest.mark.parametrize("options", ["off", "on"])
+@pytest.mark.parametrize("options", ["off", "on", "fixed-function"])
 @pytest.mark.parametrize("variant", list(VARIANTS))
 def test_program_interface_matches_docs(renderer, variant, options):
-    from phongpack.model.program import ENVIRONMENT_ONLY, OPTIONAL_NAMES, expected_names
+    from phongpack.model.program import ENVIRONMENT_ONLY, LIGHTING_OPTION_NAMES, OPTIONAL_NAMES, expected_names
     from phongpack.model.variants import ENVIRONMENT_VARIANTS, REFLECTING_VARIANTS, Features, variant_features
 
     table = parse_interface_table()
-    assert len(table) == 26 and set(OPTIONAL_NAMES) <= set(table) and set(ENVIRONMENT_ONLY) <= set(table)
+    assert len(table) == 36 and set(OPTIONAL_NAMES) <= set(table) and set(ENVIRONMENT_ONLY) <= set(table)
     on = options == "on"
-    # What the harness compiles: every option on where the variant takes it (variant_features).
-    features = variant_features(variant, Features(*[on] * 4), reflectivity=1.0 if on else 0.0)
+    # What the harness compiles: every option on where the variant takes it (variant_features):
+    # "on" the surface options with light types and two-sided lighting, "fixed-function" every
+    # lighting option and no surface option (that model has no reflection).
+    ff = options == "fixed-function"
+    lighting = Features(light_types=on or ff, two_sided=on or ff, fixed_function=ff)
+    features = variant_features(variant, Features(*[on] * 4), 1.0 if on else 0.0, lighting)
     if variant in ENVIRONMENT_VARIANTS:  # the environment variants: their own short list, options or not
         uniforms, attributes = expected_names(variant)
         table = {k: v for k, v in table.items() if k in uniforms + attributes}
     else:
         table = {k: v for k, v in table.items() if k not in ENVIRONMENT_ONLY}
-        if not on:  # the plain interface: the table without the options' names
+        if ff:  # the plain interface and every lighting option's names; u_viewer replaces u_eye
+            table = {k: v for k, v in table.items()
+                     if (k not in OPTIONAL_NAMES or k in LIGHTING_OPTION_NAMES) and k != "u_eye"}
+        elif not on:  # the plain interface: the table without the options' names
             table = {k: v for k, v in table.items() if k not in OPTIONAL_NAMES}
-        elif variant not in REFLECTING_VARIANTS:
-            table = {k: v for k, v in table.items() if k not in ("u_environment", "u_material_reflectivity")}
+        else:
+            table = {k: v for k, v in table.items() if k not in ("u_light_model_ambient", "u_viewer")}
+            if variant not in REFLECTING_VARIANTS:
+                table = {k: v for k, v in table.items() if k not in ("u_environment", "u_material_reflectivity")}
     program = renderer.program(variant, features=features)
     active = {}
     for name in program:

@@ -26,7 +26,7 @@ from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from phongpack import Light, Material, Scene, oracle
-from phongpack.model.scene import Camera
+from phongpack.model.scene import LIGHT_TYPE_CODES, Camera, Lighting
 from phongpack.model.variants import DEFAULT_MAX_LIGHTS, ENVIRONMENT_VARIANTS, LIT_VARIANTS, OPTION_DEFINES, VARIANTS
 from phongpack.reference.oracle import EPS
 
@@ -291,54 +291,107 @@ def pp_color_material(m: PPMaterial, c) -> PPMaterial:
     return m._replace(ambient=m.ambient * c, diffuse=m.diffuse * c)
 
 
+PP_POINT_LIGHT, PP_DIRECTIONAL_LIGHT, PP_SPOT_LIGHT = 0, 1, 2  # read from lighting.glsl by a test below
+
+
+def smoothstep(edge0: float, edge1: float, x: float) -> float:
+    t = min(max((x - edge0) / (edge1 - edge0), 0.0), 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def pp_spot(light_i: Light, l) -> float:
+    cone = light_i.cone  # u_light_spot[i]
+    d = float(np.dot(-l, light_i.axis))
+    if d < cone[0]:
+        return 0.0
+    s = pp_pow(max(d, 0.0), cone[2])
+    return s * smoothstep(cone[0], cone[1], d) if d < cone[1] else s
+
+
 def pp_light_terms(light_i: Light, p, n, v, m: PPMaterial, blinn: bool):
-    to_light = light_i.position - p
-    r = length(to_light)
-    l = n if r < PP_EPS else to_light / r  # light on the surface: l = n
+    kind = LIGHT_TYPE_CODES[light_i.kind]  # u_light_type[i]
+    if kind == PP_DIRECTIONAL_LIGHT:
+        l = -light_i.axis  # from infinitely far: no attenuation
+        attenuation = 1.0
+    else:
+        to_light = light_i.position - p
+        r = length(to_light)
+        l = n if r < PP_EPS else to_light / r  # light on the surface: l = n
+        attenuation = pp_attenuation(light_i.attenuation, r)
+        if kind == PP_SPOT_LIGHT:
+            attenuation *= pp_spot(light_i, l)
     ndotl = float(np.dot(n, l))
     f = 1.0 if ndotl > 0.0 else 0.0  # no highlight on a side turned away
     spec = f * pp_specular(n, l, v, m.shininess, blinn)
     ambient = m.ambient * light_i.ambient
     diffuse = max(ndotl, 0.0) * m.diffuse * light_i.diffuse
     highlight = spec * m.specular * light_i.specular
-    attenuation = pp_attenuation(light_i.attenuation, r)
     return ambient, diffuse, highlight, attenuation
 
 
-def pp_light(p, n_in, eye, m: PPMaterial, lights, blinn: bool):
+def pp_view(p, eye, model: Lighting, viewer):
+    if model.fixed_function:
+        return pp_safe_normalize(viewer[:3] - p) if viewer[3] != 0.0 else viewer[:3]
+    return pp_safe_normalize(eye - p)
+
+
+def pp_light(p, n_in, eye, m: PPMaterial, lights, blinn: bool, model: Lighting = Lighting(), viewer=None):
     n = pp_safe_normalize(n_in)
-    v = pp_safe_normalize(eye - p)
-    ambient_diffuse = np.zeros(3)
+    v = pp_view(p, eye, model, viewer)
+    ambient_diffuse = m.emission + m.ambient * model.ambient if model.fixed_function else np.zeros(3)
     specular = np.zeros(3)
     for light_i in lights:
         ambient, diffuse, highlight, attenuation = pp_light_terms(light_i, p, n, v, m, blinn)
-        # The per-light ambient stands outside the attenuation fraction.
-        ambient_diffuse = ambient_diffuse + ambient + diffuse * attenuation
+        if model.fixed_function:
+            ambient_diffuse = ambient_diffuse + (ambient + diffuse) * attenuation
+        else:
+            # The per-light ambient stands outside the attenuation fraction.
+            ambient_diffuse = ambient_diffuse + ambient + diffuse * attenuation
         specular = specular + highlight * attenuation
+    if model.fixed_function:
+        ambient_diffuse, specular = np.clip(ambient_diffuse, 0.0, 1.0), np.clip(specular, 0.0, 1.0)
     return ambient_diffuse, specular
 
 
-def pp_shade(p, n_in, eye, m: PPMaterial, lights, blinn: bool):
+def pp_shade(p, n_in, eye, m: PPMaterial, lights, blinn: bool, model: Lighting = Lighting(), viewer=None):
     n = pp_safe_normalize(n_in)
-    v = pp_safe_normalize(eye - p)
-    color = m.emission.astype(float).copy()
+    v = pp_view(p, eye, model, viewer)
+    if model.fixed_function:
+        color = m.emission + m.ambient * model.ambient
+    else:
+        color = m.emission.astype(float).copy()
     for light_i in lights:
         ambient, diffuse, highlight, attenuation = pp_light_terms(light_i, p, n, v, m, blinn)
-        # The per-light ambient stands outside the attenuation fraction.
-        color += ambient + (diffuse + highlight) * attenuation
+        if model.fixed_function:
+            color = color + (ambient + diffuse + highlight) * attenuation
+        else:
+            # The per-light ambient stands outside the attenuation fraction.
+            color += ambient + (diffuse + highlight) * attenuation
+    if model.fixed_function:
+        color = np.clip(color, 0.0, 1.0)
     return color
 
 
-def near_a_branch(p, n_in, eye, lights, blinn: bool) -> bool:
+def near_a_branch(p, n_in, eye, lights, blinn: bool, v=None) -> bool:
     """True where float64 rounding could put the two implementations on different sides of a
-    discontinuous branch (lengths within rounding of PP_EPS, n.l within rounding of 0)."""
+    discontinuous branch (lengths within rounding of PP_EPS, n.l within rounding of 0, a spot's
+    d within rounding of its cut-off). ``v``: the view vector when it is not towards ``eye``."""
     def close(x, threshold, rel):
         return x != threshold and abs(x - threshold) <= rel * abs(threshold)
 
-    if close(length(n_in), PP_EPS, 1e-9) or close(length(eye - p), PP_EPS, 1e-9):
+    if close(length(n_in), PP_EPS, 1e-9) or (v is None and close(length(eye - p), PP_EPS, 1e-9)):
         return True
-    n, v = pp_safe_normalize(n_in), pp_safe_normalize(eye - p)
+    n = pp_safe_normalize(n_in)
+    v = pp_safe_normalize(eye - p) if v is None else v
     for light_i in lights:
+        if light_i.kind == "directional":
+            l = -light_i.axis
+            ndotl = float(np.dot(n, l))
+            if ndotl != 0.0 and abs(ndotl) < 1e-12:
+                return True
+            if blinn and abs(length(l + v) - PP_EPS) < 1e-2 * PP_EPS:
+                return True
+            continue
         to_light = light_i.position - p
         r = length(to_light)
         if close(r, PP_EPS, 1e-9):
@@ -355,6 +408,10 @@ def near_a_branch(p, n_in, eye, lights, blinn: bool) -> bool:
         # The oracle takes |l + v| as sqrt(l.l + 2 l.v + v.v): about 1e-8 absolute rounding.
         if blinn and abs(length(l + v) - PP_EPS) < 1e-2 * PP_EPS:
             return True
+        if light_i.kind == "spot":  # the oracle takes d as (axis.p - axis.s)/r: rounding of 1e-12 x scale
+            d = float(np.dot(-l, light_i.axis))
+            if any(abs(d - c) < 1e-9 * scale for c in light_i.cone[:2]):
+                return True
     return False
 
 
@@ -369,6 +426,12 @@ attenuation = st.one_of(st.just(np.array([1.0, 0.0, 0.0])), st.just(np.array([0.
                         st.tuples(*[st.floats(0.0, 5.0)] * 3).map(np.array).filter(lambda k: k.sum() > 0),
                         st.tuples(*[st.floats(0.0, 5.0)] * 3).map(lambda t: np.array(t) * 1e6 + 1.0))
 shininess = st.one_of(st.just(0.0), st.just(1.0), st.floats(0.0, 2000.0), st.sampled_from([0.5, 128.0, 2000.0]))
+directions = st.one_of(vec, axis).filter(lambda d: length(d) > 1e-3)
+SEED = (Lighting(), None)
+#: The lighting models: the seed's, or the fixed-function one with a local or an infinite viewer.
+models = st.one_of(st.just(SEED),
+                   st.tuples(colour, st.booleans(), directions).map(
+                       lambda t: (Lighting(model="fixed-function", ambient=t[0], local_viewer=t[1]), t[2])))
 
 
 @st.composite
@@ -390,37 +453,71 @@ def cases(draw):
             pos = draw(huge)
         else:  # in the plane through p spanned by axes when n is an axis: n.l = 0 exactly
             pos = p + np.cross(n_in, draw(axis)) * draw(st.floats(0.5, 4.0))
-        lights.append(Light(position=pos, ambient=draw(colour), diffuse=draw(colour), specular=draw(colour),
-                            attenuation=draw(attenuation)))
+        kind = draw(st.sampled_from(["point", "point", "directional", "spot", "smooth-spot"]))
+        terms = dict(ambient=draw(colour), diffuse=draw(colour), specular=draw(colour))
+        if kind == "point":
+            lights.append(Light(position=pos, attenuation=draw(attenuation), **terms))
+        elif kind == "directional":
+            lights.append(Light(type="directional", direction=draw(directions), **terms))
+        else:  # a spot aimed at p or anywhere, GL's cone (cut-off 180 included) or the smooth one
+            aim = draw(st.one_of(directions, st.just(p - pos)).filter(lambda d: length(d) > 1e-3))
+            cone = ({"spot_cutoff": draw(st.one_of(st.floats(0.0, 90.0), st.just(180.0))),
+                     "spot_exponent": draw(st.one_of(st.just(0.0), st.floats(0.0, 128.0)))} if kind == "spot" else
+                    {"spot_inner": (inner := draw(st.floats(0.0, 80.0))), "spot_outer": draw(st.floats(inner + 0.5, 90.0))})
+            lights.append(Light(type="spot", position=pos, attenuation=draw(attenuation), direction=aim, **terms, **cone))
     material = Material(ambient=draw(colour), diffuse=draw(colour), specular=draw(colour),
                         shininess=draw(shininess), emission=draw(colour))
     return p, n_in, eye, material, tuple(lights)
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-@given(case=cases(), blinn=st.booleans())
+@given(case=cases(), blinn=st.booleans(), model=models)
 @example(case=(np.zeros(3), np.zeros(3), np.array([0.0, 0.0, 2.0]), MAT,
-               (light([0.0, 0.0, 1.0]),)), blinn=True)  # zero normal
+               (light([0.0, 0.0, 1.0]),)), blinn=True, model=SEED)  # zero normal
 @example(case=(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 2.0]), MAT,
-               (light([0.0, 0.0, 0.0]),)), blinn=False)  # light on the surface
+               (light([0.0, 0.0, 0.0]),)), blinn=False, model=SEED)  # light on the surface
 @example(case=(np.zeros(3), np.array([0.0, 0.0, -1.0]), np.array([0.0, 0.0, 2.0]), MAT,
-               (light([0.0, 0.0, -1.0]),)), blinn=True)  # light opposite the viewer, lit side
+               (light([0.0, 0.0, -1.0]),)), blinn=True, model=SEED)  # light opposite the viewer, lit side
 @example(case=(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 2.0]), MAT,
-               (light([1.0, 0.0, 0.0]),)), blinn=False)  # n.l = 0 exactly, shininess 0: gate closed
+               (light([1.0, 0.0, 0.0]),)), blinn=False, model=SEED)  # n.l = 0 exactly, shininess 0: gate closed
 @example(case=(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 2.0]), MAT,
-               (light([0.0, 0.0, 1.0], attenuation=(0.0, 0.0, 1e-9)),)), blinn=True)  # only s_q, floored
-def test_line_by_line_reference_equals_the_oracle(case, blinn):
+               (light([0.0, 0.0, 1.0], attenuation=(0.0, 0.0, 1e-9)),)), blinn=True, model=SEED)  # only s_q, floored
+@example(case=(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 2.0]), MAT,
+               (Light(type="spot", position=np.array([0.0, -1.0, 1.0]), direction=np.array([0.0, 1.0, -1.0]),
+                      spot_cutoff=0.0, spot_exponent=3.0),)), blinn=True, model=SEED)  # on the axis of a 0 degree cone
+@example(case=(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 2.0]), MAT,
+               (Light(type="directional", direction=np.array([0.0, 0.0, -1.0]), diffuse=np.full(3, 5.0)),)),
+         blinn=True, model=(Lighting(model="fixed-function"), np.array([0.0, 0.0, 1.0])))  # clamped at 1
+@example(case=(np.array([0.3, 0.2, 0.0]), np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 2.0]),
+               Material(ambient=MAT.ambient, diffuse=MAT.diffuse, specular=MAT.specular, shininess=16.0),
+               (Light(type="directional", direction=np.array([0.0, 0.0, -1.0])),)),
+         blinn=True, model=(Lighting(model="fixed-function"), np.array([0.6, 0.0, 0.8])))  # infinite viewer
+@example(case=(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 2.0]), MAT,
+               (Light(type="spot", position=np.array([0.0, 0.0, 1.0]), direction=np.array([0.5, 0.0, -1.0]),
+                      spot_inner=20.0, spot_outer=30.0),)), blinn=False, model=SEED)  # in the smooth band
+def test_line_by_line_reference_equals_the_oracle(case, blinn, model):
     p, n_in, eye, material, lights = case
-    assume(not near_a_branch(p, n_in, eye, lights, blinn))
+    lighting, towards = model
+    # u_viewer: the eye (local viewer) or a unit direction (GL's infinite viewer).
+    viewer = None if towards is None else (np.array([*eye, 1.0]) if lighting.local_viewer
+                                           else np.array([*(towards / length(towards)), 0.0]))
+    v = None if viewer is None or viewer[3] != 0.0 else viewer[:3]
+    assume(not near_a_branch(p, n_in, eye, lights, blinn, v))
+    if lighting.fixed_function:  # dimmer, so that the clamp at 1 hides few differences
+        material = Material(ambient=material.ambient / 4, diffuse=material.diffuse / 4, specular=material.specular / 4,
+                            shininess=material.shininess, emission=material.emission / 8)
     m = pp_material(material)
-    expected = pp_shade(p, n_in, eye, m, lights, blinn)
-    got = oracle.shade(p[None], n_in[None], eye, material, lights, blinn)[0]
+    expected = pp_shade(p, n_in, eye, m, lights, blinn, lighting, viewer)
+    got = oracle.shade(p[None], n_in[None], eye, material, lights, blinn, lighting=lighting, viewer=viewer)[0]
     # The oracle expands n.l = (n.s - n.p)/r: with coordinates of 1e6 that cancels about 1e-10.
     np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-9 * (1.0 + np.abs(expected).max()))
-    # pp_light's split (what the maps multiply) sums to the same colour.
-    ambient_diffuse, specular = pp_light(p, n_in, eye, m, lights, blinn)
-    np.testing.assert_allclose(m.emission + ambient_diffuse + specular, expected, rtol=1e-12,
-                               atol=1e-12 * (1.0 + np.abs(expected).max()))
+    # pp_light's split (what the maps multiply) sums to the same colour; under the fixed-function
+    # model it is GL's two clamped colours, emission in the first.
+    ambient_diffuse, specular = pp_light(p, n_in, eye, m, lights, blinn, lighting, viewer)
+    split = ambient_diffuse + specular + (0.0 if lighting.fixed_function else m.emission)
+    if lighting.fixed_function:  # clamped apart: equal to the single clamped colour only below 1
+        expected = np.where(split <= 1.0, expected, split)
+    np.testing.assert_allclose(split, expected, rtol=1e-12, atol=1e-12 * (1.0 + np.abs(expected).max()))
 
 
 def test_reference_reads_the_glsl_eps():
@@ -434,3 +531,16 @@ def test_reference_reads_the_glsl_eps():
     out = pp_shade(np.zeros(3), np.array([0.0, 0.0, 2.0]), np.array([0.0, 0.0, 1.0]),
                    pp_color_material(pp_material(MAT), c), (light([0.0, 0.0, 0.5 * EPS]),), blinn=True)
     np.testing.assert_allclose(out, MAT.emission + (MAT.ambient * S_AMB + KD) * c + KS, atol=1e-12)
+
+
+def test_light_type_codes_equal_the_glsl_constants():
+    text = read(GLSL / "chunks" / "lighting.glsl")
+    found = {name: int(v) for name, v in re.findall(r"const\s+int\s+(PP_\w+_LIGHT)\s*=\s*(\d+)\s*;", text)}
+    assert found == {"PP_POINT_LIGHT": LIGHT_TYPE_CODES["point"], "PP_DIRECTIONAL_LIGHT": LIGHT_TYPE_CODES["directional"],
+                     "PP_SPOT_LIGHT": LIGHT_TYPE_CODES["spot"]}
+    assert (PP_POINT_LIGHT, PP_DIRECTIONAL_LIGHT, PP_SPOT_LIGHT) == tuple(found[k] for k in
+                                                                         ("PP_POINT_LIGHT", "PP_DIRECTIONAL_LIGHT", "PP_SPOT_LIGHT"))
+    for folder in DIST:  # the drop-in copies carry the same values
+        for path in folder.glob("*"):
+            copy = dict(re.findall(r"const\s+int\s+(PP_\w+_LIGHT)\s*=\s*(\d+)\s*;", read(path)))
+            assert {k: int(v) for k, v in copy.items()} in ({}, found), path

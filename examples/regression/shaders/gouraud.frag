@@ -35,6 +35,21 @@
 #define PP_REFLECTION 0
 #endif
 
+// Lighting options (docs/shaders.md): which lights and which equation. Off, every light is a
+// point light lit by the pack's own equation (docs/equation.md), one-sided.
+// #define PP_LIGHT_TYPES 1  // u_light_type, u_light_direction, u_light_spot: directional and spot lights
+#ifndef PP_LIGHT_TYPES
+#define PP_LIGHT_TYPES 0
+#endif
+// #define PP_FIXED_FUNCTION 1  // OpenGL 1.x's glLight equation: u_light_model_ambient, u_viewer, clamped colour
+#ifndef PP_FIXED_FUNCTION
+#define PP_FIXED_FUNCTION 0
+#endif
+// #define PP_TWO_SIDED 1  // back faces lit with the flipped normal and u_back_material_*
+#ifndef PP_TWO_SIDED
+#define PP_TWO_SIDED 0
+#endif
+
 // 1 when any map is sampled: the program then reads a_texcoord (location 2).
 #define PP_ANY_MAP (PP_DIFFUSE_MAP || PP_SPECULAR_MAP || PP_EMISSION_MAP)
 
@@ -70,30 +85,55 @@ uniform sampler2D u_emission_map;  // T_e, texture unit 2: multiplies m_emi
 in vec3 v_ambient_diffuse;            // interpolated sums of gouraud.vert (pp_light)
 in vec3 v_specular;
 uniform vec3 u_material_emission;     // m_emi (the vertex stage leaves emission out)
+#if PP_TWO_SIDED
+in vec3 v_back_ambient_diffuse;       // the back faces' sums
+in vec3 v_back_specular;
+uniform vec3 u_back_material_emission;
+#endif
 #else
 in vec3 v_color;                      // perspective-correct interpolation of the vertex colours
+#if PP_TWO_SIDED
+in vec3 v_back_color;                 // the back faces' colours
+#endif
 #endif
 uniform float uExposure;  // mine: scales the output (1.0: the equation as shipped)
 layout(location = 0) out vec4 o_color;  // unclamped linear RGB, alpha 1 on the surface
 
-// Passes the interpolated colour through (the maps applied first, when on).
+// Passes the interpolated colour through (the maps applied first, when on); with two-sided
+// lighting a back face takes the back colours.
 void main() {
 #if PP_ANY_MAP
     vec3 emission = u_material_emission;
     vec3 ambient_diffuse = v_ambient_diffuse;
     vec3 specular = v_specular;
+#if PP_TWO_SIDED
+    if (!gl_FrontFacing) {
+        emission = u_back_material_emission;
+        ambient_diffuse = v_back_ambient_diffuse;
+        specular = v_back_specular;
+    }
+#endif
 #if PP_DIFFUSE_MAP
     ambient_diffuse *= texture(u_diffuse_map, v_texcoord).rgb;
 #endif
 #if PP_SPECULAR_MAP
     specular *= texture(u_specular_map, v_texcoord).rgb;
 #endif
+#if PP_FIXED_FUNCTION
+    // GL's separate specular colour: the texture modulates the primary colour, emission
+    // included (pp_light put it there); the secondary is added after. GL has no emission map.
+    vec3 color = ambient_diffuse + specular;
+#else
 #if PP_EMISSION_MAP
     emission *= texture(u_emission_map, v_texcoord).rgb;
 #endif
     vec3 color = emission + ambient_diffuse + specular;
+#endif
 #else
     vec3 color = v_color;
+#if PP_TWO_SIDED
+    if (!gl_FrontFacing) color = v_back_color;
+#endif
 #endif
     o_color = vec4(uExposure * color, 1.0);
 }

@@ -52,6 +52,21 @@
 #define PP_REFLECTION 0
 #endif
 
+// Lighting options (docs/shaders.md): which lights and which equation. Off, every light is a
+// point light lit by the pack's own equation (docs/equation.md), one-sided.
+// #define PP_LIGHT_TYPES 1  // u_light_type, u_light_direction, u_light_spot: directional and spot lights
+#ifndef PP_LIGHT_TYPES
+#define PP_LIGHT_TYPES 0
+#endif
+// #define PP_FIXED_FUNCTION 1  // OpenGL 1.x's glLight equation: u_light_model_ambient, u_viewer, clamped colour
+#ifndef PP_FIXED_FUNCTION
+#define PP_FIXED_FUNCTION 0
+#endif
+// #define PP_TWO_SIDED 1  // back faces lit with the flipped normal and u_back_material_*
+#ifndef PP_TWO_SIDED
+#define PP_TWO_SIDED 0
+#endif
+
 // 1 when any map is sampled: the program then reads a_texcoord (location 2).
 #define PP_ANY_MAP (PP_DIFFUSE_MAP || PP_SPECULAR_MAP || PP_EMISSION_MAP)
 
@@ -73,6 +88,13 @@ uniform vec3 u_material_diffuse;    // m_diff
 uniform vec3 u_material_specular;   // m_spec
 uniform float u_material_shininess; // m_shi
 uniform vec3 u_material_emission;   // m_emi
+#if PP_TWO_SIDED
+uniform vec3 u_back_material_ambient;    // the back faces' m_amb (two-sided lighting)
+uniform vec3 u_back_material_diffuse;    // the back faces' m_diff
+uniform vec3 u_back_material_specular;   // the back faces' m_spec
+uniform float u_back_material_shininess; // the back faces' m_shi
+uniform vec3 u_back_material_emission;   // the back faces' m_emi
+#endif
 
 // The material terms of the equation at one point, after any vertex colour or map.
 struct PPMaterial {
@@ -88,6 +110,14 @@ PPMaterial pp_material() {
     return PPMaterial(u_material_ambient, u_material_diffuse, u_material_specular, u_material_shininess,
                       u_material_emission);
 }
+
+#if PP_TWO_SIDED
+// The back faces' uniform material (GL_BACK of glMaterial).
+PPMaterial pp_back_material() {
+    return PPMaterial(u_back_material_ambient, u_back_material_diffuse, u_back_material_specular,
+                      u_back_material_shininess, u_back_material_emission);
+}
+#endif
 
 // Colour material (GL_AMBIENT_AND_DIFFUSE): c multiplies m_amb and m_diff, nothing else.
 PPMaterial pp_color_material(PPMaterial m, vec3 c) {
@@ -105,6 +135,20 @@ uniform vec3 u_light_ambient[MAX_LIGHTS];       // s_amb_i
 uniform vec3 u_light_diffuse[MAX_LIGHTS];       // s_diff_i
 uniform vec3 u_light_specular[MAX_LIGHTS];      // s_spec_i
 uniform vec3 u_light_attenuation[MAX_LIGHTS];   // (s_c_i, s_l_i, s_q_i)
+#if PP_LIGHT_TYPES
+uniform int u_light_type[MAX_LIGHTS];           // PP_POINT_LIGHT, PP_DIRECTIONAL_LIGHT or PP_SPOT_LIGHT
+uniform vec3 u_light_direction[MAX_LIGHTS];     // unit: the way light i travels (directional, spot)
+uniform vec3 u_light_spot[MAX_LIGHTS];          // spot cone (cos outer, cos inner, exponent)
+#endif
+#if PP_FIXED_FUNCTION
+uniform vec3 u_light_model_ambient;             // GL_LIGHT_MODEL_AMBIENT
+uniform vec4 u_viewer;                          // (eye, 1): local viewer; (unit vector to the viewer, 0)
+#endif
+
+// Values of u_light_type; twins in phongpack.model.scene.LIGHT_TYPE_CODES.
+const int PP_POINT_LIGHT = 0;
+const int PP_DIRECTIONAL_LIGHT = 1;
+const int PP_SPOT_LIGHT = 2;
 
 // base^e for base >= 0: e = 0 gives 1 and base = 0 gives 0, never pow(0, 0) (undefined in GLSL).
 float pp_pow(float base, float e) {
@@ -140,57 +184,123 @@ float pp_specular(vec3 n, vec3 l, vec3 v, float shininess) {
 #endif
 }
 
+#if PP_LIGHT_TYPES
+// The spot factor of light i for the unit vector l towards it, with d = -l.axis: 0 outside the
+// outer cone (d < cos outer), d^exponent inside the inner one, times a smoothstep between the
+// two. GL's cone has inner = outer = cut-off, so a point exactly at its cut-off is lit.
+float pp_spot(int i, vec3 l) {
+    vec3 cone = u_light_spot[i];
+    float d = dot(-l, u_light_direction[i]);
+    if (d < cone.x) return 0.0;
+    float s = pp_pow(max(d, 0.0), cone.z);
+    return d < cone.y ? s * smoothstep(cone.x, cone.y, d) : s;
+}
+#endif
+
 // The terms of light i at world point p (unit normal n, unit view vector v), for the two sums
-// below: the ambient m_amb*s_amb_i (never attenuated), the diffuse max(n.l, 0) m_diff*s_diff_i and
-// the highlight f_i spec_i m_spec*s_spec_i (both still to be attenuated), and the attenuation.
+// below: the ambient m_amb*s_amb_i, the diffuse max(n.l, 0) m_diff*s_diff_i and the highlight
+// f_i spec_i m_spec*s_spec_i, and the light's falloff there: the attenuation (1 for a
+// directional light) times the spot factor. The sums decide what the falloff multiplies.
 void pp_light_terms(int i, vec3 p, vec3 n, vec3 v, PPMaterial m,
                     out vec3 ambient, out vec3 diffuse, out vec3 highlight, out float attenuation) {
-    vec3 to_light = u_light_position[i] - p;
-    float r = length(to_light);
-    vec3 l = r < PP_EPS ? n : to_light / r;       // light on the surface: l = n
+    vec3 l;
+#if PP_LIGHT_TYPES
+    int type = u_light_type[i];
+    if (type == PP_DIRECTIONAL_LIGHT) {
+        l = -u_light_direction[i];                // from infinitely far: no attenuation
+        attenuation = 1.0;
+    } else
+#endif
+    {
+        vec3 to_light = u_light_position[i] - p;
+        float r = length(to_light);
+        l = r < PP_EPS ? n : to_light / r;       // light on the surface: l = n
+        attenuation = pp_attenuation(u_light_attenuation[i], r);
+#if PP_LIGHT_TYPES
+        if (type == PP_SPOT_LIGHT) attenuation *= pp_spot(i, l);
+#endif
+    }
     float ndotl = dot(n, l);
     float f = ndotl > 0.0 ? 1.0 : 0.0;           // no highlight on a side turned away
     float spec = f * pp_specular(n, l, v, m.shininess);
     ambient = m.ambient * u_light_ambient[i];
     diffuse = max(ndotl, 0.0) * m.diffuse * u_light_diffuse[i];
     highlight = spec * m.specular * u_light_specular[i];
-    attenuation = pp_attenuation(u_light_attenuation[i], r);
+}
+
+// The unit vector v from world point p towards the viewer: the eye; under PP_FIXED_FUNCTION
+// GL_LIGHT_MODEL_LOCAL_VIEWER's choice, the eye (u_viewer.w = 1) or one direction for every
+// point (w = 0, GL's default infinite viewer).
+vec3 pp_view(vec3 p) {
+#if PP_FIXED_FUNCTION
+    return u_viewer.w != 0.0 ? pp_safe_normalize(u_viewer.xyz - p) : u_viewer.xyz;
+#else
+    return pp_safe_normalize(uCameraPos - p);
+#endif
 }
 
 // The equation without emission, split where a map multiplies: ambient_diffuse =
 // sum_i m_amb*s_amb_i + max(n.l, 0) m_diff*s_diff_i att_i and specular = sum_i f_i spec_i
 // m_spec*s_spec_i att_i, at world point p with normal n_in (renormalised here), seen from uCameraPos.
+// Under PP_FIXED_FUNCTION GL's two colours with its separate specular colour instead, each
+// clamped to [0, 1]: the primary m_emi + m_amb*a_global + sum_i att_i spot_i (ambient + diffuse)
+// (emission included) and the secondary sum_i att_i spot_i highlight.
 void pp_light(vec3 p, vec3 n_in, PPMaterial m, out vec3 ambient_diffuse, out vec3 specular) {
     vec3 n = pp_safe_normalize(n_in);
-    vec3 v = pp_safe_normalize(uCameraPos - p);
+    vec3 v = pp_view(p);
+#if PP_FIXED_FUNCTION
+    ambient_diffuse = m.emission + m.ambient * u_light_model_ambient;
+#else
     ambient_diffuse = vec3(0.0);
+#endif
     specular = vec3(0.0);
     for (int i = 0; i < MAX_LIGHTS; ++i) {
         if (i >= uNumLights) break;
         vec3 ambient, diffuse, highlight;
         float attenuation;
         pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
+#if PP_FIXED_FUNCTION
+        ambient_diffuse += (ambient + diffuse) * attenuation;  // GL attenuates and spots the ambient too
+#else
         // The per-light ambient stands outside the attenuation fraction.
         ambient_diffuse += ambient + diffuse * attenuation;
+#endif
         specular += highlight * attenuation;
     }
+#if PP_FIXED_FUNCTION
+    ambient_diffuse = clamp(ambient_diffuse, 0.0, 1.0);
+    specular = clamp(specular, 0.0, 1.0);
+#endif
 }
 
 // Unclamped linear colour i = m.emission + ambient_diffuse + specular of pp_light, at world point p
 // with normal n_in (renormalised here), seen from uCameraPos. Summed light by light as
 // emission + (ambient + (diffuse + highlight) att): the plain programs' float rounding, kept.
+// Under PP_FIXED_FUNCTION OpenGL 1.x's single colour, clamped to [0, 1]: m_emi + m_amb*a_global
+// + sum_i att_i spot_i (ambient + diffuse + highlight).
 vec3 pp_shade(vec3 p, vec3 n_in, PPMaterial m) {
     vec3 n = pp_safe_normalize(n_in);
-    vec3 v = pp_safe_normalize(uCameraPos - p);
+    vec3 v = pp_view(p);
+#if PP_FIXED_FUNCTION
+    vec3 color = m.emission + m.ambient * u_light_model_ambient;
+#else
     vec3 color = m.emission;
+#endif
     for (int i = 0; i < MAX_LIGHTS; ++i) {
         if (i >= uNumLights) break;
         vec3 ambient, diffuse, highlight;
         float attenuation;
         pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
+#if PP_FIXED_FUNCTION
+        color += (ambient + diffuse + highlight) * attenuation;
+#else
         // The per-light ambient stands outside the attenuation fraction.
         color += ambient + (diffuse + highlight) * attenuation;
+#endif
     }
+#if PP_FIXED_FUNCTION
+    color = clamp(color, 0.0, 1.0);
+#endif
     return color;
 }
 // end chunks/lighting.glsl
@@ -287,22 +397,38 @@ in vec3 v_vertex_color;                 // C, interpolated
 uniform float uExposure;  // mine: scales the output (1.0: the equation as shipped)
 layout(location = 0) out vec4 o_color;  // unclamped linear RGB, alpha 1 on the surface
 
-// The material at this fragment: the uniforms, times the vertex colour and the maps that are on.
+// The material at this fragment: the uniforms (the back material on a back face under two-sided
+// lighting), times the vertex colour and the maps that are on. Under PP_FIXED_FUNCTION the maps
+// multiply GL's two colours after lighting instead (main).
 PPMaterial pp_surface_material() {
+#if PP_TWO_SIDED
+    PPMaterial m = gl_FrontFacing ? pp_material() : pp_back_material();
+#else
     PPMaterial m = pp_material();
+#endif
 #if PP_VERTEX_COLOR
     m = pp_color_material(m, v_vertex_color);
 #endif
-#if PP_DIFFUSE_MAP
+#if PP_DIFFUSE_MAP && !PP_FIXED_FUNCTION
     m = pp_color_material(m, texture(u_diffuse_map, v_texcoord).rgb);
 #endif
-#if PP_SPECULAR_MAP
+#if PP_SPECULAR_MAP && !PP_FIXED_FUNCTION
     m.specular *= texture(u_specular_map, v_texcoord).rgb;
 #endif
-#if PP_EMISSION_MAP
+#if PP_EMISSION_MAP && !PP_FIXED_FUNCTION
     m.emission *= texture(u_emission_map, v_texcoord).rgb;
 #endif
     return m;
+}
+
+// The normal the fragment is lit with: the interpolated one, flipped on a back face under
+// two-sided lighting (the back is lit from its own side).
+vec3 pp_lit_normal() {
+#if PP_TWO_SIDED
+    return gl_FrontFacing ? v_world_normal : -v_world_normal;
+#else
+    return v_world_normal;
+#endif
 }
 
 // Shades the fragment with the interpolated position and normal. With PP_REFLECTION the mirror
@@ -310,13 +436,27 @@ PPMaterial pp_surface_material() {
 // Written out as lit (1 - rho) + E rho, not mix(): llvmpipe's mix is lit + (E - lit) rho, which
 // at rho = 1 misses E by an ulp; this form gives lit exactly at rho = 0 and the mirror at rho = 1.
 void main() {
-#if PP_REFLECTION
-    vec3 lit = pp_shade(v_world_position, v_world_normal, pp_surface_material());
+#if PP_FIXED_FUNCTION && PP_ANY_MAP
+    // GL's separate specular colour: the texture modulates the clamped primary colour, the
+    // clamped secondary is added after (GL has no emission map).
+    vec3 primary, secondary;
+    pp_light(v_world_position, pp_lit_normal(), pp_surface_material(), primary, secondary);
+#if PP_DIFFUSE_MAP
+    primary *= texture(u_diffuse_map, v_texcoord).rgb;
+#endif
+#if PP_SPECULAR_MAP
+    secondary *= texture(u_specular_map, v_texcoord).rgb;
+#endif
+    o_color = vec4(uExposure * primary + secondary, 1.0);
+#elif PP_REFLECTION
+    vec3 lit = pp_shade(v_world_position, pp_lit_normal(), pp_surface_material());
     vec3 n = pp_facing_normal(pp_safe_normalize(v_world_normal));
     vec3 v = pp_safe_normalize(uCameraPos - v_world_position);
     float rho = u_material_reflectivity;
     vec3 color = lit * (1.0 - rho) + pp_mirror(n, v) * rho;
     o_color = vec4(uExposure * color, 1.0);
+#elif PP_TWO_SIDED
+    o_color = vec4(uExposure * pp_shade(v_world_position, pp_lit_normal(), pp_surface_material()), 1.0);
 #else
     o_color = vec4(uExposure * pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);
 #endif

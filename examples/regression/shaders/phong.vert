@@ -34,6 +34,21 @@
 #define PP_REFLECTION 0
 #endif
 
+// Lighting options (docs/shaders.md): which lights and which equation. Off, every light is a
+// point light lit by the pack's own equation (docs/equation.md), one-sided.
+// #define PP_LIGHT_TYPES 1  // u_light_type, u_light_direction, u_light_spot: directional and spot lights
+#ifndef PP_LIGHT_TYPES
+#define PP_LIGHT_TYPES 0
+#endif
+// #define PP_FIXED_FUNCTION 1  // OpenGL 1.x's glLight equation: u_light_model_ambient, u_viewer, clamped colour
+#ifndef PP_FIXED_FUNCTION
+#define PP_FIXED_FUNCTION 0
+#endif
+// #define PP_TWO_SIDED 1  // back faces lit with the flipped normal and u_back_material_*
+#ifndef PP_TWO_SIDED
+#define PP_TWO_SIDED 0
+#endif
+
 // 1 when any map is sampled: the program then reads a_texcoord (location 2).
 #define PP_ANY_MAP (PP_DIFFUSE_MAP || PP_SPECULAR_MAP || PP_EMISSION_MAP)
 
