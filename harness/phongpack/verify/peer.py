@@ -61,7 +61,7 @@ def _pyrender_material(pyrender, m, ambient_ratio: list[float]):
 
 def pyrender_scene(loaded: LoadedMesh, frame: Frame):
     """A pyrender.Scene with the frame's camera, each primitive with its material and node
-    transform, and the point lights. Vertex colours and the diffuse map go across; specular and
+    transform, and the lights (point, directional and spot). Vertex colours and the diffuse map go across; specular and
     emission maps have no pyrender counterpart here."""
     import trimesh
 
@@ -93,16 +93,43 @@ def pyrender_scene(loaded: LoadedMesh, frame: Frame):
     scene.add(pyrender.PerspectiveCamera(yfov=math.radians(cam.fov_y), znear=cam.near, zfar=cam.far,
                                          aspectRatio=frame.width / frame.height), pose=np.linalg.inv(frame.view))
     for light in frame.lights:
-        r = float(np.linalg.norm(light.position - centre))
-        sc, sl, sq = light.attenuation
         brightness = float(np.max(light.diffuse))
         colour = light.diffuse / brightness if brightness > 0 else np.ones(3)
+        pose = _light_pose(light)
+        if light.kind == "directional":  # irradiance pi * I (lux) == s_diff, nothing attenuated
+            scene.add(pyrender.DirectionalLight(color=colour, intensity=brightness * math.pi), pose=pose)
+            continue
+        r = float(np.linalg.norm(light.position - centre))
+        sc, sl, sq = light.attenuation
         # Same irradiance at the model's centre: pi * I / r^2 == s_diff / (s_c + s_l r + s_q r^2).
         intensity = brightness * r * r / max(sc + sl * r + sq * r * r, 1e-6) * math.pi
-        pose = np.eye(4)
-        pose[:3, 3] = light.position
-        scene.add(pyrender.PointLight(color=colour, intensity=intensity), pose=pose)
+        if light.kind == "spot":
+            # pyrender's cone is the smooth one; GL's hard cut-off becomes a smooth edge from 0.95 of it
+            # (it has no spot exponent).
+            cos_outer, cos_inner, _ = light.cone
+            outer = math.acos(min(max(cos_outer, -1.0), 1.0))
+            inner = math.acos(min(max(cos_inner, -1.0), 1.0))
+            outer = min(max(outer, 1e-3), math.pi / 2)
+            inner = min(inner if inner < outer else 0.95 * outer, outer - 1e-4)
+            scene.add(pyrender.SpotLight(color=colour, intensity=intensity, innerConeAngle=max(inner, 0.0),
+                                         outerConeAngle=outer), pose=pose)
+        else:
+            scene.add(pyrender.PointLight(color=colour, intensity=intensity), pose=pose)
     return scene
+
+
+def _light_pose(light) -> np.ndarray:
+    """(4, 4) pyrender pose of a light: at its position, its -z axis along the way it travels
+    (pyrender's directional and spot lights shine down their -z)."""
+    pose = np.eye(4)
+    pose[:3, 3] = light.position
+    if light.kind != "point":
+        forward = light.axis
+        helper = np.array([0.0, 1.0, 0.0]) if abs(forward[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        x = np.cross(helper, -forward)
+        x /= np.linalg.norm(x)
+        pose[:3, 0], pose[:3, 1], pose[:3, 2] = x, np.cross(-forward, x), -forward
+    return pose
 
 
 def render(loaded: LoadedMesh, frame: Frame, *, linear: bool = True) -> np.ndarray:
