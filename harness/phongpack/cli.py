@@ -335,6 +335,7 @@ def cmd_check(args: argparse.Namespace) -> int:
                              "runs its variants in one go")
     from . import __version__ as version
     from .verify.check import check_report_dir, format_table, parse_variants, run_check, write_report
+    from .model.frame import lighting_summary
 
     require_pair(args)
     files = args.vertex is not None
@@ -366,6 +367,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         notes = renderer.program_notes(renderer.last_program, spec.interface, loaded, variants[-1])
         context = {"model": str(args.model), "scene": str(args.scene) if args.scene else None,
                    "visibility": args.visibility, "size": [frame.width, frame.height], "lights": len(frame.lights),
+                   "lighting": lighting_summary(frame),
                    "backend": renderer.backend, "api": renderer.api, "gl_renderer": renderer.info["GL_RENDERER"],
                    "gl_version": renderer.info["GL_VERSION"], "phongpack": version,
                    "program": spec.label if files else str(renderer.glsl_dir),
@@ -373,7 +375,7 @@ def cmd_check(args: argparse.Namespace) -> int:
                    "max_abs": results[0].max_abs_gate if results else args.max_abs}
     for note in notes:
         print(f"note: {note}")
-    print(f"{args.model}: {frame.width}x{frame.height}, {len(frame.lights)} lights, visibility {args.visibility}, "
+    print(f"{args.model}: {frame.width}x{frame.height}, {lighting_summary(frame)}, visibility {args.visibility}, "
           f"tol {gates.tol:g}, on {context['backend']}" + (" (OpenGL ES)" if context["api"] == "gles" else "")
           + (f", program {spec.label}" if files else ""))
     print(format_table(results))

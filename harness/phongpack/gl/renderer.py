@@ -315,9 +315,12 @@ class Renderer:
                 # The frame's materials carry the scene's reflectivity; the file's do not.
                 materials = self.last_materials if drawn else ()
                 reflecting = shading in REFLECTING_VARIANTS  # gouraud ignores reflectivity
-                notes += self.feature_notes(drawn or [program] * len(loaded.primitives), loaded, interface, label,
-                                            materials if reflecting else ())
                 lighting = self.last_lighting if drawn else Features()
+                notes += self.feature_notes(drawn or [program] * len(loaded.primitives), loaded, interface, label,
+                                            materials if reflecting else (), lighting.fixed_function)
+                if lighting.fixed_function and any(loaded.features(i).emission_map for i in range(len(loaded.primitives))):
+                    notes.append(f"{label} draws the model's emission map not at all under the fixed-function model "
+                                 "(OpenGL 1.x has none), nor does the oracle")
                 for ours, on, what, option in (
                         ("u_light_type", lighting.light_types, "directional or spot lights", "PP_LIGHT_TYPES"),
                         ("u_viewer", lighting.fixed_function, 'lighting.model = "fixed-function"', "PP_FIXED_FUNCTION"),
@@ -332,10 +335,11 @@ class Renderer:
 
     @staticmethod
     def feature_notes(programs: Sequence[moderngl.Program], loaded: LoadedMesh, interface: Interface,
-                      label: str, materials: "Sequence[Material]" = ()) -> list[str]:
+                      label: str, materials: "Sequence[Material]" = (), fixed_function: bool = False) -> list[str]:
         """What the model has that the program drawing a primitive does not read (a map, vertex
         colours, and with ``materials``, the frame's resolved ones, a reflectivity above 0): drawn
-        without it, while the oracle draws the model as its file and scene say."""
+        without it, while the oracle draws the model as its file and scene say. Under the
+        ``fixed_function`` model an emission map is drawn by neither (GL 1.x has none)."""
         needs = {"a_color": "vertex colours", "u_diffuse_map": "a diffuse map",
                  "u_specular_map": "a specular map", "u_emission_map": "an emission map",
                  "u_material_reflectivity": "a material reflectivity above 0"}
@@ -346,7 +350,8 @@ class Renderer:
         for i, program in enumerate(programs):
             f = loaded.features(i)
             for ours, on in (("a_color", f.vertex_color), ("u_diffuse_map", f.diffuse_map),
-                             ("u_specular_map", f.specular_map), ("u_emission_map", f.emission_map)):
+                             ("u_specular_map", f.specular_map),
+                             ("u_emission_map", f.emission_map and not fixed_function)):
                 name = interface.attribute(ours) if ours.startswith("a_") else interface.uniform(ours)
                 if on and name not in program:
                     lacking.add(ours)

@@ -61,6 +61,20 @@ class Frame:
         return self.primitive_models[index] if self.primitive_models else self.model
 
 
+def lighting_summary(frame: Frame) -> str:
+    """"3 lights" for point lights under the seed model, one-sided; else what differs, e.g.
+    "3 lights (1 point, 1 directional, 1 spot), fixed-function, two-sided": a tool's header."""
+    text = f"{len(frame.lights)} lights"
+    kinds = [light.kind for light in frame.lights]
+    if any(k != "point" for k in kinds):
+        text += " (" + ", ".join(f"{kinds.count(k)} {k}" for k in ("point", "directional", "spot") if k in kinds) + ")"
+    if frame.lighting.fixed_function:
+        text += ", fixed-function" + (" local viewer" if frame.lighting.local_viewer else "")
+    if frame.lighting.two_sided:
+        text += ", two-sided"
+    return text
+
+
 #: Object -> model rotation turning a Z-up file Y-up: (x, y, z) -> (x, z, -y).
 Z_UP = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
 
