@@ -38,6 +38,9 @@ from conftest import GLSL, MODELS, ROOT
 PLAIN = ROOT / "tests" / "data" / "plain-330"  # glsl/dist/330 as it was before the options
 COMBINATIONS = [Features(*flags) for flags in itertools.product([False, True], repeat=4)]
 TOL = 5e-5
+#: Every combination of the lighting options (PP_LIGHT_TYPES, PP_FIXED_FUNCTION, PP_TWO_SIDED).
+LIGHTINGS = [dict(zip(("light_types", "fixed_function", "two_sided"), flags))
+             for flags in itertools.product([False, True], repeat=3)]
 
 
 def label(f: Features) -> str:
@@ -64,6 +67,9 @@ def test_glslang_validator_accepts_every_combination(tmp_path):
     # PP_REFLECTION on (gouraud has no use for it).
     cases = [(t, f, v) for t, f, v in itertools.product(TARGETS, COMBINATIONS, LIT_VARIANTS)]
     cases += [(t, replace(f, reflection=True), v) for t, f, v in itertools.product(TARGETS, COMBINATIONS, REFLECTING_VARIANTS)]
+    # Every combination of the three lighting options, with the surface options all off or all on.
+    cases += [(t, replace(f, **lighting), v) for t, f, lighting, v in
+              itertools.product(TARGETS, (COMBINATIONS[0], COMBINATIONS[-1]), LIGHTINGS[1:], LIT_VARIANTS)]
     for target, features, variant in cases:
         folder = tmp_path / target / label(features)
         folder.mkdir(parents=True, exist_ok=True)
@@ -74,7 +80,7 @@ def test_glslang_validator_accepts_every_combination(tmp_path):
             path.write_text(apply_defines(source.read_text(), features.defines(), origin=str(source)))
             pair.append(path)
         pairs.append(pair)
-    assert len(pairs) == 2 * 16 * 3 + 2 * 16 * 2
+    assert len(pairs) == 2 * 16 * 3 + 2 * 16 * 2 + 2 * 2 * 7 * 3
 
     def validate(pair):
         result = subprocess.run([exe, "-l", *map(str, pair)], capture_output=True, text=True)
@@ -83,6 +89,20 @@ def test_glslang_validator_accepts_every_combination(tmp_path):
     with ThreadPoolExecutor(max_workers=4) as pool:
         failed = [f"{pair[0]}: {r.stdout}{r.stderr}" for pair, r in pool.map(validate, pairs) if r.returncode]
     assert failed == []
+
+
+@pytest.mark.parametrize("variant", list(LIT_VARIANTS))
+def test_each_lighting_combination_links_with_exactly_its_interface(renderer, variant):
+    plain = set(renderer.program(variant))
+    for lighting in LIGHTINGS:
+        program = renderer.program(variant, features=Features(**lighting))
+        names = {"u_light_type", "u_light_direction", "u_light_spot"} if lighting["light_types"] else set()
+        if lighting["fixed_function"]:  # u_viewer replaces u_eye
+            names |= {"u_light_model_ambient", "u_viewer"}
+        if lighting["two_sided"]:
+            names |= {f"u_back_material_{k}" for k in ("ambient", "diffuse", "specular", "shininess", "emission")}
+        expected = (plain - {"u_eye"} if lighting["fixed_function"] else plain) | names
+        assert set(program) == expected, lighting
 
 
 @pytest.mark.parametrize("variant", list(LIT_VARIANTS))
