@@ -232,3 +232,25 @@ def test_every_hint_names_a_real_key():
             named.append(key)
             assert key in keys, (verb, key, message)
     assert {"type", "direction", "model", "ambient", "two_sided", "[material.back]"} <= set(named)
+
+
+@pytest.mark.parametrize("light,message", [
+    (dict(type="area", position=np.ones(3)), "lights[1].type: expected one of 'point', 'directional', 'spot'; got 'area'"),
+    (dict(type="directional", direction=np.zeros(3)),
+     "lights[1].direction: expected a direction of nonzero length (the way the light travels); got [0.0, 0.0, 0.0]"),
+    (dict(type="spot", position=np.ones(3), direction=np.array([0.0, np.nan, 1.0]), spot_cutoff=30.0),
+     "lights[1].direction: expected a direction of nonzero length (the way the light travels); got [0.0, nan, 1.0]"),
+], ids=["unknown-type", "zero-direction", "nan-direction"])
+def test_lights_made_in_python_are_refused_naming_the_field(light, message):
+    """A Scene built in Python is not parsed: the renderer and the oracle still refuse a light
+    type the shaders do not know (no KeyError) and a direction of no length (no NaN axis)."""
+    from phongpack import Light, Renderer, Scene, oracle
+    from phongpack.errors import PhongpackError
+
+    scene = Scene(lights=(Light(position=np.array([0.0, 0.0, 2.0])), Light(**light)), width=8, height=8)
+    with pytest.raises(PhongpackError) as exc:
+        oracle.render(QUAD, scene)
+    assert str(exc.value) == message
+    with Renderer(backend="egl") as r, pytest.raises(PhongpackError) as exc:
+        r.render(QUAD, scene)
+    assert str(exc.value) == message

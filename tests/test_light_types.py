@@ -613,3 +613,15 @@ def test_check_command_passes_a_fixed_function_scene_of_every_light_type(tmp_pat
     assert code == 0, out
     rows = [line.split() for line in out.splitlines()[2:]]
     assert [(row[0], row[-1]) for row in rows] == [("gouraud", "pass"), ("phong", "pass"), ("blinn-phong", "pass")]
+
+
+def test_a_back_material_made_in_python_gives_every_key():
+    # Scene(back_material=...) without back_material_keys (a Scene made in Python, not parsed):
+    # every key of the back material is its own, as material_keys None is for [material]. The
+    # centre from behind is then TWO_SIDED_CENTRE, the same as with every key named.
+    scene = Scene(camera=camera((0.0, 0.0, -2.0)), material=MATERIAL, lights=(BEHIND,), width=9, height=9,
+                  lighting=Lighting(two_sided=True), back_material=BACK)
+    loaded = load_mesh(QUAD)
+    back = resolve_frame(loaded, scene, 16).back_material(0)
+    assert [back.diffuse.tolist(), back.shininess, back.emission.tolist()] == [[0.2, 0.7, 0.1], 5.0, [0.0, 0.0, 0.1]]
+    np.testing.assert_allclose(oracle.render(loaded, scene, "phong")[4, 4, :3], TWO_SIDED_CENTRE, atol=1e-6)

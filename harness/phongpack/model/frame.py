@@ -13,8 +13,8 @@ import numpy as np
 from .camera import look_at, normal_matrix, perspective, resolve_view
 from ..errors import SceneError, opt
 from .meshes import LoadedMesh, suspicious
-from .scene import (BACK_MATERIAL_KEYS, DEFAULT_ENVIRONMENT, DEFAULT_LIGHTING, GL_EXPONENT_MAX, MATERIAL_KEYS, Camera,
-                    Environment, Light, Lighting, Material, Scene)
+from .scene import (BACK_MATERIAL_KEYS, DEFAULT_ENVIRONMENT, DEFAULT_LIGHTING, GL_EXPONENT_MAX, LIGHT_TYPES,
+                    MATERIAL_KEYS, Camera, Environment, Light, Lighting, Material, Scene)
 
 
 @dataclass(frozen=True)
@@ -138,11 +138,14 @@ def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
             f"lights: {len(lights)} lights given but MAX_LIGHTS is {max_lights}; raise it with "
             f"{opt('max_lights', len(lights))}"
         )
+    _check_lights(lights)
     materials = resolve_materials(loaded, scene)
     back_materials = None
     if scene.lighting.two_sided:
+        # back_material_keys None (a Scene made in Python): every key of back_material is its own.
+        given = BACK_MATERIAL_KEYS if scene.back_material_keys is None else scene.back_material_keys
         overrides = {k: getattr(scene.back_material, k) for k in BACK_MATERIAL_KEYS
-                     if scene.back_material is not None and k in scene.back_material_keys}
+                     if scene.back_material is not None and k in given}
         back_materials = tuple(replace(m, **overrides) for m in materials)
     if scene.lighting.fixed_function:
         _check_fixed_function(scene, materials, back_materials)
@@ -164,6 +167,19 @@ def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
     )
 
 
+def _check_lights(lights: "tuple[Light, ...] | list[Light]") -> None:
+    """Lights made in Python are not parsed from a file: a type the shaders do not know, or a
+    direction of no length (a unit axis of NaN), is refused here, named as the file's key."""
+    for i, light in enumerate(lights):
+        if light.type not in LIGHT_TYPES:
+            raise SceneError(f"lights[{i}].type: expected one of {', '.join(repr(t) for t in LIGHT_TYPES)}; "
+                             f"got {light.type!r}")
+        length = float(np.linalg.norm(np.asarray(light.direction, dtype=np.float64)))
+        if light.kind != "point" and not (length > 1e-12 and np.isfinite(length)):
+            raise SceneError(f"lights[{i}].direction: expected a direction of nonzero length (the way the light "
+                             f"travels); got {np.asarray(light.direction).tolist()}")
+
+
 def _check_fixed_function(scene: Scene, materials: tuple[Material, ...],
                           back_materials: "tuple[Material, ...] | None") -> None:
     """GL's glMaterialf takes GL_SHININESS from 0 to 128 only: a fixed-function scene whose
@@ -177,7 +193,8 @@ def _check_fixed_function(scene: Scene, materials: tuple[Material, ...],
                     own = scene.material is not None and (scene.material_keys is None
                                                           or "shininess" in scene.material_keys)
                 else:
-                    own = scene.back_material is not None and "shininess" in scene.back_material_keys
+                    own = scene.back_material is not None and (scene.back_material_keys is None
+                                                               or "shininess" in scene.back_material_keys)
                 origin = f"{side}.shininess" + ("" if own else f" (material {m.name!r} of the model file)")
                 hint = "" if own else f"; give [{side}] shininess to override it"
                 raise SceneError(f"{origin}: expected a finite number >= 0 and <= {GL_EXPONENT_MAX:g} under "

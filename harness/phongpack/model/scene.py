@@ -227,7 +227,7 @@ class Scene:
     # [material.back]: the back faces' material under two-sided lighting, over the front one
     # (its keys replace only themselves); None: the back faces take the front material.
     back_material: Material | None = None
-    back_material_keys: frozenset[str] = frozenset()
+    back_material_keys: frozenset[str] | None = None  # None: every key of back_material (as material_keys)
 
     def with_size(self, width: int, height: int) -> "Scene":
         """A copy rendering at ``width`` x ``height`` (validated like the file's values)."""
