@@ -31,6 +31,12 @@ demo: venv
 	  -o $(OUT)/compare.png --html $(OUT)/compare.html --overwrite
 	$(BIN)/phongpack compare models/sphere_high.obj models/torus.obj --scene docs/environment.toml \
 	  --shading blinn-phong,mirror,glass,dispersion --diff --tile 200x200 -o $(OUT)/environment.png --overwrite
+	@for m in models/sphere_low.obj models/torus.obj models/scene.glb; do n=$$(basename $$m); n=$${n%.*}; \
+	  $(BIN)/phongpack check $$m --scene docs/lights.toml --size $(SIZE) --report $(OUT)/check-lights-$$n --overwrite || exit 1; \
+	  $(BIN)/phongpack check $$m --scene docs/lights-fixed-function.toml --size $(SIZE) --report $(OUT)/check-ff-$$n --overwrite || exit 1; \
+	done
+	$(BIN)/phongpack compare models/sphere_high.obj models/torus.obj models/sphere_low.obj --scene docs/lights.toml \
+	  --shading gouraud,phong,blinn-phong --tile 200x200 -o $(OUT)/lights.png --overwrite
 
 ## test: the whole test suite (what .ci/run calls)
 test: venv webgl-deps
@@ -94,6 +100,8 @@ figures: venv
 	  -o docs/img/compare.png --overwrite
 	$(BIN)/phongpack compare models/sphere_high.obj models/torus.obj --scene docs/environment.toml \
 	  --shading blinn-phong,mirror,glass,dispersion --diff --tile 200x200 -o docs/img/environment.png --overwrite
+	$(BIN)/phongpack compare models/sphere_high.obj models/torus.obj models/sphere_low.obj --scene docs/lights.toml \
+	  --shading gouraud,phong,blinn-phong --tile 200x200 -o docs/img/lights.png --overwrite
 	@if [ -n "$(PHONGPACK_EXTRA_MODELS)" ]; then \
 	  $(BIN)/phongpack compare $(PHONGPACK_EXTRA_MODELS)/*.glb $(PHONGPACK_EXTRA_MODELS)/*.obj \
 	    $(PHONGPACK_EXTRA_MODELS)/*.ply $(PHONGPACK_EXTRA_MODELS)/*.stl --shading gouraud,phong,blinn-phong \
