@@ -72,7 +72,7 @@ def test_point_light_scenes_draw_the_plain_program(renderer):
 def test_lighting_summary_names_what_differs_from_the_default():
     loaded = load_mesh(MODELS / "cube.obj")
     plain = resolve_frame(loaded, scene_from_dict({"lights": [{"position": [1.0, 1.0, 1.0]}]}), 16)
-    assert lighting_summary(plain) == "1 lights"
+    assert lighting_summary(plain) == "1 light"
     ff = scene_from_dict({**MIXED, "lighting": {"model": "fixed-function", "local_viewer": True, "two_sided": True}})
     assert lighting_summary(resolve_frame(loaded, ff, 16)) == (
         "3 lights (1 point, 1 directional, 1 spot), fixed-function local viewer, two-sided")
@@ -137,3 +137,21 @@ def test_pyrender_gets_directional_and_spot_lights_aimed_their_way():
     np.testing.assert_allclose(peer.get_pose(spot[0])[:3, 3], [0.0, 0.0, 3.0])
     assert spot[0].light.outerConeAngle == pytest.approx(math.radians(30.0))
     assert spot[0].light.innerConeAngle == pytest.approx(math.radians(10.0))
+
+
+def test_scenes_made_in_python_are_refused_as_scene_files_are():
+    from phongpack.errors import SceneError
+    from phongpack.model.scene import Light, Lighting, Material, Scene
+
+    loaded = load_mesh(MODELS / "cube.obj")
+    ff = Lighting(model="fixed-function")
+    smooth = Light(type="spot", position=np.array([0.0, 0.0, 3.0]), spot_inner=5.0, spot_outer=10.0)
+    cases = [
+        (Scene(lights=(smooth,), lighting=ff), 'lights[0].spot_inner: not used by lighting.model = "fixed-function"'),
+        (Scene(material=Material(reflectivity=0.5), lighting=ff), "material.reflectivity: not used by"),
+        (Scene(back_material=Material()), "material.back: used only with [lighting] two_sided = true"),
+    ]
+    for scene, message in cases:
+        with pytest.raises(SceneError) as err:
+            resolve_frame(loaded, scene, 16)
+        assert str(err.value).startswith(message), err.value

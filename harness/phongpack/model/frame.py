@@ -62,9 +62,9 @@ class Frame:
 
 
 def lighting_summary(frame: Frame) -> str:
-    """"3 lights" for point lights under the seed model, one-sided; else what differs, e.g.
+    """"3 lights" ("1 light") for point lights under the seed model, one-sided; else what differs, e.g.
     "3 lights (1 point, 1 directional, 1 spot), fixed-function, two-sided": a tool's header."""
-    text = f"{len(frame.lights)} lights"
+    text = f"{len(frame.lights)} light" + ("" if len(frame.lights) == 1 else "s")
     kinds = [light.kind for light in frame.lights]
     if any(k != "point" for k in kinds):
         text += " (" + ", ".join(f"{kinds.count(k)} {k}" for k in ("point", "directional", "spot") if k in kinds) + ")"
@@ -147,6 +147,10 @@ def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
         overrides = {k: getattr(scene.back_material, k) for k in BACK_MATERIAL_KEYS
                      if scene.back_material is not None and k in given}
         back_materials = tuple(replace(m, **overrides) for m in materials)
+    if scene.back_material is not None and not scene.lighting.two_sided:
+        # A scene file is refused at load; one made in Python gets the same line here.
+        raise SceneError("material.back: used only with [lighting] two_sided = true (back faces are otherwise lit "
+                         "with the front material); set two_sided or remove [material.back]")
     if scene.lighting.fixed_function:
         _check_fixed_function(scene, materials, back_materials)
     return Frame(
@@ -182,8 +186,17 @@ def _check_lights(lights: "tuple[Light, ...] | list[Light]") -> None:
 
 def _check_fixed_function(scene: Scene, materials: tuple[Material, ...],
                           back_materials: "tuple[Material, ...] | None") -> None:
-    """GL's glMaterialf takes GL_SHININESS from 0 to 128 only: a fixed-function scene whose
-    material (the file's or the scene's) is shinier is refused, naming where it came from."""
+    """What the fixed-function model has no use for, refused for scenes made in Python as a
+    scene file's are at load (the smooth cone, a reflectivity); and GL's glMaterialf takes
+    GL_SHININESS from 0 to 128 only: a material (the file's or the scene's) that is shinier is
+    refused, naming where it came from."""
+    for i, light in enumerate(scene.lights or ()):
+        if light.spot_outer is not None:
+            raise SceneError(f"lights[{i}].spot_inner: not used by lighting.model = \"fixed-function\" (GL's spot "
+                             "is spot_cutoff and spot_exponent)")
+    if any(m.reflectivity > 0.0 for m in materials):
+        raise SceneError("material.reflectivity: not used by lighting.model = \"fixed-function\" (OpenGL 1.x "
+                         "lighting has no mirror term); remove it or use the seed model")
     for side, group in (("material", materials), ("material.back", back_materials or ())):
         for m in group:
             if m.shininess > GL_EXPONENT_MAX:
