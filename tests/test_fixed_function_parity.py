@@ -1,0 +1,192 @@
+"""The Gouraud variant under ``[lighting] model = "fixed-function"`` draws what OpenGL's own
+fixed-function pipeline draws (Mesa's glLight / glMaterial, :mod:`phongpack.gl.legacy`).
+
+Every bundled model that loads (and the PHONGPACK_EXTRA_MODELS meshes), under seeded random
+scenes: point, directional and spot lights (cut-off 10..60 degrees, exponent 0..20), 1, 3 and 8
+of them, random materials (shininess 0..128), a global ambient, the local and the infinite
+viewer, one- and two-sided lighting with a back material, and model matrices that turn the
+model round (back faces in view) or mirror it (clockwise front faces). Coverage must be
+identical and linear RGB within TOL: float32 rounding of two pipelines that evaluate the same
+equation in different spaces (world here, eye space in Mesa) and orders.
+"""
+
+from __future__ import annotations
+
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import MODELS
+from phongpack.errors import MeshError, PhongpackError
+from phongpack.gl.legacy import render_fixed_function
+from phongpack.gl.renderer import ProgramSpec
+from phongpack.model.camera import bounding_sphere
+from phongpack.model.frame import resolve_frame, world_points
+from phongpack.model.meshes import as_loaded
+from phongpack.model.scene import Light, Lighting, Material, Scene
+
+#: Largest absolute difference of linear RGB accepted (measured: up to 6.4e-5, on the
+#: checker texture's edges; 2.5e-5 untextured).
+TOL = 1e-4
+SIZE = 96
+LIGHT_COUNTS = (1, 3, 8)
+#: Model files the loader refuses by design (their errors are tested in test_appearance.py);
+#: test_refused_models_are_refused keeps this list honest.
+REFUSED = {"bad_texture.obj", "lines_only.glb"}
+BUNDLED = sorted(p for p in MODELS.iterdir() if p.suffix in (".obj", ".ply", ".glb") and p.name not in REFUSED)
+KEYS = frozenset({"ambient", "diffuse", "specular", "shininess", "emission"})
+#: (local_viewer, two_sided, model matrix kind) of each scene drawn per model and light count.
+COMBOS = [(False, False, "identity"), (True, False, "turned"), (False, True, "turned"), (True, True, "mirrored")]
+
+def _rotation(rng: np.random.Generator) -> np.ndarray:
+    """(4, 4) a random rotation (a unit quaternion's)."""
+    w, x, y, z = (q := rng.normal(size=4)) / np.linalg.norm(q)
+    m = np.eye(4)
+    m[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                 [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                 [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+    return m
+
+
+def _light(rng: np.random.Generator, kind: str, centre: np.ndarray, radius: float) -> Light:
+    """A random light of ``kind`` around a model of bounding sphere (centre, radius): points and
+    spots 1.5 to 3 radii out, spots aimed near the centre so the cone's edge crosses the model."""
+    out = rng.normal(size=3)
+    out /= np.linalg.norm(out)
+    colours = dict(ambient=rng.uniform(0.0, 0.15, 3), diffuse=rng.uniform(0.0, 1.0, 3), specular=rng.uniform(0.0, 1.0, 3))
+    if kind == "directional":
+        return Light(type="directional", direction=-out + 0.3 * rng.normal(size=3), **colours)
+    position = centre + out * radius * rng.uniform(1.5, 3.0)
+    attenuation = np.array([rng.uniform(0.5, 1.5), rng.uniform(0.0, 0.5) / radius, rng.uniform(0.0, 0.5) / radius ** 2])
+    if kind == "point":
+        return Light(type="point", position=position, attenuation=attenuation, **colours)
+    aim = centre + rng.normal(size=3) * 0.4 * radius
+    return Light(type="spot", position=position, direction=aim - position, attenuation=attenuation,
+                 spot_cutoff=float(rng.uniform(10.0, 60.0)), spot_exponent=float(rng.uniform(0.0, 20.0)), **colours)
+
+
+def _material(rng: np.random.Generator, colour_material: bool, diffuse: "np.ndarray | None" = None) -> Material:
+    """A random material; with ``colour_material`` its ambient equals its diffuse (``diffuse``
+    when given), as GL_COLOR_MATERIAL(GL_AMBIENT_AND_DIFFUSE) needs for vertex colours."""
+    diffuse = rng.uniform(0.0, 1.0, 3) if diffuse is None else diffuse
+    return Material(ambient=diffuse if colour_material else rng.uniform(0.0, 0.5, 3), diffuse=diffuse,
+                    specular=rng.uniform(0.0, 1.0, 3), shininess=float(rng.uniform(0.0, 128.0)),
+                    emission=rng.uniform(0.0, 0.2, 3))
+
+
+def _scenes(loaded, name: str, count: int) -> list[Scene]:
+    """The seeded scenes of one model and light count, one per COMBOS entry."""
+    rng = np.random.default_rng(zlib.crc32(f"{name}:{count}".encode()))
+    centre, radius = bounding_sphere(world_points(loaded, tuple(p.transform for p in loaded.primitives)))
+    colour_material = any(loaded.features(i).vertex_color for i in range(len(loaded.primitives)))
+    scenes = []
+    for local_viewer, two_sided, matrix in COMBOS:
+        kinds = [("point", "directional", "spot")[k % 3] for k in range(count)] if count > 1 else \
+            [str(rng.choice(["point", "directional", "spot"]))]
+        model = np.eye(4)
+        if matrix != "identity":
+            model = _rotation(rng)
+            if matrix == "mirrored":
+                model = model @ np.diag([-1.0, 1.0, 1.0, 1.0])
+            # Turn about the model's centre, so the lights placed around it still surround it.
+            shift, back = np.eye(4), np.eye(4)
+            shift[:3, 3], back[:3, 3] = -centre, centre
+            model = back @ model @ shift
+        front = _material(rng, colour_material)
+        scenes.append(Scene(
+            material=front, material_keys=KEYS,
+            lights=tuple(_light(rng, kind, centre, radius) for kind in kinds),
+            model_matrix=model, width=SIZE, height=SIZE,
+            lighting=Lighting(model="fixed-function", ambient=rng.uniform(0.0, 0.3, 3), local_viewer=local_viewer,
+                              two_sided=two_sided),
+            back_material=_material(rng, colour_material, front.diffuse if colour_material else None) if two_sided else None,
+            back_material_keys=KEYS if two_sided else frozenset()))
+    return scenes
+
+
+def assert_parity(renderer, path: Path, count: int) -> float:
+    """Draw ``path``'s scenes both ways; assert equal coverage and RGB within TOL; return the max error."""
+    loaded = as_loaded(path)
+    worst = 0.0
+    for scene, combo in zip(_scenes(loaded, path.name, count), COMBOS):
+        frame = resolve_frame(loaded, scene, renderer.max_lights)
+        ours = renderer.render_frame(loaded, frame, ProgramSpec(shading="gouraud"))
+        gl = render_fixed_function(loaded, frame)
+        covered = ours[..., 3] > 0
+        assert covered.any(), f"{path.name} {combo}: nothing drawn"
+        assert np.array_equal(ours[..., 3], gl[..., 3]), \
+            f"{path.name} {count} lights {combo}: coverage differs at {int((ours[..., 3] != gl[..., 3]).sum())} pixels"
+        error = float(np.abs(ours[..., :3] - gl[..., :3])[covered].max())
+        assert error <= TOL, f"{path.name} {count} lights {combo}: max abs error {error:.3g} > {TOL:g}"
+        worst = max(worst, error)
+    print(f"fixed-function parity: {path.name}, {count} lights: max abs error {worst:.3g}")  # pytest -rP shows it
+    return worst
+
+
+@pytest.mark.parametrize("count", LIGHT_COUNTS)
+@pytest.mark.parametrize("path", BUNDLED, ids=lambda p: p.name)
+def test_gouraud_fixed_function_matches_gl(gl_renderer, path, count, record_property):
+    record_property("max_abs_error", assert_parity(gl_renderer, path, count))
+
+
+def test_extra_models_match_gl(gl_renderer, extra_models):
+    for path in extra_models:
+        for count in LIGHT_COUNTS:
+            assert_parity(gl_renderer, path, count)
+
+
+def test_refused_models_are_refused():
+    for name in REFUSED:
+        with pytest.raises(MeshError):
+            as_loaded(MODELS / name)
+
+
+def test_a_lit_scene_is_not_trivially_equal(gl_renderer):
+    """The scenes light something: the two images are not equal by both being black or flat."""
+    loaded = as_loaded(MODELS / "torus.obj")
+    frame = resolve_frame(loaded, _scenes(loaded, "torus.obj", 3)[0], gl_renderer.max_lights)
+    gl = render_fixed_function(loaded, frame)
+    lit = gl[gl[..., 3] > 0, :3]
+    assert lit.max() > 0.3 and lit.std() > 0.05
+
+
+def _frame(path: Path, **changes):
+    """A fixed-function frame of ``path`` with one point light, its scene changed by ``changes``."""
+    loaded = as_loaded(path)
+    keys = dict(lights=(Light(position=np.array([2.0, 2.0, 3.0])),), width=16, height=16,
+                lighting=Lighting(model="fixed-function"))
+    keys.update(changes)
+    return loaded, resolve_frame(loaded, Scene(**keys), 16)
+
+
+@pytest.mark.parametrize("changes, message", [
+    (dict(lights=tuple(Light(position=np.array([2.0, 2.0, float(k)])) for k in range(9))),
+     "lights: 9 lights given; OpenGL's fixed function has 8 (GL_MAX_LIGHTS)"),
+    (dict(lighting=Lighting()), 'lighting.model: OpenGL\'s fixed function draws the "fixed-function" model'),
+])
+def test_what_gl_cannot_draw_is_one_clear_error(changes, message):
+    loaded, frame = _frame(MODELS / "sphere_low.obj", **changes)
+    with pytest.raises(PhongpackError) as caught:
+        render_fixed_function(loaded, frame)
+    assert str(caught.value).startswith(message)
+
+
+def test_vertex_colours_need_ambient_equal_to_diffuse():
+    loaded, frame = _frame(MODELS / "colored.ply")  # the file's grey default: ambient 0.1, diffuse 0.7
+    with pytest.raises(PhongpackError, match=r"material: vertex colours go to GL_COLOR_MATERIAL"):
+        render_fixed_function(loaded, frame)
+    same = Material(ambient=np.full(3, 0.6), diffuse=np.full(3, 0.6))
+    loaded, frame = _frame(MODELS / "colored.ply", material=same, material_keys=frozenset({"ambient", "diffuse"}))
+    assert render_fixed_function(loaded, frame)[..., 3].any()
+
+
+def test_smooth_spot_cone_is_refused():
+    loaded, frame = _frame(MODELS / "sphere_low.obj")
+    smooth = Light(type="spot", position=np.array([0.0, 0.0, 3.0]), direction=np.array([0.0, 0.0, -1.0]),
+                   spot_inner=10.0, spot_outer=20.0)
+    from dataclasses import replace
+
+    with pytest.raises(PhongpackError, match=r"lights\[0\]: a smooth spot cone"):
+        render_fixed_function(loaded, replace(frame, lights=(smooth,)))
