@@ -7,11 +7,15 @@ of them, random materials (shininess 0..128), a global ambient, the local and th
 viewer, one- and two-sided lighting with a back material, and model matrices that turn the
 model round (back faces in view) or mirror it (clockwise front faces). Coverage must be
 identical and linear RGB within TOL: float32 rounding of two pipelines that evaluate the same
-equation in different spaces (world here, eye space in Mesa) and orders.
+equation in different spaces (world here, eye space in Mesa) and orders. Where a vertex lies
+within float32 rounding of a gate (n.l = 0, or a spot's cut-off, which Mesa tests with d > cos
+and the pack with d >= cos), the two may rightly differ by the step there: the oracle's
+``shade_details(...).jump`` says by how much, per pixel, and is allowed on top of TOL.
 """
 
 from __future__ import annotations
 
+import math
 import zlib
 from pathlib import Path
 
@@ -26,6 +30,7 @@ from phongpack.model.camera import bounding_sphere
 from phongpack.model.frame import resolve_frame, world_points
 from phongpack.model.meshes import as_loaded
 from phongpack.model.scene import Light, Lighting, Material, Scene
+from phongpack.reference.oracle import shade_details
 
 #: Largest absolute difference of linear RGB accepted (measured: up to 6.4e-5, on the
 #: checker texture's edges; 2.5e-5 untextured).
@@ -52,7 +57,7 @@ def _rotation(rng: np.random.Generator) -> np.ndarray:
 
 def _light(rng: np.random.Generator, kind: str, centre: np.ndarray, radius: float) -> Light:
     """A random light of ``kind`` around a model of bounding sphere (centre, radius): points and
-    spots 1.5 to 3 radii out, spots aimed near the centre so the cone's edge crosses the model."""
+    spots 1.5 to 3 radii out, spots aimed so that the cone's edge crosses the model."""
     out = rng.normal(size=3)
     out /= np.linalg.norm(out)
     colours = dict(ambient=rng.uniform(0.0, 0.15, 3), diffuse=rng.uniform(0.0, 1.0, 3), specular=rng.uniform(0.0, 1.0, 3))
@@ -62,9 +67,16 @@ def _light(rng: np.random.Generator, kind: str, centre: np.ndarray, radius: floa
     attenuation = np.array([rng.uniform(0.5, 1.5), rng.uniform(0.0, 0.5) / radius, rng.uniform(0.0, 0.5) / radius ** 2])
     if kind == "point":
         return Light(type="point", position=position, attenuation=attenuation, **colours)
-    aim = centre + rng.normal(size=3) * 0.4 * radius
-    return Light(type="spot", position=position, direction=aim - position, attenuation=attenuation,
-                 spot_cutoff=float(rng.uniform(10.0, 60.0)), spot_exponent=float(rng.uniform(0.0, 20.0)), **colours)
+    # The axis turned off the centre by about the cut-off, so the cone's edge crosses the model.
+    cutoff = float(rng.uniform(10.0, 60.0))
+    to_centre = (centre - position) / np.linalg.norm(centre - position)
+    side = np.cross(to_centre, rng.normal(size=3))
+    side /= np.linalg.norm(side)
+    seen = math.asin(min(radius / np.linalg.norm(centre - position), 1.0))  # the model's angular radius
+    turn = math.radians(cutoff) + rng.uniform(-0.5, 0.5) * seen
+    axis = math.cos(turn) * to_centre + math.sin(turn) * side
+    return Light(type="spot", position=position, direction=axis, attenuation=attenuation,
+                 spot_cutoff=cutoff, spot_exponent=float(rng.uniform(0.0, 20.0)), **colours)
 
 
 def _material(rng: np.random.Generator, colour_material: bool, diffuse: "np.ndarray | None" = None) -> Material:
@@ -107,9 +119,10 @@ def _scenes(loaded, name: str, count: int) -> list[Scene]:
 
 
 def assert_parity(renderer, path: Path, count: int) -> float:
-    """Draw ``path``'s scenes both ways; assert equal coverage and RGB within TOL; return the max error."""
+    """Draw ``path``'s scenes both ways; assert equal coverage and RGB within TOL (plus the gate
+    jump); return the max raw error."""
     loaded = as_loaded(path)
-    worst = 0.0
+    worst = excused = 0.0
     for scene, combo in zip(_scenes(loaded, path.name, count), COMBOS):
         frame = resolve_frame(loaded, scene, renderer.max_lights)
         ours = renderer.render_frame(loaded, frame, ProgramSpec(shading="gouraud"))
@@ -118,10 +131,16 @@ def assert_parity(renderer, path: Path, count: int) -> float:
         assert covered.any(), f"{path.name} {combo}: nothing drawn"
         assert np.array_equal(ours[..., 3], gl[..., 3]), \
             f"{path.name} {count} lights {combo}: coverage differs at {int((ours[..., 3] != gl[..., 3]).sum())} pixels"
-        error = float(np.abs(ours[..., :3] - gl[..., :3])[covered].max())
-        assert error <= TOL, f"{path.name} {count} lights {combo}: max abs error {error:.3g} > {TOL:g}"
-        worst = max(worst, error)
-    print(f"fixed-function parity: {path.name}, {count} lights: max abs error {worst:.3g}")  # pytest -rP shows it
+        diff = np.abs(ours[..., :3] - gl[..., :3]).max(axis=-1)
+        jump = shade_details(loaded, frame, renderer.id_pass(loaded, frame), "gouraud").jump
+        beyond = float((diff - jump)[covered].max())
+        assert beyond <= TOL, (f"{path.name} {count} lights {combo}: max abs error {float(diff.max()):.3g}, "
+                               f"{beyond:.3g} beyond the gate allowance > {TOL:g}")
+        worst = max(worst, float(diff[covered].max()))
+        excused = max(excused, float(diff[jump > 0].max(initial=0.0)))
+    # pytest -rP shows it
+    print(f"fixed-function parity: {path.name}, {count} lights: max abs error {worst:.3g} "
+          f"(at pixels a gate excuses: {excused:.3g})")
     return worst
 
 
