@@ -14,7 +14,7 @@ MODELS := models/cube.obj models/quad.obj models/sphere_high.obj models/sphere_l
 PHONGPACK_EXTRA_MODELS ?=
 VARIANTS := gouraud phong blinn-phong mirror glass dispersion
 
-.PHONY: demo test system-deps venv webgl-deps dist dist-check models bench figures device-check example-c clean
+.PHONY: demo test system-deps venv webgl-deps dist dist-check models bench figures device-check example-c porting clean
 
 ## demo: backends, then every bundled model rendered in every variant into out/ and checked
 ## pixel by pixel against the oracle (report with pictures in out/check-<model>/)
@@ -106,6 +106,15 @@ figures: venv
 ## example-c: the C example (examples/c), GL 3.3 core and GLES 3.0 builds, into examples/c/build/
 example-c: system-deps
 	$(MAKE) -C examples/c
+
+## porting: examples/porting: a legacy glLight program (before.py) and the same scene as a phongpack
+## scene file (after.toml) drawn with the Gouraud variant; fails when they differ by more than 1e-4
+porting: venv
+	mkdir -p $(OUT)
+	$(BIN)/python examples/porting/before.py $(OUT)/before.npy
+	$(BIN)/phongpack render models/torus.obj --scene examples/porting/after.toml --shading gouraud \
+	  --overwrite -o $(OUT)/after.npy
+	$(BIN)/python examples/porting/compare.py $(OUT)/before.npy $(OUT)/after.npy
 
 clean:
 	rm -rf $(OUT) .pytest_cache
