@@ -10,7 +10,17 @@ identical and linear RGB within TOL: float32 rounding of two pipelines that eval
 equation in different spaces (world here, eye space in Mesa) and orders. Where a vertex lies
 within float32 rounding of a gate (n.l = 0, or a spot's cut-off, which Mesa tests with d > cos
 and the pack with d >= cos), the two may rightly differ by the step there: the oracle's
-``shade_details(...).jump`` says by how much, per pixel, and is allowed on top of TOL.
+``shade_details(...).jump`` says by how much, per pixel, and is allowed on top of TOL. Where a
+diffuse map is sampled, the two pipelines' texture coordinates differ by rounding too (their clip
+positions are rounded differently, and perspective-correct interpolation carries that into the
+coordinates): up to 4.3e-6 measured on the real models' large textures; the map's change over
+UV_SHIFT there (times the primary colour, which GL clamps to 1) is allowed as well, and so is
+what the same rounding does to a sliver's interpolation: SLIVER times the triangle's longest
+screen edge squared over its screen area (pixels; a colour range of at most 1). Pixels of
+a triangle with a vertex normal of (near) zero length are not compared: GL_NORMALIZE divides 0 by
+0 there (undefined in GL), where the pack lights the vertex with n = 0 (the bunny has one); nor
+pixels of a triangle with a coincident twin (the same corners, often the other winding: the
+bunny's scan has them), where depth rounding picks either, each lit as its own side.
 """
 
 from __future__ import annotations
@@ -30,12 +40,19 @@ from phongpack.model.camera import bounding_sphere
 from phongpack.model.frame import resolve_frame, world_points
 from phongpack.model.meshes import as_loaded
 from phongpack.model.scene import Light, Lighting, Material, Scene
-from phongpack.reference.oracle import shade_details
+from phongpack.reference.oracle import shade_details, world_normals
+from phongpack.reference.visibility import coincident_twins, world_positions
+from phongpack.reference.texture import sample
 
-#: Largest absolute difference of linear RGB accepted (measured: up to 6.4e-5, on the
-#: checker texture's edges; 2.5e-5 untextured).
+#: Largest absolute difference of linear RGB accepted beyond the allowances (measured: up to
+#: 8.4e-5 raw on the checker texture's edges; 4e-5 untextured, the real models included).
 TOL = 1e-4
 SIZE = 96
+#: How far (texture coordinate units, per unit of |uv|) the two pipelines' coordinates may part.
+UV_SHIFT = 1e-5
+#: The interpolation allowance per unit of (longest edge)^2 / area of a triangle on screen: 1e-6
+#: makes it 3e-6 for a right triangle of 2 px sides, 6e-4 for the bunny's sliver of area 0.005 px^2.
+SLIVER = 1e-6
 LIGHT_COUNTS = (1, 3, 8)
 #: Model files the loader refuses by design (their errors are tested in test_appearance.py);
 #: test_refused_models_are_refused keeps this list honest.
@@ -118,11 +135,51 @@ def _scenes(loaded, name: str, count: int) -> list[Scene]:
     return scenes
 
 
+def map_allowance(loaded, frame, vis) -> np.ndarray:
+    """(H, W) float64: per pixel of a primitive with a diffuse map, the largest change of the map
+    (any channel) when its texture coordinate moves by UV_SHIFT * max(1, |uv|) along u or v; the
+    primary colour it multiplies is at most 1 (GL clamps it). 0 elsewhere."""
+    out = np.zeros(vis.triangle.shape)
+    covered = vis.covered
+    triangles = vis.triangle[covered]
+    uv = np.einsum("nk,nkc->nc", vis.barycentric[covered], loaded.texcoords[loaded.faces[triangles]])
+    change = np.zeros(len(triangles))
+    for i, prim in enumerate(loaded.primitives):
+        here = loaded.face_primitive[triangles] == i
+        if not loaded.features(i).diffuse_map or not here.any():
+            continue
+        texture = frame.materials[prim.material].diffuse_map
+        at = uv[here]
+        step = UV_SHIFT * np.maximum(1.0, np.abs(at).max(axis=1))[:, None]
+        base = sample(texture, at)
+        for offset in ((1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)):
+            moved = sample(texture, at + step * np.array(offset))
+            change[here] = np.maximum(change[here], np.abs(moved - base).max(axis=1))
+    out[covered] = change
+    return out
+
+
+def sliver_allowance(loaded, frame, vis) -> np.ndarray:
+    """(H, W) float64: SLIVER * (longest edge)^2 / area of each pixel's triangle on screen (in
+    pixels), what float32 rounding of the corners may move the interpolated colour by; 0 off the model."""
+    world = world_positions(loaded, frame)
+    clip = np.c_[world, np.ones(len(world))] @ (frame.projection @ frame.view).T
+    screen = clip[:, :2] / clip[:, 3:4] * (0.5 * np.array([frame.width, frame.height]))
+    corners = screen[loaded.faces]  # (F, 3, 2)
+    e1, e2, e3 = (corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0], corners[:, 2] - corners[:, 1])
+    area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    longest = np.max([np.sum(e * e, axis=1) for e in (e1, e2, e3)], axis=0)
+    out = np.zeros(vis.triangle.shape)
+    covered = vis.covered
+    out[covered] = SLIVER * longest[vis.triangle[covered]] / np.maximum(area[vis.triangle[covered]], 1e-12)
+    return out
+
+
 def assert_parity(renderer, path: Path, count: int) -> float:
     """Draw ``path``'s scenes both ways; assert equal coverage and RGB within TOL (plus the gate
-    jump); return the max raw error."""
+    jump, the map and sliver allowances); return the max raw error."""
     loaded = as_loaded(path)
-    worst = excused = 0.0
+    worst = largest = excused = -math.inf
     for scene, combo in zip(_scenes(loaded, path.name, count), COMBOS):
         frame = resolve_frame(loaded, scene, renderer.max_lights)
         ours = renderer.render_frame(loaded, frame, ProgramSpec(shading="gouraud"))
@@ -132,15 +189,24 @@ def assert_parity(renderer, path: Path, count: int) -> float:
         assert np.array_equal(ours[..., 3], gl[..., 3]), \
             f"{path.name} {count} lights {combo}: coverage differs at {int((ours[..., 3] != gl[..., 3]).sum())} pixels"
         diff = np.abs(ours[..., :3] - gl[..., :3]).max(axis=-1)
-        jump = shade_details(loaded, frame, renderer.id_pass(loaded, frame), "gouraud").jump
-        beyond = float((diff - jump)[covered].max())
+        vis = renderer.id_pass(loaded, frame)
+        degenerate = np.linalg.norm(world_normals(loaded, frame), axis=1) == 0.0  # (V,) safe-normalised to 0
+        if degenerate.any():
+            covered = covered.copy()
+            covered[covered] = ~degenerate[loaded.faces[vis.triangle[covered]]].any(axis=1)
+        for twin in coincident_twins(loaded, frame, vis):
+            covered = covered & (twin.triangle < 0)
+        allowed = (shade_details(loaded, frame, vis, "gouraud").jump + map_allowance(loaded, frame, vis)
+                   + sliver_allowance(loaded, frame, vis))
+        beyond = float((diff - allowed)[covered].max())
         assert beyond <= TOL, (f"{path.name} {count} lights {combo}: max abs error {float(diff.max()):.3g}, "
-                               f"{beyond:.3g} beyond the gate allowance > {TOL:g}")
+                               f"{beyond:.3g} beyond the allowances > {TOL:g}")
         worst = max(worst, float(diff[covered].max()))
-        excused = max(excused, float(diff[jump > 0].max(initial=0.0)))
+        largest = max(largest, float(allowed[covered].max()))
+        excused = max(excused, beyond)
     # pytest -rP shows it
-    print(f"fixed-function parity: {path.name}, {count} lights: max abs error {worst:.3g} "
-          f"(at pixels a gate excuses: {excused:.3g})")
+    print(f"fixed-function parity: {path.name}, {count} lights: max abs error {worst:.3g}, "
+          f"beyond the allowances {excused:.3g} (largest allowance {largest:.3g})")
     return worst
 
 
