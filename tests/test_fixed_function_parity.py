@@ -175,19 +175,19 @@ def sliver_allowance(loaded, frame, vis) -> np.ndarray:
     return out
 
 
-def assert_parity(renderer, path: Path, count: int) -> float:
-    """Draw ``path``'s scenes both ways; assert equal coverage and RGB within TOL (plus the gate
-    jump, the map and sliver allowances); return the max raw error."""
-    loaded = as_loaded(path)
+def assert_parity(renderer, path: "Path | tuple[str, object]", count: int) -> float:
+    """Draw the scenes of ``path`` (or of a (name, LoadedMesh)) both ways; assert equal coverage
+    and RGB within TOL (plus the gate jump, the map and sliver allowances); return the max raw error."""
+    name, loaded = (path.name, as_loaded(path)) if isinstance(path, Path) else path
     worst = largest = excused = -math.inf
-    for scene, combo in zip(_scenes(loaded, path.name, count), COMBOS):
+    for scene, combo in zip(_scenes(loaded, name, count), COMBOS):
         frame = resolve_frame(loaded, scene, renderer.max_lights)
         ours = renderer.render_frame(loaded, frame, ProgramSpec(shading="gouraud"))
         gl = render_fixed_function(loaded, frame)
         covered = ours[..., 3] > 0
-        assert covered.any(), f"{path.name} {combo}: nothing drawn"
+        assert covered.any(), f"{name} {combo}: nothing drawn"
         assert np.array_equal(ours[..., 3], gl[..., 3]), \
-            f"{path.name} {count} lights {combo}: coverage differs at {int((ours[..., 3] != gl[..., 3]).sum())} pixels"
+            f"{name} {count} lights {combo}: coverage differs at {int((ours[..., 3] != gl[..., 3]).sum())} pixels"
         diff = np.abs(ours[..., :3] - gl[..., :3]).max(axis=-1)
         vis = renderer.id_pass(loaded, frame)
         degenerate = np.linalg.norm(world_normals(loaded, frame), axis=1) == 0.0  # (V,) safe-normalised to 0
@@ -199,13 +199,13 @@ def assert_parity(renderer, path: Path, count: int) -> float:
         allowed = (shade_details(loaded, frame, vis, "gouraud").jump + map_allowance(loaded, frame, vis)
                    + sliver_allowance(loaded, frame, vis))
         beyond = float((diff - allowed)[covered].max())
-        assert beyond <= TOL, (f"{path.name} {count} lights {combo}: max abs error {float(diff.max()):.3g}, "
+        assert beyond <= TOL, (f"{name} {count} lights {combo}: max abs error {float(diff.max()):.3g}, "
                                f"{beyond:.3g} beyond the allowances > {TOL:g}")
         worst = max(worst, float(diff[covered].max()))
         largest = max(largest, float(allowed[covered].max()))
         excused = max(excused, beyond)
     # pytest -rP shows it
-    print(f"fixed-function parity: {path.name}, {count} lights: max abs error {worst:.3g}, "
+    print(f"fixed-function parity: {name}, {count} lights: max abs error {worst:.3g}, "
           f"beyond the allowances {excused:.3g} (largest allowance {largest:.3g})")
     return worst
 
@@ -220,6 +220,62 @@ def test_extra_models_match_gl(gl_renderer, extra_models):
     for path in extra_models:
         for count in LIGHT_COUNTS:
             assert_parity(gl_renderer, path, count)
+
+
+def test_vertex_colours_on_back_faces_match_gl(gl_renderer):
+    """An open vertex-coloured sheet (the bundled coloured meshes are closed, so their back faces
+    never show): two-sided lighting must colour the back material too (GL_FRONT_AND_BACK)."""
+    import trimesh
+
+    u, v = np.meshgrid(np.linspace(-1.0, 1.0, 9), np.linspace(-1.0, 1.0, 9))
+    vertices = np.c_[u.ravel(), v.ravel(), 0.3 * np.sin(2.0 * u.ravel()) * v.ravel()]
+    quads = [(i * 9 + j, i * 9 + j + 1, (i + 1) * 9 + j + 1, (i + 1) * 9 + j) for i in range(8) for j in range(8)]
+    faces = np.array([f for a, b, c, d in quads for f in ((a, b, c), (a, c, d))])
+    colours = np.c_[(vertices[:, :2] + 1.0) / 2.0, np.full(len(vertices), 0.5), np.ones(len(vertices))]
+    sheet = as_loaded(trimesh.Trimesh(vertices, faces, vertex_colors=(colours * 255).astype(np.uint8), process=False))
+    assert sheet.features(0).vertex_color
+    for count in LIGHT_COUNTS:
+        assert_parity(gl_renderer, ("coloured sheet", sheet), count)
+
+
+@pytest.fixture(scope="module")
+def osmesa_available():
+    from phongpack.gl.osmesa import find_library
+
+    try:
+        find_library()
+    except OSError as exc:
+        pytest.skip(f"libOSMesa cannot load here: {exc}")
+
+
+def test_osmesa_draws_what_egl_draws(gl_renderer, osmesa_available):
+    """The OSMesa compatibility context (the fallback) gives EGL's picture, and the renderer's
+    EGL context still draws after it (OSMesa shares Mesa's GL dispatch with EGL)."""
+    loaded = as_loaded(MODELS / "checker.obj")
+    frame = resolve_frame(loaded, _scenes(loaded, "checker.obj", 3)[2], gl_renderer.max_lights)
+    before = gl_renderer.render_frame(loaded, frame, ProgramSpec(shading="gouraud"))
+    egl = render_fixed_function(loaded, frame, backend="egl")
+    osmesa = render_fixed_function(loaded, frame, backend="osmesa")
+    assert egl[..., 3].any()
+    np.testing.assert_array_equal(osmesa, egl)
+    np.testing.assert_array_equal(gl_renderer.render_frame(loaded, frame, ProgramSpec(shading="gouraud")), before)
+
+
+@pytest.mark.parametrize("backend", ["egl", "osmesa"])
+def test_the_current_context_is_given_back(gl_renderer, backend, request):
+    """Called while the renderer's context is current (as inside a plugin test), the draw hands
+    the thread's GL back: the renderer's own buffer still reads what was written to it."""
+    if backend == "osmesa":
+        request.getfixturevalue("osmesa_available")
+    loaded = as_loaded(MODELS / "sphere_low.obj")
+    frame = resolve_frame(loaded, _scenes(loaded, "sphere_low.obj", 1)[0], gl_renderer.max_lights)
+    with gl_renderer.ctx:
+        buffer = gl_renderer.ctx.buffer(b"phongpack")
+        try:
+            assert render_fixed_function(loaded, frame, backend=backend)[..., 3].any()
+            assert buffer.read() == b"phongpack"
+        finally:
+            buffer.release()
 
 
 def test_refused_models_are_refused():

@@ -241,14 +241,22 @@ class _OSMesaCompat:
         previous.restore()
 
 
-@functools.lru_cache(maxsize=1)
-def fixed_function_context() -> tuple[Any, _GL]:
-    """The process's compatibility context (EGL surfaceless, else OSMesa) and its GL entry points.
+#: The backends of :func:`fixed_function_context`, in the order "auto" tries them.
+FIXED_FUNCTION_BACKENDS = {"egl": _EglCompat, "osmesa": _OSMesaCompat}
 
-    Raises BackendError naming both attempts when neither gives a compatibility profile.
+
+@functools.lru_cache(maxsize=None)
+def fixed_function_context(backend: str = "auto") -> tuple[Any, _GL]:
+    """The process's compatibility context of ``backend`` ("egl", "osmesa", or "auto": EGL
+    surfaceless, else OSMesa) and its GL entry points, made once.
+
+    Raises BackendError naming each attempt when none gives a compatibility profile.
     """
+    if backend not in ("auto", *FIXED_FUNCTION_BACKENDS):
+        raise BackendError(f"backend: expected auto, egl or osmesa; got {backend!r}")
     failures = []
-    for factory in (_EglCompat, _OSMesaCompat):
+    factories = FIXED_FUNCTION_BACKENDS.values() if backend == "auto" else (FIXED_FUNCTION_BACKENDS[backend],)
+    for factory in factories:
         try:
             context = factory()
             previous = context.enter()
@@ -378,8 +386,9 @@ def _check_error(gl: _GL, what: str) -> None:
         raise RuntimeError(f"fixed-function OpenGL: GL error 0x{error:04X} after {what}")
 
 
-def render_fixed_function(loaded: LoadedMesh, frame: Frame) -> np.ndarray:
-    """Draw ``frame`` with OpenGL's fixed-function lighting (Mesa's own glLight pipeline).
+def render_fixed_function(loaded: LoadedMesh, frame: Frame, backend: str = "auto") -> np.ndarray:
+    """Draw ``frame`` with OpenGL's fixed-function lighting (Mesa's own glLight pipeline), in the
+    compatibility context of ``backend`` (:func:`fixed_function_context`).
 
     The state a legacy program sets: glLight per light (positions and spot directions given while
     the modelview holds the view matrix, so world values come out right), glLightModel ambient,
@@ -403,7 +412,7 @@ def render_fixed_function(loaded: LoadedMesh, frame: Frame) -> np.ndarray:
         When no compatibility-profile context can be made.
     """
     check_fixed_function(loaded, frame)
-    context, gl = fixed_function_context()
+    context, gl = fixed_function_context(backend)
     width, height = frame.width, frame.height
     positions = np.ascontiguousarray(loaded.positions, dtype=np.float32)
     normals = np.ascontiguousarray(loaded.normals, dtype=np.float32)
