@@ -44,8 +44,9 @@ from phongpack.reference.oracle import shade_details, world_normals
 from phongpack.reference.visibility import coincident_twins, world_positions
 from phongpack.reference.texture import sample
 
-#: Largest absolute difference of linear RGB accepted beyond the allowances (measured: up to
-#: 8.4e-5 raw on the checker texture's edges; 4e-5 untextured, the real models included).
+#: Largest absolute difference of linear RGB accepted beyond the allowances (measured: at most
+#: 1.5e-5 beyond them on the bundled and the real models; raw, up to 8.4e-5 on the bundled ones
+#: and 3.6e-4 at the milk truck's texture edges).
 TOL = 1e-4
 SIZE = 96
 #: How far (texture coordinate units, per unit of |uv|) the two pipelines' coordinates may part.
