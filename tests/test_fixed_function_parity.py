@@ -78,7 +78,8 @@ def _light(rng: np.random.Generator, kind: str, centre: np.ndarray, radius: floa
     spots 1.5 to 3 radii out, spots aimed so that the cone's edge crosses the model."""
     out = rng.normal(size=3)
     out /= np.linalg.norm(out)
-    colours = dict(ambient=rng.uniform(0.0, 0.15, 3), diffuse=rng.uniform(0.0, 1.0, 3), specular=rng.uniform(0.0, 1.0, 3))
+    colours = dict(ambient=rng.uniform(0.0, 0.15, 3), diffuse=rng.uniform(0.0, 1.0, 3),
+                   specular=rng.uniform(0.0, 1.0, 3))
     if kind == "directional":
         return Light(type="directional", direction=-out + 0.3 * rng.normal(size=3), **colours)
     position = centre + out * radius * rng.uniform(1.5, 3.0)
@@ -131,7 +132,8 @@ def _scenes(loaded, name: str, count: int) -> list[Scene]:
             model_matrix=model, width=SIZE, height=SIZE,
             lighting=Lighting(model="fixed-function", ambient=rng.uniform(0.0, 0.3, 3), local_viewer=local_viewer,
                               two_sided=two_sided),
-            back_material=_material(rng, colour_material, front.diffuse if colour_material else None) if two_sided else None,
+            back_material=(_material(rng, colour_material, front.diffuse if colour_material else None)
+                           if two_sided else None),
             back_material_keys=KEYS if two_sided else frozenset()))
     return scenes
 

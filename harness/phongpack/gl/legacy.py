@@ -306,11 +306,14 @@ def check_fixed_function(loaded: LoadedMesh, frame: Frame) -> None:
             same = all(np.array_equal(m.ambient, front.diffuse) and np.array_equal(m.diffuse, front.diffuse)
                        for m in (front, back))
             if not same:
+                def show(v: np.ndarray) -> list:
+                    return np.round(v, 4).tolist()
+
+                got = f"ambient {show(front.ambient)}, diffuse {show(front.diffuse)}"
+                if back is not front:
+                    got += f", back ambient {show(back.ambient)}, back diffuse {show(back.diffuse)}"
                 raise PhongpackError(f"{where}: vertex colours go to GL_COLOR_MATERIAL(GL_AMBIENT_AND_DIFFUSE) only "
-                                     f"where ambient equals diffuse (front and back); got ambient "
-                                     f"{np.round(front.ambient, 4).tolist()}, diffuse {np.round(front.diffuse, 4).tolist()}"
-                                     + ("" if back is front else f", back ambient {np.round(back.ambient, 4).tolist()}, "
-                                        f"back diffuse {np.round(back.diffuse, 4).tolist()}"))
+                                     f"where ambient equals diffuse (front and back); got {got}")
 
 
 def _set_light(gl: _GL, index: int, light: Light) -> None:
