@@ -17,7 +17,8 @@ VARIANTS := gouraud phong blinn-phong mirror glass dispersion
 .PHONY: demo test system-deps venv webgl-deps dist dist-check models bench figures device-check example-c porting clean
 
 ## demo: backends, then every bundled model rendered in every variant into out/ and checked
-## pixel by pixel against the oracle (report with pictures in out/check-<model>/)
+## pixel by pixel against the oracle (report with pictures in out/check-<model>/); the light
+## types under both models checked too, and the porting example against Mesa's glLight
 demo: venv
 	$(BIN)/phongpack info
 	mkdir -p $(OUT)
@@ -37,6 +38,7 @@ demo: venv
 	done
 	$(BIN)/phongpack compare models/sphere_high.obj models/torus.obj models/sphere_low.obj --scene docs/lights.toml \
 	  --shading gouraud,phong,blinn-phong --tile 200x200 -o $(OUT)/lights.png --overwrite
+	@$(MAKE) --no-print-directory porting OUT=$(OUT)
 
 ## test: the whole test suite (what .ci/run calls)
 test: venv webgl-deps

@@ -68,3 +68,14 @@ def test_before_py_is_short_and_commented_per_call():
     assert len(lines) <= 80
     calls = [line for line in lines if re.match(r"GL\.gl(Light|Material|LightModel)", line)]
     assert len(calls) >= 15 and all("#" in line for line in calls)
+
+
+def test_the_python_comparison_in_porting_md_runs(capsys, monkeypatch):
+    # docs/porting.md's snippet, run as it stands from the repository root.
+    text = (ROOT / "docs" / "porting.md").read_text()
+    start = text.index("```python\nimport numpy as np\nfrom phongpack import Renderer")
+    code = text[start + len("```python\n"):text.index("```\n", start + 10)]
+    monkeypatch.chdir(ROOT)
+    exec(compile(code, "docs/porting.md", "exec"), {})
+    error, mismatched = capsys.readouterr().out.split()
+    assert float(error) <= 1e-4 and int(mismatched) == 0
