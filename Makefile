@@ -67,7 +67,7 @@ dist-check: venv
 models: venv
 	$(BIN)/python models/make_models.py
 
-## bench: phongpack vs pyrender frames per second (and by triangle count); a million triangles end to end; a 1,000-frame soak; the oracle; the environment variants; regress, check and plugin throughput; start-up; the C example and the WebGL2 page
+## bench: phongpack vs pyrender frames per second (and by triangle count); a million triangles end to end; a 1,000-frame soak; the oracle; the environment variants; light types; regress, check and plugin throughput; start-up; the C example and the WebGL2 page
 bench: venv webgl-deps
 	$(BIN)/python bench/bench_render.py
 	$(BIN)/python bench/bench_render.py --scale
@@ -75,6 +75,7 @@ bench: venv webgl-deps
 	$(BIN)/python bench/soak.py
 	$(BIN)/python bench/bench_oracle.py
 	$(BIN)/python bench/bench_environment.py
+	$(BIN)/python bench/bench_lights.py
 	$(BIN)/python bench/bench_compare.py
 	$(BIN)/python bench/bench_regress.py
 	$(BIN)/python bench/bench_plugin.py
