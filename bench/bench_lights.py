@@ -7,6 +7,7 @@ when it is there). The rows, each drawn by the program the renderer picks for it
 
     a0  point lights, the program of the shaders before light types existed (--before)
     a   point lights, the plain program (PP_LIGHT_TYPES off): what point-light scenes draw
+    a'  the same as a, timed again: the noise of the measurement (a' / a would be 1 on a quiet machine)
     b   the same point lights drawn by the PP_LIGHT_TYPES program (all type 0): the cost of the
         type machinery itself, if an application turned the option on for point lights
     c   all directional          d  all spot, GL cone          e  all spot, smooth cone
@@ -16,17 +17,19 @@ when it is there). The rows, each drawn by the program the renderer picks for it
 
 Row a0 compiles the variant from the glsl/ folder of the commit before the one that added
 PP_LIGHT_TYPES to glsl/chunks/common.glsl (found with git; --before names another revision),
-with the same MAX_LIGHTS and options; it must draw the same pixels as a (printed). Beside the
-figures, the preprocessed sources of a0 and a are compared (glslangValidator -E, where it is
-installed): whether the plain program is the old program text.
+with the same MAX_LIGHTS and options; it must draw the same pixels as a (printed). Before the
+figures, the plain programs of a0 and a are compared twice: their preprocessed sources
+(glslangValidator -E, where it is installed) and the NIR Mesa compiles them to (MESA_GLSL=dump,
+in a second process; llvmpipe prints it): identical, or the same instructions in another order.
 
 The rows of one variant take turns in rounds (shuffled order, bench_render.shuffled_rounds), two
-warm-up frames before each timing left out; printed: the median fps, and each row's ratio to a
-as the median of per-round ratios, by wall time and by the process's CPU time (llvmpipe's
-threads included: on a machine other jobs load, the CPU ratio moves less). At the end, the
-rule "the cost of the light type must not make point-light scenes slower by more than 10%":
-a / a0 at least 0.90 everywhere, by wall and by CPU time; and b / a, what turning
-PP_LIGHT_TYPES on for point lights would cost.
+warm-up frames before each timing left out; printed: the median fps (and the fastest round's),
+and each row's ratio to a: the median of per-round ratios by wall time and by the process's CPU
+time (llvmpipe's threads included), and the ratio of the fastest rounds. Other jobs on the
+machine move the CPU ratio and the fastest round far less than the median wall time, so the
+rule "the cost of the light type must not make point-light scenes slower by more than 10%" is
+judged on those two: a / a0 at least 0.90 in every case. Also printed: the range of a' / a (the
+noise), and b / a, what turning PP_LIGHT_TYPES on for point lights would cost.
 
 A benchmark, not a test: nothing here asserts on time.
 
@@ -39,6 +42,7 @@ from __future__ import annotations
 import argparse
 import io
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -65,6 +69,7 @@ from phongpack.model.variants import Features, lighting_features  # noqa: E402
 ROWS = {
     "a0": "point, pre-change program",
     "a": "point, plain program",
+    "a'": "point, plain program again",
     "b": "point, PP_LIGHT_TYPES program",
     "c": "directional",
     "d": "spot (GL cone)",
@@ -173,6 +178,72 @@ def source_comparison(old: ShaderFolder, new: ShaderFolder, capacity: int, scrat
     return lines
 
 
+def nir_dump(folder: Path, capacities: list[int]) -> int:
+    """The hidden --nir-dump mode: compile the plain program of each lit variant and MAX_LIGHTS
+    from ``folder``, each after a marker line on stderr, where Mesa prints the NIR it compiled
+    under MESA_GLSL=dump (the caller sets it, with the shader cache off)."""
+    with phongpack.Renderer(backend="egl", glsl_dir=folder) as renderer:
+        for shading in VARIANTS:
+            for capacity in capacities:
+                print(f"{NIR_MARKER} {shading} {capacity}", file=sys.stderr, flush=True)
+                renderer.program(shading, lights=capacity)
+    return 0
+
+
+NIR_MARKER = "@@bench_lights"
+
+
+def nir_programs(folder: Path, capacities: list[int]) -> dict[tuple[str, int], dict[str, list[str]]]:
+    """(variant, MAX_LIGHTS) -> stage -> the lines of the NIR Mesa compiled that stage of the
+    plain program from ``folder`` to (source hash and name lines dropped); empty when this GL
+    prints none."""
+    env = dict(os.environ, MESA_GLSL="dump", MESA_SHADER_CACHE_DISABLE="true")
+    got = subprocess.run([sys.executable, __file__, "--nir-dump", str(folder), "--lights", *map(str, capacities)],
+                         capture_output=True, text=True, env=env)
+    if got.returncode != 0:
+        raise SystemExit(f"bench_lights: the NIR dump of {folder} failed: {got.stderr.strip()[-500:]}")
+    out: dict = {}
+    section, block = None, None
+    for line in got.stderr.splitlines():
+        if line.startswith(NIR_MARKER):
+            _, shading, capacity = line.split()
+            section = out.setdefault((shading, int(capacity)), {})
+        elif section is not None and line.startswith("shader: MESA_SHADER_"):
+            block = section.setdefault(line.split("_")[-1].lower(), [])
+        elif block is not None:
+            if not line.startswith(("source_sha1", "name:")):
+                block.append(line)
+            if line == "}":  # the end of impl main: what follows is the next stage or program
+                block = None
+    return out
+
+
+def nir_comparison(old: ShaderFolder, new: ShaderFolder, capacities: list[int]) -> list[str]:
+    """One line per lit variant and MAX_LIGHTS: whether Mesa compiles the plain program of
+    ``old`` and ``new`` to the same NIR, stage by stage: identical, or the same instructions (up
+    to the numbering of their values) in another order."""
+    before, after = nir_programs(old.path, capacities), nir_programs(new.path, capacities)
+    if not any(before.values()) or not any(after.values()):
+        return ["  NIR: not compared (this GL prints no NIR under MESA_GLSL=dump)"]
+
+    def unnumbered(lines: list[str]) -> list[str]:
+        return sorted(re.sub(r"ssa_\d+", "ssa", line).strip() for line in lines)
+
+    out = []
+    for key in sorted(after, key=lambda k: (k[1], VARIANTS.index(k[0]))):
+        cells = []
+        for stage in ("vertex", "fragment"):
+            a, b = before.get(key, {}).get(stage, []), after[key].get(stage, [])
+            if a == b:
+                cells.append(f"{stage} identical ({len(b)} lines)")
+            elif unnumbered(a) == unnumbered(b):
+                cells.append(f"{stage} the same {len(b)} lines in another order")
+            else:
+                cells.append(f"{stage} DIFFERS ({len(a)} lines before, {len(b)} now)")
+        out.append(f"  NIR, {key[0]:>11} (MAX_LIGHTS {key[1]}): " + ", ".join(cells))
+    return out
+
+
 def programs_from(renderer: phongpack.Renderer, folder: ShaderFolder, spec: ProgramSpec, loaded, count: int,
                   materials, lighting: Features) -> list:
     """Renderer.programs_for with ``folder`` standing in for the renderer's shader folder (this
@@ -186,7 +257,7 @@ def programs_from(renderer: phongpack.Renderer, folder: ShaderFolder, spec: Prog
 
 
 def frames(renderer: phongpack.Renderer, loaded, count: int, width: int, height: int) -> dict:
-    """Row -> resolved frame (rows a0, a, b and h share the point lights)."""
+    """Row -> resolved frame (rows a0, a, a', b and h share the point lights)."""
     centre, radius = bounding_sphere(loaded.positions)
     camera = frame_camera(loaded.positions, width, height)
 
@@ -197,7 +268,7 @@ def frames(renderer: phongpack.Renderer, loaded, count: int, width: int, height:
 
     point = frame("point")
     mixed = frame("mixed")
-    return {"a0": point, "a": point, "b": point, "c": frame("directional"), "d": frame("spot-gl"),
+    return {"a0": point, "a": point, "a'": point, "b": point, "c": frame("directional"), "d": frame("spot-gl"),
             "e": frame("spot-smooth"), "f": mixed, "g": frame("mixed", Lighting(model="fixed-function")),
             "h": frame("point", Lighting(two_sided=True))}
 
@@ -213,15 +284,23 @@ def check_programs(renderer: phongpack.Renderer, programs: dict) -> None:
                 raise SystemExit(f"bench_lights: row {row}'s program {'reads' if reads else 'does not read'} {name}")
 
 
+def ratio(wall: dict, cpu: dict, row: str, ref: str) -> tuple[float, float, float]:
+    """(wall, cpu, best) ratio of ``row``'s frames per second to ``ref``'s: the medians of the
+    per-round ratios by wall and by CPU time, and the ratio of the two fastest rounds (other jobs
+    only ever slow a round down, so the fastest is the least disturbed)."""
+    return (float(np.median(np.array(wall[row]) / np.array(wall[ref]))),
+            float(np.median(np.array(cpu[row]) / np.array(cpu[ref]))),
+            max(wall[row]) / max(wall[ref]))
+
+
 def table(renderer: phongpack.Renderer, old: ShaderFolder, path: Path, size: tuple[int, int], count: int,
           args, ratios: dict) -> None:
     """Time every row for each variant (rows of one variant interleaved); print the table and
-    collect the ratios a / a0 and b / a into ``ratios`` ((model, count, variant, which) -> (wall, cpu))."""
+    collect a / a0, b / a and a' / a into ``ratios`` ((model, count, variant, which) -> ratio())."""
     width, height = size
     loaded = phongpack.load_mesh(path)
     rows_frames = frames(renderer, loaded, count, width, height)
-    fps: dict[str, dict] = {}
-    per_row_ratio: dict[str, dict] = {}
+    cells: dict[str, dict[str, str]] = {row: {} for row in ROWS}
     notes = []
     for shading in VARIANTS:
         spec = ProgramSpec(shading=shading)
@@ -239,45 +318,51 @@ def table(renderer: phongpack.Renderer, old: ShaderFolder, path: Path, size: tup
                       for row, progs in programs.items()}
         images = {row: fn() for row, fn in contenders.items()}  # compile, upload, make the framebuffer
         covered = images["a"][..., 3] > 0
-        means = {row: float(image[covered][:, :3].mean()) for row, image in images.items()}
         notes.append(f"  {shading}: a0 vs a max |difference| {np.abs(images['a0'] - images['a']).max():.3g}")
         wall, cpu = shuffled_rounds(contenders, args.seconds, args.rounds, count * 7919 + width * 31 + height
                                     + len(loaded.faces) + VARIANTS.index(shading))
-        ref_wall, ref_cpu = np.array(wall["a"]), np.array(cpu["a"])
-        fps[shading] = {row: (float(np.median(wall[row])), means[row]) for row in contenders}
-        per_row_ratio[shading] = {row: (float(np.median(np.array(wall[row]) / ref_wall)),
-                                        float(np.median(np.array(cpu[row]) / ref_cpu))) for row in contenders}
-        ratios[path.name, count, shading, "a/a0"] = (float(np.median(ref_wall / np.array(wall["a0"]))),
-                                                     float(np.median(ref_cpu / np.array(cpu["a0"]))))
-        ratios[path.name, count, shading, "b/a"] = per_row_ratio[shading]["b"]
+        for row in contenders:
+            w, c, best = ratio(wall, cpu, row, "a")
+            mean = float(images[row][covered][:, :3].mean())
+            cells[row][shading] = (f" {np.median(wall[row]):>7.1f} {f'({max(wall[row]):.1f})':>8} {w:>5.3f}x {c:>5.3f}x "
+                                   f"{best:>5.3f}x {mean:>5.3f}")
+        ratios[path.name, count, shading, "a/a0"] = ratio(wall, cpu, "a", "a0")
+        ratios[path.name, count, shading, "b/a"] = ratio(wall, cpu, "b", "a")
+        ratios[path.name, count, shading, "a'/a"] = ratio(wall, cpu, "a'", "a")
     print(f"\n{path.name} ({len(loaded.faces)} triangles) {width}x{height}, {int(covered.sum())} px covered, "
           f"{count} lights; load average {os.getloadavg()[0]:.1f}")
-    print(f"{'row':>3} {'lights':<30}" + "".join(f" {v + ' fps':>16} {'/ a':>6} {'(cpu)':>6} {'mean':>5}"
-                                                for v in VARIANTS))
+    print(f"{'':>3} {'':<30}" + "".join(f" {v:^45}" for v in VARIANTS))
+    print(f"{'row':>3} {'lights':<30}" + f" {'fps':>7} {'(best)':>8} {'/ a':>6} {'(cpu)':>6} {'best':>6} {'mean':>5}" * 3)
     for row, label in ROWS.items():
-        cells = "".join(f" {fps[v][row][0]:>16.1f} {per_row_ratio[v][row][0]:>5.3f}x {per_row_ratio[v][row][1]:>5.3f}x "
-                        f"{fps[v][row][1]:>5.3f}" for v in VARIANTS)
-        print(f"{row:>3} {label:<30}{cells}")
+        print(f"{row:>3} {label:<30}" + "".join(cells[row][v] for v in VARIANTS))
     print("\n".join(notes), flush=True)
 
 
 def verdict(ratios: dict) -> None:
-    """The 10% rule (a / a0) and the cost of PP_LIGHT_TYPES on point lights (b / a)."""
-    print("\nratios per model, lights and variant, wall (cpu):")
+    """The 10% rule (a / a0), the noise (a' / a) and the cost of PP_LIGHT_TYPES on point lights (b / a)."""
+    print("\nratios per model, lights and variant: median per-round wall / median per-round cpu / fastest rounds")
     keys = sorted({k[:3] for k in ratios}, key=lambda k: (k[0], k[1], VARIANTS.index(k[2])))
     for key in keys:
-        cells = [f"{which} {ratios[(*key, which)][0]:.3f} ({ratios[(*key, which)][1]:.3f})" for which in ("a/a0", "b/a")]
+        cells = ["{} {:.3f} / {:.3f} / {:.3f}".format(which, *ratios[(*key, which)]) for which in ("a/a0", "a'/a", "b/a")]
         print(f"  {key[0]:>16} {key[1]:>3} lights {key[2]:>11}: " + ", ".join(cells))
-    rule = [v for k, v in ratios.items() if k[3] == "a/a0"]
-    worst_wall, worst_cpu = min(w for w, _ in rule), min(c for _, c in rule)
-    holds = worst_wall >= RULE and worst_cpu >= RULE
-    print(f"rule: point-light scenes at most 10% slower than before light types (a / a0 >= {RULE:.2f}): "
-          f"{'PASS' if holds else 'FAIL'} (worst a / a0: wall {worst_wall:.3f}, cpu {worst_cpu:.3f})")
-    typed = [v for k, v in ratios.items() if k[3] == "b/a"]
-    worst_wall, worst_cpu = min(w for w, _ in typed), min(c for _, c in typed)
-    within = worst_wall >= RULE and worst_cpu >= RULE
-    print(f"PP_LIGHT_TYPES on for point lights (b / a): worst wall {worst_wall:.3f}, cpu {worst_cpu:.3f} "
-          f"({'within' if within else 'over'} 10%)")
+
+    def worst(which: str) -> list[float]:
+        return [min(v[k] for key, v in ratios.items() if key[3] == which) for k in range(3)]
+
+    noise = [(min(v[k] for key, v in ratios.items() if key[3] == "a'/a"),
+              max(v[k] for key, v in ratios.items() if key[3] == "a'/a")) for k in range(3)]
+    print("noise (a' / a, the same program timed twice): range wall {:.3f}..{:.3f}, cpu {:.3f}..{:.3f}, "
+          "fastest {:.3f}..{:.3f}".format(*noise[0], *noise[1], *noise[2]))
+    wall, cpu, best = worst("a/a0")
+    # Judged by the two measures other jobs on the machine move least: CPU time and the fastest round.
+    holds = cpu >= RULE and best >= RULE
+    print(f"rule: point-light scenes at most 10% slower than before light types (a / a0 >= {RULE:.2f} by cpu and by "
+          f"fastest round, every case): {'PASS' if holds else 'FAIL'} (worst a / a0: cpu {cpu:.3f}, fastest {best:.3f}, "
+          f"median wall {wall:.3f})")
+    wall, cpu, best = worst("b/a")
+    within = cpu >= RULE and best >= RULE
+    print(f"PP_LIGHT_TYPES on for point lights (b / a): worst cpu {cpu:.3f}, fastest {best:.3f}, median wall "
+          f"{wall:.3f} ({'within' if within else 'over'} 10%)")
 
 
 def main() -> int:
@@ -289,7 +374,10 @@ def main() -> int:
     parser.add_argument("--before", help="git revision whose glsl/ draws row a0 (default: the parent of the "
                                          "commit that added PP_LIGHT_TYPES)")
     parser.add_argument("--quick", action="store_true", help="128x128, the sphere only, short figures (seconds)")
+    parser.add_argument("--nir-dump", type=Path, help=argparse.SUPPRESS)  # internal: see nir_dump
     args = parser.parse_args()
+    if args.nir_dump:
+        return nir_dump(args.nir_dump, args.lights)
     args.sizes = args.sizes or ([(128, 128)] if args.quick else [(512, 512)])
     if args.quick:
         if args.seconds == parser.get_default("seconds"):
@@ -302,11 +390,14 @@ def main() -> int:
             phongpack.Renderer(backend="egl") as renderer:
         old = extract_glsl(revision, Path(scratch))
         print(f"GL: {renderer.info['GL_RENDERER']}; {os.cpu_count()} CPUs; {args.rounds} interleaved rounds of "
-              f"{args.seconds / args.rounds:.3f} s per row, 2 warm-up frames each left out; fps: median; ratios: "
-              f"median of per-round ratios; mean: mean linear RGB over the covered pixels (one frame)")
+              f"{args.seconds / args.rounds:.3f} s per row, 2 warm-up frames each left out; fps: median (fastest "
+              f"round); / a and (cpu): medians of per-round ratios by wall and CPU time; best: fastest round over "
+              f"fastest round; mean: mean linear RGB over the covered pixels (one frame)")
         print(f"row a0: glsl/ of {revision[:12]} (before light types); load average {os.getloadavg()[0]:.1f}")
-        for capacity in sorted({renderer.light_capacity(n) for n in args.lights}):
+        capacities = sorted({renderer.light_capacity(n) for n in args.lights})
+        for capacity in capacities:
             print("\n".join(source_comparison(old, renderer.shaders, capacity, Path(scratch))))
+        print("\n".join(nir_comparison(old, renderer.shaders, capacities)), flush=True)
         for path in models(args.quick):
             for size in args.sizes:
                 for count in args.lights:

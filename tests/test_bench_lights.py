@@ -1,8 +1,9 @@
 """bench/bench_lights.py --quick runs and prints every row with figures (nothing asserted on time).
 
-The one value it is held to: row a0 (the program of the shaders from before light types) draws
-the same pixels as row a (the plain program point-light scenes draw now), or the rule the
-benchmark checks compares two different pictures.
+The values it is held to: row a0 (the program of the shaders from before light types) draws the
+same pixels as row a (the plain program point-light scenes draw now), and on llvmpipe Mesa
+compiles the two to the same instructions; else the rule the benchmark checks would compare two
+different programs.
 """
 
 from __future__ import annotations
@@ -16,10 +17,12 @@ from pathlib import Path
 import phongpack
 
 ROOT = Path(__file__).resolve().parents[1]
-ROWS = ("a0", "a", "b", "c", "d", "e", "f", "g", "h")
+ROWS = ("a0", "a", "a'", "b", "c", "d", "e", "f", "g", "h")
+VARIANTS = ("gouraud", "phong", "blinn-phong")
 NUMBER = r"\d+(?:\.\d+)?"
-#: A row's figures per variant: fps, ratio to a by wall and by CPU time, mean colour.
-CELL = rf"\s+({NUMBER})\s+({NUMBER})x\s+({NUMBER})x\s+({NUMBER})"
+#: A row's figures per variant: fps (fastest round), ratio to a by wall, CPU and fastest round, mean colour.
+CELL = rf"\s+({NUMBER})\s+\(({NUMBER})\)\s+({NUMBER})x\s+({NUMBER})x\s+({NUMBER})x\s+({NUMBER})"
+RATIO = rf"{NUMBER} / {NUMBER} / {NUMBER}"
 
 
 def test_quick_run_prints_every_row_with_figures():
@@ -32,16 +35,22 @@ def test_quick_run_prints_every_row_with_figures():
     tables = re.findall(r"(?m)^sphere_high\.obj \(\d+ triangles\) 128x128, \d+ px covered, (\d+) lights", out)
     assert tables == ["4", "16"]
     for row in ROWS:
-        lines = re.findall(rf"(?m)^\s*{row} \S.*?{CELL}{CELL}{CELL}\s*$", out)
+        lines = re.findall(rf"(?m)^\s*{re.escape(row)} \S.*?{CELL}{CELL}{CELL}\s*$", out)
         assert len(lines) == 2, f"row {row}: {len(lines)} lines with figures"
         for cells in lines:
-            fps = [float(cells[k]) for k in (0, 4, 8)]
+            fps = [float(cells[k]) for k in (0, 6, 12)]
             assert all(f > 0 for f in fps), f"row {row}: {fps}"
-            if row == "a":
-                assert [cells[k] for k in (1, 2, 5, 6, 9, 10)] == ["1.000"] * 6  # a against itself
+            if row == "a":  # a against itself
+                assert [cells[k + j] for k in (0, 6, 12) for j in (2, 3, 4)] == ["1.000"] * 9
     assert re.findall(r"(?m)^  (gouraud|phong|blinn-phong): a0 vs a max \|difference\| (\S+)$", out) == [
-        (v, "0") for v in ("gouraud", "phong", "blinn-phong")] * 2
-    for which in ("a/a0", "b/a"):
-        assert len(re.findall(rf"{re.escape(which)} {NUMBER} \({NUMBER}\)", out)) == 6
-    assert re.search(rf"(?m)^rule: .*: (PASS|FAIL) \(worst a / a0: wall {NUMBER}, cpu {NUMBER}\)$", out)
-    assert re.search(rf"(?m)^PP_LIGHT_TYPES on for point lights \(b / a\): worst wall {NUMBER}, cpu {NUMBER}", out)
+        (v, "0") for v in VARIANTS] * 2
+    if "llvmpipe" in out.splitlines()[0]:  # Mesa prints its NIR under MESA_GLSL=dump
+        nir = re.findall(r"(?m)^  NIR, +(\S+) \(MAX_LIGHTS (\d+)\): vertex (.*), fragment (.*)$", out)
+        assert sorted((v, n) for v, n, _, _ in nir) == sorted((v, n) for v in VARIANTS for n in ("4", "16"))
+        same = re.compile(r"identical \(\d+ lines\)|the same \d+ lines in another order")
+        assert all(same.fullmatch(stage) for _, _, *stages in nir for stage in stages), nir
+    assert len(re.findall(rf"a/a0 {RATIO}, a'/a {RATIO}, b/a {RATIO}", out)) == 6
+    assert re.search(rf"(?m)^noise \(a' / a.*\): range wall {NUMBER}\.\.{NUMBER}, cpu {NUMBER}\.\.{NUMBER}", out)
+    assert re.search(rf"(?m)^rule: .*: (PASS|FAIL) \(worst a / a0: cpu {NUMBER}, fastest {NUMBER}, median wall {NUMBER}\)$",
+                     out)
+    assert re.search(rf"(?m)^PP_LIGHT_TYPES on for point lights \(b / a\): worst cpu {NUMBER}, fastest {NUMBER}", out)
