@@ -34,7 +34,12 @@ def test_quick_run_prints_every_row_with_figures():
     out = got.stdout
     tables = re.findall(r"(?m)^sphere_high\.obj \(\d+ triangles\) 128x128, \d+ px covered, (\d+) lights", out)
     assert tables == ["4", "16"]
+    summary = out[out.index("CPU time ratio to a, median"):]
     for row in ROWS:
+        medians = re.findall(rf"(?m)^\s*{re.escape(row)} \S.*? ({NUMBER})x +({NUMBER})x +({NUMBER})x$", summary)
+        assert len(medians) == 1, f"row {row}: not in the summary"
+        if row == "a":
+            assert medians == [("1.000",) * 3]
         lines = re.findall(rf"(?m)^\s*{re.escape(row)} \S.*?{CELL}{CELL}{CELL}\s*$", out)
         assert len(lines) == 2, f"row {row}: {len(lines)} lines with figures"
         for cells in lines:
@@ -51,6 +56,6 @@ def test_quick_run_prints_every_row_with_figures():
         assert all(same.fullmatch(stage) for _, _, *stages in nir for stage in stages), nir
     assert len(re.findall(rf"a/a0 {RATIO}, a'/a {RATIO}, b/a {RATIO}", out)) == 6
     assert re.search(rf"(?m)^noise \(a' / a.*\): range wall {NUMBER}\.\.{NUMBER}, cpu {NUMBER}\.\.{NUMBER}", out)
-    assert re.search(rf"(?m)^rule: .*: (PASS|FAIL) \(worst a / a0: cpu {NUMBER}, fastest {NUMBER}, median wall {NUMBER}\)$",
+    assert re.search(rf"(?m)^rule: .*: (PASS|FAIL) \(worst a / a0: cpu {NUMBER}; fastest round {NUMBER}, median wall {NUMBER}\)$",
                      out)
-    assert re.search(rf"(?m)^PP_LIGHT_TYPES on for point lights \(b / a\): worst cpu {NUMBER}, fastest {NUMBER}", out)
+    assert re.search(rf"(?m)^PP_LIGHT_TYPES on for point lights \(b / a\): worst cpu {NUMBER} \((within|over) 10%\); fastest round {NUMBER}", out)
