@@ -62,9 +62,9 @@ CASES = [
     ("exponent-without-cutoff", SPOT + "spot_exponent = 2\n",
      "lights[0].spot_cutoff: required with spot_exponent (degrees, 0 to 90, or 180 for no cone)"),
     ("inner-equals-outer", SPOT + "spot_inner = 20\nspot_outer = 20\n",
-     "lights[0].spot_inner: expected a finite number >= 0 and < 20; got 20"),
+     "lights[0].spot_inner: expected degrees >= 0 and below spot_outer (20); got 20"),
     ("inner-above-outer", SPOT + "spot_inner = 25\nspot_outer = 20\n",
-     "lights[0].spot_inner: expected a finite number >= 0 and < 20; got 25"),
+     "lights[0].spot_inner: expected degrees >= 0 and below spot_outer (20); got 25"),
     ("outer-above-90", SPOT + "spot_inner = 20\nspot_outer = 91\n",
      "lights[0].spot_outer: expected a finite number > 0 and <= 90; got 91"),
     ("only-inner", SPOT + "spot_inner = 20\n",
@@ -83,7 +83,7 @@ CASES = [
      "lights[0].position: required for a spot light (3 finite numbers, world space)"),
     ("fixed-function-smooth-cone", FF + SPOT + "spot_inner = 10\nspot_outer = 20\n",
      "lights[0].spot_inner: not used by lighting.model = \"fixed-function\" (GL's spot is spot_cutoff and "
-     "spot_exponent)"),
+     "spot_exponent); give those instead, or use the seed model"),
     ("fixed-function-reflectivity", FF + "[material]\nreflectivity = 0.5\n",
      "material.reflectivity: not used by lighting.model = \"fixed-function\" (OpenGL 1.x lighting has no mirror "
      "term); remove it or use the seed model"),

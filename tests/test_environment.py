@@ -421,13 +421,13 @@ def test_a_copy_from_before_the_environment_variants_checks_and_compares_what_it
     assert main(["compare", str(MODELS / "torus.obj"), "--glsl-dir", str(old), "--tile", "16x16",
                  "-o", str(tmp_path / "g.png")]) == 0
     captured = capsys.readouterr()
-    assert "1 models x 3 columns" in captured.out and "has no files for mirror, glass, dispersion" in captured.err
+    assert "1 model x 3 columns" in captured.out and "has no files for mirror, glass, dispersion" in captured.err
     # --shading all means the same in both commands: every variant the folder draws.
     assert main(["check", str(MODELS / "torus.obj"), "--glsl-dir", str(old), "--size", "24x16", "--shading", "all"]) == 0
     assert capsys.readouterr().out.count(" pass") == 3
     assert main(["compare", str(MODELS / "torus.obj"), "--glsl-dir", str(old), "--tile", "16x16", "--shading", "all",
                  "-o", str(tmp_path / "all.png")]) == 0
-    assert "1 models x 3 columns" in capsys.readouterr().out
+    assert "1 model x 3 columns" in capsys.readouterr().out
     # Named, a variant the copy lacks is refused in one line naming the missing file.
     assert main(["check", str(MODELS / "torus.obj"), "--glsl-dir", str(old), "--shading", "glass"]) == 2
     err = capsys.readouterr().err

@@ -498,7 +498,11 @@ def _parse_cone(data: dict[str, Any], where: str) -> dict[str, Any]:
             missing = "spot_outer" if "spot_inner" in data else "spot_inner"
             raise SceneError(f"{where}.{missing}: required with {smooth[0]} (the smooth cone needs both, degrees)")
         outer = _number(data["spot_outer"], f"{where}.spot_outer", low=0, high=90, low_open=True)
-        inner = _number(data["spot_inner"], f"{where}.spot_inner", low=0, high=outer, high_open=True)
+        inner = data["spot_inner"]
+        if not (_is_number(inner) and math.isfinite(inner) and 0 <= inner < outer):
+            raise SceneError(f"{where}.spot_inner: expected degrees >= 0 and below spot_outer ({outer:g}); "
+                             f"got {_show(inner)}")
+        inner = float(inner)
         return {"spot_inner": inner, "spot_outer": outer}
     if "spot_cutoff" not in data:
         raise SceneError(f"{where}.spot_cutoff: required with spot_exponent (degrees, 0 to 90, or 180 for no cone)")
@@ -548,7 +552,7 @@ def check_lighting(lighting: Lighting, lights: "tuple[Light, ...] | None", mater
     for i, light in enumerate(lights or ()):
         if light.spot_outer is not None:
             raise SceneError(f"lights[{i}].spot_inner: not used by lighting.model = \"fixed-function\" (GL's spot "
-                             "is spot_cutoff and spot_exponent)")
+                             "is spot_cutoff and spot_exponent); give those instead, or use the seed model")
     if "reflectivity" in material_keys:
         raise SceneError("material.reflectivity: not used by lighting.model = \"fixed-function\" (OpenGL 1.x "
                          "lighting has no mirror term); remove it or use the seed model")

@@ -323,7 +323,7 @@ def run(options: "CompareOptions") -> int:
     need_oracle = bool(options.html)
     framing = ("camera from the scene" if scene.camera is not None else "each tile framed on its model")
     rig = "lights from the scene" if scene.lights is not None else "the default three-light rig"
-    caption = [f"{len(paths)} models x {len(columns)} columns; tiles {tile[0]}x{tile[1]}; "
+    caption = [f"{len(paths)} model{'' if len(paths) == 1 else 's'} x {len(columns)} columns; tiles {tile[0]}x{tile[1]}; "
                + (f"scene {options.scene}; " if options.scene else "") + f"{framing}, {rig}"]
     if options.pyrender:
         from .peer import CAPTION
@@ -361,7 +361,7 @@ def run(options: "CompareOptions") -> int:
     picture = compose(grids[0], tile, caption)
     # Every output is encoded first and they land together: a refused write leaves none of them.
     outputs = {out: encode_picture(picture, out.suffix)}
-    lines = [f"{out}: {picture.width}x{picture.height}, {len(paths)} models x {len(columns)} columns"]
+    lines = [f"{out}: {picture.width}x{picture.height}, {len(paths)} model{'' if len(paths) == 1 else 's'} x {len(columns)} columns"]
     if options.turntable:
         frames = [compose(g, tile, caption) for g in grids]
         buf = io.BytesIO()
