@@ -83,7 +83,7 @@ CASES = [
      "lights[0].position: required for a spot light (3 finite numbers, world space)"),
     ("fixed-function-smooth-cone", FF + SPOT + "spot_inner = 10\nspot_outer = 20\n",
      "lights[0].spot_inner: not used by lighting.model = \"fixed-function\" (GL's spot is spot_cutoff and "
-     "spot_exponent); give those instead, or use the seed model"),
+     "spot_exponent); give spot_cutoff instead, or use the seed model"),
     ("fixed-function-reflectivity", FF + "[material]\nreflectivity = 0.5\n",
      "material.reflectivity: not used by lighting.model = \"fixed-function\" (OpenGL 1.x lighting has no mirror "
      "term); remove it or use the seed model"),

@@ -193,7 +193,7 @@ def _check_fixed_function(scene: Scene, materials: tuple[Material, ...],
     for i, light in enumerate(scene.lights or ()):
         if light.spot_outer is not None:
             raise SceneError(f"lights[{i}].spot_inner: not used by lighting.model = \"fixed-function\" (GL's spot "
-                             "is spot_cutoff and spot_exponent); give those instead, or use the seed model")
+                             "is spot_cutoff and spot_exponent); give spot_cutoff instead, or use the seed model")
     if any(m.reflectivity > 0.0 for m in materials):
         raise SceneError("material.reflectivity: not used by lighting.model = \"fixed-function\" (OpenGL 1.x "
                          "lighting has no mirror term); remove it or use the seed model")

@@ -552,7 +552,7 @@ def check_lighting(lighting: Lighting, lights: "tuple[Light, ...] | None", mater
     for i, light in enumerate(lights or ()):
         if light.spot_outer is not None:
             raise SceneError(f"lights[{i}].spot_inner: not used by lighting.model = \"fixed-function\" (GL's spot "
-                             "is spot_cutoff and spot_exponent); give those instead, or use the seed model")
+                             "is spot_cutoff and spot_exponent); give spot_cutoff instead, or use the seed model")
     if "reflectivity" in material_keys:
         raise SceneError("material.reflectivity: not used by lighting.model = \"fixed-function\" (OpenGL 1.x "
                          "lighting has no mirror term); remove it or use the seed model")
