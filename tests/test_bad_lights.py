@@ -240,17 +240,45 @@ def test_every_hint_names_a_real_key():
      "lights[1].direction: expected a direction of nonzero length (the way the light travels); got [0.0, 0.0, 0.0]"),
     (dict(type="spot", position=np.ones(3), direction=np.array([0.0, np.nan, 1.0]), spot_cutoff=30.0),
      "lights[1].direction: expected a direction of nonzero length (the way the light travels); got [0.0, nan, 1.0]"),
-], ids=["unknown-type", "zero-direction", "nan-direction"])
-def test_lights_made_in_python_are_refused_naming_the_field(light, message):
+    (dict(type="spot", position=np.ones(3), spot_inner=10.0),  # else drawn as a point light (cut-off 180)
+     "lights[1].spot_outer: required with spot_inner (the smooth cone needs both, degrees)"),
+    (dict(type="spot", position=np.ones(3), spot_inner=30.0, spot_outer=20.0),
+     "lights[1].spot_inner: expected a finite number >= 0 and < 20; got 30.0"),
+    (dict(type="spot", position=np.ones(3), spot_cutoff=120.0),
+     "lights[1].spot_cutoff: expected degrees from 0 to 90, or exactly 180 (no cone, as GL_SPOT_CUTOFF); got 120.0"),
+    (dict(type="spot", position=np.ones(3), spot_cutoff=30.0, spot_exponent=-1.0),
+     "lights[1].spot_exponent: expected a finite number >= 0 and <= 128; got -1.0"),
+], ids=["unknown-type", "zero-direction", "nan-direction", "inner-alone", "inner-above-outer", "cutoff-120",
+        "exponent-negative"])
+def test_lights_made_in_python_are_refused_naming_the_field(gl_renderer, light, message):
     """A Scene built in Python is not parsed: the renderer and the oracle still refuse a light
-    type the shaders do not know (no KeyError) and a direction of no length (no NaN axis)."""
-    from phongpack import Light, Renderer, Scene, oracle
+    type the shaders do not know (no KeyError), a direction of no length (no NaN axis) and a cone
+    a scene file could not give."""
+    from phongpack import Light, Scene, oracle
     from phongpack.errors import PhongpackError
 
     scene = Scene(lights=(Light(position=np.array([0.0, 0.0, 2.0])), Light(**light)), width=8, height=8)
     with pytest.raises(PhongpackError) as exc:
         oracle.render(QUAD, scene)
     assert str(exc.value) == message
-    with Renderer(backend="egl") as r, pytest.raises(PhongpackError) as exc:
-        r.render(QUAD, scene)
+    with pytest.raises(PhongpackError) as exc:
+        gl_renderer.render(QUAD, scene)
     assert str(exc.value) == message
+
+
+@pytest.mark.parametrize("lighting,message", [
+    (dict(model="fixed function"), "lighting.model: expected one of 'seed', 'fixed-function'; got 'fixed function'"),
+    (dict(local_viewer=True), 'lighting.local_viewer: used only by lighting.model = "fixed-function" (the seed '
+                              "model has a local viewer always); set model or remove local_viewer"),
+], ids=["model-typo", "seed-local-viewer"])
+def test_lighting_made_in_python_is_refused_naming_the_field(gl_renderer, lighting, message):
+    """A Lighting built in Python: a misspelt model would otherwise draw the seed model silently."""
+    from phongpack import Scene, oracle
+    from phongpack.errors import PhongpackError
+    from phongpack.model.scene import Lighting
+
+    scene = Scene(lighting=Lighting(**lighting), width=8, height=8)
+    for draw in (lambda: oracle.render(QUAD, scene), lambda: gl_renderer.render(QUAD, scene)):
+        with pytest.raises(PhongpackError) as exc:
+            draw()
+        assert str(exc.value) == message

@@ -14,7 +14,7 @@ from .camera import look_at, normal_matrix, perspective, resolve_view
 from ..errors import SceneError, opt
 from .meshes import LoadedMesh, suspicious
 from .scene import (BACK_MATERIAL_KEYS, DEFAULT_ENVIRONMENT, DEFAULT_LIGHTING, GL_EXPONENT_MAX, LIGHT_TYPES,
-                    MATERIAL_KEYS, Camera, Environment, Light, Lighting, Material, Scene)
+                    LIGHTING_MODELS, MATERIAL_KEYS, Camera, Environment, Light, Lighting, Material, Scene, parse_cone)
 
 
 @dataclass(frozen=True)
@@ -139,6 +139,7 @@ def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
             f"{opt('max_lights', len(lights))}"
         )
     _check_lights(lights)
+    _check_lighting(scene.lighting)
     materials = resolve_materials(loaded, scene)
     back_materials = None
     if scene.lighting.two_sided:
@@ -182,6 +183,30 @@ def _check_lights(lights: "tuple[Light, ...] | list[Light]") -> None:
         if light.kind != "point" and not (length > 1e-12 and np.isfinite(length)):
             raise SceneError(f"lights[{i}].direction: expected a direction of nonzero length (the way the light "
                              f"travels); got {np.asarray(light.direction).tolist()}")
+        if light.type == "spot":
+            # The cone as a scene file would give it: the smooth form where either of its keys is
+            # set (spot_outer alone has inner 0, as Light.cone reads it; spot_inner alone is
+            # refused, not drawn as a point light), else GL's.
+            if light.spot_outer is not None:
+                cone = {"spot_inner": 0.0 if light.spot_inner is None else light.spot_inner,
+                        "spot_outer": light.spot_outer}
+            elif light.spot_inner is not None:
+                cone = {"spot_inner": light.spot_inner}
+            else:
+                cone = {"spot_cutoff": light.spot_cutoff, "spot_exponent": light.spot_exponent}
+            parse_cone({k: float(v) if isinstance(v, np.floating) else v for k, v in cone.items()}, f"lights[{i}]")
+
+
+def _check_lighting(lighting: Lighting) -> None:
+    """A Lighting made in Python is not parsed either: a model name the shaders do not know
+    (a typo would silently draw the seed model) and local_viewer under the seed model (which
+    always has a local viewer) are refused as [lighting] refuses them."""
+    if lighting.model not in LIGHTING_MODELS:
+        raise SceneError(f"lighting.model: expected one of {', '.join(repr(m) for m in LIGHTING_MODELS)}; "
+                         f"got {lighting.model!r}")
+    if lighting.local_viewer and not lighting.fixed_function:
+        raise SceneError('lighting.local_viewer: used only by lighting.model = "fixed-function" (the seed model '
+                         "has a local viewer always); set model or remove local_viewer")
 
 
 def _check_fixed_function(scene: Scene, materials: tuple[Material, ...],

@@ -477,11 +477,11 @@ def parse_light(data: Any, where: str) -> Light:
             raise SceneError(message)
         kwargs["attenuation"] = att
     if kind == "spot":
-        kwargs.update(_parse_cone(data, where))
+        kwargs.update(parse_cone(data, where))
     return Light(**kwargs)
 
 
-def _parse_cone(data: dict[str, Any], where: str) -> dict[str, Any]:
+def parse_cone(data: dict[str, Any], where: str) -> dict[str, Any]:
     """A spot's cone: GL's spot_cutoff (0 to 90 degrees, or 180 for none) with an optional
     spot_exponent (0 to 128), or the smooth cone spot_inner < spot_outer (degrees, outer at
     most 90); one of the two forms, never both."""
