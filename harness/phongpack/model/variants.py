@@ -7,9 +7,14 @@ the same table, so the two halves cannot disagree about what a variant name mean
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 from ..errors import ShaderError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .scene import Light, Lighting
 
 #: Capacity of the light arrays when nothing overrides it; keep in sync with glsl/chunks/lighting.glsl.
 DEFAULT_MAX_LIGHTS = 16
@@ -94,7 +99,7 @@ class Features:
         return {name: int(flag) for name, flag in zip(OPTION_DEFINES, flags)}
 
 
-def lighting_features(lights, lighting) -> Features:
+def lighting_features(lights: "Iterable[Light]", lighting: "Lighting") -> Features:
     """The lighting options a frame's lights (:class:`~phongpack.model.scene.Light`, any
     sequence) and :class:`~phongpack.model.scene.Lighting` need: light types only where some
     light is not a point light, so point-light scenes draw the plain program."""
