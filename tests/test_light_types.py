@@ -552,6 +552,34 @@ def test_gpu_matches_oracle_with_maps_and_vertex_colours(renderer, mesh, model):
 
 
 @pytest.mark.parametrize("model", ["seed", "fixed-function"])
+def test_gpu_matches_oracle_two_sided_with_a_map_from_inside(renderer, model):
+    # The eye inside the checker torus's tube: every pixel is a back face of a mapped primitive,
+    # lit with -n and [material.back] (gouraud: the back pair of sums, which the map multiplies;
+    # fixed-function: GL's separate specular colour of the back side), a spot and a point light
+    # in the tube with it. The one-sided image must differ, or the back faces were not drawn.
+    import tomllib
+
+    text = (('[lighting]\nmodel = "fixed-function"\n' if model == "fixed-function" else "[lighting]\n")
+            + "two_sided = true\n[camera]\neye = [1.0, 0.0, 0.0]\ntarget = [1.0, 1.0, 0.3]\nnear = 0.01\n"
+              "fov_y = 70.0\n[render]\nwidth = 40\nheight = 40\n"
+              "[material.back]\ndiffuse = [0.1, 0.9, 0.3]\nemission = [0.05, 0.0, 0.1]\nshininess = 12.0\n"
+              "[[lights]]\ntype = \"spot\"\nposition = [1.0, 0.0, 0.0]\ndirection = [0.0, 1.0, 0.2]\n"
+              "spot_cutoff = 40.0\nspot_exponent = 3.0\ndiffuse = [1.5, 1.2, 1.0]\nspecular = [2.0, 2.0, 2.0]\n"
+              "[[lights]]\nposition = [1.0, 0.2, 0.1]\ndiffuse = [0.7, 0.7, 0.9]\n")
+    loaded, frame = renderer.resolve(MODELS / "checker.obj", scene_from_dict(tomllib.loads(text)))
+    assert loaded.features(0).diffuse_map
+    vis = renderer.id_pass(loaded, frame)
+    assert vis.covered.all() and not oracle.front_facing(loaded, frame, vis.triangle[vis.covered]).any()
+    results = run_check(renderer, loaded, frame, LIT, visibility_source="gpu")
+    for result in results:
+        assert result.passed, (model, result.variant, result.metrics)
+    one_sided = scene_from_dict(tomllib.loads(text.replace("two_sided = true", "two_sided = false")
+                                              .split("[material.back]")[0] + "[[lights]]" + text.split("[[lights]]", 1)[1]))
+    flat = renderer.render(loaded, one_sided, shading="gouraud")
+    assert np.abs(results[0].gpu[..., :3] - flat[..., :3]).max() > 0.1
+
+
+@pytest.mark.parametrize("model", ["seed", "fixed-function"])
 def test_gpu_matches_oracle_with_a_map_emission_and_a_saturated_highlight(renderer, model):
     # The checker's diffuse map with an emission (fixed-function: in the primary colour, which the
     # map modulates, never added again) and a highlight above 1 (clamped apart as the secondary).
