@@ -551,23 +551,31 @@ def test_gpu_matches_oracle_with_maps_and_vertex_colours(renderer, mesh, model):
         assert result.metrics.pixels > 100
 
 
+# Eyes inside closed models, so that every pixel is a back face: the checker torus's tube (a
+# diffuse map) and the vertex-coloured sphere's centre.
+INSIDE = {"checker.obj": ([1.0, 0.0, 0.0], [1.0, 1.0, 0.3]), "colored.ply": ([0.0, 0.1, 0.0], [0.0, 0.3, 1.0])}
+
+
+@pytest.mark.parametrize("mesh", sorted(INSIDE))
 @pytest.mark.parametrize("model", ["seed", "fixed-function"])
-def test_gpu_matches_oracle_two_sided_with_a_map_from_inside(renderer, model):
-    # The eye inside the checker torus's tube: every pixel is a back face of a mapped primitive,
-    # lit with -n and [material.back] (gouraud: the back pair of sums, which the map multiplies;
-    # fixed-function: GL's separate specular colour of the back side), a spot and a point light
-    # in the tube with it. The one-sided image must differ, or the back faces were not drawn.
+def test_gpu_matches_oracle_two_sided_from_inside(renderer, model, mesh):
+    # Every pixel a back face of a mapped or vertex-coloured primitive, lit with -n and
+    # [material.back] (gouraud with a map: the back pair of sums, which the map multiplies;
+    # fixed-function: GL's separate specular colour of the back side; the vertex colour multiplies
+    # the back material too), a spot and a point light inside with the eye. The one-sided image
+    # must differ, or the back faces were not drawn.
     import tomllib
 
+    eye, target = INSIDE[mesh]
     text = (('[lighting]\nmodel = "fixed-function"\n' if model == "fixed-function" else "[lighting]\n")
-            + "two_sided = true\n[camera]\neye = [1.0, 0.0, 0.0]\ntarget = [1.0, 1.0, 0.3]\nnear = 0.01\n"
+            + f"two_sided = true\n[camera]\neye = {eye}\ntarget = {target}\nnear = 0.01\n"
               "fov_y = 70.0\n[render]\nwidth = 40\nheight = 40\n"
               "[material.back]\ndiffuse = [0.1, 0.9, 0.3]\nemission = [0.05, 0.0, 0.1]\nshininess = 12.0\n"
-              "[[lights]]\ntype = \"spot\"\nposition = [1.0, 0.0, 0.0]\ndirection = [0.0, 1.0, 0.2]\n"
+              f"[[lights]]\ntype = \"spot\"\nposition = {eye}\ndirection = [0.0, 1.0, 0.2]\n"
               "spot_cutoff = 40.0\nspot_exponent = 3.0\ndiffuse = [1.5, 1.2, 1.0]\nspecular = [2.0, 2.0, 2.0]\n"
-              "[[lights]]\nposition = [1.0, 0.2, 0.1]\ndiffuse = [0.7, 0.7, 0.9]\n")
-    loaded, frame = renderer.resolve(MODELS / "checker.obj", scene_from_dict(tomllib.loads(text)))
-    assert loaded.features(0).diffuse_map
+              f"[[lights]]\nposition = {[eye[0], 0.2, 0.1]}\ndiffuse = [0.7, 0.7, 0.9]\n")
+    loaded, frame = renderer.resolve(MODELS / mesh, scene_from_dict(tomllib.loads(text)))
+    assert loaded.features(0).diffuse_map or loaded.features(0).vertex_color
     vis = renderer.id_pass(loaded, frame)
     assert vis.covered.all() and not oracle.front_facing(loaded, frame, vis.triangle[vis.covered]).any()
     results = run_check(renderer, loaded, frame, LIT, visibility_source="gpu")
