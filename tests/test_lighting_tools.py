@@ -110,6 +110,29 @@ def test_own_files_without_the_light_types_option_fail_check_with_a_note(rendere
     assert "PP_LIGHT_TYPES" not in out
 
 
+@pytest.mark.parametrize("option,scene_says", [("PP_FIXED_FUNCTION", 'lighting.model = "seed"'),
+                                               ("PP_TWO_SIDED", "lighting.two_sided = false")])
+def test_own_files_with_a_lighting_option_the_scene_lacks_get_a_note(renderer, tmp_path, capsys, option, scene_says):
+    # The other way round: a copy with the option on, a scene without it (the default [lighting]).
+    # Seen from inside the sphere every pixel is a back face, so two-sided lighting shows too.
+    scene = write_scene(tmp_path, {"camera": {"eye": [0.0, 0.1, 0.0], "target": [0.0, 0.3, 1.0], "near": 0.01},
+                                   "lights": [{"position": [0.0, 0.2, 0.1]}], "render": {"width": 24, "height": 24}})
+    for name in ("phong.vert", "phong.frag"):
+        text = (GLSL / "dist" / "330" / name).read_text().replace("#version 330 core\n",
+                                                                  f"#version 330 core\n#define {option} 1\n", 1)
+        (tmp_path / name).write_text(text)
+    files = ["--vertex", str(tmp_path / "phong.vert"), "--fragment", str(tmp_path / "phong.frag")]
+    code = main(["check", str(MODELS / "sphere_low.obj"), "--scene", str(scene), "--visibility", "gpu", *files])
+    out = capsys.readouterr().out
+    assert code == 1, out
+    assert f"note: phong.vert + phong.frag has {option} on" in out and f"but the scene has {scene_says}" in out, out
+    # The plain copy, as shipped, passes with no such note.
+    plain = ["--vertex", str(GLSL / "dist" / "330" / "phong.vert"), "--fragment", str(GLSL / "dist" / "330" / "phong.frag")]
+    code = main(["check", str(MODELS / "sphere_low.obj"), "--scene", str(scene), "--visibility", "gpu", *plain])
+    out = capsys.readouterr().out
+    assert code == 0 and option not in out, out
+
+
 def test_fixed_function_notes_the_emission_map_it_does_not_draw(renderer):
     scene = scene_from_dict({"lighting": {"model": "fixed-function"}, "render": {"width": 24, "height": 24}})
     renderer.render(MODELS / "scene.glb", scene, shading="phong")

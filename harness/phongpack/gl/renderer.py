@@ -328,6 +328,15 @@ class Renderer:
                     if on and interface.uniform(ours) not in program:
                         notes.append(f"{label} reads no {ours}, but the scene has {what}: drawn without, while the "
                                      f"oracle draws them (turn on {option} in both files)")
+                # The other way round: an option on in the files that the scene does not ask for
+                # (point lights read through u_light_type draw the same, so only these two).
+                for ours, on, what, option in (
+                        ("u_viewer", lighting.fixed_function, 'lighting.model = "seed"', "PP_FIXED_FUNCTION"),
+                        ("u_back_material_diffuse", lighting.two_sided, "lighting.two_sided = false", "PP_TWO_SIDED")):
+                    if drawn and not on and interface.uniform(ours) in program:
+                        notes.append(f"{label} has {option} on (it reads {ours}), but the scene has {what}: drawn "
+                                     f"with it, while the oracle draws without (set the scene key, or turn {option} "
+                                     "off in both files)")
                 if shading == "gouraud" and any(m.reflectivity > 0.0 for m in materials):
                     notes.append(f"{label} ignores the material reflectivity (Gouraud has no per-fragment "
                                  f"normal to reflect with); phong and blinn-phong mix it in")
