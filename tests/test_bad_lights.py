@@ -14,6 +14,7 @@ from phongpack.cli import main
 from phongpack.model.scene import load_scene
 
 from conftest import MODELS, ROOT
+from test_bad_input import scene_file
 
 QUAD = str(MODELS / "quad.obj")
 SPHERE = str(MODELS / "sphere_low.obj")
@@ -119,12 +120,6 @@ CASES = [
      "lighting.ambient: expected 3 finite numbers >= 0; got [-1, 0, 0]"),
     ("lighting-not-a-table", "lighting = 3\n", "lighting: expected a table; got 3"),
 ]
-
-
-def scene_file(tmp_path: Path, text: str) -> str:
-    path = tmp_path / "s.toml"
-    path.write_text(text)
-    return str(path)
 
 
 COMMANDS = {
