@@ -277,3 +277,24 @@ def test_lighting_made_in_python_is_refused_naming_the_field(gl_renderer, lighti
         with pytest.raises(PhongpackError) as exc:
             draw()
         assert str(exc.value) == message
+
+
+def test_a_point_light_made_in_python_with_no_direction_draws_as_a_point_light(gl_renderer):
+    """direction = 0 is refused on a directional or spot light; a point light never reads it, and
+    u_light_direction gets zeros for it, not NaN (with a warning) from normalising nothing."""
+    import warnings
+
+    from phongpack import Light, Scene, oracle
+
+    common = dict(position=np.array([0.5, 0.5, 2.0]))
+    spot = Light(type="spot", position=np.array([0.0, 0.0, 3.0]), direction=np.array([0.0, 0.0, -1.0]), spot_cutoff=30.0)
+    lights = [(Light(direction=np.zeros(3), **common), spot), (Light(**common), spot)]
+    images = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert Light(direction=np.zeros(3), **common).axis.tolist() == [0.0, 0.0, 0.0]
+        for pair in lights:  # the spot turns PP_LIGHT_TYPES on: u_light_direction is uploaded
+            images.append(gl_renderer.render(SPHERE, Scene(lights=pair, width=16, height=16)))
+        oracle.render(SPHERE, Scene(lights=lights[0], width=16, height=16))
+    assert images[0][..., 3].sum() > 50
+    np.testing.assert_array_equal(images[0], images[1])

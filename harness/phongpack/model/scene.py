@@ -151,9 +151,11 @@ class Light:
 
     @property
     def axis(self) -> np.ndarray:
-        """(3,) float64: ``direction`` made unit length (what u_light_direction holds)."""
+        """(3,) float64: ``direction`` made unit length (what u_light_direction holds); zeros for
+        a direction of no length, which only a point light may have (it never reads it)."""
         d = np.asarray(self.direction, dtype=np.float64)
-        return d / np.linalg.norm(d)
+        length = float(np.linalg.norm(d))
+        return d / length if length > 0.0 else np.zeros(3)
 
     @property
     def cone(self) -> np.ndarray:
