@@ -238,7 +238,7 @@ def test_every_hint_names_a_real_key():
     (dict(type="spot", position=np.ones(3), spot_inner=10.0),  # else drawn as a point light (cut-off 180)
      "lights[1].spot_outer: required with spot_inner (the smooth cone needs both, degrees)"),
     (dict(type="spot", position=np.ones(3), spot_inner=30.0, spot_outer=20.0),
-     "lights[1].spot_inner: expected a finite number >= 0 and < 20; got 30.0"),
+     "lights[1].spot_inner: expected degrees >= 0 and below spot_outer (20); got 30.0"),
     (dict(type="spot", position=np.ones(3), spot_cutoff=120.0),
      "lights[1].spot_cutoff: expected degrees from 0 to 90, or exactly 180 (no cone, as GL_SPOT_CUTOFF); got 120.0"),
     (dict(type="spot", position=np.ones(3), spot_cutoff=30.0, spot_exponent=-1.0),

@@ -178,3 +178,14 @@ def test_scenes_made_in_python_are_refused_as_scene_files_are():
         with pytest.raises(SceneError) as err:
             resolve_frame(loaded, scene, 16)
         assert str(err.value).startswith(message), err.value
+
+
+def test_a_point_or_spot_light_made_in_python_needs_a_position():
+    from phongpack.errors import SceneError
+    from phongpack.model.scene import Light
+
+    for kind in ("point", "spot"):
+        with pytest.raises(SceneError, match=f"^Light: position required for a {kind} light"):
+            Light(type=kind, direction=np.array([0.0, 0.0, -1.0]), spot_cutoff=30.0)
+    # A directional light has none: its unread position is zeros.
+    np.testing.assert_array_equal(Light(type="directional").position, np.zeros(3))

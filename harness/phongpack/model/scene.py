@@ -129,7 +129,7 @@ class Light:
     smoothstep between them).
     """
 
-    position: np.ndarray = field(default_factory=lambda: np.zeros(3))  # (3,) world space
+    position: np.ndarray | None = None  # (3,) world space; a point or spot light needs one
     ambient: np.ndarray = field(default_factory=lambda: np.full(3, 0.05))
     diffuse: np.ndarray = field(default_factory=lambda: np.ones(3))
     specular: np.ndarray = field(default_factory=lambda: np.ones(3))
@@ -140,6 +140,14 @@ class Light:
     spot_exponent: float = 0.0  # GL_SPOT_EXPONENT, 0 to 128
     spot_inner: float | None = None  # degrees: full light inside (smooth cone)
     spot_outer: float | None = None  # degrees: no light outside (smooth cone)
+
+    def __post_init__(self) -> None:
+        # A point or spot light made in Python without a position would sit at the origin unseen:
+        # refuse it as a scene file's is refused; a directional light has none (zeros, unread).
+        if self.position is None:
+            if self.type in ("point", "spot"):
+                raise SceneError(f"Light: position required for a {self.type} light (3 finite numbers, world space)")
+            object.__setattr__(self, "position", np.zeros(3))
 
     @property
     def kind(self) -> str:
@@ -450,7 +458,7 @@ def parse_light(data: Any, where: str) -> Light:
                     "spot": ""}[kind]
             raise SceneError(f"{where}.{key}: not a key of a {kind} light ({what}); "
                              f"set {where}.type to the light's type or remove {key}")
-    base = Light()
+    base = Light(position=np.zeros(3))
     kwargs: dict[str, Any] = {"type": kind}
     if kind in ("point", "spot"):
         if "position" not in data:
