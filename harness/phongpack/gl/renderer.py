@@ -619,10 +619,10 @@ class Renderer:
         ``program``: one program for every primitive, one per primitive, or a ProgramSpec
         (then each primitive gets the variant with the options it needs, :meth:`programs_for`).
         """
+        lighting = lighting_features(frame.lights, frame.lighting)
         if isinstance(program, ProgramSpec):
             interface = interface or program.interface
-            programs = self.programs_for(program, loaded, len(frame.lights), frame.materials,
-                                         lighting_features(frame.lights, frame.lighting))
+            programs = self.programs_for(program, loaded, len(frame.lights), frame.materials, lighting)
         elif isinstance(program, moderngl.Program):
             programs = [program] * len(loaded.primitives)
         else:
@@ -636,7 +636,7 @@ class Renderer:
         self.last_programs = programs
         self.last_camera = frame.camera
         self.last_materials = tuple(frame.materials)
-        self.last_lighting = lighting_features(frame.lights, frame.lighting)
+        self.last_lighting = lighting
         ours = {interface.uniform(name) for name in OUR_UNIFORMS}
         background = self._background_program() if frame.environment.background else None
         with self.ctx:
