@@ -540,7 +540,7 @@ def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: st
 
         cube = cube_map(frame.environment)
         seen = (_normalize_columns(n_all).T, _normalize_columns(eye[:, None] - p_all).T,
-                front_facing(loaded, frame, triangles))
+                facing if facing is not None else front_facing(loaded, frame, triangles))
         from .environment import SHIFT_PX
 
         shift = SHIFT_PX.get(vis.source, max(SHIFT_PX.values()))
