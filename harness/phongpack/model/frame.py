@@ -14,7 +14,8 @@ from .camera import look_at, normal_matrix, perspective, resolve_view
 from ..errors import SceneError, opt
 from .meshes import LoadedMesh, suspicious
 from .scene import (BACK_MATERIAL_KEYS, DEFAULT_ENVIRONMENT, DEFAULT_LIGHTING, GL_EXPONENT_MAX, LIGHT_TYPES,
-                    LIGHTING_MODELS, MATERIAL_KEYS, Camera, Environment, Light, Lighting, Material, Scene, parse_cone)
+                    LIGHTING_MODELS, MATERIAL_KEYS, Camera, Environment, Light, Lighting, Material, Scene, check_lighting,
+                    parse_cone)
 
 
 @dataclass(frozen=True)
@@ -148,12 +149,11 @@ def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
         overrides = {k: getattr(scene.back_material, k) for k in BACK_MATERIAL_KEYS
                      if scene.back_material is not None and k in given}
         back_materials = tuple(replace(m, **overrides) for m in materials)
-    if scene.back_material is not None and not scene.lighting.two_sided:
-        # A scene file is refused at load; one made in Python gets the same line here.
-        raise SceneError("material.back: used only with [lighting] two_sided = true (back faces are otherwise lit "
-                         "with the front material); set two_sided or remove [material.back]")
+    # A scene file was checked at load; one made in Python gets the same lines here.
+    check_lighting(scene.lighting, tuple(lights), scene.material_keys, scene.back_material, scene.back_material_keys,
+                   scene.material)
     if scene.lighting.fixed_function:
-        _check_fixed_function(scene, materials, back_materials)
+        _check_file_shininess(materials, back_materials)
     return Frame(
         model=model,
         view=look_at(camera.eye, camera.target, camera.up),
@@ -209,31 +209,13 @@ def _check_lighting(lighting: Lighting) -> None:
                          "has a local viewer always); set model or remove local_viewer")
 
 
-def _check_fixed_function(scene: Scene, materials: tuple[Material, ...],
-                          back_materials: "tuple[Material, ...] | None") -> None:
-    """What the fixed-function model has no use for, refused for scenes made in Python as a
-    scene file's are at load (the smooth cone, a reflectivity); and GL's glMaterialf takes
-    GL_SHININESS from 0 to 128 only: a material (the file's or the scene's) that is shinier is
-    refused, naming where it came from."""
-    for i, light in enumerate(scene.lights or ()):
-        if light.spot_outer is not None:
-            raise SceneError(f"lights[{i}].spot_inner: not used by lighting.model = \"fixed-function\" (GL's spot "
-                             "is spot_cutoff and spot_exponent); give spot_cutoff instead, or use the seed model")
-    if any(m.reflectivity > 0.0 for m in materials):
-        raise SceneError("material.reflectivity: not used by lighting.model = \"fixed-function\" (OpenGL 1.x "
-                         "lighting has no mirror term); remove it or use the seed model")
+def _check_file_shininess(materials: tuple[Material, ...], back_materials: "tuple[Material, ...] | None") -> None:
+    """GL's glMaterialf takes GL_SHININESS from 0 to 128 only: under the fixed-function model a
+    model file's material that is shinier is refused, named, with the key that overrides it (the
+    scene's own shininess is :func:`~phongpack.model.scene.check_lighting`'s, which runs first)."""
     for side, group in (("material", materials), ("material.back", back_materials or ())):
         for m in group:
             if m.shininess > GL_EXPONENT_MAX:
-                # The scene's own key is the field (a [material] with material_keys None gives every
-                # key); a model file's material is named, with the key that overrides it.
-                if side == "material":
-                    own = scene.material is not None and (scene.material_keys is None
-                                                          or "shininess" in scene.material_keys)
-                else:
-                    own = scene.back_material is not None and (scene.back_material_keys is None
-                                                               or "shininess" in scene.back_material_keys)
-                origin = f"{side}.shininess" + ("" if own else f" (material {m.name!r} of the model file)")
-                hint = "" if own else f"; give [{side}] shininess to override it"
-                raise SceneError(f"{origin}: expected a finite number >= 0 and <= {GL_EXPONENT_MAX:g} under "
-                                 f"lighting.model = \"fixed-function\" (GL_SHININESS); got {m.shininess:g}{hint}")
+                raise SceneError(f"{side}.shininess (material {m.name!r} of the model file): expected a finite number "
+                                 f">= 0 and <= {GL_EXPONENT_MAX:g} under lighting.model = \"fixed-function\" "
+                                 f"(GL_SHININESS); got {m.shininess:g}; give [{side}] shininess to override it")

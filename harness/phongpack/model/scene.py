@@ -547,12 +547,14 @@ def parse_lighting(data: Any, where: str = "lighting") -> Lighting:
     return Lighting(model=model, ambient=ambient, **flags)
 
 
-def check_lighting(lighting: Lighting, lights: "tuple[Light, ...] | None", material_keys: frozenset[str],
-                   back: Material | None, back_keys: frozenset[str], material: Material | None = None) -> None:
+def check_lighting(lighting: Lighting, lights: "tuple[Light, ...] | None", material_keys: "frozenset[str] | None",
+                   back: Material | None, back_keys: "frozenset[str] | None", material: Material | None = None) -> None:
     """Refuse keys the lighting model would not use, naming them: under the fixed-function
     model the smooth cone, the reflectivity (GL 1.x has neither) and a shininess above GL's
     128 (``material``'s or ``back``'s own key; a model file's is the frame's to check), a
-    [material.back] without two-sided lighting under either."""
+    [material.back] without two-sided lighting under either. Keys None (a Scene made in Python):
+    every key of ``material`` and ``back`` is the scene's own, and a reflectivity counts where
+    it is above 0. Called at load and again when a frame is resolved."""
     if back is not None and not lighting.two_sided:
         first = sorted(back_keys)[0] if back_keys else ""
         raise SceneError(f"material.back{'.' + first if first else ''}: used only with [lighting] two_sided = true "
@@ -563,11 +565,13 @@ def check_lighting(lighting: Lighting, lights: "tuple[Light, ...] | None", mater
         if light.spot_outer is not None:
             raise SceneError(f"lights[{i}].spot_inner: not used by lighting.model = \"fixed-function\" (GL's spot "
                              "is spot_cutoff and spot_exponent); give spot_cutoff instead, or use the seed model")
-    if "reflectivity" in material_keys:
+    reflecting = ("reflectivity" in material_keys if material_keys is not None
+                  else material is not None and material.reflectivity > 0.0)
+    if reflecting:
         raise SceneError("material.reflectivity: not used by lighting.model = \"fixed-function\" (OpenGL 1.x "
                          "lighting has no mirror term); remove it or use the seed model")
     for side, given, keys in (("material", material, material_keys), ("material.back", back, back_keys)):
-        if given is not None and "shininess" in keys and given.shininess > GL_EXPONENT_MAX:
+        if given is not None and (keys is None or "shininess" in keys) and given.shininess > GL_EXPONENT_MAX:
             raise SceneError(f"{side}.shininess: expected a finite number >= 0 and <= {GL_EXPONENT_MAX:g} under "
                              f"lighting.model = \"fixed-function\" (GL_SHININESS); got {given.shininess:g}")
 
