@@ -198,3 +198,36 @@ def test_render_many_gives_what_render_gives_and_uploads_once(renderer, monkeypa
     assert [m.shape for m in many] == [(24, 32, 4), (32, 24, 4), (24, 32, 4), (20, 20, 4)]
     for scene, image in zip(scenes, many):
         np.testing.assert_array_equal(image, renderer.render(MODELS / "checker.obj", scene, shading="blinn-phong"))
+
+
+def _tied_and_crossing_quads():
+    """Two coincident quads, the back-facing one first in index order (they tie in depth, so
+    front-then-back and one-pass draws keep different ones), and two quads crossing each other."""
+    def quad(z: float, x0: float, flip: bool = False, tilt: float = 0.0):
+        v = np.array([[x0, -1, z], [x0 + 2, -1, z - tilt], [x0 + 2, 1, z - tilt], [x0, 1, z]], dtype=float)
+        f = np.array([[0, 1, 2], [0, 2, 3]])
+        return v, (f[:, ::-1] if flip else f)
+
+    verts, faces, count = [], [], 0
+    for v, f in (quad(0.0, -2.2, flip=True), quad(0.0, -2.2), quad(0.3, 0.2, tilt=0.6), quad(0.0, 0.2, tilt=-0.6)):
+        verts.append(v)
+        faces.append(f + count)
+        count += len(v)
+    return trimesh.Trimesh(np.concatenate(verts), np.concatenate(faces), process=False)
+
+
+@pytest.mark.parametrize("shading", ["gouraud", "phong", "blinn-phong", "mirror", "glass", "dispersion"])
+def test_the_id_pass_names_the_triangle_the_colour_pass_drew(renderer, shading):
+    # Where faces tie in depth the draw strategy decides which is kept (gouraud draws in one
+    # pass, the rest front faces first): check's GPU visibility draws as the variant draws, so
+    # coincident and crossing faces pass, and the other strategy's ID pass would fail them.
+    from phongpack.model.meshes import as_loaded
+    from phongpack.verify.check import check_variant
+
+    loaded, frame = renderer.resolve(as_loaded(_tied_and_crossing_quads(), normals="flat"), Scene(width=160, height=96))
+    result = check_variant(renderer, loaded, frame, shading, None, "gpu", images=False)
+    assert result.passed and result.gated_max_abs < 1e-5, (result.gated_max_abs, result.over_max_abs_pixels)
+    other = renderer.id_pass(loaded, frame, split=shading == "gouraud")
+    wrong = check_variant(renderer, loaded, frame, shading, None, "gpu", images=False, vis=other)
+    if shading != "mirror":  # a mirror shows both coincident faces alike: its normal turns to the viewer
+        assert not wrong.passed and wrong.over_max_abs_pixels > 100

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import PhongpackError
+from ..errors import PhongpackError, opt
 from ..model.frame import Frame
 from ..model.meshes import LoadedMesh
 from ..reference.visibility import Visibility
@@ -43,13 +43,15 @@ def _sources(api: str = "gl") -> tuple[str, str]:
                  for name in ("idpass.vert", "idpass.frag"))
 
 
-def gpu_visibility(renderer: "Renderer", loaded: LoadedMesh, frame: Frame) -> Visibility:
-    """Visibility from an ID pass on ``renderer``'s context (same matrices, depth test <)."""
+def gpu_visibility(renderer: "Renderer", loaded: LoadedMesh, frame: Frame, split: bool = True) -> Visibility:
+    """Visibility from an ID pass on ``renderer``'s context (same matrices, depth test <), drawn
+    front faces first then back faces (``split``) or in one pass, as :meth:`Renderer.draw` draws."""
     from .renderer import _mat4, front_face
 
     faces = loaded.faces
     if len(faces) >= MAX_ID_TRIANGLES:
-        raise PhongpackError(f"visibility gpu: at most {MAX_ID_TRIANGLES - 1} triangles; got {len(faces)}")
+        raise PhongpackError(f"visibility gpu: at most {MAX_ID_TRIANGLES - 1} triangles (the ID pass holds triangle "
+                             f"numbers as float32); got {len(faces)}; judge it with {opt('visibility', 'raycast')}")
     positions = loaded.positions[faces].reshape(-1, 3).astype(np.float32)
     bary = np.tile(np.eye(3, dtype=np.float32), (len(faces), 1))
     tri = np.repeat(np.arange(len(faces), dtype=np.float32), 3)
@@ -68,7 +70,7 @@ def gpu_visibility(renderer: "Renderer", loaded: LoadedMesh, frame: Frame) -> Vi
                 model = frame.primitive_model(i)
                 items.append((vao, 3 * prim.face_start, 3 * prim.face_count, front_face(model),
                               functools.partial(program["u_model"].write, _mat4(model))))
-            ids = renderer.draw(items, frame.width, frame.height, (0.0, 0.0, 0.0, 0.0))
+            ids = renderer.draw(items, frame.width, frame.height, (0.0, 0.0, 0.0, 0.0), split=split)
         finally:
             vao.release()
             for buf in buffers:
