@@ -298,14 +298,19 @@ def test_preview_without_npz_is_missing(project, capsys):
 def test_interrupted_render_writes_nothing(project, capsys, monkeypatch):
     from phongpack.verify import regress as regress_module
 
-    def render_all(*args, **kwargs):
+    real = regress_module.iter_render
+
+    def iter_render(*args, **kwargs):
+        # The first case is drawn, judged and its new baseline staged; Ctrl-C comes during the second.
+        drawn = real(*args, **kwargs)
+        yield next(drawn)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(regress_module, "render_all", render_all)
-    code = regress(project, "--update")
+    monkeypatch.setattr(regress_module, "iter_render", iter_render)
+    code = regress(project, "--update", "--report", str(project / "report"))
     assert code == 130
     assert capsys.readouterr().err == "interrupted before any baseline was written\n"
-    assert not (project / "baselines").exists()
+    assert not (project / "baselines").exists() and not (project / "report").exists()
 
 
 def test_unwritable_baselines_under_update(project, capsys, monkeypatch):
@@ -360,19 +365,19 @@ def test_ctrl_c_that_a_library_swallowed_still_stops_the_update(project, capsys,
     from phongpack import errors
     from phongpack.verify import regress as regress_module
 
-    real = regress_module.render_all
+    real = regress_module.iter_render
 
-    def render_all(*args, **kwargs):
-        results = real(*args, **kwargs)
+    def iter_render(*args, **kwargs):
+        drawn = list(real(*args, **kwargs))
         errors.note_interrupt()  # what the handler does before the library swallows the exception
-        return results
+        yield from drawn
 
-    monkeypatch.setattr(regress_module, "render_all", render_all)
+    monkeypatch.setattr(regress_module, "iter_render", iter_render)
     code = regress(project, "--update")
     assert code == 130
     assert capsys.readouterr().err.endswith("interrupted before any baseline was written\n")
     assert not (project / "baselines").exists()
-    monkeypatch.setattr(regress_module, "render_all", real)
+    monkeypatch.setattr(regress_module, "iter_render", real)
     code = regress(project, "--update")
     assert code == 0  # the next command starts with no interrupt on record
 

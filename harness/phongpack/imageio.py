@@ -16,7 +16,7 @@ import os
 import secrets
 import tempfile
 from pathlib import Path
-from typing import Mapping
+from typing import BinaryIO, Callable, Mapping
 
 import numpy as np
 
@@ -74,12 +74,20 @@ def linear_to_srgb(rgb: np.ndarray) -> np.ndarray:
     return np.where(rgb <= 0.0031308, rgb * 12.92, 1.055 * np.power(np.maximum(rgb, 0.0031308), 1 / 2.4) - 0.055)
 
 
+#: Rows :func:`to_rgba8` converts at a time: its float64 working copy stays small for any image.
+ROWS_AT_A_TIME = 256
+
+
 def to_rgba8(image: np.ndarray, *, srgb: bool = False) -> np.ndarray:
     """(H, W, 4) float -> (H, W, 4) uint8: clamp to [0, 1], optionally sRGB-encode RGB, round."""
-    out = np.clip(np.nan_to_num(image.astype(np.float64), nan=0.0), 0.0, 1.0)
-    if srgb:
-        out[..., :3] = linear_to_srgb(out[..., :3])
-    return np.rint(out * 255.0).astype(np.uint8)
+    result = np.empty(image.shape, dtype=np.uint8)
+    for top in range(0, image.shape[0], ROWS_AT_A_TIME):
+        rows = slice(top, top + ROWS_AT_A_TIME)
+        out = np.clip(np.nan_to_num(image[rows].astype(np.float64), nan=0.0), 0.0, 1.0)
+        if srgb:
+            out[..., :3] = linear_to_srgb(out[..., :3])
+        result[rows] = np.rint(out * 255.0)
+    return result
 
 
 def _default_mode() -> int:
@@ -89,19 +97,25 @@ def _default_mode() -> int:
     return 0o666 & ~umask
 
 
-def _stage(path: Path, data: bytes, mode: int) -> str:
+def _stage(path: Path, data: "bytes | Callable[[BinaryIO], object]", mode: int) -> str:
     """Write ``data`` to a new temporary file beside ``path`` and return its name; nothing is renamed.
 
-    The bytes go through ``os.write`` and ``os.fsync`` so a full disk is reported here, before any
-    target is touched (some file systems only report it when the data is flushed).
+    ``data``: the bytes, or a callable that writes them to the file object it is given (a large
+    array saved without a copy in memory). The bytes go through ``os.fsync`` so a full disk is
+    reported here, before any target is touched (some file systems only report it when the data
+    is flushed).
     """
     # The temporary name adds about 14 characters to a prefix of the target's name: cut the prefix
     # so a target name close to the file system's limit does not fail only because of its temp name.
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:64]}.", suffix=".tmp", dir=path.parent)
     try:
-        view = memoryview(data)
-        while view:
-            view = view[os.write(fd, view):]
+        if callable(data):
+            with os.fdopen(os.dup(fd), "wb") as stream:
+                data(stream)
+        else:
+            view = memoryview(data)
+            while view:
+                view = view[os.write(fd, view):]
         os.fsync(fd)
         os.close(fd)
         fd = -1
@@ -163,63 +177,115 @@ def _make_folders(folder: Path, created: list[Path]) -> None:
         created.append(path)
 
 
-def write_files(root: str | Path, files: Mapping[str | Path, bytes], *, make_folders: bool = True) -> list[Path]:
-    """Write every file of ``files`` (paths relative to ``root``, or absolute) as one unit.
+class StagedFiles:
+    """A set of files written one at a time and renamed into place together: one unit, as
+    :func:`write_files`, for callers that make their files one after another and should not
+    hold them all in memory (a report of large images).
 
-    Every file is first written in full to a temporary file beside its target; only when all of
-    them are on disk are they renamed into place. The folders they need are made (``root``
-    included) unless ``make_folders`` is false. On any failure nothing is left behind: temporary
-    files are deleted, files already renamed are put back as they were (or deleted, if new), and
-    the folders this call made are removed, so the tree is as the call found it. An OSError becomes
-    a :class:`WriteError` naming the path the system refused and why; returns the targets.
+    :meth:`add` writes a file in full to a temporary file beside its target at once (the folders
+    it needs are made, ``root`` included, unless ``make_folders`` is false), so its bytes can be
+    dropped; :meth:`commit` renames every staged file into place. On any failure, and when the
+    set is left without a commit (an exception, Ctrl-C; use it as a context manager), nothing is
+    left behind: temporary files are deleted, files already renamed are put back as they were
+    (or deleted, if new), and the folders it made are removed. An OSError becomes a
+    :class:`WriteError` naming the path the system refused and why.
     """
-    targets = [(Path(root) / rel, data) for rel, data in files.items()]
-    mode = _default_mode()
-    created: list[Path] = []
-    staged: list[tuple[Path, str]] = []
-    backups: list[tuple[bool, str | None]] = []  # (a file was there, a link to it), per staged file
-    replaced: list[tuple[Path, tuple[bool, str | None]]] = []
-    current: Path = Path(root)
-    try:
-        for target, data in targets:
-            current = target.parent
-            if make_folders:
-                _make_folders(target.parent, created)
+
+    def __init__(self, root: str | Path, *, make_folders: bool = True) -> None:
+        self.root = Path(root)
+        self.make_folders = make_folders
+        self.mode = _default_mode()
+        self.created: list[Path] = []
+        self.staged: list[tuple[Path, str]] = []
+        self.committed = False
+
+    def __enter__(self) -> "StagedFiles":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if not self.committed:
+            self.abort()
+
+    def add(self, rel: str | Path, data: "bytes | Callable[[BinaryIO], object]") -> Path:
+        """Stage ``data`` for ``root / rel`` (or an absolute path); returns the target. ``data``:
+        the bytes, or a callable that writes them to the file object it is given."""
+        target = self.root / rel
+        current = target.parent
+        try:
+            if self.make_folders:
+                _make_folders(target.parent, self.created)
             current = target
-            staged.append((target, _stage(target, data, mode)))
-        for target, _ in staged:
-            current = target
-            backups.append(_keep_old(target))
-        for (target, tmp), backup in zip(staged, backups):
-            current = target
-            os.replace(tmp, target)
-            replaced.append((target, backup))
-    except BaseException as exc:
-        for target, (existed, backup) in reversed(replaced):
-            try:
+            self.staged.append((target, _stage(target, data, self.mode)))
+        except BaseException as exc:
+            self.abort()
+            if isinstance(exc, OSError):
+                raise WriteError.from_os(current, exc) from None
+            raise
+        return target
+
+    def commit(self) -> list[Path]:
+        """Rename every staged file into place (all or none); returns the targets in order."""
+        backups: list[tuple[bool, str | None]] = []  # (a file was there, a link to it), per staged file
+        replaced: list[tuple[Path, tuple[bool, str | None]]] = []
+        current = self.root
+        try:
+            for target, _ in self.staged:
+                current = target
+                backups.append(_keep_old(target))
+            for (target, tmp), backup in zip(self.staged, backups):
+                current = target
+                os.replace(tmp, target)
+                replaced.append((target, backup))
+        except BaseException as exc:
+            for target, (existed, backup) in reversed(replaced):
+                try:
+                    if backup is not None:
+                        os.replace(backup, target)
+                    elif not existed:
+                        os.unlink(target)
+                except OSError:
+                    pass
+            for _, backup in backups:
                 if backup is not None:
-                    os.replace(backup, target)
-                elif not existed:
-                    os.unlink(target)
-            except OSError:
-                pass
-        for _, tmp in staged:
-            _remove(tmp)
+                    _remove(backup)
+            self.abort()
+            if isinstance(exc, OSError):
+                raise WriteError.from_os(current, exc) from None
+            raise
         for _, backup in backups:
             if backup is not None:
                 _remove(backup)
-        for folder in reversed(created):
+        self.committed = True
+        return [target for target, _ in self.staged]
+
+    def abort(self) -> None:
+        """Delete every temporary file and the folders this set made (no target was touched)."""
+        for _, tmp in self.staged:
+            _remove(tmp)
+        self.staged = []
+        for folder in reversed(self.created):
             try:
                 os.rmdir(folder)
             except OSError:
                 pass
-        if isinstance(exc, OSError):
-            raise WriteError.from_os(current, exc) from None
-        raise
-    for _, backup in backups:
-        if backup is not None:
-            _remove(backup)
-    return [target for target, _ in targets]
+        self.created = []
+
+
+def write_files(root: str | Path, files: Mapping[str | Path, bytes], *, make_folders: bool = True) -> list[Path]:
+    """Write every file of ``files`` (paths relative to ``root``, or absolute) as one unit.
+
+    Every file is first written in full to a temporary file beside its target; only when all of
+    them are on disk are they renamed into place (:class:`StagedFiles`). The folders they need
+    are made (``root`` included) unless ``make_folders`` is false. On any failure nothing is left
+    behind: temporary files are deleted, files already renamed are put back as they were (or
+    deleted, if new), and the folders this call made are removed, so the tree is as the call
+    found it. An OSError becomes a :class:`WriteError` naming the path the system refused and
+    why; returns the targets.
+    """
+    with StagedFiles(root, make_folders=make_folders) as staged:
+        for rel, data in files.items():
+            staged.add(rel, data)
+        return staged.commit()
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:

@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import sys
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from contextlib import ExitStack
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 
@@ -22,8 +24,8 @@ from .cases import Case, load_cases, resolve_case
 from ..errors import PhongpackError, interrupted, opt, spell
 from ..gl.shaders import unread_warning
 from ..gl.renderer import RendererOptions
-from ..imageio import check_name_length, check_output_folder, write_files
-from .report import Entry, percent, write_report
+from ..imageio import StagedFiles, check_name_length, check_output_folder
+from .report import Entry, ReportWriter, percent, write_report
 from .shards import Shard, select
 from ..model.frame import load_warnings
 from ..model.variants import DEFAULT_MAX_LIGHTS
@@ -71,22 +73,44 @@ def _render_in_worker(case: Case) -> tuple[np.ndarray, dict]:
     return render_case(_WORKER, case, _WORKER_MESHES)
 
 
-def render_all(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Path | None,
-               max_lights: int = DEFAULT_MAX_LIGHTS, api: str = "gl") -> list[tuple[np.ndarray, dict]]:
-    """Every case's (image, facts), in order; ``jobs`` > 1 uses that many worker processes
-    (each with its own context of ``backend`` and ``api``)."""
+def iter_render(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Path | None,
+                max_lights: int = DEFAULT_MAX_LIGHTS, api: str = "gl") -> Iterator[tuple[np.ndarray, dict]]:
+    """Every case's (image, facts), in order, each yielded as soon as it is drawn; ``jobs`` > 1
+    uses that many worker processes (each with its own context of ``backend`` and ``api``),
+    with at most two cases per worker drawn ahead of the one the caller is at, so memory holds
+    a few images, not the suite's."""
     if jobs <= 1 or len(cases) <= 1:
         from ..gl.renderer import Renderer
 
         with Renderer(backend=backend, glsl_dir=glsl_dir, max_lights=max_lights, api=api) as renderer:
             meshes: dict = {}
-            return [render_case(renderer, c, meshes) for c in cases]
+            for case in cases:
+                yield render_case(renderer, case, meshes)
+        return
     import multiprocessing
+    from collections import deque
 
     with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
                              initializer=_init_worker,
                              initargs=(backend, str(glsl_dir) if glsl_dir else None, max_lights, api)) as pool:
-        return list(pool.map(_render_in_worker, cases))
+        ahead: deque = deque()
+        waiting = iter(cases)
+        for case in waiting:
+            ahead.append(pool.submit(_render_in_worker, case))
+            if len(ahead) >= 2 * jobs:
+                break
+        while ahead:
+            result = ahead.popleft().result()
+            case = next(waiting, None)
+            if case is not None:
+                ahead.append(pool.submit(_render_in_worker, case))
+            yield result
+
+
+def render_all(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Path | None,
+               max_lights: int = DEFAULT_MAX_LIGHTS, api: str = "gl") -> list[tuple[np.ndarray, dict]]:
+    """Every case's (image, facts), in order (:func:`iter_render`)."""
+    return list(iter_render(cases, jobs, backend, glsl_dir, max_lights, api))
 
 
 # --- the command ---------------------------------------------------------------------------------
@@ -168,49 +192,62 @@ def run(options: RegressOptions) -> int:
 
 def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, report: Path | None,
                       store: bl.BaselineStore) -> int:
-    """Render, judge, print, report and (with update) write; Ctrl-C anywhere writes nothing."""
+    """Render, judge, print, report and (with update) write; Ctrl-C anywhere writes nothing.
+
+    One case at a time: its report entry and (with update) its new baseline are staged as soon
+    as it is judged, and its images dropped, so memory does not grow with the suite; the staged
+    files land together at the end (:class:`~phongpack.imageio.StagedFiles`)."""
     settings = options.renderer
-    results = render_all(cases, options.jobs, settings.backend, settings.glsl_dir, settings.max_lights, settings.api)
-    entries, outcomes = [], []
-    for case, (image, facts) in zip(cases, results):
-        outcome = store.judge(case.name, image, case.tolerances, facts)
-        outcomes.append(outcome)
-        outcome.reasons = [spell(r) for r in outcome.reasons]  # hints name the caller's flags
-        entries.append(Entry(name=case.name, passed=outcome.passed, reasons=outcome.reasons, metrics=outcome.metrics,
-                             notes=outcome.notes, baseline=outcome.baseline, image=image,
-                             model=case.model.name, program=case.program.label, lights=facts.get("lights"),
-                             size=(image.shape[1], image.shape[0]), tolerances=asdict(case.tolerances),
-                             threshold=case.tolerances.threshold))
-    for warning in dict.fromkeys(w for _, facts in results for w in facts.get("warnings", [])):
-        print(f"phongpack regress: warning: {warning}", file=sys.stderr)
-    for note in dict.fromkeys(n for _, facts in results for n in facts.get("notes", [])):
-        print(f"note: {note}")
-    print(format_rows(entries, outcomes))
-    passed = sum(o.passed for o in outcomes)
-    print(f"{passed} passed, {len(outcomes) - passed} failed")
-    # A shard sees only its cases: a file it did not read may be read by another shard's.
-    if settings.glsl_dir is not None and (options.shard is None or options.shard.count == 1):
-        warning = unread_warning(settings.glsl_dir, [f for _, facts in results for f in facts.get("files", [])])
-        if warning:
-            print(f"phongpack regress: {spell(warning)}", file=sys.stderr)
-    if report is not None:
-        page = write_report(report, entries, context=_context(options, folder, cases, results),
-                            shard=None if options.shard is None else str(options.shard))
-        print(f"report: {page}")
-    if not options.update:
-        return 0 if passed == len(outcomes) else 1
-    # Failing, missing and corrupt baselines alike: an update replaces whatever did not pass.
-    to_write = [(c, r) for c, r, o in zip(cases, results, outcomes) if not o.passed]
-    if not to_write:
-        print(spell(f"{opt('update')}: every case passed; no baseline written"))
-        return 0
-    # One write for all of them: a refused write or Ctrl-C midway puts the old files back.
-    files = {rel: data for case, (image, facts) in to_write
-             for rel, data in store.files(case.name, image, meta_for(case, facts)).items()}
-    if interrupted():  # Ctrl-C that a library swallowed: the user asked to stop, so write nothing
-        return _interrupted()
-    write_files(folder, files)
-    print(spell(f"{opt('update')}: wrote {len(to_write)} baseline(s): {', '.join(c.name for c, _ in to_write)}"))
+    entries, outcomes, all_facts, to_write = [], [], [], []
+    with ExitStack() as stack:
+        pictures = stack.enter_context(ReportWriter(report)) if report is not None else None
+        staged = stack.enter_context(StagedFiles(folder)) if options.update else None
+        for case, (image, facts) in zip(cases, iter_render(cases, options.jobs, settings.backend, settings.glsl_dir,
+                                                           settings.max_lights, settings.api)):
+            outcome = store.judge(case.name, image, case.tolerances, facts)
+            outcomes.append(outcome)
+            all_facts.append(facts)
+            outcome.reasons = [spell(r) for r in outcome.reasons]  # hints name the caller's flags
+            entry = Entry(name=case.name, passed=outcome.passed, reasons=outcome.reasons, metrics=outcome.metrics,
+                          notes=outcome.notes, baseline=outcome.baseline, image=image,
+                          model=case.model.name, program=case.program.label, lights=facts.get("lights"),
+                          size=(image.shape[1], image.shape[0]), tolerances=asdict(case.tolerances),
+                          threshold=case.tolerances.threshold)
+            if pictures is not None:
+                pictures.add(entry)
+            # Failing, missing and corrupt baselines alike: an update replaces whatever did not pass.
+            if staged is not None and not outcome.passed:
+                for rel, data in store.files(case.name, image, meta_for(case, facts)).items():
+                    staged.add(rel, data)
+                to_write.append(case)
+            entries.append(replace(entry, baseline=None, image=None))
+            outcome.baseline = None
+        for warning in dict.fromkeys(w for facts in all_facts for w in facts.get("warnings", [])):
+            print(f"phongpack regress: warning: {warning}", file=sys.stderr)
+        for note in dict.fromkeys(n for facts in all_facts for n in facts.get("notes", [])):
+            print(f"note: {note}")
+        print(format_rows(entries, outcomes))
+        passed = sum(o.passed for o in outcomes)
+        print(f"{passed} passed, {len(outcomes) - passed} failed")
+        # A shard sees only its cases: a file it did not read may be read by another shard's.
+        if settings.glsl_dir is not None and (options.shard is None or options.shard.count == 1):
+            warning = unread_warning(settings.glsl_dir, [f for facts in all_facts for f in facts.get("files", [])])
+            if warning:
+                print(f"phongpack regress: {spell(warning)}", file=sys.stderr)
+        if pictures is not None:
+            page = pictures.finish(context=_context(options, folder, cases, all_facts),
+                                   shard=None if options.shard is None else str(options.shard))
+            print(f"report: {page}")
+        if not options.update:
+            return 0 if passed == len(outcomes) else 1
+        if not to_write:
+            print(spell(f"{opt('update')}: every case passed; no baseline written"))
+            return 0
+        if interrupted():  # Ctrl-C that a library swallowed: the user asked to stop, so write nothing
+            return _interrupted()
+        # One write for all of them: a refused write or Ctrl-C midway puts the old files back.
+        staged.commit()
+    print(spell(f"{opt('update')}: wrote {len(to_write)} baseline(s): {', '.join(c.name for c in to_write)}"))
     return 0
 
 
@@ -221,15 +258,15 @@ def shard_line(shard: Shard, held: int, total: int, source) -> str:
     return f"shard {shard}: {held} of the {total} cases in {source}"
 
 
-def _context(options: RegressOptions, folder: Path, cases: list[Case], results: list | None) -> dict:
-    """The report's context lines (``results``: None when nothing was rendered)."""
+def _context(options: RegressOptions, folder: Path, cases: list[Case], facts: list[dict] | None) -> dict:
+    """The report's context lines (``facts``: each rendered case's; None when nothing was rendered)."""
     context = {"cases file": options.cases, "baselines": folder}
-    if results:
-        context["GL renderer"] = results[0][1]["gl_renderer"]
+    if facts:
+        context["GL renderer"] = facts[0]["gl_renderer"]
     if cases:
         context["programs"] = ", ".join(dict.fromkeys(c.program.label for c in cases))
-    if results and any(not c.program.from_files for c in cases):
-        context["shader folder (variants)"] = results[0][1]["glsl_dir"]
+    if facts and any(not c.program.from_files for c in cases):
+        context["shader folder (variants)"] = facts[0]["glsl_dir"]
     return context
 
 

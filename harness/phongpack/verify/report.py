@@ -25,12 +25,12 @@ from __future__ import annotations
 import html
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from ..imageio import encode, write_files
+from ..imageio import encode
 from .metrics import RAMP_STOPS, heatmap_range, heatmap_rgb, over_mask, png_bytes, worst_pixel
 
 MIN_LONG_SIDE = 384  # px: the least long side a picture is shown at
@@ -333,27 +333,71 @@ def json_document(records: list[dict], title: str, context: dict, reference: str
     return json.dumps(doc, indent=1, default=_plain).encode()
 
 
+class ReportWriter:
+    """A report written case by case: each :meth:`add` stages the entry's image files and keeps
+    its row as HTML, so the images can be dropped and memory does not grow with the cases;
+    :meth:`finish` writes the page and report.json and lands every file together
+    (:class:`~phongpack.imageio.StagedFiles`: all or nothing; left unfinished, for instance by
+    an exception, nothing is left behind). Use it as a context manager.
+
+    ``tol`` is the over-threshold of entries that carry none (see :func:`threshold_of`).
+    """
+
+    def __init__(self, folder: Path, tol: float = 1e-3) -> None:
+        from ..imageio import StagedFiles
+
+        self.folder = Path(folder)
+        self.tol = tol
+        self.staged = StagedFiles(self.folder)
+        self.kept: list[tuple[Entry, str, list[str]]] = []  # (entry without images, row, file names)
+
+    def __enter__(self) -> "ReportWriter":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if not self.staged.committed:
+            self.staged.abort()
+
+    def add(self, entry: Entry) -> None:
+        """Stage ``entry``'s files and keep its row; the entry's images are not kept."""
+        own = entry_files(entry, self.tol)
+        for rel, data in own.items():
+            self.staged.add(rel, data)
+        row = _row(entry, self.tol)
+        self.kept.append((replace(entry, baseline=None, image=None), row, list(own)))
+
+    def finish(self, title: str = "phongpack regression report", context: dict | None = None,
+               reference: str = "baseline", shard: str | None = None) -> Path:
+        """Write index.html and report.json and land every file; returns the page.
+
+        ``reference`` names what the new image is compared with ("baseline", or "oracle" for
+        check); ``shard`` ("2/4") says which shard of a suite the entries are, on the page and in
+        report.json.
+        """
+        context = {**({"shard": shard} if shard else {}), **(context or {})}
+        kept = sorted(self.kept, key=lambda k: (k[0].passed, k[0].name))  # the order of :func:`ordered`
+        entries = [e for e, _, _ in kept]
+        rows = [row for _, row, _ in kept]
+        passed = sum(e.passed for e in entries)
+        self.staged.add("index.html", render_page(rows, passed, len(entries) - passed, title, context,
+                                                  reference).encode())
+        self.staged.add(REPORT_JSON, report_json(entries, rows, [n for _, _, n in kept], title, context,
+                                                 reference, shard))
+        self.staged.commit()
+        return self.folder / "index.html"
+
+
 def write_report(folder: Path, entries: list[Entry], title: str = "phongpack regression report",
                  context: dict | None = None, tol: float = 1e-3, reference: str = "baseline",
                  shard: str | None = None) -> Path:
     """Write ``folder/index.html``, ``folder/report.json`` and the images (all or nothing, see
-    ``imageio.write_files``); returns the page.
+    :class:`ReportWriter`); returns the page.
 
     ``tol`` is the over-threshold of entries that carry none (see :func:`threshold_of`);
     ``reference`` names what the new image is compared with ("baseline", or "oracle" for check);
     ``shard`` ("2/4") says which shard of a suite the entries are, on the page and in report.json.
     """
-    context = {**({"shard": shard} if shard else {}), **(context or {})}
-    files: dict[str, bytes] = {}
-    names: list[list[str]] = []
-    entries = ordered(entries)
-    for e in entries:
-        own = entry_files(e, tol)
-        names.append(list(own))
-        files.update(own)
-    rows = [_row(e, tol) for e in entries]
-    passed = sum(e.passed for e in entries)
-    files["index.html"] = render_page(rows, passed, len(entries) - passed, title, context, reference).encode()
-    files[REPORT_JSON] = report_json(entries, rows, names, title, context, reference, shard)
-    write_files(folder, files)
-    return folder / "index.html"
+    with ReportWriter(folder, tol) as writer:
+        for entry in entries:
+            writer.add(entry)
+        return writer.finish(title, context, reference, shard)
