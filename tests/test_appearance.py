@@ -419,7 +419,7 @@ def test_duplicated_faces_with_opposite_windings_pass_raycast(renderer):
     # Scans repeat faces with the winding reversed; with flat normals the twins' colours differ
     # and float rounding of their interpolated depths picks one per pixel on the GPU.
     from phongpack.reference.visibility import coincident_twins, raycast_visibility
-    from phongpack.verify.check import check_variant, edge_neighbours
+    from phongpack.verify.check import check_variant
 
     sphere = trimesh.creation.icosphere(subdivisions=2)
     faces = np.concatenate([sphere.faces, sphere.faces[:, ::-1]])
@@ -428,11 +428,9 @@ def test_duplicated_faces_with_opposite_windings_pass_raycast(renderer):
     vis = raycast_visibility(loaded, frame)
     twins = coincident_twins(loaded, frame, vis)
     assert len(twins) == 1 and np.array_equal(twins[0].covered, vis.covered)
-    neighbours = edge_neighbours(loaded, frame, vis)
     for variant in VARIANTS:
-        with_twins = check_variant(renderer, loaded, frame, variant, None, "raycast", vis=vis, neighbours=neighbours)
-        without = check_variant(renderer, loaded, frame, variant, None, "raycast", vis=vis,
-                                neighbours=neighbours[:4])
+        with_twins = check_variant(renderer, loaded, frame, variant, None, "raycast", vis=vis)
+        without = check_variant(renderer, loaded, frame, variant, None, "raycast", vis=vis, admit=("edges",))
         assert with_twins.passed, (variant, with_twins.gated_max_abs)
         assert without.gated_max_abs > 0.1, variant
 

@@ -303,7 +303,7 @@ def test_memory_exhaustion_is_one_line_naming_what_to_lower(tmp_path, capsys, mo
     def exhausted(*args, **kwargs):
         raise MemoryError
 
-    monkeypatch.setattr(check, "shade_details", exhausted)
+    monkeypatch.setattr(check, "PixelShader", exhausted)
     code = main(["check", str(MODELS / "sphere_low.obj"), "--size", "16x16"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1

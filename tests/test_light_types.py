@@ -578,7 +578,7 @@ def test_gpu_matches_oracle_two_sided_from_inside(renderer, model, mesh):
     assert loaded.features(0).diffuse_map or loaded.features(0).vertex_color
     vis = renderer.id_pass(loaded, frame)
     assert vis.covered.all() and not oracle.front_facing(loaded, frame, vis.triangle[vis.covered]).any()
-    results = run_check(renderer, loaded, frame, LIT, visibility_source="gpu")
+    results = run_check(renderer, loaded, frame, LIT, visibility_source="gpu", images=True)
     for result in results:
         assert result.passed, (model, result.variant, result.metrics)
     one_sided = scene_from_dict(tomllib.loads(text.replace("two_sided = true", "two_sided = false")
@@ -598,7 +598,7 @@ def test_gpu_matches_oracle_with_a_map_emission_and_a_saturated_highlight(render
           "shininess = 4.0\n[[lights]]\ntype = \"directional\"\ndirection = [-0.2, -0.3, -1.0]\ndiffuse = [0.8, 0.8, 0.8]\n" \
           "specular = [2.5, 2.5, 2.5]\n"
     loaded, frame = renderer.resolve(MODELS / "checker.obj", scene_from_dict(tomllib.loads(text)))
-    results = run_check(renderer, loaded, frame, LIT, visibility_source="gpu")
+    results = run_check(renderer, loaded, frame, LIT, visibility_source="gpu", images=True)
     for result in results:
         assert result.passed, (model, result.variant, result.metrics)
         assert result.metrics.pixels > 300

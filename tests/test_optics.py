@@ -350,7 +350,8 @@ CHECKER = Environment("procedural", "checker", 64)
 def test_check_passes_every_environment_variant_on_a_sphere(api_renderer, size, source):
     scene = Scene(width=size, height=size, environment=CHECKER, material=Material(reflectivity=0.5))
     loaded, frame = api_renderer.resolve(MODELS / "sphere_high.obj", scene)
-    results = run_check(api_renderer, loaded, frame, [*ENV_VARIANTS, "phong", "blinn-phong"], visibility_source=source)
+    results = run_check(api_renderer, loaded, frame, [*ENV_VARIANTS, "phong", "blinn-phong"], visibility_source=source,
+                        images=True)
     for res in results:
         assert res.passed, (res.variant, res.gated_max_abs, res.metrics.over_tol_pixels)
         assert res.metrics.pixels > 0.4 * size * size  # the sphere fills the view
@@ -461,17 +462,22 @@ def test_a_mirroring_model_matrix_keeps_the_outside_the_front(renderer, source):
         assert covered.sum() > 1000 and (front == outside).all()
 
 
-def test_the_lookup_allowance_stays_at_the_environments_edges():
-    # SHIFT_PX lets a pixel differ where a sharp environment edge sweeps fast past it; on a
-    # sphere at 256 px that is a thin line of pixels, and more than 1e-2 (ten tolerances) almost
-    # nowhere. An allowance grown tenfold would cover whole edges and hide real errors there.
+def test_the_footprint_allowance_stays_at_the_environments_edges():
+    # The footprint allowance lets a pixel differ where a sharp environment edge sweeps fast past
+    # it; on a sphere at 256 px that is a thin line of pixels, and more than 1e-2 (ten
+    # tolerances) almost nowhere. An allowance grown tenfold would cover whole edges and hide
+    # real errors there.
+    from phongpack.reference import footprint
+    from phongpack.reference.oracle import PixelShader
+
     scene = Scene(width=256, height=256, environment=CHECKER, material=Material(reflectivity=0.5))
     loaded = as_loaded(MODELS / "sphere_high.obj")
     frame = resolve_frame(loaded, scene, DEFAULT_MAX_LIGHTS)
     vis = raycast_visibility(loaded, frame)
-    from phongpack.reference.oracle import shade_details
-
+    pixels = np.flatnonzero(vis.covered)
+    triangles, barycentric = vis.triangle.reshape(-1)[pixels], vis.barycentric.reshape(-1, 3)[pixels]
+    shift = footprint.shift_px(loaded, frame, pixels, triangles)
     for variant in ("mirror", "glass", "phong"):
-        slack = shade_details(loaded, frame, vis, variant).slack[vis.covered]
-        assert (slack > 0).mean() > 0.005, variant  # the checker's edges are in view
-        assert (slack > 1e-2).mean() < 0.005, (variant, (slack > 1e-2).mean())
+        spread = footprint.allowance(PixelShader(loaded, frame, variant), pixels, triangles, barycentric, shift)
+        assert (spread > 1e-4).mean() > 0.005, variant  # the checker's edges are in view
+        assert (spread > 1e-2).mean() < 0.005, (variant, (spread > 1e-2).mean())

@@ -242,8 +242,8 @@ def test_raycast_admits_the_triangle_across_a_split_edge(renderer):
     neighbours = edge_neighbours(loaded, frame, vis)
     assert 0 < sum(int(n.covered.sum()) for n in neighbours) < 100
     for variant in VARIANTS:
-        with_edges = check_variant(renderer, loaded, frame, variant, None, "raycast", vis=vis, neighbours=neighbours)
-        without = check_variant(renderer, loaded, frame, variant, None, "raycast", vis=vis, neighbours=[])
+        with_edges = check_variant(renderer, loaded, frame, variant, None, "raycast", vis=vis)
+        without = check_variant(renderer, loaded, frame, variant, None, "raycast", vis=vis, admit=())
         assert with_edges.passed and with_edges.gated_max_abs < 1e-4, variant
         assert without.gated_max_abs > 0.1, variant
 
@@ -395,20 +395,15 @@ def test_check_report_folder_not_writable(tmp_path, capsys, monkeypatch):
 def test_edge_neighbours_cast_only_boundary_pixels_and_miss_none(renderer, model):
     # edge_neighbours casts its moved rays only at pixels whose 4-neighbourhood holds another
     # triangle; casting every pixel must find exactly the same admissible triangles.
-    from dataclasses import replace as replace_frame
-
-    from phongpack.verify.check import EDGE_OFFSET_PX, edge_neighbours
+    from phongpack.verify.check import admissible, boundary_pixels, edge_neighbours
 
     loaded, frame = renderer.resolve(MODELS / model, Scene(width=96, height=80))
     vis = raycast_visibility(loaded, frame)
+    everywhere = np.flatnonzero(vis.covered)
+    found = admissible(loaded, frame, everywhere, vis.triangle.reshape(-1)[everywhere],
+                       vis.barycentric.reshape(-1, 3)[everywhere], ("edges",))
+    every_pair = set(zip(everywhere[found.at].tolist(), found.triangle.tolist()))
+    assert every_pair and {p for p, _ in every_pair} <= set(np.flatnonzero(boundary_pixels(vis.triangle)).tolist())
     fast = edge_neighbours(loaded, frame, vis)
-    found = 0
-    for (dx, dy), got in zip(((1, 0), (-1, 0), (0, 1), (0, -1)), fast):
-        shift = np.eye(4)
-        shift[0, 3] = 2.0 * dx * EDGE_OFFSET_PX / frame.width
-        shift[1, 3] = 2.0 * dy * EDGE_OFFSET_PX / frame.height
-        moved = raycast_visibility(loaded, replace_frame(frame, projection=shift @ frame.projection))
-        other = vis.covered & moved.covered & (moved.triangle != vis.triangle)
-        np.testing.assert_array_equal(got.triangle, np.where(other, moved.triangle, -1))
-        found += int(other.sum())
-    assert found > 0
+    fast_pair = {(int(p), int(n.triangle.reshape(-1)[p])) for n in fast for p in np.flatnonzero(n.covered)}
+    assert fast_pair == every_pair

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import re
 import sys
+from contextlib import nullcontext
 from pathlib import Path
 from typing import NoReturn, Sequence
 
@@ -334,7 +335,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         raise PhongpackError("--shard: applies to check of a cases file (.toml) only; the check of one model "
                              "runs its variants in one go")
     from . import __version__ as version
-    from .verify.check import check_report_dir, format_table, parse_variants, run_check, write_report
+    from .verify.check import CheckReport, check_report_dir, format_table, iter_check, parse_variants
     from .model.frame import lighting_summary
 
     require_pair(args)
@@ -360,28 +361,36 @@ def cmd_check(args: argparse.Namespace) -> int:
     report = check_report_dir(args.report, args.overwrite) if args.report else None
     gates = _check_gates(args)
     scene, loaded = load_inputs(args)
-    with make_renderer(args) as renderer:
-        loaded, frame = renderer.resolve(loaded, scene)
-        results = run_check(renderer, loaded, frame, variants, args.specular, args.visibility, gates.tol,
-                            gates.max_over, gates.max_coverage_mismatch, spec=spec, max_abs=gates.max_abs)
-        notes = renderer.program_notes(renderer.last_program, spec.interface, loaded, variants[-1])
-        context = {"model": str(args.model), "scene": str(args.scene) if args.scene else None,
-                   "visibility": args.visibility, "size": [frame.width, frame.height], "lights": len(frame.lights),
-                   "lighting": lighting_summary(frame),
-                   "backend": renderer.backend, "api": renderer.api, "gl_renderer": renderer.info["GL_RENDERER"],
-                   "gl_version": renderer.info["GL_VERSION"], "phongpack": version,
-                   "program": spec.label if files else str(renderer.glsl_dir),
-                   "tol": gates.tol, "max_over": gates.max_over, "max_coverage_mismatch": gates.max_coverage_mismatch,
-                   "max_abs": results[0].max_abs_gate if results else args.max_abs}
-    for note in notes:
-        print(f"note: {note}")
-    print(f"{args.model}: {frame.width}x{frame.height}, {lighting_summary(frame)}, visibility {args.visibility}, "
-          f"tol {gates.tol:g}, on {context['backend']}" + (" (OpenGL ES)" if context["api"] == "gles" else "")
-          + (f", program {spec.label}" if files else ""))
-    print(format_table(results))
-    if report is not None:
-        write_report(report, results, context)
-        print(f"report: {report}")
+    # The report's files are staged as each variant is judged and land together at the end.
+    with (CheckReport(report) if report else nullcontext()) as pictures:
+        with make_renderer(args) as renderer:
+            loaded, frame = renderer.resolve(loaded, scene)
+            results = []
+            # One variant's images at a time: each is written (staged) and dropped before the next is drawn.
+            for result in iter_check(renderer, loaded, frame, variants, args.specular, args.visibility, gates.tol,
+                                     gates.max_over, gates.max_coverage_mismatch, spec=spec, max_abs=gates.max_abs,
+                                     images=report is not None):
+                if pictures is not None:
+                    pictures.add(result)
+                results.append(result.without_images())
+            notes = renderer.program_notes(renderer.last_program, spec.interface, loaded, variants[-1])
+            context = {"model": str(args.model), "scene": str(args.scene) if args.scene else None,
+                       "visibility": args.visibility, "size": [frame.width, frame.height], "lights": len(frame.lights),
+                       "lighting": lighting_summary(frame),
+                       "backend": renderer.backend, "api": renderer.api, "gl_renderer": renderer.info["GL_RENDERER"],
+                       "gl_version": renderer.info["GL_VERSION"], "phongpack": version,
+                       "program": spec.label if files else str(renderer.glsl_dir),
+                       "tol": gates.tol, "max_over": gates.max_over, "max_coverage_mismatch": gates.max_coverage_mismatch,
+                       "max_abs": results[0].max_abs_gate if results else args.max_abs}
+        for note in notes:
+            print(f"note: {note}")
+        print(f"{args.model}: {frame.width}x{frame.height}, {lighting_summary(frame)}, visibility {args.visibility}, "
+              f"tol {gates.tol:g}, on {context['backend']}" + (" (OpenGL ES)" if context["api"] == "gles" else "")
+              + (f", program {spec.label}" if files else ""))
+        print(format_table(results))
+        if pictures is not None:
+            pictures.finish(context)
+            print(f"report: {report}")
     return 0 if all(r.passed for r in results) else 1
 
 
@@ -410,10 +419,10 @@ def _check_cases(args: argparse.Namespace) -> int:
     """``phongpack check CASES.toml``: every case against the oracle, with regress's rows and report."""
     from .verify.cases import load_cases
     from .verify.check import check_report_dir
-    from .verify.check_cases import check_all
+    from .verify.check_cases import iter_check_cases
     from .verify.regress import format_rows
     from .verify.regress import shard_line
-    from .verify.report import write_report
+    from .verify.report import ReportWriter, write_report
     from .verify.shards import select
 
     _not_for_cases(args, "check")
@@ -430,29 +439,36 @@ def _check_cases(args: argparse.Namespace) -> int:
                                     reference="oracle", shard=str(shard))
                 print(f"report: {page}")
             return 0
-    with make_renderer(args) as renderer:
-        results = check_all(renderer, cases, args.visibility, gates)
-        read = renderer.files_read()
-        folder = renderer.shaders
-        gl_renderer = renderer.info["GL_RENDERER"]
-    for warning in dict.fromkeys(w for r in results for w in r.facts["warnings"]):
-        print(f"phongpack check: warning: {warning}", file=sys.stderr)
-    for note in dict.fromkeys(n for r in results for n in r.facts["notes"]):
-        print(f"note: {note}")
-    entries = [r.entry() for r in results]
-    outcomes = [r.outcome() for r in results]
-    print(f"{args.model}: {len(cases)} cases against the oracle, visibility {args.visibility}, tol {gates.tol:g}")
-    print(format_rows(entries, outcomes))
-    passed = sum(o.passed for o in outcomes)
-    print(f"{passed} passed, {len(outcomes) - passed} failed")
-    if shard is None or shard.count == 1:  # a shard's unread file may be another shard's
-        warn_unread("check", args, read)
-    if report is not None:
-        context = {"cases file": args.model, "reference": f"the float64 oracle, visibility {args.visibility}",
-                   "GL renderer": gl_renderer, "shaders": str(folder.path)}
-        page = write_report(report, entries, title="phongpack check report", context=context, tol=gates.tol,
-                            reference="oracle", shard=None if shard is None else str(shard))
-        print(f"report: {page}")
+    # One case's images at a time: its report entry is staged and its images dropped before the
+    # next case is drawn; the report lands whole at the end.
+    with (ReportWriter(report, gates.tol) if report is not None else nullcontext()) as pictures:
+        with make_renderer(args) as renderer:
+            results = []
+            for result in iter_check_cases(renderer, cases, args.visibility, gates, images=report is not None):
+                if pictures is not None:
+                    pictures.add(result.entry())
+                results.append(result.without_images())
+            read = renderer.files_read()
+            folder = renderer.shaders
+            gl_renderer = renderer.info["GL_RENDERER"]
+        for warning in dict.fromkeys(w for r in results for w in r.facts["warnings"]):
+            print(f"phongpack check: warning: {warning}", file=sys.stderr)
+        for note in dict.fromkeys(n for r in results for n in r.facts["notes"]):
+            print(f"note: {note}")
+        entries = [r.entry() for r in results]
+        outcomes = [r.outcome() for r in results]
+        print(f"{args.model}: {len(cases)} cases against the oracle, visibility {args.visibility}, tol {gates.tol:g}")
+        print(format_rows(entries, outcomes))
+        passed = sum(o.passed for o in outcomes)
+        print(f"{passed} passed, {len(outcomes) - passed} failed")
+        if shard is None or shard.count == 1:  # a shard's unread file may be another shard's
+            warn_unread("check", args, read)
+        if pictures is not None:
+            context = {"cases file": args.model, "reference": f"the float64 oracle, visibility {args.visibility}",
+                       "GL renderer": gl_renderer, "shaders": str(folder.path)}
+            page = pictures.finish(title="phongpack check report", context=context, reference="oracle",
+                                   shard=None if shard is None else str(shard))
+            print(f"report: {page}")
     return 0 if passed == len(outcomes) else 1
 
 

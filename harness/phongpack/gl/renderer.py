@@ -432,7 +432,19 @@ class Renderer:
             self._drop_targets(self.TARGET_SIZES - 1)
             color = self.ctx.renderbuffer((width, height), components=4, dtype="f4")
             depth = self.ctx.depth_renderbuffer((width, height))
-            fbo = self.ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+            try:
+                fbo = self.ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+            except moderngl.Error as exc:
+                color.release()
+                depth.release()
+                # GL's size limits pass (resolve checks them), yet a driver may refuse a target
+                # by its bytes: llvmpipe makes none of 2 GiB or more (2^27 RGBA32F pixels).
+                mib = width * height * 16 / 2**20
+                raise SceneError(f"render.width x render.height: {width}x{height} needs a {mib:.0f} MiB float32 "
+                                 f"render target, which this GL ({self.info['GL_RENDERER']}) cannot make ({exc}); "
+                                 f"expected a smaller size" + (" (llvmpipe: under 2 GiB, 2^27 pixels)"
+                                                               if "llvmpipe" in self.info["GL_RENDERER"] else "")
+                                 ) from None
         self._targets[(width, height)] = fbo  # (re)inserted last: the dict runs least recent first
         return fbo
 
@@ -510,11 +522,29 @@ class Renderer:
                                "up": [float(v) for v in cam.up], "fov_y": float(cam.fov_y)}
         return facts
 
-    def id_pass(self, loaded: LoadedMesh, frame: Frame) -> "Visibility":
-        """Which triangle covers each pixel centre, from the GPU (see :mod:`phongpack.gl.idpass`)."""
+    def id_pass(self, loaded: LoadedMesh, frame: Frame, split: bool = True) -> "Visibility":
+        """Which triangle covers each pixel centre, from the GPU (see :mod:`phongpack.gl.idpass`).
+
+        ``split``: draw as :meth:`draw` does for programs that are lit per fragment (front faces,
+        then back faces) or, False, in one pass as for Gouraud programs; where faces tie exactly
+        in depth the two strategies may keep different ones, so the ID pass must draw as the
+        image it stands for was drawn (:meth:`splits` says how).
+        """
         from .idpass import gpu_visibility
 
-        return gpu_visibility(self, loaded, frame)
+        return gpu_visibility(self, loaded, frame, split)
+
+    def prepare_target(self, width: int, height: int) -> None:
+        """Make (and keep, as :meth:`draw` does) the render target of this size now, so that a size
+        the GL refuses fails before any other work (a check's raycast visibility, say)."""
+        with self.ctx:
+            self._target(width, height)
+
+    def splits(self, programs: "Sequence[moderngl.Program]") -> bool:
+        """Whether :meth:`render_frame` draws these programs (one per primitive) front faces
+        first, then back faces: unless every one is lit per vertex (Gouraud), whose cost is its
+        vertex stage, which the split would run twice."""
+        return not all(prog.glo in self._vertex_lit for prog in programs)
 
     def cached_program(self, key: str, vertex: str, fragment: str) -> moderngl.Program:
         """An internal program from literal sources (the ID pass), compiled once, released with the rest."""
@@ -668,8 +698,7 @@ class Renderer:
             clear = (*(float(c) for c in frame.background), 0.0)
             # The front-then-back split saves fragment shading and costs a second vertex stage:
             # worth it only where the fragments do the lighting (bench/bench_render.py).
-            split = not all(prog.glo in self._vertex_lit for prog in programs)
-            image = self.draw(items, frame.width, frame.height, clear, split=split)
+            image = self.draw(items, frame.width, frame.height, clear, split=self.splits(programs))
             if self.api == "gl" and (seeing or background is not None):
                 # Back to GL's default (off), as draw() leaves its state: the pytest plugin hands
                 # this context to users' code, whose own cube maps would otherwise filter seamlessly.

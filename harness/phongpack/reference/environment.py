@@ -589,17 +589,6 @@ def environment_colour(shading: str, cube: CubeMap, n: np.ndarray, v: np.ndarray
     raise EnvMapError(f"shading: expected mirror, glass or dispersion; got {shading!r}")
 
 
-#: How far (pixels) the point a fragment is shaded at may lie from the oracle's, per visibility
-#: source: float32 rounding of the interpolation (gpu) and, with raycast, the rasteriser's
-#: sub-pixel snapping of the vertices. An environment lookup's direction can turn fast across the
-#: screen (at a sphere's rim a mirror's reflection sweeps tenths of a radian per pixel), so that
-#: shift moves the colour. bench/measure_env_error.py: the shift check needs (error beyond the
-#: max-abs gate and ANGLE_RAD's part) is at most 6.9e-5 (gpu) and 5.0e-4 (raycast, the milk
-#: truck's glass) px at 64 to 512 pixels over the bundled and real models and both procedural
-#: environments, and 2.8e-4 and 4.4e-4 px at 768 on the bunny and the milk truck; these are 1.8
-#: and 1.6 times the largest (docs/oracle.md).
-SHIFT_PX = {"gpu": 5e-4, "raycast": 8e-4}
-
 #: How far (radians) the GPU's lookup direction may lie from the oracle's wherever the pixel is,
 #: by what computes it: float32 rounding of GLSL's reflect (measured to 1.7e-7, with the normal
 #: and view vector's own rounding) and refract (measured to 3.5e-6 by tests/test_environment.py's

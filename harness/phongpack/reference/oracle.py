@@ -22,7 +22,7 @@ from ..model.meshes import LoadedMesh, as_loaded
 from ..model.scene import DEFAULT_LIGHTING, Light, Lighting, Material, Scene, load_scene
 from ..model.variants import (DEFAULT_MAX_LIGHTS, ENVIRONMENT_VARIANTS, Features, lighting_features, variant_defines,
                               variant_features)
-from .visibility import LastOf, Visibility, pixel_rays, raycast_visibility, world_positions
+from .visibility import LastOf, Visibility, raycast_visibility, world_positions
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..gl.renderer import Renderer
@@ -310,66 +310,176 @@ def _vertex_ranges(loaded: LoadedMesh, group_of_primitive: np.ndarray, group: in
     return np.concatenate(ranges) if ranges else np.zeros(0, dtype=np.int64)
 
 
-#: The step (pixels) of the finite differences behind the environment allowance: small against
-#: a pixel, so that a rate is the one at the pixel centre, large against float64 rounding.
-ALLOWANCE_STEP_PX = 1.0 / 16
+@dataclass(frozen=True)
+class Shaded:
+    """The oracle at K pixels (:meth:`PixelShader.shade`).
 
-
-def _moved_view(loaded: LoadedMesh, frame: Frame, pixels: np.ndarray, triangles: np.ndarray,
-                offset: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """The safe-normalised interpolated normal and view vector, (K, 3) each, where the rays
-    through pixels (K,) moved by ``offset`` pixels meet the planes of triangles (K,): on the
-    triangle, or its plane beyond an edge (the interpolation extended linearly)."""
-    positions = world_positions(loaded, frame)
-    normals = world_normals(loaded, frame)
-    corners = loaded.faces[triangles]
-    a, b, c = (positions[corners[:, k]] for k in range(3))
-    eye, d = pixel_rays(frame, pixels, offset)
-    e1, e2 = b - a, c - a
-    pvec = np.cross(d, e2)
-    det = np.einsum("ij,ij->i", e1, pvec)
-    det = np.where(np.abs(det) < 1e-300, 1e-300, det)  # a ray in the plane: an edge-on triangle
-    tvec = eye - a
-    u = np.einsum("ij,ij->i", tvec, pvec) / det
-    qvec = np.cross(tvec, e1)
-    w = np.einsum("ij,ij->i", d, qvec) / det
-    weights = np.stack([1.0 - u - w, u, w])
-    point = sum(weights[k][:, None] * positions[corners[:, k]] for k in range(3))
-    normal = sum(weights[k][:, None] * normals[corners[:, k]] for k in range(3))
-    return safe_normalize(normal), safe_normalize(eye - point)
-
-
-def _environment_rate(evaluate, shown: np.ndarray, found: list, moves: list, size: int) -> np.ndarray:
-    """How fast the environment a pixel shows changes per pixel of screen, (K,): what a
-    sub-pixel shift of the shading point (SHIFT_PX) moves the colour by, per pixel of shift.
-
-    Two terms, each the larger over a step right and a step down (``moves``: (n, v) there): the
-    colour's own change per pixel (smooth changes, Fresnel's weight between two lookups), and per
-    lookup the angle its direction turns per pixel times ``size`` texels a radian (at most) times
-    its share and texel contrast (``found``), for edges of the environment sharper than the step.
-    ``evaluate(n, v)`` gives (colour (K, 3), lookups) as :func:`environment_colour` does.
+    colour : (K, 3) float64, unclamped linear RGB.
+    jump : (K,) float64, how much a discontinuity of the equation within float32 rounding (the
+        n.l gate, a spot's hard cut-off) could add or remove there (see :func:`shade`).
+    slack : (K,) float64, what the GPU may rightly differ by wherever the pixel is shaded: a
+        map's texel decode (``texture.DECODE_TOL`` times the terms the maps multiply) and an
+        environment lookup's direction rounding (``environment.ANGLE_RAD``); 0 elsewhere. How
+        far the shaded point itself may lie from the pixel centre's is the business of
+        :mod:`phongpack.reference.footprint`.
     """
-    rate = np.zeros(len(shown))
-    turn = [np.zeros(len(shown)) for _ in found]
-    for n, v in moves:
-        there, lookups = evaluate(n, v)
-        rate = np.maximum(rate, np.abs(there - shown).max(axis=1) / ALLOWANCE_STEP_PX)
-        for k, ((d0, _), (d1, _)) in enumerate(zip(found, lookups)):
-            cos = np.einsum("ij,ij->i", d0, d1) / np.maximum(np.linalg.norm(d0, axis=1) * np.linalg.norm(d1, axis=1), 1e-300)
-            turn[k] = np.maximum(turn[k], np.arccos(np.clip(cos, -1.0, 1.0)) / ALLOWANCE_STEP_PX)
-    for k, (_, weight) in enumerate(found):
-        rate += turn[k] * size * weight
-    return rate
+
+    colour: np.ndarray
+    jump: np.ndarray
+    slack: np.ndarray
 
 
-def _environment_slack(rate: np.ndarray, found: list, size: int, shift: float, rays: str) -> np.ndarray:
-    """The allowance (K,) of pixels whose environment changes by ``rate`` (K,) per pixel: the
-    shading point's shift (``shift`` pixels) and the direction's own rounding (ANGLE_RAD of
-    ``rays``, "reflect" or "refract", at most ``size`` texels a radian, times each lookup's share
-    and contrast)."""
+class PixelShader:
+    """The oracle of one variant on one mesh and frame, for any set of pixels.
+
+    ``shade(pixels, triangles, barycentric)`` evaluates the equation at the points the
+    barycentrics name on those triangles: the visibility's own pixels, the triangle across an edge
+    or a coincident twin (alternatives a ray may rightly have missed), or points moved a fraction
+    of a pixel (the footprint allowance). What does not depend on the pixels is worked out once,
+    when it is made: world positions and normals, the material groups, Gouraud's vertex colours
+    (per side under two-sided lighting) and the cube map. Memory per call grows with the pixels
+    asked for, not with the image.
+    """
+
+    def __init__(self, loaded: LoadedMesh, frame: Frame, shading: str, specular: str | None = None) -> None:
+        defines = variant_defines(shading, specular, DEFAULT_MAX_LIGHTS)
+        self.loaded, self.frame, self.shading = loaded, frame, shading
+        self.blinn = bool(defines.get("PP_SPECULAR_BLINN", 0))
+        self.eye = np.asarray(frame.camera.eye, dtype=np.float64)
+        self.positions = world_positions(loaded, frame)
+        self.normals = world_normals(loaded, frame)
+        self.group_of_primitive, self.groups = _groups(loaded, frame, shading)
+        lighting = self.lighting = frame.lighting
+        self.ff = lighting.fixed_function
+        self.viewer = frame.viewer if self.ff else None
+        self.two_sided = lighting.two_sided and shading not in ENVIRONMENT_VARIANTS
+        self.sides = (False, True) if self.two_sided else (False,)
+        self.any_color = any(f.vertex_color for _, f in self.groups)
+        self.any_map = any(f.any_map for _, f in self.groups)
+        self.cube = None
+        if shading in ENVIRONMENT_VARIANTS or any(f.reflection for _, f in self.groups):
+            from .environment import cube_map
+
+            self.cube = cube_map(frame.environment)
+        self.gouraud: dict[bool, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        if shading == "gouraud":
+            # The equation at the vertices (vertex colours applied there, and GL's clamp under
+            # the fixed-function model), interpolated per pixel later: per side under two-sided
+            # lighting, where a back face takes the colours lit with -n and the back material.
+            for back in self.sides:
+                vertex_ad = np.empty((3, len(self.positions)))
+                vertex_spec = np.empty((3, len(self.positions)))
+                vertex_jump = np.zeros(len(self.positions))
+                for g, (material_index, features) in enumerate(self.groups):
+                    verts = _vertex_ranges(loaded, self.group_of_primitive, g)
+                    material = frame.back_material(material_index) if back else frame.materials[material_index]
+                    normal = np.ascontiguousarray(self.normals[verts].T)
+                    ad, spec, j = self._lit_parts(np.ascontiguousarray(self.positions[verts].T),
+                                                  -normal if back else normal, material, features,
+                                                  loaded.colors[verts].T if features.vertex_color else None)
+                    vertex_ad[:, verts], vertex_spec[:, verts], vertex_jump[verts] = ad, spec, j
+                self.gouraud[back] = (vertex_ad, vertex_spec, vertex_jump[None])
+
+    def _lit_parts(self, p: np.ndarray, n: np.ndarray, material: Material, features: Features,
+                   colours: "np.ndarray | None"):
+        """The two lit parts and the gate jump at (3, K) points p with normals n: shade_parts,
+        the vertex colours ``colours`` (3, K) multiplied in, and under the fixed-function model
+        folded into GL's clamped colours (emission included)."""
+        ad, spec, j = shade_parts(p, n, self.eye, material, self.frame.lights, self.blinn, gate_jump=True,
+                                  lighting=self.lighting, viewer=self.viewer)
+        if features.vertex_color:
+            ad *= colours
+        if self.ff:
+            ad, spec = fixed_function_colours(ad, spec, material.emission, features.any_map)
+        return ad, spec, j
+
+    def shade(self, pixels: np.ndarray, triangles: np.ndarray, barycentric: np.ndarray,
+              turn: "tuple[np.ndarray, np.ndarray] | None" = None) -> Shaded:
+        """The oracle at pixels (K,) (flat indices, row 0 at the top; they place the environment's
+        view rays) on triangles (K,) at barycentrics (K, 3).
+
+        Each pixel is shaded with the material of its triangle's primitive; vertex colours and
+        maps multiply the terms docs/equation.md names (colour material), maps sampled by
+        :func:`phongpack.reference.texture.sample` at the perspective-correct texture coordinates.
+        ``turn`` = (axes (K, 3), angles (K,)): the per-fragment variants' interpolated normal is
+        turned by that angle (radians) about that unit axis, perpendicular to it, first (what the
+        footprint allowance probes; Gouraud interpolates no normal and ignores it).
+        """
+        loaded, frame = self.loaded, self.frame
+        triangles = np.asarray(triangles)
+        count = len(triangles)
+        faces = loaded.faces[triangles]
+        corners = [np.ascontiguousarray(faces[:, k]) for k in range(3)]
+        weights = np.ascontiguousarray(np.asarray(barycentric, dtype=np.float64).T)  # (3, K): one row per corner
+
+        def interpolate(columns: np.ndarray) -> np.ndarray:
+            """(C, V) per-vertex rows -> (C, K) at the pixels: sum over k of b_k * value[corner k].
+            One 1-D gather per row and corner: several times faster than gathering columns."""
+            out = np.empty((columns.shape[0], count))
+            for j, row in enumerate(columns):
+                out[j] = row[corners[0]] * weights[0] + row[corners[1]] * weights[1] + row[corners[2]] * weights[2]
+            return out
+
+        pixel_group = self.group_of_primitive[loaded.face_primitive[triangles]]
+        texcoords = interpolate(np.ascontiguousarray(loaded.texcoords.T)) if self.any_map else None
+        colour = np.empty((3, count))
+        jump = np.zeros(count)
+        slack = np.zeros(count)
+        shading = self.shading
+        facing = front_facing(loaded, frame, triangles) if self.two_sided else None
+        if shading == "gouraud":
+            interpolated = {back: tuple(interpolate(part) for part in parts) for back, parts in self.gouraud.items()}
+            interpolated = {back: (ad, spec, j[0]) for back, (ad, spec, j) in interpolated.items()}
+        else:
+            p_all = interpolate(np.ascontiguousarray(self.positions.T))
+            n_all = interpolate(np.ascontiguousarray(self.normals.T))
+            if turn is not None:  # Rodrigues' rotation about an axis perpendicular to n
+                axes, angles = np.asarray(turn[0], dtype=np.float64).T, np.asarray(turn[1], dtype=np.float64)
+                n_all = n_all * np.cos(angles) + np.cross(axes.T, n_all.T).T * np.sin(angles)
+            c_all = interpolate(np.ascontiguousarray(loaded.colors.T)) if self.any_color else None
+        seen = None  # (n, v, front) at every pixel: what the environment is seen along
+        if self.cube is not None:
+            seen = (_normalize_columns(n_all).T, _normalize_columns(self.eye[:, None] - p_all).T,
+                    facing if facing is not None else front_facing(loaded, frame, triangles))
+        for g, (material_index, features) in enumerate(self.groups):
+            idx = np.flatnonzero(pixel_group == g)
+            if not len(idx):
+                continue
+            material = frame.materials[material_index]
+            if shading in ENVIRONMENT_VARIANTS:
+                from .environment import environment_colour
+
+                n, v, front = (part[idx] for part in seen)
+                shown, found = environment_colour(shading, self.cube, n, v, front, material.ior)
+                colour[:, idx] = shown.T
+                slack[idx] += _direction_slack(found, self.cube.size, "reflect" if shading == "mirror" else "refract")
+                continue
+            for back in self.sides:
+                part = idx if facing is None else idx[facing[idx] != back]
+                if len(part):
+                    jump[part], slack[part], colour[:, part] = _lit_pixels(
+                        part, frame.back_material(material_index) if back else material, features, back,
+                        interpolated[back] if shading == "gouraud" else None,
+                        None if shading == "gouraud" else (p_all, n_all, c_all), self._lit_parts, texcoords, self.ff)
+            if features.reflection:
+                from .environment import mirror_colour
+
+                n, v, front = (part[idx] for part in seen)
+                rho = float(material.reflectivity)
+                mirrored, found = mirror_colour(self.cube, np.where(front[:, None], n, -n), v)
+                colour[:, idx] = colour[:, idx] * (1.0 - rho) + mirrored.T * rho
+                slack[idx] += _direction_slack([(d, w * rho) for d, w in found], self.cube.size, "reflect")
+        return Shaded(colour=colour.T, jump=jump, slack=slack)
+
+
+def _direction_slack(found: list, size: int, rays: str) -> np.ndarray:
+    """(K,) what the GPU's own rounding of the lookup directions may move the colour by, wherever
+    the pixel is: ANGLE_RAD of ``rays`` ("reflect" or "refract") times ``size`` texels a radian
+    (at most) times each lookup's share and texel contrast (``found``: (directions, share *
+    contrast) per lookup)."""
     from .environment import ANGLE_RAD
 
-    return shift * rate + ANGLE_RAD[rays] * size * sum((weight for _, weight in found), np.zeros(len(rate)))
+    return ANGLE_RAD[rays] * size * sum(weight for _, weight in found)
 
 
 @dataclass(frozen=True)
@@ -378,13 +488,17 @@ class OracleImage:
 
     image : (H, W, 4) float64, the layout of ``Renderer.render``.
     jump : (H, W) float64, the highlight the n.l gate may add or remove within float32 rounding.
-    slack : (H, W) float64, what a map's texel decode may move the pixel by: the largest
-        channel of the terms the maps multiply, times ``texture.DECODE_TOL`` (0 without maps).
+    slack : (H, W) float64, :attr:`Shaded.slack` per pixel (0 where nothing covers it).
     """
 
     image: np.ndarray
     jump: np.ndarray
     slack: np.ndarray
+
+
+#: Pixels :func:`shade_details` (and check) shade per call of :meth:`PixelShader.shade`: the
+#: working arrays of one call stay a few tens of MB, whatever the image size.
+TILE = 1 << 17
 
 
 def shade_visibility(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: str,
@@ -442,160 +556,44 @@ def _lit_pixels(idx: np.ndarray, material: Material, features: Features, back: b
 
 
 def shade_details(loaded: LoadedMesh, frame: Frame, vis: Visibility, shading: str,
-                  specular: str | None = None) -> OracleImage:
-    """The oracle image for an already computed visibility.
-
-    Each pixel is shaded with the material of its triangle's primitive; vertex colours and
-    maps multiply the terms docs/equation.md names (colour material), maps sampled by
-    :func:`phongpack.reference.texture.sample` at the perspective-correct texture coordinates.
-
+                  specular: str | None = None, shader: "PixelShader | None" = None) -> OracleImage:
+    """The oracle image for an already computed visibility: :meth:`PixelShader.shade` at every
+    covered pixel (TILE at a time), and with ``[environment] background = true`` the environment
+    along the camera ray of every other pixel. ``shader``: one already made for these arguments.
     """
-    defines = variant_defines(shading, specular, DEFAULT_MAX_LIGHTS)
-    blinn = bool(defines.get("PP_SPECULAR_BLINN", 0))
-    eye = np.asarray(frame.camera.eye, dtype=np.float64)
+    shader = shader or PixelShader(loaded, frame, shading, specular)
     image = np.zeros((frame.height, frame.width, 4))
     image[..., :3] = frame.background
     jump_image = np.zeros((frame.height, frame.width))
     slack_image = np.zeros((frame.height, frame.width))
-    covered = vis.covered
+    flat, flat_jump, flat_slack = image.reshape(-1, 4), jump_image.reshape(-1), slack_image.reshape(-1)
+    pixels = np.flatnonzero(vis.covered)  # 1-D indices: cheaper to gather and scatter than a 2-D mask
+    triangles = vis.triangle.reshape(-1)
+    barycentric = vis.barycentric.reshape(-1, 3)
+    for start in range(0, len(pixels), TILE):
+        tile = pixels[start:start + TILE]
+        shaded = shader.shade(tile, triangles[tile], barycentric[tile])
+        flat[tile, :3] = shaded.colour
+        flat[tile, 3] = 1.0
+        flat_jump[tile] = shaded.jump
+        flat_slack[tile] = shaded.slack
     if frame.environment.background:
-        # The environment behind the model, along each uncovered pixel's camera ray (alpha 0).
-        from .environment import cube_map
-        from .visibility import pixel_rays
-
-        empty = np.flatnonzero(~covered)
-        if len(empty):
-            image.reshape(-1, 4)[empty, :3] = cube_map(frame.environment).sample(pixel_rays(frame, empty)[1], True)
-    if not covered.any():
-        return OracleImage(image, jump_image, slack_image)
-    pixels = np.flatnonzero(covered)  # 1-D indices: cheaper to gather and scatter than a 2-D mask
-    triangles = vis.triangle.reshape(-1)[pixels]
-    faces = loaded.faces[triangles]  # (N, 3) vertex indices
-    corners = [np.ascontiguousarray(faces[:, k]) for k in range(3)]
-    flat_bary = vis.barycentric.reshape(-1, 3)
-    weights = np.stack([flat_bary[:, k][pixels] for k in range(3)])  # (3, N): one row per corner
-    positions = world_positions(loaded, frame)
-    normals = world_normals(loaded, frame)
-    group_of_primitive, groups = _groups(loaded, frame, shading)
-    pixel_group = group_of_primitive[loaded.face_primitive[triangles]]
-
-    def interpolate(columns: np.ndarray) -> np.ndarray:
-        """(C, V) per-vertex rows -> (C, N) at the pixels: sum over k of b_k * value[corner k].
-        One 1-D gather per row and corner: several times faster than gathering columns."""
-        out = np.empty((columns.shape[0], weights.shape[1]))
-        for j, row in enumerate(columns):
-            out[j] = row[corners[0]] * weights[0] + row[corners[1]] * weights[1] + row[corners[2]] * weights[2]
-        return out
-
-    any_color = any(f.vertex_color for _, f in groups)
-    any_map = any(f.any_map for _, f in groups)
-    texcoords = interpolate(np.ascontiguousarray(loaded.texcoords.T)) if any_map else None
-    colour = np.empty((3, len(pixels)))
-    jump = np.zeros(len(pixels))
-    slack = np.zeros(len(pixels))
-    lighting = frame.lighting
-    ff = lighting.fixed_function
-    viewer = frame.viewer if ff else None
-    two_sided = lighting.two_sided and shading not in ENVIRONMENT_VARIANTS
-    facing = front_facing(loaded, frame, triangles) if two_sided else None
-
-    def lit_parts(p: np.ndarray, n: np.ndarray, material: Material, features: Features,
-                  colours: "np.ndarray | None"):
-        """The two lit parts and the gate jump at (3, K) points p with normals n: shade_parts,
-        the vertex colours ``colours`` (3, K) multiplied in, and under the fixed-function model
-        folded into GL's clamped colours (emission included)."""
-        ad, spec, j = shade_parts(p, n, eye, material, frame.lights, blinn, gate_jump=True,
-                                  lighting=lighting, viewer=viewer)
-        if features.vertex_color:
-            ad *= colours
-        if ff:
-            ad, spec = fixed_function_colours(ad, spec, material.emission, features.any_map)
-        return ad, spec, j
-
-    sides = (False, True) if two_sided else (False,)
-    if shading == "gouraud":
-        # The equation at the vertices (vertex colours applied there, and GL's clamp under the
-        # fixed-function model), then interpolated: per side under two-sided lighting, where a
-        # back face takes the colours lit with -n and the back material.
-        gouraud = {}
-        for back in sides:
-            vertex_ad = np.empty((3, len(positions)))
-            vertex_spec = np.empty((3, len(positions)))
-            vertex_jump = np.zeros(len(positions))
-            for g, (material_index, features) in enumerate(groups):
-                verts = _vertex_ranges(loaded, group_of_primitive, g)
-                material = frame.back_material(material_index) if back else frame.materials[material_index]
-                normal = np.ascontiguousarray(normals[verts].T)
-                ad, spec, j = lit_parts(np.ascontiguousarray(positions[verts].T), -normal if back else normal,
-                                        material, features, loaded.colors[verts].T if features.vertex_color else None)
-                vertex_ad[:, verts], vertex_spec[:, verts], vertex_jump[verts] = ad, spec, j
-            gouraud[back] = (interpolate(vertex_ad), interpolate(vertex_spec), interpolate(vertex_jump[None])[0])
-    else:
-        p_all = interpolate(np.ascontiguousarray(positions.T))
-        n_all = interpolate(np.ascontiguousarray(normals.T))
-        c_all = interpolate(np.ascontiguousarray(loaded.colors.T)) if any_color else None
-    seen = None  # (n, v, front) at every pixel: what the environment is seen along
-    if shading in ENVIRONMENT_VARIANTS or any(f.reflection for _, f in groups):
-        from .environment import cube_map
-
-        cube = cube_map(frame.environment)
-        seen = (_normalize_columns(n_all).T, _normalize_columns(eye[:, None] - p_all).T,
-                facing if facing is not None else front_facing(loaded, frame, triangles))
-        from .environment import SHIFT_PX
-
-        shift = SHIFT_PX.get(vis.source, max(SHIFT_PX.values()))
-
-    def moved(idx: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
-        """(n, v) of pixels ``idx`` shaded ALLOWANCE_STEP_PX right and down of their centres, on
-        their own triangles' planes: how the environment seen there changes across the screen."""
-        return [_moved_view(loaded, frame, pixels[idx], triangles[idx], offset)
-                for offset in ((ALLOWANCE_STEP_PX, 0.0), (0.0, ALLOWANCE_STEP_PX))]
-    for g, (material_index, features) in enumerate(groups):
-        idx = np.flatnonzero(pixel_group == g)
-        if not len(idx):
-            continue
-        material = frame.materials[material_index]
-        if shading in ENVIRONMENT_VARIANTS:
-            from .environment import environment_colour
-
-            n, v, front = (part[idx] for part in seen)
-
-            def evaluate(n, v, front=front, ior=material.ior):
-                return environment_colour(shading, cube, n, v, front, ior)
-
-            shown, found = evaluate(n, v)
-            colour[:, idx] = shown.T
-            slack[idx] += _environment_slack(_environment_rate(evaluate, shown, found, moved(idx), cube.size),
-                                             found, cube.size, shift, "reflect" if shading == "mirror" else "refract")
-            continue
-        for back in sides:
-            part = idx if facing is None else idx[facing[idx] != back]
-            if len(part):
-                jump[part], slack[part], colour[:, part] = _lit_pixels(
-                    part, frame.back_material(material_index) if back else material, features, back,
-                    gouraud[back] if shading == "gouraud" else None,
-                    None if shading == "gouraud" else (p_all, n_all, c_all), lit_parts, texcoords, ff)
-        if features.reflection:
-            from .environment import mirror_colour
-
-            n, v, front = (part[idx] for part in seen)
-            rho = float(material.reflectivity)
-
-            def evaluate(n, v, front=front, rho=rho):
-                mirrored, found = mirror_colour(cube, np.where(front[:, None], n, -n), v)
-                return mirrored * rho, [(d, w * rho) for d, w in found]
-
-            mirrored, found = evaluate(n, v)
-            colour[:, idx] = colour[:, idx] * (1.0 - rho) + mirrored.T
-            slack[idx] += _environment_slack(_environment_rate(evaluate, mirrored, found, moved(idx), cube.size),
-                                             found, cube.size, shift, "reflect")
-    flat = image.reshape(-1, 4)
-    for c in range(3):
-        flat[pixels, c] = colour[c]
-    flat[pixels, 3] = 1.0
-    jump_image.reshape(-1)[pixels] = jump
-    slack_image.reshape(-1)[pixels] = slack
+        fill_background(frame, image)
     return OracleImage(image, jump_image, slack_image)
+
+
+def fill_background(frame: Frame, image: np.ndarray) -> None:
+    """With ``[environment] background = true``: the environment along the camera ray of each
+    pixel of ``image`` ((H, W, 4), changed in place) whose alpha is 0 (no surface covers it)."""
+    from .environment import cube_map
+    from .visibility import pixel_rays
+
+    flat = image.reshape(-1, 4)
+    empty = np.flatnonzero(flat[:, 3] < 0.5)
+    cube = cube_map(frame.environment)
+    for start in range(0, len(empty), TILE):
+        tile = empty[start:start + TILE]
+        flat[tile, :3] = cube.sample(pixel_rays(frame, tile)[1], True)
 
 
 def render(mesh: "LoadedMesh | trimesh.Trimesh | str | Path", scene: "Scene | str | Path | None" = None,

@@ -107,79 +107,251 @@ def world_positions(loaded: LoadedMesh, frame: Frame) -> np.ndarray:
     return _world_positions(loaded, frame)
 
 
-def coincident_twins(loaded: LoadedMesh, frame: Frame, vis: Visibility, most: int = 3) -> list[Visibility]:
-    """Visibilities of the other triangles with the very same corners as each pixel's triangle
-    (a scan's duplicated faces, often with opposite windings): up to ``most``, one per extra twin.
+def plane_barycentrics(loaded: LoadedMesh, frame: Frame, pixels: np.ndarray, triangles: np.ndarray,
+                       offset: "tuple[float | np.ndarray, float | np.ndarray]" = (0.0, 0.0)) -> np.ndarray:
+    """(K, 3) float64 barycentrics of the points where the camera rays through pixels (K,) (flat
+    indices), moved by ``offset`` = (dx, dy) pixels right and down (numbers, or (K,) arrays),
+    meet the planes of triangles (K,): inside the triangle, or on its plane beyond an edge (the
+    interpolation extended linearly). A ray in a triangle's plane (an edge-on triangle) gets the
+    barycentrics of a point far along it, never a division by zero."""
+    positions = world_positions(loaded, frame)
+    corners = loaded.faces[triangles]
+    a, b, c = (positions[corners[:, k]] for k in range(3))
+    eye, d = pixel_rays(frame, pixels, offset)
+    e1, e2 = b - a, c - a
+    pvec = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, pvec)
+    det = np.where(np.abs(det) < 1e-300, 1e-300, det)
+    tvec = eye - a
+    u = np.einsum("ij,ij->i", tvec, pvec) / det
+    w = np.einsum("ij,ij->i", d, np.cross(tvec, e1)) / det
+    return np.stack([1.0 - u - w, u, w], axis=1)
 
-    Twins tie exactly in depth only on paper: the rasteriser interpolates each one's depth from
-    its own vertex order, so float rounding decides between them pixel by pixel, and a ray may
-    rightly pick either. Where a pixel's triangle has no twin the triangle is -1.
-    """
-    import trimesh
 
+@dataclass(frozen=True)
+class Alternatives:
+    """Other triangles some pixels may rightly show, one entry each: pixel ``at[j]`` (an index
+    into the pixels asked about) may show ``triangle[j]`` at ``barycentric[j]``."""
+
+    at: np.ndarray  # (J,) int64
+    triangle: np.ndarray  # (J,) int64
+    barycentric: np.ndarray  # (J, 3) float64
+
+    @staticmethod
+    def join(parts: "list[Alternatives]") -> "Alternatives":
+        """One set holding the entries of all ``parts``."""
+        if not parts:
+            return Alternatives(np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros((0, 3)))
+        return Alternatives(np.concatenate([p.at for p in parts]), np.concatenate([p.triangle for p in parts]),
+                            np.concatenate([p.barycentric for p in parts]))
+
+
+def _twin_groups(loaded: LoadedMesh, models: tuple[np.ndarray, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Faces grouped by their corners in world space: ((F,) group of each face, (G,) faces per
+    group, (F,) the faces ordered by group)."""
+    world = world_points(loaded, models)
     faces = loaded.faces
-    world = world_positions(loaded, frame)
     # Each face's corners as three (x, y, z) records, sorted: equal keys <=> the same corners.
     records = np.ascontiguousarray(world[faces]).view([("x", "f8"), ("y", "f8"), ("z", "f8")]).reshape(len(faces), 3)
     keys = np.sort(records, axis=1).view(np.float64).reshape(len(faces), 9)
     _, group, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
     group = group.reshape(-1)
-    pixels = np.flatnonzero(vis.covered)
-    hit = vis.triangle.reshape(-1)[pixels]
-    shared = counts[group[hit]] > 1
-    if not shared.any():
-        return []
-    pixels, hit = pixels[shared], hit[shared]
-    order = np.argsort(group, kind="stable")
+    return group, counts, np.argsort(group, kind="stable")
+
+
+_twins = LastOf(_twin_groups)
+
+
+def twin_alternatives(loaded: LoadedMesh, frame: Frame, triangles: np.ndarray, barycentric: np.ndarray,
+                      most: int = 3) -> Alternatives:
+    """The other triangles with the very same corners as each of triangles (K,) (a scan's
+    duplicated faces, often with opposite windings), at most ``most`` per pixel, at the same
+    point (``barycentric`` (K, 3) in the pixel's own triangle).
+
+    Twins tie exactly in depth only on paper: the rasteriser interpolates each one's depth from
+    its own vertex order, so float rounding decides between them pixel by pixel, and a ray may
+    rightly pick either.
+    """
+    import trimesh
+
+    group, counts, order = _twins(loaded, frame)
+    triangles = np.asarray(triangles)
+    size = counts[group[triangles]]
+    shared = np.flatnonzero(size > 1)
+    if not len(shared):
+        return Alternatives.join([])
+    world = world_positions(loaded, frame)
+    faces = loaded.faces
+    hit = triangles[shared]
+    size = size[shared]
     starts = np.searchsorted(group[order], group[hit])
-    bary = vis.barycentric.reshape(-1, 3)[pixels]
-    points = np.einsum("nk,nkj->nj", bary, world[faces[hit]])
+    points = np.einsum("nk,nkj->nj", np.asarray(barycentric)[shared], world[faces[hit]])
     position = np.empty(len(order), dtype=np.int64)
     position[order] = np.arange(len(order))
     own = position[hit] - starts  # the pixel's triangle's place in its group
-    size = counts[group[hit]]
-    out = []
-    for j in range(min(most, int(counts.max()) - 1)):
+    parts = []
+    for j in range(min(most, int(size.max()) - 1)):
         # The j-th member of each pixel's group other than its own triangle.
-        ok = j < size - 1
-        member = order[np.minimum(starts + j + (j >= own), len(order) - 1)]
+        ok = np.flatnonzero(j < size - 1)
+        member = order[starts[ok] + j + (j >= own[ok])]
+        parts.append(Alternatives(shared[ok], member,
+                                  trimesh.triangles.points_to_barycentric(world[faces[member]], points[ok])))
+    return Alternatives.join(parts)
+
+
+def coincident_twins(loaded: LoadedMesh, frame: Frame, vis: Visibility, most: int = 3) -> list[Visibility]:
+    """:func:`twin_alternatives` of every covered pixel of ``vis``, as whole-image visibilities:
+    up to ``most``, one per extra twin (triangle -1 where a pixel has none)."""
+    pixels = np.flatnonzero(vis.covered)
+    found = twin_alternatives(loaded, frame, vis.triangle.reshape(-1)[pixels],
+                              vis.barycentric.reshape(-1, 3)[pixels], most)
+    out = []
+    seen = np.zeros(len(pixels), dtype=np.int64)  # twins so far per pixel: the k-th goes to image k
+    rank = np.empty(len(found.at), dtype=np.int64)
+    for j, at in enumerate(found.at):
+        rank[j] = seen[at]
+        seen[at] += 1
+    for k in range(int(seen.max()) if len(pixels) else 0):
+        pick = rank == k
         triangle = np.full(vis.triangle.size, -1, dtype=np.int64)
         barycentric = np.zeros((vis.triangle.size, 3))
-        triangle[pixels[ok]] = member[ok]
-        barycentric[pixels[ok]] = trimesh.triangles.points_to_barycentric(world[faces[member[ok]]], points[ok])
+        triangle[pixels[found.at[pick]]] = found.triangle[pick]
+        barycentric[pixels[found.at[pick]]] = found.barycentric[pick]
         out.append(Visibility(triangle=triangle.reshape(vis.triangle.shape),
                               barycentric=barycentric.reshape(vis.barycentric.shape), source=vis.source))
     return out
+
+
+#: Depth-buffer steps (of 2^-24, a 24-bit depth buffer's) within which two surfaces tie: one
+#: step of quantisation, float32 rounding of the interpolated depth on top.
+DEPTH_TIE_STEPS = 8
+
+
+def _tie_index(loaded: LoadedMesh, models: tuple[np.ndarray, ...]):
+    """What :func:`tie_alternatives` searches: the faces' unit normals (F, 3), their planes'
+    offsets (F,), and per size class of face (the largest distance from centroid to corner,
+    in powers of two) a k-d tree of the centroids with that class's largest such distance."""
+    from scipy.spatial import cKDTree
+
+    world = world_points(loaded, models)
+    corners = world[loaded.faces]  # (F, 3, 3)
+    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    length = np.linalg.norm(normal, axis=1)
+    normal = normal / np.where(length > 0, length, 1.0)[:, None]
+    offset = np.einsum("ij,ij->i", normal, corners[:, 0])
+    centroid = corners.mean(axis=1)
+    reach = np.linalg.norm(corners - centroid[:, None], axis=2).max(axis=1)
+    size_class = np.floor(np.log2(np.maximum(reach, 1e-300))).astype(np.int64)
+    classes = []
+    for c in np.unique(size_class):
+        members = np.flatnonzero(size_class == c)
+        classes.append((cKDTree(centroid[members]), members, float(reach[members].max())))
+    return normal, offset, length > 0, classes
+
+
+_ties = LastOf(_tie_index)
+
+
+def tie_alternatives(loaded: LoadedMesh, frame: Frame, triangles: np.ndarray, barycentric: np.ndarray) -> Alternatives:
+    """The other faces through the point at barycentrics (K, 3) of triangles (K,) that tie with
+    it in depth: faces whose plane passes within the depth buffer's resolution there and which
+    contain the point (coplanar, overlapping faces of different parts of a model, as a CAD
+    assembly or a boolean test has). Which of them the GPU keeps is decided by rounding, pixel
+    by pixel (z-fighting), and a ray cannot know which. The resolution at eye depth z is
+    DEPTH_TIE_STEPS * 2^-24 * z^2 (1/near - 1/far), a 24-bit depth buffer's steps there."""
+    normal, offset, solid, classes = _ties(loaded, frame)
+    world = world_positions(loaded, frame)
+    triangles = np.asarray(triangles)
+    faces = loaded.faces
+    points = np.einsum("nk,nkj->nj", np.asarray(barycentric), world[faces[triangles]])
+    eye = np.asarray(frame.camera.eye, dtype=np.float64)
+    depth = (points - eye) @ (-frame.view[2, :3])
+    near, far = frame.camera.near, frame.camera.far
+    tolerance = DEPTH_TIE_STEPS * 2.0 ** -24 * depth ** 2 * (1.0 / near - 1.0 / far)
+    at_list, tri_list = [], []
+    for tree, members, reach in classes:
+        for k, found in enumerate(tree.query_ball_point(points, reach + tolerance)):
+            if found:
+                at_list.append(np.full(len(found), k, dtype=np.int64))
+                tri_list.append(members[np.asarray(found, dtype=np.int64)])
+    if not at_list:
+        return Alternatives.join([])
+    at, other = np.concatenate(at_list), np.concatenate(tri_list)
+    keep = (other != triangles[at]) & solid[other]
+    at, other = at[keep], other[keep]
+    keep = np.abs(np.einsum("ij,ij->i", normal[other], points[at]) - offset[other]) <= tolerance[at]
+    at, other = at[keep], other[keep]
+    if not len(at):
+        return Alternatives.join([])
+    import trimesh
+
+    bary = trimesh.triangles.points_to_barycentric(world[faces[other]], points[at])
+    inside = (bary >= -1e-9).all(axis=1)
+    return Alternatives(at[inside], other[inside], bary[inside])
+
+
+#: Rays cast per call into Embree: the working arrays of one call stay a few tens of MB.
+RAY_CHUNK = 1 << 19
+
+
+def cast_rays(loaded: LoadedMesh, frame: Frame, pixels: np.ndarray,
+              offset: "tuple[float | np.ndarray, float | np.ndarray]" = (0.0, 0.0)
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The first surface along the camera rays through pixels (K,) (flat indices, row 0 at the
+    top), moved by ``offset`` pixels right and down: ((K,) bool hit, (K,) int64 triangle, -1 where
+    none, (K, 3) float64 barycentrics). Hits in front of the near plane or past the far plane are
+    misses, as the GPU clips them."""
+    import trimesh
+
+    if not trimesh.ray.has_embree:
+        raise PhongpackError("visibility raycast: needs embreex (pip install embreex)")
+    pixels = np.asarray(pixels)
+    triangle = np.full(len(pixels), -1, dtype=np.int64)
+    barycentric = np.zeros((len(pixels), 3))
+    if not len(pixels):
+        return triangle >= 0, triangle, barycentric
+    world = world_positions(loaded, frame)
+    eye, directions = pixel_rays(frame, pixels, offset)
+    origins = np.broadcast_to(eye, directions.shape)
+    index_tri, index_ray, locations = _intersectors(loaded, frame).intersects_id(
+        origins, directions, multiple_hits=False, return_locations=True)
+    # The GPU clips at the near and far planes: depth along the view axis must lie between them.
+    forward = frame.view[2, :3] * -1.0
+    depth = (locations - eye) @ forward
+    keep = (depth >= frame.camera.near) & (depth <= frame.camera.far)
+    index_tri, index_ray, locations = index_tri[keep], index_ray[keep], locations[keep]
+    triangle[index_ray] = index_tri
+    if len(index_tri):
+        barycentric[index_ray] = trimesh.triangles.points_to_barycentric(world[loaded.faces[index_tri]], locations)
+    return triangle >= 0, triangle, barycentric
+
+
+def edge_alternatives(loaded: LoadedMesh, frame: Frame, pixels: np.ndarray, triangles: np.ndarray,
+                      offset_px: float) -> Alternatives:
+    """The triangles across edges within ``offset_px`` of the centres of pixels (K,), whose own
+    triangles are triangles (K,): the rays through each centre moved ``offset_px`` left, right, up
+    and down, kept where they hit another triangle, at the point where the unmoved ray meets that
+    triangle's plane (just beyond its edge: what the rasteriser shades if it gives it the pixel)."""
+    parts = []
+    for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        hit, other, _ = cast_rays(loaded, frame, pixels, (dx * offset_px, dy * offset_px))
+        at = np.flatnonzero(hit & (other != triangles))
+        if len(at):
+            parts.append(Alternatives(at, other[at], plane_barycentrics(loaded, frame, pixels[at], other[at])))
+    return Alternatives.join(parts)
 
 
 def raycast_visibility(loaded: LoadedMesh, frame: Frame, pixels: np.ndarray | None = None) -> Visibility:
     """Visibility from CPU rays (trimesh + Embree); hits outside [near, far] count as misses.
 
     ``pixels``: (K,) flat pixel indices (row-major, row 0 at the top) to cast; the others are
-    left uncovered. None casts every pixel.
+    left uncovered. None casts every pixel (RAY_CHUNK at a time).
     """
-    import trimesh
-
-    if not trimesh.ray.has_embree:
-        raise PhongpackError("visibility raycast: needs embreex (pip install embreex)")
-    world = world_positions(loaded, frame)
-    eye, directions = pixel_rays(frame, pixels)
     h, w = frame.height, frame.width
-    flat = directions.reshape(-1, 3)
-    origins = np.broadcast_to(eye, flat.shape)
-    index_tri, index_ray, locations = _intersectors(loaded, frame).intersects_id(
-        origins, flat, multiple_hits=False, return_locations=True)
-    if pixels is not None:
-        index_ray = np.asarray(pixels)[index_ray]
-    # The GPU clips at the near and far planes: depth along the view axis must lie between them.
-    forward = frame.view[2, :3] * -1.0
-    depth = (locations - eye) @ forward
-    keep = (depth >= frame.camera.near) & (depth <= frame.camera.far)
-    index_tri, index_ray, locations = index_tri[keep], index_ray[keep], locations[keep]
     triangle = np.full(h * w, -1, dtype=np.int64)
     barycentric = np.zeros((h * w, 3))
-    triangle[index_ray] = index_tri
-    if len(index_tri):
-        corners = world[loaded.faces[index_tri]]
-        barycentric[index_ray] = trimesh.triangles.points_to_barycentric(corners, locations)
+    pixels = np.arange(h * w) if pixels is None else np.asarray(pixels)
+    for start in range(0, len(pixels), RAY_CHUNK):
+        chunk = pixels[start:start + RAY_CHUNK]
+        _, triangle[chunk], barycentric[chunk] = cast_rays(loaded, frame, chunk)
     return Visibility(triangle=triangle.reshape(h, w), barycentric=barycentric.reshape(h, w, 3), source="raycast")

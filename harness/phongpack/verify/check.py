@@ -4,29 +4,40 @@ A variant passes when the pixels off by more than ``tol`` in some channel are at
 ``max_over`` of the commonly covered pixels plus SLACK_PIXELS, the pixels only one side
 covers are at most ``max_coverage_mismatch`` of the pixels either covers plus SLACK_PIXELS,
 and at most SLACK_PIXELS compared pixels are off by more than ``max_abs`` (default:
-:func:`default_max_abs`). With
-raycast visibility a pixel whose centre lies within EDGE_OFFSET_PX of a triangle edge may match
-the triangle across that edge instead (:func:`edge_neighbours`). The defaults and the
-measurements behind them are in docs/oracle.md.
+:func:`default_max_abs`).
+
+A pixel's error is what is left of |GPU - oracle| after what the GPU may rightly differ by
+there: a map's decode and a lookup direction's rounding (the oracle's ``slack``), the change of
+the equation's colour within the distance the GPU's shading point may lie from the oracle's
+(:mod:`phongpack.reference.footprint`), and with raycast visibility the other triangles the
+rasteriser may rightly have given the pixel (across an edge within EDGE_OFFSET_PX of its centre,
+a coincident twin). These are worked out only at the pixels whose plain error would otherwise
+count against a gate, so they cost little. The image is judged a tile of pixels at a time: a
+check holds the GPU image, the visibility and one tile's working arrays (docs/oracle.md gives
+the bytes per pixel), plus the oracle image and an error map when its pictures are asked for.
+The defaults and the measurements behind them are in docs/oracle.md.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Callable, Iterator
 
 import numpy as np
 
 from ..errors import PhongpackError, opt
+from ..gl.renderer import Renderer
 from ..model.frame import Frame
 from ..model.meshes import LoadedMesh
-from .metrics import Metrics, compare, diff_heatmap, png_bytes, side_by_side
-from ..reference.oracle import shade_details, shade_visibility
-from ..gl.renderer import Renderer
 from ..model.program import ProgramSpec
 from ..model.variants import ENVIRONMENT_VARIANTS, VARIANTS
-from ..reference.visibility import Visibility, coincident_twins, raycast_visibility
+from ..reference import footprint
+from ..reference.oracle import TILE, PixelShader, fill_background
+from ..reference.visibility import (Alternatives, Visibility, edge_alternatives, raycast_visibility,
+                                    tie_alternatives, twin_alternatives)
+from .metrics import Metrics, diff_heatmap, png_bytes, side_by_side
 
 #: Per-channel tolerance on linear colour: 0.3% of mid-grey is 1.5e-3; float32 errors measured
 #: up to 5e-4 (shininess 2000), typically under 5e-5 (docs/oracle.md).
@@ -48,6 +59,40 @@ DEFAULT_MAX_ABS: dict[str, tuple[float, float]] = {"gpu": (2.5e-4, 2e-7), "rayca
 #: Raycast: a pixel centre this close (pixels) to an edge of its triangle may be rasterised into
 #: the triangle across it (the rasteriser snaps vertices to a sub-pixel grid, 1/256 px on llvmpipe).
 EDGE_OFFSET_PX = 1 / 64
+#: What raycast visibility admits besides the ray's own triangle (:func:`admissible`).
+ADMISSIBLE = ("edges", "twins", "ties")
+
+
+#: Bytes a check holds per pixel of the image, from bench/bench_check.py's peak resident memory
+#: (docs/oracle.md, "Memory and time"), rounded up: the GPU image, the visibility, the render
+#: target and the ID pass's read-back; with ``images`` (a report) also the oracle image and the
+#: error map, and the pictures being encoded.
+BYTES_PER_PIXEL = {False: 160, True: 280}
+
+
+def free_memory() -> int | None:
+    """Bytes the system can give this process now (MemAvailable), or None where it does not say."""
+    try:
+        with open("/proc/meminfo") as info:
+            for line in info:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+def check_memory(width: int, height: int, images: bool, what: str | None = None) -> None:
+    """Refuse, in one line naming ``what`` (default: the size option), a check of a
+    ``width`` x ``height`` image that would hold more memory than the system has free: the
+    kernel would otherwise end the process with no message at all."""
+    need = width * height * BYTES_PER_PIXEL[images]
+    free = free_memory()
+    if free is not None and need > free:
+        what = what or opt("size")
+        raise PhongpackError(f"{what} {width}x{height}: a check of that size holds about {need / 2**30:.1f} GiB "
+                             f"({BYTES_PER_PIXEL[images]} bytes a pixel{' with a report' if images else ''}), more than "
+                             f"the {free / 2**30:.1f} GiB this machine has free; expected a smaller size")
 
 
 def default_max_abs(visibility_source: str, shininess: float) -> float:
@@ -58,12 +103,15 @@ def default_max_abs(visibility_source: str, shininess: float) -> float:
     return a + b * float(shininess)
 
 
-def compute_visibility(source: str, loaded: LoadedMesh, frame: Frame, renderer: Renderer) -> Visibility:
-    """Visibility from ``source``: "raycast" (CPU, GL-independent) or "gpu" (the renderer's ID pass)."""
+def compute_visibility(source: str, loaded: LoadedMesh, frame: Frame, renderer: Renderer,
+                       split: bool = True) -> Visibility:
+    """Visibility from ``source``: "raycast" (CPU, GL-independent) or "gpu" (the renderer's ID
+    pass, drawn front faces first then back faces, ``split``, or in one pass, as the image it
+    stands for: :meth:`Renderer.splits`)."""
     if source == "raycast":
         return raycast_visibility(loaded, frame)
     if source == "gpu":
-        return renderer.id_pass(loaded, frame)
+        return renderer.id_pass(loaded, frame, split)
     raise PhongpackError(f"visibility: expected gpu or raycast; got {source!r}")
 
 
@@ -80,41 +128,62 @@ def boundary_pixels(triangle: np.ndarray) -> np.ndarray:
     return boundary
 
 
+def admissible(loaded: LoadedMesh, frame: Frame, pixels: np.ndarray, triangles: np.ndarray,
+               barycentric: np.ndarray, admit: tuple[str, ...] = ADMISSIBLE) -> Alternatives:
+    """The other triangles a rasteriser may rightly have given pixels (K,) whose rays hit
+    triangles (K,) at barycentrics (K, 3): across an edge within EDGE_OFFSET_PX of the centre
+    ("edges"), the triangles with the very same corners ("twins") and other faces through the
+    same point within the depth buffer's resolution ("ties": coplanar overlapping parts). Found
+    by rays and geometry alone, so raycast visibility stays independent of GL."""
+    parts = []
+    if "edges" in admit:
+        parts.append(edge_alternatives(loaded, frame, pixels, triangles, EDGE_OFFSET_PX))
+    if "twins" in admit:
+        parts.append(twin_alternatives(loaded, frame, triangles, barycentric))
+    if "ties" in admit:
+        parts.append(tie_alternatives(loaded, frame, triangles, barycentric))
+    return Alternatives.join(parts)
+
+
 def edge_neighbours(loaded: LoadedMesh, frame: Frame, vis: Visibility) -> list[Visibility]:
-    """Raycast visibilities of the triangles across nearby edges, one per offset direction, and
-    of each pixel's coincident twins (:func:`~phongpack.reference.visibility.coincident_twins`).
-
-    Each is a raycast with the pixel centres moved by EDGE_OFFSET_PX left, right, up or down,
-    kept only where both rays hit and the moved ray hits another triangle than ``vis``
-    (triangle -1 elsewhere): the candidates the rasteriser may rightly have chosen instead.
-    Found by rays alone, so raycast visibility stays independent of GL.
-
-    Only pixels at a boundary of ``vis`` are cast: an edge within EDGE_OFFSET_PX of a pixel
-    centre puts at least one of its four neighbours' centres (1 px away) on the line's other
-    side, in another triangle or none.
-    """
-    candidates = np.flatnonzero(boundary_pixels(vis.triangle) & vis.covered)
+    """Whole-image raycast visibilities of the triangles across nearby edges, one per entry of
+    :func:`admissible` at each boundary pixel of ``vis`` (a pixel whose four neighbours hold
+    another triangle: an edge within EDGE_OFFSET_PX of a centre puts a neighbour's centre
+    across it), and of each pixel's coincident twins; triangle -1 elsewhere. For callers that
+    judge whole images (examples/webgl2); check itself asks :func:`admissible` only at the
+    pixels that need it."""
+    pixels = np.flatnonzero(boundary_pixels(vis.triangle) & vis.covered)
+    everywhere = np.flatnonzero(vis.covered)
+    flat_triangle, flat_bary = vis.triangle.reshape(-1), vis.barycentric.reshape(-1, 3)
+    edges = admissible(loaded, frame, pixels, flat_triangle[pixels], flat_bary[pixels], ("edges",))
+    twins = admissible(loaded, frame, everywhere, flat_triangle[everywhere], flat_bary[everywhere], ("twins",))
     out = []
-    for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-        shift = np.eye(4)
-        shift[0, 3] = 2.0 * dx * EDGE_OFFSET_PX / frame.width  # NDC units per pixel: 2 / size
-        shift[1, 3] = 2.0 * dy * EDGE_OFFSET_PX / frame.height
-        moved = raycast_visibility(loaded, replace(frame, projection=shift @ frame.projection), candidates)
-        other = vis.covered & moved.covered & (moved.triangle != vis.triangle)
-        out.append(Visibility(triangle=np.where(other, moved.triangle, -1), barycentric=moved.barycentric,
-                              source="raycast"))
-    # Triangles with the very same corners as the pixel's: the rasteriser's rounding picks one.
-    return out + coincident_twins(loaded, frame, vis)
+    for found, where in ((edges, pixels), (twins, everywhere)):
+        rank = np.zeros(len(found.at), dtype=np.int64)
+        seen: dict[int, int] = {}
+        for j, at in enumerate(found.at.tolist()):
+            rank[j] = seen.get(at, 0)
+            seen[at] = rank[j] + 1
+        for k in range(int(rank.max()) + 1 if len(rank) else 0):
+            pick = rank == k
+            triangle = np.full(vis.triangle.size, -1, dtype=np.int64)
+            barycentric = np.zeros((vis.triangle.size, 3))
+            triangle[where[found.at[pick]]] = found.triangle[pick]
+            barycentric[where[found.at[pick]]] = found.barycentric[pick]
+            out.append(Visibility(triangle.reshape(vis.triangle.shape), barycentric.reshape(vis.barycentric.shape),
+                                  "raycast"))
+    return out
 
 
 def gated_error(gpu: np.ndarray, oracle: np.ndarray, alternatives: list[np.ndarray], excuse: np.ndarray,
                 slack: np.ndarray | None = None) -> np.ndarray:
-    """(H, W) float64: the max-channel |gpu - oracle| the max-abs gate judges; 0 where not compared.
+    """(H, W) float64: the max-channel |gpu - oracle| of whole images; 0 where not compared.
 
     ``gpu`` (H, W, 4), ``oracle`` (H, W, 4); ``alternatives`` are (H, W, 4) oracle images of
     other admissible triangles (alpha 0 where there is none): a pixel's error is the smallest
     over the oracle and the alternatives covering it. ``excuse`` (H, W) bool leaves pixels out.
-    ``slack`` (H, W) is subtracted first (a map's decode allowance, floored at 0).
+    ``slack`` (H, W) is subtracted first (a map's decode allowance, floored at 0). For callers
+    that judge whole images (examples/webgl2); check itself judges a tile at a time.
     """
     h, w = gpu.shape[:2]
     compared = np.flatnonzero((gpu[..., 3] > 0.5) & (oracle[..., 3] > 0.5) & ~excuse)
@@ -135,18 +204,159 @@ def gated_error(gpu: np.ndarray, oracle: np.ndarray, alternatives: list[np.ndarr
     return out.reshape(h, w)
 
 
+#: A pixel's footprint shift (pixels) from (pixels, triangles), for :func:`judge`; None: no
+#: footprint allowance (a measurement of what it must cover).
+ShiftRule = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass
+class Judgement:
+    """What :func:`judge` found: the metrics and the max-abs gate's verdict, with the pictures'
+    arrays when asked for."""
+
+    metrics: Metrics
+    gated_max_abs: float  # largest error the max-abs gate judges, after the allowances
+    over_max_abs_pixels: int  # pixels the max-abs gate judges whose error exceeds it
+    refined_pixels: int  # pixels whose allowances were worked out (their plain error counted against a gate)
+    rescued_pixels: int  # of those, pixels under every gate only thanks to the allowances
+    largest_rescue: float  # the most the allowances took off a rescued pixel's error
+    oracle: np.ndarray | None = None  # (H, W, 4) float64, with ``images``
+    error: np.ndarray | None = None  # (H, W) float32 max-channel |GPU - oracle|, inf where coverage differs
+    candidates: dict = field(default_factory=dict)  # with ``keep``: pixel, error (after the allowances)
+
+
+def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, tol: float,
+          gate: "float | np.ndarray", *, shift: "ShiftRule | None" = None, admit: tuple[str, ...] = ADMISSIBLE,
+          images: bool = False, keep: bool = False) -> Judgement:
+    """Judge the GPU image ``gpu`` (H, W, 4) against the oracle ``shader`` over visibility ``vis``
+    from ``source``, TILE pixels at a time.
+
+    ``gate``: the max-abs gate, or (P,) one per primitive (each pixel judged at its own
+    material's). ``shift``: the footprint's shift rule (default
+    :func:`phongpack.reference.footprint.shift_px` for ``source``). ``admit``: what raycast
+    visibility admits (:func:`admissible`). ``images``: also return the oracle image and the
+    error map; ``keep``: also the pixels whose allowances were worked out and their errors.
+    """
+    loaded, frame = shader.loaded, shader.frame
+    h, w = frame.height, frame.width
+    if shift is None:
+        def shift(pixels: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+            return footprint.shift_px(loaded, frame, pixels, triangles)
+    gpu_covers = gpu[..., 3] > 0.5
+    covers = vis.covered
+    mismatch = int(np.count_nonzero(gpu_covers ^ covers))
+    either = int(np.count_nonzero(gpu_covers | covers))
+    both = np.flatnonzero(gpu_covers & covers)
+    flat_triangle, flat_bary = vis.triangle.reshape(-1), vis.barycentric.reshape(-1, 3)
+    gate_of_primitive = np.broadcast_to(np.asarray(gate, dtype=np.float64), (len(loaded.primitives),))
+    oracle = error = None
+    if images:
+        oracle = np.zeros((h, w, 4))
+        oracle[..., :3] = frame.background
+        error = np.zeros((h, w), dtype=np.float32)
+        error[gpu_covers ^ covers] = np.inf
+    sums = np.zeros(2)  # sum |d|, sum d^2 over the channels of the compared pixels
+    largest = gated_max = largest_rescue = 0.0
+    pixels = excused = over_tol = over_gate = refined = rescued = 0
+    kept_pixels, kept_errors = [], []
+    for start in range(0, len(both), TILE):
+        tile = both[start:start + TILE]
+        rows, cols = np.divmod(tile, w)
+        triangles, barycentric = flat_triangle[tile], flat_bary[tile]
+        shaded = shader.shade(tile, triangles, barycentric)
+        seen = gpu[rows, cols, :3].astype(np.float64)
+        diff = np.abs(seen - shaded.colour)
+        err = diff.max(axis=1)
+        if images:
+            oracle.reshape(-1, 4)[tile, :3] = shaded.colour
+            oracle.reshape(-1, 4)[tile, 3] = 1.0
+            error.reshape(-1)[tile] = err
+        pixel_gate = gate_of_primitive[loaded.face_primitive[triangles]]
+        # Where |n.l| is within float32 rounding of 0 and the highlight there is larger than tol,
+        # the equation itself jumps (the n.l gate): the GPU may rightly land on either side.
+        in_tol = ~(shaded.jump > tol)
+        in_gate = ~(shaded.jump > np.minimum(tol, pixel_gate))
+        excused += int(np.count_nonzero(~in_tol))
+        compared = diff[in_tol]
+        pixels += len(compared)
+        if len(compared):
+            sums += (compared.sum(), np.square(compared).sum())
+            largest = max(largest, float(compared.max()))
+        judged = np.maximum(err - shaded.slack, 0.0)
+        need = np.flatnonzero((in_tol & (judged > tol)) | (in_gate & (judged > pixel_gate)))
+        if len(need):
+            before = judged[need]
+            judged[need] = _allowed_error(shader, source, shift, admit, tile[need], triangles[need],
+                                          barycentric[need], seen[need], shaded, need)
+            refined += len(need)
+            now_passes = ~((in_tol[need] & (judged[need] > tol)) | (in_gate[need] & (judged[need] > pixel_gate[need])))
+            rescued += int(np.count_nonzero(now_passes))
+            if now_passes.any():
+                largest_rescue = max(largest_rescue, float((before - judged[need])[now_passes].max()))
+            if keep:
+                kept_pixels.append(tile[need])
+                kept_errors.append(judged[need])
+        over_tol += int(np.count_nonzero(in_tol & (judged > tol)))
+        over_gate += int(np.count_nonzero(in_gate & (judged > pixel_gate)))
+        if in_gate.any():
+            gated_max = max(gated_max, float(judged[in_gate].max()))
+    if images and frame.environment.background:
+        fill_background(frame, oracle)
+    mse = sums[1] / (3 * pixels) if pixels else 0.0
+    metrics = Metrics(max_abs=largest, mean_abs=sums[0] / (3 * pixels) if pixels else 0.0, rmse=float(np.sqrt(mse)),
+                      psnr=float("inf") if mse == 0 else float(10 * np.log10(1.0 / mse)),
+                      over_tol_fraction=over_tol / max(pixels, 1), over_tol_pixels=over_tol,
+                      coverage_mismatch=mismatch, coverage_mismatch_fraction=mismatch / max(either, 1), tol=tol,
+                      pixels=pixels, excused=excused)
+    candidates = {}
+    if keep:
+        candidates = {"pixel": np.concatenate(kept_pixels) if kept_pixels else np.zeros(0, dtype=np.int64),
+                      "error": np.concatenate(kept_errors) if kept_errors else np.zeros(0)}
+    return Judgement(metrics=metrics, gated_max_abs=gated_max, over_max_abs_pixels=over_gate, refined_pixels=refined,
+                     rescued_pixels=rescued, largest_rescue=largest_rescue, oracle=oracle, error=error,
+                     candidates=candidates)
+
+
+def _allowed_error(shader: PixelShader, source: str, shift: ShiftRule, admit: tuple[str, ...], pixels: np.ndarray,
+                   triangles: np.ndarray, barycentric: np.ndarray, seen: np.ndarray, shaded, need: np.ndarray
+                   ) -> np.ndarray:
+    """(K,) the error of pixels (K,) after the footprint allowance and, with raycast, the
+    smallest over the admissible triangles (each with its own slack and footprint). ``seen``
+    (K, 3): the GPU's colour; ``shaded``: the tile's :class:`~phongpack.reference.oracle.Shaded`,
+    of which ``need`` (K,) are these pixels."""
+    loaded, frame = shader.loaded, shader.frame
+    colour = shaded.colour[need]
+    own = footprint.allowance(shader, pixels, triangles, barycentric, shift(pixels, triangles), colour)
+    error = np.maximum(np.abs(seen - colour).max(axis=1) - shaded.slack[need] - own, 0.0)
+    if source == "raycast" and admit:
+        found = admissible(loaded, frame, pixels, triangles, barycentric, admit)
+        if len(found.at):
+            at = found.at
+            other = shader.shade(pixels[at], found.triangle, found.barycentric)
+            spread = footprint.allowance(shader, pixels[at], found.triangle, found.barycentric,
+                                         shift(pixels[at], found.triangle), other.colour)
+            alt = np.maximum(np.abs(seen[at] - other.colour).max(axis=1) - other.slack - spread, 0.0)
+            np.minimum.at(error, at, alt)
+    return error
+
+
 @dataclass
 class VariantResult:
-    """One variant's images and metrics."""
+    """One variant's metrics and verdict; its images (``gpu``, ``oracle``, ``error``) only when
+    they were asked for (``images``)."""
 
     variant: str
-    gpu: np.ndarray  # (H, W, 4) float32
-    oracle: np.ndarray  # (H, W, 4) float64
+    gpu: np.ndarray | None  # (H, W, 4) float32
+    oracle: np.ndarray | None  # (H, W, 4) float64
     metrics: Metrics
     passed: bool
     max_abs_gate: float = float("inf")  # the max-abs limit
-    gated_max_abs: float = 0.0  # largest compared error, the edge's other side allowed (raycast)
+    gated_max_abs: float = 0.0  # largest compared error after the allowances
     over_max_abs_pixels: int = 0  # compared pixels whose error exceeds max_abs_gate
+    error: np.ndarray | None = None  # (H, W) float32 max-channel |GPU - oracle|, inf where coverage differs
+    refined_pixels: int = 0  # pixels whose allowances were worked out
+    rescued_pixels: int = 0  # pixels under every gate only thanks to the allowances
+    largest_rescue: float = 0.0  # the most the allowances took off such a pixel's error
 
     def as_dict(self) -> dict:
         """metrics.json entry: the error metrics, each gate's value, plus pass."""
@@ -155,92 +365,109 @@ class VariantResult:
         out = {k: m[k] for k in keys}
         out.update(over_tol_pixels=m["over_tol_pixels"], excused_pixels=m["excused"], coverage_mismatch_fraction=m["coverage_mismatch_fraction"], tol=m["tol"], pixels=m["pixels"],
                    max_abs_gate=self.max_abs_gate, gated_max_abs=self.gated_max_abs,
-                   over_max_abs_pixels=self.over_max_abs_pixels, **{"pass": self.passed})
+                   over_max_abs_pixels=self.over_max_abs_pixels, allowed_pixels=self.rescued_pixels,
+                   largest_allowance=self.largest_rescue, **{"pass": self.passed})
         return out
+
+    def without_images(self) -> "VariantResult":
+        """The same verdict with the images dropped."""
+        return replace(self, gpu=None, oracle=None, error=None)
 
 
 def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant: str, specular: str | None,
                   visibility_source: str, tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
-                  max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH, vis=None,
-                  spec: ProgramSpec | None = None, max_abs: float | None = None,
-                  neighbours: list[Visibility] | None = None) -> VariantResult:
-    """Render ``variant`` on the GPU and with the oracle and compare them.
+                  max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH, vis: Visibility | None = None,
+                  spec: ProgramSpec | None = None, max_abs: float | None = None, *, images: bool = True,
+                  admit: tuple[str, ...] = ADMISSIBLE) -> VariantResult:
+    """Render ``variant`` on the GPU and with the oracle and compare them (:func:`judge`).
 
     ``spec`` draws the GPU image with another program (a user's files) that implements
     ``variant``'s equation; by default the variant of the renderer's shader folder draws it.
     ``max_abs`` None takes :func:`default_max_abs` of the source and the material's shininess.
-    ``vis`` and, for raycast, ``neighbours`` (:func:`edge_neighbours`) may be passed precomputed.
+    ``vis`` may be passed precomputed (for gpu, from an ID pass drawn as this variant draws:
+    :meth:`Renderer.splits`). ``images``: keep the GPU and oracle images and the error map in
+    the result (what a report needs). ``admit``: what raycast visibility admits (:func:`admissible`).
     """
     spec = spec or ProgramSpec(shading=variant, specular=specular)
-    gpu = renderer.render_spec(loaded, frame, spec)
-    if vis is None:
-        vis = compute_visibility(visibility_source, loaded, frame, renderer)
     if max_abs is not None and not 0 < max_abs < float("inf"):
         raise PhongpackError(f"max_abs: expected a positive number; got {max_abs!r}")
+    gpu = renderer.render_spec(loaded, frame, spec)
+    if vis is None:
+        vis = compute_visibility(visibility_source, loaded, frame, renderer, renderer.splits(renderer.last_programs))
     # The environment variants read no shininess: their gate is the one of shininess 0.
     reads_shininess = variant not in ENVIRONMENT_VARIANTS
     shininess = max(m.shininess for m in frame.materials) if reads_shininess else 0.0
     gate = default_max_abs(visibility_source, shininess) if max_abs is None else float(max_abs)
-    details = shade_details(loaded, frame, vis, variant, specular)
-    oracle, jump, slack = details.image, details.jump, details.slack
-    # Where |n.l| is within float32 rounding of 0 and the highlight there is larger than tol,
-    # the equation itself jumps (the n.l gate): the GPU may rightly land on either side.
-    excuse = jump > tol
-    metrics = compare(gpu, oracle, tol, excuse=excuse, slack=slack)
-    alternatives = []
-    if visibility_source == "raycast":
-        # A ray and the rasteriser may split a pixel centre on an edge differently: there the
-        # triangle across the edge is admissible too (with split normals its colour differs).
-        if neighbours is None:
-            neighbours = edge_neighbours(loaded, frame, vis)
-        alternatives = [shade_visibility(loaded, frame, n, variant, specular) for n in neighbours if n.covered.any()]
-    if alternatives:
-        # Over tol means off from every admissible triangle, as for the max-abs gate below.
-        over = int(np.count_nonzero(gated_error(gpu, oracle, alternatives, excuse, slack) > tol))
-        metrics = replace(metrics, over_tol_pixels=over, over_tol_fraction=over / max(metrics.pixels, 1))
-    # The same n.l jump, judged against the max-abs gate when that is the tighter of the two.
-    errors = gated_error(gpu, oracle, alternatives, jump > min(tol, gate), slack)
+    pixel_gate: "float | np.ndarray" = gate
     if max_abs is None and len(frame.materials) > 1 and reads_shininess:
         # Each pixel judged at its own material's shininess: one shiny primitive must not
         # loosen the gate for the others.
         a, b = DEFAULT_MAX_ABS[visibility_source]
-        shininess_of = np.array([frame.materials[p.material].shininess for p in loaded.primitives])
-        pixel_shininess = shininess_of[loaded.face_primitive[np.maximum(vis.triangle, 0)]]
-        over_gate = int(np.count_nonzero(errors > a + b * pixel_shininess))
-    else:
-        over_gate = int(np.count_nonzero(errors > gate))
-    either = metrics.pixels + metrics.coverage_mismatch
+        pixel_gate = np.array([a + b * frame.materials[p.material].shininess for p in loaded.primitives])
+    found = judge(gpu, vis, PixelShader(loaded, frame, variant, specular), visibility_source, tol, pixel_gate,
+                  admit=admit, images=images)
+    m = found.metrics
+    either = m.pixels + m.coverage_mismatch
     # The max-abs gate has the slack in pixels but no share: a bug on a few dozen pixels of a
     # large image fails it; an isolated pixel (a sliver triangle's extrapolated barycentrics)
     # does not.
-    passed = (metrics.over_tol_pixels <= max_over * metrics.pixels + SLACK_PIXELS
-              and metrics.coverage_mismatch <= max_coverage_mismatch * either + SLACK_PIXELS
-              and over_gate <= SLACK_PIXELS)
-    return VariantResult(variant=variant, gpu=gpu, oracle=oracle, metrics=metrics, passed=passed,
-                         max_abs_gate=gate, gated_max_abs=float(errors.max()), over_max_abs_pixels=over_gate)
+    passed = (m.over_tol_pixels <= max_over * m.pixels + SLACK_PIXELS
+              and m.coverage_mismatch <= max_coverage_mismatch * either + SLACK_PIXELS
+              and found.over_max_abs_pixels <= SLACK_PIXELS)
+    return VariantResult(variant=variant, gpu=gpu if images else None, oracle=found.oracle, metrics=m, passed=passed,
+                         max_abs_gate=gate, gated_max_abs=found.gated_max_abs,
+                         over_max_abs_pixels=found.over_max_abs_pixels, error=found.error,
+                         refined_pixels=found.refined_pixels, rescued_pixels=found.rescued_pixels,
+                         largest_rescue=found.largest_rescue)
 
 
-def run_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: list[str], specular: str | None = None,
-              visibility_source: str = "raycast", tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
-              max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH,
-              spec: ProgramSpec | None = None, max_abs: float | None = None) -> list[VariantResult]:
-    """Every variant in ``variants``; visibility (and raycast's edge neighbours) computed once and shared.
-
-    ``spec`` naming files draws the GPU image of the (single) variant from them. ``max_abs``
-    None takes :func:`default_max_abs` of the source and the material's shininess.
-    """
+def iter_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: list[str], specular: str | None = None,
+               visibility_source: str = "raycast", tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
+               max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH,
+               spec: ProgramSpec | None = None, max_abs: float | None = None, *,
+               images: bool = False) -> Iterator[VariantResult]:
+    """:func:`run_check` one variant at a time: each result is yielded before the next variant is
+    drawn, so a caller that writes its pictures and drops them holds one variant's arrays."""
     if spec is not None and spec.from_files:
         specs = {v: spec for v in variants}
     else:  # each variant of the shader folder, with the caller's interface and uniforms if any
         base = spec or ProgramSpec()
         specs = {v: replace(base, shading=v, specular=specular) for v in variants}
+    splits = {}
+    from ..model.variants import lighting_features
+
+    lighting = lighting_features(frame.lights, frame.lighting)
+    check_memory(frame.width, frame.height, images)
+    renderer.prepare_target(frame.width, frame.height)  # a size the GL refuses fails first
+    for variant in variants:  # compile first: a bad shader fails fast
+        programs = renderer.programs_for(specs[variant], loaded, len(frame.lights), frame.materials, lighting)
+        splits[variant] = renderer.splits(programs)
+    # One visibility for every variant: raycast's, or an ID pass per draw strategy the variants use.
+    visibilities: dict[bool, Visibility] = {}
     for variant in variants:
-        renderer.program_for(specs[variant], lights=len(frame.lights))  # compile first: a bad shader fails fast
-    vis = compute_visibility(visibility_source, loaded, frame, renderer)
-    neighbours = edge_neighbours(loaded, frame, vis) if visibility_source == "raycast" else None
-    return [check_variant(renderer, loaded, frame, v, specular, visibility_source, tol, max_over,
-                          max_coverage_mismatch, vis=vis, spec=specs[v], max_abs=max_abs, neighbours=neighbours)
-            for v in variants]
+        split = splits[variant] if visibility_source == "gpu" else True
+        if split not in visibilities:
+            visibilities[split] = compute_visibility(visibility_source, loaded, frame, renderer, split)
+        yield check_variant(renderer, loaded, frame, variant, specular, visibility_source, tol, max_over,
+                            max_coverage_mismatch, vis=visibilities[split], spec=specs[variant], max_abs=max_abs,
+                            images=images)
+
+
+def run_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: list[str], specular: str | None = None,
+              visibility_source: str = "raycast", tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
+              max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH,
+              spec: ProgramSpec | None = None, max_abs: float | None = None, *,
+              images: bool = False) -> list[VariantResult]:
+    """Every variant in ``variants``; the visibility computed once and shared (for gpu, once per
+    draw strategy).
+
+    ``spec`` naming files draws the GPU image of the (single) variant from them. ``max_abs``
+    None takes :func:`default_max_abs` of the source and the material's shininess. ``images``:
+    keep every variant's images in its result (memory grows with the variants; a report is
+    better written from :func:`iter_check`).
+    """
+    return list(iter_check(renderer, loaded, frame, variants, specular, visibility_source, tol, max_over,
+                           max_coverage_mismatch, spec, max_abs, images=images))
 
 
 def format_table(results: list[VariantResult]) -> str:
@@ -268,27 +495,50 @@ def check_report_dir(path: Path, overwrite: bool) -> Path:
     return path
 
 
-def write_report(path: Path, results: list[VariantResult], context: dict) -> None:
-    """Write gpu.npy, oracle.npy, diff.png, side_by_side.png per variant and one metrics.json.
+class CheckReport:
+    """``check --report DIR`` written variant by variant: :meth:`add` stages a variant's
+    gpu.npy, oracle.npy, diff.png and side_by_side.png (so its images can be dropped),
+    :meth:`finish` stages metrics.json and lands every file together
+    (:class:`~phongpack.imageio.StagedFiles`: all or nothing; left unfinished, nothing is left
+    behind). Use it as a context manager."""
 
-    Everything is encoded in memory first and the files land together (see ``imageio.write_files``).
-    """
-    import io
+    def __init__(self, path: Path) -> None:
+        from ..imageio import StagedFiles
 
-    from ..imageio import write_files
+        self.staged = StagedFiles(path)
+        self.variants: dict[str, dict] = {}
 
-    files: dict[Path, bytes] = {}
-    for r in results:
+    def __enter__(self) -> "CheckReport":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if not self.staged.committed:
+            self.staged.abort()
+
+    def add(self, r: VariantResult) -> None:
+        """Stage one variant's files (``r`` must hold its images)."""
         folder = Path(r.variant)  # relative to the report folder
-        for name, array in (("gpu.npy", r.gpu.astype(np.float32)), ("oracle.npy", r.oracle)):
-            buf = io.BytesIO()
-            np.save(buf, array)
-            files[folder / name] = buf.getvalue()
-        files[folder / "diff.png"] = png_bytes(diff_heatmap(r.gpu, r.oracle, r.metrics.tol))
-        files[folder / "side_by_side.png"] = png_bytes(side_by_side(r.gpu, r.oracle, r.metrics.tol))
-    summary = dict(context, variants={r.variant: r.as_dict() for r in results})
-    files[Path("metrics.json")] = (json.dumps(summary, indent=2) + "\n").encode()
-    write_files(path, files)
+        gpu, oracle = r.gpu, r.oracle
+        self.staged.add(folder / "gpu.npy", lambda f: np.save(f, np.ascontiguousarray(gpu, dtype=np.float32)))
+        self.staged.add(folder / "oracle.npy", lambda f: np.save(f, oracle))
+        self.staged.add(folder / "diff.png", png_bytes(diff_heatmap(gpu, oracle, r.metrics.tol, error=r.error)))
+        self.staged.add(folder / "side_by_side.png", png_bytes(side_by_side(gpu, oracle, r.metrics.tol, error=r.error)))
+        self.variants[r.variant] = r.as_dict()
+
+    def finish(self, context: dict) -> None:
+        """Stage metrics.json and land every file."""
+        summary = dict(context, variants=self.variants)
+        self.staged.add("metrics.json", (json.dumps(summary, indent=2) + "\n").encode())
+        self.staged.commit()
+
+
+def write_report(path: Path, results: list[VariantResult], context: dict) -> None:
+    """Write gpu.npy, oracle.npy, diff.png, side_by_side.png per variant and one metrics.json
+    (``results`` must hold their images); the files land together (:class:`CheckReport`)."""
+    with CheckReport(path) as report:
+        for r in results:
+            report.add(r)
+        report.finish(context)
 
 
 def parse_variants(text: str) -> list[str]:

@@ -8,8 +8,9 @@ The rows, the exit status and the HTML report are those of ``regress``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Iterator
 
 from ..errors import PhongpackError
 from ..model.frame import load_warnings
@@ -17,7 +18,7 @@ from ..model.variants import VARIANTS
 from .baselines import Outcome
 from .cases import Case, resolve_case
 from .check import (DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, DEFAULT_TOL, SLACK_PIXELS, VariantResult,
-                    check_variant)
+                    check_memory, check_variant)
 from .report import Entry, percent
 
 
@@ -45,6 +46,11 @@ class CaseResult:
     lights: int
     facts: dict
     gates: dict
+    size: tuple[int, int] = (0, 0)  # (W, H) drawn
+
+    def without_images(self) -> "CaseResult":
+        """The same result with the images dropped (its entry then shows none)."""
+        return replace(self, result=self.result.without_images())
 
     def outcome(self) -> Outcome:
         """The verdict in regress's terms (the same rows and report)."""
@@ -74,33 +80,46 @@ class CaseResult:
         return Entry(name=self.case.name, passed=o.passed, reasons=o.reasons, metrics=o.metrics,
                      notes=list(self.facts.get("notes", [])), baseline=self.result.oracle, image=gpu,
                      model=self.case.model.name, program=self.case.program.label, lights=self.lights,
-                     size=(gpu.shape[1], gpu.shape[0]),
+                     size=self.size,
                      tolerances={**self.gates, "max_abs": self.result.max_abs_gate}, threshold=self.result.metrics.tol)
 
 
-def check_case(renderer, case: Case, visibility: str, gates: CheckGates, meshes: dict | None = None) -> CaseResult:
+def check_case(renderer, case: Case, visibility: str, gates: CheckGates, meshes: dict | None = None,
+               images: bool = True) -> CaseResult:
     """Render one case on the GPU and with the oracle, and compare them (``meshes``: see
-    :func:`phongpack.verify.cases.resolve_case`)."""
+    :func:`phongpack.verify.cases.resolve_case`; ``images``: keep the GPU and oracle images in
+    the result, what its report entry shows)."""
     if case.shading is None:
         raise PhongpackError(f"case {case.name!r}.shading: required for check with vertex/fragment files: "
                              f"the equation they implement ({', '.join(VARIANTS)})")
     loaded, frame = resolve_case(renderer, case, meshes)
+    check_memory(frame.width, frame.height, images, f"case {case.name!r}.size")
     try:
         result = check_variant(renderer, loaded, frame, case.shading, case.specular, visibility, gates.tol,
                                gates.max_over, gates.max_coverage_mismatch, spec=case.program,
-                               max_abs=gates.max_abs)
+                               max_abs=gates.max_abs, images=images)
     except PhongpackError as exc:
         raise type(exc)(f"case {case.name!r}: {exc}") from None
     program = renderer.last_program
     facts = {**renderer.facts(program), "notes": renderer.program_notes(program, case.program.interface, loaded, case.program.shading),
              "warnings": load_warnings(loaded, frame)}
-    return CaseResult(case=case, result=result, lights=len(frame.lights), facts=facts, gates=gates.as_dict())
+    return CaseResult(case=case, result=result, lights=len(frame.lights), facts=facts, gates=gates.as_dict(),
+                      size=(frame.width, frame.height))
 
 
-def check_all(renderer, cases: list[Case], visibility: str, gates: CheckGates) -> list[CaseResult]:
-    """Every case, in order, on one renderer."""
+def iter_check_cases(renderer, cases: list[Case], visibility: str, gates: CheckGates,
+                     images: bool = True) -> Iterator[CaseResult]:
+    """Every case, in order, on one renderer, each result yielded before the next case is drawn
+    (a caller that writes its report entry and drops its images holds one case's arrays)."""
     meshes: dict = {}
-    return [check_case(renderer, case, visibility, gates, meshes) for case in cases]
+    for case in cases:
+        yield check_case(renderer, case, visibility, gates, meshes, images)
+
+
+def check_all(renderer, cases: list[Case], visibility: str, gates: CheckGates,
+              images: bool = True) -> list[CaseResult]:
+    """Every case, in order, on one renderer (:func:`iter_check_cases`)."""
+    return list(iter_check_cases(renderer, cases, visibility, gates, images))
 
 
 def is_cases_file(path: Path) -> bool:

@@ -100,10 +100,10 @@ def over_mask(image: np.ndarray, reference: np.ndarray, threshold: float) -> np.
 
 
 def heatmap_range(image: np.ndarray, reference: np.ndarray, tol: float,
-                  scale_max: float | None = None) -> tuple[float, float]:
+                  scale_max: float | None = None, error: np.ndarray | None = None) -> tuple[float, float]:
     """(low, top) of the heatmap's log scale: tol/100 up to ``scale_max`` (default
-    max(10 tol, the largest finite error))."""
-    err = error_map(image, reference)
+    max(10 tol, the largest finite error)). ``error``: the (H, W) :func:`error_map`, if known."""
+    err = error_map(image, reference) if error is None else error
     finite = err[np.isfinite(err)]
     top = scale_max or max(10 * tol, float(finite.max()) if finite.size else 0.0)
     return tol / 100, top
@@ -122,10 +122,12 @@ def _colormap(t: np.ndarray) -> np.ndarray:
     return (stops[i] * (1 - f) + stops[i + 1] * f).astype(np.uint8)
 
 
-def heatmap_rgb(image: np.ndarray, reference: np.ndarray, low: float, top: float) -> np.ndarray:
+def heatmap_rgb(image: np.ndarray, reference: np.ndarray, low: float, top: float,
+                error: np.ndarray | None = None) -> np.ndarray:
     """(H, W, 3) uint8: max-channel |difference| on a log scale from ``low`` to ``top``;
-    magenta = coverage mismatch, grey = background on both sides (black means no error)."""
-    err = error_map(image, reference)
+    magenta = coverage mismatch, grey = background on both sides (black means no error).
+    ``error``: the (H, W) :func:`error_map`, if known."""
+    err = error_map(image, reference) if error is None else error
     t = (np.log10(np.maximum(err, low)) - math.log10(low)) / max(math.log10(top) - math.log10(low), 1e-12)
     rgb = _colormap(np.where(np.isfinite(t), t, 0))
     rgb[~np.isfinite(err)] = (255, 0, 255)
@@ -148,15 +150,17 @@ def draw_scale(canvas, x: int, y: int, width: int, low: float, top: float, tol: 
     draw.text((x + width - 40, y + 13), f"{top:.0e}", fill=(220, 220, 220))
 
 
-def diff_heatmap(image: np.ndarray, reference: np.ndarray, tol: float, scale_max: float | None = None):
+def diff_heatmap(image: np.ndarray, reference: np.ndarray, tol: float, scale_max: float | None = None,
+                 error: np.ndarray | None = None):
     """A PIL image: :func:`heatmap_rgb` with a labelled colour bar below it.
 
     The scale runs from tol/100 to ``scale_max`` (default: max(10 tol, the largest error)).
+    ``error``: the (H, W) :func:`error_map`, if known.
     """
     from PIL import Image
 
-    low, top = heatmap_range(image, reference, tol, scale_max)
-    rgb = heatmap_rgb(image, reference, low, top)
+    low, top = heatmap_range(image, reference, tol, scale_max, error)
+    rgb = heatmap_rgb(image, reference, low, top, error)
     h, w = rgb.shape[:2]
     canvas = Image.new("RGB", (max(w, 240), h + 34), (20, 20, 20))
     canvas.paste(Image.fromarray(rgb), (0, 0))
@@ -164,14 +168,16 @@ def diff_heatmap(image: np.ndarray, reference: np.ndarray, tol: float, scale_max
     return canvas
 
 
-def side_by_side(image: np.ndarray, reference: np.ndarray, tol: float, labels=("GPU", "oracle", "|diff|")):
-    """A PIL image: tested image, reference, and the diff heatmap, labelled, 8-bit clamped."""
+def side_by_side(image: np.ndarray, reference: np.ndarray, tol: float, labels=("GPU", "oracle", "|diff|"),
+                 error: np.ndarray | None = None):
+    """A PIL image: tested image, reference, and the diff heatmap, labelled, 8-bit clamped.
+    ``error``: the (H, W) :func:`error_map`, if known."""
     from PIL import Image, ImageDraw
 
     from ..imageio import to_rgba8
 
     tiles = [Image.fromarray(to_rgba8(image)[..., :3]), Image.fromarray(to_rgba8(reference)[..., :3]),
-             diff_heatmap(image, reference, tol)]
+             diff_heatmap(image, reference, tol, error=error)]
     label_h = 16
     width = sum(t.width for t in tiles) + 8 * (len(tiles) - 1)
     height = max(t.height for t in tiles) + label_h
