@@ -14,7 +14,7 @@ MODELS := models/cube.obj models/quad.obj models/sphere_high.obj models/sphere_l
 PHONGPACK_EXTRA_MODELS ?=
 VARIANTS := gouraud phong blinn-phong mirror glass dispersion
 
-.PHONY: demo test system-deps venv webgl-deps dist dist-check models bench figures device-check example-c porting clean
+.PHONY: demo test test-slow system-deps venv webgl-deps dist dist-check models bench figures device-check example-c porting clean
 
 ## demo: backends, then every bundled model rendered in every variant into out/ and checked
 ## pixel by pixel against the oracle (report with pictures in out/check-<model>/); the light
@@ -43,6 +43,11 @@ demo: venv
 ## test: the whole test suite (what .ci/run calls)
 test: venv webgl-deps
 	$(BIN)/python -m pytest -q
+
+## test-slow: the tests marked slow: check of every bundled (and PHONGPACK_EXTRA_MODELS) model at
+## 512 to 4096 pixels, the mutants at 2048 (about an hour on 2 cores)
+test-slow: venv
+	$(BIN)/python -m pytest -q -m slow -n 2
 
 system-deps:
 	@PYTHON=$(PYTHON) bash .ci/system-deps
@@ -75,13 +80,14 @@ dist-check: venv
 models: venv
 	$(BIN)/python models/make_models.py
 
-## bench: phongpack vs pyrender frames per second (and by triangle count); a million triangles end to end; a 1,000-frame soak; the oracle; the environment variants; light types; regress, check and plugin throughput; start-up; the C example and the WebGL2 page
+## bench: phongpack vs pyrender frames per second (and by triangle count); a million triangles end to end; a 1,000-frame soak; the oracle; check's seconds per megapixel and memory by size; the environment variants; light types; regress, check and plugin throughput; start-up; the C example and the WebGL2 page
 bench: venv webgl-deps
 	$(BIN)/python bench/bench_render.py
 	$(BIN)/python bench/bench_render.py --scale
 	$(BIN)/python bench/bench_million.py
 	$(BIN)/python bench/soak.py
 	$(BIN)/python bench/bench_oracle.py
+	$(BIN)/python bench/bench_check.py
 	$(BIN)/python bench/bench_environment.py
 	$(BIN)/python bench/bench_lights.py
 	$(BIN)/python bench/bench_compare.py

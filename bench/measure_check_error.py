@@ -64,9 +64,10 @@ def lights_around(centre: np.ndarray, radius: float, count: int) -> tuple[Light,
 
 
 def judged_error(renderer, loaded, frame, variant, source, vis, neighbours) -> float:
-    """The error the max-abs gate must stay above: the (SLACK_PIXELS + 1)-th largest gated error."""
-    r = check_variant(renderer, loaded, frame, variant, None, source, vis=vis, max_abs=1e30,
-                      neighbours=neighbours)
+    """The error the max-abs gate must stay above: the (SLACK_PIXELS + 1)-th largest gated error,
+    the other triangles raycast admits allowed but not the footprint allowance (measured apart,
+    bench/measure_env_error.py): what the gate alone must hold."""
+    r = check_variant(renderer, loaded, frame, variant, None, source, vis=vis, max_abs=1e30)
     details = shade_details(loaded, frame, vis, variant, None)
     alternatives = [shade_visibility(loaded, frame, n, variant, None) for n in neighbours or [] if n.covered.any()]
     shininess = max(m.shininess for m in frame.materials)
@@ -96,12 +97,17 @@ def clean(renderer: phongpack.Renderer, quick: bool) -> None:
                                       lights=lights_around(centre, radius, count), width=size, height=size)
                     loaded, frame = renderer.resolve(base, scene)
                     for source in SOURCES:
-                        vis = compute_visibility(source, loaded, frame, renderer)
+                        # gpu: the ID pass drawn as each variant draws (Gouraud in one pass).
+                        splits = (True, False) if source == "gpu" else (True,)
+                        visibilities = {split: compute_visibility(source, loaded, frame, renderer, split)
+                                        for split in splits}
+                        vis = visibilities[True]
                         neighbours = edge_neighbours(loaded, frame, vis) if source == "raycast" else None
                         if neighbours:
                             alt_pixels += sum(int(n.covered.sum()) for n in neighbours)
                         for variant in VARIANTS:
-                            value = judged_error(renderer, loaded, frame, variant, source, vis, neighbours)
+                            seen = visibilities[variant != "gouraud" or source != "gpu"]
+                            value = judged_error(renderer, loaded, frame, variant, source, seen, neighbours)
                             key = (source, shininess)
                             if value > worst[key][0]:
                                 worst[key] = (value, f"{path.name} {size}px {'rig' if count == 0 else f'{count}L'} {variant}")

@@ -1,0 +1,129 @@
+"""What `phongpack check` costs: seconds per megapixel for each variant and visibility source,
+and the memory a check holds, by image size.
+
+1. Time: the bunny (PHONGPACK_EXTRA_MODELS/bunny.ply; models/sphere_high.obj without it) at
+   1024 and 4096 pixels a side, every variant, both sources, in this process: the visibility
+   once per source (the ID pass, or every pixel's ray), then each variant's GPU image, oracle and
+   comparison. Prints seconds per megapixel (of the image, covered or not).
+2. Memory: `phongpack check MODEL` of every variant, as a user runs it, in a child process per
+   size and source, and `phongpack check CASES` and `phongpack regress CASES` over a cases file
+   of two cases of the largest size; prints each child's peak resident memory (ru_maxrss) and,
+   against the smallest size's, the bytes it adds per pixel.
+
+    PHONGPACK_EXTRA_MODELS=/path/to/meshes python bench/bench_check.py [--quick] [--sizes 1024 4096]
+        [--memory-sizes 256 1024 2048 4096] [--no-memory] [--no-time]
+
+``--quick``: time at 512 only and measure memory at 256 and 1024.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "harness"))
+sys.path.insert(0, str(ROOT / "bench"))
+
+import phongpack  # noqa: E402
+from arguments import after  # noqa: E402
+from phongpack.model.scene import Scene  # noqa: E402
+from phongpack.model.variants import VARIANTS  # noqa: E402
+from phongpack.verify.check import check_variant, compute_visibility  # noqa: E402
+
+SOURCES = ("gpu", "raycast")
+
+
+def model() -> Path:
+    """The bunny when PHONGPACK_EXTRA_MODELS has it, else the bundled high-resolution sphere."""
+    extra = os.environ.get("PHONGPACK_EXTRA_MODELS")
+    if extra and (Path(extra) / "bunny.ply").exists():
+        return Path(extra) / "bunny.ply"
+    return ROOT / "models" / "sphere_high.obj"
+
+
+def values(argv: list[str], flag: str, default: tuple[int, ...]) -> tuple[int, ...]:
+    """The integers after ``flag``, or ``default``."""
+    given = after(argv, flag)
+    return default if given is None else tuple(int(v) for v in given)
+
+
+def timing(path: Path, sizes: tuple[int, ...]) -> None:
+    """Part 1: seconds per megapixel, per size, source and variant."""
+    print(f"\n1. check time, {path.name}, every variant; seconds per megapixel of the image")
+    print(f"{'size':>5} {'source':<8} {'visibility':>10} " + " ".join(f"{v:>11}" for v in VARIANTS))
+    with phongpack.Renderer(backend="egl") as renderer:
+        base = phongpack.load_mesh(path)
+        for size in sizes:
+            loaded, frame = renderer.resolve(base, Scene(width=size, height=size))
+            megapixels = size * size / 1e6
+            for source in SOURCES:
+                renderer.render(loaded, Scene(width=size, height=size), shading="gouraud")  # programs and target made
+                renderer.render(loaded, Scene(width=size, height=size), shading="phong")
+                visibilities = {}
+                start = time.perf_counter()
+                for split in ((True, False) if source == "gpu" else (True,)):
+                    visibilities[split] = compute_visibility(source, loaded, frame, renderer, split)
+                seen = (time.perf_counter() - start) / megapixels
+                row = []
+                for variant in VARIANTS:
+                    split = variant != "gouraud" if source == "gpu" else True
+                    start = time.perf_counter()
+                    check_variant(renderer, loaded, frame, variant, None, source, vis=visibilities[split], images=False)
+                    row.append((time.perf_counter() - start) / megapixels)
+                print(f"{size:>5} {source:<8} {seen:>10.2f} " + " ".join(f"{t:>11.2f}" for t in row), flush=True)
+
+
+def peak_rss(command: list[str]) -> tuple[int, float, int]:
+    """(peak resident bytes, seconds, exit status) of ``command`` run as a child process."""
+    start = time.perf_counter()
+    child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(child.pid, 0)
+    child.stderr.close()
+    return usage.ru_maxrss * 1024, time.perf_counter() - start, os.waitstatus_to_exitcode(status)
+
+
+def memory(path: Path, sizes: tuple[int, ...]) -> None:
+    """Part 2: peak resident memory of the commands, per size."""
+    cli = [sys.executable, "-m", "phongpack"]
+    print(f"\n2. peak resident memory (ru_maxrss) of `phongpack check {path.name}` (every variant) by size;"
+          f" bytes per pixel against the {sizes[0]} px run")
+    print(f"{'command':<26} {'size':>5} {'peak MB':>9} {'B/px added':>10} {'s':>6} {'exit':>4}")
+    for source in SOURCES:
+        first = None
+        for size in sizes:
+            rss, seconds, code = peak_rss(cli + ["check", str(path), "--size", f"{size}x{size}", "--visibility", source])
+            first = first or (rss, size)
+            added = (rss - first[0]) / max(size * size - first[1] ** 2, 1) if size != first[1] else 0.0
+            print(f"{'check --visibility ' + source:<26} {size:>5} {rss / 1e6:>9.0f} {added:>10.0f} {seconds:>6.1f} {code:>4}",
+                  flush=True)
+    size = sizes[-1]
+    with tempfile.TemporaryDirectory() as tmp:
+        cases = Path(tmp) / "cases.toml"
+        cases.write_text(f'[defaults]\nsize = "{size}x{size}"\n\n'
+                         f'[[cases]]\nname = "phong"\nmodel = "{path}"\nshading = "phong"\n\n'
+                         f'[[cases]]\nname = "glass"\nmodel = "{path}"\nshading = "glass"\n')
+        for label, command in (("check CASES", ["check", str(cases)]),
+                               ("regress CASES --update", ["regress", str(cases), "--update"]),
+                               ("regress CASES", ["regress", str(cases)]),
+                               ("regress CASES --report", ["regress", str(cases), "--report", str(Path(tmp) / "report")])):
+            rss, seconds, code = peak_rss(cli + command)
+            print(f"{label:<26} {size:>5} {rss / 1e6:>9.0f} {'':>10} {seconds:>6.1f} {code:>4}", flush=True)
+
+
+def main() -> None:
+    argv = sys.argv[1:]
+    quick = "--quick" in argv
+    path = model()
+    if "--no-time" not in argv:
+        timing(path, values(argv, "--sizes", (512,) if quick else (1024, 4096)))
+    if "--no-memory" not in argv:
+        memory(path, values(argv, "--memory-sizes", (256, 1024) if quick else (256, 1024, 2048, 4096)))
+
+
+if __name__ == "__main__":
+    main()
