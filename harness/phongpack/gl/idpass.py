@@ -76,8 +76,12 @@ def gpu_visibility(renderer: "Renderer", loaded: LoadedMesh, frame: Frame, split
             for buf in buffers:
                 buf.release()
     triangle = np.rint(ids[..., 2]).astype(np.int64) - 1
-    b0 = ids[..., 0].astype(np.float64)
-    b1 = ids[..., 1].astype(np.float64)
-    barycentric = np.stack([b0, b1, 1.0 - b0 - b1], axis=-1)
+    # Filled in place: a 4096-pixel image's temporaries would add as much again as it holds.
+    barycentric = np.empty(ids.shape[:2] + (3,))
+    barycentric[..., 0] = ids[..., 0]
+    barycentric[..., 1] = ids[..., 1]
+    del ids
+    np.subtract(1.0, barycentric[..., 0], out=barycentric[..., 2])
+    barycentric[..., 2] -= barycentric[..., 1]
     barycentric[triangle < 0] = 0.0
     return Visibility(triangle=triangle, barycentric=barycentric, source="gpu")

@@ -51,9 +51,12 @@ if TYPE_CHECKING:  # pragma: no cover
 
 #: float32's unit roundoff (half the spacing of floats at 1).
 EPS32 = 2.0 ** -24
-#: Units of EPS32 per pixel of distance from the framebuffer origin.
-C_ORIGIN = 64.0
-#: Units of EPS32 per unit of sliver factor times pixel of extent.
+#: Units of EPS32 per pixel of distance from the framebuffer origin, and per unit of sliver
+#: factor times pixel of extent. bench/measure_env_error.py over the bundled and real models at
+#: 256 to 4096 px and the trimesh project's 96 test models at 512 px, both visibility sources and
+#: every variant: the shift the worst image needs (its third largest, check allows two stray
+#: pixels) is at most 0.39 of this rule's (gpu; raycast 0.23): 2.6 times the largest need.
+C_ORIGIN = 4.0
 C_SHAPE = 16.0
 #: Directions probed around the pixel centre.
 PROBES = 8

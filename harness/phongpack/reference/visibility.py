@@ -227,18 +227,15 @@ def coincident_twins(loaded: LoadedMesh, frame: Frame, vis: Visibility, most: in
 DEPTH_TIE_STEPS = 8
 
 
-def _tie_index(loaded: LoadedMesh, models: tuple[np.ndarray, ...]):
-    """What :func:`tie_alternatives` searches: the faces' unit normals (F, 3), their planes'
-    offsets (F,), and per size class of face (the largest distance from centroid to corner,
-    in powers of two) a k-d tree of the centroids with that class's largest such distance."""
+def _nearby_index(loaded: LoadedMesh, models: tuple[np.ndarray, ...]):
+    """What :func:`nearby_alternatives` searches: per size class of face (the largest distance
+    from centroid to corner, in powers of two) a k-d tree of the centroids, the faces, and that
+    class's largest such distance; and which faces have an area (a plane)."""
     from scipy.spatial import cKDTree
 
     world = world_points(loaded, models)
     corners = world[loaded.faces]  # (F, 3, 3)
-    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    length = np.linalg.norm(normal, axis=1)
-    normal = normal / np.where(length > 0, length, 1.0)[:, None]
-    offset = np.einsum("ij,ij->i", normal, corners[:, 0])
+    solid = np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1) > 0
     centroid = corners.mean(axis=1)
     reach = np.linalg.norm(corners - centroid[:, None], axis=2).max(axis=1)
     size_class = np.floor(np.log2(np.maximum(reach, 1e-300))).astype(np.int64)
@@ -246,31 +243,42 @@ def _tie_index(loaded: LoadedMesh, models: tuple[np.ndarray, ...]):
     for c in np.unique(size_class):
         members = np.flatnonzero(size_class == c)
         classes.append((cKDTree(centroid[members]), members, float(reach[members].max())))
-    return normal, offset, length > 0, classes
+    return classes, solid
 
 
-_ties = LastOf(_tie_index)
+_nearby = LastOf(_nearby_index)
 
 
-def tie_alternatives(loaded: LoadedMesh, frame: Frame, triangles: np.ndarray, barycentric: np.ndarray) -> Alternatives:
-    """The other faces through the point at barycentrics (K, 3) of triangles (K,) that tie with
-    it in depth: faces whose plane passes within the depth buffer's resolution there and which
-    contain the point (coplanar, overlapping faces of different parts of a model, as a CAD
-    assembly or a boolean test has). Which of them the GPU keeps is decided by rounding, pixel
-    by pixel (z-fighting), and a ray cannot know which. The resolution at eye depth z is
-    DEPTH_TIE_STEPS * 2^-24 * z^2 (1/near - 1/far), a 24-bit depth buffer's steps there."""
-    normal, offset, solid, classes = _ties(loaded, frame)
+def nearby_alternatives(loaded: LoadedMesh, frame: Frame, pixels: np.ndarray, triangles: np.ndarray,
+                        barycentric: np.ndarray, within_px: float) -> Alternatives:
+    """Other faces the rasteriser may rightly show at pixels (K,) whose rays hit triangles (K,)
+    at barycentrics (K, 3), found near the hit point: faces whose plane the pixel centre's ray
+    meets no farther than the depth buffer's resolution behind the hit, at a point inside the
+    face or within ``within_px`` pixels of it on the screen.
+
+    That is two things a ray cannot decide. Coplanar, overlapping faces of different parts of a
+    model (a CAD assembly, a boolean test) z-fight: the GPU keeps one or the other pixel by pixel
+    as the rounding of each one's depth decides. And a face thinner than a pixel whose edge passes
+    by the centre, next to the face the ray hit (a crack or T-junction of a scan, a sliver), may be
+    rasterised over it; rays moved a fraction of a pixel can step over such a face. The
+    resolution at eye depth z is DEPTH_TIE_STEPS * 2^-24 * z^2 (1/near - 1/far), a 24-bit depth
+    buffer's steps there. Only faces within their own size of the hit point are looked at: one
+    far in front whose edge passes by the centre is what :func:`edge_alternatives` finds."""
+    classes, solid = _nearby(loaded, frame)
     world = world_positions(loaded, frame)
     triangles = np.asarray(triangles)
     faces = loaded.faces
     points = np.einsum("nk,nkj->nj", np.asarray(barycentric), world[faces[triangles]])
     eye = np.asarray(frame.camera.eye, dtype=np.float64)
-    depth = (points - eye) @ (-frame.view[2, :3])
+    forward = -frame.view[2, :3]
+    depth = (points - eye) @ forward
     near, far = frame.camera.near, frame.camera.far
     tolerance = DEPTH_TIE_STEPS * 2.0 ** -24 * depth ** 2 * (1.0 / near - 1.0 / far)
+    # A pixel's footprint in world units at that depth, for the search radius.
+    pixel_size = depth * 2.0 / (frame.projection[1, 1] * frame.height)
     at_list, tri_list = [], []
     for tree, members, reach in classes:
-        for k, found in enumerate(tree.query_ball_point(points, reach + tolerance)):
+        for k, found in enumerate(tree.query_ball_point(points, reach + tolerance + within_px * pixel_size)):
             if found:
                 at_list.append(np.full(len(found), k, dtype=np.int64))
                 tri_list.append(members[np.asarray(found, dtype=np.int64)])
@@ -279,15 +287,19 @@ def tie_alternatives(loaded: LoadedMesh, frame: Frame, triangles: np.ndarray, ba
     at, other = np.concatenate(at_list), np.concatenate(tri_list)
     keep = (other != triangles[at]) & solid[other]
     at, other = at[keep], other[keep]
-    keep = np.abs(np.einsum("ij,ij->i", normal[other], points[at]) - offset[other]) <= tolerance[at]
-    at, other = at[keep], other[keep]
     if not len(at):
         return Alternatives.join([])
-    import trimesh
-
-    bary = trimesh.triangles.points_to_barycentric(world[faces[other]], points[at])
-    inside = (bary >= -1e-9).all(axis=1)
-    return Alternatives(at[inside], other[inside], bary[inside])
+    pixel = np.asarray(pixels)[at]
+    bary = plane_barycentrics(loaded, frame, pixel, other)
+    there = np.einsum("nk,nkj->nj", bary, world[faces[other]])
+    seen_depth = (there - eye) @ forward
+    # Within within_px of the face: each barycentric at least -within_px times its change per pixel.
+    step = np.zeros(len(at))
+    for offset in ((1.0, 0.0), (0.0, 1.0)):
+        step = np.maximum(step, np.abs(plane_barycentrics(loaded, frame, pixel, other, offset) - bary).max(axis=1))
+    keep = ((bary >= -within_px * step[:, None] - 1e-12).all(axis=1)
+            & (seen_depth <= depth[at] + tolerance[at]) & (seen_depth >= near))
+    return Alternatives(at[keep], other[keep], bary[keep])
 
 
 #: Rays cast per call into Embree: the working arrays of one call stay a few tens of MB.

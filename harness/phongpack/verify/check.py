@@ -36,7 +36,7 @@ from ..model.variants import ENVIRONMENT_VARIANTS, VARIANTS
 from ..reference import footprint
 from ..reference.oracle import TILE, PixelShader, fill_background
 from ..reference.visibility import (Alternatives, Visibility, edge_alternatives, raycast_visibility,
-                                    tie_alternatives, twin_alternatives)
+                                    nearby_alternatives, twin_alternatives)
 from .metrics import Metrics, diff_heatmap, png_bytes, side_by_side
 
 #: Per-channel tolerance on linear colour: 0.3% of mid-grey is 1.5e-3; float32 errors measured
@@ -60,7 +60,7 @@ DEFAULT_MAX_ABS: dict[str, tuple[float, float]] = {"gpu": (2.5e-4, 2e-7), "rayca
 #: the triangle across it (the rasteriser snaps vertices to a sub-pixel grid, 1/256 px on llvmpipe).
 EDGE_OFFSET_PX = 1 / 64
 #: What raycast visibility admits besides the ray's own triangle (:func:`admissible`).
-ADMISSIBLE = ("edges", "twins", "ties")
+ADMISSIBLE = ("edges", "twins", "nearby")
 
 
 #: Bytes a check holds per pixel of the image, from bench/bench_check.py's peak resident memory
@@ -132,16 +132,17 @@ def admissible(loaded: LoadedMesh, frame: Frame, pixels: np.ndarray, triangles: 
                barycentric: np.ndarray, admit: tuple[str, ...] = ADMISSIBLE) -> Alternatives:
     """The other triangles a rasteriser may rightly have given pixels (K,) whose rays hit
     triangles (K,) at barycentrics (K, 3): across an edge within EDGE_OFFSET_PX of the centre
-    ("edges"), the triangles with the very same corners ("twins") and other faces through the
-    same point within the depth buffer's resolution ("ties": coplanar overlapping parts). Found
-    by rays and geometry alone, so raycast visibility stays independent of GL."""
+    ("edges"), the triangles with the very same corners ("twins") and other faces at the hit
+    point's depth that contain the centre or pass within EDGE_OFFSET_PX of it ("nearby":
+    coplanar overlapping parts, slivers along a crack). Found by rays and geometry alone, so
+    raycast visibility stays independent of GL."""
     parts = []
     if "edges" in admit:
         parts.append(edge_alternatives(loaded, frame, pixels, triangles, EDGE_OFFSET_PX))
     if "twins" in admit:
         parts.append(twin_alternatives(loaded, frame, triangles, barycentric))
-    if "ties" in admit:
-        parts.append(tie_alternatives(loaded, frame, triangles, barycentric))
+    if "nearby" in admit:
+        parts.append(nearby_alternatives(loaded, frame, pixels, triangles, barycentric, EDGE_OFFSET_PX))
     return Alternatives.join(parts)
 
 
@@ -442,15 +443,16 @@ def iter_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: l
     for variant in variants:  # compile first: a bad shader fails fast
         programs = renderer.programs_for(specs[variant], loaded, len(frame.lights), frame.materials, lighting)
         splits[variant] = renderer.splits(programs)
-    # One visibility for every variant: raycast's, or an ID pass per draw strategy the variants use.
-    visibilities: dict[bool, Visibility] = {}
+    # One visibility for every variant: raycast's, or an ID pass per draw strategy the variants use
+    # (one held at a time: the default order draws Gouraud's one pass first, then the others').
+    vis, vis_split = None, None
     for variant in variants:
         split = splits[variant] if visibility_source == "gpu" else True
-        if split not in visibilities:
-            visibilities[split] = compute_visibility(visibility_source, loaded, frame, renderer, split)
+        if vis is None or split != vis_split:
+            vis = None  # drop the old one first: two whole-image visibilities at once are not needed
+            vis, vis_split = compute_visibility(visibility_source, loaded, frame, renderer, split), split
         yield check_variant(renderer, loaded, frame, variant, specular, visibility_source, tol, max_over,
-                            max_coverage_mismatch, vis=visibilities[split], spec=specs[variant], max_abs=max_abs,
-                            images=images)
+                            max_coverage_mismatch, vis=vis, spec=specs[variant], max_abs=max_abs, images=images)
 
 
 def run_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: list[str], specular: str | None = None,
