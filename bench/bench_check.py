@@ -103,6 +103,12 @@ def memory(path: Path, sizes: tuple[int, ...]) -> None:
                   flush=True)
     size = sizes[-1]
     with tempfile.TemporaryDirectory() as tmp:
+        # A report of every variant (npy and PNG files of each) costs its files' disk too.
+        rss, seconds, code = peak_rss(cli + ["check", str(path), "--size", f"{size}x{size}",
+                                             "--report", str(Path(tmp) / "report")])
+        added = (rss - first[0]) / max(size * size - first[1] ** 2, 1)
+        print(f"{'check --report':<26} {size:>5} {rss / 1e6:>9.0f} {added:>10.0f} {seconds:>6.1f} {code:>4}", flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
         cases = Path(tmp) / "cases.toml"
         cases.write_text(f'[defaults]\nsize = "{size}x{size}"\n\n'
                          f'[[cases]]\nname = "phong"\nmodel = "{path}"\nshading = "phong"\n\n'

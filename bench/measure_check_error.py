@@ -71,7 +71,7 @@ def judged_error(renderer, loaded, frame, variant, source, vis, neighbours) -> f
     details = shade_details(loaded, frame, vis, variant, None)
     alternatives = [shade_visibility(loaded, frame, n, variant, None) for n in neighbours or [] if n.covered.any()]
     shininess = max(m.shininess for m in frame.materials)
-    excuse = details.jump > min(DEFAULT_TOL, default_max_abs(source, shininess))  # as check_variant
+    excuse = details.jump > min(DEFAULT_TOL, default_max_abs(source, shininess))  # one material: as check_variant
     errors = np.sort(gated_error(r.gpu, r.oracle, alternatives, excuse, details.slack).ravel())
     return float(errors[-1 - SLACK_PIXELS])
 

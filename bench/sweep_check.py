@@ -10,7 +10,7 @@ pixel's error. Then a summary: files, checks, and every FAIL.
 
     python bench/sweep_check.py DIR [--sizes 96 512] [--visibility gpu raycast] [--quiet]
 
-DIR is any folder of models: the trimesh project's test models (its ``models/`` folder, 96 files
+DIR is any folder of models: the trimesh project's test models (its ``models/`` folder, 106 files
 that load), the real models of PHONGPACK_EXTRA_MODELS, or the bundled ``models/``. ``--quiet``
 prints the FAIL rows and the summary only.
 """
@@ -46,7 +46,7 @@ def options(argv: list[str]) -> tuple[Path, tuple[int, ...], tuple[str, ...], bo
 def main() -> None:
     folder, sizes, sources, quiet = options(sys.argv[1:])
     warnings.simplefilter("ignore")  # trimesh's and numpy's warnings about odd files are not the table
-    fails, checks, files = [], 0, 0
+    fails, refused, checks, files = [], [], 0, 0
     start = time.perf_counter()
     print(f"{'file':<34} {'size':>5} {'source':<8} {'variant':<12} {'result':<6} {'gated':>9} {'gate':>9} "
           f"{'allowed px':>10} {'largest':>9}")
@@ -65,7 +65,8 @@ def main() -> None:
                         loaded, frame = renderer.resolve(base, Scene(width=size, height=size))
                         results = run_check(renderer, loaded, frame, list(VARIANTS), visibility_source=source)
                     except PhongpackError as exc:  # what check refuses in one line (exit 2): not a FAIL
-                        print(f"{path.name[:34]:<34} {size:>5} {source:<8} refused: {exc}")
+                        refused.append(f"{path.name[:34]:<34} {size:>5} {source:<8} refused: {exc}")
+                        print(refused[-1])
                         continue
                     for r in results:
                         checks += 1
@@ -77,8 +78,8 @@ def main() -> None:
                         if not quiet or not r.passed:
                             print(row, flush=True)
     print(f"\n{files} files, {checks} checks ({len(VARIANTS)} variants x {len(sizes)} sizes x {len(sources)} "
-          f"sources each), {len(fails)} FAIL, {time.perf_counter() - start:.0f} s")
-    for row in fails:
+          f"sources each), {len(fails)} FAIL, {len(refused)} refused, {time.perf_counter() - start:.0f} s")
+    for row in fails + refused:
         print(row)
 
 

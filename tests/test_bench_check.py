@@ -36,7 +36,7 @@ def test_sweep_prints_a_row_per_variant_and_no_false_fail(tmp_path):
     assert len(rows) == 2 * 2 * 2 * 6  # files x sizes x sources x variants
     assert {r[4] for r in rows} == {"pass"}
     assert all(float(r[5]) <= float(r[6]) for r in rows)  # the largest judged error is under its gate
-    assert "2 files, 48 checks (6 variants x 2 sizes x 2 sources each), 0 FAIL" in out
+    assert "2 files, 48 checks (6 variants x 2 sizes x 2 sources each), 0 FAIL, 0 refused" in out
 
 
 def test_footprint_measurement_prints_its_tables(tmp_path):

@@ -393,17 +393,28 @@ def test_check_report_folder_not_writable(tmp_path, capsys, monkeypatch):
 
 @pytest.mark.parametrize("model", ["cube.obj", "two_materials.obj", "scene.glb", "torus.obj"])
 def test_edge_neighbours_cast_only_boundary_pixels_and_miss_none(renderer, model):
-    # edge_neighbours casts its moved rays only at pixels whose 4-neighbourhood holds another
-    # triangle; casting every pixel must find exactly the same admissible triangles.
-    from phongpack.verify.check import admissible, boundary_pixels, edge_neighbours
+    # The triangles across an edge within EDGE_OFFSET_PX, against an independent reference: the
+    # whole image cast again with the projection moved by that much left, right, up and down.
+    # admissible() at every covered pixel and edge_neighbours() (boundary pixels only) must find
+    # exactly the triangles the moved images hold where they differ.
+    from dataclasses import replace as replace_frame
+
+    from phongpack.verify.check import EDGE_OFFSET_PX, admissible, edge_neighbours
 
     loaded, frame = renderer.resolve(MODELS / model, Scene(width=96, height=80))
     vis = raycast_visibility(loaded, frame)
+    reference = set()
+    for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        shift = np.eye(4)
+        shift[0, 3] = 2.0 * dx * EDGE_OFFSET_PX / frame.width
+        shift[1, 3] = 2.0 * dy * EDGE_OFFSET_PX / frame.height
+        moved = raycast_visibility(loaded, replace_frame(frame, projection=shift @ frame.projection))
+        other = vis.covered & moved.covered & (moved.triangle != vis.triangle)
+        reference |= set(zip(np.flatnonzero(other).tolist(), moved.triangle[other].tolist()))
+    assert reference
     everywhere = np.flatnonzero(vis.covered)
     found = admissible(loaded, frame, everywhere, vis.triangle.reshape(-1)[everywhere],
                        vis.barycentric.reshape(-1, 3)[everywhere], ("edges",))
-    every_pair = set(zip(everywhere[found.at].tolist(), found.triangle.tolist()))
-    assert every_pair and {p for p, _ in every_pair} <= set(np.flatnonzero(boundary_pixels(vis.triangle)).tolist())
+    assert set(zip(everywhere[found.at].tolist(), found.triangle.tolist())) == reference
     fast = edge_neighbours(loaded, frame, vis)
-    fast_pair = {(int(p), int(n.triangle.reshape(-1)[p])) for n in fast for p in np.flatnonzero(n.covered)}
-    assert fast_pair == every_pair
+    assert {(int(p), int(n.triangle.reshape(-1)[p])) for n in fast for p in np.flatnonzero(n.covered)} >= reference

@@ -373,6 +373,7 @@ def cmd_check(args: argparse.Namespace) -> int:
                 if pictures is not None:
                     pictures.add(result)
                 results.append(result.without_images())
+                del result  # before the next variant is drawn: one variant's images at a time
             notes = renderer.program_notes(renderer.last_program, spec.interface, loaded, variants[-1])
             context = {"model": str(args.model), "scene": str(args.scene) if args.scene else None,
                        "visibility": args.visibility, "size": [frame.width, frame.height], "lights": len(frame.lights),
@@ -448,6 +449,7 @@ def _check_cases(args: argparse.Namespace) -> int:
                 if pictures is not None:
                     pictures.add(result.entry())
                 results.append(result.without_images())
+                del result  # before the next case is drawn: one case's images at a time
             read = renderer.files_read()
             folder = renderer.shaders
             gl_renderer = renderer.info["GL_RENDERER"]

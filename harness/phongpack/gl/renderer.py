@@ -440,7 +440,7 @@ class Renderer:
                 # GL's size limits pass (resolve checks them), yet a driver may refuse a target
                 # by its bytes: llvmpipe makes none of 2 GiB or more (2^27 RGBA32F pixels).
                 mib = width * height * 16 / 2**20
-                raise SceneError(f"render.width x render.height: {width}x{height} needs a {mib:.0f} MiB float32 "
+                raise SceneError(f"{opt('size')} {width}x{height}: needs a {mib:.0f} MiB float32 "
                                  f"render target, which this GL ({self.info['GL_RENDERER']}) cannot make ({exc}); "
                                  f"expected a smaller size" + (" (llvmpipe: under 2 GiB, 2^27 pixels)"
                                                                if "llvmpipe" in self.info["GL_RENDERER"] else "")

@@ -22,11 +22,12 @@ shaded at by a fraction of a pixel, and by more at some pixels than at others:
 
 So the GPU's point lies within
 
-    s = EPS32 * (C_ORIGIN * R + C_SHAPE * S * L)     (pixels; at most L)
+    s = EPS32 * (C_ORIGIN * R + C_SHAPE * S * L)     (pixels; at most L and MAX_SHIFT_PX)
 
 of the pixel centre's, on the triangle's plane, and the allowance at a pixel is the largest
 change of the oracle's colour between the pixel centre's point and the points s away in eight
-directions, plus the largest change when the interpolated normal alone turns as far as its
+directions (at a sub-pixel distance the colour changes monotonically but where the equation
+jumps, so that is the largest change within s), plus the largest change when the interpolated normal alone turns as far as its
 components' own roundings can turn it (:func:`normal_turn`; :func:`allowance`). That change is
 whatever the equation does there: a fast
 highlight, a texel edge of a map, a sharp edge of the environment seen in a mirror, the n.l gate
@@ -53,11 +54,15 @@ if TYPE_CHECKING:  # pragma: no cover
 EPS32 = 2.0 ** -24
 #: Units of EPS32 per pixel of distance from the framebuffer origin, and per unit of sliver
 #: factor times pixel of extent. bench/measure_env_error.py over the bundled and real models at
-#: 256 to 4096 px and the trimesh project's 96 test models at 512 px, both visibility sources and
+#: 256 to 4096 px and the trimesh project's test models (106 that load) at 512 px, both sources and
 #: every variant: the shift the worst image needs (its third largest, check allows two stray
 #: pixels) is at most 0.39 of this rule's (gpu; raycast 0.23): 2.6 times the largest need.
 C_ORIGIN = 4.0
 C_SHAPE = 16.0
+#: The most any pixel's shift may be (pixels): no image measured needs more but for its two
+#: stray pixels (the largest third need is 0.07 px), and a sliver's shape term can reach
+#: pixels, where its plane would show anything.
+MAX_SHIFT_PX = 0.25
 #: Directions probed around the pixel centre.
 PROBES = 8
 
@@ -65,13 +70,13 @@ PROBES = 8
 def window_shape(loaded: LoadedMesh, frame: Frame, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The window-space shape of triangles (K,): ((K,) sliver factor, longest edge squared over
     twice the area, 1.15 for an equilateral triangle and inf for one seen edge-on; (K,) longest
-    edge in pixels). A triangle with a corner behind the eye is clipped by the GPU into pieces
-    whose shape is not this one: it gets a sliver factor of 0 (the origin term alone)."""
+    edge in pixels). A triangle with a corner in front of the near plane is clipped by the GPU
+    into pieces whose shape is not this one: it gets a sliver factor of 0 (the origin term alone)."""
     world = world_positions(loaded, frame)
     corners = world[loaded.faces[np.asarray(triangles)]]  # (K, 3, 3)
     clip = np.concatenate([corners, np.ones(corners.shape[:2] + (1,))], axis=-1) @ (frame.projection @ frame.view).T
     w = clip[..., 3]
-    ahead = (w > 0).all(axis=1)
+    ahead = ((clip[..., 2] >= -w) & (w > 0)).all(axis=1)  # GL clips at z_clip = -w, the near plane
     xy = clip[..., :2] / np.where(w > 0, w, 1.0)[..., None]
     xy = (xy + 1.0) * 0.5 * np.array([frame.width, frame.height], dtype=np.float64)
     edges = xy[:, [1, 2, 0]] - xy  # (K, 3, 2)
@@ -93,8 +98,9 @@ def shift_px(loaded: LoadedMesh, frame: Frame, pixels: np.ndarray, triangles: np
     with np.errstate(invalid="ignore"):
         shape = np.where(np.isfinite(sliver), sliver * longest, np.inf)
     shift = EPS32 * (C_ORIGIN * origin + C_SHAPE * shape)
-    # Beyond the triangle's own extent the plane shows nothing the triangle could.
-    return np.minimum(shift, np.maximum(longest, EPS32 * C_ORIGIN * origin))
+    # Beyond the triangle's own extent the plane shows nothing the triangle could, and beyond
+    # MAX_SHIFT_PX nothing was measured to need it.
+    return np.minimum(np.minimum(shift, np.maximum(longest, EPS32 * C_ORIGIN * origin)), MAX_SHIFT_PX)
 
 
 def normal_turn(shader: "PixelShader", pixels: np.ndarray, triangles: np.ndarray, barycentric: np.ndarray,

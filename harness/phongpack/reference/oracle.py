@@ -614,7 +614,7 @@ def render(mesh: "LoadedMesh | trimesh.Trimesh | str | Path", scene: "Scene | st
     elif visibility == "gpu":
         if renderer is None:
             raise PhongpackError("visibility gpu: needs a Renderer (a GL context)")
-        vis = renderer.id_pass(loaded, frame)
+        vis = renderer.id_pass(loaded, frame, split=shading != "gouraud")  # as the image is drawn
     else:
         raise PhongpackError(f"visibility: expected gpu or raycast; got {visibility!r}")
     return shade_visibility(loaded, frame, vis, shading, specular)

@@ -199,18 +199,16 @@ def twin_alternatives(loaded: LoadedMesh, frame: Frame, triangles: np.ndarray, b
     return Alternatives.join(parts)
 
 
-def coincident_twins(loaded: LoadedMesh, frame: Frame, vis: Visibility, most: int = 3) -> list[Visibility]:
-    """:func:`twin_alternatives` of every covered pixel of ``vis``, as whole-image visibilities:
-    up to ``most``, one per extra twin (triangle -1 where a pixel has none)."""
-    pixels = np.flatnonzero(vis.covered)
-    found = twin_alternatives(loaded, frame, vis.triangle.reshape(-1)[pixels],
-                              vis.barycentric.reshape(-1, 3)[pixels], most)
-    out = []
-    seen = np.zeros(len(pixels), dtype=np.int64)  # twins so far per pixel: the k-th goes to image k
-    rank = np.empty(len(found.at), dtype=np.int64)
-    for j, at in enumerate(found.at):
+def as_visibilities(found: Alternatives, pixels: np.ndarray, vis: Visibility) -> list[Visibility]:
+    """``found`` (alternatives of pixels (K,), flat indices) as whole-image visibilities shaped as
+    ``vis``: the k-th of each pixel's alternatives in the k-th image, triangle -1 where a pixel
+    has no k-th."""
+    rank = np.zeros(len(found.at), dtype=np.int64)
+    seen = np.zeros(len(pixels), dtype=np.int64)
+    for j, at in enumerate(found.at.tolist()):
         rank[j] = seen[at]
         seen[at] += 1
+    out = []
     for k in range(int(seen.max()) if len(pixels) else 0):
         pick = rank == k
         triangle = np.full(vis.triangle.size, -1, dtype=np.int64)
@@ -220,6 +218,15 @@ def coincident_twins(loaded: LoadedMesh, frame: Frame, vis: Visibility, most: in
         out.append(Visibility(triangle=triangle.reshape(vis.triangle.shape),
                               barycentric=barycentric.reshape(vis.barycentric.shape), source=vis.source))
     return out
+
+
+def coincident_twins(loaded: LoadedMesh, frame: Frame, vis: Visibility, most: int = 3) -> list[Visibility]:
+    """:func:`twin_alternatives` of every covered pixel of ``vis``, as whole-image visibilities:
+    up to ``most``, one per extra twin (triangle -1 where a pixel has none)."""
+    pixels = np.flatnonzero(vis.covered)
+    found = twin_alternatives(loaded, frame, vis.triangle.reshape(-1)[pixels],
+                              vis.barycentric.reshape(-1, 3)[pixels], most)
+    return as_visibilities(found, pixels, vis)
 
 
 #: Depth-buffer steps (of 2^-24, a 24-bit depth buffer's) within which two surfaces tie: one

@@ -35,8 +35,8 @@ from ..model.program import ProgramSpec
 from ..model.variants import ENVIRONMENT_VARIANTS, VARIANTS
 from ..reference import footprint
 from ..reference.oracle import TILE, PixelShader, fill_background
-from ..reference.visibility import (Alternatives, Visibility, edge_alternatives, raycast_visibility,
-                                    nearby_alternatives, twin_alternatives)
+from ..reference.visibility import (Alternatives, Visibility, as_visibilities, coincident_twins, edge_alternatives,
+                                    nearby_alternatives, raycast_visibility, twin_alternatives)
 from .metrics import Metrics, diff_heatmap, png_bytes, side_by_side
 
 #: Per-channel tolerance on linear colour: 0.3% of mid-grey is 1.5e-3; float32 errors measured
@@ -154,26 +154,9 @@ def edge_neighbours(loaded: LoadedMesh, frame: Frame, vis: Visibility) -> list[V
     judge whole images (examples/webgl2); check itself asks :func:`admissible` only at the
     pixels that need it."""
     pixels = np.flatnonzero(boundary_pixels(vis.triangle) & vis.covered)
-    everywhere = np.flatnonzero(vis.covered)
     flat_triangle, flat_bary = vis.triangle.reshape(-1), vis.barycentric.reshape(-1, 3)
     edges = admissible(loaded, frame, pixels, flat_triangle[pixels], flat_bary[pixels], ("edges",))
-    twins = admissible(loaded, frame, everywhere, flat_triangle[everywhere], flat_bary[everywhere], ("twins",))
-    out = []
-    for found, where in ((edges, pixels), (twins, everywhere)):
-        rank = np.zeros(len(found.at), dtype=np.int64)
-        seen: dict[int, int] = {}
-        for j, at in enumerate(found.at.tolist()):
-            rank[j] = seen.get(at, 0)
-            seen[at] = rank[j] + 1
-        for k in range(int(rank.max()) + 1 if len(rank) else 0):
-            pick = rank == k
-            triangle = np.full(vis.triangle.size, -1, dtype=np.int64)
-            barycentric = np.zeros((vis.triangle.size, 3))
-            triangle[where[found.at[pick]]] = found.triangle[pick]
-            barycentric[where[found.at[pick]]] = found.barycentric[pick]
-            out.append(Visibility(triangle.reshape(vis.triangle.shape), barycentric.reshape(vis.barycentric.shape),
-                                  "raycast"))
-    return out
+    return as_visibilities(edges, pixels, vis) + coincident_twins(loaded, frame, vis)
 
 
 def gated_error(gpu: np.ndarray, oracle: np.ndarray, alternatives: list[np.ndarray], excuse: np.ndarray,
@@ -205,9 +188,12 @@ def gated_error(gpu: np.ndarray, oracle: np.ndarray, alternatives: list[np.ndarr
     return out.reshape(h, w)
 
 
-#: A pixel's footprint shift (pixels) from (pixels, triangles), for :func:`judge`; None: no
-#: footprint allowance (a measurement of what it must cover).
+#: A pixel's footprint shift (pixels) from (pixels, triangles), for :func:`judge` (a rule of
+#: zeros gives no footprint allowance: a measurement of what it must cover).
 ShiftRule = Callable[[np.ndarray, np.ndarray], np.ndarray]
+#: Pixels whose allowances :func:`judge` works out at a time, between looks at whether the
+#: verdict is already certain.
+REFINE_CHUNK = 1024
 
 
 @dataclass
@@ -221,6 +207,8 @@ class Judgement:
     refined_pixels: int  # pixels whose allowances were worked out (their plain error counted against a gate)
     rescued_pixels: int  # of those, pixels under every gate only thanks to the allowances
     largest_rescue: float  # the most the allowances took off a rescued pixel's error
+    settled: bool = True  # False: the max-abs gate failed for certain and the rest went unrefined
+    # (the over counts and gated_max_abs are then at least / at most what they would be)
     oracle: np.ndarray | None = None  # (H, W, 4) float64, with ``images``
     error: np.ndarray | None = None  # (H, W) float32 max-channel |GPU - oracle|, inf where coverage differs
     candidates: dict = field(default_factory=dict)  # with ``keep``: pixel, error (after the allowances)
@@ -228,15 +216,19 @@ class Judgement:
 
 def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, tol: float,
           gate: "float | np.ndarray", *, shift: "ShiftRule | None" = None, admit: tuple[str, ...] = ADMISSIBLE,
-          images: bool = False, keep: bool = False) -> Judgement:
+          images: bool = False, keep: bool = False, settle_after: int | None = None) -> Judgement:
     """Judge the GPU image ``gpu`` (H, W, 4) against the oracle ``shader`` over visibility ``vis``
     from ``source``, TILE pixels at a time.
 
     ``gate``: the max-abs gate, or (P,) one per primitive (each pixel judged at its own
-    material's). ``shift``: the footprint's shift rule (default
-    :func:`phongpack.reference.footprint.shift_px` for ``source``). ``admit``: what raycast
-    visibility admits (:func:`admissible`). ``images``: also return the oracle image and the
-    error map; ``keep``: also the pixels whose allowances were worked out and their errors.
+    material's, which also decides which pixels the n.l jump leaves out of it). ``shift``: the
+    footprint's shift rule (default :func:`phongpack.reference.footprint.shift_px`). ``admit``:
+    what raycast visibility admits (:func:`admissible`). ``images``: also return the oracle image
+    and the error map; ``keep``: also the pixels whose allowances were worked out and their
+    errors. ``settle_after``: once more pixels than this stay over the max-abs gate after their
+    allowances (the gate has failed for certain), work out no more allowances: a broken shader
+    puts most pixels over, and each costs a dozen shadings. A GPU value that is not finite (NaN,
+    inf) is an error of inf.
     """
     loaded, frame = shader.loaded, shader.frame
     h, w = frame.height, frame.width
@@ -256,9 +248,17 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
         oracle[..., :3] = frame.background
         error = np.zeros((h, w), dtype=np.float32)
         error[gpu_covers ^ covers] = np.inf
+    if images:
+        # The pixels only the oracle covers: its image shows them, the error map marks them.
+        only = np.flatnonzero(covers & ~gpu_covers)
+        for start in range(0, len(only), TILE):
+            tile = only[start:start + TILE]
+            oracle.reshape(-1, 4)[tile, :3] = shader.shade(tile, flat_triangle[tile], flat_bary[tile]).colour
+            oracle.reshape(-1, 4)[tile, 3] = 1.0
     sums = np.zeros(2)  # sum |d|, sum d^2 over the channels of the compared pixels
     largest = gated_max = largest_rescue = 0.0
-    pixels = excused = over_tol = over_gate = refined = rescued = 0
+    pixels = excused = over_tol = over_gate = refined = rescued = certain = 0
+    settled = True
     kept_pixels, kept_errors = [], []
     for start in range(0, len(both), TILE):
         tile = both[start:start + TILE]
@@ -267,11 +267,13 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
         shaded = shader.shade(tile, triangles, barycentric)
         seen = gpu[rows, cols, :3].astype(np.float64)
         diff = np.abs(seen - shaded.colour)
+        diff[~np.isfinite(diff)] = np.inf  # a NaN the GPU wrote is as wrong as a value can be
         err = diff.max(axis=1)
         if images:
             oracle.reshape(-1, 4)[tile, :3] = shaded.colour
             oracle.reshape(-1, 4)[tile, 3] = 1.0
-            error.reshape(-1)[tile] = err
+            error.reshape(-1)[tile] = np.minimum(err, 1e30)  # inf in the map means coverage differs
+
         pixel_gate = gate_of_primitive[loaded.face_primitive[triangles]]
         # Where |n.l| is within float32 rounding of 0 and the highlight there is larger than tol,
         # the equation itself jumps (the n.l gate): the GPU may rightly land on either side.
@@ -284,13 +286,18 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
             sums += (compared.sum(), np.square(compared).sum())
             largest = max(largest, float(compared.max()))
         judged = np.maximum(err - shaded.slack, 0.0)
-        need = np.flatnonzero((in_tol & (judged > tol)) | (in_gate & (judged > pixel_gate)))
-        if len(need):
+        waiting = np.flatnonzero((in_tol & (judged > tol)) | (in_gate & (judged > pixel_gate)))
+        for first in range(0, len(waiting), REFINE_CHUNK):
+            if settle_after is not None and certain > settle_after:
+                settled = False  # the verdict is FAIL whatever the rest's allowances are
+                break
+            need = waiting[first:first + REFINE_CHUNK]
             before = judged[need]
             judged[need] = _allowed_error(shader, source, shift, admit, tile[need], triangles[need],
                                           barycentric[need], seen[need], shaded, need)
             refined += len(need)
             now_passes = ~((in_tol[need] & (judged[need] > tol)) | (in_gate[need] & (judged[need] > pixel_gate[need])))
+            certain += int(np.count_nonzero(in_gate[need] & (judged[need] > pixel_gate[need])))
             rescued += int(np.count_nonzero(now_passes))
             if now_passes.any():
                 largest_rescue = max(largest_rescue, float((before - judged[need])[now_passes].max()))
@@ -304,8 +311,10 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
     if images and frame.environment.background:
         fill_background(frame, oracle)
     mse = sums[1] / (3 * pixels) if pixels else 0.0
+    with np.errstate(divide="ignore"):  # an infinite error (a NaN the GPU wrote) has a PSNR of -inf
+        psnr = float("inf") if mse == 0 else float(10 * np.log10(1.0 / mse))
     metrics = Metrics(max_abs=largest, mean_abs=sums[0] / (3 * pixels) if pixels else 0.0, rmse=float(np.sqrt(mse)),
-                      psnr=float("inf") if mse == 0 else float(10 * np.log10(1.0 / mse)),
+                      psnr=psnr,
                       over_tol_fraction=over_tol / max(pixels, 1), over_tol_pixels=over_tol,
                       coverage_mismatch=mismatch, coverage_mismatch_fraction=mismatch / max(either, 1), tol=tol,
                       pixels=pixels, excused=excused)
@@ -314,8 +323,8 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
         candidates = {"pixel": np.concatenate(kept_pixels) if kept_pixels else np.zeros(0, dtype=np.int64),
                       "error": np.concatenate(kept_errors) if kept_errors else np.zeros(0)}
     return Judgement(metrics=metrics, gated_max_abs=gated_max, over_max_abs_pixels=over_gate, refined_pixels=refined,
-                     rescued_pixels=rescued, largest_rescue=largest_rescue, oracle=oracle, error=error,
-                     candidates=candidates)
+                     rescued_pixels=rescued, largest_rescue=largest_rescue, settled=settled, oracle=oracle,
+                     error=error, candidates=candidates)
 
 
 def _allowed_error(shader: PixelShader, source: str, shift: ShiftRule, admit: tuple[str, ...], pixels: np.ndarray,
@@ -326,9 +335,17 @@ def _allowed_error(shader: PixelShader, source: str, shift: ShiftRule, admit: tu
     (K, 3): the GPU's colour; ``shaded``: the tile's :class:`~phongpack.reference.oracle.Shaded`,
     of which ``need`` (K,) are these pixels."""
     loaded, frame = shader.loaded, shader.frame
+
+    def beyond(seen: np.ndarray, colour: np.ndarray, slack: np.ndarray, spread: np.ndarray) -> np.ndarray:
+        """Max-channel |seen - colour| less the allowances; inf where it is not finite, and an
+        allowance that is not finite (a probe on a degenerate plane) allows nothing."""
+        err = np.abs(seen - colour).max(axis=1)
+        err = np.where(np.isfinite(err), err, np.inf)
+        return np.maximum(err - slack - np.where(np.isfinite(spread), spread, 0.0), 0.0)
+
     colour = shaded.colour[need]
     own = footprint.allowance(shader, pixels, triangles, barycentric, shift(pixels, triangles), colour)
-    error = np.maximum(np.abs(seen - colour).max(axis=1) - shaded.slack[need] - own, 0.0)
+    error = beyond(seen, colour, shaded.slack[need], own)
     if source == "raycast" and admit:
         found = admissible(loaded, frame, pixels, triangles, barycentric, admit)
         if len(found.at):
@@ -336,8 +353,7 @@ def _allowed_error(shader: PixelShader, source: str, shift: ShiftRule, admit: tu
             other = shader.shade(pixels[at], found.triangle, found.barycentric)
             spread = footprint.allowance(shader, pixels[at], found.triangle, found.barycentric,
                                          shift(pixels[at], found.triangle), other.colour)
-            alt = np.maximum(np.abs(seen[at] - other.colour).max(axis=1) - other.slack - spread, 0.0)
-            np.minimum.at(error, at, alt)
+            np.minimum.at(error, at, beyond(seen[at], other.colour, other.slack, spread))
     return error
 
 
@@ -358,6 +374,7 @@ class VariantResult:
     refined_pixels: int = 0  # pixels whose allowances were worked out
     rescued_pixels: int = 0  # pixels under every gate only thanks to the allowances
     largest_rescue: float = 0.0  # the most the allowances took off such a pixel's error
+    settled: bool = True  # False: failed for certain before every pixel's allowances were worked out
 
     def as_dict(self) -> dict:
         """metrics.json entry: the error metrics, each gate's value, plus pass."""
@@ -367,8 +384,10 @@ class VariantResult:
         out.update(over_tol_pixels=m["over_tol_pixels"], excused_pixels=m["excused"], coverage_mismatch_fraction=m["coverage_mismatch_fraction"], tol=m["tol"], pixels=m["pixels"],
                    max_abs_gate=self.max_abs_gate, gated_max_abs=self.gated_max_abs,
                    over_max_abs_pixels=self.over_max_abs_pixels, allowed_pixels=self.rescued_pixels,
-                   largest_allowance=self.largest_rescue, **{"pass": self.passed})
-        return out
+                   largest_allowance=self.largest_rescue, counts_are_bounds=not self.settled,
+                   **{"pass": self.passed})
+        # JSON has no inf or NaN (a GPU that wrote NaN): they are written as strings.
+        return {k: (str(v) if isinstance(v, float) and not np.isfinite(v) else v) for k, v in out.items()}
 
     def without_images(self) -> "VariantResult":
         """The same verdict with the images dropped."""
@@ -406,7 +425,7 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
         a, b = DEFAULT_MAX_ABS[visibility_source]
         pixel_gate = np.array([a + b * frame.materials[p.material].shininess for p in loaded.primitives])
     found = judge(gpu, vis, PixelShader(loaded, frame, variant, specular), visibility_source, tol, pixel_gate,
-                  admit=admit, images=images)
+                  admit=admit, images=images, settle_after=SLACK_PIXELS)
     m = found.metrics
     either = m.pixels + m.coverage_mismatch
     # The max-abs gate has the slack in pixels but no share: a bug on a few dozen pixels of a
@@ -419,7 +438,7 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
                          max_abs_gate=gate, gated_max_abs=found.gated_max_abs,
                          over_max_abs_pixels=found.over_max_abs_pixels, error=found.error,
                          refined_pixels=found.refined_pixels, rescued_pixels=found.rescued_pixels,
-                         largest_rescue=found.largest_rescue)
+                         largest_rescue=found.largest_rescue, settled=found.settled)
 
 
 def iter_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: list[str], specular: str | None = None,
@@ -482,8 +501,11 @@ def format_table(results: list[VariantResult]) -> str:
         psnr = "inf" if m.psnr == float("inf") else f"{m.psnr:.1f}"
         rows.append(f"{r.variant:<12} {m.max_abs:>9.2e} {m.mean_abs:>9.2e} {m.rmse:>9.2e} {psnr:>7} "
                     f"{100 * m.over_tol_fraction:>8.3f}% {m.coverage_mismatch:>9d} {m.excused:>8d} "
-                    f"{r.gated_max_abs:>9.2e} {r.max_abs_gate:>9.2e} {r.over_max_abs_pixels:>5d}  "
-                    f"{'pass' if r.passed else 'FAIL'}")
+                    f"{r.gated_max_abs:>9.2e} {r.max_abs_gate:>9.2e} {r.over_max_abs_pixels:>5d}"
+                    f"{' ' if r.settled else '+'} {'pass' if r.passed else 'FAIL'}")
+    if not all(r.settled for r in results):
+        rows.append("+: at least (over_tol and over) and at most (gated): the verdict was certain once more pixels "
+                    "than the slack stayed over max_abs<, so the rest's allowances were not worked out")
     return "\n".join(rows)
 
 

@@ -58,11 +58,13 @@ class CaseResult:
         m = r.metrics
         reasons = []
         if not r.passed:
+            # Unsettled: the FAIL was certain before every pixel's allowances were worked out.
+            least = "" if r.settled else "at least "
             if r.over_max_abs_pixels > SLACK_PIXELS:
-                reasons.append(f"{r.over_max_abs_pixels} pixels off the oracle by more than max_abs "
+                reasons.append(f"{least}{r.over_max_abs_pixels} pixels off the oracle by more than max_abs "
                                f"{r.max_abs_gate:.3g} (largest {r.gated_max_abs:.3g})")
             if m.over_tol_pixels:
-                reasons.append(f"{m.over_tol_pixels} pixels ({percent(m.over_tol_fraction)}) over {m.tol:g} "
+                reasons.append(f"{least}{m.over_tol_pixels} pixels ({percent(m.over_tol_fraction)}) over {m.tol:g} "
                                f"against the oracle")
             if m.coverage_mismatch:
                 reasons.append(f"coverage differs from the oracle's in {m.coverage_mismatch} pixels")
@@ -115,11 +117,6 @@ def iter_check_cases(renderer, cases: list[Case], visibility: str, gates: CheckG
     for case in cases:
         yield check_case(renderer, case, visibility, gates, meshes, images)
 
-
-def check_all(renderer, cases: list[Case], visibility: str, gates: CheckGates,
-              images: bool = True) -> list[CaseResult]:
-    """Every case, in order, on one renderer (:func:`iter_check_cases`)."""
-    return list(iter_check_cases(renderer, cases, visibility, gates, images))
 
 
 def is_cases_file(path: Path) -> bool:

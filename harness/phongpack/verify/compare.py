@@ -129,7 +129,7 @@ def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column]
     oracle_images: dict[str, np.ndarray] = {}
     metrics: dict[str, Metrics] = {}
     render_seconds: dict[str, float] = {}
-    vis = None
+    visibilities = {}  # by draw strategy: the ID pass draws as the variant's image was drawn
     tiles = []
     for column in columns:
         start = time.perf_counter()
@@ -138,8 +138,10 @@ def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column]
             gpu_images[v] = renderer.render_frame(loaded, frame, ProgramSpec(shading=v, specular=specular))
             render_seconds[v] = time.perf_counter() - start
         if v is not None and v not in oracle_images and (column.kind in ("oracle", "diff") or need_oracle):
-            vis = vis or gpu_visibility(renderer, loaded, frame)
-            oracle_images[v] = shade_visibility(loaded, frame, vis, v, specular)
+            split = v != "gouraud"  # gouraud draws in one pass (Renderer.splits)
+            if split not in visibilities:
+                visibilities[split] = gpu_visibility(renderer, loaded, frame, split)
+            oracle_images[v] = shade_visibility(loaded, frame, visibilities[split], v, specular)
         if v in gpu_images and v in oracle_images and v not in metrics:
             metrics[v] = compare_images(gpu_images[v], oracle_images[v], 1e-3)
         if column.kind == "gpu":

@@ -107,12 +107,6 @@ def iter_render(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Pat
             yield result
 
 
-def render_all(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Path | None,
-               max_lights: int = DEFAULT_MAX_LIGHTS, api: str = "gl") -> list[tuple[np.ndarray, dict]]:
-    """Every case's (image, facts), in order (:func:`iter_render`)."""
-    return list(iter_render(cases, jobs, backend, glsl_dir, max_lights, api))
-
-
 # --- the command ---------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -222,6 +216,7 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
                 to_write.append(case)
             entries.append(replace(entry, baseline=None, image=None))
             outcome.baseline = None
+            del image, entry  # before the next case is drawn: one case's images at a time
         for warning in dict.fromkeys(w for facts in all_facts for w in facts.get("warnings", [])):
             print(f"phongpack regress: warning: {warning}", file=sys.stderr)
         for note in dict.fromkeys(n for facts in all_facts for n in facts.get("notes", [])):
