@@ -7,7 +7,7 @@ and the memory a check holds, by image size.
    comparison. Prints seconds per megapixel (of the image, covered or not).
 2. Memory: `phongpack check MODEL` of every variant, as a user runs it, in a child process per
    size and source, and `phongpack check CASES` and `phongpack regress CASES` over a cases file
-   of two cases of the largest size; prints each child's peak resident memory (ru_maxrss) and,
+   of two cases of the largest size; prints each child's peak resident memory (its VmHWM) and,
    against the smallest size's, the bytes it adds per pixel.
 
     PHONGPACK_EXTRA_MODELS=/path/to/meshes python bench/bench_check.py [--quick] [--sizes 1024 4096]
@@ -78,25 +78,44 @@ def timing(path: Path, sizes: tuple[int, ...]) -> None:
                 print(f"{size:>5} {source:<8} {seen:>10.2f} " + " ".join(f"{t:>11.2f}" for t in row), flush=True)
 
 
-def peak_rss(command: list[str]) -> tuple[int, float, int]:
-    """(peak resident bytes, seconds, exit status) of ``command`` run as a child process."""
-    start = time.perf_counter()
-    child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(child.pid, 0)
-    child.stderr.close()
-    return usage.ru_maxrss * 1024, time.perf_counter() - start, os.waitstatus_to_exitcode(status)
+# The child reports its own high-water mark (VmHWM of its own address space) as it exits. The
+# ru_maxrss that wait4 returns would not do: Linux carries the parent's peak into a child across
+# fork and exec, so after part 1 every child would read as large as this process.
+_REPORT_PEAK = """
+import atexit, runpy, sys
+def report(path=sys.argv.pop(1)):
+    with open("/proc/self/status") as status:
+        peak = next(line.split()[1] for line in status if line.startswith("VmHWM:"))
+    with open(path, "w") as out:
+        out.write(peak)
+atexit.register(report)
+sys.argv[0] = "phongpack"
+runpy.run_module("phongpack", run_name="__main__", alter_sys=True)
+"""
+
+
+def peak_rss(arguments: list[str]) -> tuple[int, float, int]:
+    """(peak resident bytes, seconds, exit status) of ``python -m phongpack ARGUMENTS`` run as a
+    child process."""
+    with tempfile.TemporaryDirectory() as tmp:
+        peak_file = Path(tmp) / "peak"
+        start = time.perf_counter()
+        status = subprocess.run([sys.executable, "-c", _REPORT_PEAK, str(peak_file), *arguments],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode
+        seconds = time.perf_counter() - start
+        peak = int(peak_file.read_text()) * 1024 if peak_file.exists() else 0
+    return peak, seconds, status
 
 
 def memory(path: Path, sizes: tuple[int, ...]) -> None:
     """Part 2: peak resident memory of the commands, per size."""
-    cli = [sys.executable, "-m", "phongpack"]
-    print(f"\n2. peak resident memory (ru_maxrss) of `phongpack check {path.name}` (every variant) by size;"
+    print(f"\n2. peak resident memory (VmHWM) of `phongpack check {path.name}` (every variant) by size;"
           f" bytes per pixel against the {sizes[0]} px run")
     print(f"{'command':<26} {'size':>5} {'peak MB':>9} {'B/px added':>10} {'s':>6} {'exit':>4}")
     for source in SOURCES:
         first = None
         for size in sizes:
-            rss, seconds, code = peak_rss(cli + ["check", str(path), "--size", f"{size}x{size}", "--visibility", source])
+            rss, seconds, code = peak_rss(["check", str(path), "--size", f"{size}x{size}", "--visibility", source])
             first = first or (rss, size)
             added = (rss - first[0]) / max(size * size - first[1] ** 2, 1) if size != first[1] else 0.0
             print(f"{'check --visibility ' + source:<26} {size:>5} {rss / 1e6:>9.0f} {added:>10.0f} {seconds:>6.1f} {code:>4}",
@@ -104,7 +123,7 @@ def memory(path: Path, sizes: tuple[int, ...]) -> None:
     size = sizes[-1]
     with tempfile.TemporaryDirectory() as tmp:
         # A report of every variant (npy and PNG files of each) costs its files' disk too.
-        rss, seconds, code = peak_rss(cli + ["check", str(path), "--size", f"{size}x{size}",
+        rss, seconds, code = peak_rss(["check", str(path), "--size", f"{size}x{size}",
                                              "--report", str(Path(tmp) / "report")])
         added = (rss - first[0]) / max(size * size - first[1] ** 2, 1)
         print(f"{'check --report':<26} {size:>5} {rss / 1e6:>9.0f} {added:>10.0f} {seconds:>6.1f} {code:>4}", flush=True)
@@ -117,12 +136,15 @@ def memory(path: Path, sizes: tuple[int, ...]) -> None:
                                ("regress CASES --update", ["regress", str(cases), "--update"]),
                                ("regress CASES", ["regress", str(cases)]),
                                ("regress CASES --report", ["regress", str(cases), "--report", str(Path(tmp) / "report")])):
-            rss, seconds, code = peak_rss(cli + command)
+            rss, seconds, code = peak_rss(command)
             print(f"{label:<26} {size:>5} {rss / 1e6:>9.0f} {'':>10} {seconds:>6.1f} {code:>4}", flush=True)
 
 
 def main() -> None:
     argv = sys.argv[1:]
+    if "--help" in argv or "-h" in argv:
+        print(__doc__)
+        return
     quick = "--quick" in argv
     path = model()
     if "--no-time" not in argv:

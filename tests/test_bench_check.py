@@ -46,3 +46,19 @@ def test_footprint_measurement_prints_its_tables(tmp_path):
     assert [source for source, _, _ in table] == ["gpu", "raycast"]
     assert all(float(ratio) <= 1.0 for _, ratio, _ in table)  # the shipped constants cover what was measured
     assert "the least C_ORIGIN covering every image but its 2 largest needs" in out
+
+
+def test_memory_figures_are_the_childs_own(monkeypatch):
+    # Linux carries a parent's peak into its children across fork and exec, so ru_maxrss from
+    # wait4 would report this process's 600 MB for any child; the child's own VmHWM must not.
+    monkeypatch.syspath_prepend(str(ROOT / "bench"))
+    import bench_check
+
+    ballast = bytearray(600 * 2**20)
+    ballast[::4096] = b"x" * len(ballast[::4096])  # touched, so resident
+    peak, seconds, status = bench_check.peak_rss(["--version"])
+    assert status == 0
+    assert 10 * 2**20 < peak < 400 * 2**20
+    peak, _, status = bench_check.peak_rss(["check", str(ROOT / "no-such-model.obj")])
+    assert status == 2 and peak > 10 * 2**20
+    del ballast
