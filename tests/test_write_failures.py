@@ -262,6 +262,27 @@ def test_write_files_makes_and_removes_only_its_own_folders(tmp_path, monkeypatc
     assert {rel: (tmp_path / rel).read_bytes() for rel in files} == {k: v for k, v in files.items()}
 
 
+
+def test_a_folder_another_process_makes_meanwhile_is_used_and_kept(tmp_path, monkeypatch):
+    # Two pytest-xdist workers writing their first baselines into one new folder: both see it
+    # missing, both make it, and the second mkdir finds it there.
+    real_mkdir = os.mkdir
+
+    def raced(path, *args, **kwargs):
+        if Path(path).name == "shared":
+            real_mkdir(path)  # the other worker, a moment earlier
+        return real_mkdir(path, *args, **kwargs)
+
+    monkeypatch.setattr(os, "mkdir", raced)
+    assert write_files(tmp_path / "shared", {"a.bin": b"a"}) == [tmp_path / "shared" / "a.bin"]
+    # A failure after it removes what this call made, not the folder the other process made.
+    full_disk(monkeypatch, tmp_path, only="b.bin")
+    (tmp_path / "shared" / "a.bin").unlink()
+    (tmp_path / "shared").rmdir()
+    with pytest.raises(WriteError):
+        write_files(tmp_path / "shared", {"b.bin": b"b"})
+    assert snapshot(tmp_path) == {"shared": None}
+
 def test_write_files_without_hard_links(tmp_path, monkeypatch):
     # File systems without hard links (FAT, some network mounts) still get their files replaced.
     (tmp_path / "a.bin").write_bytes(b"old a")

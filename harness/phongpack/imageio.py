@@ -172,6 +172,13 @@ def _make_folders(folder: Path, created: list[Path]) -> None:
     for path in reversed(missing):
         try:
             os.mkdir(path)
+        except FileExistsError as exc:
+            # Another process made it since the check (two xdist workers writing their first
+            # baselines into one new folder): a folder is what was wanted, and it is not ours
+            # to remove on a rollback.
+            if not os.path.isdir(path):
+                raise WriteError.from_os(path, exc) from None
+            continue
         except OSError as exc:
             raise WriteError.from_os(path, exc) from None
         created.append(path)
