@@ -84,6 +84,7 @@ models: venv
 bench: venv webgl-deps
 	$(BIN)/python bench/bench_render.py
 	$(BIN)/python bench/bench_render.py --scale
+	$(BIN)/python bench/bench_inputs.py
 	$(BIN)/python bench/bench_million.py
 	$(BIN)/python bench/soak.py
 	$(BIN)/python bench/bench_oracle.py

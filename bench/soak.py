@@ -110,7 +110,7 @@ def frame_mesh(j: int, state: dict):
                                                          radius=0.8 + 0.05 * (j % 9))
         return state["sphere"]
     if block in (1, 2, 3):
-        return MODELS / LOADED_EACH_TIME[block - 1]  # loaded afresh: its textures die with it
+        return as_loaded(MODELS / LOADED_EACH_TIME[block - 1])  # loaded afresh (not the mesh cache): its textures die with it
     if j % 4 == 0:
         return state["held"]
     if j % 4 == 1:

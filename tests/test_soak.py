@@ -59,7 +59,7 @@ def held_gl_objects(r: Renderer) -> dict[str, int]:
 
 def caches(r: Renderer) -> dict[str, int]:
     """Sizes of the renderer's Python-side caches."""
-    return {"meshes": len(r._meshes), "graveyard": len(r._graveyard), "targets": len(r._targets),
+    return {"meshes": len(r._meshes), "mesh_cache": len(r.meshes), "graveyard": len(r._graveyard), "targets": len(r._targets),
             "programs": len(r.programs._programs),
             "program_info": len(r.programs.info), "sources": len(r.programs._sources)}
 
@@ -76,7 +76,7 @@ def run_cycle(r: Renderer, held: dict[str, LoadedMesh]) -> int:
             # A mesh made for this frame and dropped after it: its buffers go via weakref.finalize.
             mesh = trimesh.creation.icosphere(subdivisions=1 + j % 2, radius=1.0 + 0.1 * j)
         elif j % 3 == 1:
-            mesh = MODELS / names[j % len(names)]  # loaded afresh: textures made and dropped too
+            mesh = MODELS / names[j % len(names)]  # read once, then drawn from the renderer's mesh cache
         else:
             mesh = held[names[j % len(names)]]
         if j == 8:
@@ -122,8 +122,11 @@ def test_gl_objects_and_caches_stay_flat(soak_renderer: Renderer) -> None:
         # buffers, a dropped mesh's arrays or textures, an evicted framebuffer).
         assert counts == held_gl_objects(r)
         assert caches(r) == warm_caches
-    # Bounded: only the held meshes keep buffers; the framebuffers of the last few sizes only.
-    assert set(r._meshes) == {id(m) for m in held.values()}
+    # Bounded: only the held meshes and the mesh cache's (the paths') keep buffers; the
+    # framebuffers of the last few sizes only.
+    cached = {id(entry[0]) for entry in r.meshes._entries.values()}
+    assert len(cached) == len(HELD)
+    assert set(r._meshes) == {id(m) for m in held.values()} | cached
     assert len(r._targets) == Renderer.TARGET_SIZES
     assert r._graveyard == []
 

@@ -17,10 +17,11 @@ import numpy as np
 import trimesh
 
 from .context import GLContext, create_context
+from .meshcache import DEFAULT_MESH_CACHE_BYTES, MeshCache
 from ..errors import EnvMapError, PhongpackError, SceneError, ShaderError, opt
 from ..model.frame import Frame, resolve_frame
 from ..model.camera import normal_matrix
-from ..model.meshes import LoadedMesh, as_loaded
+from ..model.meshes import LoadedMesh
 from ..model.scene import LIGHT_TYPE_CODES, Material, Scene, load_scene
 from ..model.textures import Texture
 from ..model.variants import Features
@@ -213,10 +214,16 @@ class Renderer:
         ``gles``: an OpenGL ES 3 context through EGL, which compiles ``#version 300 es`` files
         as they are (glsl/dist/300es); the source layout is compiled with the ``300 es`` and
         precision lines of those copies. A user's file written for the other API is refused.
+    mesh_cache_bytes : int
+        The bound, in bytes, on what the renderer keeps of the model files and trimesh objects it
+        was given (their LoadedMesh and its GPU buffers; :mod:`phongpack.gl.meshcache`), so that
+        the next call with the same input draws at a LoadedMesh's speed. Default 1 GiB.
     """
 
     def __init__(self, backend: str | None = "auto", glsl_dir: str | Path | None = None,
-                 max_lights: int = DEFAULT_MAX_LIGHTS, api: str = "gl") -> None:
+                 max_lights: int = DEFAULT_MAX_LIGHTS, api: str = "gl",
+                 mesh_cache_bytes: int = DEFAULT_MESH_CACHE_BYTES) -> None:
+        self.meshes = MeshCache(mesh_cache_bytes)  # first: a bad bound is refused before a context is made
         self.shaders = open_shader_folder(glsl_dir if glsl_dir is not None else default_glsl_dir())
         self.glsl_dir = self.shaders.path
         self.gl: GLContext = create_context(backend, api)
@@ -561,7 +568,7 @@ class Renderer:
             if scene.model_path is None:
                 raise SceneError("model: no model given and the scene has no model.path")
             mesh_or_path = scene.model_path
-        loaded = as_loaded(mesh_or_path, scene.normals)
+        loaded = self.meshes.get(mesh_or_path, scene.normals)
         for side, value in (("width", scene.width), ("height", scene.height)):
             if value > self.max_size:
                 raise SceneError(f"render.{side}: expected at most {self.max_size} (this GL's limit); got {value}")
@@ -574,10 +581,13 @@ class Renderer:
                uniforms: Mapping[str, Any] | None = None) -> np.ndarray:
         """Render and read back the image.
 
-        ``shading`` (and ``specular``) pick a variant of the shader folder; ``vertex`` and
-        ``fragment`` instead name two files compiled as they are (the files you ship).
-        ``interface`` maps our uniform and attribute names to the program's, and ``uniforms``
-        sets uniforms of the program's own (checked against its active uniforms).
+        ``mesh_or_path``: a LoadedMesh, a ``trimesh.Trimesh`` or ``Scene``, or a model file; the
+        last two are converted or read once and kept (``mesh_cache_bytes``), so passing the same
+        one again draws at a LoadedMesh's speed. ``shading`` (and ``specular``) pick a variant of
+        the shader folder; ``vertex`` and ``fragment`` instead name two files compiled as they
+        are (the files you ship). ``interface`` maps our uniform and attribute names to the
+        program's, and ``uniforms`` sets uniforms of the program's own (checked against its
+        active uniforms).
 
         Returns
         -------
@@ -585,35 +595,40 @@ class Renderer:
             Unclamped linear RGB; alpha 1 where a surface covers the pixel centre, 0 on the
             background; row 0 is the top of the image.
         """
-        if vertex is not None or fragment is not None:
-            spec = ProgramSpec(shading=None, vertex=None if vertex is None else Path(vertex),
-                               fragment=None if fragment is None else Path(fragment),
-                               interface=interface or Interface(), uniforms=dict(uniforms or {}))
-        else:
-            spec = ProgramSpec(shading=shading, specular=specular, interface=interface or Interface(),
-                               uniforms=dict(uniforms or {}))
+        spec = self._spec(shading, specular, vertex, fragment, interface, uniforms)
         loaded, frame = self.resolve(mesh_or_path, scene)
         return self.render_spec(loaded, frame, spec)
 
-    def render_many(self, mesh_or_path: "LoadedMesh | trimesh.Trimesh | str | Path",
+    def render_many(self, mesh_or_path: "LoadedMesh | trimesh.Trimesh | str | Path | None",
                     scenes: "Sequence[Scene | str | Path]", shading: str = "phong",
-                    specular: str | None = None) -> Iterator[np.ndarray]:
+                    specular: str | None = None, *, vertex: "str | Path | None" = None,
+                    fragment: "str | Path | None" = None, interface: Interface | None = None,
+                    uniforms: Mapping[str, Any] | None = None) -> Iterator[np.ndarray]:
         """Render one model under many scenes (cameras, lights, sizes), reusing what they share.
 
-        The model is loaded and uploaded once, each (light count, options) program compiled
-        once, each size's framebuffer made once; a scene's automatic camera and lights are
-        framed on the model as :meth:`render` frames them. Yields one (H, W, 4) float32 image per
-        scene, in order, as :meth:`render` returns it (the same pixels).
+        Takes what :meth:`render` takes. The model is loaded and uploaded once, each (light
+        count, options) program compiled once, each size's framebuffer made once; a scene's
+        automatic camera and lights are framed on the model as :meth:`render` frames them.
+        Yields one (H, W, 4) float32 image per scene, in order, as :meth:`render` returns it
+        (the same pixels).
         """
-        spec = ProgramSpec(shading=shading, specular=specular)
-        loaded = None
+        spec = self._spec(shading, specular, vertex, fragment, interface, uniforms)
         for scene in scenes:
             if not isinstance(scene, Scene):
                 scene = load_scene(scene)
-            if loaded is None:
-                loaded = as_loaded(mesh_or_path if mesh_or_path is not None else scene.model_path, scene.normals)
-            resolved, frame = self.resolve(loaded, scene)
-            yield self.render_frame(resolved, frame, spec)
+            loaded, frame = self.resolve(mesh_or_path, scene)
+            yield self.render_spec(loaded, frame, spec)
+
+    @staticmethod
+    def _spec(shading: str, specular: str | None, vertex: "str | Path | None", fragment: "str | Path | None",
+              interface: Interface | None, uniforms: Mapping[str, Any] | None) -> ProgramSpec:
+        """The ProgramSpec of render's arguments: two files when either is given, else a variant."""
+        if vertex is not None or fragment is not None:
+            return ProgramSpec(shading=None, vertex=None if vertex is None else Path(vertex),
+                               fragment=None if fragment is None else Path(fragment),
+                               interface=interface or Interface(), uniforms=dict(uniforms or {}))
+        return ProgramSpec(shading=shading, specular=specular, interface=interface or Interface(),
+                           uniforms=dict(uniforms or {}))
 
     def programs_for(self, spec: ProgramSpec, loaded: LoadedMesh, lights: int,
                      materials: "Sequence[Material] | None" = None,

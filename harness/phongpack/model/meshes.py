@@ -371,8 +371,10 @@ def computed_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 def _file_normals(geom: trimesh.Trimesh) -> np.ndarray | None:
     """The normals the file stored, or None. trimesh keeps loaded normals in its cache and
-    computes them only on first access, so their presence there means the file had them."""
-    if "vertex_normals" not in geom._cache.cache:
+    computes them only on first access, so their presence there means the file had them. The
+    cache's own ``in`` checks the mesh's content hash first, so a mesh edited in place since
+    (whose stored normals no longer fit it) has none."""
+    if "vertex_normals" not in geom._cache:
         return None
     normals = np.asarray(geom._cache.cache["vertex_normals"], dtype=np.float64)
     if normals.shape != (len(geom.vertices), 3):

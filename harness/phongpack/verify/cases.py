@@ -161,26 +161,20 @@ def _program(cases_file: Path, merged: dict, own_files: bool, interface, uniform
     return ProgramSpec(shading=shading or "phong", specular=specular, interface=interface, uniforms=uniforms)
 
 
-def resolve_case(renderer, case: Case, meshes: dict | None = None):
+def resolve_case(renderer, case: Case):
     """The case's (LoadedMesh, Frame) on ``renderer``: its scene at its size, its model.
 
-    ``meshes`` (path -> LoadedMesh) keeps each model loaded, and its GPU buffers with it, for
-    the next case that draws it: a suite draws each model in several variants. Errors name the case.
+    The renderer keeps each model file loaded, and its GPU buffers with it, for the next case
+    that draws it (a suite draws each model in several variants; :mod:`phongpack.gl.meshcache`).
+    Errors name the case.
     """
-    from ..model.meshes import load_mesh
     from ..model.scene import Scene, load_scene
 
     try:
         scene = load_scene(case.scene) if case.scene else Scene()
         if case.size:
             scene = scene.with_size(*case.size)
-        mesh = case.model
-        if meshes is not None:
-            key = (case.model, scene.normals)
-            if key not in meshes:
-                meshes[key] = load_mesh(case.model, scene.normals or "file")
-            mesh = meshes[key]
-        return renderer.resolve(mesh, scene)
+        return renderer.resolve(case.model, scene)
     except PhongpackError as exc:
         # The message unspelled (its option markers kept): a worker process of ``jobs`` knows no
         # flag spelling, the process that prints it does.

@@ -86,15 +86,13 @@ class CaseResult:
                      tolerances={**self.gates, "max_abs": self.result.max_abs_gate}, threshold=self.result.metrics.tol)
 
 
-def check_case(renderer, case: Case, visibility: str, gates: CheckGates, meshes: dict | None = None,
-               images: bool = True) -> CaseResult:
-    """Render one case on the GPU and with the oracle, and compare them (``meshes``: see
-    :func:`phongpack.verify.cases.resolve_case`; ``images``: keep the GPU and oracle images in
-    the result, what its report entry shows)."""
+def check_case(renderer, case: Case, visibility: str, gates: CheckGates, images: bool = True) -> CaseResult:
+    """Render one case on the GPU and with the oracle, and compare them (``images``: keep the
+    GPU and oracle images in the result, what its report entry shows)."""
     if case.shading is None:
         raise PhongpackError(f"case {case.name!r}.shading: required for check with vertex/fragment files: "
                              f"the equation they implement ({', '.join(VARIANTS)})")
-    loaded, frame = resolve_case(renderer, case, meshes)
+    loaded, frame = resolve_case(renderer, case)
     check_memory(frame.width, frame.height, images, f"case {case.name!r}.size")
     try:
         result = check_variant(renderer, loaded, frame, case.shading, case.specular, visibility, gates.tol,
@@ -113,9 +111,8 @@ def iter_check_cases(renderer, cases: list[Case], visibility: str, gates: CheckG
                      images: bool = True) -> Iterator[CaseResult]:
     """Every case, in order, on one renderer, each result yielded before the next case is drawn
     (a caller that writes its report entry and drops its images holds one case's arrays)."""
-    meshes: dict = {}
     for case in cases:
-        yield check_case(renderer, case, visibility, gates, meshes, images)
+        yield check_case(renderer, case, visibility, gates, images)
 
 
 

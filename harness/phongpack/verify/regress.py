@@ -36,7 +36,6 @@ REPORT_MARK = "phongpack regression report"
 # --- rendering, in this process or in workers (one GL context each) ----------------------------
 
 _WORKER = None  # the Renderer of a worker process
-_WORKER_MESHES: dict = {}  # a worker's meshes, by path
 
 
 def _init_worker(backend: str | None, glsl_dir: str | None, max_lights: int, api: str = "gl") -> None:
@@ -47,10 +46,9 @@ def _init_worker(backend: str | None, glsl_dir: str | None, max_lights: int, api
     _WORKER = Renderer(backend=backend, glsl_dir=glsl_dir, max_lights=max_lights, api=api)
 
 
-def render_case(renderer, case: Case, meshes: dict | None = None) -> tuple[np.ndarray, dict]:
-    """Render one case: the image and the facts its baseline records (``meshes``: see
-    :func:`phongpack.verify.cases.resolve_case`)."""
-    loaded, frame = resolve_case(renderer, case, meshes)
+def render_case(renderer, case: Case) -> tuple[np.ndarray, dict]:
+    """Render one case: the image and the facts its baseline records."""
+    loaded, frame = resolve_case(renderer, case)
     try:
         lights = len(frame.lights)
         programs = renderer.programs_for(case.program, loaded, lights)
@@ -70,7 +68,7 @@ def render_case(renderer, case: Case, meshes: dict | None = None) -> tuple[np.nd
 
 def _render_in_worker(case: Case) -> tuple[np.ndarray, dict]:
     """Worker entry point."""
-    return render_case(_WORKER, case, _WORKER_MESHES)
+    return render_case(_WORKER, case)
 
 
 def iter_render(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Path | None,
@@ -83,9 +81,8 @@ def iter_render(cases: list[Case], jobs: int, backend: str | None, glsl_dir: Pat
         from ..gl.renderer import Renderer
 
         with Renderer(backend=backend, glsl_dir=glsl_dir, max_lights=max_lights, api=api) as renderer:
-            meshes: dict = {}
             for case in cases:
-                yield render_case(renderer, case, meshes)
+                yield render_case(renderer, case)
         return
     import multiprocessing
     from collections import deque
