@@ -22,13 +22,14 @@ import numpy as np
 
 from ..errors import SceneError, opt
 from .textures import Texture
+from .values import ValueObject
 
 # Largest framebuffer side accepted before the GL limit is known; the renderer checks GL's own.
 MAX_SIZE = 16384
 
 
-@dataclass(frozen=True)
-class Camera:
+@dataclass(frozen=True, eq=False)
+class Camera(ValueObject):
     """Pinhole camera: look-at(eye, target, up) and an OpenGL perspective projection."""
 
     eye: np.ndarray  # (3,) float64, world space
@@ -39,8 +40,8 @@ class Camera:
     far: float = 100.0
 
 
-@dataclass(frozen=True)
-class Material:
+@dataclass(frozen=True, eq=False)
+class Material(ValueObject):
     """The lecture's m_amb, m_diff, m_spec, m_shi and m_emi."""
 
     ambient: np.ndarray = field(default_factory=lambda: np.full(3, 0.1))  # (3,) m_amb
@@ -117,8 +118,8 @@ LIGHT_TYPE_CODES = {"point": 0, "directional": 1, "spot": 2}
 GL_EXPONENT_MAX = 128.0
 
 
-@dataclass(frozen=True)
-class Light:
+@dataclass(frozen=True, eq=False)
+class Light(ValueObject):
     """One light: s_pos, s_amb, s_diff, s_spec and (s_c, s_l, s_q), of a ``type``.
 
     ``"point"`` shines from ``position`` in every direction; ``"directional"`` travels along
@@ -185,8 +186,8 @@ LIGHTING_MODELS = ("seed", "fixed-function")
 GL_MODEL_AMBIENT = (0.2, 0.2, 0.2)
 
 
-@dataclass(frozen=True)
-class Lighting:
+@dataclass(frozen=True, eq=False)
+class Lighting(ValueObject):
     """The [lighting] table: which equation lights the scene (docs/equation.md).
 
     model : "seed" (the pack's equation) or "fixed-function" (OpenGL 1.x's).
@@ -213,8 +214,8 @@ class Lighting:
 DEFAULT_LIGHTING = Lighting()
 
 
-@dataclass(frozen=True)
-class Scene:
+@dataclass(frozen=True, eq=False)
+class Scene(ValueObject):
     """A validated scene. ``None`` for camera, material or lights means "derive from the model"."""
 
     camera: Camera | None = None
