@@ -6,6 +6,7 @@ by (shader folder, variant, defines), mesh buffers by mesh, and framebuffers for
 
 from __future__ import annotations
 
+import ctypes
 import functools
 import weakref
 from dataclasses import dataclass
@@ -180,6 +181,8 @@ SAMPLERS = {"u_diffuse_map": (0, "diffuse_map"), "u_specular_map": (1, "specular
 GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
 #: The texture unit of u_environment, the scene's environment cube map.
 ENVIRONMENT_UNIT = 3
+#: glPixelStorei's GL_PACK_INVERT_MESA (GL_MESA_pack_invert): read-backs write rows top-down.
+GL_PACK_INVERT_MESA = 0x8758
 
 
 @dataclass(frozen=True)
@@ -248,6 +251,11 @@ class Renderer:
         self._vertex_lit: set[int] = set()
         self._environments: list[tuple[object, moderngl.TextureCube]] = []  # (CubeMap, its GL texture)
         self._background_vao: moderngl.VertexArray | None = None
+        # glPixelStorei, where GL_MESA_pack_invert lets a read-back write rows top-down (None: not here).
+        self._pixel_store = None
+        address = self.gl.get_proc("glPixelStorei") if "GL_MESA_pack_invert" in self.ctx.extensions else 0
+        if address:
+            self._pixel_store = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_int)(address)
         # Whether float cube maps filter linearly: always on desktop GL; ES needs an extension.
         self.float_cube_filtering = self.api == "gl" or "GL_OES_texture_float_linear" in self.ctx.extensions
 
@@ -474,8 +482,8 @@ class Renderer:
 
         Returns
         -------
-        (H, W, 4) float32, row 0 at the top: a view with a negative row stride of an array
-        only the caller holds (GL reads rows bottom-up).
+        (H, W, 4) float32, C-ordered, row 0 at the top, an array only the caller holds
+        (:meth:`_read_top_down`).
         """
         items: list[DrawItem] = [(vao, 0, -1, winding, None)] if isinstance(vao, moderngl.VertexArray) else vao
         fbo = self._target(width, height)
@@ -500,13 +508,26 @@ class Renderer:
         ctx.disable(moderngl.CULL_FACE)
         ctx.front_face = "ccw"
         ctx.cull_face = "back"
-        # Read into a new array the caller owns and hand it back upside down as a view: GL's
-        # rows run bottom-up. Copying into top-down order would double the read-back's cost
-        # (0.3 ms of 0.67 at 512x512 on llvmpipe); np.ascontiguousarray makes a copy where one
-        # is needed.
+        return self._read_top_down(fbo, width, height)
+
+    def _read_top_down(self, fbo: moderngl.Framebuffer, width: int, height: int) -> np.ndarray:
+        """(H, W, 4) float32 C-ordered, row 0 at the top: ``fbo`` read into a new array.
+
+        GL's rows run bottom-up. Where the GL has GL_MESA_pack_invert (Mesa's desktop GL,
+        llvmpipe included) it writes them top-down itself, as it reads; elsewhere the rows are
+        flipped by a copy, which costs about as much again as the read-back (0.3 ms of 0.67 at
+        512x512 on llvmpipe). The pixels are the same either way.
+        """
         image = np.empty((height, width, 4), dtype=np.float32)
-        fbo.read_into(image, components=4, dtype="f4")
-        return image[::-1]
+        if self._pixel_store is None:
+            fbo.read_into(image, components=4, dtype="f4")
+            return np.ascontiguousarray(image[::-1])
+        self._pixel_store(GL_PACK_INVERT_MESA, 1)
+        try:
+            fbo.read_into(image, components=4, dtype="f4")
+        finally:
+            self._pixel_store(GL_PACK_INVERT_MESA, 0)  # GL's default: users' reads in this context stay as theirs
+        return image
 
     def facts(self, program: "moderngl.Program | Sequence[moderngl.Program] | None" = None) -> dict:
         """What made an image, for a baseline's metadata: GL renderer and version, and the
