@@ -36,7 +36,22 @@ def gl_renderer() -> phongpack.Renderer:
     """The EGL desktop-GL renderer every GPU test shares (programs and buffers cached across tests)."""
     r = phongpack.Renderer(backend="egl")
     yield r
+    assert_no_gl_error(r)
     r.release()
+
+
+def assert_no_gl_error(r: phongpack.Renderer) -> None:
+    """At the session's end: no GL error left pending on a shared renderer (a test that left one
+    would hand it to whatever reads the error flag next, a user's code in the plugin's context)."""
+    with r.ctx:
+        error = r.ctx.error
+    assert error == "GL_NO_ERROR", f"the shared {r.api} renderer ends the session with {error} pending"
+
+
+def unbind_framebuffer(ctx) -> None:
+    """Bind framebuffer 0 before releasing the one a test bound: moderngl rebinds the framebuffer
+    it last bound after making a new one, and a released one's name is GL_INVALID_OPERATION."""
+    ctx.detect_framebuffer(0).use()
 
 
 @pytest.fixture(scope="session")
@@ -51,6 +66,7 @@ def gles_renderer() -> phongpack.Renderer:
     """The OpenGL ES 3 renderer (EGL) of the session; never skipped: ES is part of what is proven."""
     r = phongpack.Renderer(backend="egl", api="gles")
     yield r
+    assert_no_gl_error(r)
     r.release()
 
 

@@ -33,7 +33,7 @@ from phongpack.gl.shaders import apply_defines
 from phongpack.model.program import LIGHTING_OPTION_NAMES, OPTIONAL_NAMES, parse_interface
 from phongpack.model.variants import LIT_VARIANTS, REFLECTING_VARIANTS, VARIANTS, Features
 
-from conftest import GLSL, MODELS, ROOT
+from conftest import GLSL, MODELS, ROOT, unbind_framebuffer
 
 PLAIN = ROOT / "tests" / "data" / "plain-330"  # glsl/dist/330 as it was before the options
 COMBINATIONS = [Features(*flags) for flags in itertools.product([False, True], repeat=4)]
@@ -253,6 +253,7 @@ def decoded(renderer) -> dict[str, np.ndarray]:
                 rgba = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32).reshape(4, 4)
                 out[key] = rgba[:, :3].copy()
         finally:
+            unbind_framebuffer(ctx)
             for obj in (vao, vbo, fbo, rb, program, *textures.values()):
                 obj.release()
     for key in TEXELS:
@@ -293,6 +294,7 @@ def draw(renderer: Renderer, program: moderngl.Program) -> np.ndarray:
             vao.render(moderngl.TRIANGLES)
             return np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32).reshape(2, 2, 4).copy()
         finally:
+            unbind_framebuffer(ctx)
             for obj in (vao, fbo, rb, *buffers.values(), *textures.values()):
                 obj.release()
 
