@@ -496,3 +496,27 @@ def test_a_face_broken_after_the_scene_loaded_still_names_the_field(tmp_path):
         r.render(SPHERE, scene.with_size(8, 8), shading="mirror")
     assert str(exc.value) == (f"{tmp_path / 's.toml'}: environment.cube[2]: {tmp_path / 'py.png'}: cube face +y is "
                               "not an image Pillow can read (expected PNG, JPEG or another image format)")
+
+
+def test_an_error_put_in_context_keeps_its_class_and_fields():
+    from phongpack.errors import SceneError, WriteError, in_context, opt
+
+    written = in_context(WriteError("/out/a.png", "No space left on device"), "case 'torus': ")
+    assert type(written) is WriteError and written.path == "/out/a.png" and written.reason == "No space left on device"
+    assert str(written) == "case 'torus': /out/a.png: cannot write (No space left on device)"
+    scene = in_context(SceneError(f"{opt('size')}: expected WxH"), "case 'torus': ")
+    assert type(scene) is SceneError and str(scene) == "case 'torus': size: expected WxH"
+    assert opt("size") in ValueError.__str__(scene)  # unspelled: the command line spells it as its flag
+
+
+def test_a_case_that_cannot_be_drawn_names_the_case(renderer, tmp_path):
+    from phongpack.errors import MeshError
+    from phongpack.verify.cases import load_cases, resolve_case
+
+    cases = tmp_path / "cases.toml"
+    cases.write_text('[[cases]]\nname = "gone"\nmodel = "gone.obj"\n')
+    (tmp_path / "gone.obj").write_text((MODELS / "cube.obj").read_text())
+    (case,) = load_cases(cases)
+    (tmp_path / "gone.obj").unlink()  # after the cases file was read: the draw finds it gone
+    with pytest.raises(MeshError, match=r"^case 'gone': .*gone\.obj: model file not found$"):
+        resolve_case(renderer, case)

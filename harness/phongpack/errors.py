@@ -19,6 +19,18 @@ class PhongpackError(ValueError):
         return spell(super().__str__())
 
 
+def in_context(exc: PhongpackError, prefix: str) -> PhongpackError:
+    """``exc`` again, of its own class and with its attributes (a WriteError's ``path``), its
+    message after ``prefix`` (e.g. ``"case 'torus': "``). The message is kept unspelled (its
+    option markers stay) for whoever prints it to spell. Not ``type(exc)(message)``: an error
+    class whose constructor takes other arguments (WriteError's path and reason) would raise a
+    TypeError there instead."""
+    again = BaseException.__new__(type(exc))
+    again.__dict__.update(exc.__dict__)
+    again.args = (prefix + ValueError.__str__(exc),)
+    return again
+
+
 class SceneError(PhongpackError):
     """A scene file or scene value failed validation."""
 

@@ -16,7 +16,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import PhongpackError
+from ..errors import PhongpackError, in_context
 from ..model.program import ProgramSpec, infer_shading, parse_interface, parse_uniform_values
 from ..model.variants import VARIANTS
 from . import baselines as bl
@@ -178,4 +178,4 @@ def resolve_case(renderer, case: Case):
     except PhongpackError as exc:
         # The message unspelled (its option markers kept): a worker process of ``jobs`` knows no
         # flag spelling, the process that prints it does.
-        raise type(exc)(f"case {case.name!r}: {ValueError.__str__(exc)}") from None
+        raise in_context(exc, f"case {case.name!r}: ") from None

@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Iterator
 
-from ..errors import PhongpackError
+from ..errors import PhongpackError, in_context
 from ..model.frame import load_warnings
 from ..model.variants import VARIANTS
 from .baselines import Outcome
@@ -99,7 +99,7 @@ def check_case(renderer, case: Case, visibility: str, gates: CheckGates, images:
                                gates.max_over, gates.max_coverage_mismatch, spec=case.program,
                                max_abs=gates.max_abs, images=images)
     except PhongpackError as exc:
-        raise type(exc)(f"case {case.name!r}: {exc}") from None
+        raise in_context(exc, f"case {case.name!r}: ") from None
     program = renderer.last_program
     facts = {**renderer.facts(program), "notes": renderer.program_notes(program, case.program.interface, loaded, case.program.shading),
              "warnings": load_warnings(loaded, frame)}

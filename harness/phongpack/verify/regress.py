@@ -21,7 +21,7 @@ import numpy as np
 
 from . import baselines as bl
 from .cases import Case, load_cases, resolve_case
-from ..errors import PhongpackError, interrupted, opt, spell
+from ..errors import PhongpackError, in_context, interrupted, opt, spell
 from ..gl.shaders import unread_warning
 from ..gl.renderer import RendererOptions
 from ..imageio import StagedFiles, check_name_length, check_output_folder
@@ -58,7 +58,7 @@ def render_case(renderer, case: Case) -> tuple[np.ndarray, dict]:
     except PhongpackError as exc:
         # The message unspelled (its option markers kept): a worker process of ``jobs`` knows no
         # flag spelling, the process that prints it does.
-        raise type(exc)(f"case {case.name!r}: {ValueError.__str__(exc)}") from None
+        raise in_context(exc, f"case {case.name!r}: ") from None
     # The hash covers exactly the sources of the program that drew the image.
     facts = {**renderer.facts(programs), "warnings": load_warnings(loaded, frame), "glsl_dir": str(renderer.glsl_dir), "lights": lights,
              "notes": renderer.program_notes(program, case.program.interface, loaded, case.program.shading),
