@@ -562,12 +562,14 @@ def cmd_dist(args: argparse.Namespace) -> int:
 def flag_spelling(parser: argparse.ArgumentParser, command: str, inner: str | None = None) -> dict[str, str]:
     """Option field -> the flag that sets it in ``command`` (its long form; ``inner``: the
     subcommand of ``command``, as merge of ``report``), for messages."""
-    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[command]
-    nested = [a for a in sub._actions if isinstance(a, argparse._SubParsersAction)]
+    from .libprivate import argparse_actions, argparse_subcommands
+
+    sub = next(argparse_subcommands(parser))[command]
+    nested = list(argparse_subcommands(sub))
     if nested and inner is not None:  # "report merge": the flags are the inner command's
-        sub = nested[0].choices[inner]
+        sub = nested[0][inner]
     return {a.dest: next((s for s in a.option_strings if s.startswith("--")), a.option_strings[0])
-            for a in sub._actions if a.option_strings}
+            for a in argparse_actions(sub) if a.option_strings}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

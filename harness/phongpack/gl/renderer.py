@@ -19,6 +19,7 @@ import trimesh
 
 from .context import GLContext, create_context
 from .meshcache import DEFAULT_MESH_CACHE_BYTES, MeshCache
+from ..libprivate import moderngl_released
 from ..errors import EnvMapError, PhongpackError, SceneError, ShaderError, opt
 from ..model.frame import Frame, resolve_frame
 from ..model.camera import normal_matrix
@@ -886,7 +887,7 @@ class Renderer:
 
     def release(self) -> None:
         """Free every GL object and the context (idempotent)."""
-        if isinstance(self.ctx.mglo, moderngl.InvalidObject):
+        if moderngl_released(self.ctx):
             return
         with self.ctx:  # never nested: glcontext's exit leaves no context current
             self._bury()

@@ -20,6 +20,7 @@ import moderngl
 import numpy as np
 
 from ..errors import MeshError
+from ..libprivate import moderngl_released
 from ..model.textures import Texture
 from ..reference.texture import validate
 
@@ -37,11 +38,13 @@ _WHITE_ATTR = "_phongpack_white"
 def _tex_parameteri(ctx: moderngl.Context) -> Callable[[int, int, int], None]:
     """glTexParameteri of ``ctx``, from the loader moderngl itself loads GL through (EGL or OSMesa).
 
-    moderngl 5 keeps that loader as ``ctx.mglo._context`` (glcontext's, or our OSMesaLoader);
+    moderngl 5 keeps that loader privately (glcontext's, or our OSMesaLoader: libprivate.moderngl_loader);
     taking the entry point from it, not from a library of our choosing, keeps the call in the
     context's own GL dispatch.
     """
-    loader = getattr(getattr(ctx, "mglo", None), "_context", None)
+    from ..libprivate import moderngl_loader
+
+    loader = moderngl_loader(ctx)
     address = loader.load_opengl_function("glTexParameteri") if hasattr(loader, "load_opengl_function") else 0
     if not address:
         raise RuntimeError("glTexParameteri is not reachable through this moderngl context's loader; "
@@ -106,7 +109,7 @@ def white(ctx: moderngl.Context) -> moderngl.Texture:
     is made again on the next call).
     """
     cached = getattr(ctx, _WHITE_ATTR, None)
-    if cached is not None and not isinstance(cached.mglo, moderngl.InvalidObject):
+    if cached is not None and not moderngl_released(cached):
         return cached
     made = upload(ctx, Texture(np.full((1, 1, 4), 255, dtype=np.uint8), source="white"))
     setattr(ctx, _WHITE_ATTR, made)

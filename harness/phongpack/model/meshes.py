@@ -31,6 +31,7 @@ import numpy as np
 import trimesh
 
 from ..errors import MeshError
+from ..libprivate import trimesh_given_normals
 from .scene import Material
 from .textures import Texture
 from .variants import Features
@@ -370,13 +371,14 @@ def computed_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 def _file_normals(geom: trimesh.Trimesh) -> np.ndarray | None:
-    """The normals the file stored, or None. trimesh keeps loaded normals in its cache and
-    computes them only on first access, so their presence there means the file had them. The
-    cache's own ``in`` checks the mesh's content hash first, so a mesh edited in place since
-    (whose stored normals no longer fit it) has none."""
-    if "vertex_normals" not in geom._cache:
+    """The normals the file stored (or a user gave the mesh), or None. trimesh keeps given
+    normals in its cache and computes them only on first access, so their presence there means
+    they were given; a mesh edited in place since (whose normals no longer fit it) has none
+    (:func:`phongpack.libprivate.trimesh_given_normals`)."""
+    given = trimesh_given_normals(geom)
+    if given is None:
         return None
-    normals = np.asarray(geom._cache.cache["vertex_normals"], dtype=np.float64)
+    normals = np.asarray(given, dtype=np.float64)
     if normals.shape != (len(geom.vertices), 3):
         return None
     return normals
