@@ -21,7 +21,6 @@ recomputes normals, which would silently replace the file's own.
 from __future__ import annotations
 
 import io
-import math
 import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
