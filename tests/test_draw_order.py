@@ -190,6 +190,9 @@ def test_render_many_gives_what_render_gives_and_uploads_once(renderer, monkeypa
                         width=20, height=20))
     uploads = []
     from phongpack.gl import renderer as module
+    from phongpack.gl.meshcache import MeshCache
+
+    monkeypatch.setattr(renderer, "meshes", MeshCache())  # an earlier test's entry for the file would hide the upload
 
     original = module._GpuMesh.__init__
     monkeypatch.setattr(module._GpuMesh, "__init__", lambda self, *a: uploads.append(1) or original(self, *a))
