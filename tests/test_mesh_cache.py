@@ -172,3 +172,79 @@ def test_render_many_takes_a_users_files(renderer, cache, uploads):
         np.testing.assert_array_equal(image, renderer.render(mesh, scene, vertex=vertex, fragment=fragment))
         np.testing.assert_array_equal(image, renderer.render(mesh, scene, shading="phong"))
 
+
+
+def test_normals_and_material_set_on_a_trimesh_are_seen(renderer, cache):
+    mesh = trimesh.load(MODELS / "torus.obj", process=False)
+    before = renderer.render(mesh, SCENE, shading="phong")
+    mesh.vertex_normals = np.tile([0.0, 0.0, 1.0], (len(mesh.vertices), 1))  # trimesh does not track this
+    flat_lit = renderer.render(mesh, SCENE, shading="phong")
+    assert cache.loads == 2 and not np.array_equal(before, flat_lit)
+    np.testing.assert_array_equal(flat_lit, renderer.render(phongpack.model.meshes.as_loaded(mesh), SCENE, shading="phong"))
+    textured = trimesh.load(MODELS / "checker.obj", process=False)
+    first = renderer.render(textured, SCENE, shading="phong")
+    textured.visual.material.image = textured.visual.material.image.rotate(90)  # a new image object
+    turned = renderer.render(textured, SCENE, shading="phong")
+    assert cache.loads == 4 and not np.array_equal(first, turned)
+
+
+def test_a_rewritten_map_or_mtl_is_read_again(renderer, cache, tmp_path):
+    for name in ("checker.obj", "checker.mtl", "checker map.png"):
+        shutil.copy(MODELS / name, tmp_path / name)
+    path = tmp_path / "checker.obj"
+    first = renderer.render(path, SCENE, shading="phong")
+    renderer.render(path, SCENE, shading="phong")
+    assert cache.loads == 1
+    from PIL import Image
+
+    Image.open(tmp_path / "checker map.png").rotate(90).save(tmp_path / "checker map.png")
+    turned = renderer.render(path, SCENE, shading="phong")
+    assert cache.loads == 2 and not np.array_equal(first, turned)
+    mtl = tmp_path / "checker.mtl"
+    mtl.write_text(mtl.read_text().replace("map_Kd", "# map_Kd"))  # the map dropped: plain diffuse
+    plain = renderer.render(path, SCENE, shading="phong")
+    assert cache.loads == 3 and not np.array_equal(turned, plain)
+
+
+def test_two_links_in_two_folders_find_their_own_files(renderer, cache, tmp_path):
+    for folder, colour in (("a", "1 0 0"), ("b", "0 0 1")):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "m.mtl").write_text(f"newmtl m\nKa 0.1 0.1 0.1\nKd {colour}\nKs 0 0 0\nNs 8\n")
+        (tmp_path / folder / "cube.obj").symlink_to(tmp_path / "cube.obj")
+    (tmp_path / "cube.obj").write_text("mtllib m.mtl\nusemtl m\n" + (MODELS / "cube.obj").read_text())
+    red, blue = (renderer.render(tmp_path / f / "cube.obj", SCENE, shading="phong") for f in ("a", "b"))
+    covered = red[..., 3] > 0
+    assert red[covered][:, 0].max() > red[covered][:, 2].max()
+    assert blue[covered][:, 2].max() > blue[covered][:, 0].max()
+
+
+def test_render_many_reads_a_mesh_over_the_bound_once(renderer, monkeypatch, uploads):
+    monkeypatch.setattr(renderer, "meshes", MeshCache(1000))  # smaller than any mesh: none is kept
+    scenes = [Scene(width=w, height=24) for w in (24, 32, 40)]
+    images = list(renderer.render_many(MODELS / "torus.obj", scenes))
+    assert renderer.meshes.loads == 1 and len(uploads) == 1 and len(renderer.meshes) == 0
+    np.testing.assert_array_equal(images[1], renderer.render(MODELS / "torus.obj", scenes[1]))
+
+
+def test_a_death_inside_get_is_queued_and_applied_as_get_returns(monkeypatch):
+    cache = MeshCache()
+    mesh = trimesh.creation.icosphere(subdivisions=1)
+    cache.get(mesh)
+    (key,) = list(cache._entries)
+    seen = []
+    original = cache._get
+
+    def dying_midway(*args):
+        MeshCache._dead(weakref.ref(cache), key)  # the collector running the finalizer inside get
+        seen.append(list(cache._entries))  # untouched while get works
+        return original(*args)
+
+    monkeypatch.setattr(cache, "_get", dying_midway)
+    other = trimesh.creation.box()
+    cache.get(other)
+    assert seen == [[key]]
+    assert key not in cache._entries and len(cache) == 1  # dropped as get returned; the box kept
+    # Outside get, a death is dropped at once.
+    (box_key,) = list(cache._entries)
+    MeshCache._dead(weakref.ref(cache), box_key)
+    assert cache._entries == {} and cache.bytes == 0

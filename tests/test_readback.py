@@ -14,16 +14,24 @@ SCENE = phongpack.Scene(width=40, height=24)
 
 
 @pytest.mark.parametrize("shading", ["gouraud", "phong", "glass"])
-def test_c_ordered_and_the_same_pixels_both_ways(api_renderer, shading):
-    image = api_renderer.render(MODELS / "torus.obj", SCENE, shading=shading)
+def test_c_ordered_and_the_same_pixels_both_ways(gl_renderer, shading):
+    image = gl_renderer.render(MODELS / "torus.obj", SCENE, shading=shading)
     assert image.flags["C_CONTIGUOUS"] and image.flags["OWNDATA"] and image.shape == (24, 40, 4)
-    store = api_renderer._pixel_store
+    store = gl_renderer._pixel_store
+    assert store is not None  # Mesa's desktop GL: the rows come top-down from GL itself
     try:
-        api_renderer._pixel_store = None  # the flip by copy, as on a GL without GL_MESA_pack_invert
-        copied = api_renderer.render(MODELS / "torus.obj", SCENE, shading=shading)
+        gl_renderer._pixel_store = None  # the flip by copy, as on a GL without GL_MESA_pack_invert
+        copied = gl_renderer.render(MODELS / "torus.obj", SCENE, shading=shading)
     finally:
-        api_renderer._pixel_store = store
+        gl_renderer._pixel_store = store
     np.testing.assert_array_equal(image, copied)
+
+
+def test_opengl_es_flips_by_copy_and_is_c_ordered(gles_renderer):
+    assert gles_renderer._pixel_store is None  # no GL_MESA_pack_invert in Mesa's ES
+    image = gles_renderer.render(MODELS / "torus.obj", SCENE, shading="phong")
+    assert image.flags["C_CONTIGUOUS"] and image.flags["OWNDATA"]
+    assert not np.array_equal(image, image[::-1])
 
 
 def test_row_0_is_the_top_and_users_reads_stay_bottom_up(gl_renderer):

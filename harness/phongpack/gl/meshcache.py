@@ -7,13 +7,19 @@ computed, its textures decoded, its buffers uploaded): :class:`MeshCache` keeps 
 made of each, so the next call with the same input gets the same LoadedMesh, and so the
 renderer's buffers.
 
-- A path is known by (resolved path, modification time in ns, size in bytes, normals mode): a
-  rewritten file is read again.
+- A path is known by (the absolute path as given, not resolved: two links in two folders find
+  each folder's own MTL and maps; its modification time in ns, size, inode and device; the
+  normals mode), and the entry holds the same signature of every other file the model read or
+  looked for (its MTL, its maps, a glTF's buffers: ``LoadedMesh.files``), checked at each hit:
+  a rewritten model, MTL or map is read again.
 - A ``trimesh.Trimesh`` or ``trimesh.Scene`` is known by a weak reference to the object plus
   trimesh's own content hashes (its geometry's and its visual's: trimesh's tracked arrays
-  change their hash when edited in place) and the normals mode: an edited mesh is converted
-  again; a mesh that dies drops its entry, and the LoadedMesh (and its GPU buffers, which the
-  renderer frees when the LoadedMesh dies) go with it unless the caller holds them.
+  change their hash when edited in place), the normals it was given and its material's image
+  by identity (trimesh does not track them; assigning makes a new object) and colours by value,
+  a Scene's graph, and the normals mode: an edited mesh is converted again; a mesh that dies
+  drops its entry (at once, or as get() returns when it dies inside get()), and the
+  LoadedMesh (and its GPU buffers, which the renderer frees when the LoadedMesh dies) go with
+  it unless the caller holds them.
 - What the cache holds is bounded in bytes (the LoadedMesh's arrays and texels, and the GPU
   buffers and textures made of them: :func:`mesh_bytes`); past the bound the least recently
   used entries are dropped. ``Renderer(mesh_cache_bytes=N)`` sets it (default
@@ -32,6 +38,7 @@ import numpy as np
 import trimesh
 
 from ..errors import PhongpackError, opt
+from ..libprivate import trimesh_given_normals
 from ..model.meshes import LoadedMesh, as_loaded
 
 #: The default bound on what one renderer's mesh cache holds, in bytes (CPU and GPU together).
@@ -56,13 +63,50 @@ def check_bound(value: Any) -> int:
     return int(value)
 
 
+def _material_key(material: Any) -> tuple:
+    """A trimesh material by identity, its image by identity, its colour and factor values by
+    value. Not trimesh's own material hash: that hashes the image's bytes on every call (a
+    4096-texel map is 64 MB a frame)."""
+    if material is None:
+        return ()
+    values = []
+    for name in ("ambient", "diffuse", "specular", "glossiness", "baseColorFactor", "emissiveFactor",
+                 "metallicFactor", "roughnessFactor", "alphaMode", "alphaCutoff", "doubleSided"):
+        value = getattr(material, name, None)
+        values.append(np.asarray(value).tobytes() if isinstance(value, (np.ndarray, list, tuple)) else value)
+    images = tuple(id(getattr(material, name, None)) for name in ("image", "baseColorTexture", "emissiveTexture",
+                                                                   "metallicRoughnessTexture", "normalTexture"))
+    return (id(material), type(material).__name__, images, tuple(values))
+
+
+def _geometry_key(mesh: "trimesh.Trimesh") -> tuple:
+    """What a Trimesh's LoadedMesh depends on: trimesh's content hash of its geometry (its tracked
+    arrays change it on an edit), the normals it was given (by identity: trimesh does not track
+    them; assigning ``mesh.vertex_normals`` makes a new array), its visual (trimesh's hash: the
+    colours or texture coordinates) and its material (:func:`_material_key`)."""
+    given = trimesh_given_normals(mesh)
+    visual = getattr(mesh, "visual", None)
+    return (hash(mesh), None if given is None else id(given), id(visual), hash(visual),
+            _material_key(getattr(visual, "material", None)))
+
+
 def _content_key(mesh: "trimesh.Trimesh | trimesh.Scene") -> tuple:
-    """trimesh's content hashes of ``mesh``: its geometry's and visual's, for a Scene every
-    geometry's and its graph's."""
+    """:func:`_geometry_key` of ``mesh``; for a Scene, its graph's hash (the node transforms) and
+    each geometry's."""
     if isinstance(mesh, trimesh.Trimesh):
-        return (hash(mesh), hash(mesh.visual))
-    return (hash(mesh.graph),) + tuple((name, hash(g), hash(getattr(g, "visual", None)))
+        return _geometry_key(mesh)
+    return (hash(mesh.graph),) + tuple((name, _geometry_key(g) if isinstance(g, trimesh.Trimesh) else hash(g))
                                        for name, g in sorted(mesh.geometry.items()))
+
+
+def _signature(path: "str | Path") -> tuple | None:
+    """(mtime_ns, size, inode, device) of a file, None where there is none: a file replaced by
+    another (os.replace) of the same size and time is still another inode."""
+    try:
+        stat = os.stat(path)
+    except OSError:
+        return None
+    return (stat.st_mtime_ns, stat.st_size, stat.st_ino, stat.st_dev)
 
 
 class MeshCache:
@@ -81,8 +125,11 @@ class MeshCache:
         self.bytes = 0  # mesh_bytes summed over the entries
         self.loads = 0  # conversions and file reads done (not served from the cache)
         self._watched: set[tuple[int, str]] = set()  # (id, normals mode) of objects with a finalizer
+        self._deaths: list[tuple[int, str]] = []  # (id, normals mode) of objects that died, not yet dropped
+        self._busy = False  # inside get(): a death is queued, not applied
 
     def __len__(self) -> int:
+        self._apply_deaths()
         return len(self._entries)
 
     def get(self, mesh_or_path: "LoadedMesh | trimesh.Trimesh | trimesh.Scene | str | Path",
@@ -95,22 +142,30 @@ class MeshCache:
         """
         if isinstance(mesh_or_path, LoadedMesh):
             return as_loaded(mesh_or_path, normals)
-        mode = normals or "file"
+        self._busy = True
+        try:
+            return self._get(mesh_or_path, normals or "file")
+        finally:
+            self._busy = False
+            self._apply_deaths()
+
+    def _get(self, mesh_or_path: "trimesh.Trimesh | trimesh.Scene | str | Path", mode: str) -> LoadedMesh:
+        """:meth:`get` for a path or a trimesh object, with deaths queued."""
         if isinstance(mesh_or_path, (trimesh.Trimesh, trimesh.Scene)):
             key, ref = ("object", id(mesh_or_path), mode, _content_key(mesh_or_path)), weakref.ref(mesh_or_path)
         else:
-            path = Path(mesh_or_path)
-            try:
-                resolved = path.resolve()
-                stat = os.stat(resolved)
-            except OSError:
-                return as_loaded(path, mode)  # the loader says what is wrong with it, in one line
-            key, ref = ("path", str(resolved), stat.st_mtime_ns, stat.st_size, mode), None
+            # The path as given, made absolute but not resolved: two links in two folders to one
+            # OBJ find each folder's own MTL and maps.
+            absolute = os.path.abspath(mesh_or_path)
+            signature = _signature(absolute)
+            if signature is None:
+                return as_loaded(Path(mesh_or_path), mode)  # the loader says what is wrong with it, in one line
+            key, ref = ("path", absolute, signature, mode), None
         entry = self._entries.get(key)
-        if entry is not None and (ref is None or entry[2]() is mesh_or_path):
+        if entry is not None and (ref is None or entry[2]() is mesh_or_path) and self._files_unchanged(entry[0]):
             self._entries.move_to_end(key)
             return entry[0]
-        if entry is not None:  # an id reused by a new object: the old one's entry is stale
+        if entry is not None:  # an id reused by a new object, or a file it read changed: stale
             self._drop(key)
         loaded = as_loaded(mesh_or_path, mode)
         self.loads += 1
@@ -131,6 +186,21 @@ class MeshCache:
         self._entries.clear()
         self.bytes = 0
 
+    @staticmethod
+    def _files_unchanged(loaded: LoadedMesh) -> bool:
+        """Whether every other file the model read or looked for (its MTL, maps, a glTF's
+        buffers: ``LoadedMesh.files``) is as it was when it was read (one stat each)."""
+        return all(_signature(path) == signature for path, signature in loaded.files)
+
+    def _apply_deaths(self) -> None:
+        """Drop the entries of objects that died since the last call. The finalizer only queues
+        them: it may run inside any allocation, while this cache loops over its entries."""
+        while self._deaths:
+            ident, mode = self._deaths.pop()
+            self._watched.discard((ident, mode))
+            for key in [k for k in list(self._entries) if k[0] == "object" and k[1] == ident and k[2] == mode]:
+                self._drop(key)
+
     def _keep(self, key: tuple, loaded: LoadedMesh, ref: Any) -> None:
         size = mesh_bytes(loaded)
         if size > self.max_bytes:
@@ -147,21 +217,24 @@ class MeshCache:
 
     def _forget_edited(self, ident: int, mode: str) -> None:
         """Drop the entries of an object's earlier contents (it was edited in place)."""
-        for key in [k for k in self._entries if k[0] == "object" and k[1] == ident and k[2] == mode]:
+        for key in [k for k in list(self._entries) if k[0] == "object" and k[1] == ident and k[2] == mode]:
             self._drop(key)
 
     def _forget_rewritten(self, key: tuple) -> None:
         """Drop the entries of a file's earlier versions (it was rewritten)."""
-        for old in [k for k in self._entries if k[0] == "path" and k[1] == key[1] and k[4] == key[4]]:
+        for old in [k for k in list(self._entries) if k[0] == "path" and k[1] == key[1] and k[3] == key[3]]:
             self._drop(old)
 
     @staticmethod
     def _dead(cache_ref: "weakref.ref[MeshCache]", key: tuple) -> None:
+        """An object died: drop its entries now, or, when the garbage collector runs this in the
+        middle of :meth:`get` (which loops over the entries), queue them for :meth:`get` to drop
+        as it returns."""
         cache = cache_ref()
         if cache is not None:
-            cache._watched.discard((key[1], key[2]))
-            for old in [k for k in cache._entries if k[:3] == key[:3]]:
-                cache._drop(old)
+            cache._deaths.append((key[1], key[2]))  # a list append is safe wherever this runs
+            if not cache._busy:
+                cache._apply_deaths()
 
 
 __all__ = ["DEFAULT_MESH_CACHE_BYTES", "MeshCache", "check_bound", "mesh_bytes"]

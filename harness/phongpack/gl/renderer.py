@@ -635,10 +635,16 @@ class Renderer:
         (the same pixels).
         """
         spec = self._spec(shading, specular, vertex, fragment, interface, uniforms)
+        # Held here for the whole run, by normals mode (and model, when the scenes name it): a
+        # mesh larger than the mesh cache's bound is not kept there, and must not be read again
+        # for every scene.
+        held: dict[tuple, LoadedMesh] = {}
         for scene in scenes:
             if not isinstance(scene, Scene):
                 scene = load_scene(scene)
-            loaded, frame = self.resolve(mesh_or_path, scene)
+            which = (scene.normals, scene.model_path if mesh_or_path is None else None)
+            loaded, frame = self.resolve(held.get(which, mesh_or_path), scene)
+            held.setdefault(which, loaded)
             yield self.render_spec(loaded, frame, spec)
 
     @staticmethod

@@ -21,6 +21,7 @@ recomputes normals, which would silently replace the file's own.
 from __future__ import annotations
 
 import io
+import os
 import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -96,6 +97,10 @@ class LoadedMesh:
     path: Path | None = None
     warnings: tuple[str, ...] = ()
     normals_mode: str = "file"  # how it was loaded: one of NORMALS
+    # The other files the model file read or looked for (its MTL, maps, a glTF's buffers), each
+    # with its (mtime_ns, size, inode, device) then, None for one that was not there: what a
+    # cache of the file must check besides the file itself.
+    files: tuple[tuple[Path, tuple | None], ...] = ()
     _face_primitive: np.ndarray | None = field(default=None, repr=False)
     _variants: dict = field(default_factory=dict, repr=False)  # other normals modes, made once
     # The objects check_arrays last passed (compared by identity): the renderer checks the mesh it
@@ -442,6 +447,7 @@ class _RecordingResolver(trimesh.resolvers.FilePathResolver):
         self.missing: list[str] = []
         self.unreadable: dict[str, str] = {}  # name -> reason (raised after the load: trimesh swallows it)
         self.fetched: dict[str, bytes] = {}
+        self.files: dict[Path, tuple | None] = {}  # what the files it tried were (see _note)
 
     def get(self, name: str) -> bytes:
         name = strip_map_options(name)
@@ -449,12 +455,30 @@ class _RecordingResolver(trimesh.resolvers.FilePathResolver):
             data = super().get(name)
         except FileNotFoundError:
             self.missing.append(name.strip())
+            self._note(name)  # absent now: its appearing later is a change
             raise
         except (PermissionError, IsADirectoryError) as exc:
             self.unreadable[name.strip()] = exc.strerror or str(exc)
             raise
         self.fetched[name.strip()] = data
+        self._note(name)
         return data
+
+    def _note(self, name: str) -> None:
+        """Record the files trimesh's resolver tries for ``name`` (its candidates, in its order)
+        with their stat signatures: the one it read, and the ones before it that were absent."""
+        for candidate in (name.strip(), name.strip().lstrip("/"), os.path.split(name)[-1]):
+            try:
+                path = Path(self.absolute(candidate))
+            except ValueError:
+                continue
+            try:
+                stat = os.stat(path)
+            except OSError:
+                self.files.setdefault(path, None)
+                continue
+            self.files[path] = (stat.st_mtime_ns, stat.st_size, stat.st_ino, stat.st_dev)
+            return
 
     def fetch(self, name: str) -> bytes | None:
         """Bytes of a file the MTL names (recorded like :meth:`get`), None when missing or
@@ -650,6 +674,7 @@ def load_mesh(path: str | Path, normals: str = "file") -> LoadedMesh:
         raise MeshError(message if message.startswith(str(path)) else f"{path}: {message}") from None
     # After from_trimesh: it fetches the maps trimesh's parser leaves as words (map_Ks, map_Ke).
     result.warnings = tuple(_check_textures(resolver, str(path)))
+    result.files = tuple(resolver.files.items())
     return result
 
 
