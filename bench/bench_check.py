@@ -96,15 +96,21 @@ runpy.run_module("phongpack", run_name="__main__", alter_sys=True)
 
 def peak_rss(arguments: list[str]) -> tuple[int, float, int]:
     """(peak resident bytes, seconds, exit status) of ``python -m phongpack ARGUMENTS`` run as a
-    child process."""
+    child process; the peak is -1 where the child was killed before it could report it."""
     with tempfile.TemporaryDirectory() as tmp:
         peak_file = Path(tmp) / "peak"
         start = time.perf_counter()
         status = subprocess.run([sys.executable, "-c", _REPORT_PEAK, str(peak_file), *arguments],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode
         seconds = time.perf_counter() - start
-        peak = int(peak_file.read_text()) * 1024 if peak_file.exists() else 0
+        # No report: the child was killed before it could exit (the out-of-memory killer).
+        peak = int(peak_file.read_text()) * 1024 if peak_file.exists() else -1
     return peak, seconds, status
+
+
+def megabytes(peak: int) -> str:
+    """A peak in MB, or "killed" where the child could not report one."""
+    return "killed" if peak < 0 else f"{peak / 1e6:.0f}"
 
 
 def memory(path: Path, sizes: tuple[int, ...]) -> None:
@@ -118,15 +124,16 @@ def memory(path: Path, sizes: tuple[int, ...]) -> None:
             rss, seconds, code = peak_rss(["check", str(path), "--size", f"{size}x{size}", "--visibility", source])
             first = first or (rss, size)
             added = (rss - first[0]) / max(size * size - first[1] ** 2, 1) if size != first[1] else 0.0
-            print(f"{'check --visibility ' + source:<26} {size:>5} {rss / 1e6:>9.0f} {added:>10.0f} {seconds:>6.1f} {code:>4}",
-                  flush=True)
+            added = added if rss >= 0 and first[0] >= 0 else float("nan")
+            print(f"{'check --visibility ' + source:<26} {size:>5} {megabytes(rss):>9} {added:>10.0f} {seconds:>6.1f} "
+                  f"{code:>4}", flush=True)
     size = sizes[-1]
     with tempfile.TemporaryDirectory() as tmp:
         # A report of every variant (npy and PNG files of each) costs its files' disk too.
         rss, seconds, code = peak_rss(["check", str(path), "--size", f"{size}x{size}",
                                              "--report", str(Path(tmp) / "report")])
-        added = (rss - first[0]) / max(size * size - first[1] ** 2, 1)
-        print(f"{'check --report':<26} {size:>5} {rss / 1e6:>9.0f} {added:>10.0f} {seconds:>6.1f} {code:>4}", flush=True)
+        added = (rss - first[0]) / max(size * size - first[1] ** 2, 1) if rss >= 0 and first[0] >= 0 else float("nan")
+        print(f"{'check --report':<26} {size:>5} {megabytes(rss):>9} {added:>10.0f} {seconds:>6.1f} {code:>4}", flush=True)
     with tempfile.TemporaryDirectory() as tmp:
         cases = Path(tmp) / "cases.toml"
         cases.write_text(f'[defaults]\nsize = "{size}x{size}"\n\n'
@@ -137,7 +144,7 @@ def memory(path: Path, sizes: tuple[int, ...]) -> None:
                                ("regress CASES", ["regress", str(cases)]),
                                ("regress CASES --report", ["regress", str(cases), "--report", str(Path(tmp) / "report")])):
             rss, seconds, code = peak_rss(command)
-            print(f"{label:<26} {size:>5} {rss / 1e6:>9.0f} {'':>10} {seconds:>6.1f} {code:>4}", flush=True)
+            print(f"{label:<26} {size:>5} {megabytes(rss):>9} {'':>10} {seconds:>6.1f} {code:>4}", flush=True)
 
 
 def main() -> None:
