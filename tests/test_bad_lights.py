@@ -245,19 +245,16 @@ def test_every_hint_names_a_real_key():
      "lights[1].spot_exponent: expected a finite number >= 0 and <= 128; got -1.0"),
 ], ids=["unknown-type", "zero-direction", "nan-direction", "inner-alone", "inner-above-outer", "cutoff-120",
         "exponent-negative"])
-def test_lights_made_in_python_are_refused_naming_the_field(gl_renderer, light, message):
-    """A Scene built in Python is not parsed: the renderer and the oracle still refuse a light
-    type the shaders do not know (no KeyError), a direction of no length (no NaN axis) and a cone
-    a scene file could not give."""
-    from phongpack import Light, Scene, oracle
+def test_lights_made_in_python_are_refused_naming_the_field(light, message):
+    """A Scene built in Python is not parsed: building it refuses a light type the shaders do not
+    know (no KeyError later), a direction of no length (no NaN axis) and a cone a scene file could
+    not give, with the line the file would get; once built, it is not checked again per frame."""
+    from phongpack import Light, Scene
     from phongpack.errors import PhongpackError
 
-    scene = Scene(lights=(Light(position=np.array([0.0, 0.0, 2.0])), Light(**light)), width=8, height=8)
+    lights = (Light(position=np.array([0.0, 0.0, 2.0])), Light(**light))
     with pytest.raises(PhongpackError) as exc:
-        oracle.render(QUAD, scene)
-    assert str(exc.value) == message
-    with pytest.raises(PhongpackError) as exc:
-        gl_renderer.render(QUAD, scene)
+        Scene(lights=lights, width=8, height=8)
     assert str(exc.value) == message
 
 
@@ -266,17 +263,16 @@ def test_lights_made_in_python_are_refused_naming_the_field(gl_renderer, light, 
     (dict(local_viewer=True), 'lighting.local_viewer: used only by lighting.model = "fixed-function" (the seed '
                               "model has a local viewer always); set model or remove local_viewer"),
 ], ids=["model-typo", "seed-local-viewer"])
-def test_lighting_made_in_python_is_refused_naming_the_field(gl_renderer, lighting, message):
-    """A Lighting built in Python: a misspelt model would otherwise draw the seed model silently."""
-    from phongpack import Scene, oracle
+def test_lighting_made_in_python_is_refused_naming_the_field(lighting, message):
+    """A Lighting built in Python: a misspelt model would otherwise draw the seed model silently.
+    Refused when the Scene holding it is built."""
+    from phongpack import Scene
     from phongpack.errors import PhongpackError
     from phongpack.model.scene import Lighting
 
-    scene = Scene(lighting=Lighting(**lighting), width=8, height=8)
-    for draw in (lambda: oracle.render(QUAD, scene), lambda: gl_renderer.render(QUAD, scene)):
-        with pytest.raises(PhongpackError) as exc:
-            draw()
-        assert str(exc.value) == message
+    with pytest.raises(PhongpackError) as exc:
+        Scene(lighting=Lighting(**lighting), width=8, height=8)
+    assert str(exc.value) == message
 
 
 def test_a_point_light_made_in_python_with_no_direction_draws_as_a_point_light(gl_renderer):

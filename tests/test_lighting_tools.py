@@ -3,6 +3,8 @@ the notes about a user's own files that lack an option the scene needs, and the 
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import math
 
 import numpy as np
@@ -166,18 +168,21 @@ def test_scenes_made_in_python_are_refused_as_scene_files_are():
     from phongpack.errors import SceneError
     from phongpack.model.scene import Light, Lighting, Material, Scene
 
-    loaded = load_mesh(MODELS / "cube.obj")
     ff = Lighting(model="fixed-function")
     smooth = Light(type="spot", position=np.array([0.0, 0.0, 3.0]), spot_inner=5.0, spot_outer=10.0)
+    # Refused when the Scene is built (validated once, not at every frame it draws).
     cases = [
-        (Scene(lights=(smooth,), lighting=ff), 'lights[0].spot_inner: not used by lighting.model = "fixed-function"'),
-        (Scene(material=Material(reflectivity=0.5), lighting=ff), "material.reflectivity: not used by"),
-        (Scene(back_material=Material()), "material.back: used only with [lighting] two_sided = true"),
+        (dict(lights=(smooth,), lighting=ff), 'lights[0].spot_inner: not used by lighting.model = "fixed-function"'),
+        (dict(material=Material(reflectivity=0.5), lighting=ff), "material.reflectivity: not used by"),
+        (dict(back_material=Material()), "material.back: used only with [lighting] two_sided = true"),
     ]
-    for scene, message in cases:
+    for values, message in cases:
         with pytest.raises(SceneError) as err:
-            resolve_frame(loaded, scene, 16)
+            Scene(**values)
         assert str(err.value).startswith(message), err.value
+    # The same through dataclasses.replace, which builds a new Scene too.
+    with pytest.raises(SceneError, match="^material.reflectivity: not used by"):
+        replace(Scene(lighting=ff), material=Material(reflectivity=0.5))
 
 
 def test_a_point_or_spot_light_made_in_python_needs_a_position():

@@ -13,9 +13,8 @@ import numpy as np
 from .camera import look_at, normal_matrix, perspective, resolve_view
 from ..errors import SceneError, opt
 from .meshes import LoadedMesh, suspicious
-from .scene import (BACK_MATERIAL_KEYS, DEFAULT_ENVIRONMENT, DEFAULT_LIGHTING, GL_EXPONENT_MAX, LIGHT_TYPES,
-                    LIGHTING_MODELS, MATERIAL_KEYS, Camera, Environment, Light, Lighting, Material, Scene, check_lighting,
-                    parse_cone)
+from .scene import (BACK_MATERIAL_KEYS, DEFAULT_ENVIRONMENT, DEFAULT_LIGHTING, GL_EXPONENT_MAX, MATERIAL_KEYS, Camera,
+                    Environment, Light, Lighting, Material, Scene)
 
 
 @dataclass(frozen=True)
@@ -139,8 +138,6 @@ def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
             f"lights: {len(lights)} lights given but MAX_LIGHTS is {max_lights}; raise it with "
             f"{opt('max_lights', len(lights))}"
         )
-    _check_lights(lights)
-    _check_lighting(scene.lighting)
     materials = resolve_materials(loaded, scene)
     back_materials = None
     if scene.lighting.two_sided:
@@ -149,9 +146,8 @@ def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
         overrides = {k: getattr(scene.back_material, k) for k in BACK_MATERIAL_KEYS
                      if scene.back_material is not None and k in given}
         back_materials = tuple(replace(m, **overrides) for m in materials)
-    # A scene file was checked at load; one made in Python gets the same lines here.
-    check_lighting(scene.lighting, tuple(lights), scene.material_keys, scene.back_material, scene.back_material_keys,
-                   scene.material)
+    # The scene's own values were checked when it was built (Scene.__post_init__); the model
+    # file's materials are the frame's to check.
     if scene.lighting.fixed_function:
         _check_file_shininess(materials, back_materials)
     return Frame(
@@ -170,43 +166,6 @@ def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
         lighting=scene.lighting,
         back_materials=back_materials,
     )
-
-
-def _check_lights(lights: "tuple[Light, ...] | list[Light]") -> None:
-    """Lights made in Python are not parsed from a file: a type the shaders do not know, or a
-    direction of no length (a unit axis of NaN), is refused here, named as the file's key."""
-    for i, light in enumerate(lights):
-        if light.type not in LIGHT_TYPES:
-            raise SceneError(f"lights[{i}].type: expected one of {', '.join(repr(t) for t in LIGHT_TYPES)}; "
-                             f"got {light.type!r}")
-        length = float(np.linalg.norm(np.asarray(light.direction, dtype=np.float64)))
-        if light.kind != "point" and not (length > 1e-12 and np.isfinite(length)):
-            raise SceneError(f"lights[{i}].direction: expected a direction of nonzero length (the way the light "
-                             f"travels); got {np.asarray(light.direction).tolist()}")
-        if light.type == "spot":
-            # The cone as a scene file would give it: the smooth form where either of its keys is
-            # set (spot_outer alone has inner 0, as Light.cone reads it; spot_inner alone is
-            # refused, not drawn as a point light), else GL's.
-            if light.spot_outer is not None:
-                cone = {"spot_inner": 0.0 if light.spot_inner is None else light.spot_inner,
-                        "spot_outer": light.spot_outer}
-            elif light.spot_inner is not None:
-                cone = {"spot_inner": light.spot_inner}
-            else:
-                cone = {"spot_cutoff": light.spot_cutoff, "spot_exponent": light.spot_exponent}
-            parse_cone({k: float(v) if isinstance(v, np.floating) else v for k, v in cone.items()}, f"lights[{i}]")
-
-
-def _check_lighting(lighting: Lighting) -> None:
-    """A Lighting made in Python is not parsed either: a model name the shaders do not know
-    (a typo would silently draw the seed model) and local_viewer under the seed model (which
-    always has a local viewer) are refused as [lighting] refuses them."""
-    if lighting.model not in LIGHTING_MODELS:
-        raise SceneError(f"lighting.model: expected one of {', '.join(repr(m) for m in LIGHTING_MODELS)}; "
-                         f"got {lighting.model!r}")
-    if lighting.local_viewer and not lighting.fixed_function:
-        raise SceneError('lighting.local_viewer: used only by lighting.model = "fixed-function" (the seed model '
-                         "has a local viewer always); set model or remove local_viewer")
 
 
 def _check_file_shininess(materials: tuple[Material, ...], back_materials: "tuple[Material, ...] | None") -> None:

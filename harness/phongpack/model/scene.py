@@ -240,6 +240,16 @@ class Scene(ValueObject):
     back_material: Material | None = None
     back_material_keys: frozenset[str] | None = None  # None: every key of back_material (as material_keys)
 
+    def __post_init__(self) -> None:
+        # Validated once, when built: a Scene made in Python is not parsed from a file, so its
+        # lights and lighting get the lines a scene file's would (a file's were parsed already and
+        # pass again); rendering it a thousand times checks nothing more.
+        if self.lights is not None:
+            check_python_lights(self.lights)
+        check_python_lighting(self.lighting)
+        check_lighting(self.lighting, self.lights, self.material_keys, self.back_material, self.back_material_keys,
+                       self.material)
+
     def with_size(self, width: int, height: int) -> "Scene":
         """A copy rendering at ``width`` x ``height`` (validated like the file's values)."""
         return replace(self, width=_size(width, f"{opt('size')} width"), height=_size(height, f"{opt('size')} height"))
@@ -575,6 +585,43 @@ def check_lighting(lighting: Lighting, lights: "tuple[Light, ...] | None", mater
         if given is not None and (keys is None or "shininess" in keys) and given.shininess > GL_EXPONENT_MAX:
             raise SceneError(f"{side}.shininess: expected a finite number >= 0 and <= {GL_EXPONENT_MAX:g} under "
                              f"lighting.model = \"fixed-function\" (GL_SHININESS); got {given.shininess:g}")
+
+
+def check_python_lights(lights: "tuple[Light, ...] | list[Light]") -> None:
+    """Lights made in Python are not parsed from a file: a type the shaders do not know, or a
+    direction of no length (a unit axis of NaN), is refused here, named as the file's key."""
+    for i, light in enumerate(lights):
+        if light.type not in LIGHT_TYPES:
+            raise SceneError(f"lights[{i}].type: expected one of {', '.join(repr(t) for t in LIGHT_TYPES)}; "
+                             f"got {light.type!r}")
+        length = float(np.linalg.norm(np.asarray(light.direction, dtype=np.float64)))
+        if light.kind != "point" and not (length > 1e-12 and np.isfinite(length)):
+            raise SceneError(f"lights[{i}].direction: expected a direction of nonzero length (the way the light "
+                             f"travels); got {np.asarray(light.direction).tolist()}")
+        if light.type == "spot":
+            # The cone as a scene file would give it: the smooth form where either of its keys is
+            # set (spot_outer alone has inner 0, as Light.cone reads it; spot_inner alone is
+            # refused, not drawn as a point light), else GL's.
+            if light.spot_outer is not None:
+                cone = {"spot_inner": 0.0 if light.spot_inner is None else light.spot_inner,
+                        "spot_outer": light.spot_outer}
+            elif light.spot_inner is not None:
+                cone = {"spot_inner": light.spot_inner}
+            else:
+                cone = {"spot_cutoff": light.spot_cutoff, "spot_exponent": light.spot_exponent}
+            parse_cone({k: float(v) if isinstance(v, np.floating) else v for k, v in cone.items()}, f"lights[{i}]")
+
+
+def check_python_lighting(lighting: Lighting) -> None:
+    """A Lighting made in Python is not parsed either: a model name the shaders do not know
+    (a typo would silently draw the seed model) and local_viewer under the seed model (which
+    always has a local viewer) are refused as [lighting] refuses them."""
+    if lighting.model not in LIGHTING_MODELS:
+        raise SceneError(f"lighting.model: expected one of {', '.join(repr(m) for m in LIGHTING_MODELS)}; "
+                         f"got {lighting.model!r}")
+    if lighting.local_viewer and not lighting.fixed_function:
+        raise SceneError('lighting.local_viewer: used only by lighting.model = "fixed-function" (the seed model '
+                         "has a local viewer always); set model or remove local_viewer")
 
 
 def parse_lights(data: Any, where: str = "lights") -> tuple[Light, ...]:
