@@ -294,3 +294,32 @@ def test_a_point_light_made_in_python_with_no_direction_draws_as_a_point_light(g
         oracle.render(SPHERE, Scene(lights=lights[0], width=16, height=16))
     assert images[0][..., 3].sum() > 50
     np.testing.assert_array_equal(images[0], images[1])
+
+
+@pytest.mark.parametrize("values,message", [
+    (dict(material="shininess"), "material.shininess: expected a finite number >= 0; got -5.0"),
+    (dict(material="diffuse"), "material.diffuse: expected 3 finite numbers >= 0; got [NaN, 0.0, 0.0]"),
+    (dict(back="emission"), "material.back.emission: expected 3 finite numbers >= 0; got [-1.0, 0.0, 0.0]"),
+    (dict(camera="target"), "camera.target: expected a point other than camera.eye; got [0.0, 0.0, 3.0]"),
+    (dict(camera="near"), "camera.near: expected a finite number > 0; got 0.0"),
+], ids=["shininess", "nan-diffuse", "back-emission", "eye-is-target", "near-zero"])
+def test_materials_and_cameras_made_in_python_are_refused_when_the_scene_is_built(values, message):
+    """They would otherwise draw garbage or NaN (a negative shininess, a NaN colour, eye ==
+    target): the scene file's lines, at Scene(...)."""
+    from phongpack import Camera, Material, Scene
+    from phongpack.errors import SceneError
+    from phongpack.model.scene import Lighting
+
+    bad = {"shininess": Material(shininess=-5.0), "diffuse": Material(diffuse=np.array([np.nan, 0.0, 0.0])),
+           "emission": Material(emission=np.array([-1.0, 0.0, 0.0])),
+           "target": Camera(eye=np.array([0.0, 0.0, 3.0]), target=np.array([0.0, 0.0, 3.0]), up=np.array([0.0, 1.0, 0.0])),
+           "near": Camera(eye=np.array([0.0, 0.0, 3.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0]), near=0.0)}
+    kwargs = {}
+    for field, name in values.items():
+        if field == "back":
+            kwargs.update(back_material=bad[name], lighting=Lighting(two_sided=True))
+        else:
+            kwargs[field] = bad[name]
+    with pytest.raises(SceneError) as exc:
+        Scene(**kwargs)
+    assert str(exc.value) == message

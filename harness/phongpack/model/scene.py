@@ -244,6 +244,12 @@ class Scene(ValueObject):
         # Validated once, when built: a Scene made in Python is not parsed from a file, so its
         # lights and lighting get the lines a scene file's would (a file's were parsed already and
         # pass again); rendering it a thousand times checks nothing more.
+        if self.camera is not None:
+            parse_camera({k: _plain(getattr(self.camera, k)) for k in sorted(_CAMERA_KEYS)})
+        for where, material, keys in (("material", self.material, MATERIAL_KEYS),
+                                      ("material.back", self.back_material, BACK_MATERIAL_KEYS)):
+            if material is not None:
+                parse_material({k: _plain(getattr(material, k)) for k in keys}, where)
         if self.lights is not None:
             check_python_lights(self.lights)
         check_python_lighting(self.lighting)
@@ -622,6 +628,16 @@ def check_python_lighting(lighting: Lighting) -> None:
     if lighting.local_viewer and not lighting.fixed_function:
         raise SceneError('lighting.local_viewer: used only by lighting.model = "fixed-function" (the seed model '
                          "has a local viewer always); set model or remove local_viewer")
+
+
+def _plain(value: Any) -> Any:
+    """A value of an object made in Python as a scene file would give it (lists and floats), for
+    the parsers to judge: an array as a list, a NumPy number as a Python one."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
 
 
 def parse_lights(data: Any, where: str = "lights") -> tuple[Light, ...]:
