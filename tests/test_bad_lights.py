@@ -323,3 +323,19 @@ def test_materials_and_cameras_made_in_python_are_refused_when_the_scene_is_buil
     with pytest.raises(SceneError) as exc:
         Scene(**kwargs)
     assert str(exc.value) == message
+
+
+@pytest.mark.parametrize("light,message", [
+    (dict(position=np.array([0.0, 0.0, 2.0]), diffuse=np.array([-1.0, 0.0, 0.0])),
+     "lights[0].diffuse: expected 3 finite numbers >= 0; got [-1.0, 0.0, 0.0]"),
+    (dict(position=np.array([0.0, 0.0, 2.0]), attenuation=np.zeros(3)),
+     "lights[0].attenuation: expected 3 numbers >= 0, not all zero; got [0.0, 0.0, 0.0]"),
+    (dict(position=np.array([np.inf, 0.0, 2.0])), "lights[0].position: expected 3 finite numbers; got [Infinity, 0.0, 2.0]"),
+], ids=["negative-diffuse", "zero-attenuation", "infinite-position"])
+def test_light_values_made_in_python_are_refused_when_the_scene_is_built(light, message):
+    from phongpack import Light, Scene
+    from phongpack.errors import SceneError
+
+    with pytest.raises(SceneError) as exc:
+        Scene(lights=(Light(**light),))
+    assert str(exc.value) == message

@@ -616,6 +616,16 @@ def check_python_lights(lights: "tuple[Light, ...] | list[Light]") -> None:
             else:
                 cone = {"spot_cutoff": light.spot_cutoff, "spot_exponent": light.spot_exponent}
             parse_cone({k: float(v) if isinstance(v, np.floating) else v for k, v in cone.items()}, f"lights[{i}]")
+        # The colours, position and attenuation by the [[lights]] rules (3 finite numbers, >= 0;
+        # an attenuation not all zero): the keys its type has in a scene file.
+        table = {"type": light.type, **{k: _plain(getattr(light, k)) for k in ("ambient", "diffuse", "specular")}}
+        if light.type != "directional":
+            table.update(position=_plain(light.position), attenuation=_plain(light.attenuation))
+        if light.type != "point":
+            table["direction"] = _plain(light.direction)
+        if light.type == "spot":
+            table.update({k: _plain(v) for k, v in cone.items()})
+        parse_light(table, f"lights[{i}]")
 
 
 def check_python_lighting(lighting: Lighting) -> None:
