@@ -383,11 +383,15 @@ def near_a_branch(p, n_in, eye, lights, blinn: bool, v=None) -> bool:
         return True
     n = pp_safe_normalize(n_in)
     v = pp_safe_normalize(eye - p) if v is None else v
-    for light_i in lights:
+    # n.s as the oracle forms it: one matrix product over every light's source, whose rounding
+    # depends on how many lights there are (2.8e-17 where np.dot gives exactly 0).
+    sources = np.array([lt.position if lt.kind != "directional" else -lt.axis for lt in lights]).reshape(-1, 3)
+    n_dot_s = (sources @ n[:, None])[:, 0]
+    for light_i, batched in zip(lights, n_dot_s):
         if light_i.kind == "directional":
             l = -light_i.axis
             ndotl = float(np.dot(n, l))
-            if ndotl != 0.0 and abs(ndotl) < 1e-12:
+            if (ndotl != 0.0 and abs(ndotl) < 1e-12) or (ndotl > 0.0) != (batched > 0.0):
                 return True
             if blinn and abs(length(l + v) - PP_EPS) < 1e-2 * PP_EPS:
                 return True
@@ -403,7 +407,8 @@ def near_a_branch(p, n_in, eye, lights, blinn: bool, v=None) -> bool:
             return True
         # The oracle expands n.l as (n.s - n.p) / r: exactly 0 here may round to either side there.
         expanded = (float(np.dot(n, light_i.position)) - float(np.dot(n, p))) / max(r, PP_EPS)
-        if r >= PP_EPS and (ndotl > 0.0) != (expanded > 0.0):
+        expanded_batched = (float(batched) - float(np.dot(n, p))) / max(r, PP_EPS)
+        if r >= PP_EPS and ((ndotl > 0.0) != (expanded > 0.0) or (ndotl > 0.0) != (expanded_batched > 0.0)):
             return True
         # The oracle takes |l + v| as sqrt(l.l + 2 l.v + v.v): about 1e-8 absolute rounding.
         if blinn and abs(length(l + v) - PP_EPS) < 1e-2 * PP_EPS:
@@ -544,3 +549,13 @@ def test_light_type_codes_equal_the_glsl_constants():
         for path in folder.glob("*"):
             copy = dict(re.findall(r"const\s+int\s+(PP_\w+_LIGHT)\s*=\s*(\d+)\s*;", read(path)))
             assert {k: int(v) for k, v in copy.items()} in ({}, found), path
+
+
+def test_near_a_branch_sees_the_oracles_batched_rounding():
+    # n.l exactly 0 by np.dot, 2.8e-17 in the oracle's product over both lights' sources: with
+    # shininess 0 the two sides of the gate differ by the whole highlight (pow(0, 0) = 1), so the
+    # property test must leave such a case out (found by it under load: one light on the surface).
+    n = np.array([0.0, 1.25, 1.0])
+    lights = (light([0.0, 0.0, 0.0]), light([0.0, 1.0, -1.25]))
+    assert near_a_branch(np.zeros(3), n, np.zeros(3), lights, False)
+    assert not near_a_branch(np.zeros(3), n, np.array([0.0, 0.0, 2.0]), (light([0.0, 2.0, 1.0]),), False)
