@@ -160,7 +160,8 @@ class MeshCache:
             signature = _signature(absolute)
             if signature is None:
                 return as_loaded(Path(mesh_or_path), mode)  # the loader says what is wrong with it, in one line
-            key, ref = ("path", absolute, signature, mode), None
+            # (kind, which input, normals mode) first, then its version: see _drop_versions.
+            key, ref = ("path", absolute, mode, signature), None
         entry = self._entries.get(key)
         if entry is not None and (ref is None or entry[2]() is mesh_or_path) and self._files_unchanged(entry[0]):
             self._entries.move_to_end(key)
@@ -169,15 +170,13 @@ class MeshCache:
             self._drop(key)
         loaded = as_loaded(mesh_or_path, mode)
         self.loads += 1
+        self._drop_versions(key[:3])  # the input's earlier contents: an edited object, a rewritten file
         if ref is not None:
-            self._forget_edited(id(mesh_or_path), mode)
             if (id(mesh_or_path), mode) not in self._watched:  # one finalizer, however often it is edited
                 # The entries go when the object dies; a weak reference to the cache, so that
                 # the callback does not keep it (and its meshes) alive.
                 self._watched.add((id(mesh_or_path), mode))
                 weakref.finalize(mesh_or_path, MeshCache._dead, weakref.ref(self), key)
-        else:
-            self._forget_rewritten(key)
         self._keep(key, loaded, ref)
         return loaded
 
@@ -198,8 +197,7 @@ class MeshCache:
         while self._deaths:
             ident, mode = self._deaths.pop()
             self._watched.discard((ident, mode))
-            for key in [k for k in list(self._entries) if k[0] == "object" and k[1] == ident and k[2] == mode]:
-                self._drop(key)
+            self._drop_versions(("object", ident, mode))
 
     def _keep(self, key: tuple, loaded: LoadedMesh, ref: Any) -> None:
         size = mesh_bytes(loaded)
@@ -215,15 +213,11 @@ class MeshCache:
         if entry is not None:
             self.bytes -= entry[1]
 
-    def _forget_edited(self, ident: int, mode: str) -> None:
-        """Drop the entries of an object's earlier contents (it was edited in place)."""
-        for key in [k for k in list(self._entries) if k[0] == "object" and k[1] == ident and k[2] == mode]:
+    def _drop_versions(self, which: tuple) -> None:
+        """Drop every entry of one input: ``which`` is a key's first three items, (kind, the
+        object's id or the file's path, normals mode); the rest of a key is the version."""
+        for key in [k for k in list(self._entries) if k[:3] == which]:
             self._drop(key)
-
-    def _forget_rewritten(self, key: tuple) -> None:
-        """Drop the entries of a file's earlier versions (it was rewritten)."""
-        for old in [k for k in list(self._entries) if k[0] == "path" and k[1] == key[1] and k[3] == key[3]]:
-            self._drop(old)
 
     @staticmethod
     def _dead(cache_ref: "weakref.ref[MeshCache]", key: tuple) -> None:
