@@ -148,21 +148,22 @@ def split_programs(renderer: phongpack.Renderer) -> dict:
 
 def unseamless(renderer: phongpack.Renderer, draw):
     """``draw()`` with GL_TEXTURE_CUBE_MAP_SEAMLESS turned off after the renderer turns it on
-    (its _bind_environment, on every frame): what seamless filtering costs. Not a way to render:
+    (its Environments.bind, on every frame): what seamless filtering costs. Not a way to render:
     the oracle assumes seamless filtering."""
-    from phongpack.gl.renderer import GL_TEXTURE_CUBE_MAP_SEAMLESS
+    from phongpack.gl.background import GL_TEXTURE_CUBE_MAP_SEAMLESS
 
-    bind = renderer._bind_environment
+    environments = renderer.environments
+    bind = environments.bind
 
     def bind_then_off(*args):
         bind(*args)
         renderer.ctx.disable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)
 
-    renderer._bind_environment = bind_then_off  # on the instance, for this draw only
+    environments.bind = bind_then_off  # on the instance, for this draw only
     try:
         return draw()
     finally:
-        del renderer._bind_environment
+        del environments.bind
 
 
 def gpu_table(renderer: phongpack.Renderer, args) -> None:

@@ -29,7 +29,7 @@ import phongpack  # noqa: E402
 from phongpack import Light, Material, Scene, load_scene  # noqa: E402
 from phongpack.model.camera import bounding_sphere  # noqa: E402
 from phongpack.reference.oracle import shade_details, shade_visibility  # noqa: E402
-from phongpack.verify.check import (SLACK_PIXELS, DEFAULT_TOL, check_variant, compute_visibility,  # noqa: E402
+from phongpack.verify.check import (SLACK_PIXELS, DEFAULT_TOL, CheckGates, check_variant, compute_visibility,  # noqa: E402
                                     default_max_abs, edge_neighbours, gated_error, run_check)
 from phongpack.model.variants import LIT_VARIANTS as VARIANTS  # noqa: E402 (the lit gate; environment: measure_env_error.py)
 
@@ -67,7 +67,7 @@ def judged_error(renderer, loaded, frame, variant, source, vis, neighbours) -> f
     """The error the max-abs gate must stay above: the (SLACK_PIXELS + 1)-th largest gated error,
     the other triangles raycast admits allowed but not the footprint allowance (measured apart,
     bench/measure_env_error.py): what the gate alone must hold."""
-    r = check_variant(renderer, loaded, frame, variant, None, source, vis=vis, max_abs=1e30)
+    r = check_variant(renderer, loaded, frame, variant, None, source, CheckGates(max_abs=1e30), vis=vis)
     details = shade_details(loaded, frame, vis, variant, None)
     alternatives = [shade_visibility(loaded, frame, n, variant, None) for n in neighbours or [] if n.covered.any()]
     shininess = max(m.shininess for m in frame.materials)

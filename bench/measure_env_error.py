@@ -142,8 +142,8 @@ def main() -> None:
                         scene = Scene(material=Material(reflectivity=rho), material_keys=frozenset({"reflectivity"}),
                                       environment=Environment("procedural", env), width=size, height=size)
                     loaded, frame = renderer.resolve(base, scene)
-                    gpu = renderer.render_spec(loaded, frame, ProgramSpec(shading=variant))
-                    split = renderer.splits(renderer.last_programs)
+                    gpu, drawing = renderer.draw_frame(loaded, frame, ProgramSpec(shading=variant))
+                    split = drawing.split
                     shader = PixelShader(loaded, frame, variant)
                     for source in opts["sources"]:
                         vis = compute_visibility(source, loaded, frame, renderer, split)

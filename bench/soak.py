@@ -7,7 +7,7 @@ frame, the bundled appearance models loaded from their files every time (maps, v
 several materials), one model held for the whole run, six sizes (more than the renderer keeps
 framebuffers for), every variant with 1 to 16 lights, and an ID pass every fifth frame. Every
 ``--every`` frames it prints VmRSS (from /proc/self/status), VmRSS after malloc_trim(0), the
-renderer's live GL objects (:meth:`Renderer.gl_objects`) and its caches; at the end the growth
+renderer's live GL objects (:func:`phongpack.gl.globjects.gl_objects`) and its caches; at the end the growth
 from the first report to the last. The oracle phase runs ``check_variant`` (GPU image, visibility, float64 oracle) with
 raycast and GPU visibility on changing meshes, sizes and variants and reports RSS likewise.
 A measurement, not a test: tests/test_soak.py asserts the counts.
@@ -31,6 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "harness"))
 
 from phongpack import Renderer  # noqa: E402
+from phongpack.gl.globjects import gl_objects  # noqa: E402
 from phongpack.model.meshes import as_loaded  # noqa: E402
 from phongpack.model.scene import Light, Scene  # noqa: E402
 from phongpack.verify.check import check_variant  # noqa: E402
@@ -62,7 +63,7 @@ def lights(count: int) -> tuple[Light, ...]:
 
 def caches(r: Renderer) -> dict[str, int]:
     """Sizes of the renderer's Python-side caches."""
-    return {"meshes": len(r._meshes), "targets": len(r._targets),
+    return {"meshes": len(r.gpu_meshes), "targets": len(r._targets),
             "programs": len(r.programs._programs)}
 
 
@@ -82,7 +83,7 @@ def report(label: str, r: Renderer | None = None) -> dict:
     row["trimmed"] = trimmed_rss_mb()
     text = f"{label:>12}  rss {row['rss']:6.1f} MiB (trimmed {row['trimmed']:6.1f})"
     if r is not None:
-        row["gl"] = r.gl_objects()
+        row["gl"] = gl_objects(r)
         row["caches"] = caches(r)
         text += "  gl " + " ".join(f"{k}={v}" for k, v in row["gl"].items())
         text += "  caches " + " ".join(f"{k}={v}" for k, v in row["caches"].items())

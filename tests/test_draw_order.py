@@ -8,7 +8,8 @@ import pytest
 import trimesh
 
 from phongpack import Scene, load_mesh
-from phongpack.gl.renderer import _mat4, front_face
+from phongpack.gl.drawing import front_face
+from phongpack.gl.uniforms import mat4_bytes as _mat4
 
 from conftest import MODELS
 
@@ -189,13 +190,13 @@ def test_render_many_gives_what_render_gives_and_uploads_once(renderer, monkeypa
     scenes.append(Scene(camera=Camera(eye=np.array([0.0, 2.0, 3.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0])),
                         width=20, height=20))
     uploads = []
-    from phongpack.gl import renderer as module
+    from phongpack.gl import gpumesh as module
     from phongpack.gl.meshcache import MeshCache
 
     monkeypatch.setattr(renderer, "meshes", MeshCache())  # an earlier test's entry for the file would hide the upload
 
-    original = module._GpuMesh.__init__
-    monkeypatch.setattr(module._GpuMesh, "__init__", lambda self, *a: uploads.append(1) or original(self, *a))
+    original = module.GpuMesh.__init__
+    monkeypatch.setattr(module.GpuMesh, "__init__", lambda self, *a: uploads.append(1) or original(self, *a))
     many = list(renderer.render_many(MODELS / "checker.obj", scenes, shading="blinn-phong"))
     assert len(uploads) == 1
     assert [m.shape for m in many] == [(24, 32, 4), (32, 24, 4), (24, 32, 4), (20, 20, 4)]

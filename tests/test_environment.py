@@ -485,8 +485,8 @@ def test_an_es_without_float_filtering_refuses_the_environment_in_one_line(gles_
     from phongpack.errors import EnvMapError
     from phongpack.model.scene import Scene
 
-    assert gles_renderer.float_cube_filtering  # llvmpipe has OES_texture_float_linear
-    monkeypatch.setattr(gles_renderer, "float_cube_filtering", False)
+    assert gles_renderer.environments.float_cube_filtering  # llvmpipe has OES_texture_float_linear
+    monkeypatch.setattr(gles_renderer.environments, "float_cube_filtering", False)
     with pytest.raises(EnvMapError, match=r"^environment: this OpenGL ES has no OES_texture_float_linear.*api=gl$"):
         gles_renderer.render(MODELS / "torus.obj", Scene(width=16, height=16), shading="glass")
     # The lit variants need no cube map and still draw.

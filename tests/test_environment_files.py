@@ -14,7 +14,7 @@ from PIL import Image
 from phongpack import load_scene
 from phongpack.cli import main
 from phongpack.reference.environment import cube_map
-from phongpack.verify.check import run_check
+from phongpack.verify.check import CheckGates, run_check
 
 from conftest import MODELS
 
@@ -142,7 +142,7 @@ def test_check_passes_on_image_environments(tmp_path, capsys, monkeypatch, kind,
 def test_the_oracle_decodes_and_orients_faces_as_gl_does(tmp_path, renderer):
     scene = load_scene(cube_scene(tmp_path))
     loaded, frame = renderer.resolve(SPHERE, scene)
-    (result,) = run_check(renderer, loaded, frame, ["mirror"], None, "gpu", 1e-3, 1e-3, 1e-3, images=True)
+    (result,) = run_check(renderer, loaded, frame, ["mirror"], None, "gpu", CheckGates(1e-3, 1e-3, 1e-3), images=True)
     assert result.passed
     assert abs(result.oracle[CENTRE][0] - SRGB_128) < 1e-7
     for quadrant, pixel in QUADRANT_PIXELS.items():

@@ -15,6 +15,8 @@ from phongpack.model.frame import lighting_summary, resolve_frame
 from phongpack.model.meshes import load_mesh
 from phongpack.model.scene import scene_from_dict
 from phongpack.model.variants import Features
+from phongpack.gl.notes import drawing_notes
+from phongpack.model.program import ProgramSpec
 
 from conftest import GLSL, MODELS
 
@@ -63,12 +65,14 @@ def test_point_light_scenes_draw_the_plain_program(renderer):
     point = scene_from_dict({"lights": [{"position": [1.0, 1.0, 2.0]},
                                         {"type": "spot", "position": [0.0, 1.0, 2.0], "direction": [0.0, 0.0, -1.0],
                                          "spot_cutoff": 180.0}], "render": {"width": 16, "height": 16}})
-    renderer.render(MODELS / "sphere_low.obj", point, shading="phong")
-    assert renderer.last_program is renderer.program("phong", lights=2)
-    assert "u_light_type" not in renderer.last_program
-    renderer.render(MODELS / "sphere_low.obj", scene_from_dict(MIXED), shading="phong")
-    assert renderer.last_program is renderer.program("phong", lights=3, features=Features(light_types=True))
-    assert "u_light_type" in renderer.last_program
+    loaded, frame = renderer.resolve(MODELS / "sphere_low.obj", point)
+    _, drawing = renderer.draw_frame(loaded, frame, ProgramSpec(shading="phong"))
+    assert drawing.programs[0] is renderer.program("phong", lights=2)
+    assert "u_light_type" not in drawing.programs[0]
+    loaded, frame = renderer.resolve(MODELS / "sphere_low.obj", scene_from_dict(MIXED))
+    _, drawing = renderer.draw_frame(loaded, frame, ProgramSpec(shading="phong"))
+    assert drawing.programs[0] is renderer.program("phong", lights=3, features=Features(light_types=True))
+    assert "u_light_type" in drawing.programs[0]
 
 
 def test_lighting_summary_names_what_differs_from_the_default():
@@ -137,8 +141,8 @@ def test_own_files_with_a_lighting_option_the_scene_lacks_get_a_note(renderer, t
 
 def test_fixed_function_notes_the_emission_map_it_does_not_draw(renderer):
     scene = scene_from_dict({"lighting": {"model": "fixed-function"}, "render": {"width": 24, "height": 24}})
-    renderer.render(MODELS / "scene.glb", scene, shading="phong")
-    notes = renderer.program_notes(renderer.last_program, loaded=load_mesh(MODELS / "scene.glb"), shading="phong")
+    loaded, frame = renderer.resolve(load_mesh(MODELS / "scene.glb"), scene)
+    notes = drawing_notes(renderer.draw_frame(loaded, frame, ProgramSpec(shading="phong"))[1])
     assert any("emission map not at all under the fixed-function model" in n for n in notes), notes
     assert not any("PP_EMISSION_MAP" in n for n in notes), notes  # no hint to turn on what the model lacks
 

@@ -15,7 +15,7 @@ import trimesh
 
 import phongpack
 from phongpack.errors import MeshError, PhongpackError
-from phongpack.gl import renderer as renderer_module
+from phongpack.gl import gpumesh as gpumesh_module
 from phongpack.gl.meshcache import MeshCache, mesh_bytes
 from phongpack.model.scene import Scene
 
@@ -35,10 +35,10 @@ def cache(renderer):
 
 @pytest.fixture
 def uploads(monkeypatch):
-    """Counts the GPU uploads of meshes (each _GpuMesh made)."""
+    """Counts the GPU uploads of meshes (each GpuMesh made)."""
     made = []
-    original = renderer_module._GpuMesh.__init__
-    monkeypatch.setattr(renderer_module._GpuMesh, "__init__", lambda self, *a: made.append(1) or original(self, *a))
+    original = gpumesh_module.GpuMesh.__init__
+    monkeypatch.setattr(gpumesh_module.GpuMesh, "__init__", lambda self, *a: made.append(1) or original(self, *a))
     return made
 
 
@@ -117,7 +117,7 @@ def test_a_mesh_that_dies_leaves_the_cache_and_frees_its_buffers(renderer, cache
     renderer.render(mesh, SCENE)
     (entry,) = cache._entries.values()
     loaded = weakref.ref(entry[0])
-    gpu = renderer._meshes[id(entry[0])][1]
+    gpu = renderer.gpu_meshes.entries[id(entry[0])][1]
     released = []
     original = gpu.release
     gpu.release = lambda: released.append(1) or original()

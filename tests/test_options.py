@@ -29,6 +29,7 @@ import pytest
 from phongpack import Renderer, Scene
 from phongpack.errors import PhongpackError, ShaderError
 from phongpack.gl.dist import TARGETS
+from phongpack.gl.notes import unused_notes
 from phongpack.gl.shaders import apply_defines
 from phongpack.model.program import LIGHTING_OPTION_NAMES, OPTIONAL_NAMES, parse_interface
 from phongpack.model.variants import LIT_VARIANTS, REFLECTING_VARIANTS, VARIANTS, Features
@@ -397,9 +398,9 @@ def test_renames_accept_the_new_names_and_notes_skip_them(renderer):
     with pytest.raises(PhongpackError, match=r"program\.uniforms: u_diffuse_map and u_specular_map would both"):
         parse_interface({"uniforms": {"u_diffuse_map": "u_specular_map"}}, "program")
     # A plain program has every option off: nothing to note. A program that drops u_eye is noted.
-    assert renderer.program_notes(renderer.program("phong")) == []
-    assert renderer.program_notes(renderer.program("phong", features=Features(diffuse_map=True))) == []
-    notes = renderer.program_notes(renderer.program("phong"), parse_interface({"uniforms": {"u_eye": "uE"}}, "p"))
+    assert unused_notes(renderer.program("phong"), "phong") == []
+    assert unused_notes(renderer.program("phong", features=Features(diffuse_map=True)), "phong") == []
+    notes = unused_notes(renderer.program("phong"), "phong", parse_interface({"uniforms": {"u_eye": "uE"}}, "p"))
     assert len(notes) == 1 and "u_eye (uE)" in notes[0] and "u_diffuse_map" not in notes[0]
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from phongpack import Light, Material, Scene, load_mesh, load_scene, oracle
-from phongpack.verify.check import (DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, SLACK_PIXELS, default_max_abs,
+from phongpack.verify.check import (DEFAULT_MAX_COVERAGE_MISMATCH, CheckGates, DEFAULT_MAX_OVER, SLACK_PIXELS, default_max_abs,
                                     run_check)
 from phongpack.cli import main
 from phongpack.verify.metrics import compare
@@ -250,9 +250,9 @@ def test_raycast_admits_the_triangle_across_a_split_edge(renderer):
 
 def test_max_abs_override_and_report_fields(renderer):
     loaded, frame = renderer.resolve(MODELS / "torus.obj", load_scene(CHECK_SCENE))
-    tight = run_check(renderer, loaded, frame, ["phong"], visibility_source="gpu", max_abs=1e-9)[0]
+    tight = run_check(renderer, loaded, frame, ["phong"], visibility_source="gpu", gates=CheckGates(max_abs=1e-9))[0]
     assert not tight.passed and tight.max_abs_gate == 1e-9 and tight.over_max_abs_pixels > SLACK_PIXELS
-    loose = run_check(renderer, loaded, frame, ["phong"], visibility_source="gpu", max_abs=1.0)[0]
+    loose = run_check(renderer, loaded, frame, ["phong"], visibility_source="gpu", gates=CheckGates(max_abs=1.0))[0]
     assert loose.passed and loose.over_max_abs_pixels == 0
     entry = tight.as_dict()
     assert entry["max_abs_gate"] == 1e-9 and entry["gated_max_abs"] == tight.gated_max_abs > 1e-9

@@ -9,9 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from phongpack import Scene
+from phongpack import Material, Scene
 from phongpack.cli import main
 from phongpack.errors import PhongpackError, ShaderError
+from phongpack.gl.drawing import facts
 from phongpack.gl.shaders import open_shader_folder
 from phongpack.model.program import OUR_ATTRIBUTES, OUR_UNIFORMS, Interface, ProgramSpec
 from phongpack.model.variants import LIT_VARIANTS, VARIANTS, variant_features
@@ -90,7 +91,7 @@ def test_drop_in_files_draw_what_the_sources_draw(renderer):
         for v in VARIANTS:
             source = renderer.render(MODELS / "torus.obj", SMALL, shading=v)
             copied = dist.render(MODELS / "torus.obj", SMALL, shading=v)
-            assert dist.facts()["program"] == f"{v} from {DIST.resolve()}"
+            assert facts(dist.last)["program"] == f"{v} from {DIST.resolve()}"
             np.testing.assert_array_equal(copied, source)
             by_files = renderer.render(MODELS / "torus.obj", SMALL, vertex=DIST / f"{v}.vert",
                                        fragment=DIST / f"{v}.frag")
@@ -330,7 +331,7 @@ def test_interface_constants_are_the_programs_active_names(renderer):
     for v in VARIANTS:
         plain |= set(renderer.program(v))
         for lighting in lightings:
-            full |= set(renderer.program(v, features=variant_features(v, Features(True, True, True, True), 1.0,
+            full |= set(renderer.program(v, features=variant_features(v, Features(True, True, True, True), Material(reflectivity=1.0),
                                                                       lighting)))
     assert full == set(OUR_UNIFORMS) | set(OUR_ATTRIBUTES)
     # u_environment is no option's alone: the environment variants read it plainly.

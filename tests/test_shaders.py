@@ -66,6 +66,7 @@ def parse_interface_table() -> dict[str, tuple[str, int | None, str]]:
 @pytest.mark.parametrize("variant", list(VARIANTS))
 def test_program_interface_matches_docs(renderer, variant, options):
     from phongpack.model.program import ENVIRONMENT_ONLY, LIGHTING_OPTION_NAMES, OPTIONAL_NAMES, expected_names
+    from phongpack.model.scene import Material
     from phongpack.model.variants import ENVIRONMENT_VARIANTS, REFLECTING_VARIANTS, Features, variant_features
 
     table = parse_interface_table()
@@ -76,7 +77,7 @@ def test_program_interface_matches_docs(renderer, variant, options):
     # lighting option and no surface option (that model has no reflection).
     ff = options == "fixed-function"
     lighting = Features(light_types=on or ff, two_sided=on or ff, fixed_function=ff)
-    features = variant_features(variant, Features(*[on] * 4), 1.0 if on else 0.0, lighting)
+    features = variant_features(variant, Features(*[on] * 4), Material(reflectivity=1.0 if on else 0.0), lighting)
     if variant in ENVIRONMENT_VARIANTS:  # the environment variants: their own short list, options or not
         uniforms, attributes = expected_names(variant)
         table = {k: v for k, v in table.items() if k in uniforms + attributes}

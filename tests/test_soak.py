@@ -18,6 +18,7 @@ import pytest
 import trimesh
 
 from phongpack import Renderer
+from phongpack.gl.globjects import gl_objects
 from phongpack.gl.textures import _WHITE_ATTR
 from phongpack.model.meshes import LoadedMesh, as_loaded
 from phongpack.model.scene import Camera, Light, Scene
@@ -46,8 +47,8 @@ def lights(count: int) -> tuple[Light, ...]:
 
 
 def held_gl_objects(r: Renderer) -> dict[str, int]:
-    """What the renderer's caches hold, counted the way :meth:`Renderer.gl_objects` counts GL's."""
-    gpus = [gpu for _, gpu in r._meshes.values()]
+    """What the renderer's caches hold, counted the way :func:`phongpack.gl.globjects.gl_objects` counts GL's."""
+    gpus = [gpu for _, gpu in r.gpu_meshes.entries.values()]
     white = getattr(r.ctx, _WHITE_ATTR, None)
     has_white = white is not None and not isinstance(white.mglo, moderngl.InvalidObject)
     programs = len(r.programs._programs)
@@ -59,7 +60,7 @@ def held_gl_objects(r: Renderer) -> dict[str, int]:
 
 def caches(r: Renderer) -> dict[str, int]:
     """Sizes of the renderer's Python-side caches."""
-    return {"meshes": len(r._meshes), "mesh_cache": len(r.meshes), "graveyard": len(r._graveyard), "targets": len(r._targets),
+    return {"meshes": len(r.gpu_meshes), "mesh_cache": len(r.meshes), "graveyard": len(r.gpu_meshes.graveyard), "targets": len(r._targets),
             "programs": len(r.programs._programs),
             "program_info": len(r.programs.info), "sources": len(r.programs._sources)}
 
@@ -104,19 +105,19 @@ def soak_renderer() -> Renderer:
 
 def test_gl_objects_and_caches_stay_flat(soak_renderer: Renderer) -> None:
     r = soak_renderer
-    assert r.gl_objects() == dict.fromkeys(held_gl_objects(r), 0)
+    assert gl_objects(r) == dict.fromkeys(held_gl_objects(r), 0)
     held = {name: as_loaded(MODELS / name) for name in HELD}
     for _ in range(WARM_CYCLES):
         assert run_cycle(r, held) == FRAMES_PER_CYCLE
     gc.collect()
-    warm = r.gl_objects()
+    warm = gl_objects(r)
     warm_caches = caches(r)
     # Warm: every cached program made, the held meshes uploaded, a framebuffer per kept size.
     assert warm["programs"] >= 10 and warm["textures"] >= 2 and warm["framebuffers"] == Renderer.TARGET_SIZES
     for cycle in range(CYCLES):
         assert run_cycle(r, held) == FRAMES_PER_CYCLE
         gc.collect()
-        counts = r.gl_objects()
+        counts = gl_objects(r)
         assert counts == warm, f"cycle {cycle}: GL objects {counts}, after warming up {warm}"
         # Nothing alive in GL that the renderer's caches do not account for (an ID pass's
         # buffers, a dropped mesh's arrays or textures, an evicted framebuffer).
@@ -126,9 +127,9 @@ def test_gl_objects_and_caches_stay_flat(soak_renderer: Renderer) -> None:
     # framebuffers of the last few sizes only.
     cached = {id(entry[0]) for entry in r.meshes._entries.values()}
     assert len(cached) == len(HELD)
-    assert set(r._meshes) == {id(m) for m in held.values()} | cached
+    assert set(r.gpu_meshes.entries) == {id(m) for m in held.values()} | cached
     assert len(r._targets) == Renderer.TARGET_SIZES
-    assert r._graveyard == []
+    assert r.gpu_meshes.graveyard == []
 
 
 def test_framebuffers_kept_for_the_last_sizes(soak_renderer: Renderer) -> None:
@@ -137,7 +138,7 @@ def test_framebuffers_kept_for_the_last_sizes(soak_renderer: Renderer) -> None:
     sizes = [(8 + i, 8 + 2 * i) for i in range(12)]
     for width, height in sizes:
         r.render(sphere, Scene(width=width, height=height))
-    counts = r.gl_objects()
+    counts = gl_objects(r)
     assert (counts["framebuffers"], counts["renderbuffers"]) == (Renderer.TARGET_SIZES, 2 * Renderer.TARGET_SIZES)
     # The most recently drawn sizes, least recent first.
     assert list(r._targets) == sizes[-Renderer.TARGET_SIZES:]

@@ -297,6 +297,7 @@ def program_spec(args: argparse.Namespace, shading: str | None):
 
 def cmd_render(args: argparse.Namespace) -> int:
     """``phongpack render``: one variant of one model to one image file."""
+    from .gl.notes import drawing_notes
     from .imageio import check_output, write_image
 
     check_output(args.output, overwrite=args.overwrite)
@@ -304,8 +305,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     spec = program_spec(args, args.shading)
     with make_renderer(args) as renderer:
         loaded, frame = renderer.resolve(loaded, scene)
-        image = renderer.render_spec(loaded, frame, spec)
-        notes = renderer.program_notes(renderer.last_program, spec.interface, loaded, spec.shading)
+        image, drawing = renderer.draw_frame(loaded, frame, spec)
+        notes = drawing_notes(drawing)
         backend = renderer.backend + (" (OpenGL ES)" if renderer.api == "gles" else "")
     for note in notes:
         print(f"note: {note}")
@@ -316,7 +317,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 def _check_gates(args: argparse.Namespace):
     """The gates of --tol, --max-over and --max-coverage-mismatch (defaults from docs/oracle.md)."""
-    from .verify.check_cases import CheckGates
+    from .verify.check import CheckGates
 
     defaults = CheckGates()
     return CheckGates(tol=args.tol or defaults.tol, max_abs=args.max_abs,
@@ -335,6 +336,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         raise PhongpackError("--shard: applies to check of a cases file (.toml) only; the check of one model "
                              "runs its variants in one go")
     from . import __version__ as version
+    from .gl.notes import drawing_notes
     from .verify.check import CheckReport, check_report_dir, format_table, iter_check, parse_variants
     from .model.frame import lighting_summary
 
@@ -367,14 +369,13 @@ def cmd_check(args: argparse.Namespace) -> int:
             loaded, frame = renderer.resolve(loaded, scene)
             results = []
             # One variant's images at a time: each is written (staged) and dropped before the next is drawn.
-            for result in iter_check(renderer, loaded, frame, variants, args.specular, args.visibility, gates.tol,
-                                     gates.max_over, gates.max_coverage_mismatch, spec=spec, max_abs=gates.max_abs,
-                                     images=report is not None):
+            for result in iter_check(renderer, loaded, frame, variants, args.specular, args.visibility, gates,
+                                     spec=spec, images=report is not None):
                 if pictures is not None:
                     pictures.add(result)
                 results.append(result.without_images())
                 del result  # before the next variant is drawn: one variant's images at a time
-            notes = renderer.program_notes(renderer.last_program, spec.interface, loaded, variants[-1])
+            notes = drawing_notes(results[-1].drawing) if results else []
             context = {"model": str(args.model), "scene": str(args.scene) if args.scene else None,
                        "visibility": args.visibility, "size": [frame.width, frame.height], "lights": len(frame.lights),
                        "lighting": lighting_summary(frame),

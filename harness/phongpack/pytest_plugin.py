@@ -195,7 +195,13 @@ class BaselineChecker:
         image = np.asarray(image, dtype=np.float32)
         # Facts of the fixture's renderer when the session made one; none when the image came
         # from elsewhere (the baseline then records tolerances, version, date and test only).
-        facts = state.renderer.facts() if state.renderer is not None else {}
+        facts = {}
+        if state.renderer is not None:  # its last frame's program and camera, when it drew one
+            from .gl.drawing import facts as drawing_facts
+
+            r = state.renderer
+            facts = (drawing_facts(r.last) if r.last is not None
+                     else {"gl_renderer": r.info["GL_RENDERER"], "gl_version": r.info["GL_VERSION"]})
         outcome = self.store.judge(name, image, tol, facts)
         if self.keep_entries:  # two images per check, held to the end of the session: only for a report
             from .verify.report import Entry

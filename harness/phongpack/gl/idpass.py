@@ -46,7 +46,8 @@ def _sources(api: str = "gl") -> tuple[str, str]:
 def gpu_visibility(renderer: "Renderer", loaded: LoadedMesh, frame: Frame, split: bool = True) -> Visibility:
     """Visibility from an ID pass on ``renderer``'s context (same matrices, depth test <), drawn
     front faces first then back faces (``split``) or in one pass, as :meth:`Renderer.draw` draws."""
-    from .renderer import _mat4, front_face
+    from .drawing import front_face
+    from .uniforms import mat4_bytes as _mat4
 
     faces = loaded.faces
     if len(faces) >= MAX_ID_TRIANGLES:

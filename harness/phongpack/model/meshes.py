@@ -34,7 +34,7 @@ from ..errors import MeshError
 from ..libprivate import trimesh_given_normals
 from .scene import Material
 from .textures import Texture
-from .variants import Features
+from .options import Features, model_features
 
 #: How vertex normals are chosen (docs/harness.md).
 NORMALS = ("file", "smooth", "flat")
@@ -129,13 +129,7 @@ class LoadedMesh:
         each map where its material has one and the primitive has texture coordinates. The
         renderer and the oracle both ask this, so they cannot disagree."""
         prim = self.primitives[index]
-        material = self.materials[prim.material]
-        return Features(
-            vertex_color=prim.colors,
-            diffuse_map=prim.texcoords and material.diffuse_map is not None,
-            specular_map=prim.texcoords and material.specular_map is not None,
-            emission_map=prim.texcoords and material.emission_map is not None,
-        )
+        return model_features(prim, self.materials[prim.material])
 
     def freeze(self) -> "LoadedMesh":
         """Make the arrays read-only: the renderer keeps their GPU copy as long as this object

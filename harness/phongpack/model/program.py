@@ -16,7 +16,8 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ..errors import PhongpackError
-from .variants import ENVIRONMENT_VARIANTS, VARIANTS
+from .options import LIGHTING_OPTION_NAMES, OPTIONAL_NAMES  # noqa: F401 (re-exported)
+from .variants import ENVIRONMENT_VARIANTS, SPECULARS, VARIANTS
 
 #: The uniforms the harness sets, by their names in the pack's shaders (docs/shaders.md).
 OUR_UNIFORMS = (
@@ -31,15 +32,6 @@ OUR_UNIFORMS = (
 )
 #: The vertex attributes the harness feeds.
 OUR_ATTRIBUTES = ("a_position", "a_normal", "a_texcoord", "a_color")
-#: Ours that only a program with a lighting option on declares (PP_LIGHT_TYPES,
-#: PP_FIXED_FUNCTION, PP_TWO_SIDED).
-LIGHTING_OPTION_NAMES = ("u_light_type", "u_light_direction", "u_light_spot", "u_light_model_ambient", "u_viewer",
-                         "u_back_material_ambient", "u_back_material_diffuse", "u_back_material_specular",
-                         "u_back_material_shininess", "u_back_material_emission")
-#: Those of ours that only a program with a surface option on declares (Features): a program
-#: without them simply has the option off, which is worth no note.
-OPTIONAL_NAMES = ("u_diffuse_map", "u_specular_map", "u_emission_map", "a_texcoord", "a_color",
-                  "u_environment", "u_material_reflectivity", *LIGHTING_OPTION_NAMES)
 #: Ours that only the environment variants read (a lit program never needs them).
 ENVIRONMENT_ONLY = ("u_material_ior",)
 #: What an environment variant reads: the transforms, the eye and the environment.
@@ -73,6 +65,10 @@ class Interface:
     def attribute(self, ours: str) -> str:
         """The program's name for our attribute ``ours``."""
         return self.attributes.get(ours, ours)
+
+    def name(self, ours: str) -> str:
+        """The program's name for our uniform or attribute ``ours`` (attributes start ``a_``)."""
+        return self.attribute(ours) if ours.startswith("a_") else self.uniform(ours)
 
     def key(self) -> tuple:
         """Hashable form (for caches)."""
@@ -113,7 +109,7 @@ def parse_uniform_values(data: Any, where: str) -> dict[str, float | int | bool 
     """Values for uniforms of the user's own: a number, a boolean, or a flat list of numbers.
 
     The types and lengths are checked against the linked program when it is known
-    (:func:`phongpack.gl.renderer.check_extra_uniforms`); here only the shape of the file's values.
+    (:func:`phongpack.gl.uniforms.check_extra_uniforms`); here only the shape of the file's values.
     """
     if data is None:
         return {}
@@ -163,7 +159,7 @@ class ProgramSpec:
             raise PhongpackError(f"shading: expected one of {', '.join(VARIANTS)}; got {self.shading!r}")
         if self.shading is not None and self.shading not in VARIANTS:
             raise PhongpackError(f"shading: expected one of {', '.join(VARIANTS)}; got {self.shading!r}")
-        if self.specular not in (None, "phong", "blinn"):
+        if self.specular not in (None, *SPECULARS):
             raise PhongpackError(f"specular: expected phong or blinn; got {self.specular!r}")
 
     @property

@@ -285,7 +285,7 @@ def _groups(loaded: LoadedMesh, frame: Frame, shading: str) -> tuple[np.ndarray,
     lighting = lighting_features(frame.lights, frame.lighting)
     of_primitive = np.empty(len(loaded.primitives), dtype=np.int64)
     for i, prim in enumerate(loaded.primitives):
-        features = variant_features(shading, loaded.features(i), frame.materials[prim.material].reflectivity, lighting)
+        features = variant_features(shading, loaded.features(i), frame.materials[prim.material], lighting)
         of_primitive[i] = keys.setdefault((prim.material, features), len(keys))
     return of_primitive, list(keys)
 

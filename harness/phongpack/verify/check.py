@@ -28,6 +28,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from ..errors import PhongpackError, opt
+from ..gl.drawing import Drawing
 from ..gl.renderer import Renderer
 from ..model.frame import Frame
 from ..model.meshes import LoadedMesh
@@ -358,6 +359,25 @@ def _allowed_error(shader: PixelShader, source: str, shift: ShiftRule, admit: tu
 
 
 @dataclass
+class CheckGates:
+    """What a GPU image may differ from the oracle by (the module docstring; docs/oracle.md)."""
+
+    tol: float = DEFAULT_TOL
+    max_over: float = DEFAULT_MAX_OVER
+    max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH
+    max_abs: float | None = None  # None: the default of the visibility source and shininess
+
+    def __post_init__(self) -> None:
+        if self.max_abs is not None and not 0 < self.max_abs < float("inf"):
+            raise PhongpackError(f"max_abs: expected a positive number; got {self.max_abs!r}")
+
+    def as_dict(self) -> dict:
+        """The gates as a report row shows them (shares as fractions)."""
+        return {"threshold": self.tol, "max_over_fraction": self.max_over,
+                "max_coverage_mismatch_fraction": self.max_coverage_mismatch, "max_abs": self.max_abs}
+
+
+@dataclass
 class VariantResult:
     """One variant's metrics and verdict; its images (``gpu``, ``oracle``, ``error``) only when
     they were asked for (``images``)."""
@@ -375,6 +395,7 @@ class VariantResult:
     rescued_pixels: int = 0  # pixels under every gate only thanks to the allowances
     largest_rescue: float = 0.0  # the most the allowances took off such a pixel's error
     settled: bool = True  # False: failed for certain before every pixel's allowances were worked out
+    drawing: Drawing | None = None  # the record of the GPU draw (its notes, its facts)
 
     def as_dict(self) -> dict:
         """metrics.json entry: the error metrics, each gate's value, plus pass."""
@@ -394,58 +415,53 @@ class VariantResult:
         return replace(self, gpu=None, oracle=None, error=None)
 
 
-def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant: str, specular: str | None,
-                  visibility_source: str, tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
-                  max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH, vis: Visibility | None = None,
-                  spec: ProgramSpec | None = None, max_abs: float | None = None, *, images: bool = True,
+def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant: str, specular: str | None = None,
+                  visibility_source: str = "raycast", gates: CheckGates = CheckGates(), *,
+                  vis: Visibility | None = None, spec: ProgramSpec | None = None, images: bool = True,
                   admit: tuple[str, ...] = ADMISSIBLE) -> VariantResult:
-    """Render ``variant`` on the GPU and with the oracle and compare them (:func:`judge`).
+    """Render ``variant`` on the GPU and with the oracle and compare them (:func:`judge`) under ``gates``.
 
     ``spec`` draws the GPU image with another program (a user's files) that implements
     ``variant``'s equation; by default the variant of the renderer's shader folder draws it.
-    ``max_abs`` None takes :func:`default_max_abs` of the source and the material's shininess.
+    ``gates.max_abs`` None takes :func:`default_max_abs` of the source and the material's shininess.
     ``vis`` may be passed precomputed (for gpu, from an ID pass drawn as this variant draws:
     :meth:`Renderer.splits`). ``images``: keep the GPU and oracle images and the error map in
     the result (what a report needs). ``admit``: what raycast visibility admits (:func:`admissible`).
     """
     spec = spec or ProgramSpec(shading=variant, specular=specular)
-    if max_abs is not None and not 0 < max_abs < float("inf"):
-        raise PhongpackError(f"max_abs: expected a positive number; got {max_abs!r}")
-    gpu = renderer.render_spec(loaded, frame, spec)
+    gpu, drawing = renderer.draw_frame(loaded, frame, spec)
     if vis is None:
-        vis = compute_visibility(visibility_source, loaded, frame, renderer, renderer.splits(renderer.last_programs))
+        vis = compute_visibility(visibility_source, loaded, frame, renderer, drawing.split)
     # The environment variants read no shininess: their gate is the one of shininess 0.
     reads_shininess = variant not in ENVIRONMENT_VARIANTS
     shininess = max(m.shininess for m in frame.materials) if reads_shininess else 0.0
-    gate = default_max_abs(visibility_source, shininess) if max_abs is None else float(max_abs)
+    gate = default_max_abs(visibility_source, shininess) if gates.max_abs is None else float(gates.max_abs)
     pixel_gate: "float | np.ndarray" = gate
-    if max_abs is None and len(frame.materials) > 1 and reads_shininess:
+    if gates.max_abs is None and len(frame.materials) > 1 and reads_shininess:
         # Each pixel judged at its own material's shininess: one shiny primitive must not
         # loosen the gate for the others.
         a, b = DEFAULT_MAX_ABS[visibility_source]
         pixel_gate = np.array([a + b * frame.materials[p.material].shininess for p in loaded.primitives])
-    found = judge(gpu, vis, PixelShader(loaded, frame, variant, specular), visibility_source, tol, pixel_gate,
+    found = judge(gpu, vis, PixelShader(loaded, frame, variant, specular), visibility_source, gates.tol, pixel_gate,
                   admit=admit, images=images, settle_after=SLACK_PIXELS)
     m = found.metrics
     either = m.pixels + m.coverage_mismatch
     # The max-abs gate has the slack in pixels but no share: a bug on a few dozen pixels of a
     # large image fails it; an isolated pixel (a sliver triangle's extrapolated barycentrics)
     # does not.
-    passed = (m.over_tol_pixels <= max_over * m.pixels + SLACK_PIXELS
-              and m.coverage_mismatch <= max_coverage_mismatch * either + SLACK_PIXELS
+    passed = (m.over_tol_pixels <= gates.max_over * m.pixels + SLACK_PIXELS
+              and m.coverage_mismatch <= gates.max_coverage_mismatch * either + SLACK_PIXELS
               and found.over_max_abs_pixels <= SLACK_PIXELS)
     return VariantResult(variant=variant, gpu=gpu if images else None, oracle=found.oracle, metrics=m, passed=passed,
                          max_abs_gate=gate, gated_max_abs=found.gated_max_abs,
                          over_max_abs_pixels=found.over_max_abs_pixels, error=found.error,
                          refined_pixels=found.refined_pixels, rescued_pixels=found.rescued_pixels,
-                         largest_rescue=found.largest_rescue, settled=found.settled)
+                         largest_rescue=found.largest_rescue, settled=found.settled, drawing=drawing)
 
 
 def iter_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: list[str], specular: str | None = None,
-               visibility_source: str = "raycast", tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
-               max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH,
-               spec: ProgramSpec | None = None, max_abs: float | None = None, *,
-               images: bool = False) -> Iterator[VariantResult]:
+               visibility_source: str = "raycast", gates: CheckGates = CheckGates(), *,
+               spec: ProgramSpec | None = None, images: bool = False) -> Iterator[VariantResult]:
     """:func:`run_check` one variant at a time: each result is yielded before the next variant is
     drawn, so a caller that writes its pictures and drops them holds one variant's arrays."""
     if spec is not None and spec.from_files:
@@ -470,25 +486,22 @@ def iter_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: l
         if vis is None or split != vis_split:
             vis = None  # drop the old one first: two whole-image visibilities at once are not needed
             vis, vis_split = compute_visibility(visibility_source, loaded, frame, renderer, split), split
-        yield check_variant(renderer, loaded, frame, variant, specular, visibility_source, tol, max_over,
-                            max_coverage_mismatch, vis=vis, spec=specs[variant], max_abs=max_abs, images=images)
+        yield check_variant(renderer, loaded, frame, variant, specular, visibility_source, gates, vis=vis,
+                            spec=specs[variant], images=images)
 
 
 def run_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: list[str], specular: str | None = None,
-              visibility_source: str = "raycast", tol: float = DEFAULT_TOL, max_over: float = DEFAULT_MAX_OVER,
-              max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH,
-              spec: ProgramSpec | None = None, max_abs: float | None = None, *,
-              images: bool = False) -> list[VariantResult]:
-    """Every variant in ``variants``; the visibility computed once and shared (for gpu, once per
-    draw strategy).
+              visibility_source: str = "raycast", gates: CheckGates = CheckGates(), *,
+              spec: ProgramSpec | None = None, images: bool = False) -> list[VariantResult]:
+    """Every variant in ``variants`` under ``gates``; the visibility computed once and shared
+    (for gpu, once per draw strategy).
 
-    ``spec`` naming files draws the GPU image of the (single) variant from them. ``max_abs``
-    None takes :func:`default_max_abs` of the source and the material's shininess. ``images``:
+    ``spec`` naming files draws the GPU image of the (single) variant from them. ``images``:
     keep every variant's images in its result (memory grows with the variants; a report is
     better written from :func:`iter_check`).
     """
-    return list(iter_check(renderer, loaded, frame, variants, specular, visibility_source, tol, max_over,
-                           max_coverage_mismatch, spec, max_abs, images=images))
+    return list(iter_check(renderer, loaded, frame, variants, specular, visibility_source, gates, spec=spec,
+                           images=images))
 
 
 def format_table(results: list[VariantResult]) -> str:

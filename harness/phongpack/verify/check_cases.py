@@ -13,28 +13,14 @@ from pathlib import Path
 from typing import Iterator
 
 from ..errors import PhongpackError, in_context
+from ..gl.drawing import facts as drawing_facts
+from ..gl.notes import drawing_notes
 from ..model.frame import load_warnings
 from ..model.variants import VARIANTS
 from .baselines import Outcome
 from .cases import Case, resolve_case
-from .check import (DEFAULT_MAX_COVERAGE_MISMATCH, DEFAULT_MAX_OVER, DEFAULT_TOL, SLACK_PIXELS, VariantResult,
-                    check_memory, check_variant)
+from .check import CheckGates, SLACK_PIXELS, VariantResult, check_memory, check_variant  # noqa: F401 (CheckGates re-exported)
 from .report import Entry, percent
-
-
-@dataclass(frozen=True)
-class CheckGates:
-    """What a GPU image may differ from the oracle by (see :mod:`phongpack.verify.check`)."""
-
-    tol: float = DEFAULT_TOL
-    max_over: float = DEFAULT_MAX_OVER
-    max_coverage_mismatch: float = DEFAULT_MAX_COVERAGE_MISMATCH
-    max_abs: float | None = None  # None: the default of the visibility source and shininess
-
-    def as_dict(self) -> dict:
-        """The gates as a report row shows them (shares as fractions)."""
-        return {"threshold": self.tol, "max_over_fraction": self.max_over,
-                "max_coverage_mismatch_fraction": self.max_coverage_mismatch, "max_abs": self.max_abs}
 
 
 @dataclass
@@ -95,13 +81,11 @@ def check_case(renderer, case: Case, visibility: str, gates: CheckGates, images:
     loaded, frame = resolve_case(renderer, case)
     check_memory(frame.width, frame.height, images, f"case {case.name!r}.size")
     try:
-        result = check_variant(renderer, loaded, frame, case.shading, case.specular, visibility, gates.tol,
-                               gates.max_over, gates.max_coverage_mismatch, spec=case.program,
-                               max_abs=gates.max_abs, images=images)
+        result = check_variant(renderer, loaded, frame, case.shading, case.specular, visibility, gates,
+                               spec=case.program, images=images)
     except PhongpackError as exc:
         raise in_context(exc, f"case {case.name!r}: ") from None
-    program = renderer.last_program
-    facts = {**renderer.facts(program), "notes": renderer.program_notes(program, case.program.interface, loaded, case.program.shading),
+    facts = {**drawing_facts(result.drawing), "notes": drawing_notes(result.drawing),
              "warnings": load_warnings(loaded, frame)}
     return CaseResult(case=case, result=result, lights=len(frame.lights), facts=facts, gates=gates.as_dict(),
                       size=(frame.width, frame.height))

@@ -22,6 +22,8 @@ import numpy as np
 from . import baselines as bl
 from .cases import Case, load_cases, resolve_case
 from ..errors import PhongpackError, in_context, interrupted, opt, spell
+from ..gl.drawing import facts as drawing_facts
+from ..gl.notes import drawing_notes
 from ..gl.shaders import unread_warning
 from ..gl.renderer import RendererOptions
 from ..imageio import StagedFiles, check_name_length, check_output_folder
@@ -51,18 +53,15 @@ def render_case(renderer, case: Case) -> tuple[np.ndarray, dict]:
     loaded, frame = resolve_case(renderer, case)
     try:
         lights = len(frame.lights)
-        programs = renderer.programs_for(case.program, loaded, lights)
-        image = renderer.render_frame(loaded, frame, programs, interface=case.program.interface,
-                                      uniforms=case.program.uniforms)
-        program = programs[0]
+        image, drawing = renderer.draw_frame(loaded, frame, case.program)
     except PhongpackError as exc:
         # The message unspelled (its option markers kept): a worker process of ``jobs`` knows no
         # flag spelling, the process that prints it does.
         raise in_context(exc, f"case {case.name!r}: ") from None
     # The hash covers exactly the sources of the program that drew the image.
-    facts = {**renderer.facts(programs), "warnings": load_warnings(loaded, frame), "glsl_dir": str(renderer.glsl_dir), "lights": lights,
-             "notes": renderer.program_notes(program, case.program.interface, loaded, case.program.shading),
-             "files": sorted({str(f) for p in programs for f in renderer.programs.info[p.glo].files})}
+    facts = {**drawing_facts(drawing), "warnings": load_warnings(loaded, frame), "glsl_dir": str(renderer.glsl_dir),
+             "lights": lights, "notes": drawing_notes(drawing),
+             "files": sorted({str(f) for info in drawing.infos if info is not None for f in info.files})}
     return image, facts
 
 
