@@ -400,3 +400,29 @@ def test_settings_are_named_as_the_user_gave_them(project, capsys, monkeypatch, 
     code = regress(project)
     assert code == 2
     assert "PHONGPACK_BACKEND: expected auto, egl or osmesa; got 'vulkan'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("scene_text", [
+    '[[lights]]\ntype = "directional"\ndirection = [-1.0, -1.0, -1.0]\n',
+    '[lighting]\nmodel = "fixed-function"\n',
+    '[lighting]\ntwo_sided = true\n[material.back]\ndiffuse = [0.9, 0.1, 0.1]\n',
+    '[material]\nreflectivity = 0.4\n',
+])
+def test_a_case_draws_what_render_draws_with_its_scenes_options(renderer, tmp_path, scene_text):
+    # A case's program has the options its scene turns on (light types, the fixed-function
+    # model, two-sided lighting, a reflection), as render's does: the same pixels.
+    from phongpack.verify.cases import load_cases
+    from phongpack.verify.regress import render_case
+
+    (tmp_path / "scene.toml").write_text(scene_text)
+    (tmp_path / "cases.toml").write_text(f'[[cases]]\nname = "a"\nmodel = "{MODELS / "torus.obj"}"\n'
+                                         f'shading = "phong"\nscene = "scene.toml"\nsize = "40x32"\n')
+    (case,) = load_cases(tmp_path / "cases.toml")
+    image, facts = render_case(renderer, case)
+    from phongpack.model.scene import load_scene
+
+    expected = renderer.render(MODELS / "torus.obj", load_scene(tmp_path / "scene.toml").with_size(40, 32),
+                               shading="phong")
+    assert image.shape == (32, 40, 4)
+    assert (image == expected).all()
+    assert facts["notes"] == []
