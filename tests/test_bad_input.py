@@ -264,7 +264,7 @@ def flag_words_below_cli() -> list[str]:
 
 
 # Layers, lowest first: a module may import its own layer and those before it, never after.
-LAYERS = [{"errors", "resources", "imageio", "libprivate"}, {"model"}, {"reference"}, {"gl"}, {"verify"}, {"cli", "pytest_plugin"}]
+LAYERS = [{"errors", "resources", "imageio", "libprivate", "choices"}, {"model"}, {"reference"}, {"gl"}, {"verify"}, {"cli", "pytest_plugin"}]
 
 
 def test_layers_import_downward_only():

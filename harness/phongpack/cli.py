@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import NoReturn, Sequence
 
 from . import __version__
+from .choices import APIS, BACKENDS, NORMALS, SPECULARS, UP_AXES, VISIBILITY_SOURCES
 from .errors import PhongpackError, spell
 from .model.variants import DEFAULT_MAX_LIGHTS, VARIANTS  # pure Python: --help loads no GL or NumPy
 
@@ -68,9 +69,9 @@ def _fraction(text: str) -> float:
 def _common(parser: argparse.ArgumentParser) -> None:
     """Options every rendering command shares."""
     parser.add_argument("--scene", type=Path, help="scene file (.toml or .json)")
-    parser.add_argument("--specular", choices=("phong", "blinn"), help="override the variant's highlight model")
+    parser.add_argument("--specular", choices=SPECULARS, help="override the variant's highlight model")
     parser.add_argument("--size", type=parse_size, metavar="WxH", help="image size, overrides [render]")
-    parser.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None,
+    parser.add_argument("--backend", choices=("auto", *BACKENDS), default=None,
                         help="GL context backend (default: PHONGPACK_BACKEND or auto)")
     _api_option(parser)
     parser.add_argument("--glsl-dir", type=Path, default=None,
@@ -82,17 +83,17 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
 def _api_option(parser: argparse.ArgumentParser) -> None:
     """--api: desktop OpenGL (330 core shaders) or OpenGL ES 3 (300 es shaders)."""
-    parser.add_argument("--api", choices=("gl", "gles"), default="gl",
+    parser.add_argument("--api", choices=APIS, default="gl",
                         help="client API: gl, desktop OpenGL 3.3 core, compiles #version 330 core files (default); "
                              "gles, OpenGL ES 3 through EGL, compiles #version 300 es files (glsl/dist/300es) as they are")
 
 
 def _model_options(parser: argparse.ArgumentParser) -> None:
     """How a model file is read: its normals and its up axis (override [model] normals and up)."""
-    parser.add_argument("--normals", choices=("file", "smooth", "flat"), default=None,
+    parser.add_argument("--normals", choices=NORMALS, default=None,
                         help="the file's own vertex normals (computed where it has none; default), always "
                              "computed smooth ones, or flat (faceted) shading")
-    parser.add_argument("--up", choices=("auto", "y", "z"), default=None,
+    parser.add_argument("--up", choices=UP_AXES, default=None,
                         help="the model's up axis: z turns a Z-up file upright; auto (default) is z for STL, else y")
 
 
@@ -158,7 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--shading", default=None, help="all (default), or a comma-separated list of variants; "
                        "with --vertex/--fragment, the one variant the files implement")
     _program_options(check)
-    check.add_argument("--visibility", choices=("gpu", "raycast"), default="raycast",
+    check.add_argument("--visibility", choices=VISIBILITY_SOURCES, default="raycast",
                        help="who decides which triangle covers each pixel for the oracle (default raycast)")
     check.add_argument("--tol", type=_positive, default=None, metavar="T",
                        help="per-channel tolerance on linear colour (default 1e-3)")
@@ -179,14 +180,14 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("models", type=Path, nargs="*", metavar="MODEL", help="meshes (default: the bundled models)")
     compare.add_argument("--scene", type=Path, help="scene file (.toml or .json)")
     compare.add_argument("--shading", default=None, help="comma-separated variants (default: all six: gouraud, phong, blinn-phong, mirror, glass, dispersion)")
-    compare.add_argument("--specular", choices=("phong", "blinn"), help="override the variants' highlight model")
+    compare.add_argument("--specular", choices=SPECULARS, help="override the variants' highlight model")
     compare.add_argument("--oracle", action="store_true", help="add the oracle's image of each variant")
     compare.add_argument("--diff", action="store_true", help="add the |GPU - oracle| heatmap of each variant")
     compare.add_argument("--pyrender", action="store_true", help="add pyrender's render of the same scene")
     compare.add_argument("--tile", type=parse_size, metavar="WxH", help="tile size (default 256x256)")
     compare.add_argument("--turntable", type=int, metavar="N", help="also write N views around each model (GIF)")
     compare.add_argument("--srgb", action="store_true", help="sRGB-encode the tiles")
-    compare.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None)
+    compare.add_argument("--backend", choices=("auto", *BACKENDS), default=None)
     _api_option(compare)
     compare.add_argument("--glsl-dir", type=Path, default=None)
     compare.add_argument("--max-lights", type=int, default=DEFAULT_MAX_LIGHTS, metavar="N")
@@ -202,7 +203,7 @@ def build_parser() -> argparse.ArgumentParser:
     regress.add_argument("--update", action="store_true", help="write baselines for the cases that failed or had none")
     regress.add_argument("--report", type=Path, metavar="DIR", help="write an HTML report here")
     regress.add_argument("--glsl-dir", type=Path, default=None, help="shader sources to test")
-    regress.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None)
+    regress.add_argument("--backend", choices=("auto", *BACKENDS), default=None)
     _api_option(regress)
     regress.add_argument("--max-lights", type=int, default=DEFAULT_MAX_LIGHTS, metavar="N")
     regress.add_argument("-j", "--jobs", type=int, default=1, metavar="N", help="render with N processes")
@@ -218,8 +219,8 @@ def build_parser() -> argparse.ArgumentParser:
     merge.set_defaults(func=cmd_report_merge)
 
     info = sub.add_parser("info", help="show each backend's and API's status and GL limits")
-    info.add_argument("--backend", choices=("auto", "egl", "osmesa"), default=None, help="probe only this backend")
-    info.add_argument("--api", choices=("gl", "gles"), default=None,
+    info.add_argument("--backend", choices=("auto", *BACKENDS), default=None, help="probe only this backend")
+    info.add_argument("--api", choices=APIS, default=None,
                       help="probe only this client API (default: both, gl on each backend and gles on EGL)")
     info.set_defaults(func=cmd_info)
 

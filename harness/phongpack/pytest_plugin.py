@@ -36,6 +36,8 @@ from typing import TYPE_CHECKING, Any
 
 import pytest
 
+from .choices import APIS
+
 if TYPE_CHECKING:  # pragma: no cover
     import numpy as np
 
@@ -85,7 +87,7 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     group.addoption("--phongpack-report", metavar="DIR", default=None, help="write an HTML report here")
     group.addoption("--phongpack-shard", metavar="I/N", default=None, type=_shard,
                     help="run only the tests of shard I of N (by a stable hash of each test's node id)")
-    group.addoption("--phongpack-api", choices=("gl", "gles"), default="gl",
+    group.addoption("--phongpack-api", choices=APIS, default="gl",
                     help="client API of phongpack_renderer: gl, desktop OpenGL 3.3 core (default), or gles, "
                          "OpenGL ES 3 (compiles #version 300 es files)")
 

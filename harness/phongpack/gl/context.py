@@ -17,11 +17,10 @@ from typing import Any, Callable
 
 import moderngl
 
+from ..choices import APIS, BACKENDS  # noqa: F401 (re-exported)
 from ..errors import BackendError, opt
 
-BACKENDS = ("egl", "osmesa")
 #: The client APIs: desktop OpenGL 3.3 core, or OpenGL ES 3 (EGL only).
-APIS = ("gl", "gles")
 REQUIRED_GL = 330
 REQUIRED_GLES = 300
 #: What the float32 colour target needs on OpenGL ES (core ES 3 cannot render to RGBA32F).

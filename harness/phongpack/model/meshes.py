@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 import trimesh
 
+from ..choices import NORMALS
 from ..errors import MeshError
 from ..libprivate import trimesh_given_normals
 from .scene import Material
@@ -37,7 +38,6 @@ from .textures import Texture
 from .options import Features, model_features
 
 #: How vertex normals are chosen (docs/harness.md).
-NORMALS = ("file", "smooth", "flat")
 
 #: Formats whose 8-bit vertex colours are linear by specification (glTF); others are sRGB.
 LINEAR_COLOR_SUFFIXES = (".glb", ".gltf")

@@ -19,21 +19,20 @@ from ..errors import PhongpackError
 from .options import LIGHTING_OPTION_NAMES, OPTIONAL_NAMES  # noqa: F401 (re-exported)
 from .variants import ENVIRONMENT_VARIANTS, SPECULARS, VARIANTS
 
-#: The uniforms the harness sets, by their names in the pack's shaders (docs/shaders.md).
-OUR_UNIFORMS = (
+#: The uniforms every lit program reads, by their names in the pack's shaders (docs/shaders.md).
+PLAIN_UNIFORMS = (
     "u_model", "u_view", "u_projection", "u_normal_matrix", "u_eye",
     "u_material_ambient", "u_material_diffuse", "u_material_specular", "u_material_shininess",
     "u_material_emission", "u_light_count", "u_light_position", "u_light_ambient", "u_light_diffuse",
-    "u_light_specular", "u_light_attenuation", "u_diffuse_map", "u_specular_map", "u_emission_map",
-    "u_environment", "u_material_ior", "u_material_reflectivity",
-    "u_light_type", "u_light_direction", "u_light_spot", "u_light_model_ambient", "u_viewer",
-    "u_back_material_ambient", "u_back_material_diffuse", "u_back_material_specular",
-    "u_back_material_shininess", "u_back_material_emission",
+    "u_light_specular", "u_light_attenuation",
 )
-#: The vertex attributes the harness feeds.
-OUR_ATTRIBUTES = ("a_position", "a_normal", "a_texcoord", "a_color")
 #: Ours that only the environment variants read (a lit program never needs them).
 ENVIRONMENT_ONLY = ("u_material_ior",)
+#: Every uniform the harness sets: the plain ones, the environment variants' own, and each
+#: option's (:data:`~phongpack.model.options.OPTIONS`).
+OUR_UNIFORMS = (*PLAIN_UNIFORMS, *ENVIRONMENT_ONLY, *(n for n in OPTIONAL_NAMES if not n.startswith("a_")))
+#: The vertex attributes the harness feeds: position and normal always, the options' when on.
+OUR_ATTRIBUTES = ("a_position", "a_normal", *(n for n in OPTIONAL_NAMES if n.startswith("a_")))
 #: What an environment variant reads: the transforms, the eye and the environment.
 ENVIRONMENT_UNIFORMS = ("u_model", "u_view", "u_projection", "u_normal_matrix", "u_eye", "u_environment")
 

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from ..choices import NORMALS as NORMAL_SOURCES, UP_AXES
 from ..errors import SceneError, opt
 from .textures import Texture
 from .values import ValueObject
@@ -273,8 +274,6 @@ _LIGHTING_KEYS = {"model", "ambient", "local_viewer", "two_sided"}
 _SPOT_KEYS = ("spot_cutoff", "spot_exponent", "spot_inner", "spot_outer")
 _MODEL_KEYS = {"path", "matrix", "up", "normals"}
 #: Values of [model] up and normals.
-UP_AXES = ("auto", "y", "z")
-NORMAL_SOURCES = ("file", "smooth", "flat")
 _RENDER_KEYS = {"width", "height", "background"}
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
+from ..choices import SPECULARS
 from ..errors import ShaderError
 from .options import OPTION_DEFINES, Features, draw_features, scene_features  # noqa: F401 (re-exported)
 
@@ -29,8 +30,6 @@ VARIANTS: dict[str, tuple[str, str, bool]] = {
     "dispersion": ("phong.vert", "environment.frag", False),
 }
 
-#: The highlight models a lit variant may be given (``specular``).
-SPECULARS = ("phong", "blinn")
 #: The variants lit by the light equation, in the order tools list them.
 LIT_VARIANTS = ("gouraud", "phong", "blinn-phong")
 #: The variants that show the environment instead (no light): their PP_OPTICS value in

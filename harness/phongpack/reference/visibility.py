@@ -15,11 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..choices import VISIBILITY_SOURCES
 from ..errors import PhongpackError
 from ..model.frame import Frame, world_points
 from ..model.meshes import LoadedMesh
 
-SOURCES = ("gpu", "raycast")
+SOURCES = VISIBILITY_SOURCES
 
 
 @dataclass(frozen=True)
