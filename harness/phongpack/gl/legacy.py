@@ -417,97 +417,26 @@ def render_fixed_function(loaded: LoadedMesh, frame: Frame, backend: str = "auto
     check_fixed_function(loaded, frame)
     context, gl = fixed_function_context(backend)
     width, height = frame.width, frame.height
-    positions = np.ascontiguousarray(loaded.positions, dtype=np.float32)
-    normals = np.ascontiguousarray(loaded.normals, dtype=np.float32)
-    texcoords = np.ascontiguousarray(loaded.texcoords, dtype=np.float32)
-    faces = np.ascontiguousarray(loaded.faces, dtype=np.uint32)
+    arrays = {"positions": np.ascontiguousarray(loaded.positions, dtype=np.float32),
+              "normals": np.ascontiguousarray(loaded.normals, dtype=np.float32),
+              "texcoords": np.ascontiguousarray(loaded.texcoords, dtype=np.float32),
+              "faces": np.ascontiguousarray(loaded.faces, dtype=np.uint32)}
     previous = context.enter()
     fbo, rbs, textures = np.zeros(1, dtype=np.uint32), np.zeros(2, dtype=np.uint32), []
     try:
         gl.glGetError()  # whatever an earlier user left flagged is not ours
-        gl.glGenFramebuffers(1, _ptr(fbo))
-        gl.glGenRenderbuffers(2, _ptr(rbs))
-        gl.glBindFramebuffer(GL_FRAMEBUFFER, int(fbo[0]))
-        for rb, fmt, attachment in ((rbs[0], GL_RGBA32F, GL_COLOR_ATTACHMENT0),
-                                    (rbs[1], GL_DEPTH_COMPONENT24, GL_DEPTH_ATTACHMENT)):
-            gl.glBindRenderbuffer(GL_RENDERBUFFER, int(rb))
-            gl.glRenderbufferStorage(GL_RENDERBUFFER, fmt, width, height)
-            gl.glFramebufferRenderbuffer(GL_FRAMEBUFFER, attachment, GL_RENDERBUFFER, int(rb))
-        if gl.glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE:
-            raise BackendError(f"fixed-function OpenGL: a {width}x{height} RGBA32F framebuffer is not complete here")
-        gl.glViewport(0, 0, width, height)
-        # Unclamped float colour out of the fragment stage and the read-back; vertex colours
-        # keep GL's default clamp (GL_CLAMP_VERTEX_COLOR true), part of the equation.
-        gl.glClampColor(GL_CLAMP_FRAGMENT_COLOR, GL_FALSE)
-        gl.glClampColor(GL_CLAMP_READ_COLOR, GL_FALSE)
+        _make_target(gl, fbo, rbs, width, height)
         bg = [float(c) for c in frame.background]
         gl.glClearColor(bg[0], bg[1], bg[2], 0.0)
         gl.glClearDepth(1.0)
         gl.glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT)
-        gl.glEnable(GL_DEPTH_TEST)
-        gl.glDepthFunc(GL_LESS)
-        gl.glDisable(GL_CULL_FACE)
-        gl.glShadeModel(GL_SMOOTH)
-        gl.glEnable(GL_NORMALIZE)
-        gl.glEnable(GL_LIGHTING)
-
-        gl.glMatrixMode(GL_PROJECTION)
-        gl.glLoadMatrixf(_ptr(_column_major(frame.projection)))
-        gl.glMatrixMode(GL_MODELVIEW)
-        gl.glLoadMatrixf(_ptr(_column_major(frame.view)))
-        for i in range(FIXED_FUNCTION_LIGHTS):
-            if i < len(frame.lights):
-                _set_light(gl, i, frame.lights[i])
-            else:
-                gl.glDisable(GL_LIGHT0 + i)
-        lighting = frame.lighting
-        gl.glLightModelfv(GL_LIGHT_MODEL_AMBIENT, _ptr(_f4(lighting.ambient)))
-        gl.glLightModeli(GL_LIGHT_MODEL_LOCAL_VIEWER, int(bool(lighting.local_viewer)))
-        gl.glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, int(bool(lighting.two_sided)))
-        _check_error(gl, "the light state")
-
+        _set_lighting(gl, frame)
         gl.glEnableClientState(GL_VERTEX_ARRAY)
         gl.glEnableClientState(GL_NORMAL_ARRAY)
-        gl.glVertexPointer(3, GL_FLOAT, 0, _ptr(positions))
-        gl.glNormalPointer(GL_FLOAT, 0, _ptr(normals))
-        for i, prim in enumerate(loaded.primitives):
-            features = loaded.features(i)
-            front = frame.materials[prim.material]
-            gl.glMatrixMode(GL_MODELVIEW)
-            gl.glLoadMatrixf(_ptr(_column_major(frame.view @ frame.primitive_model(i))))
-            gl.glFrontFace(GL_CW if np.linalg.det(frame.primitive_model(i)[:3, :3]) < 0 else GL_CCW)
-            gl.glDisable(GL_COLOR_MATERIAL)
-            if lighting.two_sided:
-                _set_material(gl, GL_FRONT, front)
-                _set_material(gl, GL_BACK, frame.back_material(prim.material))
-            else:
-                _set_material(gl, GL_FRONT_AND_BACK, front)
-            colors = None
-            if features.vertex_color:
-                colors = np.ascontiguousarray(loaded.colors * front.diffuse, dtype=np.float32)
-                gl.glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE)
-                gl.glEnable(GL_COLOR_MATERIAL)
-                gl.glEnableClientState(GL_COLOR_ARRAY)
-                gl.glColorPointer(3, GL_FLOAT, 0, _ptr(colors))
-            else:
-                gl.glDisableClientState(GL_COLOR_ARRAY)
-            # GL's separate specular colour where a texture is on, else one colour clamped once
-            # (an emission map is no GL texture: the fixed-function model ignores it).
-            gl.glLightModeli(GL_LIGHT_MODEL_COLOR_CONTROL,
-                             GL_SEPARATE_SPECULAR_COLOR if features.diffuse_map else GL_SINGLE_COLOR)
-            if features.diffuse_map:
-                textures.append(_upload_texture(gl, front.diffuse_map))
-                _texture_env(gl)
-                gl.glEnable(GL_TEXTURE_2D)
-                gl.glEnableClientState(GL_TEXTURE_COORD_ARRAY)
-                gl.glTexCoordPointer(2, GL_FLOAT, 0, _ptr(texcoords))
-            else:
-                gl.glDisable(GL_TEXTURE_2D)
-                gl.glDisableClientState(GL_TEXTURE_COORD_ARRAY)
-            block = faces[prim.face_start:prim.face_stop]
-            gl.glDrawElements(GL_TRIANGLES, 3 * prim.face_count, GL_UNSIGNED_INT, _ptr(block))
-            _check_error(gl, f"drawing primitive {i}")
-            del colors  # GL has read the client arrays once glDrawElements returned
+        gl.glVertexPointer(3, GL_FLOAT, 0, _ptr(arrays["positions"]))
+        gl.glNormalPointer(GL_FLOAT, 0, _ptr(arrays["normals"]))
+        for i in range(len(loaded.primitives)):
+            _draw_primitive(gl, loaded, frame, i, arrays, textures)
         for state in (GL_VERTEX_ARRAY, GL_NORMAL_ARRAY, GL_COLOR_ARRAY, GL_TEXTURE_COORD_ARRAY):
             gl.glDisableClientState(state)
         gl.glDisable(GL_TEXTURE_2D)
@@ -528,3 +457,92 @@ def render_fixed_function(loaded: LoadedMesh, frame: Frame, backend: str = "auto
     # places); what the renderer's alpha says is coverage.
     image[..., 3] = image[..., 3] > 0.0
     return np.ascontiguousarray(image[::-1])
+
+
+def _make_target(gl: _GL, fbo: np.ndarray, rbs: np.ndarray, width: int, height: int) -> None:
+    """A float32 RGBA + 24-bit depth framebuffer in ``fbo`` (1,) with renderbuffers ``rbs`` (2,),
+    bound, with the viewport over it and colour clamping off."""
+    gl.glGenFramebuffers(1, _ptr(fbo))
+    gl.glGenRenderbuffers(2, _ptr(rbs))
+    gl.glBindFramebuffer(GL_FRAMEBUFFER, int(fbo[0]))
+    for rb, fmt, attachment in ((rbs[0], GL_RGBA32F, GL_COLOR_ATTACHMENT0),
+                                (rbs[1], GL_DEPTH_COMPONENT24, GL_DEPTH_ATTACHMENT)):
+        gl.glBindRenderbuffer(GL_RENDERBUFFER, int(rb))
+        gl.glRenderbufferStorage(GL_RENDERBUFFER, fmt, width, height)
+        gl.glFramebufferRenderbuffer(GL_FRAMEBUFFER, attachment, GL_RENDERBUFFER, int(rb))
+    if gl.glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE:
+        raise BackendError(f"fixed-function OpenGL: a {width}x{height} RGBA32F framebuffer is not complete here")
+    gl.glViewport(0, 0, width, height)
+    # Unclamped float colour out of the fragment stage and the read-back; vertex colours
+    # keep GL's default clamp (GL_CLAMP_VERTEX_COLOR true), part of the equation.
+    gl.glClampColor(GL_CLAMP_FRAGMENT_COLOR, GL_FALSE)
+    gl.glClampColor(GL_CLAMP_READ_COLOR, GL_FALSE)
+
+
+def _set_lighting(gl: _GL, frame: Frame) -> None:
+    """The frame's depth test, shading and light state: matrices, glLight per light (set while
+    the modelview holds the view matrix), the rest disabled, glLightModel."""
+    gl.glEnable(GL_DEPTH_TEST)
+    gl.glDepthFunc(GL_LESS)
+    gl.glDisable(GL_CULL_FACE)
+    gl.glShadeModel(GL_SMOOTH)
+    gl.glEnable(GL_NORMALIZE)
+    gl.glEnable(GL_LIGHTING)
+    gl.glMatrixMode(GL_PROJECTION)
+    gl.glLoadMatrixf(_ptr(_column_major(frame.projection)))
+    gl.glMatrixMode(GL_MODELVIEW)
+    gl.glLoadMatrixf(_ptr(_column_major(frame.view)))
+    for i in range(FIXED_FUNCTION_LIGHTS):
+        if i < len(frame.lights):
+            _set_light(gl, i, frame.lights[i])
+        else:
+            gl.glDisable(GL_LIGHT0 + i)
+    lighting = frame.lighting
+    gl.glLightModelfv(GL_LIGHT_MODEL_AMBIENT, _ptr(_f4(lighting.ambient)))
+    gl.glLightModeli(GL_LIGHT_MODEL_LOCAL_VIEWER, int(bool(lighting.local_viewer)))
+    gl.glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, int(bool(lighting.two_sided)))
+    _check_error(gl, "the light state")
+
+
+def _draw_primitive(gl: _GL, loaded: LoadedMesh, frame: Frame, i: int, arrays: dict[str, np.ndarray],
+                    textures: list[int]) -> None:
+    """Primitive ``i``: its modelview and winding, glMaterial front and back, its vertex colours
+    through GL_COLOR_MATERIAL and its diffuse map through GL_MODULATE (the texture's name is
+    appended to ``textures``, for the caller to delete), then glDrawElements."""
+    prim = loaded.primitives[i]
+    features = loaded.features(i)
+    front = frame.materials[prim.material]
+    gl.glMatrixMode(GL_MODELVIEW)
+    gl.glLoadMatrixf(_ptr(_column_major(frame.view @ frame.primitive_model(i))))
+    gl.glFrontFace(GL_CW if np.linalg.det(frame.primitive_model(i)[:3, :3]) < 0 else GL_CCW)
+    gl.glDisable(GL_COLOR_MATERIAL)
+    if frame.lighting.two_sided:
+        _set_material(gl, GL_FRONT, front)
+        _set_material(gl, GL_BACK, frame.back_material(prim.material))
+    else:
+        _set_material(gl, GL_FRONT_AND_BACK, front)
+    colors = None
+    if features.vertex_color:
+        colors = np.ascontiguousarray(loaded.colors * front.diffuse, dtype=np.float32)
+        gl.glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE)
+        gl.glEnable(GL_COLOR_MATERIAL)
+        gl.glEnableClientState(GL_COLOR_ARRAY)
+        gl.glColorPointer(3, GL_FLOAT, 0, _ptr(colors))
+    else:
+        gl.glDisableClientState(GL_COLOR_ARRAY)
+    # GL's separate specular colour where a texture is on, else one colour clamped once
+    # (an emission map is no GL texture: the fixed-function model ignores it).
+    gl.glLightModeli(GL_LIGHT_MODEL_COLOR_CONTROL, GL_SEPARATE_SPECULAR_COLOR if features.diffuse_map else GL_SINGLE_COLOR)
+    if features.diffuse_map:
+        textures.append(_upload_texture(gl, front.diffuse_map))
+        _texture_env(gl)
+        gl.glEnable(GL_TEXTURE_2D)
+        gl.glEnableClientState(GL_TEXTURE_COORD_ARRAY)
+        gl.glTexCoordPointer(2, GL_FLOAT, 0, _ptr(arrays["texcoords"]))
+    else:
+        gl.glDisable(GL_TEXTURE_2D)
+        gl.glDisableClientState(GL_TEXTURE_COORD_ARRAY)
+    block = arrays["faces"][prim.face_start:prim.face_stop]
+    gl.glDrawElements(GL_TRIANGLES, 3 * prim.face_count, GL_UNSIGNED_INT, _ptr(block))
+    _check_error(gl, f"drawing primitive {i}")
+    del colors  # GL has read the client arrays once glDrawElements returned

@@ -75,6 +75,46 @@ def _viewer_columns(p: np.ndarray, eye: np.ndarray, viewer: "np.ndarray | None")
     return _normalize_columns(target[:, None] - p)
 
 
+@dataclass(frozen=True)
+class Lit:
+    """What pp_shade is evaluated under, the same for every point of a draw: the eye, one
+    material, the lights, the highlight model (``blinn``), the lighting model and, for the
+    fixed-function model, its u_viewer (4,) (None: a local viewer at ``eye``).
+
+    :meth:`parts` and :meth:`colour` take (3, N) columns, each component one contiguous array,
+    and work in blocks of BLOCK points.
+    """
+
+    eye: np.ndarray
+    material: Material
+    lights: tuple[Light, ...]
+    blinn: bool
+    lighting: Lighting = DEFAULT_LIGHTING
+    viewer: "np.ndarray | None" = None
+
+    def parts(self, p: np.ndarray, n_in: np.ndarray, gate_jump: bool = False):
+        """The two lit parts of pp_light at points p (3, N) with normals n_in (3, N): ((3, N)
+        ambient + diffuse, (3, N) specular, (N,) gate jump or None); emission is left out. The
+        colour-material factors multiply these parts (docs/equation.md), so they are kept apart.
+        Under the fixed-function model the first part holds the global ambient m_amb*a_global
+        too, and neither is clamped yet (:func:`fixed_function_colours` does)."""
+        count = p.shape[1]
+        if count <= BLOCK:
+            return _shade_block(self, p, n_in, gate_jump)
+        parts = [_shade_block(self, p[:, i:i + BLOCK], n_in[:, i:i + BLOCK], gate_jump) for i in range(0, count, BLOCK)]
+        jump = np.concatenate([j for _, _, j in parts]) if gate_jump else None
+        return np.concatenate([a for a, _, _ in parts], axis=1), np.concatenate([b for _, b, _ in parts], axis=1), jump
+
+    def colour(self, p: np.ndarray, n_in: np.ndarray, gate_jump: bool = False):
+        """pp_shade at points p (3, N) with normals n_in (3, N): ((3, N) colour, (N,) gate jump or None)."""
+        ambient_diffuse, specular, jump = self.parts(p, n_in, gate_jump)
+        if self.lighting.fixed_function:
+            return fixed_function_colours(ambient_diffuse, specular, self.material.emission, False)[0], jump
+        ambient_diffuse += specular
+        ambient_diffuse += np.asarray(self.material.emission, dtype=np.float64)[:, None]
+        return ambient_diffuse, jump
+
+
 def shade(points: np.ndarray, normals: np.ndarray, eye: np.ndarray, material: Material,
           lights: tuple[Light, ...], blinn: bool, *, gate_jump: bool = False,
           lighting: Lighting = DEFAULT_LIGHTING, viewer: "np.ndarray | None" = None):
@@ -87,29 +127,15 @@ def shade(points: np.ndarray, normals: np.ndarray, eye: np.ndarray, material: Ma
     rightly land on its other side. ``lighting``: the model (the fixed-function one is clamped
     to [0, 1]); ``viewer`` (4,): its u_viewer (None: a local viewer at ``eye``).
     """
-    colour, jump = shade_columns(np.ascontiguousarray(np.asarray(points, dtype=np.float64).T),
-                                 np.asarray(normals, dtype=np.float64).T, eye, material, lights, blinn, gate_jump,
-                                 lighting=lighting, viewer=viewer)
+    lit = Lit(eye, material, tuple(lights), blinn, lighting, viewer)
+    colour, jump = lit.colour(np.ascontiguousarray(np.asarray(points, dtype=np.float64).T),
+                              np.asarray(normals, dtype=np.float64).T, gate_jump)
     return (colour.T, jump) if gate_jump else colour.T
-
-
-def shade_columns(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Material,
-                  lights: tuple[Light, ...], blinn: bool, gate_jump: bool = False, *,
-                  lighting: Lighting = DEFAULT_LIGHTING, viewer: "np.ndarray | None" = None):
-    """:func:`shade` on (3, N) columns (each component one contiguous array); returns
-    ((3, N) colour, (N,) gate jump or None). Works in blocks of BLOCK pixels."""
-    ambient_diffuse, specular, jump = shade_parts(p, n_in, eye, material, lights, blinn, gate_jump,
-                                                  lighting=lighting, viewer=viewer)
-    if lighting.fixed_function:
-        return fixed_function_colours(ambient_diffuse, specular, material.emission, False)[0], jump
-    ambient_diffuse += specular
-    ambient_diffuse += np.asarray(material.emission, dtype=np.float64)[:, None]
-    return ambient_diffuse, jump
 
 
 def fixed_function_colours(ambient_diffuse: np.ndarray, specular: np.ndarray, emission: np.ndarray,
                            mapped: bool) -> tuple[np.ndarray, np.ndarray]:
-    """GL's colours from :func:`shade_parts` of the fixed-function model, (3, N) each:
+    """GL's colours from :meth:`Lit.parts` of the fixed-function model, (3, N) each:
     without a map the single colour clamp(m_emi + ambient_diffuse + specular) and zeros; with
     a map the separate specular colour, clamp(m_emi + ambient_diffuse) (the primary colour,
     which the texture modulates) and clamp(specular) (the secondary, added after)."""
@@ -117,26 +143,6 @@ def fixed_function_colours(ambient_diffuse: np.ndarray, specular: np.ndarray, em
     if mapped:
         return np.clip(ambient_diffuse + emission, 0.0, 1.0), np.clip(specular, 0.0, 1.0)
     return np.clip(ambient_diffuse + specular + emission, 0.0, 1.0), np.zeros_like(specular)
-
-
-def shade_parts(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Material,
-                lights: tuple[Light, ...], blinn: bool, gate_jump: bool = False, *,
-                lighting: Lighting = DEFAULT_LIGHTING, viewer: "np.ndarray | None" = None):
-    """The two lit parts of pp_light on (3, N) columns: ((3, N) ambient + diffuse,
-    (3, N) specular, (N,) gate jump or None); emission is left out. The colour-material
-    factors multiply these parts (docs/equation.md), so they are kept apart. Under the
-    fixed-function model the first part holds the global ambient m_amb*a_global too, and
-    neither is clamped yet (:func:`fixed_function_colours` does)."""
-    count = p.shape[1]
-    if count > BLOCK:
-        parts = [_shade_block(p[:, i:i + BLOCK], n_in[:, i:i + BLOCK], eye, material, lights, blinn, gate_jump,
-                              lighting, viewer)
-                 for i in range(0, count, BLOCK)]
-        ad = np.concatenate([a for a, _, _ in parts], axis=1)
-        spec = np.concatenate([b for _, b, _ in parts], axis=1)
-        jump = np.concatenate([j for _, _, j in parts]) if gate_jump else None
-        return ad, spec, jump
-    return _shade_block(p, n_in, eye, material, lights, blinn, gate_jump, lighting, viewer)
 
 
 def smoothstep(edge0: float, edge1: float, x: np.ndarray) -> np.ndarray:
@@ -158,100 +164,130 @@ def spot_factor(light: Light, d: np.ndarray) -> np.ndarray:
     return out
 
 
-def _shade_block(p: np.ndarray, n_in: np.ndarray, eye: np.ndarray, material: Material,
-                 lights: tuple[Light, ...], blinn: bool, gate_jump: bool,
-                 lighting: Lighting = DEFAULT_LIGHTING, viewer: "np.ndarray | None" = None):
-    """One block of :func:`shade_columns`: the float64 twin of pp_shade.
+@dataclass
+class _Block:
+    """One block's geometry (N points): unit normals n and view vectors v (3, N), their dot
+    products, and per light the dot products with its source point (L, N)."""
 
-    The dot products are expanded so that per light only d = s_pos - p is a (3, N) array:
-    n.l = (n.s_pos - n.p)/r, l.v = (v.s_pos - v.p)/r; Phong's r.v = 2(n.l)(n.v) - l.v;
-    Blinn's n.h = (n.l + n.v)/|l + v| with |l + v|^2 = l.l + 2 l.v + v.v. A directional light
-    has l = -axis everywhere; a spot's d = -l.axis = (axis.p - axis.s_pos)/r. The per-light
-    ambient, diffuse and highlight factors are collected as rows and coloured by one matrix
-    product each.
+    p: np.ndarray
+    n: np.ndarray
+    nn: np.ndarray
+    vv: np.ndarray
+    nv: np.ndarray
+    np_: np.ndarray
+    vp: np.ndarray
+    n_dot_s: np.ndarray
+    v_dot_s: np.ndarray
+
+
+@dataclass
+class _Incidence:
+    """One light at a block's points (N,): n.l, l.v, the attenuation, where the light lies on
+    the surface (l = n there), and 1/r (1 where on the surface or directional)."""
+
+    ndotl: np.ndarray
+    ldotv: np.ndarray
+    attenuation: np.ndarray
+    on_surface: np.ndarray
+    inv_r: "np.ndarray | float"
+
+
+def _incidence(light: Light, i: int, g: _Block) -> _Incidence:
+    """n.l and l.v of light ``i`` expanded so that only d = s_pos - p is a (3, N) array:
+    n.l = (n.s_pos - n.p)/r, l.v = (v.s_pos - v.p)/r; a directional light has l = -axis."""
+    count = g.p.shape[1]
+    if light.kind == "directional":
+        return _Incidence(g.n_dot_s[i].copy(), g.v_dot_s[i].copy(), np.ones(count), np.zeros(count, dtype=bool), 1.0)
+    d = light.position[:, None] - g.p
+    r2 = _dot(d, d)
+    r = np.sqrt(r2)
+    on_surface = r < EPS
+    inv_r = 1.0 / np.where(on_surface, 1.0, r)
+    ndotl = (g.n_dot_s[i] - g.np_) * inv_r
+    ldotv = (g.v_dot_s[i] - g.vp) * inv_r
+    if on_surface.any():  # light on the surface: l = n
+        ndotl[on_surface] = g.nn[on_surface]
+        ldotv[on_surface] = g.nv[on_surface]
+    sc, sl, sq = light.attenuation
+    return _Incidence(ndotl, ldotv, 1.0 / np.maximum(sc + sl * r + sq * r2, EPS), on_surface, inv_r)
+
+
+def _highlight(blinn: bool, shininess: float, inc: _Incidence, g: _Block) -> np.ndarray:
+    """(N,) the highlight factor before attenuation and the n.l gate: Phong's
+    r.v = 2(n.l)(n.v) - l.v, or Blinn's n.h = (n.l + n.v)/|l + v| with
+    |l + v|^2 = l.l + 2 l.v + v.v (0 where the half vector vanishes)."""
+    if not blinn:
+        return policy_pow(np.maximum(2.0 * inc.ndotl * g.nv - inc.ldotv, 0.0), shininess)
+    ll = np.where(inc.on_surface, g.nn, 1.0) if inc.on_surface.any() else 1.0
+    length = np.sqrt(np.maximum(ll + 2.0 * inc.ldotv + g.vv, 0.0))
+    vanishes = length < EPS  # light exactly opposite the viewer
+    spec = policy_pow(np.maximum((inc.ndotl + g.nv) / np.where(vanishes, 1.0, length), 0.0), shininess)
+    spec[vanishes] = 0.0
+    return spec
+
+
+def _spot(lit: Lit, light: Light, inc: _Incidence, g: _Block, spec: np.ndarray, jump: "np.ndarray | None") -> np.ndarray:
+    """(N,) a spot's factor at the block's points (d = -l.axis = (axis.p - axis.s_pos)/r); with
+    ``jump``, GL's hard cone marks the points within float32 rounding of the cut-off, where the
+    light is on or off, by the most it adds there."""
+    axis = light.axis
+    cos_l_axis = (axis @ g.p - float(axis @ light.position)) * inc.inv_r
+    if inc.on_surface.any():
+        cos_l_axis[inc.on_surface] = -(axis @ g.n)[inc.on_surface]
+    cos_outer, cos_inner, exponent = (float(c) for c in light.cone)
+    if jump is not None and cos_outer == cos_inner:
+        m = lit.material
+        edge = np.flatnonzero(np.abs(cos_l_axis - cos_outer) < GATE_EPS)
+        size = inc.attenuation[edge] * float(policy_pow(np.array([max(cos_outer, 0.0)]), exponent)[0]) * (
+            np.maximum(inc.ndotl[edge], 0.0) * float(np.max(m.diffuse * light.diffuse))
+            + spec[edge] * (inc.ndotl[edge] > 0.0) * float(np.max(m.specular * light.specular))
+            + (float(np.max(m.ambient * light.ambient)) if lit.lighting.fixed_function else 0.0))
+        jump[edge] = np.maximum(jump[edge], size)
+    return spot_factor(light, cos_l_axis)
+
+
+def _shade_block(lit: Lit, p: np.ndarray, n_in: np.ndarray, gate_jump: bool):
+    """One block of :meth:`Lit.parts`: the float64 twin of pp_shade.
+
+    Per light only d = s_pos - p is a (3, N) array (:func:`_incidence`); the per-light ambient,
+    diffuse and highlight factors are collected as rows and coloured by one matrix product each.
     """
-    ff = lighting.fixed_function
+    material, lights = lit.material, lit.lights
+    ff = lit.lighting.fixed_function
     n = _normalize_columns(n_in)
-    v = _viewer_columns(p, eye, viewer if ff else None)
+    v = _viewer_columns(p, lit.eye, lit.viewer if ff else None)
     count = p.shape[1]
     jump = np.zeros(count) if gate_jump else None
     ka = np.array([material.ambient * light.ambient for light in lights]).reshape(-1, 3)  # (L, 3)
-    if ff:
-        global_ambient = np.asarray(material.ambient * lighting.ambient, dtype=np.float64)
-    else:
-        # The per-light ambient is outside the fraction, so its sum is one constant per image.
-        global_ambient = ka.sum(axis=0)
+    # The per-light ambient of the seed model is outside the fraction: one constant per image.
+    global_ambient = np.asarray(material.ambient * lit.lighting.ambient, dtype=np.float64) if ff else ka.sum(axis=0)
     if not lights:
         return np.repeat(global_ambient[:, None], count, axis=1), np.zeros((3, count)), jump
-    shininess = float(material.shininess)
-    nn, vv, nv = _dot(n, n), _dot(v, v), _dot(n, v)
-    np_, vp = _dot(n, p), _dot(v, p)
     # Per light the point its rays come from: the position, or -axis for a directional light
     # (whose l is that vector itself: no p subtracted, r = 1).
     sources = np.array([light.position if light.kind != "directional" else -light.axis for light in lights])
-    n_dot_s = sources @ n  # (L, N)
-    v_dot_s = sources @ v
-    diffuse_rows = np.empty((len(lights), count))
-    spec_rows = np.empty((len(lights), count))
-    ambient_rows = np.empty((len(lights), count)) if ff else None
+    g = _Block(p, n, _dot(n, n), _dot(v, v), _dot(n, v), _dot(n, p), _dot(v, p), sources @ n, sources @ v)
+    diffuse_rows, spec_rows, ambient_rows = (np.empty((len(lights), count)) for _ in range(3))
     for i, light in enumerate(lights):
-        kind = light.kind
-        if kind == "directional":
-            on_surface = np.zeros(count, dtype=bool)
-            ndotl, ldotv = n_dot_s[i].copy(), v_dot_s[i].copy()
-            attenuation = np.ones(count)
-        else:
-            d = light.position[:, None] - p
-            r2 = _dot(d, d)
-            r = np.sqrt(r2)
-            on_surface = r < EPS
-            inv_r = 1.0 / np.where(on_surface, 1.0, r)
-            ndotl = (n_dot_s[i] - np_) * inv_r
-            ldotv = (v_dot_s[i] - vp) * inv_r
-            if on_surface.any():  # light on the surface: l = n
-                ndotl[on_surface] = nn[on_surface]
-                ldotv[on_surface] = nv[on_surface]
-            sc, sl, sq = light.attenuation
-            attenuation = 1.0 / np.maximum(sc + sl * r + sq * r2, EPS)
-        if blinn:
-            ll = np.where(on_surface, nn, 1.0) if on_surface.any() else 1.0
-            length = np.sqrt(np.maximum(ll + 2.0 * ldotv + vv, 0.0))
-            vanishes = length < EPS  # light exactly opposite the viewer
-            spec = policy_pow(np.maximum((ndotl + nv) / np.where(vanishes, 1.0, length), 0.0), shininess)
-            spec[vanishes] = 0.0
-        else:
-            spec = policy_pow(np.maximum(2.0 * ndotl * nv - ldotv, 0.0), shininess)
-        lit = ndotl > 0.0  # f_i: no highlight on a side turned away from the light
-        if kind == "spot":
-            axis = light.axis
-            cos_l_axis = (axis @ p - float(axis @ light.position)) * inv_r  # d = -l.axis
-            if on_surface.any():
-                cos_l_axis[on_surface] = -(axis @ n)[on_surface]
-            spot = spot_factor(light, cos_l_axis)
-            cos_outer, cos_inner, exponent = (float(c) for c in light.cone)
-            if jump is not None and cos_outer == cos_inner:
-                # GL's hard cone: within float32 rounding of the cut-off the light is on or off.
-                edge = np.flatnonzero(np.abs(cos_l_axis - cos_outer) < GATE_EPS)
-                size = attenuation[edge] * float(policy_pow(np.array([max(cos_outer, 0.0)]), exponent)[0]) * (
-                    np.maximum(ndotl[edge], 0.0) * float(np.max(material.diffuse * light.diffuse))
-                    + spec[edge] * lit[edge] * float(np.max(material.specular * light.specular))
-                    + (float(np.max(material.ambient * light.ambient)) if ff else 0.0))
-                jump[edge] = np.maximum(jump[edge], size)
-            attenuation = attenuation * spot
+        inc = _incidence(light, i, g)
+        spec = _highlight(lit.blinn, float(material.shininess), inc, g)
+        attenuation = inc.attenuation
+        if light.kind == "spot":
+            attenuation = attenuation * _spot(lit, light, inc, g, spec, jump)
         spec *= attenuation
         if jump is not None:
-            near_gate = np.flatnonzero(np.abs(ndotl) < GATE_EPS)
-            size = spec[near_gate] * float(np.max(material.specular * light.specular))
-            jump[near_gate] = np.maximum(jump[near_gate], size)
-        spec *= lit
-        diffuse_rows[i] = np.maximum(ndotl, 0.0) * attenuation
+            near_gate = np.flatnonzero(np.abs(inc.ndotl) < GATE_EPS)
+            jump[near_gate] = np.maximum(jump[near_gate],
+                                         spec[near_gate] * float(np.max(material.specular * light.specular)))
+        spec *= inc.ndotl > 0.0  # f_i: no highlight on a side turned away from the light
+        diffuse_rows[i] = np.maximum(inc.ndotl, 0.0) * attenuation
         spec_rows[i] = spec
-        if ambient_rows is not None:
+        if ff:
             ambient_rows[i] = attenuation  # GL attenuates and spots the per-light ambient too
     kd = np.array([material.diffuse * light.diffuse for light in lights])  # (L, 3)
     ks = np.array([material.specular * light.specular for light in lights])
     ambient_diffuse = kd.T @ diffuse_rows
-    if ambient_rows is not None:
+    if ff:
         ambient_diffuse += ka.T @ ambient_rows
     ambient_diffuse += global_ambient[:, None]
     return ambient_diffuse, ks.T @ spec_rows, jump
@@ -382,11 +418,11 @@ class PixelShader:
 
     def _lit_parts(self, p: np.ndarray, n: np.ndarray, material: Material, features: Features,
                    colours: "np.ndarray | None"):
-        """The two lit parts and the gate jump at (3, K) points p with normals n: shade_parts,
+        """The two lit parts and the gate jump at (3, K) points p with normals n: :meth:`Lit.parts`,
         the vertex colours ``colours`` (3, K) multiplied in, and under the fixed-function model
         folded into GL's clamped colours (emission included)."""
-        ad, spec, j = shade_parts(p, n, self.eye, material, self.frame.lights, self.blinn, gate_jump=True,
-                                  lighting=self.lighting, viewer=self.viewer)
+        ad, spec, j = Lit(self.eye, material, self.frame.lights, self.blinn, self.lighting, self.viewer).parts(
+            p, n, gate_jump=True)
         if features.vertex_color:
             ad *= colours
         if self.ff:
