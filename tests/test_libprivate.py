@@ -7,25 +7,11 @@ import argparse
 import ast
 from pathlib import Path
 
-import trimesh
 
 from phongpack import libprivate
 
-from conftest import MODELS
 
 PACKAGE = Path(libprivate.__file__).resolve().parent
-
-
-def test_trimesh_given_normals():
-    given = trimesh.load(MODELS / "torus.obj", process=False)  # the OBJ has vn lines
-    normals = libprivate.trimesh_given_normals(given)
-    assert normals is not None and normals.shape == (len(given.vertices), 3)
-    computed = trimesh.Trimesh(given.vertices, given.faces, process=False)
-    assert libprivate.trimesh_given_normals(computed) is None
-    computed.vertex_normals  # computed on access, then cached: trimesh cannot tell it from given
-    assert libprivate.trimesh_given_normals(computed) is not None
-    given.vertices[0] += 1.0  # an edit drops them
-    assert libprivate.trimesh_given_normals(given) is None
 
 
 def test_moderngl_loader_and_released(renderer):

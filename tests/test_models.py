@@ -53,6 +53,13 @@ def test_write_is_atomic_and_leaves_nothing_on_failure(tmp_path, monkeypatch):
     assert [p.name for p in tmp_path.iterdir()] == ["a.bin"]
 
 
+def stored_normals(name: str) -> dict[str, bool]:
+    """Per geometry, whether trimesh's loader read vertex normals from the file (read_model)."""
+    from phongpack.model.meshes import read_model
+
+    return read_model(MODELS / name, None)[1]
+
+
 def load_one(name: str) -> trimesh.Trimesh:
     """The file's only triangle mesh: the Trimesh itself, or a Scene's single geometry."""
     loaded = trimesh.load(MODELS / name, process=False)
@@ -67,7 +74,7 @@ def load_one(name: str) -> trimesh.Trimesh:
 def test_tilted_file_normals_are_kept_in_order(name):
     pos, nrm, faces = make_models.tilted_normals()
     mesh = load_one(name)
-    assert "vertex_normals" in mesh._cache.cache  # the file's normals, not recomputed ones
+    assert list(stored_normals(name).values()) == [True]  # the file's normals, not recomputed ones
     np.testing.assert_allclose(mesh.vertices, pos, atol=1e-6)
     np.testing.assert_array_equal(mesh.faces, faces)
     np.testing.assert_allclose(mesh.vertex_normals, nrm, atol=1e-6)
@@ -94,7 +101,7 @@ def test_checker_torus_texture_and_material():
     np.testing.assert_allclose(material.kwargs["kd"], [0.9] * 3)
     np.testing.assert_allclose(material.kwargs["ks"], [0.3] * 3)
     assert material.kwargs["ns"] == 40.0 and material.kwargs["illum"] == ["2"]
-    assert "vertex_normals" in mesh._cache.cache
+    assert stored_normals("checker.obj") == {"mesh": True}
 
 
 def test_seam_torus_is_the_torus_with_duplicated_seams():
@@ -159,8 +166,7 @@ def test_scene_glb_graph_materials_and_attributes():
     assert np.linalg.det(scene.graph["mirrored_colors"][0][:3, :3]) == pytest.approx(-1)
 
     box, sph, tile, colors = (scene.geometry[n] for n in ("box_mesh", "sphere_mesh", "tile_mesh", "colors_mesh"))
-    for mesh in (box, sph, tile, colors):
-        assert "vertex_normals" in mesh._cache.cache
+    assert stored_normals("scene.glb") == dict.fromkeys(("box_mesh", "sphere_mesh", "tile_mesh", "colors_mesh"), True)
     np.testing.assert_allclose(box.vertex_normals, make_models.cube()[1], atol=1e-6)
     paint = box.visual.material
     assert isinstance(paint, trimesh.visual.material.PBRMaterial) and paint.name == "box_paint"

@@ -1,5 +1,5 @@
 """The shape of the code the house keeps: short functions below the verify layer, a renderer that
-only draws, no raise-by-copy, and other libraries' private names in one module.
+only draws, no raise-by-copy (other libraries' private names in one module: test_libprivate.py).
 
 These fail when a change undoes them; what each stands for is in docs/harness.md ("What a new
 option needs" and the layers).
@@ -40,13 +40,4 @@ def test_no_error_is_raised_again_by_copying_its_type():
     # arguments; errors.in_context keeps the class and its fields.
     hits = [str(path.relative_to(PACKAGE)) for path in PACKAGE.rglob("*.py")
             if re.search(r"raise type\(\w+\)\(", path.read_text())]
-    assert hits == []
-
-
-def test_other_libraries_private_names_live_in_libprivate_only():
-    # moderngl's mglo, argparse's _actions and _SubParsersAction, trimesh's _cache: each is read
-    # in phongpack/libprivate.py, whose tests fail when the library changes them.
-    private = re.compile(r"\.mglo\b|\._actions\b|_SubParsersAction|\._cache\b|\._context\b")
-    hits = [str(path.relative_to(PACKAGE)) for path in PACKAGE.rglob("*.py")
-            if path.name != "libprivate.py" and private.search(path.read_text())]
     assert hits == []

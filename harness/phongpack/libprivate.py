@@ -4,9 +4,6 @@ Each is something the library offers no public way to ask, and tests/test_libpri
 (naming the function) when a new version of the library moves it, so an upgrade breaks a test
 and not a user's run. The libraries are imported where a function is called, not here.
 
-- trimesh: whether a mesh holds vertex normals it was given (by its file's loader or by the
-  user) rather than ones it would compute on access: its cache (``Trimesh._cache``) holds them,
-  and the cache's ``in`` first drops everything if the mesh was edited since.
 - moderngl: the GL loader a context loads its entry points through (``ctx.mglo._context``:
   glcontext's, or phongpack's OSMesa loader), for a GL call moderngl does not wrap; and whether
   an object was released (its ``mglo`` is then a ``moderngl.InvalidObject``).
@@ -17,15 +14,6 @@ and not a user's run. The libraries are imported where a function is called, not
 from __future__ import annotations
 
 from typing import Any, Iterator
-
-
-def trimesh_given_normals(mesh: Any) -> Any | None:
-    """The (V, 3) vertex normals ``mesh`` (a trimesh.Trimesh) was given and still fit it, or None
-    where it holds none (or was edited since, which drops them)."""
-    cache = mesh._cache
-    if "vertex_normals" not in cache:  # Cache.__contains__ verifies the mesh's content hash first
-        return None
-    return cache.cache["vertex_normals"]
 
 
 def moderngl_loader(ctx: Any) -> Any | None:

@@ -14,7 +14,7 @@ renderer's buffers.
   a rewritten model, MTL or map is read again.
 - A ``trimesh.Trimesh`` or ``trimesh.Scene`` is known by a weak reference to the object plus
   trimesh's own content hashes (its geometry's and its visual's: trimesh's tracked arrays
-  change their hash when edited in place), the normals it was given and its material's image
+  change their hash when edited in place), the normals it is drawn with and its material's image
   by identity (trimesh does not track them; assigning makes a new object) and colours by value,
   a Scene's graph, and the normals mode: an edited mesh is converted again; a mesh that dies
   drops its entry (at once, or as get() returns when it dies inside get()), and the
@@ -38,7 +38,6 @@ import numpy as np
 import trimesh
 
 from ..errors import PhongpackError, opt
-from ..libprivate import trimesh_given_normals
 from ..model.meshes import LoadedMesh, as_loaded
 
 #: The default bound on what one renderer's mesh cache holds, in bytes (CPU and GPU together).
@@ -79,23 +78,23 @@ def _material_key(material: Any) -> tuple:
     return (id(material), type(material).__name__, images, tuple(values))
 
 
-def _geometry_key(mesh: "trimesh.Trimesh") -> tuple:
+def _geometry_key(mesh: "trimesh.Trimesh", mode: str) -> tuple:
     """What a Trimesh's LoadedMesh depends on: trimesh's content hash of its geometry (its tracked
-    arrays change it on an edit), the normals it was given (by identity: trimesh does not track
-    them; assigning ``mesh.vertex_normals`` makes a new array), its visual (trimesh's hash: the
-    colours or texture coordinates) and its material (:func:`_material_key`)."""
-    given = trimesh_given_normals(mesh)
+    arrays change it on an edit), in "file" mode the normals it is drawn with (its
+    ``vertex_normals``, by identity: trimesh keeps one array until an edit or an assignment
+    replaces it), its visual (trimesh's hash: the colours or texture coordinates) and its
+    material (:func:`_material_key`)."""
+    normals = id(mesh.vertex_normals) if mode == "file" else None
     visual = getattr(mesh, "visual", None)
-    return (hash(mesh), None if given is None else id(given), id(visual), hash(visual),
-            _material_key(getattr(visual, "material", None)))
+    return (hash(mesh), normals, id(visual), hash(visual), _material_key(getattr(visual, "material", None)))
 
 
-def _content_key(mesh: "trimesh.Trimesh | trimesh.Scene") -> tuple:
+def _content_key(mesh: "trimesh.Trimesh | trimesh.Scene", mode: str) -> tuple:
     """:func:`_geometry_key` of ``mesh``; for a Scene, its graph's hash (the node transforms) and
     each geometry's."""
     if isinstance(mesh, trimesh.Trimesh):
-        return _geometry_key(mesh)
-    return (hash(mesh.graph),) + tuple((name, _geometry_key(g) if isinstance(g, trimesh.Trimesh) else hash(g))
+        return _geometry_key(mesh, mode)
+    return (hash(mesh.graph),) + tuple((name, _geometry_key(g, mode) if isinstance(g, trimesh.Trimesh) else hash(g))
                                        for name, g in sorted(mesh.geometry.items()))
 
 
@@ -152,7 +151,7 @@ class MeshCache:
     def _get(self, mesh_or_path: "trimesh.Trimesh | trimesh.Scene | str | Path", mode: str) -> LoadedMesh:
         """:meth:`get` for a path or a trimesh object, with deaths queued."""
         if isinstance(mesh_or_path, (trimesh.Trimesh, trimesh.Scene)):
-            key, ref = ("object", id(mesh_or_path), mode, _content_key(mesh_or_path)), weakref.ref(mesh_or_path)
+            key, ref = ("object", id(mesh_or_path), mode, _content_key(mesh_or_path, mode)), weakref.ref(mesh_or_path)
         else:
             # The path as given, made absolute but not resolved: two links in two folders to one
             # OBJ find each folder's own MTL and maps.

@@ -5,10 +5,11 @@ scene's meshes, an OBJ's ``usemtl`` groups) concatenated into one set of vertex 
 primitive remembering its face range, its node transform and its material, so the renderer
 draws it primitive by primitive and the oracle knows each triangle's material.
 
-- Normals: the file's own (OBJ ``vn``, PLY ``nx ny nz``, glTF NORMAL) with ``normals="file"``,
-  computed (angle-weighted over vertices welded by position) only where a primitive has none;
-  ``"smooth"`` always computes them, ``"flat"`` gives each face its own three vertices and
-  the face normal (faceted shading).
+- Normals: the file's own (OBJ ``vn``, PLY ``nx ny nz``, glTF NORMAL, as the format's loader
+  read them: :func:`read_model`) with ``normals="file"``, computed (angle-weighted over vertices
+  welded by position) only where a primitive has none; a trimesh object passed in is drawn with
+  its own ``vertex_normals`` (:func:`_file_normals`); ``"smooth"`` always computes them,
+  ``"flat"`` gives each face its own three vertices and the face normal (faceted shading).
 - Materials: MTL through trimesh's own parser (Ka Kd Ks Ns Ke, illum, map_Kd, map_Ks,
   map_Ke); glTF metallic-roughness mapped by :func:`pbr_material` (docs/equation.md).
 - Vertex colours: linear RGB; glTF's COLOR_0 is linear already, 8-bit colours of other
@@ -32,7 +33,6 @@ import trimesh
 
 from ..choices import NORMALS
 from ..errors import MeshError
-from ..libprivate import trimesh_given_normals
 from .scene import Material
 from .textures import Texture
 from .options import Features, model_features
@@ -368,18 +368,59 @@ def computed_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return normals[inverse]
 
 
-def _file_normals(geom: trimesh.Trimesh) -> np.ndarray | None:
-    """The normals the file stored (or a user gave the mesh), or None. trimesh keeps given
-    normals in its cache and computes them only on first access, so their presence there means
-    they were given; a mesh edited in place since (whose normals no longer fit it) has none
-    (:func:`phongpack.libprivate.trimesh_given_normals`)."""
-    given = trimesh_given_normals(geom)
-    if given is None:
+def _file_normals(geom: trimesh.Trimesh, stored: bool | None) -> np.ndarray | None:
+    """The (V, 3) normals "file" mode draws ``geom`` with, or None (then computed).
+
+    ``stored``: whether the file's loader read vertex normals for this geometry (load_mesh
+    knows: :func:`read_model`); None for a Trimesh made elsewhere (yours, or an archive's),
+    which is drawn with its own ``vertex_normals``: those it was given, else trimesh's
+    (computed over each vertex's own faces, and recomputed by trimesh after an in-place edit),
+    as pyrender's ``Mesh.from_trimesh`` draws it.
+    """
+    if stored is False:
         return None
-    normals = np.asarray(given, dtype=np.float64)
+    with np.errstate(all="ignore"):
+        normals = np.asarray(geom.vertex_normals, dtype=np.float64)
     if normals.shape != (len(geom.vertices), 3):
         return None
     return normals
+
+
+#: The formats whose single geometry trimesh.load returns as a bare Trimesh (not a Scene); the
+#: rest stay a Scene even with one geometry. read_model follows trimesh.load here, and
+#: tests/test_meshes.py holds the two results equal on every bundled model.
+_BARE_MESH_TYPES = {"obj", "stl", "ply", "svg", "binvox", "xaml", "dxf", "off", "msh"}
+
+
+def read_model(path: Path, resolver: Any) -> tuple[Any, dict[str, bool]]:
+    """What trimesh reads from a model file (``process=False``): the Trimesh or Scene that
+    ``trimesh.load`` returns, and per geometry name whether the loader read vertex normals for
+    it (OBJ ``vn``, PLY ``nx ny nz``, glTF NORMAL), from the loader's own output.
+
+    Formats trimesh reads through other paths (archives: zip, tar.gz, bz2) are loaded by
+    ``trimesh.load`` itself, which does not say what their members stored: no geometry of theirs
+    counts as having stored normals (an empty map), so "file" mode computes them all.
+    """
+    from trimesh.exchange.load import mesh_loaders
+
+    file_type = trimesh.util.split_extension(str(path)).lower()
+    if file_type not in mesh_loaders:
+        return trimesh.load(str(path), process=False, resolver=resolver), {}
+    with path.open("rb") as file_obj:
+        kwargs = {"process": False, **mesh_loaders[file_type](file_obj=file_obj, file_type=file_type,
+                                                                 resolver=resolver, metadata={}, process=False)}
+    parts = kwargs["geometry"] if isinstance(kwargs.get("geometry"), dict) else None
+    loaded = trimesh.load(kwargs)
+    if parts is None:  # one mesh's arguments
+        stored = {name: "vertex_normals" in kwargs for name in getattr(loaded, "geometry", {"mesh": None})}
+    else:
+        stored = {name: isinstance(part, dict) and part.get("vertex_normals") is not None
+                  for name, part in parts.items()}
+    if isinstance(loaded, trimesh.Scene) and len(loaded.geometry) == 1 and file_type in _BARE_MESH_TYPES:
+        (name, geom), = loaded.geometry.items()
+        stored = {"mesh": stored.get(name, False)}
+        loaded = geom
+    return loaded, stored
 
 
 def _with_normals(positions: np.ndarray, faces: np.ndarray, texcoords: np.ndarray | None,
@@ -507,11 +548,12 @@ def _check_textures(resolver: _RecordingResolver, where: str) -> list[str]:
     return notes
 
 
-def _geometries(loaded: Any) -> list[tuple[str, trimesh.Trimesh, np.ndarray]]:
-    """(name, geometry, node transform) of every triangle geometry of a trimesh load, in the
-    scene graph's order; a Trimesh is one primitive with the identity transform."""
+def _geometries(loaded: Any) -> list[tuple[str, trimesh.Trimesh, np.ndarray, str]]:
+    """(name, geometry, node transform, the geometry's name in the scene) of every triangle
+    geometry of a trimesh load, in the scene graph's order; a Trimesh is one primitive with the
+    identity transform."""
     if isinstance(loaded, trimesh.Trimesh):
-        return [("mesh", loaded, np.eye(4))]
+        return [("mesh", loaded, np.eye(4), "mesh")]
     if not isinstance(loaded, trimesh.Scene):
         raise MeshError(f"the file has no faces (triangles); trimesh read a {type(loaded).__name__}")
     out = []
@@ -521,7 +563,7 @@ def _geometries(loaded: Any) -> list[tuple[str, trimesh.Trimesh, np.ndarray]]:
         geom = loaded.geometry.get(name)
         if isinstance(geom, trimesh.Trimesh) and len(geom.faces):
             out.append((str(node if node == name else f"{node}/{name}"), geom,
-                        np.asarray(transform, dtype=np.float64)))
+                        np.asarray(transform, dtype=np.float64), name))
         else:
             others += 1
     if not out:
@@ -540,8 +582,12 @@ def _validate(positions: np.ndarray, faces: np.ndarray, name: str) -> None:
 
 
 def from_trimesh(loaded: Any, where: str = "mesh", normals: str = "file", *, linear_colors: bool = False,
-                 resolver: _RecordingResolver | None = None, path: Path | None = None) -> LoadedMesh:
+                 resolver: _RecordingResolver | None = None, path: Path | None = None,
+                 stored: dict[str, bool] | None = None) -> LoadedMesh:
     """A LoadedMesh from what trimesh loaded: a Trimesh or a Scene of primitives.
+
+    ``stored``: per geometry name, whether the file stored its vertex normals (from
+    :func:`read_model`); None for trimesh objects made elsewhere (see :func:`_file_normals`).
 
     Raises
     ------
@@ -555,7 +601,7 @@ def from_trimesh(loaded: Any, where: str = "mesh", normals: str = "file", *, lin
     materials: list[Material] = []
     material_index: dict[int, int] = {}
     vertex_count = face_count = 0
-    for name, geom, transform in _geometries(loaded):
+    for name, geom, transform, geom_name in _geometries(loaded):
         label = where if name == "mesh" else f"{where}: {name}"
         positions = np.asarray(geom.vertices, dtype=np.float64)
         faces = np.asarray(geom.faces, dtype=np.int64)
@@ -574,7 +620,8 @@ def from_trimesh(loaded: Any, where: str = "mesh", normals: str = "file", *, lin
             colors = _vertex_colors(geom, linear_colors)
         except MeshError as exc:
             raise MeshError(f"{label}: {exc}") from None
-        file_normals = _file_normals(geom) if normals == "file" else None
+        file_normals = (_file_normals(geom, None if stored is None else stored.get(geom_name, False))
+                        if normals == "file" else None)
         if file_normals is not None and not np.all(np.isfinite(file_normals)):
             bad = int(np.count_nonzero(~np.all(np.isfinite(file_normals), axis=1)))
             raise MeshError(f"{label}: {bad} vertex normals are NaN or Inf")
@@ -651,7 +698,7 @@ def load_mesh(path: str | Path, normals: str = "file") -> LoadedMesh:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            loaded = trimesh.load(str(path), process=False, resolver=resolver)
+            loaded, stored = read_model(path, resolver)
     except MeshError:
         raise
     except Exception as exc:  # trimesh raises many types for unparsable files; all mean "bad file"
@@ -662,7 +709,7 @@ def load_mesh(path: str | Path, normals: str = "file") -> LoadedMesh:
         raise MeshError(f"{path}: trimesh cannot load it as {what} ({reason})") from None
     try:
         result = from_trimesh(loaded, str(path), normals, linear_colors=path.suffix.lower() in LINEAR_COLOR_SUFFIXES,
-                              resolver=resolver, path=path)
+                              resolver=resolver, path=path, stored=stored)
     except MeshError as exc:
         message = str(exc)
         raise MeshError(message if message.startswith(str(path)) else f"{path}: {message}") from None
