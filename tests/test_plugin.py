@@ -206,3 +206,36 @@ def test_plain(request):
     assert [m for m in {HEAVY!r} if m in sys.modules] == []
 """)
     run(pytester).assert_outcomes(passed=1)
+
+
+def test_a_size_the_gl_refuses_fails_the_test_in_one_line_and_writes_no_baseline(pytester):
+    # As llvmpipe refuses a render target of 2 GiB or more, simulated above 1000 pixels.
+    pytester.makeconftest('''
+import moderngl
+
+_original = moderngl.Context.framebuffer
+
+
+def _framebuffer(self, color_attachments=(), depth_attachment=None):
+    width, height = color_attachments[0].size
+    if width * height > 1000:
+        raise moderngl.Error("the framebuffer is not complete (INCOMPLETE_ATTACHMENT)")
+    return _original(self, color_attachments=color_attachments, depth_attachment=depth_attachment)
+
+
+moderngl.Context.framebuffer = _framebuffer
+''')
+    pytester.makepyfile(test_big=f'''
+from phongpack import Scene
+
+
+def test_big(phongpack_renderer, phongpack_baseline):
+    image = phongpack_renderer.render("{MODELS / 'torus.obj'}", Scene(width=40, height=30))
+    phongpack_baseline.check("big", image)
+''')
+    baselines = pytester.path / "baselines"
+    result = run(pytester, "--phongpack-baselines", str(baselines), "--phongpack-update")
+    result.assert_outcomes(failed=1)
+    assert re.search(r"SceneError: size 40x30: needs 0\.0 GiB of framebuffer, which this GL .* refused",
+                     result.stdout.str())
+    assert not baselines.exists() or not any(baselines.iterdir())

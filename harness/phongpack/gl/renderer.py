@@ -112,6 +112,7 @@ class Renderer:
         self.programs = ProgramCache(self.ctx, self.api)
         self.gpu_meshes = GpuMeshes(self.ctx)
         self._targets: dict[tuple[int, int], moderngl.Framebuffer] = {}
+        self._largest = (0, 0)  # the largest render target made (what a refusal says worked)
         # The record of the last frame drawn (no image, no mesh): what the pytest plugin's
         # baselines record of the renderer that drew the image they are given.
         self.last: Drawing | None = None
@@ -188,16 +189,25 @@ class Renderer:
             except moderngl.Error as exc:
                 color.release()
                 depth.release()
-                # GL's size limits pass (resolve checks them), yet a driver may refuse a target
-                # by its bytes: llvmpipe makes none of 2 GiB or more (2^27 RGBA32F pixels).
-                mib = width * height * 16 / 2**20
-                raise SceneError(f"{opt('size')} {width}x{height}: needs a {mib:.0f} MiB float32 "
-                                 f"render target, which this GL ({self.info['GL_RENDERER']}) cannot make ({exc}); "
-                                 f"expected a smaller size" + (" (llvmpipe: under 2 GiB, 2^27 pixels)"
-                                                               if "llvmpipe" in self.info["GL_RENDERER"] else "")
-                                 ) from None
+                raise self._refused(width, height, exc) from None
+            if width * height > self._largest[0] * self._largest[1]:
+                self._largest = (width, height)
         self._targets[(width, height)] = fbo  # (re)inserted last: the dict runs least recent first
         return fbo
+
+    def _refused(self, width: int, height: int, exc: Exception) -> SceneError:
+        """The one line for a render target the GL would not make: its size and bytes, and the
+        largest this renderer made (GL's size limits pass, as resolve checks them, yet a driver
+        may refuse a target by its bytes: llvmpipe makes none of 2 GiB or more, 2^27 pixels)."""
+        gib = width * height * 20 / 2**30  # float32 RGBA and a 32-bit depth texel a pixel
+        made = f"; {self._largest[0]}x{self._largest[1]} worked here" if self._largest[0] else ""
+        bound = ""
+        if "llvmpipe" in self.info["GL_RENDERER"]:
+            side = int((2**27 - 1) ** 0.5)
+            bound = f" (llvmpipe makes no render target of 2 GiB or more: at most {side}x{side} square)"
+        return SceneError(f"{opt('size')} {width}x{height}: needs {gib:.1f} GiB of framebuffer, which this GL "
+                          f"({self.info['GL_RENDERER']}) refused ({' '.join(str(exc).split())}){made}{bound}; "
+                          "expected a smaller size")
 
     def draw(self, vao: "moderngl.VertexArray | list[DrawItem]", width: int, height: int,
              clear: tuple[float, ...], winding: str = "ccw", split: bool = True) -> np.ndarray:
