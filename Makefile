@@ -14,7 +14,7 @@ MODELS := models/cube.obj models/quad.obj models/sphere_high.obj models/sphere_l
 PHONGPACK_EXTRA_MODELS ?=
 VARIANTS := gouraud phong blinn-phong mirror glass dispersion
 
-.PHONY: demo test test-slow system-deps venv webgl-deps dist dist-check models bench figures device-check example-c porting clean
+.PHONY: demo test test-fast test-sizes system-deps venv webgl-deps dist dist-check models bench figures device-check example-c porting clean
 
 ## demo: backends, then every bundled model rendered in every variant into out/ and checked
 ## pixel by pixel against the oracle (report with pictures in out/check-<model>/); the light
@@ -40,14 +40,19 @@ demo: venv
 	  --shading gouraud,phong,blinn-phong --tile 200x200 -o $(OUT)/lights.png --overwrite
 	@$(MAKE) --no-print-directory porting OUT=$(OUT)
 
-## test: the whole test suite (what .ci/run calls)
+## test: the whole test suite but the size tier (what .ci/run calls)
 test: venv webgl-deps
 	$(BIN)/python -m pytest -q
 
-## test-slow: the tests marked slow: check of every bundled (and PHONGPACK_EXTRA_MODELS) model at
-## 512 to 4096 pixels, the mutants at 2048 (about an hour on 2 cores)
-test-slow: venv
-	$(BIN)/python -m pytest -q -m slow -n 2
+## test-fast: the inner loop: every test not marked slow (no Chromium, C build, wheel, subprocess
+## runs or soak), on both cores
+test-fast: venv
+	$(BIN)/python -m pytest -q -m "not slow" -n 2
+
+## test-sizes: the size tier: check of every bundled (and PHONGPACK_EXTRA_MODELS) model at 512 to
+## 4096 pixels, the mutants at 2048 (about 17 minutes on 2 cores with the extra models)
+test-sizes: venv
+	$(BIN)/python -m pytest -q -m sizes -n 2
 
 system-deps:
 	@PYTHON=$(PYTHON) bash .ci/system-deps

@@ -101,3 +101,15 @@ def extra_models() -> list[Path]:
     if not paths:
         pytest.fail(f"PHONGPACK_EXTRA_MODELS={folder} holds no meshes")
     return paths
+
+
+#: Fixtures that start another program: a test using one is slow (out of `pytest -m "not slow"`).
+SLOW_FIXTURES = {"browser": "Chromium", "pytester": "pytest in a subprocess"}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark slow every test that uses a fixture of SLOW_FIXTURES (the modules and tests that
+    start other programs otherwise carry the mark themselves)."""
+    for item in items:
+        if SLOW_FIXTURES.keys() & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)

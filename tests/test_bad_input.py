@@ -216,6 +216,7 @@ def test_unknown_variant_is_a_usage_error(tmp_path, capsys):
     assert "invalid choice: 'toon'" in err and err.count("\n") == 1
 
 
+@pytest.mark.slow  # runs another program (a subprocess or a -j worker pool)
 def test_real_process_prints_one_line_and_no_traceback(tmp_path):
     bad = tmp_path / "s.toml"
     bad.write_text("[[lights]]\nposition = [0, 0, 1]\nattenuation = [-1, 0, 0]\n")
@@ -461,6 +462,7 @@ def test_nan_ior_in_a_json_scene(tmp_path, capsys):
     assert not (tmp_path / "o.png").exists()
 
 
+@pytest.mark.slow  # runs another program (a subprocess or a -j worker pool)
 def test_a_big_equirect_is_read_without_pillows_warning(tmp_path):
     """Pillow warns on stderr past 89 million pixels; a 16k equirect is what the user asked for, so
     the one line stays one line (here the file's texels are cut off: the decode fails)."""

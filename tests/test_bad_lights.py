@@ -150,6 +150,7 @@ def test_check_refuses_the_same_scenes(tmp_path, capsys, name):
     assert list(tmp_path.iterdir()) == [tmp_path / "s.toml"]  # no report folder
 
 
+@pytest.mark.slow  # runs another program (a subprocess or a -j worker pool)
 def test_real_process_one_line_no_traceback(tmp_path):
     scene = scene_file(tmp_path, SPOT + "spot_inner = 20\nspot_outer = 91\n")
     result = subprocess.run([sys.executable, "-m", "phongpack", "render", QUAD, "--scene", scene, "-o",

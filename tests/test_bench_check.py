@@ -11,9 +11,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import phongpack
 
 from conftest import MODELS
+
+pytestmark = pytest.mark.slow  # runs the bench scripts
 
 ROOT = Path(__file__).resolve().parents[1]
 

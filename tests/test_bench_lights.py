@@ -14,7 +14,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import phongpack
+
+pytestmark = pytest.mark.slow  # runs a bench script
 
 ROOT = Path(__file__).resolve().parents[1]
 ROWS = ("a0", "a", "a'", "b", "c", "d", "e", "f", "g", "h")

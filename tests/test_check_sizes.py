@@ -3,8 +3,8 @@
 The pack's own shaders pass `check` on every bundled model (and every model in
 PHONGPACK_EXTRA_MODELS), every variant, both visibility sources, at 256 to 4096 pixels a side and
 at non-square sizes; and the shader mutants the other tests plant still fail at 256 and at 2048
-pixels, on the sphere and on the bunny. Sizes above 512 are marked slow: ``make test-slow``
-(``pytest -m slow``) runs them.
+pixels, on the sphere and on the bunny. Sizes above 512 are the size tier (marked ``sizes``): ``make test-sizes``
+(``pytest -m sizes``) runs them.
 """
 
 from __future__ import annotations
@@ -26,12 +26,15 @@ from conftest import APPEARANCE, BUNDLED, GLSL, MODELS, ROOT
 from mutants import LIGHT_MUTANTS, MUTANTS, OPTICS_MUTANTS, make_mutant
 
 CHECK_SCENE = ROOT / "tests" / "data" / "check_scene.toml"
-slow = pytest.mark.slow
-#: (width, height): the fast sizes, then the slow ones (non-square among both).
+# The whole module is slow (out of the inner loop, `pytest -m "not slow"`); the sizes above 512
+# are the size tier besides (out of `make test`, in `make test-sizes`).
+pytestmark = pytest.mark.slow
+tier = pytest.mark.sizes
+#: (width, height): the sizes `make test` checks, then the size tier (non-square among both).
 SIZES = [(256, 256), (200, 120),
-         pytest.param((512, 512), marks=slow), pytest.param((1024, 1024), marks=slow),
-         pytest.param((2048, 2048), marks=slow), pytest.param((4096, 4096), marks=slow),
-         pytest.param((1920, 1080), marks=slow), pytest.param((720, 1280), marks=slow)]
+         pytest.param((512, 512), marks=tier), pytest.param((1024, 1024), marks=tier),
+         pytest.param((2048, 2048), marks=tier), pytest.param((4096, 4096), marks=tier),
+         pytest.param((1920, 1080), marks=tier), pytest.param((720, 1280), marks=tier)]
 
 
 def size_id(size) -> str:
@@ -73,7 +76,7 @@ def test_extra_models_pass_at_every_size(renderer, extra_models, size, source):
 
 # --- the mutants still fail at 256 and at 2048 ----------------------------------------------------
 
-MUTANT_SIZES = [256, pytest.param(2048, marks=slow)]
+MUTANT_SIZES = [256, pytest.param(2048, marks=tier)]
 
 
 def meshes() -> list[Path]:

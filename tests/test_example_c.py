@@ -22,6 +22,8 @@ from phongpack.model.scene import Camera, Light, Material, Scene
 
 from conftest import MODELS, ROOT
 
+pytestmark = pytest.mark.slow  # a C compiler builds and runs the example
+
 sys.path.insert(0, str(ROOT / "examples" / "c"))
 import scene_file  # noqa: E402  (examples/c/scene_file.py: the C program's scene format)
 

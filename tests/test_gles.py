@@ -347,6 +347,7 @@ def test_api(phongpack_renderer):
     result.assert_outcomes(passed=1)
 
 
+@pytest.mark.slow  # runs another program (a subprocess or a -j worker pool)
 def test_regress_workers_get_the_api_and_their_errors_name_its_flag(tmp_path, capsys):
     cases = tmp_path / "cases.toml"
     cases.write_text('[defaults]\nsize = "16x12"\n' + "\n".join(

@@ -60,6 +60,7 @@ def expected_names(f: Features) -> set[str]:
 # --- 1. every combination compiles ---------------------------------------------------------------
 
 
+@pytest.mark.slow  # runs another program (a subprocess or a -j worker pool)
 def test_glslang_validator_accepts_every_combination(tmp_path):
     exe = shutil.which("glslangValidator")
     assert exe is not None, "glslangValidator missing: make test installs glslang-tools"

@@ -278,6 +278,7 @@ def test_unmutated_shaders_pass_the_mutation_scene(renderer):
         assert all(r.passed for r in run_check(renderer, loaded, frame, VARIANTS, visibility_source="gpu"))
 
 
+@pytest.mark.slow  # runs another program (a subprocess or a -j worker pool)
 def test_mutant_fails_through_the_command_line(tmp_path):
     glsl = make_mutant(GLSL, tmp_path / "glsl", "output-scaled-1.003")
     result = subprocess.run([sys.executable, "-m", "phongpack", "check", str(MODELS / "sphere_high.obj"), "--scene",

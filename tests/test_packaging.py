@@ -15,6 +15,8 @@ from phongpack.resources import DEMO_MODELS
 
 from conftest import GLSL, MODELS, ROOT
 
+pytestmark = pytest.mark.slow  # pip builds and installs the wheel
+
 
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory) -> Path:

@@ -15,6 +15,8 @@ from phongpack.verify import baselines as bl
 from conftest import GLSL, MODELS
 from mutants import make_mutant
 
+pytestmark = pytest.mark.slow  # each test runs pytest in a subprocess
+
 USER_TESTS = f'''
 import pytest
 from phongpack import Scene

@@ -16,6 +16,8 @@ import pytest
 
 from conftest import MODELS, ROOT
 
+pytestmark = pytest.mark.slow  # a C compiler builds and runs the legacy program
+
 EXAMPLE = ROOT / "examples" / "porting"
 
 

@@ -99,6 +99,7 @@ def test_full_cycle(project, capsys):
     assert got == 0
 
 
+@pytest.mark.slow  # runs another program (a subprocess or a -j worker pool)
 def test_jobs_give_the_same_result(project, capsys):
     got = regress(project, "--update")
     assert got == 0
@@ -350,6 +351,7 @@ def test_report_folder_with_an_earlier_report_is_replaced(project, capsys):
     assert (report / "index.html").read_text().count("data-case=") == first.count("data-case=") == 3
 
 
+@pytest.mark.slow  # runs another program (a subprocess or a -j worker pool)
 def test_example_cases_file_runs(tmp_path, capsys):
     example = Path(__file__).resolve().parents[1] / "examples" / "regression" / "cases.toml"
     args = ["regress", str(example), "--baselines", str(tmp_path / "b")]

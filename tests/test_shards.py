@@ -20,6 +20,8 @@ from phongpack.verify.shards import Shard, parse_shard, select, shard_of
 
 from conftest import MODELS, ROOT
 
+pytestmark = pytest.mark.slow  # runs pytest and phongpack in subprocesses
+
 # Six tiny cases; by sha256 of their names, shard 1/3 holds the first two, 2/3 the next two, 3/3 the last two.
 SPLIT_3 = {"torus-phong": 1, "sphere-gouraud": 1, "torus-blinn": 2, "sphere-wide": 2, "cube-phong": 3, "cube-wide": 3}
 SHADING = {"phong": "phong", "gouraud": "gouraud", "blinn": "blinn-phong", "wide": "phong"}

@@ -25,6 +25,8 @@ from phongpack.model.scene import Camera, Light, Scene
 
 from conftest import GLSL, MODELS
 
+pytestmark = pytest.mark.slow  # a long run of frames
+
 #: Sizes a cycle draws at: more than Renderer.TARGET_SIZES, so framebuffers are dropped and made.
 SIZES = [(16, 16), (24, 16), (32, 24), (48, 32), (20, 40), (40, 20)]
 #: (shading, specular, lights) of the cycle's frames: every variant, capacities 1, 2, 4 and 8.

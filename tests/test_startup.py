@@ -17,6 +17,8 @@ import pytest
 
 import phongpack
 
+pytestmark = pytest.mark.slow  # times fresh Python processes
+
 HEAVY = ["numpy", "moderngl", "trimesh", "PIL", "phongpack.gl", "phongpack.verify", "phongpack.reference"]
 
 

@@ -26,6 +26,8 @@ from phongpack import Material, Scene, load_mesh
 from phongpack.model.frame import resolve_frame
 from phongpack.model.variants import DEFAULT_MAX_LIGHTS
 
+pytestmark = pytest.mark.slow  # Chromium renders each page
+
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "webgl2"
 sys.path.insert(0, str(EXAMPLE))
