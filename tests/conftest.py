@@ -103,6 +103,22 @@ def extra_models() -> list[Path]:
     return paths
 
 
+def scene_options(on: bool, fixed_function: bool):
+    """Features with every scene (lighting) option of the table on (``on``), the fixed-function
+    model only with ``fixed_function`` (it combines with the others, as the harness compiles it)."""
+    from phongpack.model.options import OPTIONS, Features
+
+    return Features(**{o.feature: (fixed_function if o.feature == "fixed_function" else on)
+                       for o in OPTIONS if o.source == "scene"})
+
+
+def model_options(on: bool):
+    """Features with every model-sourced (surface) option of the table on (``on``)."""
+    from phongpack.model.options import OPTIONS, Features
+
+    return Features(**{o.feature: on for o in OPTIONS if o.source == "model"})
+
+
 #: Fixtures that start another program: a test using one is slow (out of `pytest -m "not slow"`).
 SLOW_FIXTURES = {"browser": "Chromium", "pytester": "pytest in a subprocess"}
 

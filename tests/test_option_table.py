@@ -106,3 +106,12 @@ def test_the_command_lines_choices_are_the_models_constants():
                     assert tuple(action.choices) == tuple(expected[flag]), (flag, action.choices)
                     seen.add(flag)
     assert seen == set(expected)
+
+
+def test_the_docs_tables_are_rewritten_from_the_rows():
+    from phongpack.model.options import rewrite_tables
+
+    text = (ROOT / "docs" / "shaders.md").read_text()
+    assert rewrite_tables(text) == text  # the docs hold the rows' tables already
+    stale = text.replace("| `PP_TWO_SIDED` |", "| `PP_TWO_SIDED_OLD` |", 1)
+    assert stale != text and rewrite_tables(stale) == text

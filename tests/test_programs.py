@@ -17,7 +17,7 @@ from phongpack.gl.shaders import open_shader_folder
 from phongpack.model.program import OUR_ATTRIBUTES, OUR_UNIFORMS, Interface, ProgramSpec
 from phongpack.model.variants import LIT_VARIANTS, VARIANTS, variant_features
 
-from conftest import GLSL, MODELS
+from conftest import GLSL, MODELS, model_options, scene_options
 
 DIST = GLSL / "dist" / "330"
 SMALL = Scene(width=40, height=32)
@@ -322,17 +322,21 @@ def test_check_of_a_cases_file_writes_regress_style_report(tmp_path, capsys):
 
 def test_interface_constants_are_the_programs_active_names(renderer):
     from phongpack.model.program import OPTIONAL_NAMES
-    from phongpack.model.variants import Features
 
     plain, full = set(), set()
     # Every option on where the variant takes it, as the harness compiles it: the surface options
     # with light types and two-sided lighting, and the fixed-function model (no reflection there).
-    lightings = (Features(light_types=True, two_sided=True), Features(light_types=True, fixed_function=True))
+    # Every option of the table: the model's, the material's (a reflectivity of 1 turns each of
+    # them on) and the scene's, with and without the fixed-function model.
+    from phongpack.model.options import OPTIONS
+
+    shiny = Material(reflectivity=1.0)
+    assert all(o.when(shiny) for o in OPTIONS if o.source == "material")
+    lightings = (scene_options(True, False), scene_options(True, True))
     for v in VARIANTS:
         plain |= set(renderer.program(v))
         for lighting in lightings:
-            full |= set(renderer.program(v, features=variant_features(v, Features(True, True, True, True), Material(reflectivity=1.0),
-                                                                      lighting)))
+            full |= set(renderer.program(v, features=variant_features(v, model_options(True), shiny, lighting)))
     assert full == set(OUR_UNIFORMS) | set(OUR_ATTRIBUTES)
     # u_environment is no option's alone: the environment variants read it plainly.
     assert plain == full - (set(OPTIONAL_NAMES) - {"u_environment"})

@@ -16,7 +16,7 @@ from phongpack.errors import ShaderError
 from phongpack.gl.shaders import (DEFAULT_MAX_LIGHTS, VARIANTS, apply_defines, open_shader_folder, program_sources,
                                resolve_includes, variant_defines)
 
-from conftest import GLSL, MODELS, ROOT
+from conftest import GLSL, MODELS, ROOT, model_options, scene_options
 
 GL_TYPES = {"vec2": 0x8B50, "vec3": 0x8B51, "vec4": 0x8B52, "mat3": 0x8B5B, "mat4": 0x8B5C, "float": 0x1406, "int": 0x1404,
             "sampler2D": 0x8B5E, "samplerCube": 0x8B60}
@@ -67,17 +67,19 @@ def parse_interface_table() -> dict[str, tuple[str, int | None, str]]:
 def test_program_interface_matches_docs(renderer, variant, options):
     from phongpack.model.program import ENVIRONMENT_ONLY, LIGHTING_OPTION_NAMES, OPTIONAL_NAMES, expected_names
     from phongpack.model.scene import Material
-    from phongpack.model.variants import ENVIRONMENT_VARIANTS, REFLECTING_VARIANTS, Features, variant_features
+    from phongpack.model.variants import ENVIRONMENT_VARIANTS, variant_features
 
     table = parse_interface_table()
-    assert len(table) == 36 and set(OPTIONAL_NAMES) <= set(table) and set(ENVIRONMENT_ONLY) <= set(table)
+    from phongpack.model.program import OUR_ATTRIBUTES, OUR_UNIFORMS
+
+    assert set(table) == set(OUR_UNIFORMS) | set(OUR_ATTRIBUTES)  # one row per name of ours
     on = options == "on"
     # What the harness compiles: every option on where the variant takes it (variant_features):
     # "on" the surface options with light types and two-sided lighting, "fixed-function" every
     # lighting option and no surface option (that model has no reflection).
     ff = options == "fixed-function"
-    lighting = Features(light_types=on or ff, two_sided=on or ff, fixed_function=ff)
-    features = variant_features(variant, Features(*[on] * 4), Material(reflectivity=1.0 if on else 0.0), lighting)
+    lighting = scene_options(on or ff, ff)
+    features = variant_features(variant, model_options(on), Material(reflectivity=1.0 if on else 0.0), lighting)
     if variant in ENVIRONMENT_VARIANTS:  # the environment variants: their own short list, options or not
         uniforms, attributes = expected_names(variant)
         table = {k: v for k, v in table.items() if k in uniforms + attributes}
@@ -88,10 +90,12 @@ def test_program_interface_matches_docs(renderer, variant, options):
                      if (k not in OPTIONAL_NAMES or k in LIGHTING_OPTION_NAMES) and k != "u_eye"}
         elif not on:  # the plain interface: the table without the options' names
             table = {k: v for k, v in table.items() if k not in OPTIONAL_NAMES}
-        else:
-            table = {k: v for k, v in table.items() if k not in ("u_light_model_ambient", "u_viewer")}
-            if variant not in REFLECTING_VARIANTS:
-                table = {k: v for k, v in table.items() if k not in ("u_environment", "u_material_reflectivity")}
+        else:  # every option on but the fixed-function model, and those the variant does not read
+            from phongpack.model.options import OPTIONS
+
+            off = {n for o in OPTIONS if o.feature == "fixed_function" or (o.variants and variant not in o.variants)
+                   for n in o.names}
+            table = {k: v for k, v in table.items() if k not in off}
     program = renderer.program(variant, features=features)
     active = {}
     for name in program:

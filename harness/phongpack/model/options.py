@@ -9,7 +9,8 @@ the option tables of docs/shaders.md are all derived from the rows, so that addi
 its GLSL, one row here, the oracle's arithmetic and its tests (docs/harness.md, "What a new
 option needs").
 
-``python -m phongpack.model.options`` prints the docs' two tables.
+``python -m phongpack.model.options`` prints the docs' two tables; ``python -m
+phongpack.model.options docs/shaders.md`` writes them into it in place.
 """
 
 from __future__ import annotations
@@ -183,6 +184,28 @@ def markdown_table(sources: tuple[str, ...]) -> str:
 SURFACE_SOURCES = ("model", "material")
 LIGHTING_SOURCES = ("scene",)
 
-if __name__ == "__main__":  # pragma: no cover - prints what docs/shaders.md holds
-    print(markdown_table(SURFACE_SOURCES), end="\n\n")
-    print(markdown_table(LIGHTING_SOURCES))
+
+def rewrite_tables(text: str) -> str:
+    """``text`` (docs/shaders.md) with its two option tables replaced by the rows' own: each is
+    the table whose header is :func:`markdown_table`'s and whose first row names an option of
+    that kind."""
+    for sources in (SURFACE_SOURCES, LIGHTING_SOURCES):
+        header = markdown_table(sources).split("\n", 2)
+        first = next(o.define for o in OPTIONS if o.source in sources)
+        start = text.index(f"{header[0]}\n{header[1]}\n| `{first}` |")
+        end = text.find("\n\n", start)
+        text = text[:start] + markdown_table(sources) + (text[end:] if end >= 0 else "\n")
+    return text
+
+
+if __name__ == "__main__":  # pragma: no cover - what docs/shaders.md holds
+    import sys
+
+    if len(sys.argv) > 1:  # python -m phongpack.model.options docs/shaders.md: rewritten in place
+        from pathlib import Path
+
+        path = Path(sys.argv[1])
+        path.write_text(rewrite_tables(path.read_text()))
+    else:
+        print(markdown_table(SURFACE_SOURCES), end="\n\n")
+        print(markdown_table(LIGHTING_SOURCES))
