@@ -1,0 +1,134 @@
+"""The preprocessor conditionals of a shader text resolved: what a copy with its options fixed reads.
+
+:func:`fold` runs the part of the GLSL preprocessor the pack's sources use over a text whose
+includes are resolved and whose option defines have their values (``shaders.apply_defines``):
+object-like ``#define NAME value`` macros, ``#undef``, and ``#if``/``#ifdef``/``#ifndef``/
+``#elif``/``#else``/``#endif`` with integer expressions of macros, ``defined``, ``!``, ``&&``,
+``||``, comparisons and arithmetic. It keeps the lines of the branches taken and drops the
+directives and every ``#define`` whose name no kept line uses (the options, once decided); what
+the compiler sees of the rest is unchanged, so the folded program computes what the unfolded
+one computes. As GLSL requires, a name in a conditional that is no macro is an error.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+
+from ..errors import ShaderError
+
+_DIRECTIVE = re.compile(r"^\s*#\s*(\w+)\s*(.*?)\s*$")
+_WORD = re.compile(r"\b[A-Za-z_]\w*\b")
+#: AST nodes an #if expression may hold once translated to Python.
+_ALLOWED = (ast.Expression, ast.BoolOp, ast.And, ast.Or, ast.UnaryOp, ast.Not, ast.USub, ast.UAdd, ast.Invert,
+            ast.Compare, ast.Eq, ast.NotEq, ast.Lt, ast.LtE, ast.Gt, ast.GtE, ast.BinOp, ast.Add, ast.Sub,
+            ast.Mult, ast.FloorDiv, ast.Mod, ast.BitAnd, ast.BitOr, ast.BitXor, ast.LShift, ast.RShift,
+            ast.Constant)
+
+
+def _strip_comment(text: str) -> str:
+    """A directive's text without a trailing // or /* */ comment."""
+    text = re.sub(r"/\*.*?\*/", " ", text)
+    return text.split("//", 1)[0].strip()
+
+
+def evaluate(expression: str, macros: dict[str, str], where: str = "shader") -> int:
+    """The integer value of an #if expression under ``macros`` (name -> replacement text)."""
+    text = re.sub(r"\bdefined\s*\(\s*(\w+)\s*\)|\bdefined\s+(\w+)",
+                  lambda m: "1" if (m.group(1) or m.group(2)) in macros else "0", expression)
+    for _ in range(32):  # expand macros until none is left (a macro may name others)
+        expanded = _WORD.sub(lambda m: f"({macros[m.group(0)]})" if m.group(0) in macros else m.group(0), text)
+        if expanded == text:
+            break
+        text = expanded
+    else:
+        raise ShaderError(f"{where}: #if {expression}: macros expand without end")
+    unknown = sorted(set(_WORD.findall(text)))
+    if unknown:
+        raise ShaderError(f"{where}: #if {expression}: {', '.join(unknown)} is no macro (GLSL refuses an undefined name)")
+    python = text.replace("&&", " and ").replace("||", " or ").replace("/", "//")
+    python = re.sub(r"!(?!=)", " not ", python)
+    try:
+        tree = ast.parse(python.strip(), mode="eval")
+    except SyntaxError:
+        raise ShaderError(f"{where}: #if {expression}: not an expression the folder can evaluate") from None
+    if not all(isinstance(node, _ALLOWED) for node in ast.walk(tree)):
+        raise ShaderError(f"{where}: #if {expression}: not an integer expression")
+    return int(eval(compile(tree, where, "eval"), {"__builtins__": {}}))  # only the nodes above
+
+
+def fold(text: str, where: str = "shader") -> str:
+    """``text`` with its conditionals resolved and the macros that only they read dropped
+    (blank lines the removed blocks leave are merged into one)."""
+    macros: dict[str, str] = {}
+    stack: list[tuple[bool, bool, bool]] = []  # (enclosing active, this branch active, a branch taken)
+    active = True
+    kept: list[tuple[str, str | None]] = []  # (line, the macro it defines or None)
+    for number, line in enumerate(text.split("\n"), start=1):
+        m = _DIRECTIVE.match(line)
+        name, rest = (m.group(1), _strip_comment(m.group(2))) if m else ("", "")
+        here = f"{where}:{number}"
+        if name in ("if", "ifdef", "ifndef"):
+            if name == "if":
+                value = active and bool(evaluate(rest, macros, here))
+            else:
+                value = active and ((rest in macros) == (name == "ifdef"))
+            stack.append((active, value, value))
+            active = value
+        elif name == "elif":
+            if not stack:
+                raise ShaderError(f"{here}: #elif without #if")
+            outer, _, taken = stack[-1]
+            value = outer and not taken and bool(evaluate(rest, macros, here))
+            stack[-1] = (outer, value, taken or value)
+            active = value
+        elif name == "else":
+            if not stack:
+                raise ShaderError(f"{here}: #else without #if")
+            outer, _, taken = stack[-1]
+            stack[-1] = (outer, outer and not taken, True)
+            active = outer and not taken
+        elif name == "endif":
+            if not stack:
+                raise ShaderError(f"{here}: #endif without #if")
+            active = stack.pop()[0]
+        elif not active:
+            continue
+        elif name == "define":
+            parts = rest.split(None, 1)
+            if not parts or "(" in parts[0]:
+                raise ShaderError(f"{here}: #define {rest}: only object-like macros are folded")
+            macros[parts[0]] = parts[1] if len(parts) > 1 else ""
+            kept.append((line, parts[0]))
+        elif name == "undef":
+            macros.pop(rest, None)
+            kept.append((line, None))
+        else:
+            kept.append((line, None))
+    if stack:
+        raise ShaderError(f"{where}: #if without #endif")
+    return _drop_unused(kept)
+
+
+def _drop_unused(kept: list[tuple[str, str | None]]) -> str:
+    """The kept lines, without the #define lines of macros no other kept line names, and with
+    runs of blank lines merged."""
+    lines = list(kept)
+    while True:
+        used = set()
+        for line, defines in lines:
+            body = line.split("//", 1)[0]
+            words = _WORD.findall(body)
+            if defines is not None:
+                words = words[words.index(defines) + 1:] if defines in words else []
+            used.update(words)
+        remaining = [(line, d) for line, d in lines if d is None or d in used]
+        if len(remaining) == len(lines):
+            break
+        lines = remaining
+    out: list[str] = []
+    for line, _ in lines:
+        if line.strip() == "" and out and out[-1].strip() == "":
+            continue
+        out.append(line)
+    return "\n".join(out)
