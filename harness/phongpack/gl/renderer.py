@@ -23,7 +23,7 @@ from ..model.meshes import LoadedMesh
 from ..model.options import SAMPLERS, Features
 from ..model.program import OUR_UNIFORMS, Interface, ProgramSpec
 from ..model.scene import Material, Scene, load_scene
-from ..model.variants import ENVIRONMENT_VARIANTS, VARIANTS, lighting_features, variant_features
+from ..model.variants import ENVIRONMENT_VARIANTS, VARIANTS, lighting_features, primitive_variant_features
 from ..reference.visibility import Visibility
 from . import uniforms as uniforms_module
 from .background import Environments
@@ -395,8 +395,7 @@ class Renderer:
         materials = materials if materials is not None else (loaded.materials or (Material(),))
         cache: dict[Features, moderngl.Program] = {}
         out = []
-        for i, prim in enumerate(loaded.primitives):
-            features = variant_features(spec.shading, loaded.features(i), materials[prim.material], lighting)
+        for features in primitive_variant_features(spec.shading, loaded, materials, lighting):
             if features not in cache:
                 cache[features] = self.program(spec.shading, spec.specular, lights=lights, features=features)
             out.append(cache[features])
@@ -464,13 +463,11 @@ class Renderer:
             image = self.draw(items, frame.width, frame.height, clear, split=split)
             if seeing or background is not None:
                 self.environments.unbind()
-        model_features = tuple(loaded.features(i) for i in range(len(loaded.primitives)))
         self.last = Drawing(
             programs=tuple(programs), infos=tuple(self.programs.info.get(p.glo) for p in programs),
             members=tuple(self._members(p) for p in programs), shading=shading, interface=interface,
-            wanted=tuple(variant_features(shading, f, frame.materials[prim.material], lighting)
-                         for f, prim in zip(model_features, loaded.primitives)),
-            model_features=model_features, materials=tuple(frame.materials), lighting=lighting,
+            wanted=primitive_variant_features(shading, loaded, frame.materials, lighting),
+            model_features=loaded.primitive_features, materials=tuple(frame.materials), lighting=lighting,
             camera=frame.camera, split=split, gl_renderer=self.info["GL_RENDERER"], gl_version=self.info["GL_VERSION"])
         return image, self.last
 

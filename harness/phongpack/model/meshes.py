@@ -107,6 +107,7 @@ class LoadedMesh:
     # is handed at every frame, and the arrays are read-only, so once is enough. Not an init
     # field, so dataclasses.replace gives a new mesh an empty one.
     _checked: tuple = field(default=(), init=False, repr=False, compare=False)
+    _features: tuple = field(default=(), init=False, repr=False, compare=False)  # features(i) of every i
 
     def _parts(self) -> tuple:
         return (self.positions, self.normals, self.faces, self.texcoords, self.colors, self.primitives, self.materials)
@@ -128,8 +129,14 @@ class LoadedMesh:
         """What primitive ``index``'s program reads: vertex colours where the file gives them,
         each map where its material has one and the primitive has texture coordinates. The
         renderer and the oracle both ask this, so they cannot disagree."""
-        prim = self.primitives[index]
-        return model_features(prim, self.materials[prim.material])
+        return self.primitive_features[index]
+
+    @property
+    def primitive_features(self) -> tuple[Features, ...]:
+        """:meth:`features` of every primitive, in order (worked out once: the mesh is read-only)."""
+        if len(self._features) != len(self.primitives):
+            self._features = tuple(model_features(p, self.materials[p.material]) for p in self.primitives)
+        return self._features
 
     def freeze(self) -> "LoadedMesh":
         """Make the arrays read-only: the renderer keeps their GPU copy as long as this object

@@ -15,6 +15,9 @@ from ..errors import ShaderError
 from .options import OPTION_DEFINES, Features, draw_features, scene_features  # noqa: F401 (re-exported)
 
 if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Sequence
+
+    from .meshes import LoadedMesh
     from .scene import Light, Lighting, Material
 
 #: Capacity of the light arrays when nothing overrides it; keep in sync with glsl/chunks/lighting.glsl.
@@ -75,3 +78,19 @@ def variant_features(shading: str | None, mesh_features: Features, material: "Ma
     and no mirror term (GL 1.x has neither). The renderer, the oracle and the renderer's notes
     all ask this (from the rows of :data:`~phongpack.model.options.OPTIONS`)."""
     return draw_features(shading not in ENVIRONMENT_VARIANTS, shading, mesh_features, material, lighting)
+
+
+def primitive_variant_features(shading: str | None, loaded: "LoadedMesh", materials: "Sequence[Material]",
+                               lighting: Features = Features()) -> tuple[Features, ...]:
+    """:func:`variant_features` of every primitive of ``loaded`` under the frame's ``materials``
+    and ``lighting``, worked out once per distinct (model features, material) pair: a model of a
+    thousand primitives and a handful of materials costs a handful of evaluations a frame."""
+    known: dict[tuple, Features] = {}
+    out = []
+    for features, prim in zip(loaded.primitive_features, loaded.primitives):
+        key = (features, prim.material)
+        wanted = known.get(key)
+        if wanted is None:
+            wanted = known[key] = variant_features(shading, features, materials[prim.material], lighting)
+        out.append(wanted)
+    return tuple(out)
