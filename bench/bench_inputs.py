@@ -18,9 +18,13 @@ to the LoadedMesh's (the renderer's mesh cache makes trimesh and path inputs dra
 LoadedMesh after the first call) and to pyrender's. A benchmark, not a test: nothing here
 asserts on time.
 
-    PHONGPACK_EXTRA_MODELS=/path/to/meshes python bench/bench_inputs.py [--seconds 2] [--rounds 5] [--quick]
+    PHONGPACK_EXTRA_MODELS=/path/to/meshes python bench/bench_inputs.py [--seconds 2] [--rounds 5] [--frames N] [--quick]
 
 ``--quick``: the first mesh only, 1 s per figure.
+
+A second table times the three cached inputs frame by frame (:func:`alternated`): one frame each in
+turn, so a drift of the machine's speed during the run falls on all three alike; its ratios are
+the ones to read for "does a trimesh or a path draw at the LoadedMesh's rate".
 """
 
 from __future__ import annotations
@@ -67,13 +71,32 @@ def uncached(renderer: phongpack.Renderer, mesh, scene: Scene, variant: str):
     return renderer.render(mesh, scene, shading=variant)
 
 
+def alternated(contenders: dict, frames: int) -> dict[str, list[float]]:
+    """Seconds of each frame of each contender, the contenders taking one frame each in turn
+    (the order reversed every other turn), ``frames`` each: the machine's drift falls on all of
+    them alike, which rounds of seconds each do not always average out."""
+    import time
+
+    out: dict[str, list[float]] = {name: [] for name in contenders}
+    names = list(contenders)
+    for turn in range(frames):
+        for name in (names if turn % 2 else names[::-1]):
+            start = time.perf_counter()
+            contenders[name]()
+            out[name].append(time.perf_counter() - start)
+    return out
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=2.0, help="time per figure, split over the rounds")
+    parser.add_argument("--seconds", type=float, default=None,
+                        help="time per figure, split over the rounds (default 2, 1 with --quick)")
     parser.add_argument("--rounds", type=int, default=5, help="rounds the contenders take turns in")
     parser.add_argument("--quick", action="store_true", help="the first mesh only, 1 s per figure")
+    parser.add_argument("--frames", type=int, default=0,
+                        help="frames each of the cached inputs' frame-by-frame table (default: about --seconds' worth)")
     args = parser.parse_args()
-    seconds = 1.0 if args.quick else args.seconds
+    seconds = args.seconds if args.seconds is not None else (1.0 if args.quick else 2.0)
     from phongpack.verify import peer
 
     size, count = 512, 4
@@ -84,6 +107,7 @@ def main() -> int:
           f"load average {os.getloadavg()[0]:.1f}")
     print(f"{'mesh':>15} {'triangles':>10} {'variant':>8} " + " ".join(f"{k:>16}" for k in KINDS)
           + "   trimesh/Loaded path/Loaded Loaded/pyrender uncached: trimesh/Loaded path/Loaded")
+    per_frame: dict[tuple[str, str], dict[str, float]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for label, path in meshes(Path(tmp), args.quick):
             loaded = phongpack.load_mesh(path)
@@ -103,11 +127,20 @@ def main() -> int:
                 }
                 wall, _ = shuffled_rounds(contenders, seconds, args.rounds, seed=len(loaded.faces) + len(variant))
                 fps = {k: float(np.median(v)) for k, v in wall.items()}
+                frames = args.frames or max(10, int(seconds * fps["LoadedMesh"]))
+                cached = {k: contenders[k] for k in ("LoadedMesh", "trimesh", "path")}
+                per_frame[(label, variant)] = {k: float(np.median(v)) for k, v in alternated(cached, frames).items()}
+                per_frame[(label, variant)]["frames"] = frames
                 print(f"{label:>15} {len(loaded.faces):>10} {variant:>8} " + " ".join(f"{fps[k]:>16.1f}" for k in KINDS)
                       + f"   {fps['trimesh'] / fps['LoadedMesh']:>14.2f}x {fps['path'] / fps['LoadedMesh']:>10.2f}x"
                       f" {fps['LoadedMesh'] / fps['pyrender']:>14.2f}x"
                       f" {fps['trimesh uncached'] / fps['LoadedMesh']:>23.2f}x"
                       f" {fps['path uncached'] / fps['LoadedMesh']:>11.2f}x", flush=True)
+    print("\nframe by frame: the cached inputs take one frame each in turn; median ms a frame")
+    print(f"{'mesh':>15} {'variant':>8} {'frames':>7} {'LoadedMesh':>11} {'trimesh':>9} {'path':>9}  trimesh/Loaded path/Loaded")
+    for (label, variant), ms in per_frame.items():
+        print(f"{label:>15} {variant:>8} {int(ms['frames']):>7} {1e3 * ms['LoadedMesh']:>11.2f} {1e3 * ms['trimesh']:>9.2f} "
+              f"{1e3 * ms['path']:>9.2f}  {ms['LoadedMesh'] / ms['trimesh']:>13.3f}x {ms['LoadedMesh'] / ms['path']:>10.3f}x")
     print(f"mesh cache: {renderer.meshes.loads} loads, {len(renderer.meshes)} entries, "
           f"{renderer.meshes.bytes / 2**20:.0f} MiB held; load average at the end {os.getloadavg()[0]:.1f}")
     renderer.release()
