@@ -14,7 +14,7 @@ MODELS := models/cube.obj models/quad.obj models/sphere_high.obj models/sphere_l
 PHONGPACK_EXTRA_MODELS ?=
 VARIANTS := gouraud phong blinn-phong mirror glass dispersion
 
-.PHONY: demo test test-fast test-sizes system-deps venv webgl-deps dist dist-check models bench figures device-check example-c porting clean
+.PHONY: demo test test-fast test-long system-deps venv webgl-deps dist dist-check models bench figures device-check example-c porting clean
 
 ## demo: backends, then every bundled model rendered in every variant into out/ and checked
 ## pixel by pixel against the oracle (report with pictures in out/check-<model>/); the light
@@ -49,10 +49,11 @@ test: venv webgl-deps
 test-fast: venv
 	$(BIN)/python -m pytest -q -m "not slow" -n 2
 
-## test-sizes: the size tier: check of every bundled (and PHONGPACK_EXTRA_MODELS) model at 512 to
-## 4096 pixels, the mutants at 2048 (about 17 minutes on 2 cores with the extra models)
-test-sizes: venv
-	$(BIN)/python -m pytest -q -m sizes -n 2
+## test-long: the long tier: check of every bundled (and PHONGPACK_EXTRA_MODELS) model at 512 to
+## 4096 pixels, the mutants at 2048, and an export of every variant's every option combination in
+## both APIs against the pack's program (about 25 minutes on 2 cores with the extra models)
+test-long: venv
+	$(BIN)/python -m pytest -q -m long -n 2
 
 system-deps:
 	@PYTHON=$(PYTHON) bash .ci/system-deps

@@ -3,8 +3,8 @@
 The pack's own shaders pass `check` on every bundled model (and every model in
 PHONGPACK_EXTRA_MODELS), every variant, both visibility sources, at 256 to 4096 pixels a side and
 at non-square sizes; and the shader mutants the other tests plant still fail at 256 and at 2048
-pixels, on the sphere and on the bunny. Sizes above 512 are the size tier (marked ``sizes``): ``make test-sizes``
-(``pytest -m sizes``) runs them.
+pixels, on the sphere and on the bunny. Sizes above 512 are in the long tier (marked ``long``):
+``make test-long`` (``pytest -m long``) runs them.
 """
 
 from __future__ import annotations
@@ -27,10 +27,10 @@ from mutants import LIGHT_MUTANTS, MUTANTS, OPTICS_MUTANTS, make_mutant
 
 CHECK_SCENE = ROOT / "tests" / "data" / "check_scene.toml"
 # The whole module is slow (out of the inner loop, `pytest -m "not slow"`); the sizes above 512
-# are the size tier besides (out of `make test`, in `make test-sizes`).
+# are in the long tier besides (out of `make test`, in `make test-long`).
 pytestmark = pytest.mark.slow
-tier = pytest.mark.sizes
-#: (width, height): the sizes `make test` checks, then the size tier (non-square among both).
+tier = pytest.mark.long
+#: (width, height): the sizes `make test` checks, then the long tier's (non-square among both).
 SIZES = [(256, 256), (200, 120),
          pytest.param((512, 512), marks=tier), pytest.param((1024, 1024), marks=tier),
          pytest.param((2048, 2048), marks=tier), pytest.param((4096, 4096), marks=tier),

@@ -17,6 +17,7 @@ from typing import NoReturn, Sequence
 from . import __version__
 from .choices import APIS, BACKENDS, NORMALS, SPECULARS, UP_AXES, VISIBILITY_SOURCES
 from .errors import PhongpackError, spell
+from .model.options import EXPORT_OPTION_NAMES
 from .model.variants import DEFAULT_MAX_LIGHTS, VARIANTS  # pure Python: --help loads no GL or NumPy
 
 EXIT_BAD_INPUT = 2
@@ -223,6 +224,23 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--api", choices=APIS, default=None,
                       help="probe only this client API (default: both, gl on each backend and gles on EGL)")
     info.set_defaults(func=cmd_info)
+
+    export = sub.add_parser("export", help="write the two shader files of one variant for an app: its options, "
+                                           "its names, folded into plain GLSL (or --check an earlier export)")
+    export.add_argument("shading", nargs="?", choices=tuple(VARIANTS), help="the variant to export")
+    export.add_argument("--out", type=Path, help="folder for SHADING.vert, SHADING.frag and SHADING.toml")
+    export.add_argument("--api", choices=APIS, default="gl",
+                        help="gl: #version 330 core (default); gles: #version 300 es, for OpenGL ES 3 and WebGL2")
+    export.add_argument("--max-lights", type=int, default=DEFAULT_MAX_LIGHTS, metavar="N",
+                        help=f"capacity of the light arrays (default {DEFAULT_MAX_LIGHTS})")
+    export.add_argument("--option", action="append", default=[], metavar="NAME",
+                        help="turn an option on (repeat): " + ", ".join(EXPORT_OPTION_NAMES))
+    export.add_argument("--rename", action="append", default=[], metavar="OURS=YOURS",
+                        help="your name for one of our uniforms or attributes (repeat)")
+    export.add_argument("--overwrite", action="store_true", help="replace the files of an earlier export")
+    export.add_argument("--check", type=Path, metavar="DIR",
+                        help="say whether DIR's export is what this version writes for the command in its header")
+    export.set_defaults(func=cmd_export)
 
     dist = sub.add_parser("dist", help="regenerate (or --check) the self-contained shaders in glsl/dist")
     dist.add_argument("--check", action="store_true")
@@ -552,6 +570,38 @@ def cmd_info(args: argparse.Namespace) -> int:
               f"GL_MAX_VIEWPORT_DIMS {info['GL_MAX_VIEWPORT_DIMS']})")
         gl.release()
     return 0 if working else 1
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    """``phongpack export``: one variant's two files for an app (or ``--check`` an export)."""
+    import shlex
+
+    from .gl.export import ExportSpec, check_export, write_export
+
+    if args.check is not None:
+        if args.shading is not None or args.out is not None:
+            raise PhongpackError("--check: takes the folder of an export only (its header holds the rest)")
+        differences = check_export(args.check)
+        for line in differences:
+            print(line)
+        if not differences:
+            print(f"{args.check}: what phongpack {__version__} writes for the command in its header")
+        return 1 if differences else 0
+    if args.shading is None or args.out is None:
+        raise PhongpackError("export: give SHADING and --out DIR (or --check DIR)")
+    renames = []
+    for item in args.rename:
+        ours, sep, yours = item.partition("=")
+        if not sep or not ours or not yours:
+            raise PhongpackError(f"--rename {item}: expected OURS=YOURS, e.g. u_eye=cameraPosition")
+        renames.append((ours, yours))
+    spec = ExportSpec(args.shading, args.api, args.max_lights, tuple(args.option), tuple(renames))
+    words = ["phongpack", "export", spec.shading, "--api", spec.api, "--max-lights", str(spec.max_lights)]
+    words += [w for name in spec.options for w in ("--option", name)]
+    words += [w for ours, yours in spec.renames for w in ("--rename", f"{ours}={yours}")]
+    for path in write_export(spec, args.out, overwrite=args.overwrite, command=shlex.join(words)):
+        print(path)
+    return 0
 
 
 def cmd_dist(args: argparse.Namespace) -> int:

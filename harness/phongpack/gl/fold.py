@@ -62,6 +62,7 @@ def fold(text: str, where: str = "shader") -> str:
     (blank lines the removed blocks leave are merged into one)."""
     macros: dict[str, str] = {}
     stack: list[tuple[bool, bool, bool]] = []  # (enclosing active, this branch active, a branch taken)
+    opened: list[int] = []  # len(kept) when each open #if began
     active = True
     kept: list[tuple[str, str | None]] = []  # (line, the macro it defines or None)
     for number, line in enumerate(text.split("\n"), start=1):
@@ -74,6 +75,7 @@ def fold(text: str, where: str = "shader") -> str:
             else:
                 value = active and ((rest in macros) == (name == "ifdef"))
             stack.append((active, value, value))
+            opened.append(len(kept))
             active = value
         elif name == "elif":
             if not stack:
@@ -92,6 +94,10 @@ def fold(text: str, where: str = "shader") -> str:
             if not stack:
                 raise ShaderError(f"{here}: #endif without #if")
             active = stack.pop()[0]
+            start = opened.pop()
+            if active and len(kept) == start:  # the block kept nothing: the comments just above described it
+                while kept and kept[-1][1] is None and kept[-1][0].lstrip().startswith("//"):
+                    kept.pop()
         elif not active:
             continue
         elif name == "define":
@@ -111,8 +117,8 @@ def fold(text: str, where: str = "shader") -> str:
 
 
 def _drop_unused(kept: list[tuple[str, str | None]]) -> str:
-    """The kept lines, without the #define lines of macros no other kept line names, and with
-    runs of blank lines merged."""
+    """The kept lines, without the #define lines of macros no other kept line names (and the
+    comment lines just above each, which describe it), and with runs of blank lines merged."""
     lines = list(kept)
     while True:
         used = set()
@@ -122,10 +128,15 @@ def _drop_unused(kept: list[tuple[str, str | None]]) -> str:
             if defines is not None:
                 words = words[words.index(defines) + 1:] if defines in words else []
             used.update(words)
-        remaining = [(line, d) for line, d in lines if d is None or d in used]
-        if len(remaining) == len(lines):
+        gone = {k for k, (_, d) in enumerate(lines) if d is not None and d not in used}
+        if not gone:
             break
-        lines = remaining
+        for k in sorted(gone):  # the comment lines just above a dropped macro describe it: they go too
+            j = k - 1
+            while j >= 0 and j not in gone and lines[j][1] is None and lines[j][0].lstrip().startswith("//"):
+                gone.add(j)
+                j -= 1
+        lines = [entry for k, entry in enumerate(lines) if k not in gone]
     out: list[str] = []
     for line, _ in lines:
         if line.strip() == "" and out and out[-1].strip() == "":

@@ -106,6 +106,8 @@ OPTIONS: tuple[Option, ...] = (
            "lighting.two_sided = true", "`[lighting] two_sided = true`", scene_off="lighting.two_sided = false"),
 )
 
+#: The options' names where a user names them (``phongpack export --option``): the feature with hyphens.
+EXPORT_OPTION_NAMES: tuple[str, ...] = tuple(o.feature.replace("_", "-") for o in OPTIONS)
 #: The option defines, in table order.
 OPTION_DEFINES: tuple[str, ...] = tuple(o.define for o in OPTIONS)
 #: Sampler uniform -> (texture unit, the Material attribute holding its map), for the map options.

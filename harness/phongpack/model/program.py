@@ -180,3 +180,52 @@ def files_spec(vertex: str | Path, fragment: str | Path, *, shading: str | None 
     vertex, fragment = Path(vertex), Path(fragment)
     return ProgramSpec(shading=shading or infer_shading(fragment), vertex=vertex, fragment=fragment,
                        interface=interface or Interface(), uniforms=dict(uniforms or {}))
+
+
+#: The keys of a program table (``phongpack export`` writes one beside the two files).
+PROGRAM_TABLE_KEYS = {"vertex", "fragment", "shading", "api", "uniforms", "attributes", "export"}
+
+
+def load_program_table(path: str | Path) -> tuple[ProgramSpec, str]:
+    """A program table (TOML: ``vertex``, ``fragment``, ``shading``, ``api``, ``[uniforms]``,
+    ``[attributes]``; the files relative to the table's folder): its ProgramSpec and its API.
+
+    Raises PhongpackError naming the table and the key for a missing file, an unknown key, and
+    an ``api`` that the files' ``#version`` line contradicts.
+    """
+    import tomllib
+
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise PhongpackError(f"{path}: program table not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PhongpackError(f"{path}: cannot read program table ({getattr(exc, 'strerror', None) or exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise PhongpackError(f"{path}: not valid TOML: {exc}") from None
+    extra = sorted(set(data) - PROGRAM_TABLE_KEYS)
+    if extra:
+        raise PhongpackError(f"{path}: {extra[0]}: unknown key; expected {', '.join(sorted(PROGRAM_TABLE_KEYS))}")
+    api = data.get("api", "gl")
+    if api not in ("gl", "gles"):
+        raise PhongpackError(f"{path}: api: expected gl or gles; got {api!r}")
+    files = []
+    for key in ("vertex", "fragment"):
+        name = data.get(key)
+        if not isinstance(name, str):
+            raise PhongpackError(f"{path}: {key}: expected the file's name")
+        file = path.parent / name
+        if not file.is_file():
+            raise PhongpackError(f"{path}: {key}: {file} not found")
+        first = next((line.strip() for line in file.read_text(encoding="utf-8", errors="replace").splitlines()
+                      if line.strip() and not line.strip().startswith("//")), "")
+        written = "gles" if first.startswith("#version 300 es") else "gl" if first.startswith("#version 330") else None
+        if written is not None and written != api:
+            raise PhongpackError(f"{path}: api: {api!r}, but {file.name} opens with {first!r} (the other API's)")
+        files.append(file)
+    interface = parse_interface({k: data[k] for k in ("uniforms", "attributes") if k in data}, f"{path}")
+    shading = data.get("shading")
+    if shading is not None and shading not in VARIANTS:
+        raise PhongpackError(f"{path}: shading: expected one of {', '.join(VARIANTS)}; got {shading!r}")
+    return files_spec(files[0], files[1], shading=shading, interface=interface), api

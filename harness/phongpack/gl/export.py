@@ -1,0 +1,333 @@
+"""``phongpack export``: the two files an app needs, made for that app.
+
+The pack's sources for one variant are assembled as the harness compiles them (includes
+resolved, the options asked for turned on, MAX_LIGHTS set, the API's ``#version`` lines), then
+made into a copy to read: the conditionals folded (:mod:`phongpack.gl.fold`), the functions no
+one calls left out, the comments meant for the pack's maintainers dropped, and the app's names
+put in for ours everywhere, comments included. A header names the phongpack version and the
+exact command, so :func:`check_export` can tell whether a folder still holds what this version
+writes. Beside the two files, ``SHADING.toml`` is the program table: the files, the API and the
+app's names for ours.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from .. import __version__
+from ..choices import APIS
+from ..errors import PhongpackError, opt
+from ..model.options import OPTIONS, Features, Option
+from ..model.program import OUR_ATTRIBUTES, OUR_UNIFORMS
+from ..model.variants import DEFAULT_MAX_LIGHTS, ENVIRONMENT_VARIANTS, VARIANTS, variant_defines
+from .fold import fold
+
+#: The export's option names (``--option``): each row's feature, spelled with hyphens.
+EXPORT_OPTIONS: dict[str, Option] = {o.feature.replace("_", "-"): o for o in OPTIONS}
+#: Components of the uniform storage every GL 3.3 / GLES 3.0 implementation must give the vertex
+#: and fragment stages (GL: 1024 each; ES: 256 and 224 vec4s), less the rest of the interface.
+GUARANTEED_COMPONENTS = {"gl": 1024, "gles": 224 * 4}
+#: A light takes five vec3 array elements (each padded to a vec4); the rest of the interface 128.
+_PER_LIGHT, _FIXED = 20, 128
+#: The first comment line of every file export writes.
+HEADER = "phongpack {version} export:"
+_IDENT = re.compile(r"\b[A-Za-z_]\w*\b")
+#: Comment lines meant for the pack's maintainers, not for the app's developer.
+_INTERNAL = re.compile(r"harness|phongpack\.|oracle|\btwins?\b|keep (them |it )?in sync|// (begin|end) \S+\.glsl"
+                       r"|^\s*// \w+\.(glsl|vert|frag): |OPTION_DEFINES|DEFAULT_MAX_LIGHTS|overrides this line"
+                       r"|^\s*// #define PP_|the compiler drops")
+
+
+def light_limit(api: str) -> int:
+    """The most lights the light arrays may hold on every implementation of ``api``."""
+    return (GUARANTEED_COMPONENTS[api] - _FIXED) // _PER_LIGHT
+
+
+@dataclass(frozen=True)
+class ExportSpec:
+    """What ``phongpack export`` is asked for (``renames``: (ours, yours) pairs, in order given)."""
+
+    shading: str
+    api: str = "gl"
+    max_lights: int = DEFAULT_MAX_LIGHTS
+    options: tuple[str, ...] = ()
+    renames: tuple[tuple[str, str], ...] = ()
+
+    def features(self) -> Features:
+        """The options as :class:`~phongpack.model.options.Features`, after checking each fits the variant."""
+        if self.shading not in VARIANTS:
+            raise PhongpackError(f"shading: expected one of {', '.join(VARIANTS)}; got {self.shading!r}")
+        if self.api not in APIS:
+            raise PhongpackError(f"{opt('api')}: expected one of {', '.join(APIS)}; got {self.api!r}")
+        limit = light_limit(self.api)
+        if isinstance(self.max_lights, bool) or not isinstance(self.max_lights, int) or not 1 <= self.max_lights <= limit:
+            raise PhongpackError(f"{opt('max_lights')}: expected an integer from 1 to {limit} (the uniform storage every "
+                                 f"{'OpenGL 3.3' if self.api == 'gl' else 'OpenGL ES 3.0'} gives the light arrays); "
+                                 f"got {self.max_lights!r}")
+        on = {}
+        for name in self.options:
+            option = EXPORT_OPTIONS.get(name)
+            if option is None:
+                raise PhongpackError(f"{opt('option')} {name}: expected one of {', '.join(EXPORT_OPTIONS)}")
+            if self.shading in ENVIRONMENT_VARIANTS:
+                raise PhongpackError(f"{opt('option')} {name}: {self.shading} shows the environment and takes no option")
+            if option.variants is not None and self.shading not in option.variants:
+                raise PhongpackError(f"{opt('option')} {name}: read only by {', '.join(option.variants)}, not {self.shading}")
+            on[option.feature] = True
+        for name in self.options:
+            option = EXPORT_OPTIONS[name]
+            against = [other for other in option.not_with if on.get(other)]
+            if against:
+                raise PhongpackError(f"{opt('option')} {name}: not with {against[0].replace('_', '-')} (OpenGL 1.x's "
+                                     "model has neither an emission map nor a mirror term)")
+        return Features(**on)
+
+    def describe(self) -> str:
+        """The spec in words, for a header when no command line made it."""
+        parts = [self.shading, f"api {self.api}", f"max_lights {self.max_lights}"]
+        parts += [f"option {name}" for name in self.options] + [f"rename {o}={y}" for o, y in self.renames]
+        return ", ".join(parts)
+
+
+def _strip_functions(text: str) -> str:
+    """``text`` without the functions no kept code calls (with the comment lines just above
+    them), repeated until every function left is called or is ``main``."""
+    while True:
+        lines = text.split("\n")
+        functions = []  # (name, first line incl. its comments, last line)
+        i = 0
+        while i < len(lines):
+            m = re.match(r"^[A-Za-z_]\w*\s+([A-Za-z_]\w*)\s*\(", lines[i])
+            if m and not lines[i].rstrip().endswith(";"):
+                start = i
+                while start > 0 and lines[start - 1].lstrip().startswith("//"):
+                    start -= 1
+                depth, j, opened = 0, i, False
+                while j < len(lines):
+                    code = lines[j].split("//", 1)[0]
+                    depth += code.count("{") - code.count("}")
+                    opened = opened or "{" in code
+                    if opened and depth == 0:
+                        break
+                    j += 1
+                functions.append((m.group(1), start, j))
+                i = j + 1
+            else:
+                i += 1
+        names = {name for name, _, _ in functions}
+        called = set()
+        for k, line in enumerate(lines):
+            owner = next((name for name, a, b in functions if a <= k <= b), None)
+            code = line.split("//", 1)[0]
+            for word in re.findall(r"\b([A-Za-z_]\w*)\s*\(", code):
+                if word in names and word != owner:
+                    called.add(word)
+        dead = [(a, b) for name, a, b in functions if name not in called and name != "main"]
+        if not dead:
+            return text
+        drop = {k for a, b in dead for k in range(a, b + 1)}
+        text = "\n".join(line for k, line in enumerate(lines) if k not in drop)
+
+
+#: The macros the fold decides, which a comment about them no longer describes in an export.
+_DECIDED = re.compile(r"\bPP_(?:X|ANY_MAP|SPECULAR_BLINN|OPTICS|" + "|".join(o.define[3:] for o in OPTIONS) + r")\b")
+
+
+def _scrub_comments(text: str) -> str:
+    """``text`` without the comments meant for the pack's maintainers or about options the fold
+    decided: each block of whole-line comments that has such a line goes whole (a sentence cut
+    in half would mislead), and so does such an end-of-line comment. Runs of blank lines merge."""
+    lines = text.split("\n")
+    drop: set[int] = set()
+    k = 0
+    while k < len(lines):
+        if lines[k].lstrip().startswith("//"):
+            end = k
+            while end + 1 < len(lines) and lines[end + 1].lstrip().startswith("//"):
+                end += 1
+            if any(_INTERNAL.search(lines[j]) or _DECIDED.search(lines[j]) for j in range(k, end + 1)):
+                drop.update(range(k, end + 1))
+            k = end + 1
+        else:
+            k += 1
+    out: list[str] = []
+    for k, line in enumerate(lines):
+        if k in drop:
+            continue
+        if "//" in line and not line.lstrip().startswith("//"):
+            code, comment = line.split("//", 1)
+            if _INTERNAL.search(comment) or _DECIDED.search(comment):
+                line = code.rstrip()
+        if line.strip() == "" and (not out or out[-1].strip() == ""):
+            continue
+        out.append(line)
+    return "\n".join(out).rstrip("\n") + "\n"
+
+
+def _strip_declarations(text: str) -> str:
+    """``text`` without the global uniform and constant declarations no other line uses (a
+    chunk declares every name its options may read)."""
+    lines = text.split("\n")
+    while True:
+        code = [line.split("//", 1)[0] for line in lines]
+        unused = []
+        for k, line in enumerate(code):
+            m = re.match(r"^(?:uniform|const)\s+\w+\s+([A-Za-z_]\w*)\b", line)
+            if m and not any(re.search(rf"\b{m.group(1)}\b", other) for j, other in enumerate(code) if j != k):
+                unused.append(k)
+        if not unused:
+            return "\n".join(lines)
+        lines = [line for k, line in enumerate(lines) if k not in set(unused)]
+
+
+def _rename(text: str, renames: dict[str, str]) -> str:
+    """Each of our names replaced by the app's, as a whole word, code and comments alike."""
+    if not renames:
+        return text
+    return _IDENT.sub(lambda m: renames.get(m.group(0), m.group(0)), text)
+
+
+def _header(spec: ExportSpec, command: str | None) -> list[str]:
+    return [f"// {HEADER.format(version=__version__)} {command or spec.describe()}",
+            "// Made from the phongpack shaders; docs/shaders.md of phongpack describes the interface."]
+
+
+def export_texts(spec: ExportSpec, command: str | None = None, glsl_dir: Path | None = None) -> dict[str, str]:
+    """The vertex and fragment texts of ``spec`` (``{"vert": ..., "frag": ...}``); ``command``:
+    the command line that asked for them, for the header (None: the spec in words)."""
+    from .shaders import default_glsl_dir, program_sources
+
+    features = spec.features()
+    defines = {**variant_defines(spec.shading, None, spec.max_lights), **features.defines()}
+    sources = program_sources(glsl_dir or default_glsl_dir(), spec.shading, defines, line_directives=False,
+                              api=spec.api)
+    texts = {stage: _scrub_comments(_strip_declarations(_strip_functions(fold(src.text, where=f"{spec.shading}.{stage}"))))
+             for stage, src in zip(("vert", "frag"), sources)}
+    renames = dict(spec.renames)
+    _check_renames(spec, renames, texts)
+    out = {}
+    for stage, text in texts.items():
+        lines = _rename(text, renames).split("\n")
+        out[stage] = "\n".join(lines[:1] + _header(spec, command) + lines[1:])  # right after #version
+    return out
+
+
+def _check_renames(spec: ExportSpec, renames: dict[str, str], texts: dict[str, str]) -> None:
+    """Each rename is of one of our names the export holds, to a GLSL identifier it does not use."""
+    words = {w for text in texts.values() for line in text.split("\n") for w in _IDENT.findall(line.split("//", 1)[0])}
+    ours = set(OUR_UNIFORMS) | set(OUR_ATTRIBUTES)
+    seen: dict[str, str] = {}
+    for name, yours in spec.renames:
+        if name not in ours:
+            raise PhongpackError(f"{opt('rename')} {name}={yours}: {name} is not a phongpack uniform or attribute")
+        if name not in words:
+            bringer = next((o for o in OPTIONS if name in o.names), None)
+            why = (f"it comes with {opt('option', bringer.feature.replace('_', '-'))}" if bringer is not None
+                   else f"{spec.shading} does not read it")
+            raise PhongpackError(f"{opt('rename')} {name}={yours}: the export has no {name} ({why})")
+        if not re.fullmatch(r"[A-Za-z_]\w*", yours) or yours.startswith("gl_"):
+            raise PhongpackError(f"{opt('rename')} {name}={yours}: expected a GLSL identifier for {name}")
+        if yours in words or yours in seen:
+            raise PhongpackError(f"{opt('rename')} {name}={yours}: the program already uses {yours}")
+        seen[yours] = name
+
+
+def program_table(spec: ExportSpec, command: str | None = None) -> str:
+    """``SHADING.toml``: the files, the API, the equation and the app's names for ours, and in
+    ``[export]`` what the export was asked for (what :func:`check_export` makes again)."""
+    uniforms = [(o, y) for o, y in spec.renames if o in OUR_UNIFORMS]
+    attributes = [(o, y) for o, y in spec.renames if o in OUR_ATTRIBUTES]
+    quoted = ", ".join(f'"{name}"' for name in spec.options)
+    renames = ", ".join(f'["{o}", "{y}"]' for o, y in spec.renames)
+    lines = [f"# {HEADER.format(version=__version__)} {command or spec.describe()}",
+             f'vertex = "{spec.shading}.vert"', f'fragment = "{spec.shading}.frag"',
+             f'shading = "{spec.shading}"', f'api = "{spec.api}"', "", "[uniforms]"]
+    lines += [f'{o} = "{y}"' for o, y in uniforms] + ["", "[attributes]"] + [f'{o} = "{y}"' for o, y in attributes]
+    lines += ["", "[export]", f'version = "{__version__}"', f"max_lights = {spec.max_lights}",
+              f"options = [{quoted}]", f"renames = [{renames}]"]
+    return "\n".join(lines) + "\n"
+
+
+def export_files(spec: ExportSpec, command: str | None = None) -> dict[str, bytes]:
+    """File name -> bytes of everything an export writes (``command``: for the headers)."""
+    texts = export_texts(spec, command)
+    return {f"{spec.shading}.vert": texts["vert"].encode(), f"{spec.shading}.frag": texts["frag"].encode(),
+            f"{spec.shading}.toml": program_table(spec, command).encode()}
+
+
+def write_export(spec: ExportSpec, out: Path, overwrite: bool = False, command: str | None = None) -> list[Path]:
+    """Write the export into ``out`` (made if missing), all files or none; files of an earlier
+    export are replaced only with ``overwrite``, and never a file export did not write."""
+    from ..imageio import check_output_folder, write_files
+
+    files = export_files(spec, command)  # every refusal of the spec comes before the folder is touched
+    out = check_output_folder(out, opt("out"))
+    for name in files:
+        path = out / name
+        if path.exists():
+            if not _written_by_export(path):
+                raise PhongpackError(f"{opt('out')} {out}: {name} is not a file phongpack export wrote; "
+                                     "move it away or choose another folder")
+            if not overwrite:
+                raise PhongpackError(f"{opt('out')} {out}: already holds an export ({name}); pass "
+                                     f"{opt('overwrite')} to replace it")
+    write_files(out, files)
+    return [out / name for name in files]
+
+
+def _written_by_export(path: Path) -> bool:
+    try:
+        with path.open("r", encoding="utf-8", errors="replace") as f:
+            head = [f.readline() for _ in range(3)]
+    except OSError:
+        return False
+    return any(HEADER.split("{")[0] in line and "export:" in line for line in head)
+
+
+def _spec_of(table: Path) -> tuple[ExportSpec, str]:
+    """The ExportSpec an export's program table records, and the version that wrote it."""
+    import tomllib
+
+    try:
+        data = tomllib.loads(table.read_text(encoding="utf-8"))
+        record = data["export"]
+        spec = ExportSpec(str(data["shading"]), str(data["api"]), int(record["max_lights"]),
+                          tuple(str(o) for o in record["options"]),
+                          tuple((str(o), str(y)) for o, y in record["renames"]))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, KeyError, TypeError, ValueError) as exc:
+        raise PhongpackError(f"{table}: not the program table of an export ({type(exc).__name__}: {exc})") from None
+    return spec, str(record.get("version", "?"))
+
+
+def _body(text: str) -> list[str]:
+    """A file's lines but its header line (which names the version and the command)."""
+    mark = HEADER.split("{")[0]
+    return [line for line in text.split("\n") if not (mark in line and "export:" in line)]
+
+
+def check_export(folder: Path) -> list[str]:
+    """What differs between ``folder``'s export and what this version writes for what its
+    program table records: one line per file that differs (with its first differing line),
+    none when equal (the header lines aside)."""
+    import difflib
+
+    tables = [t for t in sorted(folder.glob("*.toml")) if _written_by_export(t)] if folder.is_dir() else []
+    if not tables:
+        raise PhongpackError(f"{opt('check')} {folder}: no export here (no .toml that phongpack export wrote)")
+    differences = []
+    for table in tables:
+        spec, version = _spec_of(table)
+        for name, data in export_files(spec).items():
+            path = folder / name
+            if not path.is_file():
+                differences.append(f"{path}: missing")
+                continue
+            have, want = _body(path.read_text(encoding="utf-8")), _body(data.decode())
+            if have != want:
+                diff = [d for d in difflib.unified_diff(have, want, lineterm="", n=0)
+                        if d.startswith(("-", "+")) and not d.startswith(("---", "+++"))]
+                differences.append(f"{path}: differs from what phongpack {__version__} writes (made by {version}); "
+                                   f"first difference: {diff[0] if diff else '?'}")
+    return differences

@@ -1,0 +1,181 @@
+"""phongpack export: one variant's two files for an app, options folded in, the app's names, and
+the same pixels as the pack's own program (every variant, every option combination, both APIs)."""
+
+from __future__ import annotations
+
+import itertools
+import re
+
+import numpy as np
+import pytest
+
+from phongpack.cli import main
+from phongpack.errors import PhongpackError
+from phongpack.gl.export import EXPORT_OPTIONS, ExportSpec, check_export, export_texts, light_limit, write_export
+from phongpack.model.options import Features
+from phongpack.model.program import load_program_table
+from phongpack.model.scene import scene_from_dict
+from phongpack.model.variants import ENVIRONMENT_VARIANTS, VARIANTS
+
+from conftest import MODELS
+
+RENAMES = (("u_eye", "cameraPosition"), ("a_position", "position"), ("u_model", "modelMatrix"))
+
+
+def combinations(variant: str) -> list[tuple[str, ...]]:
+    """Every set of export options ``variant`` takes (the ones ExportSpec refuses left out)."""
+    if variant in ENVIRONMENT_VARIANTS:
+        return [()]
+    names = [n for n, o in EXPORT_OPTIONS.items() if o.variants is None or variant in o.variants]
+    out = []
+    for k in range(len(names) + 1):
+        for combo in itertools.combinations(names, k):
+            try:
+                ExportSpec(variant, options=combo).features()
+            except PhongpackError:
+                continue
+            out.append(combo)
+    return out
+
+
+def scene_for(variant: str, features: Features):
+    """A small scene that exercises what ``features`` turn on (and nothing the variant refuses)."""
+    data = {
+        "render": {"width": 24, "height": 20},
+        "lighting": {"model": "fixed-function" if features.fixed_function else "seed", "two_sided": features.two_sided},
+        "lights": [{"position": [2.0, 2.0, 3.0]}, {"type": "directional", "direction": [-1.0, -0.5, -1.0]},
+                   {"type": "spot", "position": [0.0, 2.0, 2.0], "direction": [0.0, -1.0, -1.0], "spot_cutoff": 40.0}]
+        if features.light_types else [{"position": [2.0, 2.0, 3.0]}, {"position": [-2.0, 1.0, 2.0]}],
+    }
+    if features.reflection:
+        data["material"] = {"reflectivity": 0.5}
+    if features.reflection or variant in ENVIRONMENT_VARIANTS:
+        data["environment"] = {"procedural": "checker"}
+    return scene_from_dict(data)
+
+
+def test_every_variant_takes_its_option_combinations():
+    counts = {v: len(combinations(v)) for v in VARIANTS}
+    # 8 options; gouraud reads no reflection; the fixed-function model takes no emission map or mirror.
+    assert counts == {"gouraud": 64 + 32, "phong": 128 + 32, "blinn-phong": 128 + 32, "mirror": 1, "glass": 1,
+                      "dispersion": 1}
+
+
+@pytest.mark.long  # 838 programs compiled (7 CPU minutes here): the long tier
+@pytest.mark.slow
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_an_export_draws_the_packs_pixels_for_every_option_combination(api_renderer, tmp_path, variant):
+    r = api_renderer
+    loaded = None
+    for combo in combinations(variant):
+        # Under the fixed-function model the viewer is u_viewer, and u_eye is not in the export.
+        renames = tuple((o, y) for o, y in RENAMES if not (o == "u_eye" and "fixed-function" in combo))
+        spec = ExportSpec(variant, r.api, max_lights=4, options=combo, renames=renames)
+        features = spec.features()
+        folder = tmp_path / ("-".join(combo) or "plain")
+        write_export(spec, folder)
+        program, api = load_program_table(folder / f"{variant}.toml")
+        assert api == r.api and program.shading == variant
+        scene = scene_for(variant, features)
+        loaded, frame = r.resolve(MODELS / "scene.glb", scene)
+        expected = r.render_frame(loaded, frame, r.program(variant, lights=4, features=features))
+        np.testing.assert_array_equal(r.render_frame(loaded, frame, program), expected, err_msg=str(combo))
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_an_export_with_every_option_draws_the_packs_pixels(api_renderer, tmp_path, variant):
+    # The fast tier's share of the test above: the plain export and the one with the most options.
+    r = api_renderer
+    for combo in dict.fromkeys((combinations(variant)[0], max(combinations(variant), key=len))):
+        renames = tuple((o, y) for o, y in RENAMES if not (o == "u_eye" and "fixed-function" in combo))
+        spec = ExportSpec(variant, r.api, max_lights=4, options=combo, renames=renames)
+        folder = tmp_path / ("-".join(combo) or "plain")
+        write_export(spec, folder)
+        program, api = load_program_table(folder / f"{variant}.toml")
+        assert api == r.api and dict(program.interface.uniforms) == {o: y for o, y in renames if o.startswith("u_")}
+        loaded, frame = r.resolve(MODELS / "scene.glb", scene_for(variant, spec.features()))
+        expected = r.render_frame(loaded, frame, r.program(variant, lights=4, features=spec.features()))
+        np.testing.assert_array_equal(r.render_frame(loaded, frame, program), expected)
+
+
+def test_a_plain_blinn_phong_export_is_short_and_plain():
+    texts = export_texts(ExportSpec("blinn-phong", max_lights=4, renames=RENAMES))
+    assert len(texts["vert"].splitlines()) <= 70 and len(texts["frag"].splitlines()) <= 160
+    for text in texts.values():
+        assert text.startswith("#version 330 core\n// phongpack ") and "export: blinn-phong, api gl, max_lights 4" in text
+        assert not re.search(r"#\s*(if|ifdef|ifndef|elif|else|endif|include)\b", text)
+        assert not re.search(r"harness|oracle|\btwin|keep (them |it )?in sync|PP_SPECULAR_BLINN|PP_DIFFUSE_MAP", text)
+        body = "\n".join(text.splitlines()[3:])  # below the header, which names the command
+        for ours, yours in RENAMES:  # everywhere, comments included
+            assert not re.search(rf"\b{ours}\b", body)
+    assert re.search(r"\bposition\b", texts["vert"]) and "cameraPosition" in texts["frag"]
+
+
+def test_an_es_export_opens_with_its_version_and_precision():
+    text = export_texts(ExportSpec("phong", "gles", max_lights=2, options=("diffuse-map",)))["frag"]
+    lines = text.splitlines()
+    assert lines[0] == "#version 300 es" and lines[1].startswith("// phongpack ")
+    assert "precision highp float;" in lines[:8] and "uniform sampler2D u_diffuse_map;" in text
+
+
+def test_check_says_same_or_names_the_line_that_differs(tmp_path, capsys):
+    folder = tmp_path / "bp"
+    assert main(["export", "blinn-phong", "--out", str(folder), "--option", "two-sided", "--rename",
+                 "u_eye=cameraPosition"]) == 0
+    capsys.readouterr()
+    command = "phongpack export blinn-phong --api gl --max-lights 16 --option two-sided --rename u_eye=cameraPosition"
+    for name in ("blinn-phong.vert", "blinn-phong.frag"):  # the exact command, after #version
+        assert (folder / name).read_text().splitlines()[1].endswith(f"export: {command}")
+    assert (folder / "blinn-phong.toml").read_text().splitlines()[0].endswith(f"export: {command}")
+    assert check_export(folder) == []
+    assert main(["export", "--check", str(folder)]) == 0
+    assert "what phongpack" in capsys.readouterr().out
+    frag = folder / "blinn-phong.frag"
+    frag.write_text(frag.read_text().replace("max(ndotl, 0.0)", "max(ndotl, 0.01)", 1))
+    assert main(["export", "--check", str(folder)]) == 1
+    out = capsys.readouterr().out
+    assert "blinn-phong.frag: differs" in out and "max(ndotl, 0.01)" in out and "blinn-phong.vert" not in out
+
+
+@pytest.mark.parametrize("args, message", [
+    (["phong", "--option", "shiny"], "--option shiny: expected one of vertex-color, diffuse-map"),
+    (["gouraud", "--option", "reflection"], "--option reflection: read only by phong, blinn-phong, not gouraud"),
+    (["mirror", "--option", "two-sided"], "--option two-sided: mirror shows the environment and takes no option"),
+    (["phong", "--option", "emission-map", "--option", "fixed-function"], "--option emission-map: not with fixed-function"),
+    (["phong", "--rename", "u_diffuse_map=albedo"], "the export has no u_diffuse_map (it comes with --option diffuse-map)"),
+    (["phong", "--rename", "u_foo=bar"], "--rename u_foo=bar: u_foo is not a phongpack uniform or attribute"),
+    (["phong", "--rename", "u_eye=u_model"], "--rename u_eye=u_model: the program already uses u_model"),
+    (["phong", "--rename", "u_eye=2x"], "expected a GLSL identifier"),
+    (["phong", "--rename", "u_eye"], "--rename u_eye: expected OURS=YOURS"),
+    (["phong", "--max-lights", "0"], "--max-lights: expected an integer from 1 to 44"),
+    (["phong", "--api", "gles", "--max-lights", "39"], "--max-lights: expected an integer from 1 to 38"),
+])
+def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, args, message):
+    out = tmp_path / "out"
+    assert main(["export", *args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+    assert not out.exists()
+
+
+def test_an_export_replaces_only_an_export_and_only_when_asked(tmp_path, capsys):
+    folder = tmp_path / "e"
+    assert main(["export", "phong", "--out", str(folder)]) == 0
+    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+    assert main(["export", "phong", "--out", str(folder), "--option", "two-sided"]) == 2
+    assert "already holds an export (phong.vert); pass --overwrite" in capsys.readouterr().err
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
+    assert main(["export", "phong", "--out", str(folder), "--option", "two-sided", "--overwrite"]) == 0
+    assert "--option two-sided" in (folder / "phong.toml").read_text()
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "phong.frag").write_text("my own shader\n")
+    assert main(["export", "phong", "--out", str(mine), "--overwrite"]) == 2
+    assert "phong.frag is not a file phongpack export wrote" in capsys.readouterr().err
+    assert sorted(p.name for p in mine.iterdir()) == ["phong.frag"]
+    assert (mine / "phong.frag").read_text() == "my own shader\n"
+
+
+def test_the_light_limits_are_the_apis_guaranteed_minimums():
+    # GL 3.3: 1024 uniform components a stage; ES 3.0: 224 fragment vec4s. 20 a light, 128 the rest.
+    assert (light_limit("gl"), light_limit("gles")) == (44, 38)
