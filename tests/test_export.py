@@ -134,7 +134,10 @@ def test_check_says_same_or_names_the_line_that_differs(tmp_path, capsys):
     frag.write_text(frag.read_text().replace("max(ndotl, 0.0)", "max(ndotl, 0.01)", 1))
     assert main(["export", "--check", str(folder)]) == 1
     out = capsys.readouterr().out
-    assert "blinn-phong.frag: differs" in out and "max(ndotl, 0.01)" in out and "blinn-phong.vert" not in out
+    assert re.search(r"blinn-phong\.frag:\d+: differs .* the file has '.*max\(ndotl, 0\.01\).*', the export "
+                     r"'.*max\(ndotl, 0\.0\).*'", out) and "blinn-phong.vert" not in out, out
+    assert main(["export", "--check", str(frag)]) == 2
+    assert "expected the export's folder, not one of its files" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("args, message", [
@@ -146,6 +149,9 @@ def test_check_says_same_or_names_the_line_that_differs(tmp_path, capsys):
     (["phong", "--rename", "u_foo=bar"], "--rename u_foo=bar: u_foo is not a phongpack uniform or attribute"),
     (["phong", "--rename", "u_eye=u_model"], "--rename u_eye=u_model: the program already uses u_model"),
     (["phong", "--rename", "u_eye=2x"], "expected a GLSL identifier"),
+    (["phong", "--rename", "u_eye=gl_Eye"], "GLSL reserves names that begin with gl_"),
+    (["phong", "--rename", "u_eye=a__b"], "two underscores in a row"),
+    (["phong", "--rename", "u_eye=x", "--rename", "u_eye=y"], "--rename u_eye=y: u_eye is renamed twice"),
     (["phong", "--rename", "u_eye"], "--rename u_eye: expected OURS=YOURS"),
     (["phong", "--max-lights", "0"], "--max-lights: expected an integer from 1 to 44"),
     (["phong", "--api", "gles", "--max-lights", "39"], "--max-lights: expected an integer from 1 to 38"),

@@ -248,3 +248,13 @@ def test_a_death_inside_get_is_queued_and_applied_as_get_returns(monkeypatch):
     (box_key,) = list(cache._entries)
     MeshCache._dead(weakref.ref(cache), box_key)
     assert cache._entries == {} and cache.bytes == 0
+
+
+def test_render_many_refuses_bad_arguments_at_the_call(renderer):
+    # As render does: a missing file or half a pair raises before any image is asked for.
+    scenes = [SCENE]
+    with pytest.raises(PhongpackError, match=r"nope\.vert: cannot read shader source"):
+        renderer.render_many(MODELS / "torus.obj", scenes, vertex="nope.vert", fragment=ROOT / "glsl/dist/330/phong.frag")
+    with pytest.raises(PhongpackError, match="vertex and fragment files go together; got only vertex"):
+        renderer.render_many(MODELS / "torus.obj", scenes, vertex=ROOT / "glsl/dist/330/phong.vert")
+    assert len(list(renderer.render_many(MODELS / "torus.obj", scenes * 2))) == 2

@@ -3,6 +3,7 @@ equal objects hash alike (so they can be dict keys and set members)."""
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -58,3 +59,19 @@ def test_maps_compare_by_their_texels():
     assert with_map != Material(diffuse_map=Texture(texels + 1))
     assert with_map != Material(diffuse_map=Texture(texels, wrap_s="clamp"))
     assert with_map != Material()
+
+
+def test_a_scene_checks_its_size_and_makes_a_list_camera_arrays_when_built():
+    from phongpack.errors import SceneError
+    from phongpack.model.scene import Camera, Scene
+
+    for bad, message in ((dict(width=-5), "render.width: expected an integer from 1 to 16384; got -5"),
+                         (dict(width=0), "render.width: expected an integer"),
+                         (dict(height=64.5), "render.height: expected an integer from 1 to 16384; got 64.5"),
+                         (dict(height=True), "render.height: expected an integer")):
+        with pytest.raises(SceneError, match=f"^{re.escape(message)}"):
+            Scene(**bad)
+    scene = Scene(camera=Camera(eye=[0.0, 0.0, 3.0], target=[0, 0, 0]))  # up defaults to +y
+    assert all(isinstance(getattr(scene.camera, k), np.ndarray) for k in ("eye", "target", "up"))
+    np.testing.assert_array_equal(scene.camera.up, [0.0, 1.0, 0.0])
+    assert scene == Scene(camera=Camera(eye=np.array([0.0, 0, 3]), target=np.zeros(3), up=np.array([0.0, 1, 0])))

@@ -55,3 +55,8 @@ def __getattr__(name: str) -> Any:
         raise AttributeError(f"module 'phongpack' has no attribute {name!r}")
     globals()[name] = value
     return value
+
+
+def __dir__() -> list[str]:
+    """The public names (``dir(phongpack)``, tab completion), loaded or not."""
+    return list(__all__)

@@ -239,7 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="your name for one of our uniforms or attributes (repeat)")
     export.add_argument("--overwrite", action="store_true", help="replace the files of an earlier export")
     export.add_argument("--check", type=Path, metavar="DIR",
-                        help="say whether DIR's export is what this version writes for the command in its header")
+                        help="say whether DIR's export is what this version writes for what its program table records")
     export.set_defaults(func=cmd_export)
 
     dist = sub.add_parser("dist", help="regenerate (or --check) the self-contained shaders in glsl/dist")
@@ -585,7 +585,7 @@ def cmd_export(args: argparse.Namespace) -> int:
         for line in differences:
             print(line)
         if not differences:
-            print(f"{args.check}: what phongpack {__version__} writes for the command in its header")
+            print(f"{args.check}: what phongpack {__version__} writes for the export its program table records")
         return 1 if differences else 0
     if args.shading is None or args.out is None:
         raise PhongpackError("export: give SHADING and --out DIR (or --check DIR)")

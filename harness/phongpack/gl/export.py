@@ -216,10 +216,16 @@ def export_texts(spec: ExportSpec, command: str | None = None, glsl_dir: Path | 
 
 def _check_renames(spec: ExportSpec, renames: dict[str, str], texts: dict[str, str]) -> None:
     """Each rename is of one of our names the export holds, to a GLSL identifier it does not use."""
-    words = {w for text in texts.values() for line in text.split("\n") for w in _IDENT.findall(line.split("//", 1)[0])}
+    # The code's names (not a member or swizzle after a dot, not a comment's words).
+    words = {w for text in texts.values() for line in text.split("\n")
+             for w in re.findall(r"(?<![.\w])[A-Za-z_]\w*", line.split("//", 1)[0])}
     ours = set(OUR_UNIFORMS) | set(OUR_ATTRIBUTES)
     seen: dict[str, str] = {}
+    renamed: set[str] = set()
     for name, yours in spec.renames:
+        if name in renamed:
+            raise PhongpackError(f"{opt('rename')} {name}={yours}: {name} is renamed twice")
+        renamed.add(name)
         if name not in ours:
             raise PhongpackError(f"{opt('rename')} {name}={yours}: {name} is not a phongpack uniform or attribute")
         if name not in words:
@@ -227,8 +233,11 @@ def _check_renames(spec: ExportSpec, renames: dict[str, str], texts: dict[str, s
             why = (f"it comes with {opt('option', bringer.feature.replace('_', '-'))}" if bringer is not None
                    else f"{spec.shading} does not read it")
             raise PhongpackError(f"{opt('rename')} {name}={yours}: the export has no {name} ({why})")
-        if not re.fullmatch(r"[A-Za-z_]\w*", yours) or yours.startswith("gl_"):
+        if not re.fullmatch(r"[A-Za-z_]\w*", yours):
             raise PhongpackError(f"{opt('rename')} {name}={yours}: expected a GLSL identifier for {name}")
+        if yours.startswith("gl_") or "__" in yours:
+            raise PhongpackError(f"{opt('rename')} {name}={yours}: GLSL reserves names that begin with gl_ or hold "
+                                 "two underscores in a row")
         if yours in words or yours in seen:
             raise PhongpackError(f"{opt('rename')} {name}={yours}: the program already uses {yours}")
         seen[yours] = name
@@ -309,10 +318,13 @@ def _body(text: str) -> list[str]:
 
 def check_export(folder: Path) -> list[str]:
     """What differs between ``folder``'s export and what this version writes for what its
-    program table records: one line per file that differs (with its first differing line),
-    none when equal (the header lines aside)."""
-    import difflib
+    program table records (``[export]``): one line per file that differs, naming its first
+    differing line and both texts; none when equal (the header lines, which name the version
+    and the command, aside)."""
+    import itertools
 
+    if folder.is_file():
+        raise PhongpackError(f"{opt('check')} {folder}: expected the export's folder, not one of its files")
     tables = [t for t in sorted(folder.glob("*.toml")) if _written_by_export(t)] if folder.is_dir() else []
     if not tables:
         raise PhongpackError(f"{opt('check')} {folder}: no export here (no .toml that phongpack export wrote)")
@@ -324,10 +336,14 @@ def check_export(folder: Path) -> list[str]:
             if not path.is_file():
                 differences.append(f"{path}: missing")
                 continue
-            have, want = _body(path.read_text(encoding="utf-8")), _body(data.decode())
-            if have != want:
-                diff = [d for d in difflib.unified_diff(have, want, lineterm="", n=0)
-                        if d.startswith(("-", "+")) and not d.startswith(("---", "+++"))]
-                differences.append(f"{path}: differs from what phongpack {__version__} writes (made by {version}); "
-                                   f"first difference: {diff[0] if diff else '?'}")
+            have_lines, want_lines = path.read_text(encoding="utf-8").split("\n"), data.decode().split("\n")
+            if _body("\n".join(have_lines)) != _body("\n".join(want_lines)):
+                mark = HEADER.split("{")[0]
+                line = next(k for k, (a, b) in enumerate(itertools.zip_longest(have_lines, want_lines))
+                            if a != b and not (mark in (a or "") and mark in (b or "")))
+                have_text = have_lines[line] if line < len(have_lines) else "(end of file)"
+                want_text = want_lines[line] if line < len(want_lines) else "(end of file)"
+                differences.append(f"{path}:{line + 1}: differs from what phongpack {__version__} writes for the "
+                                   f"export its program table records (made by {version}): the file has "
+                                   f"{have_text.strip()!r}, the export {want_text.strip()!r}")
     return differences

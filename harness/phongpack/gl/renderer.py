@@ -356,9 +356,17 @@ class Renderer:
         count, options) program compiled once, each size's framebuffer made once; a scene's
         automatic camera and lights are framed on the model as :meth:`render` frames them.
         Yields one (H, W, 4) float32 image per scene, in order, as :meth:`render` returns it
-        (the same pixels).
+        (the same pixels). Bad arguments and a program that does not build raise at the call, as
+        :meth:`render`'s do; a scene's own errors as its image is asked for.
         """
-        spec = self._spec(shading, specular, vertex, fragment, interface, uniforms)
+        spec = self._spec(shading, specular, vertex, fragment, interface, uniforms)  # bad arguments raise here
+        if spec.from_files:
+            self.program_for(spec)  # a missing or broken file too, before the first image is asked for
+        return self._render_each(mesh_or_path, scenes, spec)
+
+    def _render_each(self, mesh_or_path: "LoadedMesh | trimesh.Trimesh | str | Path | None",
+                     scenes: "Sequence[Scene | str | Path]", spec: ProgramSpec) -> Iterator[np.ndarray]:
+        """:meth:`render_many`'s images, one scene at a time."""
         # Held here for the whole run, by normals mode (and model, when the scenes name it): a
         # mesh larger than the mesh cache's bound is not kept there, and must not be read again
         # for every scene.

@@ -35,7 +35,7 @@ class Camera(ValueObject):
 
     eye: np.ndarray  # (3,) float64, world space
     target: np.ndarray  # (3,) float64
-    up: np.ndarray  # (3,) float64
+    up: np.ndarray = field(default_factory=lambda: np.array([0.0, 1.0, 0.0]))  # (3,) float64
     fov_y: float = 45.0  # vertical field of view, degrees
     near: float = 0.01
     far: float = 100.0
@@ -245,8 +245,13 @@ class Scene(ValueObject):
         # Validated once, when built: a Scene made in Python is not parsed from a file, so its
         # lights and lighting get the lines a scene file's would (a file's were parsed already and
         # pass again); rendering it a thousand times checks nothing more.
+        # Sizes and the camera as a scene file's are checked; a camera given with lists comes out
+        # with (3,) float64 arrays, as parse_camera makes them.
+        for side in ("width", "height"):
+            object.__setattr__(self, side, _size(getattr(self, side), f"render.{side}"))
         if self.camera is not None:
-            parse_camera({k: _plain(getattr(self.camera, k)) for k in sorted(_CAMERA_KEYS)})
+            object.__setattr__(self, "camera",
+                               parse_camera({k: _plain(getattr(self.camera, k)) for k in sorted(_CAMERA_KEYS)}))
         for where, material, keys in (("material", self.material, MATERIAL_KEYS),
                                       ("material.back", self.back_material, BACK_MATERIAL_KEYS)):
             if material is not None:
