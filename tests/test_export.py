@@ -185,3 +185,66 @@ def test_an_export_replaces_only_an_export_and_only_when_asked(tmp_path, capsys)
 def test_the_light_limits_are_the_apis_guaranteed_minimums():
     # GL 3.3: 1024 uniform components a stage; ES 3.0: 224 fragment vec4s. 20 a light, 128 the rest.
     assert (light_limit("gl"), light_limit("gles")) == (44, 38)
+
+
+@pytest.fixture
+def es_export(tmp_path):
+    """A GLES export with renames and light types, and a cases file naming its program table."""
+    assert main(["export", "blinn-phong", "--out", str(tmp_path / "e"), "--api", "gles", "--option", "light-types",
+                 "--rename", "u_eye=cameraPosition", "--rename", "a_position=position"]) == 0
+    (tmp_path / "scene.toml").write_text('[[lights]]\ntype = "spot"\nposition = [0.0, 2.0, 2.0]\n'
+                                         'direction = [0.0, -1.0, -1.0]\nspot_cutoff = 40.0\n')
+    (tmp_path / "cases.toml").write_text(f'[defaults]\nsize = "40x32"\nprogram = "e/blinn-phong.toml"\n\n'
+                                         f'[[cases]]\nname = "torus"\nmodel = "{MODELS / "torus.obj"}"\n'
+                                         f'scene = "scene.toml"\n')
+    return tmp_path
+
+
+def test_a_program_table_is_all_render_check_regress_and_the_renderer_need(es_export, gles_renderer, capsys):
+    table = es_export / "e" / "blinn-phong.toml"
+    png = es_export / "a.png"
+    assert main(["render", str(MODELS / "torus.obj"), "--program", str(table), "--size", "40x32", "-o", str(png)]) == 0
+    assert main(["check", str(MODELS / "torus.obj"), "--program", str(table), "--size", "40x32"]) == 0
+    cases = str(es_export / "cases.toml")
+    assert main(["check", cases]) == 0  # on OpenGL ES: the table says so, no --api
+    assert main(["regress", cases, "--update"]) == 0 and main(["regress", cases]) == 0
+    out = capsys.readouterr().out
+    assert "(OpenGL ES)" in out and "blinn-phong.vert + blinn-phong.frag" in out
+    from phongpack.model.scene import Scene
+
+    image = gles_renderer.render(MODELS / "torus.obj", Scene(width=40, height=32), program=table)
+    np.testing.assert_array_equal(image, gles_renderer.render(MODELS / "torus.obj", Scene(width=40, height=32),
+                                                              shading="blinn-phong"))
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--api", "gl"], "--api gl: the program table .* is for gles"),
+    (["--vertex", "x.vert", "--fragment", "x.frag"], "--vertex: not with --program"),
+    (["--rename", "u_eye=e"], "--rename: not with --program"),
+])
+def test_a_program_table_refuses_what_contradicts_it(es_export, capsys, args, message):
+    table = es_export / "e" / "blinn-phong.toml"
+    assert main(["render", str(MODELS / "torus.obj"), "--program", str(table), *args, "-o",
+                 str(es_export / "x.png")]) == 2
+    assert re.search(message, capsys.readouterr().err)
+    assert not (es_export / "x.png").exists()
+
+
+def test_a_bad_program_table_is_one_line(es_export, renderer, capsys):
+    from phongpack.model.scene import Scene
+
+    table = es_export / "e" / "blinn-phong.toml"
+    with pytest.raises(PhongpackError, match=r"is for the gles API; this renderer is gl"):
+        renderer.render(MODELS / "torus.obj", Scene(width=8, height=8), program=table)
+    text = table.read_text()
+    table.write_text(text.replace('api = "gles"', 'api = "gl"'))
+    with pytest.raises(PhongpackError, match=r"api: 'gl', but blinn-phong.vert opens with '#version 300 es'"):
+        renderer.render(MODELS / "torus.obj", Scene(width=8, height=8), program=table)
+    table.write_text(text.replace('vertex = "blinn-phong.vert"', 'vertex = "gone.vert"'))
+    with pytest.raises(PhongpackError, match=r"vertex: .*gone\.vert not found"):
+        renderer.render(MODELS / "torus.obj", Scene(width=8, height=8), program=table)
+    table.write_text(text)
+    cases = es_export / "cases.toml"
+    cases.write_text(cases.read_text().replace('[defaults]\n', '[defaults]\napi = "gl"\n'))
+    assert main(["regress", str(cases)]) == 2
+    assert "its table is for api 'gles', the defaults' api is 'gl'" in capsys.readouterr().err

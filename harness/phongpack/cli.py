@@ -84,8 +84,9 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
 def _api_option(parser: argparse.ArgumentParser) -> None:
     """--api: desktop OpenGL (330 core shaders) or OpenGL ES 3 (300 es shaders)."""
-    parser.add_argument("--api", choices=APIS, default="gl",
-                        help="client API: gl, desktop OpenGL 3.3 core, compiles #version 330 core files (default); "
+    parser.add_argument("--api", choices=APIS, default=None,
+                        help="client API: gl, desktop OpenGL 3.3 core, compiles #version 330 core files (default, or "
+                             "what a program table or cases file says); "
                              "gles, OpenGL ES 3 through EGL, compiles #version 300 es files (glsl/dist/300es) as they are")
 
 
@@ -130,6 +131,9 @@ def _program_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--vertex", type=Path, metavar="F", help="your vertex shader file (with --fragment), "
                         "compiled as it is, instead of a variant of --glsl-dir")
     parser.add_argument("--fragment", type=Path, metavar="F", help="your fragment shader file (with --vertex)")
+    parser.add_argument("--program", type=Path, metavar="TABLE",
+                        help="a program table (what phongpack export writes): the two files, their API and your "
+                             "names for ours, instead of --vertex, --fragment and --rename")
     parser.add_argument("--rename", type=_assignment, action="append", default=[], metavar="OURS=YOURS",
                         help="your name for one of our uniforms or attributes, e.g. u_eye=uCameraPos (repeatable)")
     parser.add_argument("--uniform", type=_assignment, action="append", default=[], metavar="NAME=VALUE",
@@ -303,6 +307,20 @@ def program_spec(args: argparse.Namespace, shading: str | None):
     uniforms = parse_uniform_values({name: list(v) if isinstance(v, tuple) else v
                                      for name, v in ((n, _number_list(x, f"--uniform {n}")) for n, x in args.uniform)},
                                     "--uniform")
+    if args.program is not None:
+        from dataclasses import replace
+
+        from .model.program import load_program_table
+
+        clash = next((flag for flag, value in (("--vertex", args.vertex), ("--fragment", args.fragment),
+                                               ("--rename", args.rename), ("--specular", args.specular)) if value), None)
+        if clash:
+            raise PhongpackError(f"{clash}: not with --program (the program table names the files and the names)")
+        spec, api = load_program_table(args.program)
+        if args.api is not None and args.api != api:
+            raise PhongpackError(f"--api {args.api}: the program table {args.program} is for {api}")
+        args.api = api  # the renderer is made for the table's API
+        return replace(spec, uniforms=uniforms, shading=spec.shading or shading)
     require_pair(args)
     if args.vertex is not None:
         for flag, path in (("--vertex", args.vertex), ("--fragment", args.fragment)):
@@ -360,14 +378,17 @@ def cmd_check(args: argparse.Namespace) -> int:
     from .model.frame import lighting_summary
 
     require_pair(args)
-    files = args.vertex is not None
+    files = args.vertex is not None or args.program is not None
     if files:
-        from .model.program import infer_shading
+        from .model.program import infer_shading, load_program_table
 
-        shading = args.shading or (infer_shading(args.fragment) if args.fragment else None)
+        if args.program is not None:
+            shading = args.shading or load_program_table(args.program)[0].shading
+        else:
+            shading = args.shading or (infer_shading(args.fragment) if args.fragment else None)
         if shading is None or "," in shading or shading == "all":
-            raise PhongpackError("--shading: with --vertex/--fragment, name the one variant the files implement "
-                                 f"({', '.join(VARIANTS)})")
+            raise PhongpackError("--shading: with --vertex/--fragment (or a program table that names none), name the "
+                                 f"one variant the files implement ({', '.join(VARIANTS)})")
         variants = parse_variants(shading)
     else:
         variants = parse_variants(args.shading or "all")
@@ -420,6 +441,7 @@ def _not_for_cases(args: argparse.Namespace, command: str) -> None:
     given = [flag for flag, value in (("--scene", args.scene), ("--size", args.size), ("--shading", args.shading),
                                       ("--specular", args.specular), ("--vertex", args.vertex),
                                       ("--fragment", args.fragment), ("--rename", args.rename),
+                                      ("--program", args.program),
                                       ("--uniform", args.uniform), ("--normals", args.normals),
                                       ("--up", args.up)) if value]
     if given:
@@ -438,7 +460,7 @@ def warn_unread(command: str, args: argparse.Namespace, read: set) -> None:
 
 def _check_cases(args: argparse.Namespace) -> int:
     """``phongpack check CASES.toml``: every case against the oracle, with regress's rows and report."""
-    from .verify.cases import load_cases
+    from .verify.cases import cases_api, load_cases
     from .verify.check import check_report_dir
     from .verify.check_cases import iter_check_cases
     from .verify.regress import format_rows
@@ -449,6 +471,7 @@ def _check_cases(args: argparse.Namespace) -> int:
     _not_for_cases(args, "check")
     shard = _shard(args)
     every = load_cases(args.model)
+    args.api = cases_api(every, args.api, str(args.model))  # the cases' program tables' API unless --api
     cases = select(every, shard, lambda c: c.name)
     report = check_report_dir(args.report, args.overwrite) if args.report else None
     gates = _check_gates(args)

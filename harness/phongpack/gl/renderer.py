@@ -63,11 +63,11 @@ class RendererOptions:
     backend: str | None = None  # "auto", "egl", "osmesa"; None: PHONGPACK_BACKEND or auto
     glsl_dir: Path | None = None  # None: PHONGPACK_GLSL_DIR or the pack's glsl/
     max_lights: int = DEFAULT_MAX_LIGHTS
-    api: str = "gl"  # "gl" (desktop OpenGL 3.3 core) or "gles" (OpenGL ES 3)
+    api: str | None = None  # "gl" (desktop OpenGL 3.3 core) or "gles" (OpenGL ES 3); None: gl, or the cases'
 
     def create(self) -> "Renderer":
         """A new Renderer (one GL context) with these settings."""
-        return Renderer(backend=self.backend, glsl_dir=self.glsl_dir, max_lights=self.max_lights, api=self.api)
+        return Renderer(backend=self.backend, glsl_dir=self.glsl_dir, max_lights=self.max_lights, api=self.api or "gl")
 
 
 class Renderer:
@@ -324,7 +324,7 @@ class Renderer:
                scene: "Scene | str | Path | None" = None, shading: str = "phong",
                specular: str | None = None, *, vertex: "str | Path | None" = None,
                fragment: "str | Path | None" = None, interface: Interface | None = None,
-               uniforms: Mapping[str, Any] | None = None) -> np.ndarray:
+               uniforms: Mapping[str, Any] | None = None, program: "str | Path | None" = None) -> np.ndarray:
         """Render and read back the image.
 
         ``mesh_or_path``: a LoadedMesh, a ``trimesh.Trimesh`` or ``Scene``, or a model file; the
@@ -333,7 +333,8 @@ class Renderer:
         the shader folder; ``vertex`` and ``fragment`` instead name two files compiled as they
         are (the files you ship). ``interface`` maps our uniform and attribute names to the
         program's, and ``uniforms`` sets uniforms of the program's own (checked against its
-        active uniforms).
+        active uniforms). ``program``: a program table (``phongpack export`` writes one) naming
+        the two files, their API and the names, instead of ``vertex``, ``fragment`` and ``interface``.
 
         Returns
         -------
@@ -341,7 +342,7 @@ class Renderer:
             Unclamped linear RGB; alpha 1 where a surface covers the pixel centre, 0 on the
             background; row 0 is the top of the image.
         """
-        spec = self._spec(shading, specular, vertex, fragment, interface, uniforms)
+        spec = self._spec(shading, specular, vertex, fragment, interface, uniforms, program)
         loaded, frame = self.resolve(mesh_or_path, scene)
         return self.render_spec(loaded, frame, spec)
 
@@ -349,7 +350,8 @@ class Renderer:
                     scenes: "Sequence[Scene | str | Path]", shading: str = "phong",
                     specular: str | None = None, *, vertex: "str | Path | None" = None,
                     fragment: "str | Path | None" = None, interface: Interface | None = None,
-                    uniforms: Mapping[str, Any] | None = None) -> Iterator[np.ndarray]:
+                    uniforms: Mapping[str, Any] | None = None,
+                    program: "str | Path | None" = None) -> Iterator[np.ndarray]:
         """Render one model under many scenes (cameras, lights, sizes), reusing what they share.
 
         Takes what :meth:`render` takes. The model is loaded and uploaded once, each (light
@@ -359,7 +361,7 @@ class Renderer:
         (the same pixels). Bad arguments and a program that does not build raise at the call, as
         :meth:`render`'s do; a scene's own errors as its image is asked for.
         """
-        spec = self._spec(shading, specular, vertex, fragment, interface, uniforms)  # bad arguments raise here
+        spec = self._spec(shading, specular, vertex, fragment, interface, uniforms, program)  # bad arguments raise here
         if spec.from_files:
             self.program_for(spec)  # a missing or broken file too, before the first image is asked for
         return self._render_each(mesh_or_path, scenes, spec)
@@ -379,10 +381,24 @@ class Renderer:
             held.setdefault(which, loaded)
             yield self.render_spec(loaded, frame, spec)
 
-    @staticmethod
-    def _spec(shading: str, specular: str | None, vertex: "str | Path | None", fragment: "str | Path | None",
-              interface: Interface | None, uniforms: Mapping[str, Any] | None) -> ProgramSpec:
-        """The ProgramSpec of render's arguments: two files when either is given, else a variant."""
+    def _spec(self, shading: str, specular: str | None, vertex: "str | Path | None", fragment: "str | Path | None",
+              interface: Interface | None, uniforms: Mapping[str, Any] | None,
+              program: "str | Path | None" = None) -> ProgramSpec:
+        """The ProgramSpec of render's arguments: a program table, two files when either is
+        given, else a variant."""
+        if program is not None:
+            from dataclasses import replace
+
+            from ..model.program import load_program_table
+
+            if vertex is not None or fragment is not None or interface is not None:
+                raise PhongpackError("program: a program table names the files and the names; not with vertex, "
+                                     "fragment or interface")
+            spec, api = load_program_table(program)
+            if api != self.api:
+                raise PhongpackError(f"program: {program} is for the {api} API; this renderer is {self.api} "
+                                     f"(Renderer(api={api!r}))")
+            return replace(spec, uniforms=dict(uniforms or {}))
         if vertex is not None or fragment is not None:
             return ProgramSpec(shading=None, vertex=None if vertex is None else Path(vertex),
                                fragment=None if fragment is None else Path(fragment),

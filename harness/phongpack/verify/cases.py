@@ -16,15 +16,15 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import PhongpackError, in_context
+from ..errors import PhongpackError, opt, in_context
 from ..model.program import ProgramSpec, infer_shading, parse_interface, parse_uniform_values
 from ..model.variants import VARIANTS
 from . import baselines as bl
 
 #: Keys that choose the program (a case's, or the defaults' for every case).
-PROGRAM_KEYS = {"shading", "specular", "vertex", "fragment", "uniforms"}
+PROGRAM_KEYS = {"shading", "specular", "vertex", "fragment", "uniforms", "program"}
 CASE_KEYS = {"name", "model", "scene", "size"} | PROGRAM_KEYS | set(bl.Tolerances.KEYS)
-DEFAULT_KEYS = {"size", "scene"} | PROGRAM_KEYS | set(bl.Tolerances.KEYS)
+DEFAULT_KEYS = {"size", "scene", "api"} | PROGRAM_KEYS | set(bl.Tolerances.KEYS)
 TOP_KEYS = {"cases", "defaults", "program"}
 
 
@@ -38,6 +38,7 @@ class Case:
     program: ProgramSpec = field(default_factory=ProgramSpec)
     size: tuple[int, int] | None = None
     tolerances: bl.Tolerances = field(default_factory=bl.Tolerances)
+    api: str | None = None  # the client API its program is for (a program table's, or [defaults] api)
 
     @property
     def shading(self) -> str | None:
@@ -94,6 +95,9 @@ def load_cases(path: str | Path) -> list[Case]:
     base_size = _size(defaults["size"], f"{path}: defaults.size") if "size" in defaults else None
     base_scene = _file(path, defaults, "scene", f"{path}: defaults") if "scene" in defaults else None
     base_uniforms = parse_uniform_values(defaults.get("uniforms"), f"{path}: defaults.uniforms")
+    base_api = defaults.get("api")
+    if base_api is not None and base_api not in ("gl", "gles"):
+        raise PhongpackError(f"{path}: defaults.api: expected gl or gles; got {base_api!r}")
     raw = data.get("cases")
     if not isinstance(raw, list) or not raw:
         raise PhongpackError(f"{path}: expected at least one [[cases]] table")
@@ -117,11 +121,15 @@ def load_cases(path: str | Path) -> list[Case]:
         model = _file(path, item, "model", where)
         scene = _file(path, item, "scene", where) if "scene" in item else base_scene
         uniforms = {**base_uniforms, **parse_uniform_values(item.get("uniforms"), f"{where}.uniforms")}
-        program = _program(path, {**defaults, **item}, "vertex" in item or "fragment" in item, interface,
-                           uniforms, where)
+        merged = {k: v for k, v in defaults.items() if k != "api"} | item
+        program, api = _program(path, merged, "vertex" in item or "fragment" in item or "program" in item,
+                                interface, uniforms, where)
+        if api is not None and base_api is not None and api != base_api:
+            raise PhongpackError(f"{where}.program: its table is for api {api!r}, the defaults' api is {base_api!r}")
         size = _size(item["size"], f"{where}.size") if "size" in item else base_size
         tol = base_tol.with_overrides({k: v for k, v in item.items() if k in tol_keys}, where)
-        cases.append(Case(name=name, model=model, scene=scene, program=program, size=size, tolerances=tol))
+        cases.append(Case(name=name, model=model, scene=scene, program=program, size=size, tolerances=tol,
+                          api=api or base_api))
     return cases
 
 
@@ -137,8 +145,34 @@ def _file(cases_file: Path, table: dict, key: str, where: str) -> Path:
 
 
 def _program(cases_file: Path, merged: dict, own_files: bool, interface, uniforms: dict,
-             where: str) -> ProgramSpec:
-    """The case's program from its keys over the defaults': files when either names them."""
+             where: str) -> tuple[ProgramSpec, str | None]:
+    """The case's program from its keys over the defaults' (files when either names them, a
+    program table when ``program`` does), and the API a program table says it is for."""
+    if "program" in merged:
+        from dataclasses import replace
+
+        from ..model.program import load_program_table
+
+        origin = where if own_files else f"{cases_file}: defaults"
+        clash = sorted(k for k in ("vertex", "fragment", "specular") if k in merged)
+        if clash:
+            raise PhongpackError(f"{origin}.program: a program table names the files and their names; "
+                                 f"remove {clash[0]}")
+        if interface.uniforms or interface.attributes:
+            raise PhongpackError(f"{cases_file}: program: the [program] names are in the program table "
+                                 f"{merged['program']}; remove the [program] table")
+        table = _file(cases_file, merged, "program", origin)
+        spec, api = load_program_table(table)
+        shading = merged.get("shading", spec.shading)
+        if shading is not None and shading not in VARIANTS:
+            raise PhongpackError(f"{where}.shading: expected one of {', '.join(VARIANTS)}; got {shading!r}")
+        return replace(spec, shading=shading, uniforms=uniforms), api
+    return _program_of_keys(cases_file, merged, own_files, interface, uniforms, where), None
+
+
+def _program_of_keys(cases_file: Path, merged: dict, own_files: bool, interface, uniforms: dict,
+                     where: str) -> ProgramSpec:
+    """A case's variant, or its two files, from its own keys."""
     shading = merged.get("shading")
     if shading is not None and shading not in VARIANTS:
         raise PhongpackError(f"{where}.shading: expected one of {', '.join(VARIANTS)}; got {shading!r}")
@@ -159,6 +193,24 @@ def _program(cases_file: Path, merged: dict, own_files: bool, interface, uniform
         return ProgramSpec(shading=shading or infer_shading(fragment), vertex=vertex, fragment=fragment,
                            interface=interface, uniforms=uniforms)
     return ProgramSpec(shading=shading or "phong", specular=specular, interface=interface, uniforms=uniforms)
+
+
+def cases_api(cases: list[Case], given: str | None, where: str) -> str:
+    """The client API a run of ``cases`` takes: ``given`` (the caller's, e.g. --api), else the one
+    the cases' program tables or [defaults] api say, else "gl". A case for another API than the
+    run's is one error naming it (a run draws on one context)."""
+    said = {case.api for case in cases if case.api is not None}
+    api = given or (said.pop() if len(said) == 1 else None)
+    if api is None and said:
+        first = next(c for c in cases if c.api == "gl"), next(c for c in cases if c.api == "gles")
+        raise PhongpackError(f"{where}: case {first[0].name!r} is for api 'gl' and case {first[1].name!r} for 'gles'; "
+                             f"a run draws on one API: give {opt('api')} and cases of that API")
+    api = api or "gl"
+    for case in cases:
+        if case.api is not None and case.api != api:
+            raise PhongpackError(f"{where}: case {case.name!r}: its program is for api {case.api!r}, the run is "
+                                 f"{api!r} ({opt('api')})")
+    return api
 
 
 def resolve_case(renderer, case: Case):

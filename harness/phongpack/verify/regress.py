@@ -20,7 +20,7 @@ from typing import Iterator
 import numpy as np
 
 from . import baselines as bl
-from .cases import Case, load_cases, resolve_case
+from .cases import Case, cases_api, load_cases, resolve_case
 from ..errors import PhongpackError, in_context, interrupted, opt, spell
 from ..gl.drawing import facts as drawing_facts
 from ..gl.notes import drawing_notes
@@ -156,6 +156,9 @@ def _interrupted() -> int:
 def run(options: RegressOptions) -> int:
     """The ``regress`` tool; returns the exit status (0 pass, 1 a case failed, 130 Ctrl-C)."""
     every = load_cases(options.cases)
+    # The API the cases' program tables (or [defaults] api) say, unless the caller gave one.
+    options = replace(options, renderer=replace(options.renderer,
+                                                api=cases_api(every, options.renderer.api, str(options.cases))))
     cases = select(every, options.shard, lambda c: c.name)
     folder = Path(options.baselines) if options.baselines else Path(options.cases).parent / "baselines"
     check_name_length(folder)  # before anything stats it: a name too long makes even exists() raise
