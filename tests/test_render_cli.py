@@ -99,3 +99,30 @@ def test_glsl_dir_edits_change_the_output(tmp_path, renderer):
     edited = np.load(out)
     reference = renderer.render(MODELS / "sphere_high.obj", load_scene_default(16, 16))
     np.testing.assert_allclose(edited[..., :3], 0.5 * reference[..., :3], atol=1e-6)
+
+
+@pytest.mark.parametrize("model, scene", [
+    ("torus.obj", None), ("scene.glb", None), ("two_materials.obj", None),
+    ("torus.obj", '[lighting]\nmodel = "fixed-function"\ntwo_sided = true\n[material.back]\ndiffuse = [0.9, 0.1, 0.1]\n'
+                  '[[lights]]\ntype = "spot"\nposition = [0.0, 2.0, 2.0]\ndirection = [0.0, -1.0, -1.0]\n'
+                  'spot_cutoff = 40.0\n[[lights]]\ntype = "directional"\ndirection = [-1.0, -1.0, -1.0]\n'),
+    ("stl", None),
+])
+def test_print_scene_writes_a_scene_that_draws_the_same_image(tmp_path, capsys, model, scene):
+    # What an app needs to reproduce a harness image: the automatic camera and lights, the model
+    # matrix with the up axis in it, the materials; printed as a scene file.
+    import trimesh
+
+    if model == "stl":  # a Z-up format: the automatic up turn must not be applied twice
+        path = tmp_path / "box.stl"
+        trimesh.creation.box(extents=(1.0, 2.0, 3.0)).export(path)
+    else:
+        path = MODELS / model
+    args = ["render", str(path), "--size", "40x32"]
+    if scene is not None:
+        (tmp_path / "s.toml").write_text(scene)
+        args += ["--scene", str(tmp_path / "s.toml")]
+    assert main([*args, "-o", str(tmp_path / "a.npy"), "--print-scene"]) == 0
+    (tmp_path / "resolved.toml").write_text(capsys.readouterr().out)
+    assert main(["render", str(path), "--scene", str(tmp_path / "resolved.toml"), "-o", str(tmp_path / "b.npy")]) == 0
+    np.testing.assert_array_equal(np.load(tmp_path / "a.npy"), np.load(tmp_path / "b.npy"))

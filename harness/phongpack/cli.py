@@ -154,6 +154,9 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--srgb", action="store_true", help="sRGB-encode the 8-bit PNG")
     render.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", help=".png (RGBA8) or .npy (float32)")
     render.add_argument("--overwrite", action="store_true", help="replace OUT if it exists")
+    render.add_argument("--print-scene", action="store_true",
+                        help="print the scene as resolved (camera, lights, lighting, material, model matrix) as a "
+                             "scene file that draws the same image")
     render.set_defaults(func=cmd_render)
 
     check = sub.add_parser("check", help="render every variant (or every case of a cases file) on the GPU and with "
@@ -344,11 +347,16 @@ def cmd_render(args: argparse.Namespace) -> int:
         loaded, frame = renderer.resolve(loaded, scene)
         image, drawing = renderer.draw_frame(loaded, frame, spec)
         notes = drawing_notes(drawing)
+        if args.print_scene:
+            from .model.scenetext import scene_toml
+
+            print(scene_toml(frame, str(args.model)), end="")
         backend = renderer.backend + (" (OpenGL ES)" if renderer.api == "gles" else "")
+    mark = "# " if args.print_scene else ""  # the output stays a scene file: the rest are its comments
     for note in notes:
-        print(f"note: {note}")
+        print(f"{mark}note: {note}")
     write_image(args.output, image, srgb=args.srgb, overwrite=args.overwrite)
-    print(f"{args.output}: {image.shape[1]}x{image.shape[0]} {spec.label} on {backend}")
+    print(f"{mark}{args.output}: {image.shape[1]}x{image.shape[0]} {spec.label} on {backend}")
     return 0
 
 
