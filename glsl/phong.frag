@@ -13,9 +13,10 @@ in vec3 v_vertex_color;                 // C, interpolated
 #endif
 layout(location = 0) out vec4 o_color;  // unclamped linear RGB, alpha 1 on the surface
 
-// The material at this fragment: the uniforms (the back material on a back face under two-sided
-// lighting), times the vertex colour and the maps that are on. Under PP_FIXED_FUNCTION the maps
-// multiply GL's two colours after lighting instead (main).
+// The material at this fragment: the uniforms (with PP_TWO_SIDED, the back material on a back
+// face), times the vertex colour and the maps that are on (PP_VERTEX_COLOR, PP_DIFFUSE_MAP,
+// PP_SPECULAR_MAP, PP_EMISSION_MAP). Under PP_FIXED_FUNCTION the maps multiply GL's two colours
+// after lighting instead (main).
 PPMaterial pp_surface_material() {
 #if PP_TWO_SIDED
     PPMaterial m = gl_FrontFacing ? pp_material() : pp_back_material();
@@ -48,9 +49,10 @@ vec3 pp_lit_normal() {
 }
 
 // Shades the fragment with the interpolated position and normal. With PP_REFLECTION the mirror
-// reflection is mixed in, mix(lit, E(reflect(-v, n)), rho): the mirror-to-diffuse continuum.
-// Written out as lit (1 - rho) + E rho, not mix(): llvmpipe's mix is lit + (E - lit) rho, which
-// at rho = 1 misses E by an ulp; this form gives lit exactly at rho = 0 and the mirror at rho = 1.
+// reflection is mixed in, mix(lit, E(reflect(-v, n)), rho): the mirror-to-diffuse continuum. With
+// PP_REFLECTION it is written out as lit (1 - rho) + E rho, not mix(): llvmpipe's mix is
+// lit + (E - lit) rho, which at rho = 1 misses E by an ulp; this form gives lit exactly at rho = 0
+// and the mirror at rho = 1.
 void main() {
 #if PP_FIXED_FUNCTION && PP_ANY_MAP
     // GL's separate specular colour: the texture modulates the clamped primary colour, the

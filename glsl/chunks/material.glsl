@@ -14,7 +14,8 @@ uniform float u_back_material_shininess; // the back faces' m_shi
 uniform vec3 u_back_material_emission;   // the back faces' m_emi
 #endif
 
-// The material terms of the equation at one point, after any vertex colour or map.
+// The material terms of the equation at one point (with PP_VERTEX_COLOR or a map option on, after
+// the vertex colour and the maps).
 struct PPMaterial {
     vec3 ambient;     // m_amb
     vec3 diffuse;     // m_diff

@@ -96,7 +96,8 @@ uniform float u_back_material_shininess; // the back faces' m_shi
 uniform vec3 u_back_material_emission;   // the back faces' m_emi
 #endif
 
-// The material terms of the equation at one point, after any vertex colour or map.
+// The material terms of the equation at one point (with PP_VERTEX_COLOR or a map option on, after
+// the vertex colour and the maps).
 struct PPMaterial {
     vec3 ambient;     // m_amb
     vec3 diffuse;     // m_diff
@@ -199,8 +200,9 @@ float pp_spot(int i, vec3 l) {
 
 // The terms of light i at world point p (unit normal n, unit view vector v), for the two sums
 // below: the ambient m_amb*s_amb_i, the diffuse max(n.l, 0) m_diff*s_diff_i and the highlight
-// f_i spec_i m_spec*s_spec_i, and the light's falloff there: the attenuation (1 for a
-// directional light) times the spot factor. The sums decide what the falloff multiplies.
+// f_i spec_i m_spec*s_spec_i, and the light's falloff there: the attenuation (with
+// PP_LIGHT_TYPES, 1 for a directional light, and times the spot factor for a spot). The sums
+// decide what the falloff multiplies.
 void pp_light_terms(int i, vec3 p, vec3 n, vec3 v, PPMaterial m,
                     out vec3 ambient, out vec3 diffuse, out vec3 highlight, out float attenuation) {
     vec3 l;
@@ -397,9 +399,10 @@ in vec3 v_vertex_color;                 // C, interpolated
 uniform float uExposure;  // mine: scales the output (1.0: the equation as shipped)
 layout(location = 0) out vec4 o_color;  // unclamped linear RGB, alpha 1 on the surface
 
-// The material at this fragment: the uniforms (the back material on a back face under two-sided
-// lighting), times the vertex colour and the maps that are on. Under PP_FIXED_FUNCTION the maps
-// multiply GL's two colours after lighting instead (main).
+// The material at this fragment: the uniforms (with PP_TWO_SIDED, the back material on a back
+// face), times the vertex colour and the maps that are on (PP_VERTEX_COLOR, PP_DIFFUSE_MAP,
+// PP_SPECULAR_MAP, PP_EMISSION_MAP). Under PP_FIXED_FUNCTION the maps multiply GL's two colours
+// after lighting instead (main).
 PPMaterial pp_surface_material() {
 #if PP_TWO_SIDED
     PPMaterial m = gl_FrontFacing ? pp_material() : pp_back_material();
@@ -432,9 +435,10 @@ vec3 pp_lit_normal() {
 }
 
 // Shades the fragment with the interpolated position and normal. With PP_REFLECTION the mirror
-// reflection is mixed in, mix(lit, E(reflect(-v, n)), rho): the mirror-to-diffuse continuum.
-// Written out as lit (1 - rho) + E rho, not mix(): llvmpipe's mix is lit + (E - lit) rho, which
-// at rho = 1 misses E by an ulp; this form gives lit exactly at rho = 0 and the mirror at rho = 1.
+// reflection is mixed in, mix(lit, E(reflect(-v, n)), rho): the mirror-to-diffuse continuum. With
+// PP_REFLECTION it is written out as lit (1 - rho) + E rho, not mix(): llvmpipe's mix is
+// lit + (E - lit) rho, which at rho = 1 misses E by an ulp; this form gives lit exactly at rho = 0
+// and the mirror at rho = 1.
 void main() {
 #if PP_FIXED_FUNCTION && PP_ANY_MAP
     // GL's separate specular colour: the texture modulates the clamped primary colour, the

@@ -121,7 +121,8 @@ uniform float u_back_material_shininess; // the back faces' m_shi
 uniform vec3 u_back_material_emission;   // the back faces' m_emi
 #endif
 
-// The material terms of the equation at one point, after any vertex colour or map.
+// The material terms of the equation at one point (with PP_VERTEX_COLOR or a map option on, after
+// the vertex colour and the maps).
 struct PPMaterial {
     vec3 ambient;     // m_amb
     vec3 diffuse;     // m_diff
@@ -224,8 +225,9 @@ float pp_spot(int i, vec3 l) {
 
 // The terms of light i at world point p (unit normal n, unit view vector v), for the two sums
 // below: the ambient m_amb*s_amb_i, the diffuse max(n.l, 0) m_diff*s_diff_i and the highlight
-// f_i spec_i m_spec*s_spec_i, and the light's falloff there: the attenuation (1 for a
-// directional light) times the spot factor. The sums decide what the falloff multiplies.
+// f_i spec_i m_spec*s_spec_i, and the light's falloff there: the attenuation (with
+// PP_LIGHT_TYPES, 1 for a directional light, and times the spot factor for a spot). The sums
+// decide what the falloff multiplies.
 void pp_light_terms(int i, vec3 p, vec3 n, vec3 v, PPMaterial m,
                     out vec3 ambient, out vec3 diffuse, out vec3 highlight, out float attenuation) {
     vec3 l;

@@ -131,34 +131,62 @@ def _strip_functions(text: str) -> str:
         text = "\n".join(line for k, line in enumerate(lines) if k not in drop)
 
 
-#: The macros the fold decides, which a comment about them no longer describes in an export.
-_DECIDED = re.compile(r"\bPP_(?:X|ANY_MAP|SPECULAR_BLINN|OPTICS|" + "|".join(o.define[3:] for o in OPTIONS) + r")\b")
+def _decided(features: Features) -> re.Pattern:
+    """The macros a comment no longer describes in an export of ``features``: the options left
+    off, and the pack's own switches (what a comment says of an option that is on stays true)."""
+    off = [o.define[3:] for o in OPTIONS if not getattr(features, o.feature)]
+    return re.compile(r"\bPP_(?:X|ANY_MAP|SPECULAR_BLINN|OPTICS" + "".join("|" + name for name in off) + r")\b")
 
 
-def _scrub_comments(text: str) -> str:
-    """``text`` without the comments meant for the pack's maintainers or about options the fold
-    decided: each block of whole-line comments that has such a line goes whole (a sentence cut
-    in half would mislead), and so does such an end-of-line comment. Runs of blank lines merge."""
+def _without_decided(text: str, decided: re.Pattern) -> str:
+    """A comment's text without what it says of decided options: a parenthesis or a clause
+    (between semicolons) that names one goes, and the whole sentence when its first clause does
+    (the option is its subject); what remains ends as a sentence does."""
+    text = re.sub(r"\s*\([^()]*\)", lambda m: "" if decided.search(m.group(0)) else m.group(0), text)
+    sentences = []
+    for sentence in re.split(r"(?<=\.)\s+", text):
+        parts = sentence.split("; ")
+        clauses = [] if decided.search(parts[0]) else [c for c in parts if not decided.search(c)]
+        if clauses:
+            kept = "; ".join(clauses).strip()
+            sentences.append(kept if kept.endswith((".", ":", ")")) else kept.rstrip(",;") + ".")
+    return " ".join(sentences)
+
+
+def _scrub_comments(text: str, decided: re.Pattern) -> str:
+    """``text`` without the comments meant for the pack's maintainers, and with what comments say
+    of options the fold decided taken out (:func:`_without_decided`; a block that keeps nothing
+    goes, the rest is wrapped again); end-of-line comments of either kind go. Runs of blank lines
+    merge."""
+    import textwrap
+
     lines = text.split("\n")
-    drop: set[int] = set()
+    out: list[str] = []
     k = 0
     while k < len(lines):
-        if lines[k].lstrip().startswith("//"):
+        line = lines[k]
+        if line.lstrip().startswith("//"):
             end = k
             while end + 1 < len(lines) and lines[end + 1].lstrip().startswith("//"):
                 end += 1
-            if any(_INTERNAL.search(lines[j]) or _DECIDED.search(lines[j]) for j in range(k, end + 1)):
-                drop.update(range(k, end + 1))
+            block = lines[k:end + 1]
             k = end + 1
-        else:
-            k += 1
-    out: list[str] = []
-    for k, line in enumerate(lines):
-        if k in drop:
+            if any(_INTERNAL.search(b) for b in block):
+                continue
+            if any(decided.search(b) for b in block):
+                indent = block[0][:len(block[0]) - len(block[0].lstrip())]
+                words = _without_decided(" ".join(b.strip()[2:].strip() for b in block), decided)
+                if not words:
+                    continue
+                block = textwrap.wrap(words, width=100 - len(indent) - 3, break_long_words=False,
+                                      break_on_hyphens=False)
+                block = [f"{indent}// {b}" for b in block]
+            out.extend(block)
             continue
-        if "//" in line and not line.lstrip().startswith("//"):
+        k += 1
+        if "//" in line:
             code, comment = line.split("//", 1)
-            if _INTERNAL.search(comment) or _DECIDED.search(comment):
+            if _INTERNAL.search(comment) or decided.search(comment):
                 line = code.rstrip()
         if line.strip() == "" and (not out or out[-1].strip() == ""):
             continue
@@ -203,7 +231,9 @@ def export_texts(spec: ExportSpec, command: str | None = None, glsl_dir: Path | 
     defines = {**variant_defines(spec.shading, None, spec.max_lights), **features.defines()}
     sources = program_sources(glsl_dir or default_glsl_dir(), spec.shading, defines, line_directives=False,
                               api=spec.api)
-    texts = {stage: _scrub_comments(_strip_declarations(_strip_functions(fold(src.text, where=f"{spec.shading}.{stage}"))))
+    decided = _decided(features)
+    texts = {stage: _scrub_comments(_strip_declarations(_strip_functions(fold(src.text, where=f"{spec.shading}.{stage}"))),
+                                    decided)
              for stage, src in zip(("vert", "frag"), sources)}
     renames = dict(spec.renames)
     _check_renames(spec, renames, texts)
