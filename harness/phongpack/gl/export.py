@@ -211,10 +211,25 @@ def _strip_declarations(text: str) -> str:
 
 
 def _rename(text: str, renames: dict[str, str]) -> str:
-    """Each of our names replaced by the app's, as a whole word, code and comments alike."""
+    """Each of our names replaced by the app's, as a whole word, code and comments alike; an
+    end-of-line comment keeps its column where the renamed code still fits before it."""
     if not renames:
         return text
-    return _IDENT.sub(lambda m: renames.get(m.group(0), m.group(0)), text)
+
+    def swap(part: str) -> str:
+        return _IDENT.sub(lambda m: renames.get(m.group(0), m.group(0)), part)
+
+    out = []
+    for line in text.split("\n"):
+        code, sep, comment = line.partition("//")
+        if sep and code.strip():
+            column = len(code)
+            new_code = swap(code).rstrip()
+            line = new_code + " " * max(column - len(new_code), 2) + "//" + swap(comment)
+        else:
+            line = swap(line)
+        out.append(line)
+    return "\n".join(out)
 
 
 def _header(spec: ExportSpec, command: str | None) -> list[str]:
