@@ -248,3 +248,32 @@ def test_a_bad_program_table_is_one_line(es_export, renderer, capsys):
     cases.write_text(cases.read_text().replace('[defaults]\n', '[defaults]\napi = "gl"\n'))
     assert main(["regress", str(cases)]) == 2
     assert "its table is for api 'gles', the defaults' api is 'gl'" in capsys.readouterr().err
+
+
+def test_reserved_words_a_broken_table_and_unreadable_files_are_one_line(tmp_path, capsys):
+    assert main(["export", "phong", "--out", str(tmp_path / "k"), "--rename", "u_eye=output"]) == 2
+    assert "output is a GLSL keyword or reserved word" in capsys.readouterr().err
+    assert main(["export", "phong", "--out", str(tmp_path / "e")]) == 0
+    table = tmp_path / "e" / "phong.toml"
+    text = table.read_text()
+    table.write_text(text.replace('shading = "phong"', 'shading = ["phong"]'))
+    assert main(["render", str(MODELS / "torus.obj"), "--program", str(table), "-o", str(tmp_path / "x.png")]) == 2
+    assert "shading: expected one of" in capsys.readouterr().err
+    table.write_text(text)
+    (tmp_path / "e" / "phong.vert").write_bytes(b"#version 330 core\n\xff\xfe\n")
+    capsys.readouterr()
+    assert main(["export", "--check", str(tmp_path / "e")]) == 1
+    assert "cannot be read as the UTF-8 text an export writes" in capsys.readouterr().out
+
+
+def test_a_cases_own_program_replaces_the_defaults(es_export, capsys):
+    # A case's files replace the defaults' program table, and a case's table the defaults' files.
+    cases = es_export / "cases.toml"
+    glsl = MODELS.parent / "glsl" / "dist" / "300es"
+    cases.write_text(cases.read_text() + f'\n[[cases]]\nname = "files"\nmodel = "{MODELS / "torus.obj"}"\n'
+                     f'vertex = "{glsl / "phong.vert"}"\nfragment = "{glsl / "phong.frag"}"\n')
+    from phongpack.verify.cases import load_cases
+
+    by_name = {c.name: c for c in load_cases(cases)}
+    assert by_name["torus"].program.vertex.name == "blinn-phong.vert" and by_name["torus"].api == "gles"
+    assert by_name["files"].program.vertex == glsl / "phong.vert" and by_name["files"].api is None

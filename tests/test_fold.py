@@ -21,7 +21,7 @@ def test_expressions_evaluate_as_the_preprocessor_does():
     assert evaluate("A != B", macros) == 1
     with pytest.raises(ShaderError, match=r"C is no macro"):
         evaluate("C", macros)
-    with pytest.raises(ShaderError, match="not an"):
+    with pytest.raises(ShaderError, match="unexpected"):
         evaluate("A(1)", macros)
 
 
@@ -134,3 +134,22 @@ def test_folded_programs_draw_the_same_pixels(api_renderer, variant, features):
     loaded, frame = r.resolve(MODELS / "scene.glb", scene)
     expected = r.render_frame(loaded, frame, r.program(variant, lights=len(frame.lights), features=features))
     np.testing.assert_array_equal(r.render_frame(loaded, frame, folded), expected)
+
+
+def test_expressions_follow_the_c_preprocessors_rules():
+    # Precedence, 0/1 truth values and division towards zero are C's, not Python's.
+    for expression, value in (("(1 && 5) == 1", 1), ("3 > 2 > 1", 0), ("!0 + 1", 2), ("-1/2 == 0", 1),
+                              ("7 % -3", 1), ("0x10 == 16 && 010 == 8", 1), ("1 << 3 | 1", 9)):
+        assert evaluate(expression, {}) == value, expression
+    for bad in ("1.5", "(1", "1 +", "2 / 0"):
+        with pytest.raises(ShaderError):
+            evaluate(bad, {})
+
+
+def test_a_second_else_and_a_directive_in_a_block_comment():
+    with pytest.raises(ShaderError, match="a second #else"):
+        fold("#if 1\nx;\n#else\ny;\n#else\nz;\n#endif")
+    with pytest.raises(ShaderError, match="#elif after #else"):
+        fold("#if 1\nx;\n#else\ny;\n#elif 1\nz;\n#endif")
+    # Inside /* */ a line that looks like a directive is the comment's text.
+    assert fold("/* a comment\n#if 0\n*/\nx;") == "/* a comment\n#if 0\n*/\nx;"

@@ -107,6 +107,9 @@ def test_glsl_dir_edits_change_the_output(tmp_path, renderer):
                   '[[lights]]\ntype = "spot"\nposition = [0.0, 2.0, 2.0]\ndirection = [0.0, -1.0, -1.0]\n'
                   'spot_cutoff = 40.0\n[[lights]]\ntype = "directional"\ndirection = [-1.0, -1.0, -1.0]\n'),
     ("stl", None),
+    ("torus.obj", '[material]\nior = 1.3\n'),
+    ("torus.obj", '[environment]\nprocedural = "sky"\nbackground = true\n[material]\nreflectivity = 0.4\n'),
+    ("sphere_low.obj", '[model]\nnormals = "flat"\n'),
 ])
 def test_print_scene_writes_a_scene_that_draws_the_same_image(tmp_path, capsys, model, scene):
     # What an app needs to reproduce a harness image: the automatic camera and lights, the model
@@ -118,11 +121,13 @@ def test_print_scene_writes_a_scene_that_draws_the_same_image(tmp_path, capsys, 
         trimesh.creation.box(extents=(1.0, 2.0, 3.0)).export(path)
     else:
         path = MODELS / model
-    args = ["render", str(path), "--size", "40x32"]
+    shading = "glass" if scene and "ior" in scene else "phong"
+    args = ["render", str(path), "--size", "40x32", "--shading", shading]
     if scene is not None:
         (tmp_path / "s.toml").write_text(scene)
         args += ["--scene", str(tmp_path / "s.toml")]
     assert main([*args, "-o", str(tmp_path / "a.npy"), "--print-scene"]) == 0
     (tmp_path / "resolved.toml").write_text(capsys.readouterr().out)
-    assert main(["render", str(path), "--scene", str(tmp_path / "resolved.toml"), "-o", str(tmp_path / "b.npy")]) == 0
+    assert main(["render", str(path), "--scene", str(tmp_path / "resolved.toml"), "--shading", shading,
+                 "-o", str(tmp_path / "b.npy")]) == 0
     np.testing.assert_array_equal(np.load(tmp_path / "a.npy"), np.load(tmp_path / "b.npy"))

@@ -350,7 +350,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         if args.print_scene:
             from .model.scenetext import scene_toml
 
-            print(scene_toml(frame, str(args.model)), end="")
+            print(scene_toml(frame, str(args.model), loaded.normals_mode), end="")
         backend = renderer.backend + (" (OpenGL ES)" if renderer.api == "gles" else "")
     mark = "# " if args.print_scene else ""  # the output stays a scene file: the rest are its comments
     for note in notes:

@@ -40,6 +40,28 @@ _INTERNAL = re.compile(r"harness|phongpack\.|oracle|\btwins?\b|keep (them |it )?
                        r"|^\s*// #define PP_|the compiler drops")
 
 
+#: GLSL's keywords and reserved words (GLSL 3.30 and GLSL ES 3.00, sections 3.6), and its
+#: built-in types: a name the compiler refuses for a variable.
+GLSL_RESERVED = frozenset("""
+attribute const uniform varying layout centroid flat smooth noperspective patch sample break continue do for
+while switch case default if else subroutine in out inout float double int void bool true false invariant precise
+discard return mat2 mat3 mat4 dmat2 dmat3 dmat4 mat2x2 mat2x3 mat2x4 mat3x2 mat3x3 mat3x4 mat4x2 mat4x3 mat4x4
+dmat2x2 dmat2x3 dmat2x4 dmat3x2 dmat3x3 dmat3x4 dmat4x2 dmat4x3 dmat4x4 vec2 vec3 vec4 ivec2 ivec3 ivec4 bvec2
+bvec3 bvec4 dvec2 dvec3 dvec4 uint uvec2 uvec3 uvec4 lowp mediump highp precision sampler1D sampler2D sampler3D
+samplerCube sampler1DShadow sampler2DShadow samplerCubeShadow sampler1DArray sampler2DArray sampler1DArrayShadow
+sampler2DArrayShadow isampler1D isampler2D isampler3D isamplerCube isampler1DArray isampler2DArray usampler1D
+usampler2D usampler3D usamplerCube usampler1DArray usampler2DArray sampler2DRect sampler2DRectShadow
+isampler2DRect usampler2DRect samplerBuffer isamplerBuffer usamplerBuffer sampler2DMS isampler2DMS usampler2DMS
+sampler2DMSArray isampler2DMSArray usampler2DMSArray struct common partition active asm class union enum typedef
+template this packed resource goto inline noinline volatile public static extern external interface long short
+half fixed unsigned superp input output hvec2 hvec3 hvec4 fvec2 fvec3 fvec4 sampler3DRect filter image1D image2D
+image3D imageCube iimage1D iimage2D iimage3D iimageCube uimage1D uimage2D uimage3D uimageCube image1DArray
+image2DArray iimage1DArray iimage2DArray uimage1DArray uimage2DArray image1DShadow image2DShadow image1DArrayShadow
+image2DArrayShadow imageBuffer iimageBuffer uimageBuffer sizeof cast namespace using row_major readonly writeonly
+coherent restrict buffer shared
+""".split())
+
+
 def light_limit(api: str) -> int:
     """The most lights the light arrays may hold on every implementation of ``api``."""
     return (GUARANTEED_COMPONENTS[api] - _FIXED) // _PER_LIGHT
@@ -280,6 +302,8 @@ def _check_renames(spec: ExportSpec, renames: dict[str, str], texts: dict[str, s
             raise PhongpackError(f"{opt('rename')} {name}={yours}: the export has no {name} ({why})")
         if not re.fullmatch(r"[A-Za-z_]\w*", yours):
             raise PhongpackError(f"{opt('rename')} {name}={yours}: expected a GLSL identifier for {name}")
+        if yours in GLSL_RESERVED:
+            raise PhongpackError(f"{opt('rename')} {name}={yours}: {yours} is a GLSL keyword or reserved word")
         if yours.startswith("gl_") or "__" in yours:
             raise PhongpackError(f"{opt('rename')} {name}={yours}: GLSL reserves names that begin with gl_ or hold "
                                  "two underscores in a row")
@@ -381,7 +405,12 @@ def check_export(folder: Path) -> list[str]:
             if not path.is_file():
                 differences.append(f"{path}: missing")
                 continue
-            have_lines, want_lines = path.read_text(encoding="utf-8").split("\n"), data.decode().split("\n")
+            try:
+                have_lines = path.read_text(encoding="utf-8").split("\n")
+            except (OSError, UnicodeDecodeError) as exc:
+                differences.append(f"{path}: cannot be read as the UTF-8 text an export writes ({exc})")
+                continue
+            want_lines = data.decode().split("\n")
             if _body("\n".join(have_lines)) != _body("\n".join(want_lines)):
                 mark = HEADER.split("{")[0]
                 line = next(k for k, (a, b) in enumerate(itertools.zip_longest(have_lines, want_lines))

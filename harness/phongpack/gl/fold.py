@@ -12,18 +12,12 @@ one computes. As GLSL requires, a name in a conditional that is no macro is an e
 
 from __future__ import annotations
 
-import ast
 import re
 
 from ..errors import ShaderError
 
 _DIRECTIVE = re.compile(r"^\s*#\s*(\w+)\s*(.*?)\s*$")
 _WORD = re.compile(r"\b[A-Za-z_]\w*\b")
-#: AST nodes an #if expression may hold once translated to Python.
-_ALLOWED = (ast.Expression, ast.BoolOp, ast.And, ast.Or, ast.UnaryOp, ast.Not, ast.USub, ast.UAdd, ast.Invert,
-            ast.Compare, ast.Eq, ast.NotEq, ast.Lt, ast.LtE, ast.Gt, ast.GtE, ast.BinOp, ast.Add, ast.Sub,
-            ast.Mult, ast.FloorDiv, ast.Mod, ast.BitAnd, ast.BitOr, ast.BitXor, ast.LShift, ast.RShift,
-            ast.Constant)
 
 
 def _strip_comment(text: str) -> str:
@@ -32,8 +26,41 @@ def _strip_comment(text: str) -> str:
     return text.split("//", 1)[0].strip()
 
 
+_TOKEN = re.compile(r"\s*(?:(0[xX][0-9a-fA-F]+|[0-9]+)[uU]?|(&&|\|\||<<|>>|<=|>=|==|!=|[-+*/%<>&^|!~()])|(\S))")
+#: Binary operators by precedence, loosest first (C's, which the GLSL preprocessor follows).
+_BINARY = [("||",), ("&&",), ("|",), ("^",), ("&",), ("==", "!="), ("<", ">", "<=", ">="), ("<<", ">>"),
+           ("+", "-"), ("*", "/", "%")]
+
+
+def _tokens(text: str, where: str, expression: str) -> list[str]:
+    out, pos = [], 0
+    while pos < len(text):
+        m = _TOKEN.match(text, pos)
+        if m is None:
+            break
+        if m.group(3) is not None:
+            raise ShaderError(f"{where}: #if {expression}: {m.group(3)!r} is not part of an integer expression")
+        out.append(m.group(1) if m.group(1) is not None else m.group(2))
+        pos = m.end()
+    return out
+
+
+def _apply(op: str, a: int, b: int, where: str) -> int:
+    if op in ("/", "%"):
+        if b == 0:
+            raise ShaderError(f"{where}: division by zero in #if")
+        quotient = abs(a) // abs(b) * (1 if (a < 0) == (b < 0) else -1)  # C truncates towards zero
+        return quotient if op == "/" else a - b * quotient
+    return {"||": lambda: int(bool(a) or bool(b)), "&&": lambda: int(bool(a) and bool(b)), "|": lambda: a | b,
+            "^": lambda: a ^ b, "&": lambda: a & b, "==": lambda: int(a == b), "!=": lambda: int(a != b),
+            "<": lambda: int(a < b), ">": lambda: int(a > b), "<=": lambda: int(a <= b), ">=": lambda: int(a >= b),
+            "<<": lambda: a << b, ">>": lambda: a >> b, "+": lambda: a + b, "-": lambda: a - b,
+            "*": lambda: a * b}[op]()
+
+
 def evaluate(expression: str, macros: dict[str, str], where: str = "shader") -> int:
-    """The integer value of an #if expression under ``macros`` (name -> replacement text)."""
+    """The integer value of an #if expression under ``macros`` (name -> replacement text), by
+    the C preprocessor's rules (precedence, 0/1 truth values, division towards zero)."""
     text = re.sub(r"\bdefined\s*\(\s*(\w+)\s*\)|\bdefined\s+(\w+)",
                   lambda m: "1" if (m.group(1) or m.group(2)) in macros else "0", expression)
     for _ in range(32):  # expand macros until none is left (a macro may name others)
@@ -46,15 +73,62 @@ def evaluate(expression: str, macros: dict[str, str], where: str = "shader") -> 
     unknown = sorted(set(_WORD.findall(text)))
     if unknown:
         raise ShaderError(f"{where}: #if {expression}: {', '.join(unknown)} is no macro (GLSL refuses an undefined name)")
-    python = text.replace("&&", " and ").replace("||", " or ").replace("/", "//")
-    python = re.sub(r"!(?!=)", " not ", python)
-    try:
-        tree = ast.parse(python.strip(), mode="eval")
-    except SyntaxError:
-        raise ShaderError(f"{where}: #if {expression}: not an expression the folder can evaluate") from None
-    if not all(isinstance(node, _ALLOWED) for node in ast.walk(tree)):
-        raise ShaderError(f"{where}: #if {expression}: not an integer expression")
-    return int(eval(compile(tree, where, "eval"), {"__builtins__": {}}))  # only the nodes above
+    tokens = _tokens(text, where, expression)
+    pos = 0
+
+    def unary() -> int:
+        nonlocal pos
+        if pos >= len(tokens):
+            raise ShaderError(f"{where}: #if {expression}: the expression ends too soon")
+        token = tokens[pos]
+        pos += 1
+        if token in ("!", "~", "-", "+"):
+            value = unary()
+            return {"!": int(not value), "~": ~value, "-": -value, "+": value}[token]
+        if token == "(":
+            value = binary(0)
+            if pos >= len(tokens) or tokens[pos] != ")":
+                raise ShaderError(f"{where}: #if {expression}: a ( without its )")
+            pos += 1
+            return value
+        if token[0].isdigit():
+            return int(token, 16) if token[:2] in ("0x", "0X") else int(token, 8) if len(token) > 1 and token[0] == "0" \
+                else int(token)
+        raise ShaderError(f"{where}: #if {expression}: unexpected {token!r}")
+
+    def binary(level: int) -> int:
+        nonlocal pos
+        if level == len(_BINARY):
+            return unary()
+        value = binary(level + 1)
+        while pos < len(tokens) and tokens[pos] in _BINARY[level]:
+            op = tokens[pos]
+            pos += 1
+            value = _apply(op, value, binary(level + 1), where)
+        return value
+
+    value = binary(0)
+    if pos != len(tokens):
+        raise ShaderError(f"{where}: #if {expression}: unexpected {tokens[pos]!r}")
+    return value
+
+
+def _ends_in_comment(line: str, inside: bool) -> bool:
+    """Whether a /* */ comment is open at the end of ``line`` (``inside``: open at its start)."""
+    k = 0
+    while k < len(line):
+        if inside:
+            end = line.find("*/", k)
+            if end < 0:
+                return True
+            inside, k = False, end + 2
+        elif line.startswith("//", k):
+            return False
+        elif line.startswith("/*", k):
+            inside, k = True, k + 2
+        else:
+            k += 1
+    return inside
 
 
 def fold(text: str, where: str = "shader") -> str:
@@ -62,11 +136,15 @@ def fold(text: str, where: str = "shader") -> str:
     (blank lines the removed blocks leave are merged into one)."""
     macros: dict[str, str] = {}
     stack: list[tuple[bool, bool, bool]] = []  # (enclosing active, this branch active, a branch taken)
+    seen_else: list[bool] = []  # whether each open #if reached its #else
+    in_comment = False  # inside a /* */ comment that began on an earlier line
     opened: list[int] = []  # len(kept) when each open #if began
     active = True
     kept: list[tuple[str, str | None]] = []  # (line, the macro it defines or None)
     for number, line in enumerate(text.split("\n"), start=1):
-        m = _DIRECTIVE.match(line)
+        starts_in_comment = in_comment
+        in_comment = _ends_in_comment(line, in_comment)
+        m = None if starts_in_comment else _DIRECTIVE.match(line)
         name, rest = (m.group(1), _strip_comment(m.group(2))) if m else ("", "")
         here = f"{where}:{number}"
         if name in ("if", "ifdef", "ifndef"):
@@ -75,11 +153,14 @@ def fold(text: str, where: str = "shader") -> str:
             else:
                 value = active and ((rest in macros) == (name == "ifdef"))
             stack.append((active, value, value))
+            seen_else.append(False)
             opened.append(len(kept))
             active = value
         elif name == "elif":
             if not stack:
                 raise ShaderError(f"{here}: #elif without #if")
+            if seen_else[-1]:
+                raise ShaderError(f"{here}: #elif after #else")
             outer, _, taken = stack[-1]
             value = outer and not taken and bool(evaluate(rest, macros, here))
             stack[-1] = (outer, value, taken or value)
@@ -87,6 +168,9 @@ def fold(text: str, where: str = "shader") -> str:
         elif name == "else":
             if not stack:
                 raise ShaderError(f"{here}: #else without #if")
+            if seen_else[-1]:
+                raise ShaderError(f"{here}: a second #else")
+            seen_else[-1] = True
             outer, _, taken = stack[-1]
             stack[-1] = (outer, outer and not taken, True)
             active = outer and not taken
@@ -94,6 +178,7 @@ def fold(text: str, where: str = "shader") -> str:
             if not stack:
                 raise ShaderError(f"{here}: #endif without #if")
             active = stack.pop()[0]
+            seen_else.pop()
             start = opened.pop()
             if active and len(kept) == start:  # the block kept nothing: the comments just above described it
                 while kept and kept[-1][1] is None and kept[-1][0].lstrip().startswith("//"):

@@ -218,7 +218,7 @@ def load_program_table(path: str | Path) -> tuple[ProgramSpec, str]:
         file = path.parent / name
         if not file.is_file():
             raise PhongpackError(f"{path}: {key}: {file} not found")
-        first = next((line.strip() for line in file.read_text(encoding="utf-8", errors="replace").splitlines()
+        first = next((line.strip() for line in file.read_bytes().decode("utf-8", errors="replace").splitlines()
                       if line.strip() and not line.strip().startswith("//")), "")
         written = "gles" if first.startswith("#version 300 es") else "gl" if first.startswith("#version 330") else None
         if written is not None and written != api:
@@ -226,6 +226,6 @@ def load_program_table(path: str | Path) -> tuple[ProgramSpec, str]:
         files.append(file)
     interface = parse_interface({k: data[k] for k in ("uniforms", "attributes") if k in data}, f"{path}")
     shading = data.get("shading")
-    if shading is not None and shading not in VARIANTS:
+    if shading is not None and (not isinstance(shading, str) or shading not in VARIANTS):
         raise PhongpackError(f"{path}: shading: expected one of {', '.join(VARIANTS)}; got {shading!r}")
     return files_spec(files[0], files[1], shading=shading, interface=interface), api

@@ -338,7 +338,9 @@ def _number(value: Any, where: str, *, low: float | None = None, high: float | N
 
 
 def _size(value: Any, where: str) -> int:
-    """A framebuffer side: an integer in 1..MAX_SIZE."""
+    """A framebuffer side: an integer in 1..MAX_SIZE (a NumPy integer counts as one)."""
+    if isinstance(value, np.integer):
+        value = int(value)
     if not isinstance(value, int) or isinstance(value, bool) or not 1 <= value <= MAX_SIZE:
         raise SceneError(f"{where}: expected an integer from 1 to {MAX_SIZE}; got {_show(value)}")
     return value

@@ -9,12 +9,13 @@ model, it gives the same image; numbers are written as Python's shortest exact r
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Iterable
 
 import numpy as np
 
 from .frame import Frame
-from .scene import Light, Material
+from .scene import DEFAULT_IOR, Light, Material
 
 
 def _num(value: float) -> str:
@@ -31,6 +32,8 @@ def _material_lines(m: Material, prefix: str = "") -> list[str]:
              f"{prefix}emission = {_vec(m.emission)}"]
     if float(m.reflectivity) > 0.0:
         lines.append(f"{prefix}reflectivity = {_num(m.reflectivity)}")
+    if not np.array_equal(np.asarray(m.ior, dtype=np.float64), DEFAULT_IOR):
+        lines.append(f"{prefix}ior = {_vec(m.ior)}")
     return lines
 
 
@@ -52,19 +55,36 @@ def _light_lines(light: Light) -> list[str]:
     return lines
 
 
-def scene_toml(frame: Frame, model_name: str = "") -> str:
-    """The scene file of ``frame`` (see the module docstring); ``model_name`` for its comment."""
+def _environment_lines(frame: Frame) -> list[str]:
+    env = frame.environment
+    lines = ["", "[environment]"]
+    if env.kind == "procedural":
+        lines.append(f'procedural = "{env.value}"')
+    elif env.kind == "cube":
+        lines.append("cube = [" + ", ".join(f'"{Path(p).resolve()}"' for p in env.value) + "]")
+    else:
+        lines.append(f'equirect = "{Path(env.value).resolve()}"')
+    if env.size is not None:
+        lines.append(f"size = {env.size}")
+    lines.append(f"background = {str(bool(env.background)).lower()}")
+    return lines
+
+
+def scene_toml(frame: Frame, model_name: str = "", normals: str = "file") -> str:
+    """The scene file of ``frame`` (see the module docstring); ``model_name`` for its comment,
+    ``normals`` the mode the model was loaded with."""
     cam = frame.camera
     lines = [f"# The scene phongpack resolved{' for ' + model_name if model_name else ''}: load it with the same "
              "model to draw the same image.", "", "[render]", f"width = {frame.width}", f"height = {frame.height}",
              f"background = {_vec(frame.background)}", "", "[camera]", f"eye = {_vec(cam.eye)}",
              f"target = {_vec(cam.target)}", f"up = {_vec(cam.up)}", f"fov_y = {_num(cam.fov_y)}",
-             f"near = {_num(cam.near)}", f"far = {_num(cam.far)}", "", "[model]", 'up = "y"',
+             f"near = {_num(cam.near)}", f"far = {_num(cam.far)}", "", "[model]", 'up = "y"', f'normals = "{normals}"',
              "matrix = [" + ", ".join(_vec(row) for row in np.asarray(frame.model, dtype=np.float64)) + "]",
              "", "[lighting]", f'model = "{frame.lighting.model}"', f"two_sided = {str(frame.lighting.two_sided).lower()}"]
     if frame.lighting.fixed_function:
         lines += [f"ambient = {_vec(frame.lighting.ambient)}",
                   f"local_viewer = {str(frame.lighting.local_viewer).lower()}"]
+    lines += _environment_lines(frame)
     if len(frame.materials) == 1:
         lines += ["", "[material]", *_material_lines(frame.materials[0])]
         if frame.back_materials is not None:

@@ -121,7 +121,12 @@ def load_cases(path: str | Path) -> list[Case]:
         model = _file(path, item, "model", where)
         scene = _file(path, item, "scene", where) if "scene" in item else base_scene
         uniforms = {**base_uniforms, **parse_uniform_values(item.get("uniforms"), f"{where}.uniforms")}
-        merged = {k: v for k, v in defaults.items() if k != "api"} | item
+        merged = {k: v for k, v in defaults.items() if k != "api"}
+        if "program" in item:  # a case's own program replaces the defaults' files, and files the defaults' table
+            merged = {k: v for k, v in merged.items() if k not in ("vertex", "fragment", "specular")}
+        elif "vertex" in item or "fragment" in item:
+            merged.pop("program", None)
+        merged |= item
         program, api = _program(path, merged, "vertex" in item or "fragment" in item or "program" in item,
                                 interface, uniforms, where)
         if api is not None and base_api is not None and api != base_api:
