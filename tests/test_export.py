@@ -277,3 +277,13 @@ def test_a_cases_own_program_replaces_the_defaults(es_export, capsys):
     by_name = {c.name: c for c in load_cases(cases)}
     assert by_name["torus"].program.vertex.name == "blinn-phong.vert" and by_name["torus"].api == "gles"
     assert by_name["files"].program.vertex == glsl / "phong.vert" and by_name["files"].api is None
+
+
+def test_check_of_a_program_table_judges_the_equation_shading_names(tmp_path, capsys):
+    # The table says phong; --shading blinn-phong asks whether the files draw Blinn-Phong: they do not.
+    assert main(["export", "phong", "--out", str(tmp_path / "e")]) == 0
+    table = str(tmp_path / "e" / "phong.toml")
+    assert main(["check", str(MODELS / "torus.obj"), "--program", table, "--size", "48x40"]) == 0
+    assert main(["check", str(MODELS / "torus.obj"), "--program", table, "--size", "48x40",
+                 "--shading", "blinn-phong"]) == 1
+    assert "blinn-phong" in capsys.readouterr().out

@@ -408,6 +408,10 @@ def cmd_check(args: argparse.Namespace) -> int:
                 print(f"note: {args.glsl_dir or default_glsl_dir()} has no files for {', '.join(lacking)}; "
                       f"checking {', '.join(variants)}")
     spec = program_spec(args, variants[0])
+    if args.program is not None and spec.shading != variants[0]:  # --shading names the equation checked
+        from dataclasses import replace as _replace
+
+        spec = _replace(spec, shading=variants[0])
     report = check_report_dir(args.report, args.overwrite) if args.report else None
     gates = _check_gates(args)
     scene, loaded = load_inputs(args)
