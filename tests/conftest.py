@@ -119,6 +119,27 @@ def model_options(on: bool):
     return Features(**{o.feature: on for o in OPTIONS if o.source == "model"})
 
 
+def option_scene(variant: str, features, width: int, height: int):
+    """A scene that exercises what ``features`` turn on: the fixed-function model and two-sided
+    lighting as they say, a point, a directional and a spot light with light types (two point
+    lights without), a reflectivity and the checker environment where a mirror is read."""
+    from phongpack.model.scene import scene_from_dict
+    from phongpack.model.variants import ENVIRONMENT_VARIANTS
+
+    data = {
+        "render": {"width": width, "height": height},
+        "lighting": {"model": "fixed-function" if features.fixed_function else "seed", "two_sided": features.two_sided},
+        "lights": [{"position": [2.0, 2.0, 3.0]}, {"type": "directional", "direction": [-1.0, -0.5, -1.0]},
+                   {"type": "spot", "position": [0.0, 2.0, 2.0], "direction": [0.0, -1.0, -1.0], "spot_cutoff": 40.0}]
+        if features.light_types else [{"position": [2.0, 2.0, 3.0]}, {"position": [-2.0, 1.0, 2.0]}],
+    }
+    if features.reflection:
+        data["material"] = {"reflectivity": 0.5}
+    if features.reflection or variant in ENVIRONMENT_VARIANTS:
+        data["environment"] = {"procedural": "checker"}
+    return scene_from_dict(data)
+
+
 #: Fixtures that start another program: a test using one is slow (out of `pytest -m "not slow"`).
 SLOW_FIXTURES = {"browser": "Chromium", "pytester": "pytest in a subprocess"}
 

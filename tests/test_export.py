@@ -14,10 +14,9 @@ from phongpack.errors import PhongpackError
 from phongpack.gl.export import EXPORT_OPTIONS, ExportSpec, check_export, export_texts, light_limit, write_export
 from phongpack.model.options import Features
 from phongpack.model.program import load_program_table
-from phongpack.model.scene import scene_from_dict
 from phongpack.model.variants import ENVIRONMENT_VARIANTS, VARIANTS
 
-from conftest import MODELS
+from conftest import MODELS, option_scene
 
 RENAMES = (("u_eye", "cameraPosition"), ("a_position", "position"), ("u_model", "modelMatrix"))
 
@@ -39,19 +38,8 @@ def combinations(variant: str) -> list[tuple[str, ...]]:
 
 
 def scene_for(variant: str, features: Features):
-    """A small scene that exercises what ``features`` turn on (and nothing the variant refuses)."""
-    data = {
-        "render": {"width": 24, "height": 20},
-        "lighting": {"model": "fixed-function" if features.fixed_function else "seed", "two_sided": features.two_sided},
-        "lights": [{"position": [2.0, 2.0, 3.0]}, {"type": "directional", "direction": [-1.0, -0.5, -1.0]},
-                   {"type": "spot", "position": [0.0, 2.0, 2.0], "direction": [0.0, -1.0, -1.0], "spot_cutoff": 40.0}]
-        if features.light_types else [{"position": [2.0, 2.0, 3.0]}, {"position": [-2.0, 1.0, 2.0]}],
-    }
-    if features.reflection:
-        data["material"] = {"reflectivity": 0.5}
-    if features.reflection or variant in ENVIRONMENT_VARIANTS:
-        data["environment"] = {"procedural": "checker"}
-    return scene_from_dict(data)
+    """A small scene that exercises what ``features`` turn on (conftest.option_scene)."""
+    return option_scene(variant, features, 24, 20)
 
 
 def test_every_variant_takes_its_option_combinations():

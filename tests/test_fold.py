@@ -105,9 +105,7 @@ def test_folded_programs_draw_the_same_pixels(api_renderer, variant, features):
     # The text the harness compiles, folded, draws the image the unfolded text draws, bit for bit.
     from phongpack.gl.shaders import program_sources, variant_defines
     from phongpack.model.options import OPTION_DEFINES
-    from phongpack.model.scene import scene_from_dict
-
-    from conftest import MODELS
+    from conftest import MODELS, option_scene
 
     r = api_renderer
     capacity = r.light_capacity(3)
@@ -119,19 +117,7 @@ def test_folded_programs_draw_the_same_pixels(api_renderer, variant, features):
         assert not re.search(r"#\s*(if|ifdef|ifndef|elif|else|endif)\b", code)
         macros = {*OPTION_DEFINES, "PP_ANY_MAP", "PP_SPECULAR_BLINN", "PP_OPTICS"}
         assert not set(re.findall(r"\bPP_\w+", code)) & macros  # every option decided, no macro of theirs left
-    data = {
-        "render": {"width": 48, "height": 40},
-        "lighting": {"model": "fixed-function" if features.fixed_function else "seed", "two_sided": features.two_sided},
-        "lights": [{"position": [2.0, 2.0, 3.0]}, {"type": "directional", "direction": [-1.0, -0.5, -1.0]},
-                   {"type": "spot", "position": [0.0, 2.0, 2.0], "direction": [0.0, -1.0, -1.0], "spot_cutoff": 40.0}]
-        if features.light_types else [{"position": [2.0, 2.0, 3.0]}, {"position": [-2.0, 1.0, 2.0]}],
-    }
-    if features.reflection:
-        data["material"] = {"reflectivity": 0.5}
-    if features.reflection or variant in ("mirror", "glass", "dispersion"):
-        data["environment"] = {"procedural": "checker"}
-    scene = scene_from_dict(data)
-    loaded, frame = r.resolve(MODELS / "scene.glb", scene)
+    loaded, frame = r.resolve(MODELS / "scene.glb", option_scene(variant, features, 48, 40))
     expected = r.render_frame(loaded, frame, r.program(variant, lights=len(frame.lights), features=features))
     np.testing.assert_array_equal(r.render_frame(loaded, frame, folded), expected)
 

@@ -417,9 +417,15 @@ class Renderer:
             program = self.program_for(spec, lights=lights)
             return [program] * len(loaded.primitives)
         materials = materials if materials is not None else (loaded.materials or (Material(),))
+        return self._variant_programs(spec, lights, primitive_variant_features(spec.shading, loaded, materials,
+                                                                               lighting))
+
+    def _variant_programs(self, spec: ProgramSpec, lights: int,
+                          wanted: "Sequence[Features]") -> list[moderngl.Program]:
+        """The variant's program for each primitive's options ``wanted``, each set compiled once."""
         cache: dict[Features, moderngl.Program] = {}
         out = []
-        for features in primitive_variant_features(spec.shading, loaded, materials, lighting):
+        for features in wanted:
             if features not in cache:
                 cache[features] = self.program(spec.shading, spec.specular, lights=lights, features=features)
             out.append(cache[features])
@@ -449,12 +455,15 @@ class Renderer:
         the spec's interface and uniforms apply unless given here).
         """
         lighting = lighting_features(frame.lights, frame.lighting)
-        shading = None
+        shading = program.shading if isinstance(program, ProgramSpec) else None
+        # What each primitive needs, worked out once a frame: it picks the variant's programs and
+        # goes into the record.
+        wanted = primitive_variant_features(shading, loaded, frame.materials, lighting)
         if isinstance(program, ProgramSpec):
             interface = interface or program.interface
             uniforms = program.uniforms if uniforms is None else uniforms
-            shading = program.shading
-            programs = self.programs_for(program, loaded, len(frame.lights), frame.materials, lighting)
+            programs = (self._variant_programs(program, len(frame.lights), wanted) if not program.from_files
+                        else [self.program_for(program, lights=len(frame.lights))] * len(loaded.primitives))
         elif isinstance(program, moderngl.Program):
             programs = [program] * len(loaded.primitives)
         else:
@@ -490,7 +499,7 @@ class Renderer:
         self.last = Drawing(
             programs=tuple(programs), infos=tuple(self.programs.info.get(p.glo) for p in programs),
             members=tuple(self._members(p) for p in programs), shading=shading, interface=interface,
-            wanted=primitive_variant_features(shading, loaded, frame.materials, lighting),
+            wanted=wanted,
             model_features=loaded.primitive_features, materials=tuple(frame.materials), lighting=lighting,
             camera=frame.camera, split=split, gl_renderer=self.info["GL_RENDERER"], gl_version=self.info["GL_VERSION"])
         return image, self.last

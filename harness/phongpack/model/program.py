@@ -182,6 +182,21 @@ def files_spec(vertex: str | Path, fragment: str | Path, *, shading: str | None 
                        interface=interface or Interface(), uniforms=dict(uniforms or {}))
 
 
+def read_toml(path: Path, what: str) -> dict:
+    """The TOML document at ``path`` (a ``what``: "cases file", "program table"), or one
+    PhongpackError naming the file: not found, unreadable, or not valid TOML."""
+    import tomllib
+
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise PhongpackError(f"{path}: {what} not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PhongpackError(f"{path}: cannot read {what} ({getattr(exc, 'strerror', None) or exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise PhongpackError(f"{path}: not valid TOML: {exc}") from None
+
+
 #: The keys of a program table (``phongpack export`` writes one beside the two files).
 PROGRAM_TABLE_KEYS = {"vertex", "fragment", "shading", "api", "uniforms", "attributes", "export"}
 
@@ -193,17 +208,8 @@ def load_program_table(path: str | Path) -> tuple[ProgramSpec, str]:
     Raises PhongpackError naming the table and the key for a missing file, an unknown key, and
     an ``api`` that the files' ``#version`` line contradicts.
     """
-    import tomllib
-
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise PhongpackError(f"{path}: program table not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PhongpackError(f"{path}: cannot read program table ({getattr(exc, 'strerror', None) or exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise PhongpackError(f"{path}: not valid TOML: {exc}") from None
+    data = read_toml(path, "program table")
     extra = sorted(set(data) - PROGRAM_TABLE_KEYS)
     if extra:
         raise PhongpackError(f"{path}: {extra[0]}: unknown key; expected {', '.join(sorted(PROGRAM_TABLE_KEYS))}")

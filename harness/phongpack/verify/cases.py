@@ -12,12 +12,11 @@ case and the field.
 from __future__ import annotations
 
 import difflib
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import PhongpackError, opt, in_context
-from ..model.program import ProgramSpec, infer_shading, parse_interface, parse_uniform_values
+from ..model.program import ProgramSpec, infer_shading, parse_interface, parse_uniform_values, read_toml
 from ..model.variants import VARIANTS
 from . import baselines as bl
 
@@ -72,14 +71,7 @@ def _size(value, where: str) -> tuple[int, int]:
 def load_cases(path: str | Path) -> list[Case]:
     """Parse and validate a cases file; every error names the case and field."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise PhongpackError(f"{path}: cases file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PhongpackError(f"{path}: cannot read cases file ({getattr(exc, 'strerror', None) or exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise PhongpackError(f"{path}: not valid TOML: {exc}") from None
+    data = read_toml(path, "cases file")
     for key in data:
         if key not in TOP_KEYS:
             raise _unknown(key, TOP_KEYS, str(path))
