@@ -307,7 +307,7 @@ def table(renderer: phongpack.Renderer, old: ShaderFolder, path: Path, size: tup
         spec = ProgramSpec(shading=shading)
         programs = {}
         for row, frame in rows_frames.items():
-            lighting = lighting_features(frame.lights, frame.lighting)
+            lighting = lighting_features(frame.lights, frame.lighting, frame.output)
             if row == "b":
                 lighting = replace(lighting, light_types=True)  # the point lights, drawn as typed lights
             if row == "a0":

@@ -3,6 +3,7 @@
 // multiply the interpolated sums here: m_emi*T_e + T_d*ambient_diffuse + T_s*specular.
 #include "chunks/common.glsl"
 #include "chunks/maps.glsl"
+#include "chunks/output.glsl"
 
 #if PP_ANY_MAP
 in vec3 v_ambient_diffuse;            // interpolated sums of gouraud.vert (pp_light)
@@ -19,7 +20,11 @@ in vec3 v_color;                      // perspective-correct interpolation of th
 in vec3 v_back_color;                 // the back faces' colours
 #endif
 #endif
+#if PP_OUTPUT
+layout(location = 0) out vec4 o_color;  // the output stage's colour (pp_output), alpha 1
+#else
 layout(location = 0) out vec4 o_color;  // unclamped linear RGB, alpha 1 on the surface
+#endif
 
 // Passes the interpolated colour through (the maps applied first, when on); with two-sided
 // lighting a back face takes the back colours.
@@ -56,6 +61,9 @@ void main() {
 #if PP_TWO_SIDED
     if (!gl_FrontFacing) color = v_back_color;
 #endif
+#endif
+#if PP_OUTPUT
+    color = pp_output(color);
 #endif
     o_color = vec4(color, 1.0);
 }

@@ -5,13 +5,18 @@
 #include "chunks/maps.glsl"
 // Read only with PP_REFLECTION on; otherwise the compiler drops its sampler and uniforms.
 #include "chunks/environment.glsl"
+#include "chunks/output.glsl"
 
 in vec3 v_world_position;               // p
 in vec3 v_world_normal;                 // interpolated normal, renormalised by pp_shade
 #if PP_VERTEX_COLOR
 in vec3 v_vertex_color;                 // C, interpolated
 #endif
+#if PP_OUTPUT
+layout(location = 0) out vec4 o_color;  // the output stage's colour (pp_output), alpha 1
+#else
 layout(location = 0) out vec4 o_color;  // unclamped linear RGB, alpha 1 on the surface
+#endif
 
 // The material at this fragment: the uniforms (with PP_TWO_SIDED, the back material on a back
 // face), times the vertex colour and the maps that are on (PP_VERTEX_COLOR, PP_DIFFUSE_MAP,
@@ -65,17 +70,20 @@ void main() {
 #if PP_SPECULAR_MAP
     secondary *= texture(u_specular_map, v_texcoord).rgb;
 #endif
-    o_color = vec4(primary + secondary, 1.0);
+    vec3 color = primary + secondary;
 #elif PP_REFLECTION
     vec3 lit = pp_shade(v_world_position, pp_lit_normal(), pp_surface_material());
     vec3 n = pp_facing_normal(pp_safe_normalize(v_world_normal));
     vec3 v = pp_safe_normalize(u_eye - v_world_position);
     float rho = u_material_reflectivity;
     vec3 color = lit * (1.0 - rho) + pp_mirror(n, v) * rho;
-    o_color = vec4(color, 1.0);
 #elif PP_TWO_SIDED
-    o_color = vec4(pp_shade(v_world_position, pp_lit_normal(), pp_surface_material()), 1.0);
+    vec3 color = pp_shade(v_world_position, pp_lit_normal(), pp_surface_material());
 #else
-    o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);
+    vec3 color = pp_shade(v_world_position, v_world_normal, pp_surface_material());
 #endif
+#if PP_OUTPUT
+    color = pp_output(color);
+#endif
+    o_color = vec4(color, 1.0);
 }

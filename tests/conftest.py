@@ -108,8 +108,14 @@ def scene_options(on: bool, fixed_function: bool):
     model only with ``fixed_function`` (it combines with the others, as the harness compiles it)."""
     from phongpack.model.options import OPTIONS, Features
 
-    return Features(**{o.feature: (fixed_function if o.feature == "fixed_function" else on)
-                       for o in OPTIONS if o.source == "scene"})
+    def value(o):
+        if o.feature == "fixed_function":
+            return fixed_function
+        if o.values:  # a setting: its last value where on (aces, srgb)
+            return o.values[-1] if on else o.values[0]
+        return on
+
+    return Features(**{o.feature: value(o) for o in OPTIONS if o.source == "scene"})
 
 
 def model_options(on: bool):
@@ -122,7 +128,8 @@ def model_options(on: bool):
 def option_scene(variant: str, features, width: int, height: int):
     """A scene that exercises what ``features`` turn on: the fixed-function model and two-sided
     lighting as they say, a point, a directional and a spot light with light types (two point
-    lights without), a reflectivity and the checker environment where a mirror is read."""
+    lights without), a reflectivity and the checker environment where a mirror is read, an
+    [output] stage of exposure 1.5 and the features' tone map and encoding with the output on."""
     from phongpack.model.scene import scene_from_dict
     from phongpack.model.variants import ENVIRONMENT_VARIANTS
 
@@ -133,6 +140,8 @@ def option_scene(variant: str, features, width: int, height: int):
                    {"type": "spot", "position": [0.0, 2.0, 2.0], "direction": [0.0, -1.0, -1.0], "spot_cutoff": 40.0}]
         if features.light_types else [{"position": [2.0, 2.0, 3.0]}, {"position": [-2.0, 1.0, 2.0]}],
     }
+    if features.output:
+        data["output"] = {"exposure": 1.5, "tone_map": features.tone_map, "encoding": features.encoding}
     if features.reflection:
         data["material"] = {"reflectivity": 0.5}
     if features.reflection or variant in ENVIRONMENT_VARIANTS:

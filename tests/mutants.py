@@ -20,21 +20,19 @@ MUTANTS = {
     "normal-matrix-left-out": [("gouraud.vert", "u_normal_matrix * a_normal", "a_normal"),
                                ("phong.vert", "u_normal_matrix * a_normal", "a_normal")],
     "output-scaled-1.003": [("gouraud.frag", "vec4(color, 1.0)", "vec4(1.003 * color, 1.0)"),
-                            ("phong.frag", "vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0)",
-                             "vec4(1.003 * pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0)")],
+                            ("phong.frag", "vec4(color, 1.0)", "vec4(1.003 * color, 1.0)")],
     # Below the over-tolerance share's reach: every pixel off by 0.1% of its value.
     "output-brightened-0.1pct": [("gouraud.frag", "o_color = vec4(color, 1.0);",
                                   "o_color = vec4(color, 1.0);\n    o_color.rgb *= 1.001;"),
-                                 ("phong.frag", "o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);",
-                                  "o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);\n"
-                                  "    o_color.rgb *= 1.001;")],
+                                 ("phong.frag", "o_color = vec4(color, 1.0);",
+                                  "o_color = vec4(color, 1.0);\n    o_color.rgb *= 1.001;")],
     # A few grazing pixels only (about 0.01% of an image): the surface shows just its emission
     # where the view is within 0.6 degrees of tangent.
-    "emission-where-nv-below-0.01": [("phong.frag", "o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);",
+    "emission-where-nv-below-0.01": [("phong.frag", "vec3 color = pp_shade(v_world_position, v_world_normal, pp_surface_material());",
                                       "vec3 n_m = pp_safe_normalize(v_world_normal);\n"
                                       "    vec3 v_m = pp_safe_normalize(u_eye - v_world_position);\n"
-                                      "    o_color = vec4(dot(n_m, v_m) < 0.01 ? u_material_emission\n"
-                                      "                   : pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);")],
+                                      "    vec3 color = dot(n_m, v_m) < 0.01 ? u_material_emission\n"
+                                      "                 : pp_shade(v_world_position, v_world_normal, pp_surface_material());")],
 }
 
 #: The environment optics (chunks/environment.glsl, phong.frag's reflection), one rule broken each.
@@ -85,11 +83,26 @@ LIGHT_MUTANTS = {
 }
 
 
+#: The output stage (chunks/output.glsl, read only with PP_OUTPUT on), each off by about 0.3%
+#: somewhere in its range, or by a typo (the sRGB exponent, the knee). A bug below the check's
+#: absolute gates is out of its reach: the knee's slope 12.89 for 12.92 moves no value by more
+#: than 1e-4 (measured: it passes).
+OUTPUT_MUTANTS = {
+    "exposure-0.3pct": [("chunks/output.glsl", "clamp(c * u_exposure, 0.0, PP_OUTPUT_MAX)",
+                         "clamp(c * u_exposure * 1.003, 0.0, PP_OUTPUT_MAX)")],
+    "reinhard-denominator-0.3pct": [("chunks/output.glsl", "return x / (1.0 + x);", "return x / (1.003 + x);")],
+    "aces-constant-0.3pct": [("chunks/output.glsl", "(x * (2.43 * x + 0.59) + 0.14)", "(x * (2.43 * x + 0.59) + 0.1404)")],
+    "srgb-exponent-2.2": [("chunks/output.glsl", "pow(c, vec3(1.0 / 2.4))", "pow(c, vec3(1.0 / 2.2))")],
+    # The knee a decimal place off (0.031308): a dim picture's darker half takes the line.
+    "srgb-knee-at-0.031308": [("chunks/output.glsl", "greaterThan(c, vec3(0.0031308))", "greaterThan(c, vec3(0.031308))")],
+}
+
+
 def make_mutant(source: Path, target: Path, name: str) -> Path:
-    """Copy ``source`` (a glsl folder) to ``target`` and apply mutant ``name`` (of MUTANTS or
-    OPTICS_MUTANTS or LIGHT_MUTANTS)."""
+    """Copy ``source`` (a glsl folder) to ``target`` and apply mutant ``name`` (of MUTANTS,
+    OPTICS_MUTANTS, LIGHT_MUTANTS or OUTPUT_MUTANTS)."""
     shutil.copytree(source, target)
-    for rel, old, new in {**MUTANTS, **OPTICS_MUTANTS, **LIGHT_MUTANTS}[name]:
+    for rel, old, new in {**MUTANTS, **OPTICS_MUTANTS, **LIGHT_MUTANTS, **OUTPUT_MUTANTS}[name]:
         path = target / rel
         text = path.read_text()
         if text.count(old) != 1:

@@ -44,9 +44,9 @@ def scene_for(variant: str, features: Features):
 
 def test_every_variant_takes_its_option_combinations():
     counts = {v: len(combinations(v)) for v in VARIANTS}
-    # 8 options; gouraud reads no reflection; the fixed-function model takes no emission map or mirror.
-    assert counts == {"gouraud": 64 + 32, "phong": 128 + 32, "blinn-phong": 128 + 32, "mirror": 1, "glass": 1,
-                      "dispersion": 1}
+    # 9 options; gouraud reads no reflection; the fixed-function model takes no emission map or mirror.
+    assert counts == {"gouraud": 2 * (64 + 32), "phong": 2 * (128 + 32), "blinn-phong": 2 * (128 + 32), "mirror": 1,
+                      "glass": 1, "dispersion": 1}
 
 
 @pytest.mark.long  # 838 programs compiled (7 CPU minutes here): the long tier
@@ -84,6 +84,50 @@ def test_an_export_with_every_option_draws_the_packs_pixels(api_renderer, tmp_pa
         loaded, frame = r.resolve(MODELS / "scene.glb", scene_for(variant, spec.features()))
         expected = r.render_frame(loaded, frame, r.program(variant, lights=4, features=spec.features()))
         np.testing.assert_array_equal(r.render_frame(loaded, frame, program), expected)
+
+
+@pytest.mark.parametrize("variant", ["gouraud", "phong", "blinn-phong"])
+def test_an_export_of_each_output_setting_draws_the_packs_pixels(api_renderer, tmp_path, variant):
+    # --option output with each tone map and encoding: the stage compiled in, u_exposure renamed,
+    # bit for bit the pack's variant under the scene's [output]; export --check holds them too.
+    r = api_renderer
+    for tone_map in ("none", "reinhard", "aces"):
+        for encoding in ("linear", "srgb"):
+            spec = ExportSpec(variant, r.api, max_lights=4, options=("output",), renames=(("u_exposure", "exposure"),),
+                              tone_map=tone_map, encoding=encoding)
+            folder = tmp_path / f"{tone_map}-{encoding}"
+            write_export(spec, folder)
+            assert check_export(folder) == []
+            text = (folder / f"{variant}.frag").read_text()
+            body = "\n".join(text.splitlines()[2:])  # below the header, which names the command
+            assert "uniform float exposure;" in body and "u_exposure" not in body
+            assert ("2.51 * x" in body) == (tone_map == "aces") and ("pow(c, vec3(1.0 / 2.4))" in body) == (encoding == "srgb")
+            program, _ = load_program_table(folder / f"{variant}.toml")
+            features = spec.features()
+            assert (features.output, features.tone_map, features.encoding) == (True, tone_map, encoding)
+            loaded, frame = r.resolve(MODELS / "scene.glb", scene_for(variant, features))
+            assert frame.output.tone_map == tone_map and frame.output.encoding == encoding
+            expected = r.render_frame(loaded, frame, r.program(variant, lights=4, features=features))
+            np.testing.assert_array_equal(r.render_frame(loaded, frame, program), expected,
+                                          err_msg=f"{tone_map} {encoding}")
+
+
+def test_the_output_settings_round_trip_through_the_program_table(tmp_path, capsys):
+    folder = tmp_path / "out"
+    assert main(["export", "phong", "--out", str(folder), "--option", "output", "--tone-map", "reinhard",
+                 "--encoding", "srgb"]) == 0
+    header = (folder / "phong.frag").read_text().splitlines()[1]
+    assert header.endswith("export: phongpack export phong --api gl --max-lights 16 --option output "
+                           "--tone-map reinhard --encoding srgb")
+    table = (folder / "phong.toml").read_text()
+    assert 'tone_map = "reinhard"' in table and 'encoding = "srgb"' in table
+    capsys.readouterr()
+    assert main(["export", "--check", str(folder)]) == 0
+    # A hand edit to the curve is a difference, named by its line.
+    frag = folder / "phong.frag"
+    frag.write_text(frag.read_text().replace("return x / (1.0 + x);", "return x / (1.01 + x);"))
+    assert main(["export", "--check", str(folder)]) == 1
+    assert "x / (1.01 + x)" in capsys.readouterr().out
 
 
 def test_a_plain_blinn_phong_export_is_short_and_plain():
@@ -143,6 +187,9 @@ def test_check_says_same_or_names_the_line_that_differs(tmp_path, capsys):
     (["phong", "--rename", "u_eye"], "--rename u_eye: expected OURS=YOURS"),
     (["phong", "--max-lights", "0"], "--max-lights: expected an integer from 1 to 44"),
     (["phong", "--api", "gles", "--max-lights", "39"], "--max-lights: expected an integer from 1 to 38"),
+    (["phong", "--tone-map", "aces"], "--tone-map aces: read only with --option output (the output stage it configures)"),
+    (["phong", "--encoding", "srgb"], "--encoding srgb: read only with --option output"),
+    (["mirror", "--option", "output"], "--option output: mirror shows the environment and takes no option"),
 ])
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, args, message):
     out = tmp_path / "out"

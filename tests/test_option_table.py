@@ -19,7 +19,7 @@ from phongpack.gl import uniforms
 from phongpack.model.frame import resolve_frame
 from phongpack.model.meshes import as_loaded
 from phongpack.model.options import (ENVIRONMENT_UNIT, LIGHTING_SOURCES, OPTION_DEFINES, OPTIONAL_NAMES, OPTIONS,
-                                     SAMPLERS, SURFACE_SOURCES, Features, markdown_table)
+                                     SAMPLERS, SETTINGS, SURFACE_SOURCES, SWITCHES, Features, markdown_table)
 from phongpack.model.program import ENVIRONMENT_ONLY, OUR_ATTRIBUTES, OUR_UNIFORMS, PLAIN_UNIFORMS
 from phongpack.model.variants import LIT_VARIANTS, variant_features
 
@@ -39,7 +39,7 @@ def test_common_glsl_defines_exactly_the_rows():
     assert defined == list(OPTION_DEFINES)
 
 
-@pytest.mark.parametrize("option", OPTIONS, ids=lambda o: o.define)
+@pytest.mark.parametrize("option", SWITCHES, ids=lambda o: o.define)
 def test_a_row_names_what_its_option_declares(renderer, option):
     # On: every name of the row is an active uniform or attribute of each variant that reads
     # the option; off (the plain program): none of them is.
@@ -49,6 +49,27 @@ def test_a_row_names_what_its_option_declares(renderer, option):
         names = set(option.names) - ({"u_environment"} if variant == "gouraud" else set())
         assert names <= on, (variant, names - on)
         assert not names & plain, (variant, names & plain)
+
+
+@pytest.mark.parametrize("setting", list(SETTINGS.values()), ids=lambda o: o.define)
+def test_each_value_of_a_setting_draws_its_own_picture(renderer, setting):
+    # A setting declares no name of its own: each of its values must change what the program
+    # draws (with the option it configures on), and its define is the value's index.
+    from conftest import MODELS
+
+    loaded, frame = renderer.resolve(MODELS / "torus.obj", Scene(width=24, height=20))
+    images = []
+    for index, value in enumerate(setting.values):
+        features = Features(**{setting.setting_of: True, setting.feature: value})
+        assert features.defines()[setting.define] == index
+        program = renderer.program("phong", lights=len(frame.lights), features=features)
+        images.append(renderer.render_frame(loaded, frame, program)[..., :3])
+    for a in range(len(images)):
+        for b in range(a):
+            assert np.abs(images[a] - images[b]).max() > 1e-2, (setting.values[a], setting.values[b])
+    # Off under its option off, whatever the scene asks.
+    assert variant_features("phong", Features(), Material(), Features(**{setting.feature: setting.values[-1]})) \
+        == Features()
 
 
 def test_the_docs_tables_are_the_rows():

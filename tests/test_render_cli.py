@@ -91,8 +91,9 @@ def test_glsl_dir_edits_change_the_output(tmp_path, renderer):
     glsl = tmp_path / "glsl"
     shutil.copytree(GLSL, glsl)
     frag = glsl / "phong.frag"
-    frag.write_text(frag.read_text().replace("vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0)",
-                                             "vec4(0.5 * pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0)"))
+    text = frag.read_text()
+    assert text.count("o_color = vec4(color, 1.0);") == 1
+    frag.write_text(text.replace("o_color = vec4(color, 1.0);", "o_color = vec4(0.5 * color, 1.0);"))
     out = tmp_path / "o.npy"
     code = main(["render", str(MODELS / "sphere_high.obj"), "--size", "16x16", "--glsl-dir", str(glsl), "-o", str(out)])
     assert code == 0
@@ -110,6 +111,7 @@ def test_glsl_dir_edits_change_the_output(tmp_path, renderer):
     ("torus.obj", '[material]\nior = 1.3\n'),
     ("torus.obj", '[environment]\nprocedural = "sky"\nbackground = true\n[material]\nreflectivity = 0.4\n'),
     ("sphere_low.obj", '[model]\nnormals = "flat"\n'),
+    ("torus.obj", '[output]\nexposure = 0.7\ntone_map = "aces"\nencoding = "srgb"\n'),
 ])
 def test_print_scene_writes_a_scene_that_draws_the_same_image(tmp_path, capsys, model, scene):
     # What an app needs to reproduce a harness image: the automatic camera and lights, the model

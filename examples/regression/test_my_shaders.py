@@ -1,4 +1,4 @@
-"""Baseline tests of my shaders (shaders/, a renamed drop-in copy) with the phongpack pytest plugin.
+"""Baseline tests of my shaders (shaders/, my app's export) with the phongpack pytest plugin.
 
 From the repository root (the repository's own pytest runs tests/ only, so name this file):
 
@@ -11,36 +11,33 @@ From the repository root (the repository's own pytest runs tests/ only, so name 
 (pytest-xdist) spreads the tests over two processes. docs/regression.md describes each.
 """
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
 from phongpack import load_scene
-from phongpack.model.program import Interface
+from phongpack.model.scene import Output
 
 HERE = Path(__file__).resolve().parent
 MODELS = HERE.parents[1] / "models"
-SHADERS = HERE / "shaders"
-#: Our uniform names -> the ones my shaders use (cases.toml's [program.uniforms]).
-MY_NAMES = Interface(uniforms={"u_eye": "uCameraPos", "u_light_count": "uNumLights"})
+SHADERS = HERE / "shaders"  # each VARIANT.toml: the files, their API and my names, from the export
 
 
 @pytest.mark.parametrize("model", ["torus", "sphere_high"])
 @pytest.mark.parametrize("variant", ["gouraud", "phong", "blinn-phong"])
 def test_my_shaders(phongpack_renderer, phongpack_baseline, model, variant):
     scene = load_scene(HERE / "scene.toml").with_size(96, 72)
-    image = phongpack_renderer.render(MODELS / f"{model}.obj", scene,
-                                      vertex=SHADERS / f"{variant}.vert", fragment=SHADERS / f"{variant}.frag",
-                                      interface=MY_NAMES, uniforms={"uExposure": 1.0})
+    image = phongpack_renderer.render(MODELS / f"{model}.obj", scene, program=SHADERS / f"{variant}.toml")
     phongpack_baseline.check(f"pytest-{model}-{variant}", image)
 
 
 def test_exposure_scales_the_image(phongpack_renderer):
-    """My own uniform does what I mean: exposure 2 doubles every channel of the lit pixels."""
+    """My exposure does what I mean: exposure 2 doubles every channel of the lit pixels."""
     scene = load_scene(HERE / "scene.toml").with_size(48, 36)
-    files = dict(vertex=SHADERS / "phong.vert", fragment=SHADERS / "phong.frag", interface=MY_NAMES)
-    one = phongpack_renderer.render(MODELS / "torus.obj", scene, uniforms={"uExposure": 1.0}, **files)
-    two = phongpack_renderer.render(MODELS / "torus.obj", scene, uniforms={"uExposure": 2.0}, **files)
+    program = SHADERS / "phong.toml"
+    one = phongpack_renderer.render(MODELS / "torus.obj", replace(scene, output=Output(exposure=1.0)), program=program)
+    two = phongpack_renderer.render(MODELS / "torus.obj", replace(scene, output=Output(exposure=2.0)), program=program)
     lit = one[..., 3] > 0
     assert lit.sum() > 100
     assert abs(two[lit, :3] - 2.0 * one[lit, :3]).max() < 1e-5

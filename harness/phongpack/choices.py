@@ -13,3 +13,6 @@ UP_AXES = ("auto", "y", "z")
 SPECULARS = ("phong", "blinn")
 #: Where a check's visibility comes from.
 VISIBILITY_SOURCES = ("gpu", "raycast")
+#: The output stage's tone maps (``[output] tone_map``) and framebuffer encodings (``encoding``).
+TONE_MAPS = ("none", "reinhard", "aces")
+ENCODINGS = ("linear", "srgb")

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import NoReturn, Sequence
 
 from . import __version__
-from .choices import APIS, BACKENDS, NORMALS, SPECULARS, UP_AXES, VISIBILITY_SOURCES
+from .choices import APIS, BACKENDS, ENCODINGS, NORMALS, SPECULARS, TONE_MAPS, UP_AXES, VISIBILITY_SOURCES
 from .errors import PhongpackError, spell
 from .model.options import EXPORT_OPTION_NAMES
 from .model.variants import DEFAULT_MAX_LIGHTS, VARIANTS  # pure Python: --help loads no GL or NumPy
@@ -244,6 +244,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="turn an option on (repeat): " + ", ".join(EXPORT_OPTION_NAMES))
     export.add_argument("--rename", action="append", default=[], metavar="OURS=YOURS",
                         help="your name for one of our uniforms or attributes (repeat)")
+    export.add_argument("--tone-map", choices=TONE_MAPS, default="none",
+                        help="with --option output: the tone map compiled in (default none)")
+    export.add_argument("--encoding", choices=ENCODINGS, default="linear",
+                        help="with --option output: linear (default) or srgb, for a framebuffer that is not sRGB")
     export.add_argument("--overwrite", action="store_true", help="replace the files of an earlier export")
     export.add_argument("--check", type=Path, metavar="DIR",
                         help="say whether DIR's export is what this version writes for what its program table records")
@@ -342,6 +346,9 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     check_output(args.output, overwrite=args.overwrite)
     scene, loaded = load_inputs(args)
+    if args.srgb and scene.output.encoding == "srgb":
+        raise PhongpackError('--srgb: the scene\'s [output] encoding = "srgb" encodes the image already; '
+                             "drop --srgb (or the scene's encoding)")
     spec = program_spec(args, args.shading)
     with make_renderer(args) as renderer:
         loaded, frame = renderer.resolve(loaded, scene)
@@ -630,9 +637,12 @@ def cmd_export(args: argparse.Namespace) -> int:
         if not sep or not ours or not yours:
             raise PhongpackError(f"--rename {item}: expected OURS=YOURS, e.g. u_eye=cameraPosition")
         renames.append((ours, yours))
-    spec = ExportSpec(args.shading, args.api, args.max_lights, tuple(args.option), tuple(renames))
+    spec = ExportSpec(args.shading, args.api, args.max_lights, tuple(args.option), tuple(renames),
+                      tone_map=args.tone_map, encoding=args.encoding)
     words = ["phongpack", "export", spec.shading, "--api", spec.api, "--max-lights", str(spec.max_lights)]
     words += [w for name in spec.options for w in ("--option", name)]
+    words += [w for flag, value, off in (("--tone-map", spec.tone_map, "none"), ("--encoding", spec.encoding, "linear"))
+              if value != off for w in (flag, value)]
     words += [w for ours, yours in spec.renames for w in ("--rename", f"{ours}={yours}")]
     for path in write_export(spec, args.out, overwrite=args.overwrite, command=shlex.join(words)):
         print(path)

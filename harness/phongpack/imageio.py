@@ -70,7 +70,8 @@ def check_name_length(path: Path) -> None:
 
 
 def linear_to_srgb(rgb: np.ndarray) -> np.ndarray:
-    """The sRGB transfer function on linear values in [0, 1]; any shape."""
+    """The sRGB transfer function on linear values >= 0 (IEC 61966-2-1; any shape): 12.92 c up to
+    0.0031308, 1.055 c^(1/2.4) - 0.055 above (the output stage's encoding too)."""
     return np.where(rgb <= 0.0031308, rgb * 12.92, 1.055 * np.power(np.maximum(rgb, 0.0031308), 1 / 2.4) - 0.055)
 
 

@@ -71,6 +71,21 @@ precision highp samplerCube;
 #define PP_TWO_SIDED 0
 #endif
 
+// The output stage (docs/equation.md): what the app does to the lit colour before writing it.
+// Off, the fragment writes the lit colour itself (unclamped linear RGB).
+// #define PP_OUTPUT 1  // u_exposure, then the tone map and the encoding below (fragment stage)
+#ifndef PP_OUTPUT
+#define PP_OUTPUT 0
+#endif
+// #define PP_TONE_MAP 1  // with PP_OUTPUT: 0 none, 1 Reinhard, 2 ACES (Narkowicz's fit)
+#ifndef PP_TONE_MAP
+#define PP_TONE_MAP 0
+#endif
+// #define PP_ENCODING 1  // with PP_OUTPUT: 0 linear, 1 the sRGB transfer function
+#ifndef PP_ENCODING
+#define PP_ENCODING 0
+#endif
+
 // 1 when any map is sampled: the program then reads a_texcoord (location 2).
 #define PP_ANY_MAP (PP_DIFFUSE_MAP || PP_SPECULAR_MAP || PP_EMISSION_MAP)
 
@@ -394,13 +409,57 @@ vec3 pp_dispersion(vec3 n, vec3 v, vec3 ior) {
                 pp_glass_with(n, v, ior.b, reflected).b);
 }
 // end chunks/environment.glsl
+// begin chunks/output.glsl
+// output.glsl: the output stage (docs/equation.md, "The output stage"), applied to the lit
+// colour last: c_out = encode(tone_map(clamp(e c, 0, PP_OUTPUT_MAX))), per channel.
+// Twin in harness/phongpack/reference/output.py; keep them in sync.
+#if PP_OUTPUT
+uniform float u_exposure;  // e: the lit colour's factor, > 0
+
+// The largest value passed on (half float's largest): the tone maps' products stay finite.
+const float PP_OUTPUT_MAX = 65504.0;
+
+// The tone map of x >= 0.
+vec3 pp_tone_map(vec3 x) {
+#if PP_TONE_MAP == 1
+    return x / (1.0 + x);  // Reinhard
+#elif PP_TONE_MAP == 2
+    // ACES: Krzysztof Narkowicz's fit of the filmic curve (2016), clamped to [0, 1]
+    return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
+#else
+    return x;  // none
+#endif
+}
+
+// The framebuffer encoding of c >= 0.
+vec3 pp_encode(vec3 c) {
+#if PP_ENCODING == 1
+    // The sRGB transfer function, for an app writing to an 8-bit framebuffer that is not sRGB
+    // (an sRGB framebuffer encodes by itself): 12.92 c up to 0.0031308, 1.055 c^(1/2.4) - 0.055 above.
+    return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, greaterThan(c, vec3(0.0031308)));
+#else
+    return c;  // linear
+#endif
+}
+
+// The colour the fragment writes for the lit colour c: exposed, clamped to [0, PP_OUTPUT_MAX]
+// (a value below 0 is 0), tone mapped, encoded.
+vec3 pp_output(vec3 c) {
+    return pp_encode(pp_tone_map(clamp(c * u_exposure, 0.0, PP_OUTPUT_MAX)));
+}
+#endif
+// end chunks/output.glsl
 
 in vec3 v_world_position;               // p
 in vec3 v_world_normal;                 // interpolated normal, renormalised by pp_shade
 #if PP_VERTEX_COLOR
 in vec3 v_vertex_color;                 // C, interpolated
 #endif
+#if PP_OUTPUT
+layout(location = 0) out vec4 o_color;  // the output stage's colour (pp_output), alpha 1
+#else
 layout(location = 0) out vec4 o_color;  // unclamped linear RGB, alpha 1 on the surface
+#endif
 
 // The material at this fragment: the uniforms (with PP_TWO_SIDED, the back material on a back
 // face), times the vertex colour and the maps that are on (PP_VERTEX_COLOR, PP_DIFFUSE_MAP,
@@ -454,17 +513,20 @@ void main() {
 #if PP_SPECULAR_MAP
     secondary *= texture(u_specular_map, v_texcoord).rgb;
 #endif
-    o_color = vec4(primary + secondary, 1.0);
+    vec3 color = primary + secondary;
 #elif PP_REFLECTION
     vec3 lit = pp_shade(v_world_position, pp_lit_normal(), pp_surface_material());
     vec3 n = pp_facing_normal(pp_safe_normalize(v_world_normal));
     vec3 v = pp_safe_normalize(u_eye - v_world_position);
     float rho = u_material_reflectivity;
     vec3 color = lit * (1.0 - rho) + pp_mirror(n, v) * rho;
-    o_color = vec4(color, 1.0);
 #elif PP_TWO_SIDED
-    o_color = vec4(pp_shade(v_world_position, pp_lit_normal(), pp_surface_material()), 1.0);
+    vec3 color = pp_shade(v_world_position, pp_lit_normal(), pp_surface_material());
 #else
-    o_color = vec4(pp_shade(v_world_position, v_world_normal, pp_surface_material()), 1.0);
+    vec3 color = pp_shade(v_world_position, v_world_normal, pp_surface_material());
 #endif
+#if PP_OUTPUT
+    color = pp_output(color);
+#endif
+    o_color = vec4(color, 1.0);
 }

@@ -53,6 +53,21 @@ precision highp samplerCube;
 #define PP_TWO_SIDED 0
 #endif
 
+// The output stage (docs/equation.md): what the app does to the lit colour before writing it.
+// Off, the fragment writes the lit colour itself (unclamped linear RGB).
+// #define PP_OUTPUT 1  // u_exposure, then the tone map and the encoding below (fragment stage)
+#ifndef PP_OUTPUT
+#define PP_OUTPUT 0
+#endif
+// #define PP_TONE_MAP 1  // with PP_OUTPUT: 0 none, 1 Reinhard, 2 ACES (Narkowicz's fit)
+#ifndef PP_TONE_MAP
+#define PP_TONE_MAP 0
+#endif
+// #define PP_ENCODING 1  // with PP_OUTPUT: 0 linear, 1 the sRGB transfer function
+#ifndef PP_ENCODING
+#define PP_ENCODING 0
+#endif
+
 // 1 when any map is sampled: the program then reads a_texcoord (location 2).
 #define PP_ANY_MAP (PP_DIFFUSE_MAP || PP_SPECULAR_MAP || PP_EMISSION_MAP)
 

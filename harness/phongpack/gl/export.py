@@ -19,13 +19,13 @@ from pathlib import Path
 from .. import __version__
 from ..choices import APIS
 from ..errors import PhongpackError, opt
-from ..model.options import OPTIONS, Features, Option
+from ..model.options import OPTIONS, SETTINGS, Features, Option
 from ..model.program import OUR_ATTRIBUTES, OUR_UNIFORMS
 from ..model.variants import DEFAULT_MAX_LIGHTS, ENVIRONMENT_VARIANTS, VARIANTS, variant_defines
 from .fold import fold
 
 #: The export's option names (``--option``): each row's feature, spelled with hyphens.
-EXPORT_OPTIONS: dict[str, Option] = {o.feature.replace("_", "-"): o for o in OPTIONS}
+EXPORT_OPTIONS: dict[str, Option] = {o.feature.replace("_", "-"): o for o in OPTIONS if not o.values}
 #: Components of the uniform storage every GL 3.3 / GLES 3.0 implementation must give the vertex
 #: and fragment stages (GL: 1024 each; ES: 256 and 224 vec4s), less the rest of the interface.
 GUARANTEED_COMPONENTS = {"gl": 1024, "gles": 224 * 4}
@@ -76,6 +76,8 @@ class ExportSpec:
     max_lights: int = DEFAULT_MAX_LIGHTS
     options: tuple[str, ...] = ()
     renames: tuple[tuple[str, str], ...] = ()
+    tone_map: str = "none"  # with the output option: its tone map (TONE_MAPS)
+    encoding: str = "linear"  # with the output option: its encoding (ENCODINGS)
 
     def features(self) -> Features:
         """The options as :class:`~phongpack.model.options.Features`, after checking each fits the variant."""
@@ -98,6 +100,15 @@ class ExportSpec:
             if option.variants is not None and self.shading not in option.variants:
                 raise PhongpackError(f"{opt('option')} {name}: read only by {', '.join(option.variants)}, not {self.shading}")
             on[option.feature] = True
+        for feature, value in (("tone_map", self.tone_map), ("encoding", self.encoding)):
+            setting = SETTINGS[feature]
+            if value not in setting.values:
+                raise PhongpackError(f"{opt(feature)}: expected one of {', '.join(setting.values)}; got {value!r}")
+            if value != setting.off:
+                if not on.get(setting.setting_of):
+                    raise PhongpackError(f"{opt(feature, value)}: read only with {opt('option', 'output')} (the "
+                                         "output stage it configures)")
+                on[feature] = value
         for name in self.options:
             option = EXPORT_OPTIONS[name]
             against = [other for other in option.not_with if on.get(other)]
@@ -109,7 +120,10 @@ class ExportSpec:
     def describe(self) -> str:
         """The spec in words, for a header when no command line made it."""
         parts = [self.shading, f"api {self.api}", f"max_lights {self.max_lights}"]
-        parts += [f"option {name}" for name in self.options] + [f"rename {o}={y}" for o, y in self.renames]
+        parts += [f"option {name}" for name in self.options]
+        parts += [f"{k.replace('_', ' ')} {v}" for k, v in (("tone_map", self.tone_map), ("encoding", self.encoding))
+                  if v != SETTINGS[k].off]
+        parts += [f"rename {o}={y}" for o, y in self.renames]
         return ", ".join(parts)
 
 
@@ -156,7 +170,7 @@ def _strip_functions(text: str) -> str:
 def _decided(features: Features) -> re.Pattern:
     """The macros a comment no longer describes in an export of ``features``: the options left
     off, and the pack's own switches (what a comment says of an option that is on stays true)."""
-    off = [o.define[3:] for o in OPTIONS if not getattr(features, o.feature)]
+    off = [o.define[3:] for o in OPTIONS if o.values or not getattr(features, o.feature)]
     return re.compile(r"\bPP_(?:X|ANY_MAP|SPECULAR_BLINN|OPTICS" + "".join("|" + name for name in off) + r")\b")
 
 
@@ -324,7 +338,8 @@ def program_table(spec: ExportSpec, command: str | None = None) -> str:
              f'shading = "{spec.shading}"', f'api = "{spec.api}"', "", "[uniforms]"]
     lines += [f'{o} = "{y}"' for o, y in uniforms] + ["", "[attributes]"] + [f'{o} = "{y}"' for o, y in attributes]
     lines += ["", "[export]", f'version = "{__version__}"', f"max_lights = {spec.max_lights}",
-              f"options = [{quoted}]", f"renames = [{renames}]"]
+              f"options = [{quoted}]", f'tone_map = "{spec.tone_map}"', f'encoding = "{spec.encoding}"',
+              f"renames = [{renames}]"]
     return "\n".join(lines) + "\n"
 
 
@@ -373,7 +388,8 @@ def _spec_of(table: Path) -> tuple[ExportSpec, str]:
         record = data["export"]
         spec = ExportSpec(str(data["shading"]), str(data["api"]), int(record["max_lights"]),
                           tuple(str(o) for o in record["options"]),
-                          tuple((str(o), str(y)) for o, y in record["renames"]))
+                          tuple((str(o), str(y)) for o, y in record["renames"]),
+                          str(record.get("tone_map", "none")), str(record.get("encoding", "linear")))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, KeyError, TypeError, ValueError) as exc:
         raise PhongpackError(f"{table}: not the program table of an export ({type(exc).__name__}: {exc})") from None
     return spec, str(record.get("version", "?"))

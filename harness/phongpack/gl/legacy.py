@@ -281,11 +281,14 @@ def fixed_function_context(backend: str = "auto") -> tuple[Any, _GL]:
 
 def check_fixed_function(loaded: LoadedMesh, frame: Frame) -> None:
     """Refuse, with one PhongpackError naming the field, what OpenGL's fixed function cannot draw
-    as the fixed-function model does: not that model, more than 8 lights, a smooth spot cone, a
-    specular map, and vertex colours where GL_COLOR_MATERIAL cannot stand for them."""
+    as the fixed-function model does: not that model, an output stage, more than 8 lights, a smooth
+    spot cone, a specular map, and vertex colours where GL_COLOR_MATERIAL cannot stand for them."""
     if not frame.lighting.fixed_function:
         raise PhongpackError(f'lighting.model: OpenGL\'s fixed function draws the "fixed-function" model; '
                              f'the scene has {frame.lighting.model!r}')
+    if not frame.output.identity:
+        raise PhongpackError("output: OpenGL's fixed function has no output stage (exposure, tone map, "
+                             "encoding); remove [output]")
     if len(frame.lights) > FIXED_FUNCTION_LIGHTS:
         raise PhongpackError(f"lights: {len(frame.lights)} lights given; OpenGL's fixed function has "
                              f"{FIXED_FUNCTION_LIGHTS} (GL_MAX_LIGHTS)")

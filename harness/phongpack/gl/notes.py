@@ -2,14 +2,14 @@
 
 Notes are not errors: a user's program may leave out what its app never needs. Each says what
 was drawn without, that the oracle draws it, and which option turns it on. The texts of the
-option notes come from the rows of :data:`~phongpack.model.options.OPTIONS`.
+option notes come from the rows of :data:`~phongpack.model.options.OPTIONS` (its switches).
 """
 
 from __future__ import annotations
 
 from collections.abc import Collection
 
-from ..model.options import OPTIONS, Option
+from ..model.options import SWITCHES, Option
 from ..model.program import Interface, expected_names
 from ..model.variants import ENVIRONMENT_VARIANTS
 from .drawing import Drawing
@@ -47,22 +47,22 @@ def option_notes(drawing: Drawing) -> list[str]:
     lacking: dict[str, Option] = {}
     extra: dict[str, Option] = {}
     for members, wanted in zip(drawing.members, drawing.wanted):
-        for option in OPTIONS:
+        for option in SWITCHES:  # a setting (the tone map) shows in no name a program declares
             if getattr(wanted, option.feature) and not _reads(option, members, interface):
                 lacking[option.define] = option
             elif option.scene_off and not getattr(wanted, option.feature) and _reads(option, members, interface):
                 extra[option.define] = option
     notes = []
-    surface = [o for o in OPTIONS if o.define in lacking and o.source != "scene"]
+    surface = [o for o in SWITCHES if o.define in lacking and o.source != "scene"]
     if surface:
         notes.append(f"{label} reads no {' and no '.join(o.probe for o in surface)}, but the model has "
                      f"{' and '.join(o.wanted for o in surface)}: drawn without, while the oracle draws them "
                      f"(turn on {', '.join(o.define for o in surface)} in both files)")
-    for o in OPTIONS:
+    for o in SWITCHES:
         if o.define in lacking and o.source == "scene":
             notes.append(f"{label} reads no {o.probe}, but the scene has {o.wanted}: drawn without, while the "
                          f"oracle draws them (turn on {o.define} in both files)")
-    for o in OPTIONS:
+    for o in SWITCHES:
         if o.define in extra:
             notes.append(f"{label} has {o.define} on (it reads {o.probe}), but the scene has {o.scene_off}: drawn "
                          f"with it, while the oracle draws without (set the scene key, or turn {o.define} "

@@ -454,7 +454,7 @@ class Renderer:
         (then each primitive gets the variant with the options it needs, :meth:`programs_for`;
         the spec's interface and uniforms apply unless given here).
         """
-        lighting = lighting_features(frame.lights, frame.lighting)
+        lighting = lighting_features(frame.lights, frame.lighting, frame.output)
         shading = program.shading if isinstance(program, ProgramSpec) else None
         # What each primitive needs, worked out once a frame: it picks the variant's programs and
         # goes into the record.

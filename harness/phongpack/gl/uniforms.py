@@ -35,7 +35,7 @@ def _vec(values: Any) -> bytes:
 
 
 def frame_values(frame: Frame, capacity: int) -> dict[str, bytes]:
-    """The frame's view, projection, eye and lights, the light arrays padded to ``capacity``
+    """The frame's view, projection, eye, lights and exposure, the light arrays padded to ``capacity``
     (the program's MAX_LIGHTS; the caller checks that the lights fit)."""
     count = len(frame.lights)
 
@@ -55,6 +55,7 @@ def frame_values(frame: Frame, capacity: int) -> dict[str, bytes]:
         "u_light_attenuation": array("attenuation"), "u_light_type": types.tobytes(),
         "u_light_direction": array("axis"), "u_light_spot": array("cone"),
         "u_light_model_ambient": _vec(frame.lighting.ambient), "u_viewer": _vec(frame.viewer),
+        "u_exposure": np.float32(frame.output.exposure).tobytes(),
     }
 
 

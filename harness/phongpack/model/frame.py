@@ -13,8 +13,8 @@ import numpy as np
 from .camera import look_at, normal_matrix, perspective, resolve_view
 from ..errors import SceneError, opt
 from .meshes import LoadedMesh, suspicious
-from .scene import (BACK_MATERIAL_KEYS, DEFAULT_ENVIRONMENT, DEFAULT_LIGHTING, GL_EXPONENT_MAX, MATERIAL_KEYS, Camera,
-                    Environment, Light, Lighting, Material, Scene)
+from .scene import (BACK_MATERIAL_KEYS, DEFAULT_ENVIRONMENT, DEFAULT_LIGHTING, DEFAULT_OUTPUT, GL_EXPONENT_MAX,
+                    MATERIAL_KEYS, Camera, Environment, Light, Lighting, Material, Output, Scene)
 
 
 @dataclass(frozen=True)
@@ -36,6 +36,7 @@ class Frame:
     lighting: Lighting = DEFAULT_LIGHTING  # the equation and its model-wide settings
     # One per material: what back faces are lit with under two-sided lighting (None: one-sided).
     back_materials: tuple[Material, ...] | None = None
+    output: Output = DEFAULT_OUTPUT  # what the lit programs do to the colour before they write it
 
     def back_material(self, index: int) -> Material:
         """The material back faces of material ``index`` are lit with (the front one when one-sided)."""
@@ -72,6 +73,11 @@ def lighting_summary(frame: Frame) -> str:
         text += ", fixed-function" + (" local viewer" if frame.lighting.local_viewer else "")
     if frame.lighting.two_sided:
         text += ", two-sided"
+    if not frame.output.identity:
+        out = frame.output
+        text += ", output " + " ".join(part for part in (f"exposure {out.exposure:g}" if out.exposure != 1.0 else "",
+                                                          out.tone_map if out.tone_map != "none" else "",
+                                                          out.encoding if out.encoding != "linear" else "") if part)
     return text
 
 
@@ -165,6 +171,7 @@ def resolve_frame(loaded: LoadedMesh, scene: Scene, max_lights: int) -> Frame:
         environment=scene.environment or DEFAULT_ENVIRONMENT,
         lighting=scene.lighting,
         back_materials=back_materials,
+        output=scene.output,
     )
 
 

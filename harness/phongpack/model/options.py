@@ -19,6 +19,8 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from ..choices import ENCODINGS, TONE_MAPS
+
 #: The texture unit of u_environment (the environment variants and PP_REFLECTION).
 ENVIRONMENT_UNIT = 3
 
@@ -29,7 +31,11 @@ class Option:
 
     ``source`` says what turns it on: ``"model"`` (a primitive of the model file, ``when(prim,
     material)``), ``"material"`` (the frame's resolved material, ``when(material)``) or
-    ``"scene"`` (the frame's lights and lighting, ``when(lights, lighting)``).
+    ``"scene"`` (the frame's lights, lighting and output stage, ``when(lights, lighting, output)``).
+
+    Most options are on or off. A row with ``values`` is a setting of the option named by
+    ``setting_of``: its define is the index of one of the values (``#define PP_TONE_MAP 2`` for
+    "aces"), its Features field the value's name, read only with that option on.
     """
 
     define: str  # the #define of glsl/chunks/common.glsl
@@ -46,6 +52,17 @@ class Option:
     map: str = ""  # the Material attribute holding its map
     variants: tuple[str, ...] | None = None  # the lit variants that read it (None: all of them)
     not_with: tuple[str, ...] = ()  # Features under which it stays off
+    values: tuple[str, ...] = ()  # a setting's names, its define's 0, 1, ... (the first: the default)
+    setting_of: str = ""  # the feature whose stage this setting configures
+
+    @property
+    def off(self) -> "bool | str":
+        """The Features value of the option off (a setting: its first value)."""
+        return self.values[0] if self.values else False
+
+    def define_value(self, value: "bool | str") -> int:
+        """The define's value for a Features value."""
+        return self.values.index(value) if self.values else int(value)
 
     @property
     def probe(self) -> str:
@@ -80,7 +97,7 @@ OPTIONS: tuple[Option, ...] = (
            "a material reflectivity above 0",
            "a material reflectivity above 0 (`material.reflectivity`), in `phong` and `blinn-phong`; never under "
            "PP_FIXED_FUNCTION", unit=ENVIRONMENT_UNIT, variants=("phong", "blinn-phong"), not_with=("fixed_function",)),
-    Option("PP_LIGHT_TYPES", "light_types", "scene", lambda lights, lighting: any(light.kind != "point" for light in lights),
+    Option("PP_LIGHT_TYPES", "light_types", "scene", lambda lights, lighting, output: any(light.kind != "point" for light in lights),
            ("u_light_type", "u_light_direction", "u_light_spot"),
            "`u_light_type`, `u_light_direction`, `u_light_spot`",
            "light i is a point (0), directional (1) or spot (2) light by `u_light_type[i]`: its l_i and falloff are "
@@ -88,7 +105,7 @@ OPTIONS: tuple[Option, ...] = (
            "directional or spot lights",
            "some light is not a point light (`[[lights]] type = \"directional\"` or `\"spot\"`; a spot with "
            "`spot_cutoff = 180` is a point light), so a scene of point lights draws the plain program"),
-    Option("PP_FIXED_FUNCTION", "fixed_function", "scene", lambda lights, lighting: lighting.fixed_function,
+    Option("PP_FIXED_FUNCTION", "fixed_function", "scene", lambda lights, lighting, output: lighting.fixed_function,
            ("u_viewer", "u_light_model_ambient"), "`u_light_model_ambient`, `u_viewer`; no longer `u_eye`",
            "OpenGL 1.x's equation, the [fixed-function model](equation.md#two-models-seed-and-fixed-function): "
            "global ambient, per-light ambient attenuated and spotted, the viewer from `u_viewer`, the colour clamped "
@@ -96,7 +113,7 @@ OPTIONS: tuple[Option, ...] = (
            "(`u_emission_map` is not read even with `PP_EMISSION_MAP` on)",
            'lighting.model = "fixed-function"', '`[lighting] model = "fixed-function"`',
            scene_off='lighting.model = "seed"'),
-    Option("PP_TWO_SIDED", "two_sided", "scene", lambda lights, lighting: lighting.two_sided,
+    Option("PP_TWO_SIDED", "two_sided", "scene", lambda lights, lighting, output: lighting.two_sided,
            ("u_back_material_diffuse", "u_back_material_ambient", "u_back_material_specular",
             "u_back_material_shininess", "u_back_material_emission"),
            "`u_back_material_ambient`, `_diffuse`, `_specular`, `_shininess`, `_emission`",
@@ -104,10 +121,30 @@ OPTIONS: tuple[Option, ...] = (
            "−n and the back material; `gouraud` lights each vertex for both sides and passes the back colour on "
            "(`v_back_color`, or `v_back_ambient_diffuse` and `v_back_specular` with a map)",
            "lighting.two_sided = true", "`[lighting] two_sided = true`", scene_off="lighting.two_sided = false"),
+    Option("PP_OUTPUT", "output", "scene", lambda lights, lighting, output: not output.identity, ("u_exposure",),
+           "`u_exposure` e; `PP_TONE_MAP` and `PP_ENCODING`",
+           "the [output stage](equation.md#the-output-stage): the fragment writes encode(tone_map(clamp(e c, 0, "
+           "65504))) of its lit colour c; `gouraud`, `phong` and `blinn-phong` (the environment variants write "
+           "what they see)", "an output stage ([output])",
+           "an `[output]` table that changes something (an exposure other than 1, a tone map, sRGB encoding)",
+           scene_off="no [output] stage", variants=("gouraud", "phong", "blinn-phong")),
+    Option("PP_TONE_MAP", "tone_map", "scene",
+           lambda lights, lighting, output: "none" if output.identity else output.tone_map, (),
+           "nothing more", "with `PP_OUTPUT`, the tone map: 0 none, 1 Reinhard x / (1 + x), 2 ACES (Narkowicz's fit)",
+           "a tone map", "`[output] tone_map = \"reinhard\"` (1) or `\"aces\"` (2)",
+           variants=("gouraud", "phong", "blinn-phong"), values=TONE_MAPS, setting_of="output"),
+    Option("PP_ENCODING", "encoding", "scene",
+           lambda lights, lighting, output: "linear" if output.identity else output.encoding, (),
+           "nothing more", "with `PP_OUTPUT`, the framebuffer encoding: 0 linear, 1 the sRGB transfer function",
+           "sRGB encoding", "`[output] encoding = \"srgb\"` (1)",
+           variants=("gouraud", "phong", "blinn-phong"), values=ENCODINGS, setting_of="output"),
 )
 
-#: The options' names where a user names them (``phongpack export --option``): the feature with hyphens.
-EXPORT_OPTION_NAMES: tuple[str, ...] = tuple(o.feature.replace("_", "-") for o in OPTIONS)
+#: The options' names where a user names them (``phongpack export --option``): the feature with
+#: hyphens (a setting has a flag of its own, ``--tone-map``).
+EXPORT_OPTION_NAMES: tuple[str, ...] = tuple(o.feature.replace("_", "-") for o in OPTIONS if not o.values)
+#: The settings, by feature (tone_map, encoding).
+SETTINGS: dict[str, Option] = {o.feature: o for o in OPTIONS if o.values}
 #: The option defines, in table order.
 OPTION_DEFINES: tuple[str, ...] = tuple(o.define for o in OPTIONS)
 #: Sampler uniform -> (texture unit, the Material attribute holding its map), for the map options.
@@ -115,6 +152,8 @@ SAMPLERS: dict[str, tuple[int, str]] = {o.probe: (o.unit, o.map) for o in OPTION
 #: Ours that only a program with some option on declares: a program without them simply has
 #: the option off, which is worth no note.
 OPTIONAL_NAMES: tuple[str, ...] = tuple(dict.fromkeys(n for o in OPTIONS for n in o.names))
+#: The on-or-off options (the rows a linked program's names show; a setting shows in none).
+SWITCHES: tuple[Option, ...] = tuple(o for o in OPTIONS if not o.values)
 #: Ours that only a program with a scene (lighting) option on declares.
 LIGHTING_OPTION_NAMES: tuple[str, ...] = tuple(dict.fromkeys(n for o in OPTIONS if o.source == "scene"
                                                              for n in o.names))
@@ -126,15 +165,17 @@ def _any_map(self: Any) -> bool:
 
 
 def _defines(self: Any) -> dict[str, int]:
-    """The option defines, 0 or 1 each, in table order."""
-    return {o.define: int(getattr(self, o.feature)) for o in OPTIONS}
+    """The option defines in table order: 0 or 1 each, a setting its value's index."""
+    return {o.define: o.define_value(getattr(self, o.feature)) for o in OPTIONS}
 
 
-#: Which options a primitive's program is compiled with, one boolean field per row of
-#: :data:`OPTIONS` (``Features(diffuse_map=True)``), in table order; hashable, so programs are
-#: cached by it.
+#: Which options a primitive's program is compiled with, one field per row of :data:`OPTIONS`
+#: (``Features(diffuse_map=True)``; a setting's field holds its value's name,
+#: ``Features(output=True, tone_map="aces")``), in table order; hashable, so programs are cached
+#: by it.
 Features = dataclasses.make_dataclass(
-    "Features", [(o.feature, bool, dataclasses.field(default=False)) for o in OPTIONS], frozen=True,
+    "Features", [(o.feature, str if o.values else bool, dataclasses.field(default=o.off)) for o in OPTIONS],
+    frozen=True,
     namespace={"any_map": property(_any_map), "defines": _defines,
                "__doc__": "Which options a primitive's program is compiled with (docs/shaders.md): "
                           + "; ".join(f"``{o.feature}``: {o.define}" for o in OPTIONS) + "."})
@@ -147,10 +188,13 @@ def model_features(prim: Any, material: Any) -> "Features":
     return Features(**{o.feature: o.when(prim, material) for o in OPTIONS if o.source == "model"})
 
 
-def scene_features(lights: Any, lighting: Any) -> "Features":
-    """The options a frame's lights and :class:`~phongpack.model.scene.Lighting` need
-    (``source == "scene"``), the same for every primitive."""
-    return Features(**{o.feature: o.when(lights, lighting) for o in OPTIONS if o.source == "scene"})
+def scene_features(lights: Any, lighting: Any, output: Any = None) -> "Features":
+    """The options a frame's lights, :class:`~phongpack.model.scene.Lighting` and
+    :class:`~phongpack.model.scene.Output` (None: no output stage) need (``source == "scene"``),
+    the same for every primitive."""
+    if output is None:
+        from .scene import DEFAULT_OUTPUT as output
+    return Features(**{o.feature: o.when(lights, lighting, output) for o in OPTIONS if o.source == "scene"})
 
 
 def draw_features(lit: bool, shading: str | None, mesh: "Features", material: Any, lighting: "Features") -> "Features":
@@ -160,7 +204,7 @@ def draw_features(lit: bool, shading: str | None, mesh: "Features", material: An
     off under an option of its ``not_with``."""
     if not lit:
         return Features()
-    on: dict[str, bool] = {}
+    on: dict[str, Any] = {}
     for o in OPTIONS:
         if o.source == "model":
             value = getattr(mesh, o.feature)
@@ -168,10 +212,11 @@ def draw_features(lit: bool, shading: str | None, mesh: "Features", material: An
             value = o.when(material)
         else:
             value = getattr(lighting, o.feature)
-        on[o.feature] = bool(value) and (o.variants is None or shading in o.variants)
+        value = value if o.values else bool(value)
+        on[o.feature] = value if o.variants is None or shading in o.variants else o.off
     for o in OPTIONS:
-        if any(on[other] for other in o.not_with):
-            on[o.feature] = False
+        if any(on[other] for other in o.not_with) or (o.setting_of and not on[o.setting_of]):
+            on[o.feature] = o.off
     return Features(**on)
 
 

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ..choices import NORMALS as NORMAL_SOURCES, UP_AXES
+from ..choices import ENCODINGS, NORMALS as NORMAL_SOURCES, TONE_MAPS, UP_AXES
 from ..errors import SceneError, opt
 from .textures import Texture
 from .values import ValueObject
@@ -214,6 +214,37 @@ class Lighting(ValueObject):
 #: The lighting used where a scene gives no [lighting] table.
 DEFAULT_LIGHTING = Lighting()
 
+#: The largest value the output stage passes on: the lit colour times the exposure is clamped
+#: to [0, OUTPUT_MAX] first (half float's largest), so the tone maps' products cannot overflow
+#: float32; keep equal to PP_OUTPUT_MAX of glsl/chunks/output.glsl (a test holds them).
+OUTPUT_MAX = 65504.0
+
+
+@dataclass(frozen=True, eq=False)
+class Output(ValueObject):
+    """The [output] table: what an app does to the lit colour before it writes it
+    (docs/equation.md, "The output stage").
+
+    exposure : the lit colour's factor, > 0 (1: unchanged).
+    tone_map : "none", "reinhard" (x / (1 + x)) or "aces" (Narkowicz's fit of the ACES curve).
+    encoding : "linear" (written as it is) or "srgb" (the sRGB transfer function, for an app
+        writing to an 8-bit framebuffer that is not sRGB).
+    """
+
+    exposure: float = 1.0
+    tone_map: str = "none"
+    encoding: str = "linear"
+
+    @property
+    def identity(self) -> bool:
+        """True where the stage changes nothing (exposure 1, no tone map, linear): the programs
+        are then drawn without it (PP_OUTPUT off)."""
+        return self.exposure == 1.0 and self.tone_map == "none" and self.encoding == "linear"
+
+
+#: The output used where a scene gives no [output] table: none.
+DEFAULT_OUTPUT = Output()
+
 
 @dataclass(frozen=True, eq=False)
 class Scene(ValueObject):
@@ -240,6 +271,7 @@ class Scene(ValueObject):
     # (its keys replace only themselves); None: the back faces take the front material.
     back_material: Material | None = None
     back_material_keys: frozenset[str] | None = None  # None: every key of back_material (as material_keys)
+    output: Output = DEFAULT_OUTPUT  # [output]: the stage after lighting
 
     def __post_init__(self) -> None:
         # Validated once, when built: a Scene made in Python is not parsed from a file, so its
@@ -259,6 +291,9 @@ class Scene(ValueObject):
         if self.lights is not None:
             check_python_lights(self.lights)
         check_python_lighting(self.lighting)
+        if not isinstance(self.output, Output):
+            raise SceneError(f"output: expected a phongpack Output; got {type(self.output).__name__}")
+        parse_output({k: _plain(getattr(self.output, k)) for k in _OUTPUT_KEYS})
         check_lighting(self.lighting, self.lights, self.material_keys, self.back_material, self.back_material_keys,
                        self.material)
 
@@ -267,7 +302,8 @@ class Scene(ValueObject):
         return replace(self, width=_size(width, f"{opt('size')} width"), height=_size(height, f"{opt('size')} height"))
 
 
-_SECTIONS = {"camera", "material", "lights", "model", "render", "environment", "lighting"}
+_SECTIONS = {"camera", "material", "lights", "model", "render", "environment", "lighting", "output"}
+_OUTPUT_KEYS = ("exposure", "tone_map", "encoding")
 _ENVIRONMENT_KEYS = {"cube", "equirect", "procedural", "size", "background"}
 _CAMERA_KEYS = {"eye", "target", "up", "fov_y", "near", "far"}
 _MATERIAL_KEYS = set(MATERIAL_KEYS)
@@ -570,6 +606,17 @@ def parse_lighting(data: Any, where: str = "lighting") -> Lighting:
     return Lighting(model=model, ambient=ambient, **flags)
 
 
+def parse_output(data: Any, where: str = "output") -> Output:
+    """Validate the ``[output]`` table: exposure a finite number > 0 and <= OUTPUT_MAX, tone_map
+    and encoding one of their names."""
+    data = _table(data, where, set(_OUTPUT_KEYS))
+    exposure = (_number(data["exposure"], f"{where}.exposure", low=0.0, low_open=True, high=OUTPUT_MAX)
+                if "exposure" in data else 1.0)
+    return Output(exposure=float(exposure),
+                  tone_map=parse_choice(data.get("tone_map", "none"), f"{where}.tone_map", TONE_MAPS),
+                  encoding=parse_choice(data.get("encoding", "linear"), f"{where}.encoding", ENCODINGS))
+
+
 def check_lighting(lighting: Lighting, lights: "tuple[Light, ...] | None", material_keys: "frozenset[str] | None",
                    back: Material | None, back_keys: "frozenset[str] | None", material: Material | None = None) -> None:
     """Refuse keys the lighting model would not use, naming them: under the fixed-function
@@ -706,6 +753,8 @@ def scene_from_dict(data: Any, base_dir: Path | None = None, source: Path | None
         kwargs["lights"] = parse_lights(data["lights"])
     if "lighting" in data:
         kwargs["lighting"] = parse_lighting(data["lighting"])
+    if "output" in data:
+        kwargs["output"] = parse_output(data["output"])
     check_lighting(kwargs.get("lighting", DEFAULT_LIGHTING), kwargs.get("lights"),
                    kwargs.get("material_keys", frozenset()), kwargs.get("back_material"),
                    kwargs.get("back_material_keys", frozenset()), kwargs.get("material"))

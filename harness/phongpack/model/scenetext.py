@@ -84,6 +84,9 @@ def scene_toml(frame: Frame, model_name: str = "", normals: str = "file") -> str
     if frame.lighting.fixed_function:
         lines += [f"ambient = {_vec(frame.lighting.ambient)}",
                   f"local_viewer = {str(frame.lighting.local_viewer).lower()}"]
+    out = frame.output
+    lines += ["", "[output]", f"exposure = {_num(out.exposure)}", f'tone_map = "{out.tone_map}"',
+              f'encoding = "{out.encoding}"']
     lines += _environment_lines(frame)
     if len(frame.materials) == 1:
         lines += ["", "[material]", *_material_lines(frame.materials[0])]

@@ -18,7 +18,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from collections.abc import Sequence
 
     from .meshes import LoadedMesh
-    from .scene import Light, Lighting, Material
+    from .scene import Light, Lighting, Material, Output
 
 #: Capacity of the light arrays when nothing overrides it; keep in sync with glsl/chunks/lighting.glsl.
 DEFAULT_MAX_LIGHTS = 16
@@ -60,12 +60,14 @@ def variant_defines(shading: str, specular: str | None, max_lights: int) -> dict
     return {"PP_SPECULAR_BLINN": int(blinn), "MAX_LIGHTS": int(max_lights)}
 
 
-def lighting_features(lights: "Iterable[Light]", lighting: "Lighting") -> Features:
+def lighting_features(lights: "Iterable[Light]", lighting: "Lighting", output: "Output | None" = None) -> Features:
     """The lighting options a frame's lights (:class:`~phongpack.model.scene.Light`, any
-    sequence) and :class:`~phongpack.model.scene.Lighting` need (the ``scene`` rows of
+    sequence), :class:`~phongpack.model.scene.Lighting` and
+    :class:`~phongpack.model.scene.Output` (None: none) need (the ``scene`` rows of
     :data:`~phongpack.model.options.OPTIONS`): light types only where some light is not a point
-    light, so point-light scenes draw the plain program."""
-    return scene_features(lights, lighting)
+    light, the output stage only where it changes something, so point-light scenes draw the
+    plain program."""
+    return scene_features(lights, lighting, output)
 
 
 def variant_features(shading: str | None, mesh_features: Features, material: "Material",

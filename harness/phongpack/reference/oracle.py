@@ -22,6 +22,7 @@ from ..model.meshes import LoadedMesh, as_loaded
 from ..model.scene import DEFAULT_LIGHTING, Light, Lighting, Material, Scene, load_scene
 from ..model.variants import (DEFAULT_MAX_LIGHTS, ENVIRONMENT_VARIANTS, Features, lighting_features, variant_defines,
                               variant_features)
+from .output import apply as apply_output, carry
 from .visibility import LastOf, Visibility, raycast_visibility, world_positions
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -318,7 +319,7 @@ def _groups(loaded: LoadedMesh, frame: Frame, shading: str) -> tuple[np.ndarray,
     """Primitives grouped by what shades them: ((P,) group of each primitive, per group its
     material index and features). Each group is one material and one set of options."""
     keys: dict[tuple[int, Features], int] = {}
-    lighting = lighting_features(frame.lights, frame.lighting)
+    lighting = lighting_features(frame.lights, frame.lighting, frame.output)
     of_primitive = np.empty(len(loaded.primitives), dtype=np.int64)
     for i, prim in enumerate(loaded.primitives):
         features = variant_features(shading, loaded.features(i), frame.materials[prim.material], lighting)
@@ -392,6 +393,9 @@ class PixelShader:
         self.sides = (False, True) if self.two_sided else (False,)
         self.any_color = any(f.vertex_color for _, f in self.groups)
         self.any_map = any(f.any_map for _, f in self.groups)
+        # The output stage, where the groups' programs draw it (the lit variants, a scene's
+        # [output] that changes something): the same for every group, as a scene option.
+        self.output = frame.output if any(f.output for _, f in self.groups) else None
         self.cube = None
         if shading in ENVIRONMENT_VARIANTS or any(f.reflection for _, f in self.groups):
             from .environment import cube_map
@@ -505,7 +509,15 @@ class PixelShader:
                 mirrored, found = mirror_colour(self.cube, np.where(front[:, None], n, -n), v)
                 colour[:, idx] = colour[:, idx] * (1.0 - rho) + mirrored.T * rho
                 slack[idx] += _direction_slack([(d, w * rho) for d, w in found], self.cube.size, "reflect")
-        return Shaded(colour=colour.T, jump=jump, slack=slack)
+        return self._written(colour.T, jump, slack)
+
+    def _written(self, colour: np.ndarray, jump: np.ndarray, slack: np.ndarray) -> Shaded:
+        """What the program writes for lit colours (K, 3) with their allowances (K,): the output
+        stage applied last, as the programs apply it, and the allowances carried through it."""
+        if self.output is None:
+            return Shaded(colour=colour, jump=jump, slack=slack)
+        jump, slack = (carry(colour, part, self.output) for part in (jump, slack))
+        return Shaded(colour=apply_output(colour, self.output), jump=jump, slack=slack)
 
 
 def _direction_slack(found: list, size: int, rays: str) -> np.ndarray:

@@ -472,7 +472,7 @@ def iter_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: l
     splits = {}
     from ..model.variants import lighting_features
 
-    lighting = lighting_features(frame.lights, frame.lighting)
+    lighting = lighting_features(frame.lights, frame.lighting, frame.output)
     check_memory(frame.width, frame.height, images)
     renderer.prepare_target(frame.width, frame.height)  # a size the GL refuses fails first
     for variant in variants:  # compile first: a bad shader fails fast

@@ -310,6 +310,12 @@ def run(options: "CompareOptions") -> int:
         raise PhongpackError(f"{opt('tile')}: expected at most {MAX_SIZE}x{MAX_SIZE}; got {tile[0]}x{tile[1]}")
     scene = load_scene(options.scene) if options.scene else Scene()
     scene = scene.with_size(*tile)
+    if options.srgb and scene.output.encoding == "srgb":
+        raise PhongpackError(f'{opt("srgb")}: the scene\'s [output] encoding = "srgb" encodes the tiles already; '
+                             f"drop {opt('srgb')} (or the scene's encoding)")
+    if options.pyrender and not scene.output.identity:
+        raise PhongpackError(f"{opt('pyrender')}: pyrender has no output stage, so its tiles would not show the "
+                             f"scene's [output]; drop {opt('pyrender')} (or [output])")
     paths, notes = mesh_paths(options.models, models_dir())
     for note in notes:
         print(f"phongpack compare: {note}", file=sys.stderr)
