@@ -179,7 +179,7 @@ def test_unused_light_slots_may_hold_anything(example, tmp_path, variant):
 @pytest.mark.parametrize(("mesh", "scene_extra", "message"), [
     ("missing.obj", "", "mesh: cannot open {dir}/missing.obj"),
     ("no_normals.obj", "", "face corner '1': expected v//vn or v/vt/vn"),
-    ("out_of_range.obj", "", "face corner '9//1' names a vertex or normal that is not there"),
+    ("out_of_range.obj", "", "face corner '9//1' names a vertex, texture coordinate or normal that is not there"),
     ("no_faces.obj", "", "no faces"),
     ("good.obj", "colour = 1 1 1\n", "unknown key 'colour'"),
     ("good.obj", "eye = 1 2\n", "eye: expected 3 finite numbers; got '1 2'"),
@@ -213,6 +213,17 @@ def test_unused_light_slots_may_hold_anything(example, tmp_path, variant):
      f"line {SCENE_LINES + 1}: light: expected ambient, diffuse, specular >= 0 and attenuation >= 0"),
     ("good.obj", "light = 0 0 2  0 0 0  1 1 1  0 0 0  0 0 0\n", "not all zero"),
     ("good.obj", "light = nan 0 2  0 0 0  1 1 1  0 0 0  1 0 0\n", "light: expected 15 finite numbers"),
+    # The options' keys: a spot follows its light, once; its axis is unit, its cone GL's.
+    ("good.obj", "spot = 0 -1 0  0.9 0.95 2\nspot = 0 -1 0  0.9 0.95 2\n",
+     f"line {SCENE_LINES + 2}: spot: expected right after a light line (one spot line each)"),
+    ("good.obj", "spot = 0 -2 0  0.9 0.95 2\n", "spot: expected 6 numbers: a unit direction (3)"),
+    ("good.obj", "spot = 0 -1 0  0.95 0.9 2\n", "cos outer <= cos inner in [0, 1]"),
+    ("good.obj", "spot = 0 -1 0  0.9 0.95 200\n", "an exponent from 0 to 128; got '0 -1 0  0.9 0.95 200'"),
+    ("good.obj", "exposure = 0\n", "exposure: expected a finite number > 0 and <= 65504; got '0'"),
+    ("good.obj", "diffuse_map = {dir}/none.ppm\n", "diffuse_map: cannot open {dir}/none.ppm"),
+    ("good.obj", "diffuse_map = {dir}/good.obj\n", "diffuse_map: {dir}/good.obj: expected a binary PPM (P6)"),
+    ("good.obj", "diffuse_map = {dir}/short.ppm\n", "diffuse_map: {dir}/short.ppm: expected 4x4 texels; the file ends early"),
+    ("bad_vt.obj", "", "face corner '1/7/1' names a vertex, texture coordinate or normal that is not there"),
 ])
 def test_bad_input_exits_2_with_one_line_and_no_output(example, tmp_path, mesh, scene_extra, message):
     files = {
@@ -220,9 +231,11 @@ def test_bad_input_exits_2_with_one_line_and_no_output(example, tmp_path, mesh, 
         "out_of_range.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 9//1\n",
         "no_faces.obj": "v 0 0 0\nvn 0 0 1\n",
         "good.obj": (MODELS / "quad.obj").read_text(),
+        "bad_vt.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/7/1 2/1/1 3/1/1\n",
     }
     for name, text in files.items():
         (tmp_path / name).write_text(text)
+    (tmp_path / "short.ppm").write_bytes(b"P6\n4 4\n255\n" + bytes(10))
     assert scene_text(tmp_path / mesh, "gl", "phong", lights(1)).count("\n") == SCENE_LINES
     for build in BUILDS:
         done, out = run(example[build], scene_text(tmp_path / mesh, build, "phong", lights(1),
@@ -328,7 +341,8 @@ def docs_blocks(text: str) -> dict[str, str]:
 
 def test_the_docs_c_snippets_are_the_programs_own_code():
     regions = source_regions(SOURCE.read_text())
-    assert {"headers", "scene", "context", "compile", "target", "buffers", "matrices", "uniforms", "draw"} <= set(regions)
+    assert {"headers", "scene", "context", "compile", "target", "buffers", "matrices", "uniforms", "options",
+            "draw"} <= set(regions)
     blocks = docs_blocks(DOCS.read_text())
     assert sorted(blocks) == sorted(regions)
     for name, body in regions.items():
@@ -391,3 +405,99 @@ def test_no_egl_exits_1_with_one_line(example, tmp_path):
         assert done.stderr.splitlines() == [done.stderr.strip()]
         assert done.stderr.startswith("phongpack_example: EGL: no display (eglInitialize failed")
         assert not out.exists()
+
+
+#: The richer export the C program draws: a diffuse map, spot lights (light types) and the output
+#: stage, with ACES and sRGB encoding compiled in.
+RICH_OPTIONS = ("diffuse-map", "light-types", "output")
+RICH_LIGHTS = (Light(position=np.array([2.0, 2.5, 3.0]), diffuse=np.array([0.9, 0.85, 0.8]),
+                     attenuation=np.array([1.0, 0.05, 0.01])),
+               Light(type="spot", position=np.array([-0.5, 2.5, 1.5]), direction=np.array([0.2, -1.0, -0.6]),
+                     diffuse=np.array([1.5, 1.2, 0.6]), specular=np.array([1.0, 1.0, 0.8]), spot_cutoff=25.0,
+                     spot_exponent=6.0, attenuation=np.array([1.0, 0.0, 0.02])),
+               Light(type="spot", position=np.array([1.5, 0.5, 2.0]), direction=np.array([-0.6, -0.1, -1.0]),
+                     diffuse=np.array([0.3, 0.5, 1.2]), spot_inner=8.0, spot_outer=20.0))
+
+
+def rich_export(tmp_path: Path, build: str, variant: str) -> Path:
+    """``phongpack export VARIANT --option diffuse-map --option light-types --option output
+    --tone-map aces --encoding srgb`` for ``build``'s API: its program table."""
+    from phongpack.cli import main
+
+    out = tmp_path / f"export-{build}-{variant}"
+    args = ["export", variant, "--out", str(out), "--api", build, "--tone-map", "aces", "--encoding", "srgb"]
+    assert main(args + [w for o in RICH_OPTIONS for w in ("--option", o)]) == 0
+    return out / f"{variant}.toml"
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_the_c_program_draws_an_export_with_a_map_spots_and_the_output_stage(example, tmp_path, variant):
+    """The export's two files, drawn by the C program (its texture upload, spot uniforms and
+    exposure) == the harness drawing the export's program table, bit for bit, on both builds;
+    and the harness's image passes check against the oracle, so the C image does too."""
+    from dataclasses import replace
+
+    from phongpack import Renderer
+    from phongpack.model.program import load_program_table
+    from phongpack.model.scene import Output
+    from phongpack.verify.check import run_check
+
+    scene = replace(harness_scene(RICH_LIGHTS), output=Output(exposure=1.4, tone_map="aces", encoding="srgb"))
+    model = MODELS / "checker.obj"  # texture coordinates and a diffuse map (models/map.png)
+    for build in BUILDS:
+        table = rich_export(tmp_path, build, variant)
+        spec, api = load_program_table(table)
+        with Renderer(backend="egl", api=api) as r:
+            loaded, frame = r.resolve(model, scene)
+            assert loaded.materials[0].diffuse_map is not None and loaded.texcoords is not None
+            expected, drawing = r.draw_frame(loaded, frame, spec)
+            wanted = drawing.wanted[0]
+            assert wanted.diffuse_map and wanted.light_types and wanted.output and wanted.tone_map == "aces"
+            (result,) = run_check(r, loaded, frame, [variant], spec=spec, visibility_source="gpu")
+            assert result.passed, (build, variant, result.gated_max_abs)
+        ppm = scene_file.write_ppm(tmp_path / "map.ppm", loaded.materials[0].diffuse_map.pixels)
+        text = scene_file.scene_text(model, spec.vertex, spec.fragment, scene, MATERIAL, diffuse_map=ppm)
+        assert text.count("spot = ") == 2 and "exposure = 1.4" in text
+        done, out = run(example[build], text, tmp_path)
+        assert done.returncode == 0, done.stderr
+        image = read_pfm(out)
+        covered = expected[..., 3] > 0
+        assert 0.2 < covered.mean() < 0.95
+        differ = int(np.count_nonzero(np.any(image != expected[..., :3], axis=-1)))
+        assert differ == 0, f"{build} {variant}: {differ} pixels differ from the harness"
+        # The map, the spots and the stage all show: without any one the picture differs.
+        for drop in ("exposure = 1.4\n", "diffuse_map = ", "spot = "):
+            lines = [line for line in text.splitlines(keepends=True) if not line.startswith(drop)]
+            done, out = run(example[build], "".join(lines), tmp_path)
+            assert done.returncode == 0, done.stderr
+            assert np.abs(read_pfm(out) - image).max() > 1e-2, (build, variant, drop)
+
+
+def test_the_readme_rich_export_runs_from_the_repository_root(example, tmp_path):
+    """examples/c/README.md's three commands for scene-rich.txt, with its build folder moved to a
+    temporary one: the export, the map as a PPM, the program; a lit picture, ACES and sRGB keeping
+    every value in [0, 1]."""
+    from phongpack.cli import main
+
+    readme = (EXAMPLE / "README.md").read_text()
+    export = re.search(r"\.venv/bin/phongpack (export blinn-phong .*?)\n\s*\.venv/bin/python", readme, re.S).group(1)
+    args = export.replace("\\\n", " ").split()
+    assert args[:4] == ["export", "blinn-phong", "--out", "examples/c/build/rich"]
+    args[3] = str(tmp_path / "rich")
+    assert main(args[1:] if args[0] == "phongpack" else args) == 0
+    assert "Image.open('models/checker map.png').convert('RGB').save('examples/c/build/map.ppm')" in readme
+    from PIL import Image
+
+    Image.open(MODELS / "checker map.png").convert("RGB").save(tmp_path / "map.ppm")
+    text = (EXAMPLE / "scene-rich.txt").read_text().replace("examples/c/build/", f"{tmp_path}/")
+    assert "examples/c/build/phongpack_example_gl examples/c/scene-rich.txt" in readme
+    scene = tmp_path / "scene-rich.txt"
+    scene.write_text(text)
+    out = tmp_path / "checker.pfm"
+    done = subprocess.run([str(example["gl"]), str(scene), str(out)], cwd=ROOT, capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 0, done.stderr
+    image = read_pfm(out)
+    assert image.shape == (256, 256, 3) and np.isfinite(image).all()
+    surface = np.any(image != np.array([0.02, 0.02, 0.03], dtype=np.float32), axis=-1)
+    assert 0.2 < surface.mean() < 0.9 and image.max() <= 1.0 and image[surface].max() > 0.9

@@ -80,15 +80,19 @@ static char *read_file(const char *path, const char *what) {
 /* [docs:scene] */
 typedef struct {
     float position[3], ambient[3], diffuse[3], specular[3], attenuation[3];
+    int type;                   /* u_light_type: 0 point, 2 spot (a `spot` line after the light) */
+    float direction[3], spot[3]; /* a spot's unit axis and (cos outer, cos inner, exponent) */
 } Light;
 
 typedef struct {
     char mesh[1024], vertex[1024], fragment[1024];
+    char diffuse_map[1024]; /* a binary PPM (P6), sRGB; "" for none */
     int width, height;
     double background[3];
     double eye[3], target[3], up[3], fov_y, near, far;
     double model[4][4]; /* row-major, acting on column vectors: world = model * object */
     float ambient[3], diffuse[3], specular[3], shininess, emission[3];
+    float exposure;   /* u_exposure: the output stage's factor (default 1) */
     Light lights[MAX_SCENE_LIGHTS];
     int light_lines;  /* `light` lines given: uploaded into slots 0 .. light_lines - 1 */
     int light_count;  /* u_light_count: lights in use (default light_lines) */
@@ -178,6 +182,7 @@ static void load_scene(const char *path, Scene *s) {
     for (int i = 0; i < 3; i++)
         s->ambient[i] = 0.1f, s->diffuse[i] = 0.7f, s->specular[i] = 0.5f;
     s->shininess = 32.0f;
+    s->exposure = 1.0f;
     s->light_count = -1;
     /* `light` lines as read, checked once light_count is known: a slot past it is never read by
      * the shaders, so it may hold anything (NaN included), which is how a test fills one. */
@@ -199,14 +204,14 @@ static void load_scene(const char *path, Scene *s) {
         char *key = trim(line), *value = trim(eq + 1);
         size_t len = strlen(value);
         double v[16];
-        char *strings[] = {s->mesh, s->vertex, s->fragment};
-        const char *string_keys[] = {"mesh", "vertex", "fragment"};
+        char *strings[] = {s->mesh, s->vertex, s->fragment, s->diffuse_map};
+        const char *string_keys[] = {"mesh", "vertex", "fragment", "diffuse_map"};
         double *vec3s[] = {s->background, s->eye, s->target, s->up};
         const char *vec3_keys[] = {"background", "eye", "target", "up"};
         float *mat3s[] = {s->ambient, s->diffuse, s->specular, s->emission};
         const char *mat_keys[] = {"ambient", "diffuse", "specular", "emission"};
         int done = 0;
-        for (int i = 0; i < 3 && !done; i++)
+        for (int i = 0; i < 4 && !done; i++)
             if (!strcmp(key, string_keys[i])) {
                 if (!len || len >= sizeof s->mesh) die(EXIT_BAD_INPUT, "%s: %s: expected a path", path, key);
                 strcpy(strings[i], value), done = 1;
@@ -254,6 +259,23 @@ static void load_scene(const char *path, Scene *s) {
             Light *l = &s->lights[s->light_lines++];
             float *fields[5] = {l->position, l->ambient, l->diffuse, l->specular, l->attenuation};
             for (int i = 0; i < 15; i++) fields[i / 3][i % 3] = (float)v[i];
+        } else if (!strcmp(key, "spot")) {
+            /* The light line just before becomes a spot: its unit axis and its cone, as the
+             * harness uploads them (docs/shaders.md, Lighting options). */
+            if (s->light_lines == 0 || s->lights[s->light_lines - 1].type != 0)
+                die(EXIT_BAD_INPUT, "%s: line %d: spot: expected right after a light line (one spot line each)", path,
+                    line_no);
+            if (!numbers(value, v, 6, 1) || fabs(length3(v) - 1.0) > 1e-6 || !(v[3] >= 0 && v[3] <= v[4] && v[4] <= 1)
+                || !(v[5] >= 0 && v[5] <= 128))
+                die(EXIT_BAD_INPUT, "%s: spot: expected 6 numbers: a unit direction (3), cos outer <= cos inner in "
+                    "[0, 1], an exponent from 0 to 128; got '%s'", path, value);
+            Light *l = &s->lights[s->light_lines - 1];
+            l->type = 2;
+            for (int i = 0; i < 3; i++) l->direction[i] = (float)v[i], l->spot[i] = (float)v[3 + i];
+        } else if (!strcmp(key, "exposure")) {
+            if (!numbers(value, v, 1, 1) || !(v[0] > 0 && v[0] <= 65504))
+                die(EXIT_BAD_INPUT, "%s: exposure: expected a finite number > 0 and <= 65504; got '%s'", path, value);
+            s->exposure = (float)v[0];
         } else if (!strcmp(key, "light_count")) {
             if (!numbers(value, v, 1, 1) || !integer_in(v[0], 0, MAX_SCENE_LIGHTS))
                 die(EXIT_BAD_INPUT, "%s: light_count: expected an integer from 0 to %d; got '%s'", path,
@@ -298,8 +320,10 @@ static void load_scene(const char *path, Scene *s) {
 
 typedef struct {
     float *positions, *normals; /* 3 floats per vertex each */
+    float *texcoords;           /* 2 per vertex: the corners' vt (0 0 for a v//vn corner) */
     unsigned *indices;          /* 3 per triangle */
     int vertex_count, index_count;
+    int has_texcoords;          /* 1 when some corner names a vt */
 } Mesh;
 
 /* Makes room for element `count` (0-based) of an array of `item`-byte elements (capacity doubles). */
@@ -318,26 +342,33 @@ static int obj_index(long i, int count) {
 }
 
 /*
- * A minimal OBJ reader: `v x y z`, `vn x y z` and `f` lines whose corners are v//vn or v/vt/vn
- * (every corner needs a normal); other lines are ignored. A corner whose position and normal
- * indices pair up as before reuses that vertex. Triangles are kept as they are; a quad a b c d
+ * A minimal OBJ reader: `v x y z`, `vt u v`, `vn x y z` and `f` lines whose corners are v//vn or
+ * v/vt/vn (every corner needs a normal); other lines are ignored. A corner whose position,
+ * texture coordinate and normal indices are those of an earlier one reuses that vertex. Triangles are kept as they are; a quad a b c d
  * becomes a b c and c d a (as trimesh splits it, so the harness draws the same triangles), a
  * larger polygon a fan around its first corner.
  */
 static Mesh load_obj(const char *path) {
     char *text = read_file(path, "mesh");
-    float *v = NULL, *vn = NULL;
-    int nv = 0, cap_v = 0, nvn = 0, cap_vn = 0;
+    float *v = NULL, *vn = NULL, *vt = NULL;
+    int nv = 0, cap_v = 0, nvn = 0, cap_vn = 0, nvt = 0, cap_vt = 0;
     Mesh m = {0};
-    int cap_p = 0, cap_n = 0, cap_i = 0;
-    int *first = NULL, *next = NULL, *normal_of = NULL; /* vertex lookup: per position, a chain */
-    int cap_first = 0, cap_next = 0, cap_normal = 0;
+    int cap_p = 0, cap_n = 0, cap_t = 0, cap_i = 0;
+    int *first = NULL, *next = NULL, *normal_of = NULL, *texcoord_of = NULL; /* lookup: per position, a chain */
+    int cap_first = 0, cap_next = 0, cap_normal = 0, cap_texcoord = 0;
     int line_no = 0;
     for (char *line = text, *end; line && *line; line = end) {
         end = strchr(line, '\n');
         if (end) *end++ = '\0';
         line_no++;
-        if (line[0] == 'v' && (line[1] == ' ' || (line[1] == 'n' && line[2] == ' '))) {
+        if (line[0] == 'v' && line[1] == 't' && line[2] == ' ') {
+            double d[2]; /* u v (a third, w, is ignored) */
+            if (sscanf(line + 3, "%lf %lf", &d[0], &d[1]) != 2 || !isfinite(d[0]) || !isfinite(d[1]))
+                die(EXIT_BAD_INPUT, "mesh: %s: line %d: expected 2 finite numbers", path, line_no);
+            float uv[2] = {(float)d[0], (float)d[1]};
+            vt = grow(vt, nvt, &cap_vt, sizeof uv);
+            memcpy(vt + 2 * nvt++, uv, sizeof uv);
+        } else if (line[0] == 'v' && (line[1] == ' ' || (line[1] == 'n' && line[2] == ' '))) {
             int normal = line[1] == 'n';
             double d[3]; /* read as double, then rounded to float: as the harness (float64) uploads */
             if (sscanf(line + 2 + normal, "%lf %lf %lf", &d[0], &d[1], &d[2]) != 3 ||
@@ -361,21 +392,26 @@ static Mesh load_obj(const char *path) {
                 if (sscanf(tok, "%ld//%ld", &pi, &ni) != 2 && sscanf(tok, "%ld/%ld/%ld", &pi, &ti, &ni) != 3)
                     die(EXIT_BAD_INPUT, "mesh: %s: line %d: face corner '%s': expected v//vn or v/vt/vn "
                         "(this loader needs the file's normals)", path, line_no, tok);
-                int p = obj_index(pi, nv), q = obj_index(ni, nvn);
-                if (p < 0 || q < 0)
-                    die(EXIT_BAD_INPUT, "mesh: %s: line %d: face corner '%s' names a vertex or normal "
-                        "that is not there (%d v, %d vn so far)", path, line_no, tok, nv, nvn);
+                int p = obj_index(pi, nv), q = obj_index(ni, nvn), t = ti ? obj_index(ti, nvt) : -1;
+                if (p < 0 || q < 0 || (ti && t < 0))
+                    die(EXIT_BAD_INPUT, "mesh: %s: line %d: face corner '%s' names a vertex, texture coordinate or "
+                        "normal that is not there (%d v, %d vt, %d vn so far)", path, line_no, tok, nv, nvt, nvn);
                 int k = first[p];
-                while (k >= 0 && normal_of[k] != q) k = next[k];
-                if (k < 0) { /* a new (position, normal) pair: a new GL vertex */
+                while (k >= 0 && (normal_of[k] != q || texcoord_of[k] != t)) k = next[k];
+                if (k < 0) { /* a new (position, texcoord, normal): a new GL vertex */
                     k = m.vertex_count++;
                     m.positions = grow(m.positions, k, &cap_p, 3 * sizeof(float));
                     m.normals = grow(m.normals, k, &cap_n, 3 * sizeof(float));
+                    m.texcoords = grow(m.texcoords, k, &cap_t, 2 * sizeof(float));
                     next = grow(next, k, &cap_next, sizeof(int));
                     normal_of = grow(normal_of, k, &cap_normal, sizeof(int));
+                    texcoord_of = grow(texcoord_of, k, &cap_texcoord, sizeof(int));
                     memcpy(m.positions + 3 * k, v + 3 * p, 3 * sizeof(float));
                     memcpy(m.normals + 3 * k, vn + 3 * q, 3 * sizeof(float));
-                    normal_of[k] = q, next[k] = first[p], first[p] = k;
+                    m.texcoords[2 * k] = t >= 0 ? vt[2 * t] : 0.0f;
+                    m.texcoords[2 * k + 1] = t >= 0 ? vt[2 * t + 1] : 0.0f;
+                    m.has_texcoords |= t >= 0;
+                    normal_of[k] = q, texcoord_of[k] = t, next[k] = first[p], first[p] = k;
                 }
                 corner[n++] = k;
             }
@@ -391,7 +427,7 @@ static Mesh load_obj(const char *path) {
         }
     }
     if (m.index_count == 0) die(EXIT_BAD_INPUT, "mesh: %s: no faces (expected f lines)", path);
-    free(text), free(v), free(vn), free(first), free(next), free(normal_of);
+    free(text), free(v), free(vn), free(vt), free(first), free(next), free(normal_of), free(texcoord_of);
     return m;
 }
 
@@ -599,10 +635,10 @@ static void create_target(int width, int height) {
 /* [docs:buffers] */
 /* A core context draws nothing without a vertex array object; the index buffer is part of it. */
 static GLuint upload_mesh(const Mesh *m) {
-    GLuint vao, buffers[3];
+    GLuint vao, buffers[4];
     glGenVertexArrays(1, &vao);
     glBindVertexArray(vao);
-    glGenBuffers(3, buffers);
+    glGenBuffers(4, buffers);
     /* a_position: location 0, a_normal: location 1 (vec3 each, as the shaders declare). */
     glBindBuffer(GL_ARRAY_BUFFER, buffers[0]);
     glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)m->vertex_count * 3 * sizeof(float), m->positions, GL_STATIC_DRAW);
@@ -612,6 +648,12 @@ static GLuint upload_mesh(const Mesh *m) {
     glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)m->vertex_count * 3 * sizeof(float), m->normals, GL_STATIC_DRAW);
     glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 0, 0);
     glEnableVertexAttribArray(1);
+    if (m->has_texcoords) { /* a_texcoord: location 2, vec2 (read with a map option on) */
+        glBindBuffer(GL_ARRAY_BUFFER, buffers[3]);
+        glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)m->vertex_count * 2 * sizeof(float), m->texcoords, GL_STATIC_DRAW);
+        glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, 0, 0);
+        glEnableVertexAttribArray(2);
+    }
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, buffers[2]);  /* recorded in the bound VAO */
     glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)m->index_count * sizeof(unsigned), m->indices, GL_STATIC_DRAW);
     return vao;
@@ -667,6 +709,67 @@ static void set_uniforms(GLuint prog, const Scene *s) {
         glUniform3fv(glGetUniformLocation(prog, "u_light_specular"), n, specular);
         glUniform3fv(glGetUniformLocation(prog, "u_light_attenuation"), n, attenuation);
     }
+}
+/* [/docs] */
+
+/* [docs:options] */
+/* The options' uniforms, where the program has them (a program without an option has none of
+ * its names, and glUniform* on location -1 does nothing): PP_LIGHT_TYPES's type, axis and cone
+ * per light, PP_OUTPUT's exposure, PP_DIFFUSE_MAP's sampler on texture unit 0. */
+static void set_option_uniforms(GLuint prog, const Scene *s) {
+    GLint types[MAX_SCENE_LIGHTS];
+    float direction[MAX_SCENE_LIGHTS * 3], spot[MAX_SCENE_LIGHTS * 3];
+    int n = s->light_lines;
+    for (int i = 0; i < n; i++) {
+        types[i] = s->lights[i].type;
+        memcpy(direction + 3 * i, s->lights[i].direction, 3 * sizeof(float));
+        memcpy(spot + 3 * i, s->lights[i].spot, 3 * sizeof(float));
+    }
+    glUseProgram(prog);
+    if (n > 0) {
+        glUniform1iv(glGetUniformLocation(prog, "u_light_type"), n, types);
+        glUniform3fv(glGetUniformLocation(prog, "u_light_direction"), n, direction);
+        glUniform3fv(glGetUniformLocation(prog, "u_light_spot"), n, spot);
+    }
+    glUniform1f(glGetUniformLocation(prog, "u_exposure"), s->exposure);
+    glUniform1i(glGetUniformLocation(prog, "u_diffuse_map"), 0);
+}
+
+/* A diffuse map as the harness uploads one: 8-bit sRGB texels into GL_SRGB8_ALPHA8 (GL decodes
+ * them to linear before it filters), GL_LINEAR both ways, no mipmaps, GL_REPEAT, and the image's
+ * bottom row first, so t = 0 is the bottom of the picture (OBJ's and glTF's v as trimesh gives
+ * it). The file is a binary PPM: "P6", width, height, 255, then RGB bytes, the top row first. */
+static void upload_diffuse_map(const char *path) {
+    FILE *f = fopen(path, "rb");
+    if (!f) die(EXIT_BAD_INPUT, "diffuse_map: cannot open %s (%s)", path, strerror(errno));
+    int width = 0, height = 0, maxval = 0;
+    if (fscanf(f, "P6 %d %d %d", &width, &height, &maxval) != 3 || fgetc(f) == EOF || maxval != 255 ||
+        width < 1 || height < 1 || width > 16384 || height > 16384)
+        die(EXIT_BAD_INPUT, "diffuse_map: %s: expected a binary PPM (P6) of 8-bit texels, at most 16384 a side", path);
+    size_t row = (size_t)width * 3;
+    unsigned char *rgb = malloc(row * height), *rgba = malloc((size_t)width * height * 4);
+    if (!rgb || !rgba) die(EXIT_BAD_INPUT, "diffuse_map: %s: too large for memory", path);
+    if (fread(rgb, 1, row * height, f) != row * height)
+        die(EXIT_BAD_INPUT, "diffuse_map: %s: expected %dx%d texels; the file ends early", path, width, height);
+    fclose(f);
+    for (int y = 0; y < height; y++) /* GL's first row is the image's last */
+        for (int x = 0; x < width; x++) {
+            const unsigned char *in = rgb + (size_t)(height - 1 - y) * row + 3 * x;
+            unsigned char *out = rgba + 4 * ((size_t)y * width + x);
+            out[0] = in[0], out[1] = in[1], out[2] = in[2], out[3] = 255;
+        }
+    free(rgb);
+    GLuint texture;
+    glGenTextures(1, &texture);
+    glActiveTexture(GL_TEXTURE0); /* unit 0: u_diffuse_map */
+    glBindTexture(GL_TEXTURE_2D, texture);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_SRGB8_ALPHA8, width, height, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+    free(rgba);
 }
 /* [/docs] */
 
@@ -764,6 +867,8 @@ int main(int argc, char **argv) {
     create_target(scene.width, scene.height);
     GLuint vao = upload_mesh(&mesh);
     set_uniforms(program, &scene);
+    set_option_uniforms(program, &scene);
+    if (scene.diffuse_map[0]) upload_diffuse_map(scene.diffuse_map);
 
     float *pixels = malloc((size_t)scene.width * scene.height * 4 * sizeof(float));
     if (!pixels) die(EXIT_BAD_INPUT, "size: %dx%d is too large for memory", scene.width, scene.height);

@@ -19,14 +19,29 @@ def numbers(values) -> str:
 
 
 def light_line(light: Light) -> str:
-    """One ``light =`` line: position, ambient, diffuse, specular, attenuation."""
-    return (f"light = {numbers(light.position)}  {numbers(light.ambient)}  {numbers(light.diffuse)}  "
+    """One ``light =`` line: position, ambient, diffuse, specular, attenuation; for a spot, the
+    ``spot =`` line after it (its unit axis and its cone, as the harness uploads them)."""
+    if light.kind not in ("point", "spot"):
+        raise ValueError(f"the C example draws point and spot lights; got a {light.kind} light")
+    line = (f"light = {numbers(light.position)}  {numbers(light.ambient)}  {numbers(light.diffuse)}  "
             f"{numbers(light.specular)}  {numbers(light.attenuation)}\n")
+    if light.kind == "spot":
+        line += f"spot = {numbers(light.axis)}  {numbers(light.cone)}\n"
+    return line
 
 
-def scene_text(mesh: Path, vertex: Path, fragment: Path, scene: Scene, material: Material) -> str:
-    """``scene`` (explicit camera and lights; its model matrix) drawn with ``vertex`` and
-    ``fragment`` on ``mesh``, in the C program's format."""
+def write_ppm(path: Path, pixels: np.ndarray) -> Path:
+    """A texture's (H, W, 4) uint8 texels (row 0 the top) as the binary PPM the C program reads."""
+    height, width = pixels.shape[:2]
+    path.write_bytes(f"P6\n{width} {height}\n255\n".encode() + np.ascontiguousarray(pixels[..., :3]).tobytes())
+    return path
+
+
+def scene_text(mesh: Path, vertex: Path, fragment: Path, scene: Scene, material: Material,
+               diffuse_map: Path | None = None) -> str:
+    """``scene`` (explicit camera and lights; its model matrix; its output stage's exposure) drawn
+    with ``vertex`` and ``fragment`` on ``mesh``, in the C program's format; ``diffuse_map``: a
+    PPM (:func:`write_ppm`) for u_diffuse_map."""
     cam = scene.camera
     lines = [f"mesh = {mesh}", f"vertex = {vertex}", f"fragment = {fragment}",
              f"size = {scene.width} {scene.height}", f"background = {numbers(scene.background)}",
@@ -35,4 +50,8 @@ def scene_text(mesh: Path, vertex: Path, fragment: Path, scene: Scene, material:
              f"model = {numbers(scene.model_matrix)}"]
     lines += [f"{key} = {numbers(getattr(material, key))}" for key in ("ambient", "diffuse", "specular", "emission")]
     lines.append(f"shininess = {float(material.shininess)!r}")
+    if scene.output.exposure != 1.0:
+        lines.append(f"exposure = {float(scene.output.exposure)!r}")
+    if diffuse_map is not None:
+        lines.append(f"diffuse_map = {diffuse_map}")
     return "\n".join(lines) + "\n" + "".join(light_line(light) for light in scene.lights)
