@@ -114,7 +114,7 @@ def split_programs(renderer: phongpack.Renderer) -> dict:
     vertex, _ = program_sources(renderer.glsl_dir, "phong", variant_defines("phong", None, renderer.max_lights))
     _, mirror = program_sources(renderer.glsl_dir, "mirror", variant_defines("mirror", None, 0))
     out = {}
-    flat = mirror.text.replace("vec3 color = pp_mirror(pp_facing_normal(n), v);", "vec3 color = 0.5 + 0.5 * n;")
+    flat = mirror.text.replace("vec3 result = pp_mirror(pp_facing_normal(n), v);", "vec3 result = 0.5 + 0.5 * n;")
     if flat == mirror.text:
         raise SystemExit("bench_environment: glsl/environment.frag changed; update split_programs")
     out["flat"] = renderer.cached_program("bench-env-flat", vertex.text, flat)

@@ -26,7 +26,7 @@ out vec3 v_back_color;  // the back faces' colour: flipped normal, back material
 // Lights the vertex in world space and projects it.
 void main() {
     vec4 world = pp_world_position();
-    vec3 normal = pp_safe_normalize(u_normal_matrix * a_normal);
+    vec3 n_world = pp_safe_normalize(u_normal_matrix * a_normal);
     PPMaterial m = pp_material();
 #if PP_TWO_SIDED
     PPMaterial back = pp_back_material();
@@ -39,15 +39,15 @@ void main() {
 #endif
 #if PP_ANY_MAP
     // Emission is left to the fragment stage, where the emission map multiplies it.
-    pp_light(world.xyz, normal, m, v_ambient_diffuse, v_specular);
+    pp_light(world.xyz, n_world, m, v_ambient_diffuse, v_specular);
 #if PP_TWO_SIDED
-    pp_light(world.xyz, -normal, back, v_back_ambient_diffuse, v_back_specular);
+    pp_light(world.xyz, -n_world, back, v_back_ambient_diffuse, v_back_specular);
 #endif
     v_texcoord = a_texcoord;
 #else
-    v_color = pp_shade(world.xyz, normal, m);
+    v_color = pp_shade(world.xyz, n_world, m);
 #if PP_TWO_SIDED
-    v_back_color = pp_shade(world.xyz, -normal, back);
+    v_back_color = pp_shade(world.xyz, -n_world, back);
 #endif
 #endif
     gl_Position = pp_clip_position(world);

@@ -70,20 +70,20 @@ void main() {
 #if PP_SPECULAR_MAP
     secondary *= texture(u_specular_map, v_texcoord).rgb;
 #endif
-    vec3 color = primary + secondary;
+    vec3 result = primary + secondary;
 #elif PP_REFLECTION
     vec3 lit = pp_shade(v_world_position, pp_lit_normal(), pp_surface_material());
     vec3 n = pp_facing_normal(pp_safe_normalize(v_world_normal));
     vec3 v = pp_safe_normalize(u_eye - v_world_position);
     float rho = u_material_reflectivity;
-    vec3 color = lit * (1.0 - rho) + pp_mirror(n, v) * rho;
+    vec3 result = lit * (1.0 - rho) + pp_mirror(n, v) * rho;
 #elif PP_TWO_SIDED
-    vec3 color = pp_shade(v_world_position, pp_lit_normal(), pp_surface_material());
+    vec3 result = pp_shade(v_world_position, pp_lit_normal(), pp_surface_material());
 #else
-    vec3 color = pp_shade(v_world_position, v_world_normal, pp_surface_material());
+    vec3 result = pp_shade(v_world_position, v_world_normal, pp_surface_material());
 #endif
 #if PP_OUTPUT
-    color = pp_output(color);
+    result = pp_output(result);
 #endif
-    o_color = vec4(color, 1.0);
+    o_color = vec4(result, 1.0);
 }

@@ -13,25 +13,25 @@ MUTANTS = {
     "attenuation-r-not-r2": [("chunks/lighting.glsl", "k.z * r * r", "k.z * r")],
     "specular-without-ndotl-gate": [("chunks/lighting.glsl", "float f = ndotl > 0.0 ? 1.0 : 0.0;", "float f = 1.0;")],
     "ambient-attenuated": [("chunks/lighting.glsl",
-                            "color += ambient + (diffuse + highlight) * attenuation;",
-                            "color += (ambient + diffuse + highlight) * attenuation;")],
-    "emission-dropped": [("chunks/lighting.glsl", "vec3 color = m.emission;", "vec3 color = vec3(0.0);")],
+                            "result += ambient + (diffuse + highlight) * attenuation;",
+                            "result += (ambient + diffuse + highlight) * attenuation;")],
+    "emission-dropped": [("chunks/lighting.glsl", "vec3 result = m.emission;", "vec3 result = vec3(0.0);")],
     "blinn-h-not-normalised": [("chunks/lighting.glsl", "dot(n, hv / len)", "dot(n, hv)")],
     "normal-matrix-left-out": [("gouraud.vert", "u_normal_matrix * a_normal", "a_normal"),
                                ("phong.vert", "u_normal_matrix * a_normal", "a_normal")],
-    "output-scaled-1.003": [("gouraud.frag", "vec4(color, 1.0)", "vec4(1.003 * color, 1.0)"),
-                            ("phong.frag", "vec4(color, 1.0)", "vec4(1.003 * color, 1.0)")],
+    "output-scaled-1.003": [("gouraud.frag", "vec4(result, 1.0)", "vec4(1.003 * result, 1.0)"),
+                            ("phong.frag", "vec4(result, 1.0)", "vec4(1.003 * result, 1.0)")],
     # Below the over-tolerance share's reach: every pixel off by 0.1% of its value.
-    "output-brightened-0.1pct": [("gouraud.frag", "o_color = vec4(color, 1.0);",
-                                  "o_color = vec4(color, 1.0);\n    o_color.rgb *= 1.001;"),
-                                 ("phong.frag", "o_color = vec4(color, 1.0);",
-                                  "o_color = vec4(color, 1.0);\n    o_color.rgb *= 1.001;")],
+    "output-brightened-0.1pct": [("gouraud.frag", "o_color = vec4(result, 1.0);",
+                                  "o_color = vec4(result, 1.0);\n    o_color.rgb *= 1.001;"),
+                                 ("phong.frag", "o_color = vec4(result, 1.0);",
+                                  "o_color = vec4(result, 1.0);\n    o_color.rgb *= 1.001;")],
     # A few grazing pixels only (about 0.01% of an image): the surface shows just its emission
     # where the view is within 0.6 degrees of tangent.
-    "emission-where-nv-below-0.01": [("phong.frag", "vec3 color = pp_shade(v_world_position, v_world_normal, pp_surface_material());",
+    "emission-where-nv-below-0.01": [("phong.frag", "vec3 result = pp_shade(v_world_position, v_world_normal, pp_surface_material());",
                                       "vec3 n_m = pp_safe_normalize(v_world_normal);\n"
                                       "    vec3 v_m = pp_safe_normalize(u_eye - v_world_position);\n"
-                                      "    vec3 color = dot(n_m, v_m) < 0.01 ? u_material_emission\n"
+                                      "    vec3 result = dot(n_m, v_m) < 0.01 ? u_material_emission\n"
                                       "                 : pp_shade(v_world_position, v_world_normal, pp_surface_material());")],
 }
 
@@ -70,16 +70,16 @@ LIGHT_MUTANTS = {
     "spot-smoothstep-dropped": [("chunks/lighting.glsl", "return d < cone.y ? s * smoothstep(cone.x, cone.y, d) : s;",
                                  "return s;")],
     "fixed-function-ambient-not-attenuated": [("chunks/lighting.glsl",
-                                               "color += (ambient + diffuse + highlight) * attenuation;",
-                                               "color += ambient + (diffuse + highlight) * attenuation;")],
-    "fixed-function-unclamped": [("chunks/lighting.glsl", "    color = clamp(color, 0.0, 1.0);\n", "")],
+                                               "result += (ambient + diffuse + highlight) * attenuation;",
+                                               "result += ambient + (diffuse + highlight) * attenuation;")],
+    "fixed-function-unclamped": [("chunks/lighting.glsl", "    result = clamp(result, 0.0, 1.0);\n", "")],
     "fixed-function-viewer-w-ignored": [("chunks/lighting.glsl",
                                             "return u_viewer.w != 0.0 ? pp_safe_normalize(u_viewer.xyz - p) : u_viewer.xyz;",
                                             "return pp_safe_normalize(u_viewer.xyz - p);")],
     "two-sided-back-material-ignored": [("phong.frag", "gl_FrontFacing ? pp_material() : pp_back_material();",
                                          "pp_material();"),
-                                        ("gouraud.vert", "pp_shade(world.xyz, -normal, back);",
-                                         "pp_shade(world.xyz, -normal, m);")],
+                                        ("gouraud.vert", "pp_shade(world.xyz, -n_world, back);",
+                                         "pp_shade(world.xyz, -n_world, m);")],
 }
 
 

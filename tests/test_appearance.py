@@ -506,8 +506,8 @@ def test_one_shiny_material_does_not_loosen_the_gate_of_the_others(tmp_path, ren
 
     dist = glsl_dir() / "dist" / ("300es" if renderer.api == "gles" else "330")  # the copy this API compiles
     frag = (dist / "phong.frag").read_text()
-    assert frag.count("o_color = vec4(color, 1.0);") == 1
-    frag = frag.replace("o_color = vec4(color, 1.0);", "o_color = vec4(color + vec3(4e-4), 1.0);")
+    assert frag.count("o_color = vec4(result, 1.0);") == 1
+    frag = frag.replace("o_color = vec4(result, 1.0);", "o_color = vec4(result + vec3(4e-4), 1.0);")
     (tmp_path / "phong.frag").write_text(frag)
     (tmp_path / "phong.vert").write_text((dist / "phong.vert").read_text())
     from phongpack.model.program import files_spec

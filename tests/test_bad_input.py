@@ -193,7 +193,7 @@ def test_glsl_dir_shader_that_fails_to_compile(tmp_path, capsys):
     frag = glsl / "phong.frag"
     lines = frag.read_text().splitlines()
     idx = max(i for i, line in enumerate(lines) if "o_color = vec4(" in line)  # the one compiled by default
-    lines[idx] = "    o_color = vec4(color, 1.0)  // missing semicolon"
+    lines[idx] = "    o_color = vec4(result, 1.0)  // missing semicolon"
     frag.write_text("\n".join(lines) + "\n")
     out = tmp_path / "o.png"
     code, _, err = run(["render", QUAD, "--glsl-dir", str(glsl), "-o", str(out)], capsys)

@@ -113,7 +113,7 @@ def test_fragment_builtins_keep_their_gl_meaning(tmp_path):
     shutil.copytree(GLSL, glsl, ignore=shutil.ignore_patterns("dist"))
     frag = glsl / "phong.frag"
     text = frag.read_text()
-    body = "o_color = vec4(color, 1.0);"
+    body = "o_color = vec4(result, 1.0);"
     assert body in text
     frag.write_text(text.replace(body, "o_color = vec4(gl_FragCoord.xy, gl_FrontFacing ? 1.0 : 0.0, 1.0);"))
     quad = load_mesh(MODELS / "quad.obj")  # z = 0, counter-clockwise seen from +z

@@ -40,7 +40,7 @@ def renamed_copy(target: Path) -> Path:
         if f.suffix == ".frag":
             text = text.replace("layout(location = 0) out vec4 o_color;",
                                 "layout(location = 0) out vec4 o_color;\nuniform float uExposure;")
-            text = text.replace("o_color = vec4(color, 1.0);", "o_color = vec4(color * uExposure, 1.0);")
+            text = text.replace("o_color = vec4(result, 1.0);", "o_color = vec4(result * uExposure, 1.0);")
             assert "uExposure, 1.0)" in text, f
         f.write_text(text)
     return target
@@ -172,7 +172,7 @@ def test_cases_name_programs_by_files_relative_to_the_cases_file(tmp_path, capsy
     assert code == 0
     out = capsys.readouterr().out
     assert out.count(" pass ") == 6 and out.count("3 passed, 0 failed") == 2
-    plant(tmp_path / "app" / "glsl" / "gouraud.frag", "vec4(color, 1.0)", "vec4(color * 1.01, 1.0)")
+    plant(tmp_path / "app" / "glsl" / "gouraud.frag", "vec4(result, 1.0)", "vec4(result * 1.01, 1.0)")
     code = main(["regress", str(cases)])
     assert code == 1
     code = main(["check", str(cases), "--visibility", "gpu"])
@@ -426,12 +426,12 @@ def test_an_edited_source_file_is_recompiled_in_one_renderer(tmp_path):
     shutil.copytree(GLSL, glsl, ignore=shutil.ignore_patterns("dist"))
     with Renderer(backend="egl", glsl_dir=glsl) as r:
         before = r.render(MODELS / "torus.obj", SMALL, shading="phong")
-        plant(glsl / "phong.frag", "o_color = vec4(color, 1.0);", "o_color = vec4(0.5 * color, 1.0);")
+        plant(glsl / "phong.frag", "o_color = vec4(result, 1.0);", "o_color = vec4(0.5 * result, 1.0);")
         after = r.render(MODELS / "torus.obj", SMALL, shading="phong")
         np.testing.assert_array_equal(after[..., :3], 0.5 * before[..., :3])
         copy = tmp_path / "phong.frag"
         copy.write_text((DIST / "phong.frag").read_text())
         one = r.render(MODELS / "torus.obj", SMALL, vertex=DIST / "phong.vert", fragment=copy)
-        plant(copy, "o_color = vec4(color, 1.0);", "o_color = vec4(0.5 * color, 1.0);")
+        plant(copy, "o_color = vec4(result, 1.0);", "o_color = vec4(0.5 * result, 1.0);")
         two = r.render(MODELS / "torus.obj", SMALL, vertex=DIST / "phong.vert", fragment=copy)
         np.testing.assert_array_equal(two[..., :3], 0.5 * one[..., :3])

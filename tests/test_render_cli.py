@@ -92,8 +92,8 @@ def test_glsl_dir_edits_change_the_output(tmp_path, renderer):
     shutil.copytree(GLSL, glsl)
     frag = glsl / "phong.frag"
     text = frag.read_text()
-    assert text.count("o_color = vec4(color, 1.0);") == 1
-    frag.write_text(text.replace("o_color = vec4(color, 1.0);", "o_color = vec4(0.5 * color, 1.0);"))
+    assert text.count("o_color = vec4(result, 1.0);") == 1
+    frag.write_text(text.replace("o_color = vec4(result, 1.0);", "o_color = vec4(0.5 * result, 1.0);"))
     out = tmp_path / "o.npy"
     code = main(["render", str(MODELS / "sphere_high.obj"), "--size", "16x16", "--glsl-dir", str(glsl), "-o", str(out)])
     assert code == 0

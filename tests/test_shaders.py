@@ -164,7 +164,7 @@ def test_compile_error_names_the_included_file_and_line(tmp_path):
     shutil.copytree(GLSL, glsl)
     lighting = glsl / "chunks" / "lighting.glsl"
     lines = lighting.read_text().splitlines()
-    target = next(i for i, line in enumerate(lines) if "vec3 color = m.emission;" in line)
+    target = next(i for i, line in enumerate(lines) if "vec3 result = m.emission;" in line)
     lines[target] = lines[target].replace("m.emission", "m_emision")
     lighting.write_text("\n".join(lines) + "\n")
     r = Renderer(backend="egl", glsl_dir=glsl)

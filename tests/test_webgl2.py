@@ -393,3 +393,83 @@ def test_export_scene_keeps_an_existing_file(tmp_path, capsys):
     status, err = _export(capsys, str(ROOT / "models" / "sphere_low.obj"), "-o", str(out))
     assert status == 2 and "pass --overwrite" in err
     assert out.read_text() == "mine"
+
+
+# --- an export with a diffuse map, spot lights and the output stage ----------------------------
+
+#: The export's options, and the renames of the three.js page (docs/shaders.md, "Make your own
+#: copy": three's names for the transforms, the camera and the attributes, and uv).
+RICH_OPTIONS = ("diffuse-map", "light-types", "output")
+THREE_NAMES = (("u_model", "modelMatrix"), ("u_view", "viewMatrix"), ("u_projection", "projectionMatrix"),
+               ("u_eye", "cameraPosition"), ("a_position", "position"), ("a_normal", "normal"), ("a_texcoord", "uv"))
+
+
+@pytest.fixture(scope="module")
+def rich(scratch):
+    """The rich scene's JSON and oracle (the checker model's map, a point light and two spots,
+    exposure 1.4 through ACES and sRGB), and per (page, variant) the URL of its export's table."""
+    from phongpack import load_scene
+    from phongpack.cli import main
+    from export_scene import program_json
+
+    from export_scene import main as export_scene
+
+    # The README's commands: the scene JSON from examples/webgl2/rich.toml, the tables' JSON by --program.
+    assert export_scene([str(ROOT / "models" / "checker.obj"), "--scene", str(EXAMPLE / "rich.toml"),
+                         "-o", str(scratch / "rich.json"), "--size", f"{WIDTH}x{HEIGHT}"]) == 0
+    data = json.loads((scratch / "rich.json").read_text())
+    assert data["diffuse_map"]["width"] > 0 and [light["type"] for light in data["lights"]] == [0, 2, 2]
+    assert data["output"] == {"exposure": 1.4, "tone_map": "aces", "encoding": "srgb"}
+    loaded = load_mesh(ROOT / "models" / "checker.obj")
+    frame = resolve_frame(loaded, load_scene(EXAMPLE / "rich.toml").with_size(WIDTH, HEIGHT), DEFAULT_MAX_LIGHTS)
+    tables = {}
+    for page in PAGES:
+        for variant in VARIANTS:
+            folder = scratch / f"export-{page.split('.')[0]}-{variant}"
+            names = THREE_NAMES if page == "three.html" else ()
+            args = ["export", variant, "--out", str(folder), "--api", "gles", "--tone-map", "aces", "--encoding", "srgb"]
+            args += [w for o in RICH_OPTIONS for w in ("--option", o)]
+            args += [w for o, y in names for w in ("--rename", f"{o}={y}")]
+            assert main(args) == 0
+            assert export_scene(["--program", str(folder / f"{variant}.toml"), "-o", str(folder / "program.json")]) == 0
+            table = json.loads((folder / "program.json").read_text())
+            assert table == program_json(folder / f"{variant}.toml", ".")  # the files beside it, relative
+            assert table["uniforms"] == {o: y for o, y in names if o.startswith("u_")}
+            tables[page, variant] = f"/scratch/{folder.name}/program.json"
+    return Served(url="/scratch/rich.json", case=oracle_case(loaded, frame)), tables
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_an_export_with_a_map_spots_and_the_output_stage_matches_the_oracle(browser, site, rich, three_installed,
+                                                                            variant):
+    # Each page draws its export (the three.js one under three's names) within the SwiftShader
+    # gates of the oracle, and the two pages draw the same floats.
+    served, tables = rich
+    images = {}
+    for page in PAGES:
+        out = drive.render_page(browser, f"{site}/examples/webgl2/{page}", served.url, variant,
+                                program=tables[page, variant])
+        assert out.float is True and out.image.shape == (HEIGHT, WIDTH, 4)
+        verdict = judge(out.image, served.case, variant)
+        assert verdict.passed, f"{page} {variant}: {verdict}"
+        covered = out.image[..., 3] > 0.5
+        assert 0.2 * WIDTH * HEIGHT < covered.sum() < 0.9 * WIDTH * HEIGHT
+        # ACES and sRGB: every surface value in [0, 1]; the map's orange and blue squares both show.
+        surface = out.image[covered, :3]
+        assert surface.max() <= 1.0 and surface.min() >= 0.0
+        assert (surface[:, 0] > surface[:, 2] + 0.2).sum() > 100 and (surface[:, 2] > surface[:, 0] + 0.2).sum() > 100
+        images[page] = out.image
+    np.testing.assert_array_equal(images["index.html"], images["three.html"])
+
+
+def test_the_rich_gates_still_fail_a_diffuse_term_1pct_too_large(browser, site, rich, scratch):
+    # The map-edge rule loosens only the pixels on the map's edges: the median gate still fails a
+    # diffuse colour 1% too large (the page's scene, not the shader, changed).
+    served, tables = rich
+    data = json.loads((scratch / "rich.json").read_text())
+    data["material"]["diffuse"] = [d * 1.01 for d in data["material"]["diffuse"]]
+    (scratch / "rich-1pct.json").write_text(json.dumps(data))
+    out = drive.render_page(browser, f"{site}/examples/webgl2/index.html", "/scratch/rich-1pct.json", "phong",
+                            program=tables["index.html", "phong"])
+    verdict = judge(out.image, served.case, "phong")
+    assert not verdict.passed and verdict.median > MAX_MEDIAN, str(verdict)

@@ -155,11 +155,15 @@ def open_page(browser, url: str, timeout_ms: float = 60_000):
 
 
 def render_page(browser, page_url: str, scene: str, variant: str = "phong", target: str = "auto",
-                glsl: str | None = None) -> PageResult:
-    """Load ``page_url`` for ``scene`` (a URL) and ``variant``; the pixels it read back."""
+                glsl: str | None = None, program: str | None = None) -> PageResult:
+    """Load ``page_url`` for ``scene`` (a URL) and ``variant``; the pixels it read back.
+    ``program``: the URL of an export's program table as JSON (export_scene.program_json), drawn
+    instead of the dist files."""
     params = {"scene": scene, "variant": variant, "target": target}
     if glsl is not None:
         params["glsl"] = glsl
+    if program is not None:
+        params["program"] = program
     page = open_page(browser, f"{page_url}?{urllib.parse.urlencode(params)}")
     try:
         result = page.evaluate("() => window.result")

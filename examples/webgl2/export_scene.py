@@ -1,6 +1,8 @@
 """The scene JSON the WebGL2 and three.js pages draw: one mesh, its camera, material and lights.
 
     python examples/webgl2/export_scene.py models/torus.obj -o examples/webgl2/scene.json --size 96x96
+    python examples/webgl2/export_scene.py models/checker.obj --scene examples/webgl2/rich.toml -o rich.json
+    python examples/webgl2/export_scene.py --program mine/blinn-phong.toml -o mine/program.json
 
 The JSON holds the plain inputs the pages need and nothing derived from the camera, so the pages
 compute look-at and perspective themselves (docs/shaders.md: right-handed, -z forward, vertical
@@ -12,14 +14,23 @@ fov in degrees, aspect = width / height)::
      "camera": {"eye": [3], "target": [3], "up": [3], "fov_y": deg, "near": n, "far": f},
      "material": {"ambient": [3], "diffuse": [3], "specular": [3], "shininess": s, "emission": [3]},
      "lights": [{"position": [3], "ambient": [3], "diffuse": [3], "specular": [3],
-                 "attenuation": [c, l, q]}, ...]}
+                 "attenuation": [c, l, q], "type": 0, "direction": [3], "spot": [3]}, ...],
+     "output": {"exposure": e, "tone_map": "none", "encoding": "linear"}}
 
-Only what the plain programs draw is exported: one primitive, no vertex colours, no maps.
+and, for a primitive with texture coordinates and a diffuse map (what an export with
+``--option diffuse-map`` reads), ``"texcoords": [u, v, ...]`` and ``"diffuse_map": {"width": W,
+"height": H, "rgba": base64}`` (8-bit sRGB texels, RGBA, the top row first; the pages upload them
+bottom row first, as the harness does). A light's ``type`` is u_light_type (0 point, 1
+directional, 2 spot), ``direction`` its unit axis, ``spot`` its cone (cos outer, cos inner,
+exponent); ``output`` the scene's [output] (the pages set u_exposure; the tone map and the
+encoding are compiled into the export). One primitive, no vertex colours, no specular or
+emission map.
 """
 
 from __future__ import annotations
 
 import argparse
+import base64
 import json
 import os
 import sys
@@ -29,9 +40,10 @@ from pathlib import Path
 
 import numpy as np
 
-from phongpack import Light, PhongpackError, Scene, load_mesh
+from phongpack import Light, PhongpackError, Scene, load_mesh, load_scene
 from phongpack.model.frame import Frame, resolve_frame
 from phongpack.model.meshes import LoadedMesh
+from phongpack.model.scene import LIGHT_TYPE_CODES
 from phongpack.model.variants import DEFAULT_MAX_LIGHTS
 
 
@@ -49,12 +61,23 @@ def scene_json(loaded: LoadedMesh, frame: Frame) -> dict:
     if len(loaded.primitives) != 1:
         raise PhongpackError(f"mesh: expected one primitive for the WebGL2 page; got {len(loaded.primitives)}")
     prim = loaded.primitives[0]
-    if prim.colors or frame.material.diffuse_map or frame.material.specular_map or frame.material.emission_map:
-        raise PhongpackError("mesh: expected no vertex colours or maps for the WebGL2 page (plain programs only)")
+    if prim.colors or frame.material.specular_map or frame.material.emission_map:
+        raise PhongpackError("mesh: expected no vertex colours, specular or emission maps for the WebGL2 page")
     if not np.array_equal(prim.transform, np.eye(4)):
         raise PhongpackError("mesh: expected no node transform for the WebGL2 page")
     cam, m = frame.camera, frame.material
-    return {
+    out = frame.output
+    extra: dict = {"output": {"exposure": float(out.exposure), "tone_map": out.tone_map, "encoding": out.encoding}}
+    texture = m.diffuse_map if prim.texcoords else None
+    if texture is not None:
+        if (texture.wrap_s, texture.wrap_t) != ("repeat", "repeat"):
+            raise PhongpackError(f"mesh: the pages upload a diffuse map with GL_REPEAT; {texture.source} wraps "
+                                 f"{texture.wrap_s}, {texture.wrap_t}")
+        width, height = texture.size
+        extra["texcoords"] = _list(loaded.texcoords)
+        extra["diffuse_map"] = {"width": width, "height": height,
+                                "rgba": base64.b64encode(np.ascontiguousarray(texture.pixels).tobytes()).decode()}
+    return {**extra,
         "width": frame.width, "height": frame.height, "background": _list(frame.background),
         "positions": _list(loaded.positions), "normals": _list(loaded.normals),
         "indices": [int(i) for i in np.asarray(loaded.faces).reshape(-1)],
@@ -64,8 +87,21 @@ def scene_json(loaded: LoadedMesh, frame: Frame) -> dict:
         "material": {"ambient": _list(m.ambient), "diffuse": _list(m.diffuse), "specular": _list(m.specular),
                      "shininess": float(m.shininess), "emission": _list(m.emission)},
         "lights": [{"position": _list(s.position), "ambient": _list(s.ambient), "diffuse": _list(s.diffuse),
-                    "specular": _list(s.specular), "attenuation": _list(s.attenuation)} for s in frame.lights],
+                    "specular": _list(s.specular), "attenuation": _list(s.attenuation),
+                    "type": LIGHT_TYPE_CODES[s.kind], "direction": _list(s.axis), "spot": _list(s.cone)}
+                   for s in frame.lights],
     }
+
+
+def program_json(table: Path, base_url: str) -> dict:
+    """An export's program table (``phongpack export`` writes ``SHADING.toml``) as the pages
+    read it (``?program=URL``): the two files' URLs (``base_url``: where the table's folder is
+    served) and our names -> the app's."""
+    from phongpack.model.program import read_toml
+
+    data = read_toml(table, "program table")
+    return {"vertex": f"{base_url}/{data['vertex']}", "fragment": f"{base_url}/{data['fragment']}",
+            "uniforms": dict(data.get("uniforms", {})), "attributes": dict(data.get("attributes", {}))}
 
 
 def with_lights(frame: Frame, count: int) -> Frame:
@@ -131,12 +167,19 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Export MODEL's scene (automatic camera and three-light rig) to the JSON the pages read."""
+    """Export MODEL's scene (automatic camera and three-light rig, or a scene file's) to the JSON
+    the pages read; or, with ``--program TABLE``, an export's program table as the JSON the
+    pages' ``program=`` takes."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("model", type=Path)
+    parser.add_argument("model", type=Path, nargs="?")
     parser.add_argument("-o", "--output", type=Path, required=True)
     parser.add_argument("--size", default="96x96")
-    parser.add_argument("--lights", type=int, default=3, help="light count, 0 to 16 (default: the 3-light rig)")
+    parser.add_argument("--scene", type=Path, help="a phongpack scene file (lights, output, material, camera)")
+    parser.add_argument("--lights", type=int, default=None, help="light count, 0 to 16 (default: the 3-light rig "
+                                                                 "or the scene's lights)")
+    parser.add_argument("--program", type=Path, metavar="TABLE",
+                        help="write this export's program table as JSON instead (the files' URLs relative to the "
+                             "output's folder)")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing output file")
     args = parser.parse_args(argv)
     try:
@@ -145,11 +188,21 @@ def main(argv: list[str] | None = None) -> int:
             raise PhongpackError(f"--output {args.output}: file exists; pass --overwrite to replace it")
         if not args.output.parent.is_dir():
             raise PhongpackError(f"--output {args.output}: expected an existing folder {args.output.parent}")
-        if not 0 <= args.lights <= DEFAULT_MAX_LIGHTS:
+        if args.program is not None:
+            if args.model is not None:
+                raise PhongpackError("--program: takes no MODEL (it writes the table's JSON only)")
+            base = os.path.relpath(args.program.parent.resolve(), args.output.parent.resolve())
+            write_json(args.output, program_json(args.program, base))
+            return 0
+        if args.model is None:
+            raise PhongpackError("MODEL: expected a model file (or --program TABLE)")
+        if args.lights is not None and not 0 <= args.lights <= DEFAULT_MAX_LIGHTS:
             raise PhongpackError(f"--lights: expected 0 to {DEFAULT_MAX_LIGHTS}; got {args.lights}")
+        scene = load_scene(args.scene) if args.scene is not None else Scene()
         loaded = load_mesh(args.model)
-        frame = resolve_frame(loaded, Scene(width=width, height=height), DEFAULT_MAX_LIGHTS)
-        write_json(args.output, scene_json(loaded, with_lights(frame, args.lights)))
+        frame = resolve_frame(loaded, scene.with_size(width, height), DEFAULT_MAX_LIGHTS)
+        count = args.lights if args.lights is not None else (len(frame.lights) if args.scene is not None else 3)
+        write_json(args.output, scene_json(loaded, with_lights(frame, count)))
     except (PhongpackError, OSError) as exc:
         print(f"export_scene: {exc}", file=sys.stderr)
         return 2

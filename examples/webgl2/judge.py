@@ -37,6 +37,13 @@ MAX_MEDIAN = 1e-3
 SILHOUETTE_JUMP = 4.0
 #: Pixels on either side of a silhouette that count as its band.
 SILHOUETTE_REACH = 2
+#: With a diffuse map: a pixel whose oracle neighbourhood (3 x 3) spans more than MAX_INTERIOR in
+#: some channel sits on an edge of the map's picture (a checker's square), which SwiftShader's
+#: coarser texture-coordinate interpolation moves by a fraction of a pixel. Such a pixel is judged
+#: by how far it lies outside that span (measured at most 2.35e-2 on the checker at 96x80, ACES
+#: and sRGB encoding) for the interior and silhouette gates, the others as before; the median
+#: is of the plain errors (5e-4 there), so it still fails a diffuse term 1% too large (2.5e-3).
+EDGE_REACH = 1
 
 
 @dataclass(frozen=True)
@@ -47,6 +54,7 @@ class Case:
     oracle: dict[str, OracleImage]
     alternatives: dict[str, list[np.ndarray]]  # (H, W, 4) images of the triangles across nearby edges
     band: np.ndarray  # (H, W) bool: the silhouette band (silhouette_band)
+    texture_edges: dict[str, np.ndarray] | None = None  # with a map, per variant: (H, W) bool, EDGE_REACH
 
 
 @dataclass(frozen=True)
@@ -101,16 +109,40 @@ def silhouette_band(points: np.ndarray, covered: np.ndarray, reach: int = SILHOU
     return band & covered
 
 
+def neighbourhood_span(image: np.ndarray, reach: int = EDGE_REACH) -> tuple[np.ndarray, np.ndarray]:
+    """(H, W, 3) each: the smallest and largest value of each channel of ``image`` (H, W, 4) over
+    the covered pixels within ``reach`` of each pixel (the square around it)."""
+    covered = image[..., 3:4] > 0.5
+    lo = np.where(covered, image[..., :3], np.inf)
+    hi = np.where(covered, image[..., :3], -np.inf)
+    low, high = lo.copy(), hi.copy()
+    h, w = image.shape[:2]
+    for dy in range(-reach, reach + 1):
+        for dx in range(-reach, reach + 1):
+            ys, yd = slice(max(dy, 0), h + min(dy, 0)), slice(max(-dy, 0), h + min(-dy, 0))
+            xs, xd = slice(max(dx, 0), w + min(dx, 0)), slice(max(-dx, 0), w + min(-dx, 0))
+            low[yd, xd] = np.minimum(low[yd, xd], lo[ys, xs])
+            high[yd, xd] = np.maximum(high[yd, xd], hi[ys, xs])
+    return low, high
+
+
 def oracle_case(loaded: LoadedMesh, frame: Frame) -> Case:
     """The oracle's images of every variant for ``frame``, from raycast visibility."""
     vis = raycast_visibility(loaded, frame)
     neighbours = [n for n in edge_neighbours(loaded, frame, vis) if n.covered.any()]
     corners = world_positions(loaded, frame)[loaded.faces[np.maximum(vis.triangle, 0)]]  # (H, W, 3, 3)
     points = np.einsum("hwk,hwkc->hwc", vis.barycentric, corners)
-    return Case(frame=frame,
-                oracle={v: shade_details(loaded, frame, vis, v) for v in VARIANTS},
+    oracle = {v: shade_details(loaded, frame, vis, v) for v in VARIANTS}
+    textured = any(frame.materials[p.material].diffuse_map is not None and p.texcoords for p in loaded.primitives)
+    edges = None
+    if textured:  # per variant: where the oracle's own picture jumps within a pixel's reach
+        edges = {}
+        for v, details in oracle.items():
+            low, high = neighbourhood_span(details.image)
+            edges[v] = (high - low).max(axis=-1) > MAX_INTERIOR
+    return Case(frame=frame, oracle=oracle,
                 alternatives={v: [shade_visibility(loaded, frame, n, v) for n in neighbours] for v in VARIANTS},
-                band=silhouette_band(points, vis.covered))
+                band=silhouette_band(points, vis.covered), texture_edges=edges)
 
 
 def judge(image: np.ndarray, case: Case, variant: str) -> Verdict:
@@ -121,10 +153,15 @@ def judge(image: np.ndarray, case: Case, variant: str) -> Verdict:
     both = covered & expected
     # Pixels where the n.l gate is within float32 rounding may rightly land either side: left out.
     errors = gated_error(image, details.image, case.alternatives[variant], details.jump > 1e-3)
+    median_errors = errors  # the median is of the plain errors: the edge rule must not lower it
+    if case.texture_edges is not None:  # on a map's edges: how far outside the neighbourhood's span
+        low, high = neighbourhood_span(details.image)
+        excess = np.maximum(np.maximum(low - image[..., :3], image[..., :3] - high), 0.0).max(axis=-1)
+        errors = np.where(case.texture_edges[variant], np.minimum(errors, excess), errors)
     interior = both & ~case.band
     edge = both & case.band
     return Verdict(coverage_mismatch=int(np.count_nonzero(covered != expected)),
                    interior_max=float(errors[interior].max()) if interior.any() else float("inf"),
                    silhouette_over=int(np.count_nonzero(errors[edge] > MAX_INTERIOR)),
                    max_abs=float(errors[both].max()) if both.any() else float("inf"),
-                   median=float(np.median(errors[both])) if both.any() else float("inf"))
+                   median=float(np.median(median_errors[both])) if both.any() else float("inf"))

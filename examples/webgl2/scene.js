@@ -5,7 +5,11 @@
 /** The variants and the dist files each one draws with. */
 export const VARIANTS = ["gouraud", "phong", "blinn-phong"];
 
-/** The page's query: ?scene=URL&variant=NAME&target=auto|rgba8&glsl=URL (all optional). */
+/**
+ * The page's query: ?scene=URL&variant=NAME&target=auto|rgba8&glsl=URL, or &program=URL for an
+ * export of `phongpack export` (its program table as JSON: the two files' URLs and the app's
+ * names for ours; examples/webgl2/export_scene.py's program_json). All optional.
+ */
 export function query() {
   const q = new URLSearchParams(location.search);
   const variant = q.get("variant") || "phong";
@@ -17,6 +21,7 @@ export function query() {
     variant,
     target,
     glsl: q.get("glsl") || "../../glsl/dist/300es/",
+    program: q.get("program"),
   };
 }
 
@@ -33,10 +38,45 @@ export async function loadScene(url) {
   return r.json();
 }
 
-/** {vert, frag}: the text of glsl/dist/300es/<variant>.vert and .frag, as the files are. */
-export async function loadShaders(glsl, variant) {
-  const [vert, frag] = await Promise.all([text(`${glsl}${variant}.vert`), text(`${glsl}${variant}.frag`)]);
-  return { vert, frag };
+/**
+ * {vert, frag, uniform, attribute}: the two files' text as they are (glsl/dist/300es/<variant>,
+ * or the export the query's program names), and uniform(ours) / attribute(ours): the program's
+ * name for one of ours (the export's renames; ours where it has none).
+ */
+export async function loadShaders(q) {
+  let urls = [`${q.glsl}${q.variant}.vert`, `${q.glsl}${q.variant}.frag`], names = { uniforms: {}, attributes: {} };
+  if (q.program) {
+    const r = await fetch(q.program);
+    if (!r.ok) throw new Error(`${q.program}: HTTP ${r.status}`);
+    names = await r.json();
+    const table = new URL(q.program, location.href);  // the files' URLs are relative to the table's
+    urls = [new URL(names.vertex, table).href, new URL(names.fragment, table).href];
+  }
+  const [vert, frag] = await Promise.all(urls.map(text));
+  return {
+    vert, frag,
+    uniform: (ours) => names.uniforms[ours] || ours,
+    attribute: (ours) => names.attributes[ours] || ours,
+  };
+}
+
+/** The diffuse map's texels for upload: RGBA8, the bottom row first (GL's first row), so that
+ * t = 0 is the bottom of the image as the harness uploads it; null when the scene has none. */
+export function diffuseTexels(scene) {
+  const map = scene.diffuse_map;
+  if (!map) return null;
+  const raw = atob(map.rgba), top = new Uint8Array(raw.length);
+  for (let i = 0; i < raw.length; ++i) top[i] = raw.charCodeAt(i);
+  return { width: map.width, height: map.height, data: flipRows(top, map.width, map.height) };
+}
+
+/** The options' per-light arrays, flattened for uniform1iv / uniform3fv (PP_LIGHT_TYPES). */
+export function lightTypeArrays(lights) {
+  return {
+    type: new Int32Array(lights.map((l) => l.type || 0)),
+    direction: new Float32Array(lights.flatMap((l) => l.direction || [0, 0, 0])),
+    spot: new Float32Array(lights.flatMap((l) => l.spot || [0, 0, 0])),
+  };
 }
 
 function sub(a, b) { return [a[0] - b[0], a[1] - b[1], a[2] - b[2]]; }

@@ -1,6 +1,8 @@
 // webgl2.js: the phongpack 300 es shaders in plain WebGL2, drawn into a float target and read back.
-// The dist files are compiled exactly as they are; every uniform of docs/shaders.md is set by hand.
-import { base64, cameraMatrices, flipRows, loadScene, loadShaders, normalMatrix, query, run } from "./scene.js";
+// The dist files (or an export) are compiled exactly as they are; every uniform of docs/shaders.md
+// is set by hand, under the export's names where it renamed ours.
+import { base64, cameraMatrices, diffuseTexels, flipRows, lightTypeArrays, loadScene, loadShaders, normalMatrix, query,
+  run } from "./scene.js";
 
 function compile(gl, type, source, name) {
   const shader = gl.createShader(type);
@@ -51,7 +53,7 @@ function lightArray(lights, key) {
 
 async function main() {
   const q = query();
-  const [scene, src] = await Promise.all([loadScene(q.scene), loadShaders(q.glsl, q.variant)]);
+  const [scene, src] = await Promise.all([loadScene(q.scene), loadShaders(q)]);
   const { width, height } = scene;
   const canvas = document.getElementById("canvas");
   canvas.width = width;
@@ -61,7 +63,7 @@ async function main() {
   const prog = link(gl, src.vert, src.frag, q.variant);
   gl.useProgram(prog);
 
-  // Attributes at the locations the shaders fix: positions 0, normals 1.
+  // Attributes at the locations the shaders fix: positions 0, normals 1 (texture coordinates 2).
   const vao = gl.createVertexArray();
   gl.bindVertexArray(vao);
   buffer(gl, gl.ARRAY_BUFFER, new Float32Array(scene.positions));
@@ -70,9 +72,16 @@ async function main() {
   buffer(gl, gl.ARRAY_BUFFER, new Float32Array(scene.normals));
   gl.vertexAttribPointer(1, 3, gl.FLOAT, false, 0, 0);
   gl.enableVertexAttribArray(1);
+  if (scene.texcoords) {
+    buffer(gl, gl.ARRAY_BUFFER, new Float32Array(scene.texcoords));
+    gl.vertexAttribPointer(2, 2, gl.FLOAT, false, 0, 0);
+    gl.enableVertexAttribArray(2);
+  }
   buffer(gl, gl.ELEMENT_ARRAY_BUFFER, new Uint32Array(scene.indices));
 
-  const u = (name) => gl.getUniformLocation(prog, name);
+  // A uniform of ours under the program's name for it (a location of null makes the call a no-op:
+  // a program without an option has none of its uniforms).
+  const u = (ours) => gl.getUniformLocation(prog, src.uniform(ours));
   const { view, projection } = cameraMatrices(scene);
   // Column-major data: transpose false.
   gl.uniformMatrix4fv(u("u_model"), false, new Float32Array(scene.model));
@@ -92,6 +101,27 @@ async function main() {
     for (const key of ["position", "ambient", "diffuse", "specular", "attenuation"]) {
       gl.uniform3fv(u(`u_light_${key}`), lightArray(lights, key));
     }
+    // PP_LIGHT_TYPES: each light's type, unit axis and cone (docs/shaders.md, Lighting options).
+    const typed = lightTypeArrays(lights);
+    gl.uniform1iv(u("u_light_type"), typed.type);
+    gl.uniform3fv(u("u_light_direction"), typed.direction);
+    gl.uniform3fv(u("u_light_spot"), typed.spot);
+  }
+  // PP_OUTPUT: the exposure (the tone map and the encoding are compiled into the export).
+  gl.uniform1f(u("u_exposure"), scene.output ? scene.output.exposure : 1.0);
+  // PP_DIFFUSE_MAP: the map as the harness uploads it: SRGB8_ALPHA8 (decoded to linear before
+  // filtering), LINEAR both ways, no mipmaps, REPEAT, on texture unit 0.
+  const texels = diffuseTexels(scene);
+  if (texels) {
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, gl.createTexture());
+    gl.texImage2D(gl.TEXTURE_2D, 0, gl.SRGB8_ALPHA8, texels.width, texels.height, 0, gl.RGBA, gl.UNSIGNED_BYTE,
+                  texels.data);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.REPEAT);
+    gl.uniform1i(u("u_diffuse_map"), 0);
   }
 
   const { fbo, float } = target(gl, width, height, q.target === "auto");

@@ -173,9 +173,9 @@ vec3 pp_shade(vec3 p, vec3 n_in, PPMaterial m) {
     vec3 n = pp_safe_normalize(n_in);
     vec3 v = pp_view(p);
 #if PP_FIXED_FUNCTION
-    vec3 color = m.emission + m.ambient * u_light_model_ambient;
+    vec3 result = m.emission + m.ambient * u_light_model_ambient;
 #else
-    vec3 color = m.emission;
+    vec3 result = m.emission;
 #endif
     for (int i = 0; i < MAX_LIGHTS; ++i) {
         if (i >= u_light_count) break;
@@ -183,14 +183,14 @@ vec3 pp_shade(vec3 p, vec3 n_in, PPMaterial m) {
         float attenuation;
         pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
 #if PP_FIXED_FUNCTION
-        color += (ambient + diffuse + highlight) * attenuation;
+        result += (ambient + diffuse + highlight) * attenuation;
 #else
         // The per-light ambient stands outside the attenuation fraction.
-        color += ambient + (diffuse + highlight) * attenuation;
+        result += ambient + (diffuse + highlight) * attenuation;
 #endif
     }
 #if PP_FIXED_FUNCTION
-    color = clamp(color, 0.0, 1.0);
+    result = clamp(result, 0.0, 1.0);
 #endif
-    return color;
+    return result;
 }

@@ -31,7 +31,7 @@ layout(location = 0) out vec4 o_color;  // the output stage's colour (pp_output)
 // Passes the interpolated colour through (the maps applied first, when on); with two-sided
 // lighting a back face takes the back colours.
 void main() {
-    vec3 color = v_color;
-    color = pp_output(color);
-    o_color = vec4(color, 1.0);
+    vec3 result = v_color;
+    result = pp_output(result);
+    o_color = vec4(result, 1.0);
 }

@@ -116,16 +116,16 @@ vec3 pp_view(vec3 p) {
 vec3 pp_shade(vec3 p, vec3 n_in, PPMaterial m) {
     vec3 n = pp_safe_normalize(n_in);
     vec3 v = pp_view(p);
-    vec3 color = m.emission;
+    vec3 result = m.emission;
     for (int i = 0; i < MAX_LIGHTS; ++i) {
         if (i >= uNumLights) break;
         vec3 ambient, diffuse, highlight;
         float attenuation;
         pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
         // The per-light ambient stands outside the attenuation fraction.
-        color += ambient + (diffuse + highlight) * attenuation;
+        result += ambient + (diffuse + highlight) * attenuation;
     }
-    return color;
+    return result;
 }
 
 out vec3 v_color;  // lit colour of this vertex, unclamped linear RGB
@@ -133,8 +133,8 @@ out vec3 v_color;  // lit colour of this vertex, unclamped linear RGB
 // Lights the vertex in world space and projects it.
 void main() {
     vec4 world = pp_world_position();
-    vec3 normal = pp_safe_normalize(u_normal_matrix * a_normal);
+    vec3 n_world = pp_safe_normalize(u_normal_matrix * a_normal);
     PPMaterial m = pp_material();
-    v_color = pp_shade(world.xyz, normal, m);
+    v_color = pp_shade(world.xyz, n_world, m);
     gl_Position = pp_clip_position(world);
 }

@@ -96,16 +96,16 @@ vec3 pp_view(vec3 p) {
 vec3 pp_shade(vec3 p, vec3 n_in, PPMaterial m) {
     vec3 n = pp_safe_normalize(n_in);
     vec3 v = pp_view(p);
-    vec3 color = m.emission;
+    vec3 result = m.emission;
     for (int i = 0; i < MAX_LIGHTS; ++i) {
         if (i >= uNumLights) break;
         vec3 ambient, diffuse, highlight;
         float attenuation;
         pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
         // The per-light ambient stands outside the attenuation fraction.
-        color += ambient + (diffuse + highlight) * attenuation;
+        result += ambient + (diffuse + highlight) * attenuation;
     }
-    return color;
+    return result;
 }
 
 uniform float uExposure;   // e: the lit colour's factor, > 0
@@ -141,7 +141,7 @@ PPMaterial pp_surface_material() {
 
 // Shades the fragment with the interpolated position and normal.
 void main() {
-    vec3 color = pp_shade(v_world_position, v_world_normal, pp_surface_material());
-    color = pp_output(color);
-    o_color = vec4(color, 1.0);
+    vec3 result = pp_shade(v_world_position, v_world_normal, pp_surface_material());
+    result = pp_output(result);
+    o_color = vec4(result, 1.0);
 }

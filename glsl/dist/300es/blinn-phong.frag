@@ -303,9 +303,9 @@ vec3 pp_shade(vec3 p, vec3 n_in, PPMaterial m) {
     vec3 n = pp_safe_normalize(n_in);
     vec3 v = pp_view(p);
 #if PP_FIXED_FUNCTION
-    vec3 color = m.emission + m.ambient * u_light_model_ambient;
+    vec3 result = m.emission + m.ambient * u_light_model_ambient;
 #else
-    vec3 color = m.emission;
+    vec3 result = m.emission;
 #endif
     for (int i = 0; i < MAX_LIGHTS; ++i) {
         if (i >= u_light_count) break;
@@ -313,16 +313,16 @@ vec3 pp_shade(vec3 p, vec3 n_in, PPMaterial m) {
         float attenuation;
         pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
 #if PP_FIXED_FUNCTION
-        color += (ambient + diffuse + highlight) * attenuation;
+        result += (ambient + diffuse + highlight) * attenuation;
 #else
         // The per-light ambient stands outside the attenuation fraction.
-        color += ambient + (diffuse + highlight) * attenuation;
+        result += ambient + (diffuse + highlight) * attenuation;
 #endif
     }
 #if PP_FIXED_FUNCTION
-    color = clamp(color, 0.0, 1.0);
+    result = clamp(result, 0.0, 1.0);
 #endif
-    return color;
+    return result;
 }
 // end chunks/lighting.glsl
 // begin chunks/maps.glsl
@@ -513,20 +513,20 @@ void main() {
 #if PP_SPECULAR_MAP
     secondary *= texture(u_specular_map, v_texcoord).rgb;
 #endif
-    vec3 color = primary + secondary;
+    vec3 result = primary + secondary;
 #elif PP_REFLECTION
     vec3 lit = pp_shade(v_world_position, pp_lit_normal(), pp_surface_material());
     vec3 n = pp_facing_normal(pp_safe_normalize(v_world_normal));
     vec3 v = pp_safe_normalize(u_eye - v_world_position);
     float rho = u_material_reflectivity;
-    vec3 color = lit * (1.0 - rho) + pp_mirror(n, v) * rho;
+    vec3 result = lit * (1.0 - rho) + pp_mirror(n, v) * rho;
 #elif PP_TWO_SIDED
-    vec3 color = pp_shade(v_world_position, pp_lit_normal(), pp_surface_material());
+    vec3 result = pp_shade(v_world_position, pp_lit_normal(), pp_surface_material());
 #else
-    vec3 color = pp_shade(v_world_position, v_world_normal, pp_surface_material());
+    vec3 result = pp_shade(v_world_position, v_world_normal, pp_surface_material());
 #endif
 #if PP_OUTPUT
-    color = pp_output(color);
+    result = pp_output(result);
 #endif
-    o_color = vec4(color, 1.0);
+    o_color = vec4(result, 1.0);
 }

@@ -157,11 +157,11 @@ void main() {
     vec3 n = pp_safe_normalize(v_world_normal);
     vec3 v = pp_safe_normalize(u_eye - v_world_position);
 #if PP_OPTICS == 1
-    vec3 color = pp_mirror(pp_facing_normal(n), v);
+    vec3 result = pp_mirror(pp_facing_normal(n), v);
 #elif PP_OPTICS == 2
-    vec3 color = pp_glass(n, v, u_material_ior.g);  // one index for every channel: green's
+    vec3 result = pp_glass(n, v, u_material_ior.g);  // one index for every channel: green's
 #else
-    vec3 color = pp_dispersion(n, v, u_material_ior);
+    vec3 result = pp_dispersion(n, v, u_material_ior);
 #endif
-    o_color = vec4(color, 1.0);
+    o_color = vec4(result, 1.0);
 }

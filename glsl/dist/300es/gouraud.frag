@@ -184,21 +184,21 @@ void main() {
 #if PP_FIXED_FUNCTION
     // GL's separate specular colour: the texture modulates the primary colour, emission
     // included (pp_light put it there); the secondary is added after. GL has no emission map.
-    vec3 color = ambient_diffuse + specular;
+    vec3 result = ambient_diffuse + specular;
 #else
 #if PP_EMISSION_MAP
     emission *= texture(u_emission_map, v_texcoord).rgb;
 #endif
-    vec3 color = emission + ambient_diffuse + specular;
+    vec3 result = emission + ambient_diffuse + specular;
 #endif
 #else
-    vec3 color = v_color;
+    vec3 result = v_color;
 #if PP_TWO_SIDED
-    if (!gl_FrontFacing) color = v_back_color;
+    if (!gl_FrontFacing) result = v_back_color;
 #endif
 #endif
 #if PP_OUTPUT
-    color = pp_output(color);
+    result = pp_output(result);
 #endif
-    o_color = vec4(color, 1.0);
+    o_color = vec4(result, 1.0);
 }

@@ -324,9 +324,9 @@ vec3 pp_shade(vec3 p, vec3 n_in, PPMaterial m) {
     vec3 n = pp_safe_normalize(n_in);
     vec3 v = pp_view(p);
 #if PP_FIXED_FUNCTION
-    vec3 color = m.emission + m.ambient * u_light_model_ambient;
+    vec3 result = m.emission + m.ambient * u_light_model_ambient;
 #else
-    vec3 color = m.emission;
+    vec3 result = m.emission;
 #endif
     for (int i = 0; i < MAX_LIGHTS; ++i) {
         if (i >= u_light_count) break;
@@ -334,16 +334,16 @@ vec3 pp_shade(vec3 p, vec3 n_in, PPMaterial m) {
         float attenuation;
         pp_light_terms(i, p, n, v, m, ambient, diffuse, highlight, attenuation);
 #if PP_FIXED_FUNCTION
-        color += (ambient + diffuse + highlight) * attenuation;
+        result += (ambient + diffuse + highlight) * attenuation;
 #else
         // The per-light ambient stands outside the attenuation fraction.
-        color += ambient + (diffuse + highlight) * attenuation;
+        result += ambient + (diffuse + highlight) * attenuation;
 #endif
     }
 #if PP_FIXED_FUNCTION
-    color = clamp(color, 0.0, 1.0);
+    result = clamp(result, 0.0, 1.0);
 #endif
-    return color;
+    return result;
 }
 // end chunks/lighting.glsl
 
@@ -369,7 +369,7 @@ out vec3 v_back_color;  // the back faces' colour: flipped normal, back material
 // Lights the vertex in world space and projects it.
 void main() {
     vec4 world = pp_world_position();
-    vec3 normal = pp_safe_normalize(u_normal_matrix * a_normal);
+    vec3 n_world = pp_safe_normalize(u_normal_matrix * a_normal);
     PPMaterial m = pp_material();
 #if PP_TWO_SIDED
     PPMaterial back = pp_back_material();
@@ -382,15 +382,15 @@ void main() {
 #endif
 #if PP_ANY_MAP
     // Emission is left to the fragment stage, where the emission map multiplies it.
-    pp_light(world.xyz, normal, m, v_ambient_diffuse, v_specular);
+    pp_light(world.xyz, n_world, m, v_ambient_diffuse, v_specular);
 #if PP_TWO_SIDED
-    pp_light(world.xyz, -normal, back, v_back_ambient_diffuse, v_back_specular);
+    pp_light(world.xyz, -n_world, back, v_back_ambient_diffuse, v_back_specular);
 #endif
     v_texcoord = a_texcoord;
 #else
-    v_color = pp_shade(world.xyz, normal, m);
+    v_color = pp_shade(world.xyz, n_world, m);
 #if PP_TWO_SIDED
-    v_back_color = pp_shade(world.xyz, -normal, back);
+    v_back_color = pp_shade(world.xyz, -n_world, back);
 #endif
 #endif
     gl_Position = pp_clip_position(world);
