@@ -16,7 +16,7 @@ from phongpack.model.options import Features
 from phongpack.model.program import load_program_table
 from phongpack.model.variants import ENVIRONMENT_VARIANTS, VARIANTS
 
-from conftest import MODELS, option_scene
+from conftest import MODELS, ROOT, option_scene
 
 RENAMES = (("u_eye", "cameraPosition"), ("a_position", "position"), ("u_model", "modelMatrix"))
 
@@ -322,3 +322,40 @@ def test_check_of_a_program_table_judges_the_equation_shading_names(tmp_path, ca
     assert main(["check", str(MODELS / "torus.obj"), "--program", table, "--size", "48x40",
                  "--shading", "blinn-phong"]) == 1
     assert "blinn-phong" in capsys.readouterr().out
+
+
+def test_the_docs_three_app_kinds_export_as_written(tmp_path, capsys, api_renderer):
+    # docs/shaders.md, "Make your own copy": each command of its first sh block runs as written
+    # (the folder moved), and each export draws the pack's pixels for its options in its API.
+    text = (ROOT / "docs" / "shaders.md").read_text()
+    section = text[text.index("## Make your own copy"):]
+    block = section[section.index("```sh\n") + 6:section.index("```", section.index("```sh\n") + 6)]
+    code = "\n".join(line for line in block.splitlines() if not line.startswith("#"))
+    commands = [c.replace("\\\n", " ").split() for c in re.split(r"\n(?=phongpack )", code.strip())
+                if c.startswith("phongpack ")]
+    assert len(commands) == 3
+    apis = []
+    for k, words in enumerate(commands):
+        assert words[:2] == ["phongpack", "export"] and "--out" in words
+        words[words.index("--out") + 1] = str(tmp_path / f"app{k}")
+        assert main(words[1:]) == 0, words
+        (table,) = (tmp_path / f"app{k}").glob("*.toml")
+        program, api = load_program_table(table)
+        apis.append(api)
+        if api != api_renderer.api:
+            continue
+        spec_words = words[2:]
+        variant = spec_words[0]
+        options = tuple(spec_words[i + 1] for i, w in enumerate(spec_words) if w == "--option")
+        setting = {w: spec_words[i + 1] for i, w in enumerate(spec_words) if w in ("--tone-map", "--encoding")}
+        lights = int(spec_words[spec_words.index("--max-lights") + 1]) if "--max-lights" in spec_words else 16
+        spec = ExportSpec(variant, api, lights, options, tone_map=setting.get("--tone-map", "none"),
+                          encoding=setting.get("--encoding", "linear"))
+        model = "checker.obj" if "diffuse-map" in options else "torus.obj"
+        loaded, frame = api_renderer.resolve(MODELS / model, scene_for(variant, spec.features()))
+        expected = api_renderer.render_frame(loaded, frame, api_renderer.program(variant, lights=lights,
+                                                                                  features=spec.features()))
+        np.testing.assert_array_equal(api_renderer.render_frame(loaded, frame, program), expected, err_msg=str(words))
+    assert apis == ["gl", "gles", "gles"]
+    three = load_program_table(tmp_path / "app2" / "blinn-phong.toml")[0]
+    assert dict(three.interface.attributes) == {"a_position": "position", "a_normal": "normal"}
