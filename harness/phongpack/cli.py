@@ -240,6 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="gl: #version 330 core (default); gles: #version 300 es, for OpenGL ES 3 and WebGL2")
     export.add_argument("--max-lights", type=int, default=DEFAULT_MAX_LIGHTS, metavar="N",
                         help=f"capacity of the light arrays (default {DEFAULT_MAX_LIGHTS})")
+    export.add_argument("--lights", choices=("arrays", "ubo"), default="arrays",
+                        help="arrays: the light data as uniform arrays (default); ubo: as one std140 uniform block, "
+                             "PPLights, at binding point 0 (docs/shaders.md)")
     export.add_argument("--option", action="append", default=[], metavar="NAME",
                         help="turn an option on (repeat): " + ", ".join(EXPORT_OPTION_NAMES))
     export.add_argument("--rename", action="append", default=[], metavar="OURS=YOURS",
@@ -630,8 +633,9 @@ def cmd_export(args: argparse.Namespace) -> int:
         if not sep or not ours or not yours:
             raise PhongpackError(f"--rename {item}: expected OURS=YOURS, e.g. u_eye=cameraPosition")
         renames.append((ours, yours))
-    spec = ExportSpec(args.shading, args.api, args.max_lights, tuple(args.option), tuple(renames))
+    spec = ExportSpec(args.shading, args.api, args.max_lights, tuple(args.option), tuple(renames), args.lights)
     words = ["phongpack", "export", spec.shading, "--api", spec.api, "--max-lights", str(spec.max_lights)]
+    words += ["--lights", spec.lights] if spec.lights != "arrays" else []  # the default, as earlier headers had it
     words += [w for name in spec.options for w in ("--option", name)]
     words += [w for ours, yours in spec.renames for w in ("--rename", f"{ours}={yours}")]
     for path in write_export(spec, args.out, overwrite=args.overwrite, command=shlex.join(words)):

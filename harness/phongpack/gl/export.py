@@ -19,8 +19,9 @@ from pathlib import Path
 from .. import __version__
 from ..choices import APIS
 from ..errors import PhongpackError, opt
+from ..model.lightblock import BLOCK_NAME, GUARANTEED_BLOCK_BYTES, HEAD_BYTES, block_light_limit, bytes_per_light
 from ..model.options import OPTIONS, Features, Option
-from ..model.program import OUR_ATTRIBUTES, OUR_UNIFORMS
+from ..model.program import OUR_ATTRIBUTES, OUR_BLOCKS, OUR_UNIFORMS
 from ..model.variants import DEFAULT_MAX_LIGHTS, ENVIRONMENT_VARIANTS, VARIANTS, variant_defines
 from .fold import fold
 
@@ -29,6 +30,8 @@ EXPORT_OPTIONS: dict[str, Option] = {o.feature.replace("_", "-"): o for o in OPT
 #: Components of the uniform storage every GL 3.3 / GLES 3.0 implementation must give the vertex
 #: and fragment stages (GL: 1024 each; ES: 256 and 224 vec4s), less the rest of the interface.
 GUARANTEED_COMPONENTS = {"gl": 1024, "gles": 224 * 4}
+#: How an export holds the light data (``--lights``): uniform arrays, or one std140 uniform block.
+LIGHT_LAYOUTS = ("arrays", "ubo")
 #: A light takes five vec3 array elements (each padded to a vec4); the rest of the interface 128.
 _PER_LIGHT, _FIXED = 20, 128
 #: The first comment line of every file export writes.
@@ -62,9 +65,23 @@ coherent restrict buffer shared
 """.split())
 
 
-def light_limit(api: str) -> int:
-    """The most lights the light arrays may hold on every implementation of ``api``."""
+def light_limit(api: str, lights: str = "arrays", light_types: bool = False) -> int:
+    """The most lights an export's light data may hold on every implementation of ``api``: as
+    arrays, in the default uniform storage (``light_types`` aside); as a block (``lights="ubo"``),
+    in GL_MAX_UNIFORM_BLOCK_SIZE's 16384 bytes, which GL 3.3 and ES 3.0 share."""
+    if lights == "ubo":
+        return block_light_limit(light_types)
     return (GUARANTEED_COMPONENTS[api] - _FIXED) // _PER_LIGHT
+
+
+def _limit_reason(api: str, lights: str, light_types: bool) -> str:
+    """Why :func:`light_limit` is what it is, for the refusal of a ``--max-lights`` above it."""
+    version = "OpenGL 3.3" if api == "gl" else "OpenGL ES 3.0"
+    if lights == "ubo":
+        return (f"the {BLOCK_NAME} block takes {HEAD_BYTES} + {bytes_per_light(light_types)} bytes a light"
+                f"{' with light-types' if light_types else ''}, and GL_MAX_UNIFORM_BLOCK_SIZE is "
+                f"{GUARANTEED_BLOCK_BYTES} bytes on every {version}")
+    return f"the uniform storage every {version} gives the light arrays"
 
 
 @dataclass(frozen=True)
@@ -76,6 +93,7 @@ class ExportSpec:
     max_lights: int = DEFAULT_MAX_LIGHTS
     options: tuple[str, ...] = ()
     renames: tuple[tuple[str, str], ...] = ()
+    lights: str = "arrays"  # LIGHT_LAYOUTS: "ubo" folds PP_LIGHTS_UBO in (the block PPLights)
 
     def features(self) -> Features:
         """The options as :class:`~phongpack.model.options.Features`, after checking each fits the variant."""
@@ -83,11 +101,15 @@ class ExportSpec:
             raise PhongpackError(f"shading: expected one of {', '.join(VARIANTS)}; got {self.shading!r}")
         if self.api not in APIS:
             raise PhongpackError(f"{opt('api')}: expected one of {', '.join(APIS)}; got {self.api!r}")
-        limit = light_limit(self.api)
+        if self.lights not in LIGHT_LAYOUTS:
+            raise PhongpackError(f"{opt('lights')}: expected one of {', '.join(LIGHT_LAYOUTS)}; got {self.lights!r}")
+        if self.lights == "ubo" and self.shading in ENVIRONMENT_VARIANTS:
+            raise PhongpackError(f"{opt('lights', 'ubo')}: {self.shading} shows the environment and reads no lights")
+        types = "light-types" in self.options
+        limit = light_limit(self.api, self.lights, types)
         if isinstance(self.max_lights, bool) or not isinstance(self.max_lights, int) or not 1 <= self.max_lights <= limit:
-            raise PhongpackError(f"{opt('max_lights')}: expected an integer from 1 to {limit} (the uniform storage every "
-                                 f"{'OpenGL 3.3' if self.api == 'gl' else 'OpenGL ES 3.0'} gives the light arrays); "
-                                 f"got {self.max_lights!r}")
+            raise PhongpackError(f"{opt('max_lights')}: expected an integer from 1 to {limit} "
+                                 f"({_limit_reason(self.api, self.lights, types)}); got {self.max_lights!r}")
         on = {}
         for name in self.options:
             option = EXPORT_OPTIONS.get(name)
@@ -109,6 +131,7 @@ class ExportSpec:
     def describe(self) -> str:
         """The spec in words, for a header when no command line made it."""
         parts = [self.shading, f"api {self.api}", f"max_lights {self.max_lights}"]
+        parts += [f"lights {self.lights}"] if self.lights != "arrays" else []
         parts += [f"option {name}" for name in self.options] + [f"rename {o}={y}" for o, y in self.renames]
         return ", ".join(parts)
 
@@ -157,7 +180,7 @@ def _decided(features: Features) -> re.Pattern:
     """The macros a comment no longer describes in an export of ``features``: the options left
     off, and the pack's own switches (what a comment says of an option that is on stays true)."""
     off = [o.define[3:] for o in OPTIONS if not getattr(features, o.feature)]
-    return re.compile(r"\bPP_(?:X|ANY_MAP|SPECULAR_BLINN|OPTICS" + "".join("|" + name for name in off) + r")\b")
+    return re.compile(r"\bPP_(?:X|ANY_MAP|SPECULAR_BLINN|OPTICS|LIGHTS_UBO" + "".join("|" + name for name in off) + r")\b")
 
 
 def _without_decided(text: str, decided: re.Pattern) -> str:
@@ -266,6 +289,8 @@ def export_texts(spec: ExportSpec, command: str | None = None, glsl_dir: Path | 
 
     features = spec.features()
     defines = {**variant_defines(spec.shading, None, spec.max_lights), **features.defines()}
+    if spec.lights == "ubo":  # set only here: the arrays export is the text it was before the block
+        defines["PP_LIGHTS_UBO"] = 1
     sources = program_sources(glsl_dir or default_glsl_dir(), spec.shading, defines, line_directives=False,
                               api=spec.api)
     decided = _decided(features)
@@ -286,7 +311,7 @@ def _check_renames(spec: ExportSpec, renames: dict[str, str], texts: dict[str, s
     # The code's names (not a member or swizzle after a dot, not a comment's words).
     words = {w for text in texts.values() for line in text.split("\n")
              for w in re.findall(r"(?<![.\w])[A-Za-z_]\w*", line.split("//", 1)[0])}
-    ours = set(OUR_UNIFORMS) | set(OUR_ATTRIBUTES)
+    ours = set(OUR_UNIFORMS) | set(OUR_ATTRIBUTES) | set(OUR_BLOCKS)
     seen: dict[str, str] = {}
     renamed: set[str] = set()
     for name, yours in spec.renames:
@@ -298,6 +323,7 @@ def _check_renames(spec: ExportSpec, renames: dict[str, str], texts: dict[str, s
         if name not in words:
             bringer = next((o for o in OPTIONS if name in o.names), None)
             why = (f"it comes with {opt('option', bringer.feature.replace('_', '-'))}" if bringer is not None
+                   else f"it comes with {opt('lights', 'ubo')}" if name in OUR_BLOCKS
                    else f"{spec.shading} does not read it")
             raise PhongpackError(f"{opt('rename')} {name}={yours}: the export has no {name} ({why})")
         if not re.fullmatch(r"[A-Za-z_]\w*", yours):
@@ -315,7 +341,7 @@ def _check_renames(spec: ExportSpec, renames: dict[str, str], texts: dict[str, s
 def program_table(spec: ExportSpec, command: str | None = None) -> str:
     """``SHADING.toml``: the files, the API, the equation and the app's names for ours, and in
     ``[export]`` what the export was asked for (what :func:`check_export` makes again)."""
-    uniforms = [(o, y) for o, y in spec.renames if o in OUR_UNIFORMS]
+    uniforms = [(o, y) for o, y in spec.renames if o in OUR_UNIFORMS or o in OUR_BLOCKS]
     attributes = [(o, y) for o, y in spec.renames if o in OUR_ATTRIBUTES]
     quoted = ", ".join(f'"{name}"' for name in spec.options)
     renames = ", ".join(f'["{o}", "{y}"]' for o, y in spec.renames)
@@ -325,6 +351,8 @@ def program_table(spec: ExportSpec, command: str | None = None) -> str:
     lines += [f'{o} = "{y}"' for o, y in uniforms] + ["", "[attributes]"] + [f'{o} = "{y}"' for o, y in attributes]
     lines += ["", "[export]", f'version = "{__version__}"', f"max_lights = {spec.max_lights}",
               f"options = [{quoted}]", f"renames = [{renames}]"]
+    # The arrays, the default, write no line: an earlier export's table stays what this version writes.
+    lines += [f'lights = "{spec.lights}"'] if spec.lights != "arrays" else []
     return "\n".join(lines) + "\n"
 
 
@@ -373,7 +401,7 @@ def _spec_of(table: Path) -> tuple[ExportSpec, str]:
         record = data["export"]
         spec = ExportSpec(str(data["shading"]), str(data["api"]), int(record["max_lights"]),
                           tuple(str(o) for o in record["options"]),
-                          tuple((str(o), str(y)) for o, y in record["renames"]))
+                          tuple((str(o), str(y)) for o, y in record["renames"]), str(record.get("lights", "arrays")))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, KeyError, TypeError, ValueError) as exc:
         raise PhongpackError(f"{table}: not the program table of an export ({type(exc).__name__}: {exc})") from None
     return spec, str(record.get("version", "?"))

@@ -7,15 +7,19 @@ skipping those the program does not declare, since GL drops the uniforms a progr
 
 from __future__ import annotations
 
-from collections.abc import Collection
+import ctypes
+from collections.abc import Callable, Collection, Sequence
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 import moderngl
 import numpy as np
 
-from ..errors import PhongpackError, SceneError
+from ..errors import PhongpackError, SceneError, ShaderError
 from ..model.camera import normal_matrix
 from ..model.frame import Frame
+from ..model.lightblock import BLOCK_NAME, light_block_layout, light_block_size
+from ..model.lightblock import MEMBERS as BLOCK_MEMBERS
 from ..model.program import OUR_UNIFORMS, Interface
 from ..model.scene import LIGHT_TYPE_CODES, Material
 
@@ -91,6 +95,88 @@ def light_capacity_of(program: moderngl.Program, members: Collection[str], inter
     if count > n:
         raise SceneError(f"lights: {count} lights given but {label} holds {n} (its MAX_LIGHTS)")
     return n
+
+
+#: glGetActiveUniformsiv's queries, and glGetUniformIndices's answer for a name not in the program.
+GL_UNIFORM_SIZE, GL_UNIFORM_BLOCK_INDEX, GL_UNIFORM_OFFSET, GL_UNIFORM_ARRAY_STRIDE = 0x8A38, 0x8A3A, 0x8A3B, 0x8A3C
+GL_INVALID_INDEX = 0xFFFFFFFF
+
+
+@dataclass(frozen=True)
+class LightBlock:
+    """A program's light block as its GL laid it out (checked against phongpack's std140 layout):
+    its name, index and bytes, MAX_LIGHTS, whether it holds the light-type members, and the
+    program's names of its members (for the program's member set)."""
+
+    name: str
+    index: int
+    size: int
+    capacity: int
+    light_types: bool
+    members: frozenset
+
+
+def gl_member_layout(get_proc: Callable[[str], int], program: moderngl.Program,
+                     names: Sequence[str]) -> dict[str, tuple[int, int, int, int]]:
+    """name -> (block index, offset, array stride, array size) of each of ``names`` that is an
+    active uniform of ``program``, as its GL reports them (glGetUniformIndices and
+    glGetActiveUniformsiv; an array by its ``name[0]``). The caller holds the context current."""
+    indices_of = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_int, ctypes.POINTER(ctypes.c_char_p),
+                                  ctypes.POINTER(ctypes.c_uint))(get_proc("glGetUniformIndices"))
+    query = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_int, ctypes.POINTER(ctypes.c_uint), ctypes.c_uint,
+                             ctypes.POINTER(ctypes.c_int))(get_proc("glGetActiveUniformsiv"))
+    n = len(names)
+    c_names = (ctypes.c_char_p * n)(*(name.encode() for name in names))
+    indices = (ctypes.c_uint * n)()
+    indices_of(program.glo, n, c_names, indices)
+    found = [(name, index) for name, index in zip(names, indices) if index != GL_INVALID_INDEX]
+    if not found:
+        return {}
+    wanted = (ctypes.c_uint * len(found))(*(index for _, index in found))
+    columns = []
+    for pname in (GL_UNIFORM_BLOCK_INDEX, GL_UNIFORM_OFFSET, GL_UNIFORM_ARRAY_STRIDE, GL_UNIFORM_SIZE):
+        out = (ctypes.c_int * len(found))()
+        query(program.glo, len(found), wanted, pname, out)
+        columns.append(list(out))
+    return {name: tuple(col[k] for col in columns) for k, (name, _) in enumerate(found)}
+
+
+def light_block_of(get_proc: Callable[[str], int], program: moderngl.Program, interface: Interface,
+                   label: str) -> LightBlock | None:
+    """``program``'s light block (``interface``'s name for PPLights), or None when it reads the
+    light arrays. Raises ShaderError naming the member when the GL's offsets are not the std140
+    layout phongpack packs (model.lightblock; a block of the app's own, members in another order)."""
+    name = interface.uniform(BLOCK_NAME)
+    if name not in program or not isinstance(program[name], moderngl.UniformBlock):
+        return None
+    block = program[name]
+    ours = [m[0] for m in BLOCK_MEMBERS]
+    theirs = {o: interface.uniform(o) for o in ours}
+    gl = gl_member_layout(get_proc, program, [theirs[o] + ("[0]" if o != "u_light_count" else "") for o in ours])
+    gl = {o: gl.get(theirs[o] + ("[0]" if o != "u_light_count" else "")) for o in ours}
+    position = gl["u_light_position"]
+    if position is None or position[0] != block.index:
+        raise ShaderError(f"{label}: uniform block {name} has no {theirs['u_light_position']} array; expected "
+                          "phongpack's light block (docs/shaders.md)")
+    capacity, types = position[3], gl["u_light_type"] is not None
+    for member in light_block_layout(capacity, types):
+        have = gl[member.name]
+        what = f"{label}: uniform block {name}: {theirs[member.name]}"
+        if have is None or have[0] != block.index:
+            raise ShaderError(f"{what}: not in the block; expected {member.declaration} (docs/shaders.md)")
+        if (have[1], have[2] if member.stride else 0) != (member.offset, member.stride):
+            raise ShaderError(f"{what}: the GL puts it at byte {have[1]} (array stride {have[2]}); phongpack's "
+                              f"std140 layout at byte {member.offset} (stride {member.stride}): expected "
+                              "layout(std140) and the members in docs/shaders.md's order")
+    if block.size != light_block_size(capacity, types):
+        raise ShaderError(f"{label}: uniform block {name}: {block.size} bytes; phongpack's layout of "
+                          f"{capacity} lights takes {light_block_size(capacity, types)} (a member of the app's own?)")
+    return LightBlock(name=name, index=block.index, size=block.size, capacity=capacity, light_types=types,
+                      members=frozenset(theirs[m.name] for m in light_block_layout(capacity, types)))
+
+
+#: Ours that the light block holds (a block program's frame values leave them to the block).
+BLOCK_UNIFORMS = frozenset(m[0] for m in BLOCK_MEMBERS)
 
 
 #: GL type enum -> GLSL type name, for messages about users' uniforms.

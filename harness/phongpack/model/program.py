@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ..errors import PhongpackError
+from .lightblock import BLOCK_NAME
 from .options import LIGHTING_OPTION_NAMES, OPTIONAL_NAMES  # noqa: F401 (re-exported)
 from .variants import ENVIRONMENT_VARIANTS, SPECULARS, VARIANTS
 
@@ -31,6 +32,10 @@ ENVIRONMENT_ONLY = ("u_material_ior",)
 #: Every uniform the harness sets: the plain ones, the environment variants' own, and each
 #: option's (:data:`~phongpack.model.options.OPTIONS`).
 OUR_UNIFORMS = (*PLAIN_UNIFORMS, *ENVIRONMENT_ONLY, *(n for n in OPTIONAL_NAMES if not n.startswith("a_")))
+#: Our uniform blocks: the lights of an export made with ``--lights ubo`` (model.lightblock). A
+#: program table renames one in ``[uniforms]``, as it renames a uniform; a program without it
+#: reads the light arrays instead, so none is expected of every program.
+OUR_BLOCKS = (BLOCK_NAME,)
 #: The vertex attributes the harness feeds: position and normal always, the options' when on.
 OUR_ATTRIBUTES = ("a_position", "a_normal", *(n for n in OPTIONAL_NAMES if n.startswith("a_")))
 #: What an environment variant reads: the transforms, the eye and the environment.
@@ -81,7 +86,7 @@ def parse_interface(data: Any, where: str) -> Interface:
     if not isinstance(data, Mapping):
         raise PhongpackError(f"{where}: expected a table with uniforms and/or attributes")
     tables: dict[str, dict[str, str]] = {}
-    for kind, ours in (("uniforms", OUR_UNIFORMS), ("attributes", OUR_ATTRIBUTES)):
+    for kind, ours in (("uniforms", (*OUR_UNIFORMS, *OUR_BLOCKS)), ("attributes", OUR_ATTRIBUTES)):
         table = data.get(kind, {})
         if not isinstance(table, Mapping):
             raise PhongpackError(f"{where}.{kind}: expected a table of our name = your name")
