@@ -32,6 +32,8 @@ SOURCE = EXAMPLE / "phongpack_example.c"
 DOCS = ROOT / "docs" / "shaders.md"
 #: Build -> the dist folder its shaders come from.
 BUILDS = {"gl": "330", "gles": "300es"}
+#: The builds made with -DPP_LIGHTS_UBO -> the API of the export (--lights ubo) they draw.
+UBO_BUILDS = {"gl_ubo": "gl", "gles_ubo": "gles"}
 VARIANTS = ("gouraud", "phong", "blinn-phong")
 #: Light counts drawn; 16 is MAX_LIGHTS of the dist files (every slot in use).
 LIGHT_COUNTS = (1, 3, 16)
@@ -99,13 +101,35 @@ def read_pfm(path: Path) -> np.ndarray:
 
 @pytest.fixture(scope="session")
 def example(tmp_path_factory) -> dict[str, Path]:
-    """Both builds of the program, made now from the checked-in source: {"gl": ..., "gles": ...}."""
+    """The four builds of the program, made now from the checked-in source: {"gl": ..., "gles": ...,
+    "gl_ubo": ..., "gles_ubo": ...}."""
     if shutil.which("cc") is None:
         pytest.fail("cc not found: the C example needs a C compiler (and libegl-dev, libgl-dev, libgles-dev)")
     build = tmp_path_factory.mktemp("example-c")
     done = subprocess.run(["make", "-s", "-C", str(EXAMPLE), f"BUILD={build}"], capture_output=True, text=True)
     assert done.returncode == 0, done.stdout + done.stderr
-    return {name: build / f"phongpack_example_{name}" for name in BUILDS}
+    return {name: build / f"phongpack_example_{name}" for name in (*BUILDS, *UBO_BUILDS)}
+
+
+@pytest.fixture(scope="session")
+def ubo_exports(tmp_path_factory) -> dict[str, Path]:
+    """api -> a folder with the three lit variants exported with ``--lights ubo`` (MAX_LIGHTS 16,
+    the C struct's N)."""
+    from phongpack.gl.export import ExportSpec, write_export
+
+    out = {}
+    for api in UBO_BUILDS.values():
+        folder = tmp_path_factory.mktemp(f"ubo-{api}")
+        for variant in VARIANTS:
+            write_export(ExportSpec(variant, api, max_lights=16, lights="ubo"), folder)
+        out[api] = folder
+    return out
+
+
+def ubo_scene_text(folder: Path, model: Path, variant: str, light_set: tuple[Light, ...]) -> str:
+    """:func:`scene_text`, drawn with the UBO export of ``variant`` in ``folder``."""
+    return scene_file.scene_text(model, folder / f"{variant}.vert", folder / f"{variant}.frag",
+                                 harness_scene(light_set), MATERIAL)
 
 
 def run(binary: Path, scene: str, folder: Path, *args: str) -> tuple[subprocess.CompletedProcess, Path]:
@@ -139,6 +163,42 @@ def test_the_c_program_renders_the_harness_image_bit_for_bit(example, renderer, 
             assert image.shape == (HEIGHT, WIDTH, 3)
             differ = int(np.count_nonzero(np.any(image != expected[..., :3], axis=-1)))
             assert differ == 0, f"{build} {variant} {count} lights: {differ} pixels differ from the harness"
+
+
+@pytest.mark.parametrize("model", ["cube.obj", "torus.obj"])
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_the_ubo_builds_render_the_harness_image_bit_for_bit(example, ubo_exports, renderer, tmp_path, model,
+                                                             variant):
+    """The -DPP_LIGHTS_UBO builds, their PPLights struct filled and bound at binding point 0,
+    drawing the --lights ubo exports == the harness, as the arrays builds are (llvmpipe)."""
+    for count in LIGHT_COUNTS:
+        light_set = lights(count)
+        expected = renderer.render(MODELS / model, harness_scene(light_set), shading=variant)
+        assert expected[..., :3].max() > 0.05
+        for build, api in UBO_BUILDS.items():
+            done, out = run(example[build], ubo_scene_text(ubo_exports[api], MODELS / model, variant, light_set),
+                            tmp_path)
+            assert done.returncode == 0, done.stderr
+            image = read_pfm(out)
+            differ = int(np.count_nonzero(np.any(image != expected[..., :3], axis=-1)))
+            assert differ == 0, f"{build} {variant} {count} lights: {differ} pixels differ from the harness"
+
+
+def test_a_ubo_build_refuses_arrays_and_a_block_of_another_size(example, tmp_path):
+    from phongpack.gl.export import ExportSpec, write_export
+
+    done, out = run(example["gl_ubo"], scene_text(MODELS / "cube.obj", "gl", "phong", lights(1)), tmp_path)
+    frag = ROOT / "glsl" / "dist" / "330" / "phong.frag"
+    assert (done.returncode, done.stderr) == (2, f"phongpack_example: {frag}: no uniform block PPLights; this "
+                                                 "build takes an export made with phongpack export --lights ubo\n")
+    assert not out.exists()
+    write_export(ExportSpec("phong", "gles", max_lights=8, lights="ubo"), tmp_path / "e8")
+    done, out = run(example["gles_ubo"], ubo_scene_text(tmp_path / "e8", MODELS / "cube.obj", "phong", lights(1)),
+                    tmp_path)
+    assert (done.returncode, done.stderr) == (2, f"phongpack_example: {tmp_path / 'e8' / 'phong.frag'}: uniform "
+                                                 "block PPLights is 656 bytes; expected 1296 (an export made with "
+                                                 "--max-lights 16 and no --option light-types)\n")
+    assert not out.exists()
 
 
 def test_the_gles_build_runs_on_an_es_context_and_the_gl_build_on_core(example, tmp_path):
@@ -328,7 +388,8 @@ def docs_blocks(text: str) -> dict[str, str]:
 
 def test_the_docs_c_snippets_are_the_programs_own_code():
     regions = source_regions(SOURCE.read_text())
-    assert {"headers", "scene", "context", "compile", "target", "buffers", "matrices", "uniforms", "draw"} <= set(regions)
+    assert {"headers", "scene", "context", "compile", "target", "buffers", "matrices", "uniforms", "draw",
+            "lightblock"} <= set(regions)
     blocks = docs_blocks(DOCS.read_text())
     assert sorted(blocks) == sorted(regions)
     for name, body in regions.items():
@@ -391,3 +452,27 @@ def test_no_egl_exits_1_with_one_line(example, tmp_path):
         assert done.stderr.splitlines() == [done.stderr.strip()]
         assert done.stderr.startswith("phongpack_example: EGL: no display (eglInitialize failed")
         assert not out.exists()
+
+
+def test_the_c_struct_is_the_std140_layout(tmp_path):
+    """offsetof of each PPLights member, compiled from the program's own region, == the layout
+    the harness packs (phongpack.model.lightblock, docs/shaders.md's table) at N = 16."""
+    from phongpack.model.lightblock import light_block_layout, light_block_size
+
+    region = source_regions(SOURCE.read_text())["lightblock"]
+    struct = region[:region.index("} PPLights;") + len("} PPLights;")]
+    fields = {"count": "u_light_count", "position": "u_light_position", "ambient": "u_light_ambient",
+              "diffuse": "u_light_diffuse", "specular": "u_light_specular", "attenuation": "u_light_attenuation"}
+    prints = "".join(f'    printf("{f} %zu\\n", offsetof(PPLights, {f}));\n' for f in fields)
+    (tmp_path / "layout.c").write_text(
+        "#include <stddef.h>\n#include <stdio.h>\ntypedef int GLint;\ntypedef float GLfloat;\n"
+        f"#define MAX_SCENE_LIGHTS 16\n{struct}\nint main(void) {{\n{prints}"
+        '    printf("size %zu\\n", sizeof(PPLights));\n    return 0;\n}\n')
+    done = subprocess.run(["cc", "-std=c99", "-Wall", "-Werror", "-o", str(tmp_path / "layout"), str(tmp_path / "layout.c")],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    printed = dict(line.split() for line in subprocess.run([str(tmp_path / "layout")], capture_output=True,
+                                                           text=True, check=True).stdout.splitlines())
+    want = {m.name: m.offset for m in light_block_layout(16)}
+    assert {fields[f]: int(v) for f, v in printed.items() if f != "size"} == want
+    assert int(printed["size"]) == light_block_size(16) == 1296

@@ -125,6 +125,52 @@ def test_page_matches_oracle(browser, site, case, three_installed, page, variant
     assert set(np.unique(out.image[..., 3])) == {0.0, 1.0}
 
 
+@pytest.fixture(scope="module")
+def ubo_glsl(scratch) -> str:
+    """/scratch/ubo-glsl/: the lit variants exported with --lights ubo for the page (300 es, MAX_LIGHTS 16)."""
+    from phongpack.gl.export import ExportSpec, write_export
+
+    for variant in VARIANTS:
+        write_export(ExportSpec(variant, "gles", max_lights=DEFAULT_MAX_LIGHTS, lights="ubo"), scratch / "ubo-glsl")
+    return "/scratch/ubo-glsl/"
+
+
+@pytest.mark.parametrize("lights", [1, 16])
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_the_ubo_page_matches_the_oracle_and_the_arrays_page(browser, site, case, ubo_glsl, variant, lights):
+    """webgl2.js with a --lights ubo export: its lights packed into a Float32Array (std140) and
+    bound at binding point 0. Within the gates, as the arrays page is; and the very bits the
+    arrays page draws (SwiftShader: the same arithmetic, only the loads differ)."""
+    c = case("torus.obj", lights)
+    out = drive.render_page(browser, f"{site}/examples/webgl2/index.html", c.url, variant, glsl=ubo_glsl)
+    assert out.info["lightBlock"] is True and out.float is True
+    verdict = judge(out.image, c.case, variant)
+    assert verdict.passed, f"ubo {variant} {lights} lights: {verdict}"
+    arrays = drive.render_page(browser, f"{site}/examples/webgl2/index.html", c.url, variant)
+    assert arrays.info["lightBlock"] is False
+    assert np.array_equal(out.image.view(np.uint32), arrays.image.view(np.uint32)), \
+        f"{variant}: {np.count_nonzero(out.image != arrays.image)} values differ from the arrays page"
+
+
+def test_the_page_packs_the_docs_layout(browser, site, scratch, case, ubo_glsl):
+    """packLightBlock's bytes == phongpack.model.lightblock.pack_light_block's (the docs' table)."""
+    from phongpack.model.lightblock import pack_light_block
+
+    c = case("torus.obj", 3)
+    lights = json.loads((scratch / Path(c.url).name).read_text())["lights"]
+    assert len(lights) == len(c.case.frame.lights) == 3
+    page = drive.open_page(browser, f"{site}/examples/webgl2/index.html?" + urllib.parse.urlencode(
+        {"scene": c.url, "variant": "phong", "glsl": ubo_glsl}))
+    try:
+        packed = page.evaluate("""async (lights) => {
+            const { packLightBlock } = await import("./webgl2.js");
+            return Array.from(new Uint8Array(packLightBlock(lights, 16).buffer));
+        }""", lights)
+    finally:
+        page.close()
+    assert bytes(packed) == pack_light_block(c.case.frame.lights, 16)
+
+
 @pytest.mark.parametrize("variant", VARIANTS)
 @pytest.mark.parametrize("page", PAGES)
 def test_model_matrix(browser, site, case, three_installed, page, variant):
@@ -393,3 +439,22 @@ def test_export_scene_keeps_an_existing_file(tmp_path, capsys):
     status, err = _export(capsys, str(ROOT / "models" / "sphere_low.obj"), "-o", str(out))
     assert status == 2 and "pass --overwrite" in err
     assert out.read_text() == "mine"
+
+
+#: Edits of webgl2.js's packLightBlock: a packing a hand-written std140 block could get wrong.
+UBO_MUTANTS = {
+    "none": (None, None),
+    "vec3 elements packed tight (stride 12)": ("4 + 4 * (k * maxLights + i)", "4 + 3 * (k * maxLights + i)"),
+    "the count at byte 4": ("new Int32Array(data.buffer)[0]", "new Int32Array(data.buffer)[1]"),
+    "no padding after the count": ("4 + 4 * (k * maxLights + i)", "1 + 4 * (k * maxLights + i)"),
+}
+
+
+@pytest.mark.parametrize("mutant", UBO_MUTANTS)
+def test_ubo_packing_mutant_fails(browser, site, scratch, case, ubo_glsl, mutant):
+    c = case("torus.obj", 3, turn=True)
+    _mutant_page(scratch, *UBO_MUTANTS[mutant])
+    out = drive.render_page(browser, f"{site}/examples/mutant/index.html", c.url, "phong", glsl=ubo_glsl)
+    assert out.info["lightBlock"] is True
+    verdict = judge(out.image, c.case, "phong")
+    assert verdict.passed is (mutant == "none"), f"{mutant}: {verdict}"

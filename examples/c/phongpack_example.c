@@ -4,6 +4,8 @@
  * A small program to copy from: EGL with no window system, an OpenGL 3.3 core or OpenGL ES 3.0
  * context (the same source; build with -DPP_GLES for ES), the shader files of glsl/dist/330
  * (or glsl/dist/300es) as they ship, a minimal OBJ loader, the camera matrices computed here,
+ * the lights as uniform arrays (or, built with -DPP_LIGHTS_UBO, as the std140 uniform block of
+ * `phongpack export --lights ubo --max-lights 16`, filled from a C struct),
  * a float (RGBA32F) render target, and a PFM image out. Usage and the scene file's keys:
  * examples/c/README.md. The uniforms it sets are docs/shaders.md's interface table.
  *
@@ -618,6 +620,56 @@ static GLuint upload_mesh(const Mesh *m) {
 }
 /* [/docs] */
 
+#ifdef PP_LIGHTS_UBO
+/* [docs:lightblock] */
+/* The uniform block PPLights of `phongpack export --lights ubo` (docs/shaders.md, "The light
+ * block"), as std140 lays it out: the count in the first 4 bytes of 16, then each array with
+ * every element padded to four floats. Its size is the export's: N = MAX_SCENE_LIGHTS must be
+ * the export's --max-lights (checked against GL_UNIFORM_BLOCK_DATA_SIZE below). An export with
+ * --option light-types has three more arrays after attenuation: GLint type[N][4] (the code in
+ * element 0), GLfloat direction[N][4] and spot[N][4]. */
+typedef struct {
+    GLint count;                              /* u_light_count, offset 0 */
+    GLint pad[3];                             /* std140: the arrays start on a 16-byte boundary */
+    GLfloat position[MAX_SCENE_LIGHTS][4];    /* offset 16; x y z, the 4th float padding */
+    GLfloat ambient[MAX_SCENE_LIGHTS][4];     /* offset 16 + 16 N */
+    GLfloat diffuse[MAX_SCENE_LIGHTS][4];     /* offset 16 + 32 N */
+    GLfloat specular[MAX_SCENE_LIGHTS][4];    /* offset 16 + 48 N */
+    GLfloat attenuation[MAX_SCENE_LIGHTS][4]; /* offset 16 + 64 N; size 16 + 80 N bytes */
+} PPLights;
+
+/* Fills PPLights from the scene and binds it at binding point 0: GLSL 3.30 and ES 3.00 have no
+ * layout(binding = ...), so the program's block is pointed there with glUniformBlockBinding. */
+static void set_light_block(GLuint prog, const Scene *s) {
+    GLuint index = glGetUniformBlockIndex(prog, "PPLights");
+    if (index == GL_INVALID_INDEX)
+        die(EXIT_BAD_INPUT, "%s: no uniform block PPLights; this build takes an export made with "
+            "phongpack export --lights ubo", s->fragment);
+    GLint size = 0;
+    glGetActiveUniformBlockiv(prog, index, GL_UNIFORM_BLOCK_DATA_SIZE, &size);
+    if (size != (GLint)sizeof(PPLights))
+        die(EXIT_BAD_INPUT, "%s: uniform block PPLights is %d bytes; expected %d (an export made with "
+            "--max-lights %d and no --option light-types)", s->fragment, size, (int)sizeof(PPLights), MAX_SCENE_LIGHTS);
+    PPLights block;
+    memset(&block, 0, sizeof block); /* the padding and the slots past light_lines read as zero */
+    block.count = s->light_count;
+    for (int i = 0; i < s->light_lines; i++) {
+        memcpy(block.position[i], s->lights[i].position, 3 * sizeof(float));
+        memcpy(block.ambient[i], s->lights[i].ambient, 3 * sizeof(float));
+        memcpy(block.diffuse[i], s->lights[i].diffuse, 3 * sizeof(float));
+        memcpy(block.specular[i], s->lights[i].specular, 3 * sizeof(float));
+        memcpy(block.attenuation[i], s->lights[i].attenuation, 3 * sizeof(float));
+    }
+    GLuint ubo;
+    glGenBuffers(1, &ubo);
+    glBindBuffer(GL_UNIFORM_BUFFER, ubo);
+    glBufferData(GL_UNIFORM_BUFFER, sizeof block, &block, GL_STATIC_DRAW);
+    glUniformBlockBinding(prog, index, 0);
+    glBindBufferBase(GL_UNIFORM_BUFFER, 0, ubo);
+}
+/* [/docs] */
+#endif
+
 /* [docs:uniforms] */
 /* Every uniform of docs/shaders.md's interface, from the scene. Light slots from light_lines
  * on keep GL's initial zeros; the shaders read only the first u_light_count. */
@@ -648,6 +700,9 @@ static void set_uniforms(GLuint prog, const Scene *s) {
     glUniform1f(glGetUniformLocation(prog, "u_material_shininess"), s->shininess);
     glUniform3fv(glGetUniformLocation(prog, "u_material_emission"), 1, s->emission);
 
+#ifdef PP_LIGHTS_UBO
+    set_light_block(prog, s); /* the lights: one buffer for the block (above) */
+#else
     /* Lights: five vec3 arrays of MAX_LIGHTS entries; n = light_lines entries set here. */
     float position[MAX_SCENE_LIGHTS * 3], ambient[MAX_SCENE_LIGHTS * 3], diffuse[MAX_SCENE_LIGHTS * 3];
     float specular[MAX_SCENE_LIGHTS * 3], attenuation[MAX_SCENE_LIGHTS * 3];
@@ -667,6 +722,7 @@ static void set_uniforms(GLuint prog, const Scene *s) {
         glUniform3fv(glGetUniformLocation(prog, "u_light_specular"), n, specular);
         glUniform3fv(glGetUniformLocation(prog, "u_light_attenuation"), n, attenuation);
     }
+#endif
 }
 /* [/docs] */
 

@@ -1,5 +1,6 @@
 // webgl2.js: the phongpack 300 es shaders in plain WebGL2, drawn into a float target and read back.
 // The dist files are compiled exactly as they are; every uniform of docs/shaders.md is set by hand.
+// Files with the light block of `phongpack export --lights ubo` get their lights as one buffer.
 import { base64, cameraMatrices, flipRows, loadScene, loadShaders, normalMatrix, query, run } from "./scene.js";
 
 function compile(gl, type, source, name) {
@@ -49,6 +50,39 @@ function lightArray(lights, key) {
   return new Float32Array(lights.flatMap((l) => l[key]));
 }
 
+// [docs:lightblock]
+/**
+ * The uniform block PPLights of `phongpack export --lights ubo` (docs/shaders.md, "The light
+ * block"), packed as std140 lays it out: u_light_count (an int) in the first 4 of 16 bytes, then
+ * position, ambient, diffuse, specular and attenuation, each maxLights elements of four floats
+ * (x, y, z and padding): 16 + 80 maxLights bytes. Point lights: an export with
+ * --option light-types has three more arrays after these (type as an int, direction, spot).
+ */
+export function packLightBlock(lights, maxLights) {
+  const data = new Float32Array(4 + 20 * maxLights); // zeros: the padding and the unused slots
+  new Int32Array(data.buffer)[0] = lights.length; // u_light_count, byte 0
+  ["position", "ambient", "diffuse", "specular", "attenuation"].forEach((key, k) => {
+    // Array k starts at byte 16 + 16 k maxLights; light i's element 16 i bytes into it.
+    lights.forEach((light, i) => data.set(light[key], 4 + 4 * (k * maxLights + i)));
+  });
+  return data;
+}
+
+/** Fills the program's PPLights from `lights` and binds it at binding point 0 (GLSL ES 3.00 has no
+ * layout(binding = ...): the app points the block there with uniformBlockBinding). */
+function setLightBlock(gl, prog, index, lights) {
+  const size = gl.getActiveUniformBlockParameter(prog, index, gl.UNIFORM_BLOCK_DATA_SIZE);
+  const maxLights = (size - 16) / 80;
+  if (!Number.isInteger(maxLights)) throw new Error(`PPLights: ${size} bytes; expected 16 + 80 N (no light-types)`);
+  if (lights.length > maxLights) throw new Error(`PPLights: ${lights.length} lights; the block holds ${maxLights}`);
+  const ubo = gl.createBuffer();
+  gl.bindBuffer(gl.UNIFORM_BUFFER, ubo);
+  gl.bufferData(gl.UNIFORM_BUFFER, packLightBlock(lights, maxLights), gl.STATIC_DRAW);
+  gl.uniformBlockBinding(prog, index, 0);
+  gl.bindBufferBase(gl.UNIFORM_BUFFER, 0, ubo);
+}
+// [/docs]
+
 async function main() {
   const q = query();
   const [scene, src] = await Promise.all([loadScene(q.scene), loadShaders(q.glsl, q.variant)]);
@@ -87,10 +121,15 @@ async function main() {
   gl.uniform1f(u("u_material_shininess"), m.shininess);
   gl.uniform3fv(u("u_material_emission"), new Float32Array(m.emission));
   const lights = scene.lights;
-  gl.uniform1i(u("u_light_count"), lights.length);
-  if (lights.length) {
-    for (const key of ["position", "ambient", "diffuse", "specular", "attenuation"]) {
-      gl.uniform3fv(u(`u_light_${key}`), lightArray(lights, key));
+  const block = gl.getUniformBlockIndex(prog, "PPLights");
+  if (block !== gl.INVALID_INDEX) {
+    setLightBlock(gl, prog, block, lights);
+  } else {
+    gl.uniform1i(u("u_light_count"), lights.length);
+    if (lights.length) {
+      for (const key of ["position", "ambient", "diffuse", "specular", "attenuation"]) {
+        gl.uniform3fv(u(`u_light_${key}`), lightArray(lights, key));
+      }
     }
   }
 
@@ -127,6 +166,7 @@ async function main() {
     data: base64(flipRows(pixels, width, height)),
     view, projection,
     renderer: dbg ? gl.getParameter(dbg.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER),
+    lightBlock: block !== gl.INVALID_INDEX,
   };
 }
 

@@ -19,7 +19,6 @@ import trimesh
 from ..errors import PhongpackError, SceneError, ShaderError, opt
 from ..libprivate import moderngl_released
 from ..model.frame import Frame, resolve_frame
-from ..model.lightblock import BLOCK_BINDING, BLOCK_NAME, pack_light_block
 from ..model.meshes import LoadedMesh
 from ..model.options import SAMPLERS, Features
 from ..model.program import OUR_UNIFORMS, Interface, ProgramSpec
@@ -31,6 +30,7 @@ from .background import Environments
 from .context import GLContext, create_context
 from .drawing import DrawItem, Drawing, front_face
 from .gpumesh import GpuMesh, GpuMeshes
+from .lightbuffers import LightBuffers
 from .meshcache import DEFAULT_MESH_CACHE_BYTES, MeshCache
 from .shaders import DEFAULT_MAX_LIGHTS, ProgramCache, default_glsl_dir, open_shader_folder, variant_defines
 
@@ -111,10 +111,7 @@ class Renderer:
         self.max_lights = max_lights
         self.max_size = size_limit(self.info)
         self.programs = ProgramCache(self.ctx, self.api)
-        # The light block of each program drawn (None: it reads the arrays) and the buffer that
-        # feeds it, by (program, interface): the GL's layout is checked once, not every frame.
-        self._light_blocks: dict[tuple, tuple[moderngl.Program, "uniforms_module.LightBlock | None"]] = {}
-        self._light_buffers: dict[int, moderngl.Buffer] = {}
+        self.light_buffers = LightBuffers(self.ctx, self.gl.get_proc, self.programs)  # --lights ubo programs
         self.gpu_meshes = GpuMeshes(self.ctx)
         self._targets: dict[tuple[int, int], moderngl.Framebuffer] = {}
         self._largest = (0, 0)  # the largest render target made (what a refusal says worked)
@@ -517,9 +514,7 @@ class Renderer:
         """Set one primitive's uniforms (:func:`~phongpack.gl.uniforms.primitive_values`) and bind
         its maps to their texture units; a sampler with no map gets a white texel."""
         members = self._members(program)
-        buffer = self._light_buffers.get(program.glo)
-        if buffer is not None:  # one buffer per program, all at binding 0: bound before each of its draws
-            buffer.bind_to_uniform_block(BLOCK_BINDING)
+        self.light_buffers.bind(program)
         uniforms_module.write(program, members, interface, uniforms_module.primitive_values(model, material, back))
         for ours, (unit, attr) in SAMPLERS.items():
             name = interface.uniform(ours)
@@ -530,12 +525,12 @@ class Renderer:
     def _set_frame_uniforms(self, program: moderngl.Program, frame: Frame, interface: Interface,
                             extra: Mapping[str, bytes]) -> None:
         """Upload the frame's view, projection, eye and lights (arrays padded to the program's
-        MAX_LIGHTS), each under the program's name for it, then the program's own uniforms: the
+        MAX_LIGHTS, or its light block's buffer), each under the program's name for it, then the program's own uniforms: the
         given values (``extra``), else their initial ones (never the value an earlier draw left
         behind, which would make results depend on order)."""
         info = self.programs.info.get(program.glo)
         label = info.label if info else "this program"
-        block = self._light_block(program, interface, label)
+        block = self.light_buffers.block(program, interface, label)
         members = self._members(program)
         if block is None:
             capacity = uniforms_module.light_capacity_of(program, members, interface, self.max_lights,
@@ -548,8 +543,7 @@ class Renderer:
             values = uniforms_module.frame_values(frame, block.capacity)
             uniforms_module.write(program, members, interface,
                                   {k: v for k, v in values.items() if k not in uniforms_module.BLOCK_UNIFORMS})
-            self._light_buffers[program.glo].write(pack_light_block(frame.lights, block.capacity, block.light_types))
-            program[block.name].binding = BLOCK_BINDING  # what the app's glUniformBlockBinding does
+            self.light_buffers.upload(program, block, frame.lights)
         ours = {interface.uniform(name) for name in OUR_UNIFORMS}
         for name, data in (info.initial.items() if info else ()):
             if name not in ours and name not in extra:
@@ -557,39 +551,12 @@ class Renderer:
         for name, data in extra.items():
             program[name].write(data)
 
-    def _light_block(self, program: moderngl.Program, interface: Interface,
-                     label: str) -> "uniforms_module.LightBlock | None":
-        """``program``'s light block (None: it reads the light arrays), its GL layout checked
-        once (:func:`~phongpack.gl.uniforms.light_block_of`); a program with one gets a buffer of
-        its own, and its ProgramInfo's members gain the block's (so notes see them as read).
-        The caller holds the context current."""
-        key = (program.glo, interface.key())
-        known = self._light_blocks.get(key)
-        if known is not None and known[0] is program:
-            return known[1]
-        block = None
-        if interface.uniform(BLOCK_NAME) in self._members(program):
-            block = uniforms_module.light_block_of(self.gl.get_proc, program, interface, label)
-        if block is not None:
-            old = self._light_buffers.pop(program.glo, None)
-            if old is not None:
-                old.release()
-            self._light_buffers[program.glo] = self.ctx.buffer(reserve=block.size)
-            info = self.programs.info.get(program.glo)
-            if info is not None:
-                self.programs.info[program.glo] = replace(info, members=info.members | block.members)
-        self._light_blocks[key] = (program, block)
-        return block
-
     def release(self) -> None:
         """Free every GL object and the context (idempotent)."""
         if moderngl_released(self.ctx):
             return
         with self.ctx:  # never nested: glcontext's exit leaves no context current
-            for buffer in self._light_buffers.values():
-                buffer.release()
-            self._light_buffers.clear()
-            self._light_blocks.clear()
+            self.light_buffers.release()
             self.gpu_meshes.release()
             for fbo in self._targets.values():
                 for rb in (*fbo.color_attachments, fbo.depth_attachment):
