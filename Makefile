@@ -97,6 +97,7 @@ bench: venv webgl-deps
 	$(BIN)/python bench/bench_check.py
 	$(BIN)/python bench/bench_environment.py
 	$(BIN)/python bench/bench_lights.py
+	$(BIN)/python bench/bench_ubo.py
 	$(BIN)/python bench/bench_compare.py
 	$(BIN)/python bench/bench_regress.py
 	$(BIN)/python bench/bench_plugin.py
