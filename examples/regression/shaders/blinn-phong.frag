@@ -17,6 +17,12 @@
 #define MAX_LIGHTS 16
 #endif
 
+// 1: the light data as the uniform block PPLights; 0: as uniform arrays. A layout, not a
+// shading option: phongpack export --lights ubo sets it.
+#ifndef PP_LIGHTS_UBO
+#define PP_LIGHTS_UBO 0
+#endif
+
 // 1: Blinn highlight (half vector); 0: Phong highlight (reflection vector).
 #ifndef PP_SPECULAR_BLINN
 #define PP_SPECULAR_BLINN 1
@@ -130,6 +136,26 @@ PPMaterial pp_color_material(PPMaterial m, vec3 c) {
 
 uniform vec3 uCameraPos;                 // e: camera position, world space
 
+#if PP_LIGHTS_UBO
+// The lights as one std140 uniform block (docs/shaders.md, "The light block"): the app fills
+// one buffer and binds it at binding point 0 with glUniformBlockBinding (GLSL 3.30 and ES 3.00
+// have no binding= qualifier). The members keep the arrays' names, so the code below reads them
+// as it reads the arrays; the count comes first and the light-type arrays last, so a buffer
+// filled for a program with light types also serves one without.
+layout(std140) uniform PPLights {
+    int uNumLights;                      // N: lights in use, 0..MAX_LIGHTS
+    vec3 u_light_position[MAX_LIGHTS];      // s_pos_i, world space
+    vec3 u_light_ambient[MAX_LIGHTS];       // s_amb_i
+    vec3 u_light_diffuse[MAX_LIGHTS];       // s_diff_i
+    vec3 u_light_specular[MAX_LIGHTS];      // s_spec_i
+    vec3 u_light_attenuation[MAX_LIGHTS];   // (s_c_i, s_l_i, s_q_i)
+#if PP_LIGHT_TYPES
+    int u_light_type[MAX_LIGHTS];           // PP_POINT_LIGHT, PP_DIRECTIONAL_LIGHT or PP_SPOT_LIGHT
+    vec3 u_light_direction[MAX_LIGHTS];     // unit: the way light i travels (directional, spot)
+    vec3 u_light_spot[MAX_LIGHTS];          // spot cone (cos outer, cos inner, exponent)
+#endif
+};
+#else
 uniform int uNumLights;                      // N: lights in use, 0..MAX_LIGHTS
 uniform vec3 u_light_position[MAX_LIGHTS];      // s_pos_i, world space
 uniform vec3 u_light_ambient[MAX_LIGHTS];       // s_amb_i
@@ -140,6 +166,7 @@ uniform vec3 u_light_attenuation[MAX_LIGHTS];   // (s_c_i, s_l_i, s_q_i)
 uniform int u_light_type[MAX_LIGHTS];           // PP_POINT_LIGHT, PP_DIRECTIONAL_LIGHT or PP_SPOT_LIGHT
 uniform vec3 u_light_direction[MAX_LIGHTS];     // unit: the way light i travels (directional, spot)
 uniform vec3 u_light_spot[MAX_LIGHTS];          // spot cone (cos outer, cos inner, exponent)
+#endif
 #endif
 #if PP_FIXED_FUNCTION
 uniform vec3 u_light_model_ambient;             // GL_LIGHT_MODEL_AMBIENT
