@@ -281,3 +281,22 @@ def test_the_arrays_programs_have_no_block(renderer):
     with renderer.ctx:
         assert uniforms_module.light_block_of(renderer.gl.get_proc, program, Interface(), "phong") is None
     assert "u_light_position" in set(program) and BLOCK_NAME not in set(program)
+
+
+@pytest.mark.parametrize("variant", LIT_VARIANTS)
+def test_a_ubo_export_with_every_option_draws_the_arrays_pixels(api_renderer, tmp_path, variant):
+    # The block beside every other option the variant takes (maps, two-sided, fixed-function ...).
+    from conftest import option_scene
+    from test_export import combinations
+
+    r = api_renderer
+    combo = max(combinations(variant), key=len)
+    images = []
+    for lights in ("arrays", "ubo"):
+        spec = ExportSpec(variant, r.api, max_lights=4, options=combo, lights=lights)
+        write_export(spec, tmp_path / lights)
+        program, _ = load_program_table(tmp_path / lights / f"{variant}.toml")
+        loaded, frame = r.resolve(MODELS / "scene.glb", option_scene(variant, spec.features(), 24, 20))
+        images.append(r.render_frame(loaded, frame, program))
+    assert "light-types" in combo and images[0][..., :3].max() > 0.05
+    np.testing.assert_array_equal(images[1], images[0], err_msg=str(combo))
