@@ -3,6 +3,7 @@
 // multiply the interpolated sums here: m_emi*T_e + T_d*ambient_diffuse + T_s*specular.
 #include "chunks/common.glsl"
 #include "chunks/maps.glsl"
+#include "chunks/output.glsl"
 
 #if PP_ANY_MAP
 in vec3 v_ambient_diffuse;            // interpolated sums of gouraud.vert (pp_light)
@@ -19,7 +20,11 @@ in vec3 v_color;                      // perspective-correct interpolation of th
 in vec3 v_back_color;                 // the back faces' colours
 #endif
 #endif
+#if PP_OUTPUT
+layout(location = 0) out vec4 o_color;  // the output stage's colour (pp_output), alpha 1
+#else
 layout(location = 0) out vec4 o_color;  // unclamped linear RGB, alpha 1 on the surface
+#endif
 
 // Passes the interpolated colour through (the maps applied first, when on); with two-sided
 // lighting a back face takes the back colours.
@@ -44,18 +49,21 @@ void main() {
 #if PP_FIXED_FUNCTION
     // GL's separate specular colour: the texture modulates the primary colour, emission
     // included (pp_light put it there); the secondary is added after. GL has no emission map.
-    vec3 color = ambient_diffuse + specular;
+    vec3 result = ambient_diffuse + specular;
 #else
 #if PP_EMISSION_MAP
     emission *= texture(u_emission_map, v_texcoord).rgb;
 #endif
-    vec3 color = emission + ambient_diffuse + specular;
+    vec3 result = emission + ambient_diffuse + specular;
 #endif
 #else
-    vec3 color = v_color;
+    vec3 result = v_color;
 #if PP_TWO_SIDED
-    if (!gl_FrontFacing) color = v_back_color;
+    if (!gl_FrontFacing) result = v_back_color;
 #endif
 #endif
-    o_color = vec4(color, 1.0);
+#if PP_OUTPUT
+    result = pp_output(result);
+#endif
+    o_color = vec4(result, 1.0);
 }

@@ -104,7 +104,7 @@ def test_the_docs_show_the_pages_packing_as_it_is():
     body = re.search(r"// \[docs:lightblock\]\n(.*?)// \[/docs\]\n", source, re.S).group(1)
     docs = (ROOT / "docs" / "shaders.md").read_text()
     assert f"<!-- examples/webgl2/webgl2.js [docs:lightblock] -->\n```js\n{body}```" in docs
-    assert docs.count(body) == 1 and "data.set(light[key], 4 + 4 * (k * maxLights + i))" in body
+    assert docs.count(body) == 1 and "const at = 4 + 4 * (k * maxLights + i);" in body
 
 
 @pytest.mark.parametrize("variant", LIT_VARIANTS)

@@ -1,7 +1,9 @@
 // webgl2.js: the phongpack 300 es shaders in plain WebGL2, drawn into a float target and read back.
-// The dist files are compiled exactly as they are; every uniform of docs/shaders.md is set by hand.
-// Files with the light block of `phongpack export --lights ubo` get their lights as one buffer.
-import { base64, cameraMatrices, flipRows, loadScene, loadShaders, normalMatrix, query, run } from "./scene.js";
+// The dist files (or an export) are compiled exactly as they are; every uniform of docs/shaders.md
+// is set by hand, under the export's names where it renamed ours. Files with the light block of
+// `phongpack export --lights ubo` get their lights as one buffer.
+import { base64, cameraMatrices, diffuseTexels, flipRows, lightTypeArrays, loadScene, loadShaders, normalMatrix, query,
+  run } from "./scene.js";
 
 function compile(gl, type, source, name) {
   const shader = gl.createShader(type);
@@ -54,30 +56,37 @@ function lightArray(lights, key) {
 /**
  * The uniform block PPLights of `phongpack export --lights ubo` (docs/shaders.md, "The light
  * block"), packed as std140 lays it out: u_light_count (an int) in the first 4 of 16 bytes, then
- * position, ambient, diffuse, specular and attenuation, each maxLights elements of four floats
- * (x, y, z and padding): 16 + 80 maxLights bytes. Point lights: an export with
- * --option light-types has three more arrays after these (type as an int, direction, spot).
+ * position, ambient, diffuse, specular and attenuation, and with `typed` (--option light-types)
+ * type, direction and spot, each maxLights elements of four 4-byte words (x, y, z and padding;
+ * the type an int in the first): 16 + 80 maxLights bytes, 16 + 128 maxLights typed.
  */
-export function packLightBlock(lights, maxLights) {
-  const data = new Float32Array(4 + 20 * maxLights); // zeros: the padding and the unused slots
-  new Int32Array(data.buffer)[0] = lights.length; // u_light_count, byte 0
-  ["position", "ambient", "diffuse", "specular", "attenuation"].forEach((key, k) => {
+export function packLightBlock(lights, maxLights, typed = false) {
+  const keys = ["position", "ambient", "diffuse", "specular", "attenuation", ...(typed ? ["type", "direction", "spot"] : [])];
+  const data = new Float32Array(4 + 4 * keys.length * maxLights); // zeros: the padding and the unused slots
+  const ints = new Int32Array(data.buffer);
+  ints[0] = lights.length; // u_light_count, byte 0
+  keys.forEach((key, k) => {
     // Array k starts at byte 16 + 16 k maxLights; light i's element 16 i bytes into it.
-    lights.forEach((light, i) => data.set(light[key], 4 + 4 * (k * maxLights + i)));
+    lights.forEach((light, i) => {
+      const at = 4 + 4 * (k * maxLights + i);
+      if (key === "type") ints[at] = light.type || 0;
+      else data.set(light[key] || [0, 0, 0], at);
+    });
   });
   return data;
 }
 
-/** Fills the program's PPLights from `lights` and binds it at binding point 0 (GLSL ES 3.00 has no
- * layout(binding = ...): the app points the block there with uniformBlockBinding). */
+/** Fills the program's block (PPLights, or the export's name for it) from `lights` and binds it at
+ * binding point 0: GLSL ES 3.00 has no layout(binding = ...), so the app points the block there. */
 function setLightBlock(gl, prog, index, lights) {
   const size = gl.getActiveUniformBlockParameter(prog, index, gl.UNIFORM_BLOCK_DATA_SIZE);
-  const maxLights = (size - 16) / 80;
-  if (!Number.isInteger(maxLights)) throw new Error(`PPLights: ${size} bytes; expected 16 + 80 N (no light-types)`);
-  if (lights.length > maxLights) throw new Error(`PPLights: ${lights.length} lights; the block holds ${maxLights}`);
+  const typed = (size - 16) % 80 !== 0; // 80 bytes a light, 128 with the light-type arrays
+  const maxLights = (size - 16) / (typed ? 128 : 80);
+  if (!Number.isInteger(maxLights)) throw new Error(`light block: ${size} bytes; expected 16 + 80 N or 16 + 128 N`);
+  if (lights.length > maxLights) throw new Error(`light block: ${lights.length} lights; it holds ${maxLights}`);
   const ubo = gl.createBuffer();
   gl.bindBuffer(gl.UNIFORM_BUFFER, ubo);
-  gl.bufferData(gl.UNIFORM_BUFFER, packLightBlock(lights, maxLights), gl.STATIC_DRAW);
+  gl.bufferData(gl.UNIFORM_BUFFER, packLightBlock(lights, maxLights, typed), gl.STATIC_DRAW);
   gl.uniformBlockBinding(prog, index, 0);
   gl.bindBufferBase(gl.UNIFORM_BUFFER, 0, ubo);
 }
@@ -85,7 +94,7 @@ function setLightBlock(gl, prog, index, lights) {
 
 async function main() {
   const q = query();
-  const [scene, src] = await Promise.all([loadScene(q.scene), loadShaders(q.glsl, q.variant)]);
+  const [scene, src] = await Promise.all([loadScene(q.scene), loadShaders(q)]);
   const { width, height } = scene;
   const canvas = document.getElementById("canvas");
   canvas.width = width;
@@ -95,7 +104,7 @@ async function main() {
   const prog = link(gl, src.vert, src.frag, q.variant);
   gl.useProgram(prog);
 
-  // Attributes at the locations the shaders fix: positions 0, normals 1.
+  // Attributes at the locations the shaders fix: positions 0, normals 1 (texture coordinates 2).
   const vao = gl.createVertexArray();
   gl.bindVertexArray(vao);
   buffer(gl, gl.ARRAY_BUFFER, new Float32Array(scene.positions));
@@ -104,9 +113,16 @@ async function main() {
   buffer(gl, gl.ARRAY_BUFFER, new Float32Array(scene.normals));
   gl.vertexAttribPointer(1, 3, gl.FLOAT, false, 0, 0);
   gl.enableVertexAttribArray(1);
+  if (scene.texcoords) {
+    buffer(gl, gl.ARRAY_BUFFER, new Float32Array(scene.texcoords));
+    gl.vertexAttribPointer(2, 2, gl.FLOAT, false, 0, 0);
+    gl.enableVertexAttribArray(2);
+  }
   buffer(gl, gl.ELEMENT_ARRAY_BUFFER, new Uint32Array(scene.indices));
 
-  const u = (name) => gl.getUniformLocation(prog, name);
+  // A uniform of ours under the program's name for it (a location of null makes the call a no-op:
+  // a program without an option has none of its uniforms).
+  const u = (ours) => gl.getUniformLocation(prog, src.uniform(ours));
   const { view, projection } = cameraMatrices(scene);
   // Column-major data: transpose false.
   gl.uniformMatrix4fv(u("u_model"), false, new Float32Array(scene.model));
@@ -121,7 +137,7 @@ async function main() {
   gl.uniform1f(u("u_material_shininess"), m.shininess);
   gl.uniform3fv(u("u_material_emission"), new Float32Array(m.emission));
   const lights = scene.lights;
-  const block = gl.getUniformBlockIndex(prog, "PPLights");
+  const block = gl.getUniformBlockIndex(prog, src.uniform("PPLights"));
   if (block !== gl.INVALID_INDEX) {
     setLightBlock(gl, prog, block, lights);
   } else {
@@ -130,7 +146,28 @@ async function main() {
       for (const key of ["position", "ambient", "diffuse", "specular", "attenuation"]) {
         gl.uniform3fv(u(`u_light_${key}`), lightArray(lights, key));
       }
+      // PP_LIGHT_TYPES: each light's type, unit axis and cone (docs/shaders.md, Lighting options).
+      const typed = lightTypeArrays(lights);
+      gl.uniform1iv(u("u_light_type"), typed.type);
+      gl.uniform3fv(u("u_light_direction"), typed.direction);
+      gl.uniform3fv(u("u_light_spot"), typed.spot);
     }
+  }
+  // PP_OUTPUT: the exposure (the tone map and the encoding are compiled into the export).
+  gl.uniform1f(u("u_exposure"), scene.output ? scene.output.exposure : 1.0);
+  // PP_DIFFUSE_MAP: the map as the harness uploads it: SRGB8_ALPHA8 (decoded to linear before
+  // filtering), LINEAR both ways, no mipmaps, REPEAT, on texture unit 0.
+  const texels = diffuseTexels(scene);
+  if (texels) {
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, gl.createTexture());
+    gl.texImage2D(gl.TEXTURE_2D, 0, gl.SRGB8_ALPHA8, texels.width, texels.height, 0, gl.RGBA, gl.UNSIGNED_BYTE,
+                  texels.data);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.REPEAT);
+    gl.uniform1i(u("u_diffuse_map"), 0);
   }
 
   const { fbo, float } = target(gl, width, height, q.target === "auto");

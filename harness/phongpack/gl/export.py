@@ -20,13 +20,13 @@ from .. import __version__
 from ..choices import APIS
 from ..errors import PhongpackError, opt
 from ..model.lightblock import BLOCK_NAME, GUARANTEED_BLOCK_BYTES, HEAD_BYTES, block_light_limit, bytes_per_light
-from ..model.options import OPTIONS, Features, Option
+from ..model.options import OPTIONS, SETTINGS, Features, Option
 from ..model.program import OUR_ATTRIBUTES, OUR_BLOCKS, OUR_UNIFORMS
 from ..model.variants import DEFAULT_MAX_LIGHTS, ENVIRONMENT_VARIANTS, VARIANTS, variant_defines
 from .fold import fold
 
 #: The export's option names (``--option``): each row's feature, spelled with hyphens.
-EXPORT_OPTIONS: dict[str, Option] = {o.feature.replace("_", "-"): o for o in OPTIONS}
+EXPORT_OPTIONS: dict[str, Option] = {o.feature.replace("_", "-"): o for o in OPTIONS if not o.values}
 #: Components of the uniform storage every GL 3.3 / GLES 3.0 implementation must give the vertex
 #: and fragment stages (GL: 1024 each; ES: 256 and 224 vec4s), less the rest of the interface.
 GUARANTEED_COMPONENTS = {"gl": 1024, "gles": 224 * 4}
@@ -93,6 +93,8 @@ class ExportSpec:
     max_lights: int = DEFAULT_MAX_LIGHTS
     options: tuple[str, ...] = ()
     renames: tuple[tuple[str, str], ...] = ()
+    tone_map: str = "none"  # with the output option: its tone map (TONE_MAPS)
+    encoding: str = "linear"  # with the output option: its encoding (ENCODINGS)
     lights: str = "arrays"  # LIGHT_LAYOUTS: "ubo" folds PP_LIGHTS_UBO in (the block PPLights)
 
     def features(self) -> Features:
@@ -120,6 +122,15 @@ class ExportSpec:
             if option.variants is not None and self.shading not in option.variants:
                 raise PhongpackError(f"{opt('option')} {name}: read only by {', '.join(option.variants)}, not {self.shading}")
             on[option.feature] = True
+        for feature, value in (("tone_map", self.tone_map), ("encoding", self.encoding)):
+            setting = SETTINGS[feature]
+            if value not in setting.values:
+                raise PhongpackError(f"{opt(feature)}: expected one of {', '.join(setting.values)}; got {value!r}")
+            if value != setting.off:
+                if not on.get(setting.setting_of):
+                    raise PhongpackError(f"{opt(feature, value)}: read only with {opt('option', 'output')} (the "
+                                         "output stage it configures)")
+                on[feature] = value
         for name in self.options:
             option = EXPORT_OPTIONS[name]
             against = [other for other in option.not_with if on.get(other)]
@@ -132,7 +143,10 @@ class ExportSpec:
         """The spec in words, for a header when no command line made it."""
         parts = [self.shading, f"api {self.api}", f"max_lights {self.max_lights}"]
         parts += [f"lights {self.lights}"] if self.lights != "arrays" else []
-        parts += [f"option {name}" for name in self.options] + [f"rename {o}={y}" for o, y in self.renames]
+        parts += [f"option {name}" for name in self.options]
+        parts += [f"{k.replace('_', ' ')} {v}" for k, v in (("tone_map", self.tone_map), ("encoding", self.encoding))
+                  if v != SETTINGS[k].off]
+        parts += [f"rename {o}={y}" for o, y in self.renames]
         return ", ".join(parts)
 
 
@@ -179,7 +193,7 @@ def _strip_functions(text: str) -> str:
 def _decided(features: Features) -> re.Pattern:
     """The macros a comment no longer describes in an export of ``features``: the options left
     off, and the pack's own switches (what a comment says of an option that is on stays true)."""
-    off = [o.define[3:] for o in OPTIONS if not getattr(features, o.feature)]
+    off = [o.define[3:] for o in OPTIONS if o.values or not getattr(features, o.feature)]
     return re.compile(r"\bPP_(?:X|ANY_MAP|SPECULAR_BLINN|OPTICS|LIGHTS_UBO" + "".join("|" + name for name in off) + r")\b")
 
 
@@ -350,8 +364,9 @@ def program_table(spec: ExportSpec, command: str | None = None) -> str:
              f'shading = "{spec.shading}"', f'api = "{spec.api}"', "", "[uniforms]"]
     lines += [f'{o} = "{y}"' for o, y in uniforms] + ["", "[attributes]"] + [f'{o} = "{y}"' for o, y in attributes]
     lines += ["", "[export]", f'version = "{__version__}"', f"max_lights = {spec.max_lights}",
-              f"options = [{quoted}]", f"renames = [{renames}]"]
-    # The arrays, the default, write no line: an earlier export's table stays what this version writes.
+              f"options = [{quoted}]", f'tone_map = "{spec.tone_map}"', f'encoding = "{spec.encoding}"',
+              f"renames = [{renames}]"]
+    # The arrays, the default, write no line: an arrays export's table is what it was before the block.
     lines += [f'lights = "{spec.lights}"'] if spec.lights != "arrays" else []
     return "\n".join(lines) + "\n"
 
@@ -401,7 +416,9 @@ def _spec_of(table: Path) -> tuple[ExportSpec, str]:
         record = data["export"]
         spec = ExportSpec(str(data["shading"]), str(data["api"]), int(record["max_lights"]),
                           tuple(str(o) for o in record["options"]),
-                          tuple((str(o), str(y)) for o, y in record["renames"]), str(record.get("lights", "arrays")))
+                          tuple((str(o), str(y)) for o, y in record["renames"]),
+                          str(record.get("tone_map", "none")), str(record.get("encoding", "linear")),
+                          str(record.get("lights", "arrays")))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, KeyError, TypeError, ValueError) as exc:
         raise PhongpackError(f"{table}: not the program table of an export ({type(exc).__name__}: {exc})") from None
     return spec, str(record.get("version", "?"))
