@@ -1,6 +1,7 @@
 // webgl2.js: the phongpack 300 es shaders in plain WebGL2, drawn into a float target and read back.
 // The dist files (or an export) are compiled exactly as they are; every uniform of docs/shaders.md
-// is set by hand, under the export's names where it renamed ours.
+// is set by hand, under the export's names where it renamed ours. Files with the light block of
+// `phongpack export --lights ubo` get their lights as one buffer.
 import { base64, cameraMatrices, diffuseTexels, flipRows, lightTypeArrays, loadScene, loadShaders, normalMatrix, query,
   run } from "./scene.js";
 
@@ -51,6 +52,46 @@ function lightArray(lights, key) {
   return new Float32Array(lights.flatMap((l) => l[key]));
 }
 
+// [docs:lightblock]
+/**
+ * The uniform block PPLights of `phongpack export --lights ubo` (docs/shaders.md, "The light
+ * block"), packed as std140 lays it out: u_light_count (an int) in the first 4 of 16 bytes, then
+ * position, ambient, diffuse, specular and attenuation, and with `typed` (--option light-types)
+ * type, direction and spot, each maxLights elements of four 4-byte words (x, y, z and padding;
+ * the type an int in the first): 16 + 80 maxLights bytes, 16 + 128 maxLights typed.
+ */
+export function packLightBlock(lights, maxLights, typed = false) {
+  const keys = ["position", "ambient", "diffuse", "specular", "attenuation", ...(typed ? ["type", "direction", "spot"] : [])];
+  const data = new Float32Array(4 + 4 * keys.length * maxLights); // zeros: the padding and the unused slots
+  const ints = new Int32Array(data.buffer);
+  ints[0] = lights.length; // u_light_count, byte 0
+  keys.forEach((key, k) => {
+    // Array k starts at byte 16 + 16 k maxLights; light i's element 16 i bytes into it.
+    lights.forEach((light, i) => {
+      const at = 4 + 4 * (k * maxLights + i);
+      if (key === "type") ints[at] = light.type || 0;
+      else data.set(light[key] || [0, 0, 0], at);
+    });
+  });
+  return data;
+}
+
+/** Fills the program's block (PPLights, or the export's name for it) from `lights` and binds it at
+ * binding point 0: GLSL ES 3.00 has no layout(binding = ...), so the app points the block there. */
+function setLightBlock(gl, prog, index, lights) {
+  const size = gl.getActiveUniformBlockParameter(prog, index, gl.UNIFORM_BLOCK_DATA_SIZE);
+  const typed = (size - 16) % 80 !== 0; // 80 bytes a light, 128 with the light-type arrays
+  const maxLights = (size - 16) / (typed ? 128 : 80);
+  if (!Number.isInteger(maxLights)) throw new Error(`light block: ${size} bytes; expected 16 + 80 N or 16 + 128 N`);
+  if (lights.length > maxLights) throw new Error(`light block: ${lights.length} lights; it holds ${maxLights}`);
+  const ubo = gl.createBuffer();
+  gl.bindBuffer(gl.UNIFORM_BUFFER, ubo);
+  gl.bufferData(gl.UNIFORM_BUFFER, packLightBlock(lights, maxLights, typed), gl.STATIC_DRAW);
+  gl.uniformBlockBinding(prog, index, 0);
+  gl.bindBufferBase(gl.UNIFORM_BUFFER, 0, ubo);
+}
+// [/docs]
+
 async function main() {
   const q = query();
   const [scene, src] = await Promise.all([loadScene(q.scene), loadShaders(q)]);
@@ -96,16 +137,21 @@ async function main() {
   gl.uniform1f(u("u_material_shininess"), m.shininess);
   gl.uniform3fv(u("u_material_emission"), new Float32Array(m.emission));
   const lights = scene.lights;
-  gl.uniform1i(u("u_light_count"), lights.length);
-  if (lights.length) {
-    for (const key of ["position", "ambient", "diffuse", "specular", "attenuation"]) {
-      gl.uniform3fv(u(`u_light_${key}`), lightArray(lights, key));
+  const block = gl.getUniformBlockIndex(prog, src.uniform("PPLights"));
+  if (block !== gl.INVALID_INDEX) {
+    setLightBlock(gl, prog, block, lights);
+  } else {
+    gl.uniform1i(u("u_light_count"), lights.length);
+    if (lights.length) {
+      for (const key of ["position", "ambient", "diffuse", "specular", "attenuation"]) {
+        gl.uniform3fv(u(`u_light_${key}`), lightArray(lights, key));
+      }
+      // PP_LIGHT_TYPES: each light's type, unit axis and cone (docs/shaders.md, Lighting options).
+      const typed = lightTypeArrays(lights);
+      gl.uniform1iv(u("u_light_type"), typed.type);
+      gl.uniform3fv(u("u_light_direction"), typed.direction);
+      gl.uniform3fv(u("u_light_spot"), typed.spot);
     }
-    // PP_LIGHT_TYPES: each light's type, unit axis and cone (docs/shaders.md, Lighting options).
-    const typed = lightTypeArrays(lights);
-    gl.uniform1iv(u("u_light_type"), typed.type);
-    gl.uniform3fv(u("u_light_direction"), typed.direction);
-    gl.uniform3fv(u("u_light_spot"), typed.spot);
   }
   // PP_OUTPUT: the exposure (the tone map and the encoding are compiled into the export).
   gl.uniform1f(u("u_exposure"), scene.output ? scene.output.exposure : 1.0);
@@ -157,6 +203,7 @@ async function main() {
     data: base64(flipRows(pixels, width, height)),
     view, projection,
     renderer: dbg ? gl.getParameter(dbg.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER),
+    lightBlock: block !== gl.INVALID_INDEX,
   };
 }
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Iterator, Mapping, Sequence
 
@@ -30,6 +30,7 @@ from .background import Environments
 from .context import GLContext, create_context
 from .drawing import DrawItem, Drawing, front_face
 from .gpumesh import GpuMesh, GpuMeshes
+from .lightbuffers import LightBuffers
 from .meshcache import DEFAULT_MESH_CACHE_BYTES, MeshCache
 from .shaders import DEFAULT_MAX_LIGHTS, ProgramCache, default_glsl_dir, open_shader_folder, variant_defines
 
@@ -110,6 +111,7 @@ class Renderer:
         self.max_lights = max_lights
         self.max_size = size_limit(self.info)
         self.programs = ProgramCache(self.ctx, self.api)
+        self.light_buffers = LightBuffers(self.ctx, self.gl.get_proc, self.programs)  # --lights ubo programs
         self.gpu_meshes = GpuMeshes(self.ctx)
         self._targets: dict[tuple[int, int], moderngl.Framebuffer] = {}
         self._largest = (0, 0)  # the largest render target made (what a refusal says worked)
@@ -387,8 +389,6 @@ class Renderer:
         """The ProgramSpec of render's arguments: a program table, two files when either is
         given, else a variant."""
         if program is not None:
-            from dataclasses import replace
-
             from ..model.program import load_program_table
 
             if vertex is not None or fragment is not None or interface is not None:
@@ -514,6 +514,7 @@ class Renderer:
         """Set one primitive's uniforms (:func:`~phongpack.gl.uniforms.primitive_values`) and bind
         its maps to their texture units; a sampler with no map gets a white texel."""
         members = self._members(program)
+        self.light_buffers.bind(program)
         uniforms_module.write(program, members, interface, uniforms_module.primitive_values(model, material, back))
         for ours, (unit, attr) in SAMPLERS.items():
             name = interface.uniform(ours)
@@ -524,14 +525,25 @@ class Renderer:
     def _set_frame_uniforms(self, program: moderngl.Program, frame: Frame, interface: Interface,
                             extra: Mapping[str, bytes]) -> None:
         """Upload the frame's view, projection, eye and lights (arrays padded to the program's
-        MAX_LIGHTS), each under the program's name for it, then the program's own uniforms: the
+        MAX_LIGHTS, or its light block's buffer), each under the program's name for it, then the program's own uniforms: the
         given values (``extra``), else their initial ones (never the value an earlier draw left
         behind, which would make results depend on order)."""
-        members = self._members(program)
         info = self.programs.info.get(program.glo)
-        capacity = uniforms_module.light_capacity_of(program, members, interface, self.max_lights, len(frame.lights),
-                                                     info.label if info else "this program")
-        uniforms_module.write(program, members, interface, uniforms_module.frame_values(frame, capacity))
+        label = info.label if info else "this program"
+        block = self.light_buffers.block(program, interface, label)
+        members = self._members(program)
+        if block is None:
+            capacity = uniforms_module.light_capacity_of(program, members, interface, self.max_lights,
+                                                         len(frame.lights), label)
+            uniforms_module.write(program, members, interface, uniforms_module.frame_values(frame, capacity))
+        else:
+            if len(frame.lights) > block.capacity:
+                raise SceneError(f"lights: {len(frame.lights)} lights given but {label} holds {block.capacity} "
+                                 f"(its MAX_LIGHTS)")
+            values = uniforms_module.frame_values(frame, block.capacity)
+            uniforms_module.write(program, members, interface,
+                                  {k: v for k, v in values.items() if k not in uniforms_module.BLOCK_UNIFORMS})
+            self.light_buffers.upload(program, block, frame.lights)
         ours = {interface.uniform(name) for name in OUR_UNIFORMS}
         for name, data in (info.initial.items() if info else ()):
             if name not in ours and name not in extra:
@@ -544,6 +556,7 @@ class Renderer:
         if moderngl_released(self.ctx):
             return
         with self.ctx:  # never nested: glcontext's exit leaves no context current
+            self.light_buffers.release()
             self.gpu_meshes.release()
             for fbo in self._targets.values():
                 for rb in (*fbo.color_attachments, fbo.depth_attachment):
