@@ -187,6 +187,9 @@ def test_check_says_same_or_names_the_line_that_differs(tmp_path, capsys):
     (["phong", "--rename", "u_eye"], "--rename u_eye: expected OURS=YOURS"),
     (["phong", "--max-lights", "0"], "--max-lights: expected an integer from 1 to 44"),
     (["phong", "--api", "gles", "--max-lights", "39"], "--max-lights: expected an integer from 1 to 38"),
+    (["phong", "--option", "light-types", "--max-lights", "29"],
+     "--max-lights: expected an integer from 1 to 28 (the uniform storage every OpenGL 3.3 gives the light arrays, "
+     "with light-types (32 components a light))"),
     (["phong", "--tone-map", "aces"], "--tone-map aces: read only with --option output (the output stage it configures)"),
     (["phong", "--encoding", "srgb"], "--encoding srgb: read only with --option output"),
     (["mirror", "--option", "output"], "--option output: mirror shows the environment and takes no option"),
@@ -218,8 +221,10 @@ def test_an_export_replaces_only_an_export_and_only_when_asked(tmp_path, capsys)
 
 
 def test_the_light_limits_are_the_apis_guaranteed_minimums():
-    # GL 3.3: 1024 uniform components a stage; ES 3.0: 224 fragment vec4s. 20 a light, 128 the rest.
+    # GL 3.3: 1024 uniform components a stage; ES 3.0: 224 fragment vec4s. 20 a light (32 with
+    # light types: an int, an axis and a cone more, a vec4 slot each), 128 the rest.
     assert (light_limit("gl"), light_limit("gles")) == (44, 38)
+    assert (light_limit("gl", light_types=True), light_limit("gles", light_types=True)) == (28, 24)
 
 
 @pytest.fixture
@@ -324,16 +329,17 @@ def test_check_of_a_program_table_judges_the_equation_shading_names(tmp_path, ca
     assert "blinn-phong" in capsys.readouterr().out
 
 
-def test_the_docs_three_app_kinds_export_as_written(tmp_path, capsys, api_renderer):
+def test_the_docs_export_commands_run_as_written(tmp_path, capsys, api_renderer):
     # docs/shaders.md, "Make your own copy": each command of its first sh block runs as written
-    # (the folder moved), and each export draws the pack's pixels for its options in its API.
+    # (the folder moved), and each export draws the pack's pixels for its options in its API
+    # (the UBO one: the pack's own program reads arrays, the same pixels).
     text = (ROOT / "docs" / "shaders.md").read_text()
     section = text[text.index("## Make your own copy"):]
     block = section[section.index("```sh\n") + 6:section.index("```", section.index("```sh\n") + 6)]
     code = "\n".join(line for line in block.splitlines() if not line.startswith("#"))
     commands = [c.replace("\\\n", " ").split() for c in re.split(r"\n(?=phongpack )", code.strip())
                 if c.startswith("phongpack ")]
-    assert len(commands) == 3
+    assert len(commands) == 4
     apis = []
     for k, words in enumerate(commands):
         assert words[:2] == ["phongpack", "export"] and "--out" in words
@@ -349,13 +355,14 @@ def test_the_docs_three_app_kinds_export_as_written(tmp_path, capsys, api_render
         options = tuple(spec_words[i + 1] for i, w in enumerate(spec_words) if w == "--option")
         setting = {w: spec_words[i + 1] for i, w in enumerate(spec_words) if w in ("--tone-map", "--encoding")}
         lights = int(spec_words[spec_words.index("--max-lights") + 1]) if "--max-lights" in spec_words else 16
+        block = spec_words[spec_words.index("--lights") + 1] if "--lights" in spec_words else "arrays"
         spec = ExportSpec(variant, api, lights, options, tone_map=setting.get("--tone-map", "none"),
-                          encoding=setting.get("--encoding", "linear"))
+                          encoding=setting.get("--encoding", "linear"), lights=block)
         model = "checker.obj" if "diffuse-map" in options else "torus.obj"
         loaded, frame = api_renderer.resolve(MODELS / model, scene_for(variant, spec.features()))
         expected = api_renderer.render_frame(loaded, frame, api_renderer.program(variant, lights=lights,
                                                                                   features=spec.features()))
         np.testing.assert_array_equal(api_renderer.render_frame(loaded, frame, program), expected, err_msg=str(words))
-    assert apis == ["gl", "gles", "gles"]
+    assert apis == ["gl", "gles", "gles", "gl"]
     three = load_program_table(tmp_path / "app2" / "blinn-phong.toml")[0]
     assert dict(three.interface.attributes) == {"a_position": "position", "a_normal": "normal"}

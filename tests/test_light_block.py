@@ -184,9 +184,9 @@ def test_a_ubo_export_draws_the_arrays_exports_pixels(api_renderer, tmp_path, va
 @pytest.mark.parametrize("light_types", [False, True])
 @pytest.mark.parametrize("variant", LIT_VARIANTS)
 def test_a_ubo_export_draws_the_arrays_pixels_at_every_light_count(api_renderer, tmp_path, variant, light_types):
-    # 1, 4, 16 and the arrays' own limit (44 on GL, 38 on ES), every slot in use.
+    # 1, 4, 16 and the arrays' own limit (44 on GL, 38 on ES; 28 and 24 with light types), every slot in use.
     r = api_renderer
-    for n in (1, 4, 16, light_limit(r.api)):
+    for n in (1, 4, 16, light_limit(r.api, light_types=light_types)):
         a, b = _draw_both(r, tmp_path, variant, n, n, light_types)
         assert a[..., :3].max() > 0.05, n
         np.testing.assert_array_equal(b, a, err_msg=f"{variant} {n} lights, light types {light_types}")

@@ -34,6 +34,8 @@ GUARANTEED_COMPONENTS = {"gl": 1024, "gles": 224 * 4}
 LIGHT_LAYOUTS = ("arrays", "ubo")
 #: A light takes five vec3 array elements (each padded to a vec4); the rest of the interface 128.
 _PER_LIGHT, _FIXED = 20, 128
+#: With light-types each light takes three more elements (its int type, axis and cone, a vec4 slot each).
+_PER_LIGHT_TYPES = 12
 #: The first comment line of every file export writes.
 HEADER = "phongpack {version} export:"
 _IDENT = re.compile(r"\b[A-Za-z_]\w*\b")
@@ -67,11 +69,12 @@ coherent restrict buffer shared
 
 def light_limit(api: str, lights: str = "arrays", light_types: bool = False) -> int:
     """The most lights an export's light data may hold on every implementation of ``api``: as
-    arrays, in the default uniform storage (``light_types`` aside); as a block (``lights="ubo"``),
-    in GL_MAX_UNIFORM_BLOCK_SIZE's 16384 bytes, which GL 3.3 and ES 3.0 share."""
+    arrays, in the default uniform storage (20 components a light, 32 with ``light_types``); as a
+    block (``lights="ubo"``), in GL_MAX_UNIFORM_BLOCK_SIZE's 16384 bytes, which GL 3.3 and ES 3.0
+    share."""
     if lights == "ubo":
         return block_light_limit(light_types)
-    return (GUARANTEED_COMPONENTS[api] - _FIXED) // _PER_LIGHT
+    return (GUARANTEED_COMPONENTS[api] - _FIXED) // (_PER_LIGHT + (_PER_LIGHT_TYPES if light_types else 0))
 
 
 def _limit_reason(api: str, lights: str, light_types: bool) -> str:
@@ -81,7 +84,8 @@ def _limit_reason(api: str, lights: str, light_types: bool) -> str:
         return (f"the {BLOCK_NAME} block takes {HEAD_BYTES} + {bytes_per_light(light_types)} bytes a light"
                 f"{' with light-types' if light_types else ''}, and GL_MAX_UNIFORM_BLOCK_SIZE is "
                 f"{GUARANTEED_BLOCK_BYTES} bytes on every {version}")
-    return f"the uniform storage every {version} gives the light arrays"
+    return (f"the uniform storage every {version} gives the light arrays"
+            f"{', with light-types (32 components a light)' if light_types else ''}")
 
 
 @dataclass(frozen=True)
