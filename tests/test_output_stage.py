@@ -222,3 +222,20 @@ def test_the_files_without_the_stage_get_a_note_and_the_oracle_still_applies_it(
     _, drawing = renderer.draw_frame(loaded, frame, spec)
     assert any("reads no u_exposure, but the scene has an output stage ([output])" in n and "PP_OUTPUT" in n
                for n in drawing_notes(drawing))
+
+
+def test_an_exports_compiled_tone_map_is_named_when_the_scene_asks_another(tmp_path, capsys):
+    # The tone map and encoding are compiled into an export, so no name shows them: its program
+    # table records them, and a scene asking another gets a note naming the flag to export with.
+    out = tmp_path / "e"
+    assert main(["export", "phong", "--out", str(out), "--option", "output", "--tone-map", "aces"]) == 0
+    for tone_map, note in (("aces", False), ("reinhard", True)):
+        scene = tmp_path / f"{tone_map}.toml"
+        scene.write_text(f'[output]\nexposure = 1.2\ntone_map = "{tone_map}"\n')
+        capsys.readouterr()
+        code = main(["check", str(MODELS / "torus.obj"), "--program", str(out / "phong.toml"), "--scene", str(scene),
+                     "--size", "48x40"])
+        text = capsys.readouterr().out
+        assert code == (1 if note else 0), text
+        assert ("was exported with tone_map aces, but the scene's [output] has tone_map = \"reinhard\"" in text
+                and "export again with --tone-map reinhard" in text) == note, text

@@ -9,8 +9,8 @@ functions of it, so they describe the draw they are given, not whichever came la
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
 
 import moderngl
 import numpy as np
@@ -59,6 +59,7 @@ class Drawing:
     split: bool
     gl_renderer: str
     gl_version: str
+    compiled: Mapping[str, str] = field(default_factory=dict)  # ProgramSpec.compiled: an export's output settings
 
     @property
     def label(self) -> str:

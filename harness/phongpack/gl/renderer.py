@@ -501,7 +501,8 @@ class Renderer:
             members=tuple(self._members(p) for p in programs), shading=shading, interface=interface,
             wanted=wanted,
             model_features=loaded.primitive_features, materials=tuple(frame.materials), lighting=lighting,
-            camera=frame.camera, split=split, gl_renderer=self.info["GL_RENDERER"], gl_version=self.info["GL_VERSION"])
+            camera=frame.camera, split=split, gl_renderer=self.info["GL_RENDERER"], gl_version=self.info["GL_VERSION"],
+            compiled=dict(program.compiled) if isinstance(program, ProgramSpec) else {})
         return image, self.last
 
     def _members(self, program: moderngl.Program) -> frozenset:

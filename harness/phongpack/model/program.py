@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -154,6 +154,9 @@ class ProgramSpec:
     fragment: Path | None = None
     interface: Interface = field(default_factory=Interface)
     uniforms: Mapping[str, Any] = field(default_factory=dict)
+    # What the files fix that no name of theirs shows: an export's output settings ({"tone_map":
+    # "aces", "encoding": "srgb"}, from its program table's [export] record); empty otherwise.
+    compiled: Mapping[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if (self.vertex is None) != (self.fragment is None):
@@ -239,4 +242,9 @@ def load_program_table(path: str | Path) -> tuple[ProgramSpec, str]:
     shading = data.get("shading")
     if shading is not None and (not isinstance(shading, str) or shading not in VARIANTS):
         raise PhongpackError(f"{path}: shading: expected one of {', '.join(VARIANTS)}; got {shading!r}")
-    return files_spec(files[0], files[1], shading=shading, interface=interface), api
+    record = data.get("export")
+    compiled: dict[str, str] = {}
+    if isinstance(record, Mapping) and "output" in (record.get("options") or ()):
+        compiled = {k: str(record.get(k, default)) for k, default in (("tone_map", "none"), ("encoding", "linear"))}
+    spec = files_spec(files[0], files[1], shading=shading, interface=interface)
+    return replace(spec, compiled=compiled), api
