@@ -196,8 +196,8 @@ def test_a_ubo_build_refuses_arrays_and_a_block_of_another_size(example, tmp_pat
     done, out = run(example["gles_ubo"], ubo_scene_text(tmp_path / "e8", MODELS / "cube.obj", "phong", lights(1)),
                     tmp_path)
     assert (done.returncode, done.stderr) == (2, f"phongpack_example: {tmp_path / 'e8' / 'phong.frag'}: uniform "
-                                                 "block PPLights is 656 bytes; expected 1296, or 2064 with light "
-                                                 "types (an export made with --max-lights 16)\n")
+                                                 "block PPLights is 656 bytes; expected 1296 (an export made with "
+                                                 "--max-lights 16)\n")
     assert not out.exists()
 
 
@@ -624,3 +624,38 @@ def test_the_c_struct_is_the_std140_layout(tmp_path):
     # The whole struct is the block with light types; the one without ends where `type` begins.
     assert int(printed["size"]) == light_block_size(16, True) == 2064
     assert int(printed["type"]) == light_block_size(16) == 1296
+
+
+def test_the_ubo_build_refuses_a_light_type_block_of_another_size(example, tmp_path):
+    # With light types, 10 lights take the 1296 bytes that 16 take without them: the program asks
+    # the GL whether the block holds the type arrays, and refuses the block in one line.
+    if "gl_ubo" not in example:
+        pytest.fail("the UBO builds are missing from the example's Makefile")
+    from phongpack.cli import main
+
+    out = tmp_path / "t10"
+    assert main(["export", "phong", "--out", str(out), "--lights", "ubo", "--option", "light-types",
+                 "--max-lights", "10"]) == 0
+    text = scene_file.scene_text(MODELS / "torus.obj", out / "phong.vert", out / "phong.frag",
+                                 harness_scene(lights(2)), MATERIAL)
+    done, image = run(example["gl_ubo"], text, tmp_path)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.strip().endswith("phong.frag: uniform block PPLights is 1296 bytes; expected 2064 with light "
+                                        "types (an export made with --max-lights 16)"), done.stderr
+    assert not image.exists()
+
+
+def test_the_arrays_build_refuses_a_block_and_renamed_names(example, tmp_path):
+    # Files it cannot drive would draw the background alone, every uniform call a no-op.
+    from phongpack.cli import main
+
+    for args, message in ((["--lights", "ubo"], "its lights are the uniform block PPLights; draw it with the _ubo build"),
+                          (["--rename", "u_light_count=uNumLights"],
+                           "no uniform u_light_count; this program sets phongpack's own names")):
+        out = tmp_path / args[0].strip("-")
+        assert main(["export", "phong", "--out", str(out), *args]) == 0
+        text = scene_file.scene_text(MODELS / "torus.obj", out / "phong.vert", out / "phong.frag",
+                                     harness_scene(lights(2)), MATERIAL)
+        done, image = run(example["gl"], text, tmp_path)
+        assert done.returncode == 2 and message in done.stderr and done.stderr.count("\n") == 1, done.stderr
+        assert not image.exists()

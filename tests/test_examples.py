@@ -34,7 +34,7 @@ def test_checked_in_copy_is_what_make_shaders_makes(tmp_path, capsys):
     assert main(["export", "--check", str(EXAMPLE / "shaders")]) == 0
 
 
-def test_a_change_in_the_pack_shows_as_drift(tmp_path, capsys):
+def test_a_hand_edit_of_the_copy_shows_as_drift(tmp_path, capsys):
     shutil.copytree(EXAMPLE / "shaders", tmp_path / "shaders")
     frag = tmp_path / "shaders" / "blinn-phong.frag"
     text = frag.read_text()

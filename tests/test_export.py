@@ -193,6 +193,10 @@ def test_check_says_same_or_names_the_line_that_differs(tmp_path, capsys):
     (["phong", "--tone-map", "aces"], "--tone-map aces: read only with --option output (the output stage it configures)"),
     (["phong", "--encoding", "srgb"], "--encoding srgb: read only with --option output"),
     (["mirror", "--option", "output"], "--option output: mirror shows the environment and takes no option"),
+    (["mirror", "--tone-map", "aces"], "--tone-map aces: mirror shows the environment and has no output stage"),
+    (["phong", "--option", "output", "--option", "output"], "--option output: given twice"),
+    (["phong", "--option", "fixed-function", "--rename", "u_eye=cameraPosition"],
+     "--rename u_eye=cameraPosition: the export has no u_eye (--option fixed-function leaves it out)"),
 ])
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, args, message):
     out = tmp_path / "out"
@@ -366,3 +370,15 @@ def test_the_docs_export_commands_run_as_written(tmp_path, capsys, api_renderer)
     assert apis == ["gl", "gles", "gles", "gl"]
     three = load_program_table(tmp_path / "app2" / "blinn-phong.toml")[0]
     assert dict(three.interface.attributes) == {"a_position": "position", "a_normal": "normal"}
+
+
+def test_check_of_a_hand_edited_record_names_the_table(tmp_path, capsys):
+    folder = tmp_path / "e"
+    assert main(["export", "phong", "--out", str(folder)]) == 0
+    table = folder / "phong.toml"
+    table.write_text(table.read_text().replace('tone_map = "none"', 'tone_map = "filmic"'))
+    capsys.readouterr()
+    assert main(["export", "--check", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{table}: its [export] record asks for what export refuses: " in err
+    assert "expected one of none, reinhard, aces; got 'filmic'" in err

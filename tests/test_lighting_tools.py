@@ -103,7 +103,8 @@ def test_own_files_without_the_light_types_option_fail_check_with_a_note(rendere
     out = capsys.readouterr().out
     assert code == 1
     assert ("note: phong.vert + phong.frag reads no u_light_type, but the scene has directional or spot lights: "
-            "drawn without, while the oracle draws them (turn on PP_LIGHT_TYPES in both files)") in out
+            "drawn without, while the oracle draws them (turn on PP_LIGHT_TYPES in both files; if the files have it "
+            "under a name of their own, map u_light_type to it)") in out
     # The same files with the option turned on, as docs/shaders.md says (a define after #version).
     for name in ("phong.vert", "phong.frag"):
         text = (GLSL / "dist" / "330" / name).read_text().replace("#version 330 core\n",

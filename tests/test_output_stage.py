@@ -175,6 +175,8 @@ def test_an_extreme_exposure_writes_no_nan_or_inf(renderer):
     ('tone_map = "filmic"', "output.tone_map: expected one of 'none', 'reinhard', 'aces'; got \"filmic\""),
     ('encoding = "gamma22"', "output.encoding: expected one of 'linear', 'srgb'; got \"gamma22\""),
     ("exposur = 2.0", "output.exposur: unknown key"),
+    ("exposure = 1e-300", "output.exposure: expected a finite number > 0 and <= 65504, at least 1.175e-38 (a float's "
+                          "smallest normal); got 1e-300"),
 ])
 def test_bad_output_values_are_one_line(tmp_path, capsys, text, message):
     scene = tmp_path / "s.toml"
@@ -201,8 +203,20 @@ def test_encoding_twice_and_a_peer_without_the_stage_are_refused(tmp_path, capsy
     out = tmp_path / "o.png"
     assert main(["render", str(MODELS / "cube.obj"), "--scene", str(scene), "--srgb", "-o", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and '--srgb: the scene\'s [output] encoding = "srgb" encodes the image already' in err
+    assert err.count("\n") == 1 and "--srgb: the program encodes sRGB already (its output stage: the scene's" in err
     assert not out.exists()
+    # An environment variant has no stage: encoded once, by --srgb.
+    assert main(["render", str(MODELS / "cube.obj"), "--scene", str(scene), "--srgb", "--shading", "mirror",
+                 "-o", str(out)]) == 0 and out.exists()
+    out.unlink()
+    # An export with --encoding srgb under a scene without [output]: the program table says so.
+    export = tmp_path / "e"
+    assert main(["export", "phong", "--out", str(export), "--option", "output", "--encoding", "srgb"]) == 0
+    capsys.readouterr()
+    assert main(["render", str(MODELS / "cube.obj"), "--program", str(export / "phong.toml"), "--srgb",
+                 "-o", str(out)]) == 2
+    assert "--srgb: the program encodes sRGB already (its output stage: the export's --encoding srgb)" in \
+        capsys.readouterr().err and not out.exists()
     grid = tmp_path / "grid.png"
     assert main(["compare", str(MODELS / "cube.obj"), "--scene", str(scene), "--pyrender", "-o", str(grid)]) == 2
     err = capsys.readouterr().err
@@ -238,4 +252,4 @@ def test_an_exports_compiled_tone_map_is_named_when_the_scene_asks_another(tmp_p
         text = capsys.readouterr().out
         assert code == (1 if note else 0), text
         assert ("was exported with tone_map aces, but the scene's [output] has tone_map = \"reinhard\"" in text
-                and "export again with --tone-map reinhard" in text) == note, text
+                and "export again with tone_map reinhard" in text) == note, text

@@ -563,3 +563,25 @@ def test_a_ubo_export_with_a_map_spots_and_the_output_stage_draws_the_arrays_bit
                                program=tables["index.html", variant])
     assert arrays.info["lightBlock"] is False
     np.testing.assert_array_equal(out.image, arrays.image)
+
+
+@pytest.mark.parametrize("max_lights", [5, 10])
+def test_a_light_type_block_of_any_size_is_packed_as_the_gl_lays_it_out(browser, site, rich, scratch, max_lights):
+    # 16 + 128 N bytes with light types is also 16 + 80 M without them (N = 5: M = 8): the page
+    # asks the GL whether the block holds the type arrays, so it packs the rich scene's spots
+    # right, and draws what the arrays export draws.
+    from phongpack.cli import main
+
+    served, tables = rich
+    folder = scratch / f"ubo-typed-{max_lights}"
+    assert main(["export", "phong", "--out", str(folder), "--api", "gles", "--lights", "ubo", "--max-lights",
+                 str(max_lights), "--tone-map", "aces", "--encoding", "srgb", "--option", "diffuse-map",
+                 "--option", "light-types", "--option", "output"]) == 0
+    from export_scene import main as export_scene
+
+    assert export_scene(["--program", str(folder / "phong.toml"), "-o", str(folder / "program.json")]) == 0
+    block = drive.render_page(browser, f"{site}/examples/webgl2/index.html", served.url, "phong",
+                              program=f"/scratch/{folder.name}/program.json")
+    arrays = drive.render_page(browser, f"{site}/examples/webgl2/index.html", served.url, "phong",
+                               program=tables["index.html", "phong"])
+    np.testing.assert_array_equal(block.image, arrays.image)

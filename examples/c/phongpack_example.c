@@ -691,12 +691,17 @@ static void set_light_block(GLuint prog, const Scene *s) {
     if (index == GL_INVALID_INDEX)
         die(EXIT_BAD_INPUT, "%s: no uniform block PPLights; this build takes an export made with "
             "phongpack export --lights ubo", s->fragment);
-    GLint size = 0;
+    /* Whether the block holds the light-type arrays: asked of the GL by name, since the size alone
+     * cannot tell (with types, 10 lights take the bytes 16 lights take without). */
+    const GLchar *type_name = "u_light_type[0]";
+    GLuint type_index = GL_INVALID_INDEX;
+    glGetUniformIndices(prog, 1, &type_name, &type_index);
+    int typed = type_index != GL_INVALID_INDEX;
+    GLint size = 0, want = typed ? (GLint)sizeof(PPLights) : (GLint)offsetof(PPLights, type);
     glGetActiveUniformBlockiv(prog, index, GL_UNIFORM_BLOCK_DATA_SIZE, &size);
-    if (size != (GLint)sizeof(PPLights) && size != (GLint)offsetof(PPLights, type))
-        die(EXIT_BAD_INPUT, "%s: uniform block PPLights is %d bytes; expected %d, or %d with light types (an "
-            "export made with --max-lights %d)", s->fragment, size, (int)offsetof(PPLights, type),
-            (int)sizeof(PPLights), MAX_SCENE_LIGHTS);
+    if (size != want)
+        die(EXIT_BAD_INPUT, "%s: uniform block PPLights is %d bytes; expected %d%s (an export made with "
+            "--max-lights %d)", s->fragment, size, (int)want, typed ? " with light types" : "", MAX_SCENE_LIGHTS);
     PPLights block;
     memset(&block, 0, sizeof block); /* the padding and the slots past light_lines read as zero */
     block.count = s->light_count;
@@ -925,6 +930,16 @@ int main(int argc, char **argv) {
     check_version(scene.vertex, "vertex");
     check_version(scene.fragment, "fragment");
     GLuint program = link_program(scene.vertex, scene.fragment);
+#ifndef PP_LIGHTS_UBO
+    /* This build sets our names as plain uniforms: files whose lights are a block, or that renamed
+     * ours, would draw unlit with every call a no-op; refuse them instead. */
+    if (glGetUniformBlockIndex(program, "PPLights") != GL_INVALID_INDEX)
+        die(EXIT_BAD_INPUT, "%s: its lights are the uniform block PPLights; draw it with the _ubo build",
+            scene.fragment);
+    if (glGetUniformLocation(program, "u_light_count") < 0)
+        die(EXIT_BAD_INPUT, "%s: no uniform u_light_count; this program sets phongpack's own names (an export "
+            "with --rename is not drawn here)", scene.fragment);
+#endif
     int capacity = light_capacity(program);
     if (scene.light_lines > capacity)
         die(EXIT_BAD_INPUT, "light: %d light lines given but %s holds %d (its MAX_LIGHTS)", scene.light_lines,

@@ -78,10 +78,14 @@ export function packLightBlock(lights, maxLights, typed = false) {
 
 /** Fills the program's block (PPLights, or the export's name for it) from `lights` and binds it at
  * binding point 0: GLSL ES 3.00 has no layout(binding = ...), so the app points the block there. */
-function setLightBlock(gl, prog, index, lights) {
+function setLightBlock(gl, prog, index, lights, typeName) {
   const size = gl.getActiveUniformBlockParameter(prog, index, gl.UNIFORM_BLOCK_DATA_SIZE);
-  const typed = (size - 16) % 80 !== 0; // 80 bytes a light, 128 with the light-type arrays
-  const maxLights = (size - 16) / (typed ? 128 : 80);
+  // Whether the block holds the light-type arrays, asked of the GL by name (typeName: the
+  // program's name for u_light_type): the size alone cannot tell (with them, 5 lights take the
+  // bytes 8 take without).
+  const found = gl.getUniformIndices(prog, [`${typeName}[0]`, typeName]);
+  const typed = found.some((i) => i !== gl.INVALID_INDEX);
+  const maxLights = (size - 16) / (typed ? 128 : 80); // 80 bytes a light, 128 with the light-type arrays
   if (!Number.isInteger(maxLights)) throw new Error(`light block: ${size} bytes; expected 16 + 80 N or 16 + 128 N`);
   if (lights.length > maxLights) throw new Error(`light block: ${lights.length} lights; it holds ${maxLights}`);
   const ubo = gl.createBuffer();
@@ -139,7 +143,7 @@ async function main() {
   const lights = scene.lights;
   const block = gl.getUniformBlockIndex(prog, src.uniform("PPLights"));
   if (block !== gl.INVALID_INDEX) {
-    setLightBlock(gl, prog, block, lights);
+    setLightBlock(gl, prog, block, lights, src.uniform("u_light_type"));
   } else {
     gl.uniform1i(u("u_light_count"), lights.length);
     if (lights.length) {

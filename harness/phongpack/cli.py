@@ -349,13 +349,14 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     check_output(args.output, overwrite=args.overwrite)
     scene, loaded = load_inputs(args)
-    if args.srgb and scene.output.encoding == "srgb":
-        raise PhongpackError('--srgb: the scene\'s [output] encoding = "srgb" encodes the image already; '
-                             "drop --srgb (or the scene's encoding)")
     spec = program_spec(args, args.shading)
     with make_renderer(args) as renderer:
         loaded, frame = renderer.resolve(loaded, scene)
         image, drawing = renderer.draw_frame(loaded, frame, spec)
+        if args.srgb and _encodes_srgb(spec, drawing):
+            raise PhongpackError("--srgb: the program encodes sRGB already (its output stage: "
+                                 + ("the export's --encoding srgb" if spec.from_files else "the scene's [output] "
+                                    'encoding = "srgb"') + "); drop --srgb")
         notes = drawing_notes(drawing)
         if args.print_scene:
             from .model.scenetext import scene_toml
@@ -537,6 +538,15 @@ def _check_cases(args: argparse.Namespace) -> int:
                                    shard=None if shard is None else str(shard))
             print(f"report: {page}")
     return 0 if passed == len(outcomes) else 1
+
+
+def _encodes_srgb(spec, drawing) -> bool:
+    """Whether the image a draw made is sRGB-encoded already: an export's recorded encoding, or
+    for the pack's variants the output stage the scene turned on (the environment variants have
+    none); files of unknown making are taken as linear."""
+    if spec.from_files:
+        return spec.compiled.get("encoding") == "srgb"
+    return any(w.output and w.encoding == "srgb" for w in drawing.wanted)
 
 
 def cmd_compare(args: argparse.Namespace) -> int:

@@ -13,7 +13,7 @@ app's names for ours.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from .. import __version__
@@ -125,12 +125,17 @@ class ExportSpec:
                 raise PhongpackError(f"{opt('option')} {name}: {self.shading} shows the environment and takes no option")
             if option.variants is not None and self.shading not in option.variants:
                 raise PhongpackError(f"{opt('option')} {name}: read only by {', '.join(option.variants)}, not {self.shading}")
+            if option.feature in on:
+                raise PhongpackError(f"{opt('option')} {name}: given twice")
             on[option.feature] = True
         for feature, value in (("tone_map", self.tone_map), ("encoding", self.encoding)):
             setting = SETTINGS[feature]
             if value not in setting.values:
                 raise PhongpackError(f"{opt(feature)}: expected one of {', '.join(setting.values)}; got {value!r}")
             if value != setting.off:
+                if self.shading in ENVIRONMENT_VARIANTS:
+                    raise PhongpackError(f"{opt(feature, value)}: {self.shading} shows the environment and has no "
+                                         "output stage")
                 if not on.get(setting.setting_of):
                     raise PhongpackError(f"{opt(feature, value)}: read only with {opt('option', 'output')} (the "
                                          "output stage it configures)")
@@ -324,11 +329,15 @@ def export_texts(spec: ExportSpec, command: str | None = None, glsl_dir: Path | 
     return out
 
 
+def _code_words(texts: dict[str, str]) -> set[str]:
+    """The names the code of ``texts`` uses (not a member or swizzle after a dot, not a comment's words)."""
+    return {w for text in texts.values() for line in text.split("\n")
+            for w in re.findall(r"(?<![.\w])[A-Za-z_]\w*", line.split("//", 1)[0])}
+
+
 def _check_renames(spec: ExportSpec, renames: dict[str, str], texts: dict[str, str]) -> None:
     """Each rename is of one of our names the export holds, to a GLSL identifier it does not use."""
-    # The code's names (not a member or swizzle after a dot, not a comment's words).
-    words = {w for text in texts.values() for line in text.split("\n")
-             for w in re.findall(r"(?<![.\w])[A-Za-z_]\w*", line.split("//", 1)[0])}
+    words = _code_words(texts)
     ours = set(OUR_UNIFORMS) | set(OUR_ATTRIBUTES) | set(OUR_BLOCKS)
     seen: dict[str, str] = {}
     renamed: set[str] = set()
@@ -340,8 +349,12 @@ def _check_renames(spec: ExportSpec, renames: dict[str, str], texts: dict[str, s
             raise PhongpackError(f"{opt('rename')} {name}={yours}: {name} is not a phongpack uniform or attribute")
         if name not in words:
             bringer = next((o for o in OPTIONS if name in o.names), None)
+            # An option that takes it away (the fixed-function model's viewer is u_viewer, not u_eye).
+            remover = next((o for o in spec.options if name in _code_words(
+                export_texts(replace(spec, options=tuple(x for x in spec.options if x != o), renames=())))), None)
             why = (f"it comes with {opt('option', bringer.feature.replace('_', '-'))}" if bringer is not None
                    else f"it comes with {opt('lights', 'ubo')}" if name in OUR_BLOCKS
+                   else f"{opt('option', remover)} leaves it out" if remover is not None
                    else f"{spec.shading} does not read it")
             raise PhongpackError(f"{opt('rename')} {name}={yours}: the export has no {name} ({why})")
         if not re.fullmatch(r"[A-Za-z_]\w*", yours):
@@ -449,7 +462,11 @@ def check_export(folder: Path) -> list[str]:
     differences = []
     for table in tables:
         spec, version = _spec_of(table)
-        for name, data in export_files(spec).items():
+        try:
+            files = export_files(spec)
+        except PhongpackError as exc:  # a hand-edited record: say where the value came from
+            raise PhongpackError(f"{table}: its [export] record asks for what export refuses: {exc}") from None
+        for name, data in files.items():
             path = folder / name
             if not path.is_file():
                 differences.append(f"{path}: missing")

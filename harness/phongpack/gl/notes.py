@@ -61,31 +61,39 @@ def option_notes(drawing: Drawing) -> list[str]:
     for o in SWITCHES:
         if o.define in lacking and o.source == "scene":
             notes.append(f"{label} reads no {o.probe}, but the scene has {o.wanted}: drawn without, while the "
-                         f"oracle draws them (turn on {o.define} in both files)")
-    notes += _compiled_notes(drawing)
+                         f"oracle draws them (turn on {o.define} in {o.stages}; if the files have it under a "
+                         f"name of their own, map {o.probe} to it)")
+    compiled = _compiled_notes(drawing)
+    notes += compiled
     for o in SWITCHES:
-        if o.define in extra:
+        if o.define in extra and not (compiled and o.feature == "output"):
             notes.append(f"{label} has {o.define} on (it reads {o.probe}), but the scene has {o.scene_off}: drawn "
-                         f"with it, while the oracle draws without (set the scene key, or turn {o.define} "
-                         "off in both files)")
+                         f"with it, while the oracle draws without (set {o.wanted} in the scene, or turn "
+                         f"{o.define} off in {o.stages})")
     return notes
 
 
 def _compiled_notes(drawing: Drawing) -> list[str]:
     """An export's output settings (its program table's) that differ from what the scene's
     [output] asks: the files draw theirs, the oracle the scene's."""
-    wanted = next((w for w in drawing.wanted if w.output), None)
-    if wanted is None or not drawing.compiled:
+    if not drawing.compiled:
         return []
+    wanted = next((w for w in drawing.wanted if w.output), None)
+    if wanted is None:  # the export has the stage; the scene none (drawn with exposure 1)
+        settings = ", ".join(f"{k} {v}" for k, v in drawing.compiled.items())
+        keys = "".join(f", {k} = \"{v}\"" for k, v in drawing.compiled.items() if v not in ("none", "linear"))
+        return [f"{drawing.label} was exported with the output stage ({settings}), but the scene has no [output]: "
+                f"drawn with it at exposure 1, while the oracle draws without (give the scene an [output] table"
+                f"{' with' + keys[1:] if keys else ''}, or export without the output option)"]
     differ = [(k, drawing.compiled[k], getattr(wanted, k)) for k in ("tone_map", "encoding")
               if k in drawing.compiled and drawing.compiled[k] != getattr(wanted, k)]
     if not differ:
         return []
     theirs = ", ".join(f"{k} {have}" for k, have, _ in differ)
     scene = ", ".join(f"{k} = \"{want}\"" for k, _, want in differ)
-    flags = " ".join(f"--{k.replace('_', '-')} {want}" for k, _, want in differ)
+    again = ", ".join(f"{k} {want}" for k, _, want in differ)
     return [f"{drawing.label} was exported with {theirs}, but the scene's [output] has {scene}: drawn with the "
-            f"export's, while the oracle draws the scene's (export again with {flags}, or set the scene's [output])"]
+            f"export's, while the oracle draws the scene's (export again with {again}, or set the scene's [output])"]
 
 
 def equation_notes(drawing: Drawing) -> list[str]:

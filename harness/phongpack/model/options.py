@@ -52,6 +52,7 @@ class Option:
     map: str = ""  # the Material attribute holding its map
     variants: tuple[str, ...] | None = None  # the lit variants that read it (None: all of them)
     not_with: tuple[str, ...] = ()  # Features under which it stays off
+    stages: str = "both files"  # notes: where its #define goes ("both files", or "the fragment file")
     values: tuple[str, ...] = ()  # a setting's names, its define's 0, 1, ... (the first: the default)
     setting_of: str = ""  # the feature whose stage this setting configures
 
@@ -127,7 +128,7 @@ OPTIONS: tuple[Option, ...] = (
            "65504))) of its lit colour c; `gouraud`, `phong` and `blinn-phong` (the environment variants write "
            "what they see)", "an output stage ([output])",
            "an `[output]` table that changes something (an exposure other than 1, a tone map, sRGB encoding)",
-           scene_off="no [output] stage", variants=("gouraud", "phong", "blinn-phong")),
+           scene_off="no [output] stage", variants=("gouraud", "phong", "blinn-phong"), stages="the fragment file"),
     Option("PP_TONE_MAP", "tone_map", "scene",
            lambda lights, lighting, output: "none" if output.identity else output.tone_map, (),
            "nothing more", "with `PP_OUTPUT`, the tone map: 0 none, 1 Reinhard x / (1 + x), 2 ACES (Narkowicz's fit)",

@@ -218,6 +218,8 @@ DEFAULT_LIGHTING = Lighting()
 #: to [0, OUTPUT_MAX] first (half float's largest), so the tone maps' products cannot overflow
 #: float32; keep equal to PP_OUTPUT_MAX of glsl/chunks/output.glsl (a test holds them).
 OUTPUT_MAX = 65504.0
+#: float32's smallest normal number: the least exposure u_exposure holds as it is.
+FLOAT32_TINY = 1.1754943508222875e-38
 
 
 @dataclass(frozen=True, eq=False)
@@ -612,6 +614,9 @@ def parse_output(data: Any, where: str = "output") -> Output:
     data = _table(data, where, set(_OUTPUT_KEYS))
     exposure = (_number(data["exposure"], f"{where}.exposure", low=0.0, low_open=True, high=OUTPUT_MAX)
                 if "exposure" in data else 1.0)
+    if exposure < FLOAT32_TINY:  # u_exposure is a float: below its smallest normal it would be 0 or denormal
+        raise SceneError(f"{where}.exposure: expected a finite number > 0 and <= {OUTPUT_MAX:g}, at least "
+                         f"{FLOAT32_TINY:.4g} (a float's smallest normal); got {exposure:g}")
     return Output(exposure=float(exposure),
                   tone_map=parse_choice(data.get("tone_map", "none"), f"{where}.tone_map", TONE_MAPS),
                   encoding=parse_choice(data.get("encoding", "linear"), f"{where}.encoding", ENCODINGS))

@@ -27,6 +27,7 @@ from ..model.program import ProgramSpec
 from .metrics import Metrics, compare as compare_images, draw_scale, heatmap_rgb
 from ..resources import DEMO_MODELS, models_dir
 from ..model.scene import MAX_SIZE, Scene
+from ..model.variants import LIT_VARIANTS
 
 #: File extensions taken as meshes when MODEL arguments are filtered (others are skipped with a note).
 MESH_EXTENSIONS = {".obj", ".ply", ".stl", ".off", ".glb", ".gltf", ".dae", ".3mf", ".xaml", ".stl_ascii"}
@@ -310,9 +311,9 @@ def run(options: "CompareOptions") -> int:
         raise PhongpackError(f"{opt('tile')}: expected at most {MAX_SIZE}x{MAX_SIZE}; got {tile[0]}x{tile[1]}")
     scene = load_scene(options.scene) if options.scene else Scene()
     scene = scene.with_size(*tile)
-    if options.srgb and scene.output.encoding == "srgb":
-        raise PhongpackError(f'{opt("srgb")}: the scene\'s [output] encoding = "srgb" encodes the tiles already; '
-                             f"drop {opt('srgb')} (or the scene's encoding)")
+    if options.srgb and scene.output.encoding == "srgb" and any(v in LIT_VARIANTS for v in variants):
+        raise PhongpackError(f'{opt("srgb")}: the scene\'s [output] encoding = "srgb" encodes the lit variants\' '
+                             f"tiles already; drop {opt('srgb')} (or the scene's encoding)")
     if options.pyrender and not scene.output.identity:
         raise PhongpackError(f"{opt('pyrender')}: pyrender has no output stage, so its tiles would not show the "
                              f"scene's [output]; drop {opt('pyrender')} (or [output])")
