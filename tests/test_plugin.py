@@ -50,7 +50,7 @@ def test_cycle_through_the_plugin(user_suite):
     result = run(p, "--phongpack-baselines", str(baselines), "--phongpack-update")
     result.assert_outcomes(passed=2)
     # The terminal summary lists every baseline written, with the test that wrote it.
-    result.stdout.fnmatch_lines(["*--phongpack-update=all: wrote 2 baseline(s) in *baselines",
+    result.stdout.fnmatch_lines(["*--phongpack-update=changed: wrote 2 baseline(s) in *baselines",
                                  "  torus  (test_user.py::test_model[[]torus[]])",
                                  "  sphere_low  (test_user.py::test_model[[]sphere_low[]])"])
     assert sorted(x.name for x in baselines.iterdir()) == ["sphere_low.npz", "sphere_low.png", "torus.npz", "torus.png"]
@@ -80,8 +80,9 @@ def test_cycle_through_the_plugin(user_suite):
     # A plain --phongpack-update followed by a path is refused, with the form that works.
     result = run(p, "--phongpack-update", "test_user.py")
     assert result.ret == 4
-    result.stderr.fnmatch_lines(["*--phongpack-update: expected 'all' or 'missing'; got 'test_user.py' "
-                                 "(before a test path, write --phongpack-update=all)*"])
+    result.stderr.fnmatch_lines(["*--phongpack-update: expected one of 'changed', 'missing', 'all', 'facts'; got "
+                                 "'test_user.py' "
+                                 "(before a test path, write --phongpack-update=changed)*"])
 
 
 DUPLICATE_TESTS = '''
@@ -241,3 +242,31 @@ def test_big(phongpack_renderer, phongpack_baseline):
     assert re.search(r"SceneError: size 40x30: needs 0\.0 GiB of framebuffer, which this GL .* refused",
                      result.stdout.str())
     assert not baselines.exists() or not any(baselines.iterdir())
+
+
+def test_update_facts_clears_a_note_and_keeps_the_images(user_suite):
+    # A comment-only edit of the shaders: every check passes with a note; =facts refreshes the
+    # stored hash (the images kept bit for bit), and the note is gone.
+    import shutil
+    import zipfile
+
+    p = user_suite
+    baselines = p.path / "baselines"
+    glsl = p.path / "glsl"
+    shutil.copytree(GLSL, glsl, ignore=shutil.ignore_patterns("dist"))
+    run(p, "--phongpack-baselines", str(baselines), "--phongpack-update", PHONGPACK_GLSL_DIR=str(glsl)
+        ).assert_outcomes(passed=2)
+    with zipfile.ZipFile(baselines / "torus.npz") as z:
+        image = z.read("image.npy")
+    png = (baselines / "torus.png").read_bytes()
+    old_hash = bl.load(baselines, "torus")[1]["shader_hash"]
+    lighting = glsl / "chunks" / "lighting.glsl"
+    lighting.write_text("// mine\n" + lighting.read_text())
+    result = run(p, "--phongpack-baselines", str(baselines), "--phongpack-update=facts", "-rA",
+                 PHONGPACK_GLSL_DIR=str(glsl))
+    result.assert_outcomes(passed=2)
+    result.stdout.fnmatch_lines(["*--phongpack-update=facts: refreshed the stored facts of 2 baseline(s) in *"])
+    with zipfile.ZipFile(baselines / "torus.npz") as z:
+        assert z.read("image.npy") == image
+    assert (baselines / "torus.png").read_bytes() == png
+    assert bl.load(baselines, "torus")[1]["shader_hash"] not in ("", old_hash)

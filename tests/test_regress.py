@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import os
 import shutil
 import zipfile
@@ -428,3 +429,83 @@ def test_a_case_draws_what_render_draws_with_its_scenes_options(renderer, tmp_pa
     assert image.shape == (32, 40, 4)
     assert (image == expected).all()
     assert facts["notes"] == []
+
+
+def _glsl_copy(project: Path) -> Path:
+    """A copy of glsl/ for the cases to draw (``--glsl-dir``), so a test can edit its sources."""
+    glsl = project / "glsl"
+    shutil.copytree(GLSL, glsl, ignore=shutil.ignore_patterns("dist"))
+    return glsl
+
+
+def test_update_modes_write_what_they_say(project, capsys):
+    glsl = _glsl_copy(project)
+    base = project / "baselines"
+    args = ("--glsl-dir", str(glsl))
+    assert regress(project, *args, "--update") == 0
+    stored = snapshot(base)
+    # A comment-only edit: every row notes the changed sources, and the images still pass.
+    lighting = glsl / "chunks" / "lighting.glsl"
+    lighting.write_text("// a comment of mine\n" + lighting.read_text())
+    capsys.readouterr()
+    assert regress(project, *args) == 0
+    assert capsys.readouterr().out.count("shader sources changed since the baseline") == 3
+    # =facts: the stored facts refreshed, every image kept bit for bit; the note is gone.
+    hashes = {name: bl.load(base, name)[1]["shader_hash"] for name in ("torus-phong", "sphere-blinn", "cube-gouraud")}
+    assert regress(project, *args, "--update=facts") == 0
+    out = capsys.readouterr().out
+    assert "--update=facts: refreshed the stored facts of 3 baseline(s): torus-phong, sphere-blinn, cube-gouraud" in out
+    for name in ("torus-phong", "sphere-blinn", "cube-gouraud"):
+        assert (base / f"{name}.png").read_bytes() == stored[f"{name}.png"]
+        with zipfile.ZipFile(base / f"{name}.npz") as new, zipfile.ZipFile(io.BytesIO(stored[f"{name}.npz"])) as old:
+            assert new.read("image.npy") == old.read("image.npy")
+        assert bl.load(base, name)[1]["shader_hash"] not in ("", hashes[name])
+    assert regress(project, *args) == 0
+    assert "shader sources changed" not in capsys.readouterr().out
+    # A real change: =missing writes nothing here (every case has one) and the failures stay.
+    shutil.rmtree(glsl)
+    make_mutant(GLSL, glsl, "attenuation-r-not-r2")
+    (base / "cube-gouraud.npz").unlink()
+    (base / "cube-gouraud.png").unlink()
+    kept = snapshot(base)
+    assert regress(project, *args, "--update=missing") == 1
+    out = capsys.readouterr().out
+    assert "--update=missing: wrote 1 baseline(s): cube-gouraud" in out
+    assert {k: v for k, v in snapshot(base).items() if not k.startswith("cube")} == kept
+    # =facts leaves the failing cases alone (and fails); =all rewrites every case, passing ones too.
+    assert regress(project, *args, "--update=facts") == 1
+    assert "--update=facts: refreshed the stored facts of 1 baseline(s): cube-gouraud" in capsys.readouterr().out
+    assert regress(project, *args, "--update=all") == 0
+    assert "--update=all: wrote 3 baseline(s)" in capsys.readouterr().out
+    assert regress(project, *args) == 0
+
+
+def test_a_bad_update_mode_is_one_line(project, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["regress", "--update", str(project / "cases.toml")])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "expected one of changed, missing, all, facts" in err
+    assert "write --update=MODE, or put a bare --update after CASES" in err
+
+
+def test_unused_baselines_are_named_and_pruned_alone(project, capsys):
+    base = project / "baselines"
+    assert regress(project, "--update") == 0
+    (project / "cases.toml").write_text(CASES.replace('name = "sphere-blinn"', 'name = "sphere-blinn-2"'))
+    (base / "notes.png").write_bytes(b"not a baseline of ours")
+    (base / "old.npz").write_bytes(b"PK broken")
+    capsys.readouterr()
+    assert regress(project, "--update") == 0
+    out = capsys.readouterr().out
+    assert f"unused baselines in {base} (no case names them): sphere-blinn; --prune removes them" in out
+    before = snapshot(base)
+    assert regress(project, "--prune") == 0
+    out, err = capsys.readouterr()
+    assert "--prune: removed sphere-blinn (sphere-blinn.npz, sphere-blinn.png)" in out
+    assert "left alone" in err and "old.npz" in err
+    after = snapshot(base)
+    assert set(before) - set(after) == {"sphere-blinn.npz", "sphere-blinn.png"}
+    assert all(after[k] == before[k] for k in after)  # the rest byte-identical, the user's files included
+    assert regress(project, "--prune") == 0
+    assert f"--prune: no unused baseline in {base}" in capsys.readouterr().out

@@ -16,3 +16,6 @@ VISIBILITY_SOURCES = ("gpu", "raycast")
 #: The output stage's tone maps (``[output] tone_map``) and framebuffer encodings (``encoding``).
 TONE_MAPS = ("none", "reinhard", "aces")
 ENCODINGS = ("linear", "srgb")
+#: What a baseline update writes (regress --update=MODE, the plugin's --phongpack-update=MODE):
+#: the meaning of each is phongpack.verify.baselines.update_writes's.
+UPDATE_MODES = ("changed", "missing", "all", "facts")

@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import NoReturn, Sequence
 
 from . import __version__
-from .choices import APIS, BACKENDS, ENCODINGS, NORMALS, SPECULARS, TONE_MAPS, UP_AXES, VISIBILITY_SOURCES
+from .choices import (APIS, BACKENDS, ENCODINGS, NORMALS, SPECULARS, TONE_MAPS, UP_AXES, UPDATE_MODES,
+                      VISIBILITY_SOURCES)
 from .errors import PhongpackError, spell
 from .model.options import EXPORT_OPTION_NAMES
 from .model.variants import DEFAULT_MAX_LIGHTS, VARIANTS  # pure Python: --help loads no GL or NumPy
@@ -208,8 +209,14 @@ def build_parser() -> argparse.ArgumentParser:
     regress = sub.add_parser("regress", help="render the cases of a cases file and compare with baselines")
     regress.add_argument("cases", type=Path, metavar="CASES", help="cases file (TOML)")
     regress.add_argument("--baselines", type=Path, metavar="DIR", help="baseline folder (default: CASES' folder/baselines)")
-    regress.add_argument("--update", action="store_true", help="write baselines for the cases that failed or had none")
+    regress.add_argument("--update", nargs="?", const="changed", default=None, type=_update_mode,
+                         metavar="changed|missing|all|facts",
+                         help="write baselines: bare or =changed, for the cases that failed or had none; =missing, only "
+                              "where none is; =all, every case's; =facts, only the stored facts of the cases that pass "
+                              "(their images kept)")
     regress.add_argument("--report", type=Path, metavar="DIR", help="write an HTML report here")
+    regress.add_argument("--prune", action="store_true",
+                         help="remove the baselines in the folder that no case of CASES names (listed in any case)")
     regress.add_argument("--glsl-dir", type=Path, default=None, help="shader sources to test")
     regress.add_argument("--backend", choices=("auto", *BACKENDS), default=None)
     _api_option(regress)
@@ -567,12 +574,20 @@ def _shard(args: argparse.Namespace):
     return None if args.shard is None else parse_shard(args.shard)
 
 
+def _update_mode(text: str) -> str:
+    """``--update=MODE`` of regress: one of choices.UPDATE_MODES."""
+    if text not in UPDATE_MODES:
+        raise argparse.ArgumentTypeError(f"expected one of {', '.join(UPDATE_MODES)}; got {text!r} (write "
+                                         "--update=MODE, or put a bare --update after CASES)")
+    return text
+
+
 def cmd_regress(args: argparse.Namespace) -> int:
     """``phongpack regress``: baselines, one row per case; 0 all pass, 1 any fails, 130 Ctrl-C."""
     from .verify.regress import RegressOptions, run
 
     return run(RegressOptions(cases=args.cases, baselines=args.baselines, update=args.update, report=args.report,
-                              jobs=args.jobs, renderer=renderer_options(args), shard=_shard(args)))
+                              jobs=args.jobs, renderer=renderer_options(args), shard=_shard(args), prune=args.prune))
 
 
 def cmd_report_merge(args: argparse.Namespace) -> int:

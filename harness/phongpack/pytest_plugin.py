@@ -13,8 +13,9 @@ phongpack_baseline
     written by :class:`phongpack.verify.baselines.BaselineStore`, as ``phongpack regress`` does.
 
 Options: ``--phongpack-baselines DIR`` (default ``<rootdir>/baselines``),
-``--phongpack-update[=all|missing]`` (write the baselines of the checks that fail or have none;
-``=missing``: only those that have none), ``--phongpack-report DIR`` (one HTML report, merged
+``--phongpack-update[=changed|missing|all|facts]`` (write the baselines of the checks that fail
+or have none, ``changed``, the default; ``=missing``: only those that have none; ``=all``: every
+check's; ``=facts``: only the stored facts of the checks that pass, their images kept), ``--phongpack-report DIR`` (one HTML report, merged
 across xdist workers), ``--phongpack-shard I/N`` (run only the tests of shard I of N, chosen by a
 stable hash of each test's node id, :mod:`phongpack.verify.shards`; the others are deselected),
 ``--phongpack-api gl|gles`` (the client API of ``phongpack_renderer``: desktop OpenGL, default, or
@@ -36,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 
 import pytest
 
-from .choices import APIS
+from .choices import APIS, UPDATE_MODES  # the update modes are regress's
 
 if TYPE_CHECKING:  # pragma: no cover
     import numpy as np
@@ -44,7 +45,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from .verify.baselines import Outcome
 
 PARTS = ".parts"  # where xdist workers leave their report entries for the controller to merge
-UPDATE_MODES = ("all", "missing")
 UPDATE_HINT = "run pytest with --phongpack-update"  # how a user asks for a baseline to be written
 WORKEROUTPUT_KEY = "phongpack"  # what a worker hands the controller: baselines written, names checked
 
@@ -69,10 +69,11 @@ STATE = pytest.StashKey[_State]()
 
 
 def _update_mode(text: str) -> str:
-    """``--phongpack-update=WHICH``: 'all' or 'missing'."""
+    """``--phongpack-update=MODE``: one of UPDATE_MODES (baselines.update_writes says what each writes)."""
     if text not in UPDATE_MODES:
         raise argparse.ArgumentTypeError(
-            f"expected 'all' or 'missing'; got {text!r} (before a test path, write --phongpack-update=all)")
+            f"expected one of {', '.join(repr(m) for m in UPDATE_MODES)}; got {text!r} (before a test path, write "
+            "--phongpack-update=changed)")
     return text
 
 
@@ -80,10 +81,11 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     group = parser.getgroup("phongpack", "phongpack shader baselines")
     group.addoption("--phongpack-baselines", metavar="DIR", default=None,
                     help="baseline folder (default: <rootdir>/baselines)")
-    group.addoption("--phongpack-update", nargs="?", const="all", default=None, type=_update_mode,
-                    metavar="all|missing",
-                    help="write baselines for checks that fail or have none (=missing: only those that have none); "
-                         "before a test path write --phongpack-update=all")
+    group.addoption("--phongpack-update", nargs="?", const="changed", default=None, type=_update_mode,
+                    metavar="changed|missing|all|facts",
+                    help="write baselines for checks that fail or have none (=changed, the default); =missing: only "
+                         "those that have none; =all: every check's; =facts: only the stored facts of the checks that "
+                         "pass (their images kept); before a test path write --phongpack-update=changed")
     group.addoption("--phongpack-report", metavar="DIR", default=None, help="write an HTML report here")
     group.addoption("--phongpack-shard", metavar="I/N", default=None, type=_shard,
                     help="run only the tests of shard I of N (by a stable hash of each test's node id)")
@@ -175,7 +177,7 @@ class BaselineChecker:
         self.config = config
         self.nodeid = nodeid
         self.store = _store(config)
-        self.update = config.getoption("--phongpack-update")  # None, "all" or "missing"
+        self.update = config.getoption("--phongpack-update")  # None, or one of UPDATE_MODES
         self.keep_entries = _report(config) is not None
         self._scratch = scratch
 
@@ -212,11 +214,13 @@ class BaselineChecker:
                                        metrics=outcome.metrics, notes=outcome.notes, baseline=outcome.baseline,
                                        image=image, size=(image.shape[1], image.shape[0]), tolerances=asdict(tol),
                                        threshold=tol.threshold))
-        if outcome.passed:
-            return outcome
-        if self.update == "all" or (self.update == "missing" and outcome.state == bl.MISSING):
-            self.store.record(name, image, bl.baseline_meta(facts, tol, test=self.nodeid))
+        writes = bl.update_writes(self.update, outcome)
+        if writes is not None:
+            kept = image if writes == "image" else outcome.baseline
+            self.store.record(name, kept, bl.baseline_meta(facts, tol, test=self.nodeid))
             state.written.append((name, self.nodeid))
+            return outcome
+        if outcome.passed:
             return outcome
         detail = "; ".join(outcome.reasons + outcome.notes)
         if outcome.baseline is not None and outcome.baseline.shape == image.shape:
@@ -352,7 +356,8 @@ def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Co
                                         f"{state.shard_counts[1]} tests collected")
     if update:
         folder = _folder(config)
-        terminalreporter.write_line(f"--phongpack-update={update}: wrote {len(state.written)} baseline(s) in {folder}")
+        what = "refreshed the stored facts of" if update == "facts" else "wrote"
+        terminalreporter.write_line(f"--phongpack-update={update}: {what} {len(state.written)} baseline(s) in {folder}")
         for name, test in state.written:
             terminalreporter.write_line(f"  {name}  ({test})")
     for line in state.duplicates:

@@ -34,11 +34,28 @@ from pathlib import Path
 
 import numpy as np
 
+from ..choices import UPDATE_MODES  # noqa: F401 (re-exported)
 from ..errors import PhongpackError
 from ..imageio import check_folder_writable, check_name_length, to_rgba8, write_files
 from .metrics import compare
 
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
+
+#: What an update writes (``regress --update=MODE``, the plugin's ``--phongpack-update=MODE``;
+#: the names: :data:`phongpack.choices.UPDATE_MODES`): ``changed`` (the default) a new baseline for every case that did not pass (failing, missing,
+#: unreadable); ``missing`` only where there is none; ``all`` every case's, passing ones too;
+#: ``facts`` no image at all: the stored facts (renderer, shader hash, camera, tolerances, date) of
+#: the cases that pass, their stored images kept bit for bit, so a note once understood clears.
+
+
+def update_writes(mode: str | None, outcome: "Outcome") -> str | None:
+    """What ``mode`` writes for a case judged ``outcome``: "image" (the new image and its facts),
+    "facts" (the stored image with the new facts) or None."""
+    if mode == "all" or (mode == "changed" and not outcome.passed) or (mode == "missing" and outcome.state == MISSING):
+        return "image"
+    if mode == "facts" and outcome.passed and outcome.baseline is not None:
+        return "facts"
+    return None
 
 
 class BaselineError(PhongpackError):
@@ -295,6 +312,37 @@ class BaselineStore:
             outcome.notes.append(f"camera changed since the baseline (the scene's, or the automatic framing): eye "
                                  f"{np.round(old['eye'], 4).tolist()} -> {np.round(new['eye'], 4).tolist()}")
         return outcome
+
+    def stored_names(self) -> tuple[list[str], list[Path]]:
+        """The baselines the folder holds, by name (sorted), and the files that look like one but
+        cannot be told apart from a user's (an unreadable .npz, a .png that carries no baseline's
+        hash): a ``<name>.npz`` that is a phongpack baseline, or a preview ``<name>.png`` that
+        carries a baseline's hash (the half of a pair). Nothing else in the folder is one."""
+        names, unsure = set(), []
+        if not self.folder.is_dir():
+            return [], []
+        for path in sorted(self.folder.iterdir()):
+            if not path.is_file() or path.suffix not in (".npz", ".png") or not NAME_RE.match(path.stem):
+                continue
+            if path.suffix == ".npz":
+                try:
+                    _read_npz(path)
+                except BaselineError:
+                    unsure.append(path)
+                    continue
+                names.add(path.stem)
+            elif _preview_hash(path) is not None:
+                names.add(path.stem)
+        return sorted(names), unsure
+
+    def remove(self, name: str) -> list[Path]:
+        """Delete baseline ``name``'s files (those there are); the paths removed."""
+        removed = []
+        for path in self.paths(name):
+            if path.exists():
+                path.unlink()
+                removed.append(path)
+        return removed
 
     def record(self, name: str, image: np.ndarray, meta: dict) -> tuple[Path, Path]:
         """Write baseline ``name``: ``image`` ((H, W, 4) float) and ``meta`` (see :func:`baseline_meta`).

@@ -111,11 +111,12 @@ class RegressOptions:
 
     cases: Path
     baselines: Path | None = None  # None: the cases file's folder / "baselines"
-    update: bool = False  # write the baselines of the cases that did not pass
+    update: str | None = None  # None, or what to write (baselines.UPDATE_MODES; "changed": what did not pass)
     report: Path | None = None  # an HTML report folder
     jobs: int = 1  # render with this many processes
     renderer: RendererOptions = field(default_factory=RendererOptions)
     shard: Shard | None = None  # only this shard's cases (None: every case)
+    prune: bool = False  # remove the baselines of the folder that no case of the file names
 
 
 def check_report_folder(folder: Path, flag: str | None = None) -> Path:
@@ -166,6 +167,8 @@ def run(options: RegressOptions) -> int:
         raise PhongpackError(f"{opt('baselines')} {folder}: exists and is not a folder")
     if options.update:
         bl.check_writable(folder, opt("baselines"), opt("update"))
+    if options.prune and folder.exists():
+        bl.check_writable(folder, opt("baselines"), opt("prune"))
     report = check_report_folder(options.report) if options.report else None
     if options.jobs < 1:
         raise PhongpackError(f"{opt('jobs')}: expected at least 1; got {options.jobs}")
@@ -178,9 +181,34 @@ def run(options: RegressOptions) -> int:
                 print(f"report: {page}")
             return 0
     try:
-        return _judge_and_update(options, cases, folder, report, store)
+        status = _judge_and_update(options, cases, folder, report, store)
     except KeyboardInterrupt:
         return _interrupted()
+    _unused(store, every, options.prune)
+    return status
+
+
+def _unused(store: bl.BaselineStore, every: list[Case], prune: bool) -> None:
+    """Name the baselines of the folder that no case of the cases file (every shard's) names, and
+    with ``prune`` remove them, listing each; files that may be a user's are left alone."""
+    names, unsure = store.stored_names()
+    used = {c.name for c in every}
+    unused = [n for n in names if n not in used]
+    unsure = [p for p in unsure if p.stem not in used]  # a case's own unreadable baseline: its row says so
+    if unsure and prune:
+        print(spell(f"phongpack regress: left alone in {store.folder}: {', '.join(p.name for p in unsure)} (not "
+                    f"readable as baselines)"), file=sys.stderr)
+    if not prune:
+        if unused:
+            print(spell(f"unused baselines in {store.folder} (no case names them): {', '.join(unused)}; "
+                        f"{opt('prune')} removes them"))
+        return
+    if not unused:
+        print(spell(f"{opt('prune')}: no unused baseline in {store.folder}"))
+        return
+    for name in unused:
+        removed = store.remove(name)
+        print(spell(f"{opt('prune')}: removed {name} ({', '.join(p.name for p in removed)})"))
 
 
 def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, report: Path | None,
@@ -208,9 +236,12 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
                           threshold=case.tolerances.threshold)
             if pictures is not None:
                 pictures.add(entry)
-            # Failing, missing and corrupt baselines alike: an update replaces whatever did not pass.
-            if staged is not None and not outcome.passed:
-                for rel, data in store.files(case.name, image, meta_for(case, facts)).items():
+            # changed: failing, missing and corrupt baselines alike, whatever did not pass (the modes:
+            # baselines.UPDATE_MODES); facts: the stored image again, with this run's facts.
+            writes = bl.update_writes(options.update, outcome)
+            if staged is not None and writes is not None:
+                kept = image if writes == "image" else outcome.baseline
+                for rel, data in store.files(case.name, kept, meta_for(case, facts)).items():
                     staged.add(rel, data)
                 to_write.append(case)
             entries.append(replace(entry, baseline=None, image=None))
@@ -234,15 +265,23 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
             print(f"report: {page}")
         if not options.update:
             return 0 if passed == len(outcomes) else 1
+        flag = opt("update") if options.update == "changed" else opt("update") + "=" + options.update
         if not to_write:
-            print(spell(f"{opt('update')}: every case passed; no baseline written"))
-            return 0
+            print(spell(f"{flag}: " + {"changed": "every case passed; no baseline written",
+                                        "missing": "every case has a baseline; none written",
+                                        "facts": "no case passed; no facts refreshed",
+                                        "all": "no case; none written"}[options.update]))
+            return 0 if passed == len(outcomes) or options.update != "facts" else 1
         if interrupted():  # Ctrl-C that a library swallowed: the user asked to stop, so write nothing
             return _interrupted()
         # One write for all of them: a refused write or Ctrl-C midway puts the old files back.
         staged.commit()
-    print(spell(f"{opt('update')}: wrote {len(to_write)} baseline(s): {', '.join(c.name for c in to_write)}"))
-    return 0
+    what = "refreshed the stored facts of" if options.update == "facts" else "wrote"
+    print(spell(f"{flag}: {what} {len(to_write)} baseline(s): {', '.join(c.name for c in to_write)}"))
+    # An update settles what it wrote; a case it left alone (missing mode's failing ones, facts
+    # mode's failing ones) still fails.
+    left = [o for c, o in zip(cases, outcomes) if not o.passed and c not in to_write]
+    return 1 if left else 0
 
 
 def shard_line(shard: Shard, held: int, total: int, source) -> str:
