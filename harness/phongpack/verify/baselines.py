@@ -37,6 +37,7 @@ import numpy as np
 from ..choices import UPDATE_MODES  # noqa: F401 (re-exported)
 from ..errors import PhongpackError
 from ..imageio import check_folder_writable, check_name_length, to_rgba8, write_files
+from .deviation import MAX_DEVIATION
 from .metrics import compare
 
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
@@ -72,8 +73,10 @@ class Tolerances:
     max_over_fraction: float = 1e-3  # share of pixels allowed over the threshold
     max_coverage_mismatch: int = 0  # pixels covered by only one of the two images
     flip: float | None = None  # mean FLIP (NVIDIA, perceptual) allowed; None: gate off
+    position_deviation: int = 0  # pixels a value may have moved (verify/deviation.py); 0: in place
 
-    KEYS = ("max_abs", "mean_abs", "threshold", "max_over_fraction", "max_coverage_mismatch", "flip")
+    KEYS = ("max_abs", "mean_abs", "threshold", "max_over_fraction", "max_coverage_mismatch", "flip",
+            "position_deviation")
 
     def with_overrides(self, values: dict, where: str) -> "Tolerances":
         """A copy with ``values`` (validated: numbers >= 0) replacing fields."""
@@ -83,7 +86,10 @@ class Tolerances:
                 raise PhongpackError(f"{where}.{key}: unknown tolerance; expected one of {', '.join(self.KEYS)}")
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise PhongpackError(f"{where}.{key}: expected a finite number >= 0; got {json.dumps(value)}")
-            data[key] = int(value) if key == "max_coverage_mismatch" else float(value)
+            if key == "position_deviation" and not (float(value).is_integer() and value <= MAX_DEVIATION):
+                raise PhongpackError(f"{where}.{key}: expected a whole number of pixels from 0 to {MAX_DEVIATION}; "
+                                     f"got {json.dumps(value)}")
+            data[key] = int(value) if key in ("max_coverage_mismatch", "position_deviation") else float(value)
         return Tolerances(**data)
 
 
@@ -136,24 +142,47 @@ def mean_flip(image: np.ndarray, reference: np.ndarray) -> float:
 
 
 def evaluate(image: np.ndarray, baseline: np.ndarray, tol: Tolerances) -> Outcome:
-    """Gate ``image`` against ``baseline`` (both (H, W, 4))."""
+    """Gate ``image`` against ``baseline`` (both (H, W, 4)). With ``tol.position_deviation`` N > 0
+    the gates judge each pixel's excess outside the other image's range within N pixels
+    (:func:`phongpack.verify.deviation.position_excess`) in place of its difference, and the
+    metrics say so (``position_deviation``); the FLIP gate, when set, needs flip-evaluator, and a
+    run without it stops in one line rather than skip the gate."""
     if image.shape != baseline.shape:
         return Outcome(passed=False, reasons=[f"size {image.shape[1]}x{image.shape[0]} differs from the baseline's "
                                               f"{baseline.shape[1]}x{baseline.shape[0]}"])
+    if tol.flip is not None and not flip_available():
+        raise PhongpackError("flip: the FLIP gate needs the flip-evaluator package, which is not installed here "
+                             "(it is a dependency of phongpack: reinstall phongpack), or remove the flip gate")
     m = compare(image, baseline, tol.threshold)
     metrics = {"max_abs": m.max_abs, "mean_abs": m.mean_abs, "rmse": m.rmse,
                "psnr": 999.0 if math.isinf(m.psnr) else m.psnr, "over_fraction": m.over_tol_fraction,
                "coverage_mismatch": m.coverage_mismatch}
+    judged = dict(metrics)
+    within = ""
+    if tol.position_deviation:
+        from .deviation import position_excess
+
+        excess, mismatch = position_excess(image, baseline, tol.position_deviation)
+        either = ((image[..., 3] > 0.5) | (baseline[..., 3] > 0.5)) & ~mismatch
+        values = excess[either]
+        judged = {"max_abs": float(values.max()) if values.size else 0.0,
+                  "mean_abs": float(values.mean()) if values.size else 0.0,
+                  "over_fraction": float(np.count_nonzero(values > tol.threshold)) / max(values.size, 1),
+                  "coverage_mismatch": int(np.count_nonzero(mismatch))}
+        metrics.update(position_deviation=tol.position_deviation,
+                       **{f"{k}_within_deviation": v for k, v in judged.items()})
+        within = f" within {tol.position_deviation} px"
     reasons = []
-    if m.max_abs > tol.max_abs:
-        reasons.append(f"max_abs {m.max_abs:.3g} > {tol.max_abs:g}")
-    if m.mean_abs > tol.mean_abs:
-        reasons.append(f"mean_abs {m.mean_abs:.3g} > {tol.mean_abs:g}")
-    if m.over_tol_fraction > tol.max_over_fraction:
-        reasons.append(f"{100 * m.over_tol_fraction:.3g}% of pixels over {tol.threshold:g} > {100 * tol.max_over_fraction:g}%")
-    if m.coverage_mismatch > tol.max_coverage_mismatch:
-        reasons.append(f"coverage differs in {m.coverage_mismatch} pixels > {tol.max_coverage_mismatch}")
-    if tol.flip is not None and flip_available():
+    if judged["max_abs"] > tol.max_abs:
+        reasons.append(f"max_abs{within} {judged['max_abs']:.3g} > {tol.max_abs:g}")
+    if judged["mean_abs"] > tol.mean_abs:
+        reasons.append(f"mean_abs{within} {judged['mean_abs']:.3g} > {tol.mean_abs:g}")
+    if judged["over_fraction"] > tol.max_over_fraction:
+        reasons.append(f"{100 * judged['over_fraction']:.3g}% of pixels over {tol.threshold:g}{within} > "
+                       f"{100 * tol.max_over_fraction:g}%")
+    if judged["coverage_mismatch"] > tol.max_coverage_mismatch:
+        reasons.append(f"coverage differs{within} in {judged['coverage_mismatch']} pixels > {tol.max_coverage_mismatch}")
+    if tol.flip is not None:
         metrics["flip"] = mean_flip(image, baseline)
         if metrics["flip"] > tol.flip:
             reasons.append(f"mean FLIP {metrics['flip']:.3g} > {tol.flip:g}")
