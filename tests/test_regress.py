@@ -509,3 +509,66 @@ def test_unused_baselines_are_named_and_pruned_alone(project, capsys):
     assert all(after[k] == before[k] for k in after)  # the rest byte-identical, the user's files included
     assert regress(project, "--prune") == 0
     assert f"--prune: no unused baseline in {base}" in capsys.readouterr().out
+
+
+def test_renderer_keys_drop_version_noise():
+    for text, key in (("llvmpipe (LLVM 15.0.6, 256 bits)", "llvmpipe"),
+                      ("ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device (Subzero) (0x0000C0DE)), SwiftShader driver)",
+                       "swiftshader"),
+                      ("NVIDIA GeForce RTX 3080/PCIe/SSE2", "nvidia-geforce-rtx-3080"),
+                      ("GeForce GTX 1060/PCIe/SSE2", "nvidia-geforce-gtx-1060"),
+                      ("ANGLE (NVIDIA, NVIDIA GeForce RTX 3080 Direct3D11 vs_5_0 ps_5_0, D3D11)", "nvidia-geforce-rtx-3080"),
+                      ("AMD Radeon RX 6800 (navi21, LLVM 15.0.6, DRM 3.49, 6.1.0)", "amd-radeon-rx-6800"),
+                      ("Mesa Intel(R) UHD Graphics 620 (KBL GT2)", "intel-uhd-graphics-620"),
+                      ("Apple M1", "apple-m1")):
+        assert bl.renderer_key(text) == key, text
+        assert bl.KEY_RE.match(key)
+
+
+PER_RENDERER = "[baselines]\nper_renderer = true\n[baselines.cross]\nmax_abs = 0.05\nposition_deviation = 1\n"
+
+
+def test_baselines_per_renderer(project, capsys):
+    (project / "cases.toml").write_text(PER_RENDERER + CASES)
+    base = project / "baselines"
+    # This machine's set: llvmpipe's, in its own folder.
+    assert regress(project, "--update") == 0
+    assert "--update: wrote 3 baseline(s)" in capsys.readouterr().out
+    assert sorted(p.name for p in base.iterdir()) == ["llvmpipe"]
+    reference = snapshot(base / "llvmpipe")
+    # Another key (another GPU, or a group of machines): no set of its own, so each case is
+    # compared with llvmpipe's baseline under the cross gates, and the row says so.
+    assert regress(project, "--renderer-key", "other-gpu") == 0
+    out = capsys.readouterr().out
+    assert out.count("compared with llvmpipe's baseline under the cross-renderer gates (none for other-gpu yet)") == 3
+    assert "3 passed" in out and not (base / "other-gpu").exists()
+    # A real change fails against the reference; --update writes that key's set only.
+    glsl = make_mutant(GLSL, project / "mutant", "attenuation-r-not-r2")
+    assert regress(project, "--renderer-key", "other-gpu", "--glsl-dir", str(glsl)) == 1
+    capsys.readouterr()
+    assert regress(project, "--renderer-key", "other-gpu", "--glsl-dir", str(glsl), "--update") == 0
+    assert "--update: wrote" in capsys.readouterr().out
+    assert snapshot(base / "llvmpipe") == reference  # the others' sets byte-identical
+    assert sorted(p.name for p in (base / "other-gpu").iterdir())
+    assert regress(project, "--renderer-key", "other-gpu", "--glsl-dir", str(glsl)) == 0
+    assert "compared with llvmpipe" not in capsys.readouterr().out  # its own set now
+    # And llvmpipe's own set still judges this machine's mutant as the change it is.
+    assert regress(project, "--glsl-dir", str(glsl)) == 1
+
+
+@pytest.mark.parametrize("text, flag, message", [
+    (CASES, ["--renderer-key", "x"], "--renderer-key: ", ),
+    (PER_RENDERER + CASES, ["--renderer-key", "Bad Key"], "--renderer-key: expected lower-case letters, digits and '-'"),
+    ("[baselines]\nper_renderer = 1\n" + CASES, [], "baselines.per_renderer: expected true or false; got 1"),
+    ("[baselines]\nreference = \"swiftshader\"\n" + CASES, [], "baselines: reference and cross are used only with "
+                                                                "per_renderer = true"),
+    ("[baselines]\nper_renderer = true\n[baselines.cross]\nmax_ab = 1\n" + CASES, [], "baselines.cross.max_ab: unknown "
+                                                                                       "tolerance"),
+    ("[baselines]\nper_renderr = true\n" + CASES, [], "baselines.per_renderr: unknown key; did you mean 'per_renderer'?"),
+])
+def test_per_renderer_bad_input_is_one_line(project, capsys, text, flag, message):
+    (project / "cases.toml").write_text(text)
+    assert regress(project, *flag) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+    assert not (project / "baselines").exists()

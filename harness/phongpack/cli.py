@@ -215,6 +215,9 @@ def build_parser() -> argparse.ArgumentParser:
                               "where none is; =all, every case's; =facts, only the stored facts of the cases that pass "
                               "(their images kept)")
     regress.add_argument("--report", type=Path, metavar="DIR", help="write an HTML report here")
+    regress.add_argument("--renderer-key", metavar="KEY", default=None,
+                         help="with [baselines] per_renderer = true: the set of baselines to read and write (default: "
+                              "a slug of GL_RENDERER, e.g. llvmpipe or nvidia-geforce-rtx-3080)")
     regress.add_argument("--prune", action="store_true",
                          help="remove the baselines in the folder that no case of CASES names (listed in any case)")
     regress.add_argument("--glsl-dir", type=Path, default=None, help="shader sources to test")
@@ -587,7 +590,8 @@ def cmd_regress(args: argparse.Namespace) -> int:
     from .verify.regress import RegressOptions, run
 
     return run(RegressOptions(cases=args.cases, baselines=args.baselines, update=args.update, report=args.report,
-                              jobs=args.jobs, renderer=renderer_options(args), shard=_shard(args), prune=args.prune))
+                              jobs=args.jobs, renderer=renderer_options(args), shard=_shard(args), prune=args.prune,
+                              renderer_key=args.renderer_key))
 
 
 def cmd_report_merge(args: argparse.Namespace) -> int:

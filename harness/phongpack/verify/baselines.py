@@ -41,6 +41,36 @@ from .deviation import MAX_DEVIATION
 from .metrics import compare
 
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
+#: A renderer key: the folder of one GL renderer's baselines (``[baselines] per_renderer``).
+KEY_RE = re.compile(r"^[a-z0-9][a-z0-9-]{0,63}$")
+#: Makers whose GL_RENDERER strings name a product without them (the key is prefixed).
+_VENDORS = (("geforce", "nvidia"), ("quadro", "nvidia"), ("tesla", "nvidia"), ("radeon", "amd"), ("uhd", "intel"),
+            ("iris", "intel"), ("hd graphics", "intel"), ("arc", "intel"))
+
+
+def renderer_key(gl_renderer: str) -> str:
+    """A GL_RENDERER string as a renderer key, without version noise: "llvmpipe (LLVM 15.0.6, 256
+    bits)" -> "llvmpipe", anything of SwiftShader's -> "swiftshader", "NVIDIA GeForce RTX
+    3080/PCIe/SSE2" -> "nvidia-geforce-rtx-3080", "AMD Radeon RX 6800 (navi21, LLVM 15.0.6, DRM
+    3.49)" -> "amd-radeon-rx-6800", "Mesa Intel(R) UHD Graphics 620 (KBL GT2)" ->
+    "intel-uhd-graphics-620", "Apple M1" -> "apple-m1"."""
+    text = gl_renderer.lower()
+    for known in ("swiftshader", "llvmpipe", "softpipe", "lavapipe"):
+        if known in text:
+            return known
+    text = text.replace("(r)", "").replace("(tm)", "")
+    if text.startswith("angle ("):  # ANGLE (vendor, the real renderer, API): the renderer inside
+        inner = text[7:].rsplit(")", 1)[0].split(",")
+        text = inner[1] if len(inner) > 1 else inner[0]
+    text = re.sub(r"\([^()]*\)", " ", text).split("/")[0]
+    text = re.split(r"\b(?:direct3d\d*|d3d\d+|opengl|vulkan|metal)\b", text)[0]  # ANGLE's backend and its versions
+    text = re.sub(r"^\s*mesa\s+", "", text)
+    key = re.sub(r"[^a-z0-9]+", "-", text).strip("-")[:64].strip("-") or "unknown"
+    for product, vendor in _VENDORS:
+        if key.startswith(product.replace(" ", "-")) and not key.startswith(vendor):
+            key = f"{vendor}-{key}"
+            break
+    return key[:64].strip("-")
 
 #: What an update writes (``regress --update=MODE``, the plugin's ``--phongpack-update=MODE``;
 #: the names: :data:`phongpack.choices.UPDATE_MODES`): ``changed`` (the default) a new baseline for every case that did not pass (failing, missing,
@@ -54,7 +84,7 @@ def update_writes(mode: str | None, outcome: "Outcome") -> str | None:
     "facts" (the stored image with the new facts) or None."""
     if mode == "all" or (mode == "changed" and not outcome.passed) or (mode == "missing" and outcome.state == MISSING):
         return "image"
-    if mode == "facts" and outcome.passed and outcome.baseline is not None:
+    if mode == "facts" and outcome.passed and outcome.state == STORED and outcome.baseline is not None:
         return "facts"
     return None
 

@@ -24,7 +24,45 @@ from . import baselines as bl
 PROGRAM_KEYS = {"shading", "specular", "vertex", "fragment", "uniforms", "program"}
 CASE_KEYS = {"name", "model", "scene", "size"} | PROGRAM_KEYS | set(bl.Tolerances.KEYS)
 DEFAULT_KEYS = {"size", "scene", "api"} | PROGRAM_KEYS | set(bl.Tolerances.KEYS)
-TOP_KEYS = {"cases", "defaults", "program"}
+TOP_KEYS = {"cases", "defaults", "program", "baselines"}
+BASELINES_KEYS = {"per_renderer", "reference", "cross"}
+
+
+@dataclass(frozen=True)
+class BaselineSettings:
+    """The ``[baselines]`` table: one set of baselines per GL renderer (``per_renderer``), the
+    renderer key whose set a renderer without one of its own is compared with (``reference``),
+    and the gates that comparison uses over each case's own (``cross``: tolerance keys)."""
+
+    per_renderer: bool = False
+    reference: str = "llvmpipe"
+    cross: dict = field(default_factory=dict)
+
+
+def load_baseline_settings(path: str | Path) -> BaselineSettings:
+    """The cases file's ``[baselines]`` table (every key optional; none: one set, as ever)."""
+    path = Path(path)
+    table = read_toml(path, "cases file").get("baselines", {})
+    where = f"{path}: baselines"
+    if not isinstance(table, dict):
+        raise PhongpackError(f"{where}: expected a table")
+    for key in table:
+        if key not in BASELINES_KEYS:
+            raise _unknown(key, BASELINES_KEYS, where)
+    per = table.get("per_renderer", False)
+    if not isinstance(per, bool):
+        raise PhongpackError(f"{where}.per_renderer: expected true or false; got {per!r}")
+    reference = table.get("reference", "llvmpipe")
+    if not isinstance(reference, str) or not bl.KEY_RE.match(reference):
+        raise PhongpackError(f"{where}.reference: expected a renderer key (lower-case letters, digits and '-'); "
+                             f"got {reference!r}")
+    cross = table.get("cross", {})
+    if not isinstance(cross, dict):
+        raise PhongpackError(f"{where}.cross: expected a table of gates")
+    bl.Tolerances().with_overrides(cross, f"{where}.cross")  # validated here; applied over each case's
+    if (reference != "llvmpipe" or cross) and not per:
+        raise PhongpackError(f"{where}: reference and cross are used only with per_renderer = true")
+    return BaselineSettings(per_renderer=per, reference=reference, cross=dict(cross))
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from typing import Iterator
 import numpy as np
 
 from . import baselines as bl
-from .cases import Case, cases_api, load_cases, resolve_case
+from .cases import Case, cases_api, load_baseline_settings, load_cases, resolve_case
 from ..errors import PhongpackError, in_context, interrupted, opt, spell
 from ..gl.drawing import facts as drawing_facts
 from ..gl.notes import drawing_notes
@@ -117,6 +117,7 @@ class RegressOptions:
     renderer: RendererOptions = field(default_factory=RendererOptions)
     shard: Shard | None = None  # only this shard's cases (None: every case)
     prune: bool = False  # remove the baselines of the folder that no case of the file names
+    renderer_key: str | None = None  # with [baselines] per_renderer: this run's set (None: from GL_RENDERER)
 
 
 def check_report_folder(folder: Path, flag: str | None = None) -> Path:
@@ -177,7 +178,15 @@ def run(options: RegressOptions) -> int:
     report = check_report_folder(options.report) if options.report else None
     if options.jobs < 1:
         raise PhongpackError(f"{opt('jobs')}: expected at least 1; got {options.jobs}")
-    store = bl.BaselineStore(folder, update_hint=f"run with {opt('update')}")
+    settings = load_baseline_settings(options.cases)
+    if options.renderer_key is not None:
+        if not settings.per_renderer:
+            raise PhongpackError(f"{opt('renderer_key')}: {options.cases} keeps one set of baselines; set "
+                                 "[baselines] per_renderer = true to keep one per renderer")
+        if not bl.KEY_RE.match(options.renderer_key):
+            raise PhongpackError(f"{opt('renderer_key')}: expected lower-case letters, digits and '-' (e.g. "
+                                 f"nvidia-geforce-rtx-3080); got {options.renderer_key!r}")
+    store = Stores(folder, settings, options.renderer_key, update_hint=f"run with {opt('update')}")
     if options.shard is not None:
         print(shard_line(options.shard, len(cases), len(every), options.cases))
         if not cases:
@@ -189,8 +198,46 @@ def run(options: RegressOptions) -> int:
         status = _judge_and_update(options, cases, folder, report, store)
     except KeyboardInterrupt:
         return _interrupted()
-    _unused(store, every, options.prune)
+    if store.own is not None:  # a run that drew nothing (an empty shard) knows no renderer's set
+        _unused(store.own, every, options.prune)
     return status
+
+
+class Stores:
+    """The baseline sets a run reads: the folder itself, or with ``[baselines] per_renderer`` the
+    set of this run's renderer key (``--renderer-key``, or the GL_RENDERER slug, known once the
+    first case is drawn) and the reference key's set, which a case without a baseline of its own
+    is compared with under the cross-renderer gates."""
+
+    def __init__(self, folder: Path, settings, key: str | None, update_hint: str) -> None:
+        self.folder, self.settings, self.key, self.update_hint = folder, settings, key, update_hint
+        self.own: bl.BaselineStore | None = None if settings.per_renderer else bl.BaselineStore(folder, update_hint)
+        self.reference: bl.BaselineStore | None = None
+
+    def resolve(self, facts: dict) -> bl.BaselineStore:
+        """This run's own set, from the first case's facts (its GL renderer)."""
+        if self.own is None:
+            self.key = self.key or bl.renderer_key(facts.get("gl_renderer") or "unknown")
+            self.own = bl.BaselineStore(self.folder / self.key, self.update_hint)
+            if self.key != self.settings.reference:
+                self.reference = bl.BaselineStore(self.folder / self.settings.reference, self.update_hint)
+        return self.own
+
+    def judge(self, case: Case, image: np.ndarray, facts: dict) -> bl.Outcome:
+        """``case``'s outcome: against its own set's baseline, or (none there) the reference
+        set's under the cross gates, the row saying so."""
+        own = self.resolve(facts)
+        outcome = own.judge(case.name, image, case.tolerances, facts)
+        if outcome.state != bl.MISSING or self.reference is None:
+            return outcome
+        cross = case.tolerances.with_overrides(self.settings.cross, "baselines.cross")
+        other = self.reference.judge(case.name, image, cross, facts)
+        if other.state == bl.MISSING:
+            return outcome
+        other.notes.insert(0, f"compared with {self.settings.reference}'s baseline under the cross-renderer gates "
+                              f"(none for {self.key} yet)")
+        other.state = bl.MISSING  # this key has none: an update (changed if it fails, missing) writes its own
+        return other
 
 
 def _unused(store: bl.BaselineStore, every: list[Case], prune: bool) -> None:
@@ -217,7 +264,7 @@ def _unused(store: bl.BaselineStore, every: list[Case], prune: bool) -> None:
 
 
 def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, report: Path | None,
-                      store: bl.BaselineStore) -> int:
+                      store: "Stores") -> int:
     """Render, judge, print, report and (with update) write; Ctrl-C anywhere writes nothing.
 
     One case at a time: its report entry and (with update) its new baseline are staged as soon
@@ -227,10 +274,12 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
     entries, outcomes, all_facts, to_write = [], [], [], []
     with ExitStack() as stack:
         pictures = stack.enter_context(ReportWriter(report)) if report is not None else None
-        staged = stack.enter_context(StagedFiles(folder)) if options.update else None
+        staged = None
         for case, (image, facts) in zip(cases, iter_render(cases, options.jobs, settings.backend, settings.glsl_dir,
                                                            settings.max_lights, settings.api)):
-            outcome = store.judge(case.name, image, case.tolerances, facts)
+            outcome = store.judge(case, image, facts)
+            if options.update and staged is None:  # this run's own set, now that its renderer is known
+                staged = stack.enter_context(StagedFiles(store.own.folder))
             outcomes.append(outcome)
             all_facts.append(facts)
             outcome.reasons = [spell(r) for r in outcome.reasons]  # hints name the caller's flags
@@ -246,7 +295,7 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
             writes = bl.update_writes(options.update, outcome)
             if staged is not None and writes is not None:
                 kept = image if writes == "image" else outcome.baseline
-                for rel, data in store.files(case.name, kept, meta_for(case, facts)).items():
+                for rel, data in store.own.files(case.name, kept, meta_for(case, facts)).items():
                     staged.add(rel, data)
                 to_write.append(case)
             entries.append(replace(entry, baseline=None, image=None))
@@ -265,7 +314,8 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
             if warning:
                 print(f"phongpack regress: {spell(warning)}", file=sys.stderr)
         if pictures is not None:
-            page = pictures.finish(context=_context(options, folder, cases, all_facts),
+            page = pictures.finish(context=_context(options, store.own.folder if store.own else folder, cases,
+                                                    all_facts),
                                    shard=None if options.shard is None else str(options.shard))
             print(f"report: {page}")
         if not options.update:
