@@ -228,13 +228,21 @@ def build_parser() -> argparse.ArgumentParser:
     regress.add_argument("--shard", metavar="I/N", help="only the cases of shard I of N (by a hash of each case's name)")
     regress.set_defaults(func=cmd_regress)
 
-    report = sub.add_parser("report", help="work with HTML reports: merge the reports of several shards")
+    report = sub.add_parser("report", help="work with HTML reports: merge the reports of several shards, approve a run's candidates")
     report_sub = report.add_subparsers(dest="report_command", required=True, parser_class=_Parser)
     merge = report_sub.add_parser("merge", help="merge the --report folders of several shards into one report")
     merge.add_argument("out", type=Path, metavar="OUT", help="the merged report's folder (must not exist)")
     merge.add_argument("dirs", type=Path, nargs="+", metavar="DIR", help="report folders of regress or check")
     merge.add_argument("--overwrite", action="store_true", help="replace an earlier report in OUT")
     merge.set_defaults(func=cmd_report_merge)
+
+    approve = report_sub.add_parser("approve", help="write a regress report's candidates (its failed or missing "
+                                                    "cases', or the CASEs named) as the new baselines")
+    approve.add_argument("report", type=Path, metavar="REPORT", help="a regress --report folder (or a merged one)")
+    approve.add_argument("cases", nargs="*", metavar="CASE", help="only these cases (default: every failed or missing one)")
+    approve.add_argument("--baselines", type=Path, metavar="DIR",
+                         help="write into DIR instead of the folder the run recorded")
+    approve.set_defaults(func=cmd_report_approve)
 
     info = sub.add_parser("info", help="show each backend's and API's status and GL limits")
     info.add_argument("--backend", choices=("auto", *BACKENDS), default=None, help="probe only this backend")
@@ -592,6 +600,15 @@ def cmd_regress(args: argparse.Namespace) -> int:
     return run(RegressOptions(cases=args.cases, baselines=args.baselines, update=args.update, report=args.report,
                               jobs=args.jobs, renderer=renderer_options(args), shard=_shard(args), prune=args.prune,
                               renderer_key=args.renderer_key))
+
+
+def cmd_report_approve(args: argparse.Namespace) -> int:
+    """``phongpack report approve REPORT [CASE ...]``: the report's candidates as the baselines."""
+    from .verify.approve import approve
+
+    for done in approve(args.report, list(args.cases), args.baselines):
+        print(f"approved {done.name}: {', '.join(str(done.folder / f) for f in done.files)}")
+    return 0
 
 
 def cmd_report_merge(args: argparse.Namespace) -> int:

@@ -221,6 +221,14 @@ def evaluate(image: np.ndarray, baseline: np.ndarray, tol: Tolerances) -> Outcom
 
 
 
+def file_hash(path: Path) -> str | None:
+    """sha256 of a file's bytes; None where there is no file."""
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except FileNotFoundError:
+        return None
+
+
 def image_hash(image: np.ndarray) -> str:
     """sha256 of an (H, W, 4) image as float32, its shape included."""
     data = np.ascontiguousarray(image, dtype=np.float32)

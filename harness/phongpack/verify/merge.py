@@ -206,7 +206,10 @@ def merge_reports(out: Path, dirs: list[Path], overwrite: bool = False) -> Merge
                 raise PhongpackError(f"DIR {src.folder}: case {name!r} is also in {owner[name]}; a case may be in one "
                                      f"report only (give each shard's report once)")
             owner[name] = src.folder
-            for rel in e["files"]:
+            candidates = list((e.get("approve") or {}).get("files", {}).values())  # what approve writes
+            for rel in [*e["files"], *candidates]:
+                if not _image_path(src.folder, rel):
+                    raise _not_a_report(src.folder, f"case {name!r}: {rel} is not a file of the report")
                 if rel in files:
                     raise PhongpackError(f"DIR {src.folder}: {rel} is also an image of another report's case")
                 try:

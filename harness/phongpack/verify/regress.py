@@ -289,6 +289,10 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
                           size=(image.shape[1], image.shape[0]), tolerances=asdict(case.tolerances),
                           threshold=case.tolerances.threshold)
             if pictures is not None:
+                if not outcome.passed:  # what `report approve` writes: the files an --update would
+                    entry = replace(entry, candidate=store.own.files(case.name, image, meta_for(case, facts)),
+                                    approve={"baselines": str(store.own.folder),
+                                             "was": bl.file_hash(store.own.paths(case.name)[0])})
                 pictures.add(entry)
             # changed: failing, missing and corrupt baselines alike, whatever did not pass (the modes:
             # baselines.UPDATE_MODES); facts: the stored image again, with this run's facts.

@@ -23,6 +23,7 @@ shards can be merged into one page (:mod:`phongpack.verify.merge`) without the f
 from __future__ import annotations
 
 import html
+import hashlib
 import json
 import math
 from dataclasses import dataclass, field, replace
@@ -57,6 +58,10 @@ class Entry:
     size: tuple[int, int] | None = None  # (W, H) rendered
     tolerances: dict = field(default_factory=dict)  # the gates applied (Tolerances fields)
     threshold: float | None = None  # a pixel is "over" above this; None: tolerances' or the report's
+    # A failed or missing case's candidate baseline (regress): the files its baseline folder would
+    # get (name -> bytes, kept in the report under img/) and where they go; None: nothing to approve.
+    candidate: dict[str, bytes] | None = None
+    approve: dict | None = None  # {"baselines": folder, "was": sha256 of the .npz at run time or None}
 
 
 def percent(share: float) -> str:
@@ -318,7 +323,8 @@ def report_json(entries: list[Entry], rows: list[str], files: list[list[str]], t
         records.append({"name": e.name, "passed": bool(e.passed), "reasons": list(e.reasons), "notes": list(e.notes),
                         "metrics": dict(e.metrics), "model": e.model, "program": e.program, "lights": e.lights,
                         "size": list(e.size) if e.size else None, "tolerances": dict(e.tolerances),
-                        "threshold": e.threshold, "shard": shard, "files": sorted(names), "row": row})
+                        "threshold": e.threshold, "shard": shard, "files": sorted(names), "row": row,
+                        **({"approve": e.approve} if e.approve else {})})
     return json_document(records, title, context, reference, shard)
 
 
@@ -361,6 +367,13 @@ class ReportWriter:
     def add(self, entry: Entry) -> None:
         """Stage ``entry``'s files and keep its row; the entry's images are not kept."""
         own = entry_files(entry, self.tol)
+        if entry.candidate is not None:  # the baseline files an approval writes, kept byte for byte
+            record = dict(entry.approve or {})
+            record["files"] = {name: f"img/{entry.name}.candidate{Path(name).suffix}" for name in entry.candidate}
+            record["sha256"] = {name: hashlib.sha256(data).hexdigest() for name, data in entry.candidate.items()}
+            for name, data in entry.candidate.items():  # staged, not shown: not among the entry's images
+                self.staged.add(record["files"][name], data)
+            entry = replace(entry, approve=record, candidate=None)
         for rel, data in own.items():
             self.staged.add(rel, data)
         row = _row(entry, self.tol)

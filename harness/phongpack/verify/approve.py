@@ -1,0 +1,87 @@
+"""``phongpack report approve``: the candidates of a regress report written as the new baselines.
+
+A ``regress --report`` keeps, for every case that failed or had no baseline, the two files an
+``--update`` would have written (the float image and its preview, with the run's facts), their
+hashes, the folder they go to and the hash of the ``.npz`` the folder held at the time. Approving
+writes those files into that folder, all at once (``imageio.write_files``), so the CI run's
+images become the baselines with nothing rendered again, and nothing else moves. It refuses,
+before writing anything, a candidate whose bytes do not match its hash, and a case whose baseline
+has changed since the run (someone approved or updated first): the report no longer knows what
+it would replace. A merged report (``report merge``) carries every shard's candidates.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import PhongpackError, opt
+from ..imageio import write_files
+from .baselines import NAME_RE, file_hash
+from .merge import read_report
+
+
+@dataclass(frozen=True)
+class Approval:
+    """One case approved: its name, the folder written and the files."""
+
+    name: str
+    folder: Path
+    files: tuple[str, ...]
+
+
+def _plan(report: Path, entry: dict, folder: Path | None) -> tuple[Path, dict[str, bytes]]:
+    """(the baseline folder, file name -> bytes) for one entry's candidate, after its checks."""
+    name, record = entry["name"], entry["approve"]
+    where = f"{report}: case {name!r}"
+    files, hashes = record.get("files"), record.get("sha256")
+    if not isinstance(files, dict) or not isinstance(hashes, dict) or set(files) != {f"{name}.npz", f"{name}.png"}:
+        raise PhongpackError(f"{where}: its candidate record is not one regress writes")
+    target = folder if folder is not None else Path(str(record.get("baselines", "")))
+    out = {}
+    for base_name, rel in files.items():
+        path = report / rel
+        if not isinstance(rel, str) or not rel.startswith("img/") or ".." in Path(rel).parts or not path.is_file():
+            raise PhongpackError(f"{where}: its candidate {rel} is not a file of the report")
+        data = path.read_bytes()
+        if hashlib.sha256(data).hexdigest() != hashes.get(base_name):
+            raise PhongpackError(f"{where}: {rel} does not match the hash the run recorded (changed since?); "
+                                 "nothing approved")
+        out[base_name] = data
+    now = file_hash(target / f"{name}.npz")
+    if now != record.get("was"):
+        said = "had none" if record.get("was") is None else "held another"
+        raise PhongpackError(f"{where}: {target / f'{name}.npz'} has changed since the run (the run {said}; someone "
+                             f"approved or updated first); run regress again, or approve from its new report")
+    return target, out
+
+
+def approve(report: Path, names: list[str] | None = None, baselines: Path | None = None) -> list[Approval]:
+    """Write the candidates of ``report`` (every failed or missing case's, or only ``names``)
+    into their baseline folders (``baselines`` instead of the recorded one); the cases approved.
+    PhongpackError, with nothing written, for an unknown or passing name, a candidate that does
+    not match its hash, or a baseline changed since the run."""
+    source = read_report(Path(report))
+    by_name = {e["name"]: e for e in source.entries}
+    if names:
+        for name in names:
+            if not NAME_RE.match(name) or name not in by_name:
+                raise PhongpackError(f"CASE {name}: not a case of {report} (it holds {', '.join(sorted(by_name))})")
+            if "approve" not in by_name[name]:
+                raise PhongpackError(f"CASE {name}: passed in {report}; nothing to approve")
+        chosen = [by_name[n] for n in dict.fromkeys(names)]
+    else:
+        chosen = [e for e in source.entries if "approve" in e]
+        if not chosen:
+            raise PhongpackError(f"{report}: every case passed (or the report is not regress's); nothing to approve")
+    plans = [(e["name"], *_plan(source.folder, e, baselines)) for e in chosen]  # every check before any write
+    by_folder: dict[Path, dict[str, bytes]] = {}
+    for _, folder, files in plans:
+        by_folder.setdefault(folder, {}).update(files)
+    for folder, files in by_folder.items():
+        if not folder.parent.is_dir() and not folder.is_dir():
+            raise PhongpackError(f"{opt('baselines')} {folder}: its parent folder does not exist")
+    for folder, files in by_folder.items():  # each folder's files land together
+        write_files(folder, files)
+    return [Approval(name=n, folder=f, files=tuple(sorted(files))) for n, f, files in plans]

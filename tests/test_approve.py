@@ -1,0 +1,117 @@
+"""`phongpack report approve`: a regress report's candidates become the baselines, nothing else moves."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from phongpack.cli import main
+from phongpack.verify import baselines as bl
+
+from conftest import GLSL, MODELS
+from mutants import make_mutant
+
+CASES = f"""
+[defaults]
+size = "40x32"
+
+[[cases]]
+name = "torus-phong"
+model = "{MODELS / 'torus.obj'}"
+shading = "phong"
+
+[[cases]]
+name = "sphere-blinn"
+model = "{MODELS / 'sphere_low.obj'}"
+shading = "blinn-phong"
+
+[[cases]]
+name = "cube-gouraud"
+model = "{MODELS / 'cube.obj'}"
+shading = "gouraud"
+"""
+
+
+@pytest.fixture
+def failed_run(tmp_path, capsys, monkeypatch):
+    """Baselines of the three cases, then a run with the Blinn half vector left unnormalised
+    (sphere-blinn and cube-gouraud, Gouraud's highlight being Blinn's, fail) and a new case with
+    none: its report, at out/r."""
+    monkeypatch.chdir(tmp_path)
+    Path("cases.toml").write_text(CASES)
+    assert main(["regress", "cases.toml", "--update"]) == 0
+    Path("cases.toml").write_text(CASES + f'\n[[cases]]\nname = "quad-phong"\nmodel = "{MODELS / "quad.obj"}"\n')
+    glsl = make_mutant(GLSL, tmp_path / "glsl", "blinn-h-not-normalised")
+    os.mkdir("out")
+    assert main(["regress", "cases.toml", "--glsl-dir", str(glsl), "--report", "out/r"]) == 1
+    capsys.readouterr()
+    return tmp_path, glsl
+
+
+def _snapshot(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_approve_writes_the_failed_and_missing_cases_candidates(failed_run, capsys):
+    root, glsl = failed_run
+    before = _snapshot(root / "baselines")
+    doc = json.loads((root / "out" / "r" / "report.json").read_text())
+    assert {e["name"] for e in doc["entries"] if "approve" in e} == {"sphere-blinn", "cube-gouraud", "quad-phong"}
+    assert main(["report", "approve", "out/r"]) == 0
+    out = capsys.readouterr().out
+    assert "approved sphere-blinn: baselines/sphere-blinn.npz, baselines/sphere-blinn.png" in out
+    assert "approved quad-phong:" in out
+    after = _snapshot(root / "baselines")
+    assert {k for k in after if after[k] != before.get(k)} == {f"{n}.{e}" for n in ("sphere-blinn", "cube-gouraud",
+                                                                                   "quad-phong") for e in ("npz", "png")}
+    assert after["torus-phong.npz"] == before["torus-phong.npz"]
+    # The approved images are the run's: the same run passes now, with nothing rendered by approve.
+    assert main(["regress", "cases.toml", "--glsl-dir", str(glsl)]) == 0
+    assert bl.load(root / "baselines", "sphere-blinn")[1]["shader_hash"]
+
+
+def test_approve_refuses_a_baseline_changed_since_the_run_and_a_tampered_candidate(failed_run, capsys):
+    root, glsl = failed_run
+    assert main(["regress", "cases.toml", "--glsl-dir", str(glsl), "--update"]) == 0  # someone updated first
+    before = _snapshot(root / "baselines")
+    capsys.readouterr()
+    assert main(["report", "approve", "out/r"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "has changed since the run" in err
+    assert _snapshot(root / "baselines") == before
+    candidate = root / "out" / "r" / "img" / "sphere-blinn.candidate.npz"
+    (root / "baselines" / "sphere-blinn.npz").unlink()
+    candidate.write_bytes(candidate.read_bytes()[:-1] + b"x")
+    assert main(["report", "approve", "out/r", "sphere-blinn"]) == 2
+    assert "does not match the hash the run recorded" in capsys.readouterr().err
+    assert not (root / "baselines" / "sphere-blinn.npz").exists()
+
+
+def test_approve_only_the_named_cases_and_refuse_others(failed_run, capsys):
+    root, _ = failed_run
+    before = _snapshot(root / "baselines")
+    assert main(["report", "approve", "out/r", "quad-phong"]) == 0
+    assert "approved quad-phong" in capsys.readouterr().out
+    after = _snapshot(root / "baselines")
+    assert set(after) - set(before) == {"quad-phong.npz", "quad-phong.png"}
+    assert all(after[k] == before[k] for k in before)  # the failed cases named by no one stay as they were
+    for name, message in (("torus-phong", "CASE torus-phong: passed in out/r; nothing to approve"),
+                          ("nope", "CASE nope: not a case of out/r")):
+        assert main(["report", "approve", "out/r", name]) == 2
+        assert message in capsys.readouterr().err
+
+
+def test_approve_from_a_merged_report_of_shards(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    Path("cases.toml").write_text(CASES)
+    os.mkdir("out")
+    for i in (1, 2):
+        main(["regress", "cases.toml", "--shard", f"{i}/2", "--report", f"out/s{i}"])
+    assert main(["report", "merge", "out/all", "out/s1", "out/s2"]) == 1
+    capsys.readouterr()
+    assert main(["report", "approve", "out/all"]) == 0
+    assert capsys.readouterr().out.count("approved ") == 3
+    assert main(["regress", "cases.toml"]) == 0
