@@ -121,3 +121,21 @@ def test_metrics_json_writes_what_json_cannot_hold_as_strings(renderer):
     text = json.dumps(broken.as_dict(), allow_nan=False)  # raises on a bare inf or NaN
     assert '"gated_max_abs": "inf"' in text and '"max_abs": "nan"' in text
     assert json.dumps(entry, allow_nan=False)
+
+
+def test_the_verdict_in_words_agrees_with_the_numbers():
+    # A pass within the slack says so, its numbers the gated ones (not the plain max_abs column).
+    from phongpack.verify.check import SLACK_PIXELS, CheckGates, VariantResult, verdict_words
+    from phongpack.verify.metrics import Metrics
+
+    m = Metrics(max_abs=6.34e-2, mean_abs=1e-6, rmse=1e-5, psnr=90.0, over_tol_fraction=2 / 5000, over_tol_pixels=2,
+                coverage_mismatch=0, coverage_mismatch_fraction=0.0, tol=1e-3, pixels=5000, excused=0)
+    r = VariantResult(variant="phong", gpu=None, oracle=None, metrics=m, passed=True, max_abs_gate=4e-4,
+                      gated_max_abs=6.21e-2, over_max_abs_pixels=SLACK_PIXELS)
+    words = verdict_words(r, CheckGates())
+    assert words == ("2 pixels over max_abs 0.0004 after the allowances (largest 0.0621), within the 2 allowed; "
+                     "2 pixels over tol 0.001, within the 7 allowed")
+    failing = VariantResult(variant="phong", gpu=None, oracle=None, metrics=m, passed=False, max_abs_gate=4e-4,
+                            gated_max_abs=6.21e-2, over_max_abs_pixels=3, settled=False)
+    assert verdict_words(failing).startswith("at least 3 pixels over max_abs 0.0004 after the allowances (largest "
+                                             "0.0621), over the 2 allowed")

@@ -364,7 +364,7 @@ def test_check_of_a_cases_file_catches_a_bug_on_a_handful_of_pixels(tmp_path, ca
         assert code == 1
         out = capsys.readouterr().out
         row = next(line for line in out.splitlines() if line.startswith("sphere "))
-        assert "FAIL" in row and "off the oracle by more than max_abs" in row, out
+        assert "FAIL" in row and "pixels over max_abs" in row and "after the allowances" in row and "over the 2 allowed" in row, out
     # The gate is the command's: a looser --max-abs lets the same bug through.
     code = main(["check", str(cases), "--visibility", "gpu", "--max-abs", "0.5", "--glsl-dir", str(glsl)])
     assert code == 0

@@ -470,7 +470,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         print(f"{args.model}: {frame.width}x{frame.height}, {lighting_summary(frame)}, visibility {args.visibility}, "
               f"tol {gates.tol:g}, on {context['backend']}" + (" (OpenGL ES)" if context["api"] == "gles" else "")
               + (f", program {spec.label}" if files else ""))
-        print(format_table(results))
+        print(format_table(results, gates))
         if pictures is not None:
             pictures.finish(context)
             print(f"report: {report}")

@@ -504,8 +504,36 @@ def run_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: li
                            images=images))
 
 
-def format_table(results: list[VariantResult]) -> str:
-    """One row per variant."""
+def verdict_words(r: VariantResult, gates: "CheckGates | None" = None) -> str:
+    """How a variant passed or failed, in words: which gates a pixel or the shares came near or
+    went past, and what the slack allowed ("2 pixels over max_abs 0.000405 after the allowances,
+    within the 2 allowed"). Its numbers are the gated ones (after the allowances), which the
+    table's ``gated`` column prints; ``max_abs`` there is the plain largest error."""
+    gates = gates or CheckGates()
+    m = r.metrics
+    least = "" if r.settled else "at least "
+    parts = []
+    if r.over_max_abs_pixels:
+        within = r.over_max_abs_pixels <= SLACK_PIXELS
+        parts.append(f"{least}{r.over_max_abs_pixels} pixel{'s' if r.over_max_abs_pixels != 1 else ''} over max_abs "
+                     f"{r.max_abs_gate:.3g} after the allowances (largest {r.gated_max_abs:.3g}), "
+                     + (f"within the {SLACK_PIXELS} allowed" if within else f"over the {SLACK_PIXELS} allowed"))
+    if m.over_tol_pixels:
+        allowed = int(gates.max_over * m.pixels) + SLACK_PIXELS
+        parts.append(f"{least}{m.over_tol_pixels} pixel{'s' if m.over_tol_pixels != 1 else ''} over tol {m.tol:g}, "
+                     + (f"within the {allowed} allowed" if m.over_tol_pixels <= allowed else f"over the {allowed} allowed"))
+    if m.coverage_mismatch:
+        either = m.pixels + m.coverage_mismatch
+        allowed = int(gates.max_coverage_mismatch * either) + SLACK_PIXELS
+        parts.append(f"coverage differs in {m.coverage_mismatch} pixel{'s' if m.coverage_mismatch != 1 else ''}, "
+                     + (f"within the {allowed} allowed" if m.coverage_mismatch <= allowed else f"over the {allowed} allowed"))
+    if not parts:
+        return "every pixel within max_abs and tol"
+    return "; ".join(parts)
+
+
+def format_table(results: list[VariantResult], gates: "CheckGates | None" = None) -> str:
+    """One row per variant, then the verdict in words (:func:`verdict_words`) of each that came near a gate."""
     head = (f"{'variant':<12} {'max_abs':>9} {'mean_abs':>9} {'rmse':>9} {'psnr':>7} {'over_tol':>9} "
             f"{'coverage':>9} {'excused':>8} {'gated':>9} {'max_abs<':>9} {'over':>5}  result")
     rows = [head]
@@ -516,6 +544,12 @@ def format_table(results: list[VariantResult]) -> str:
                     f"{100 * m.over_tol_fraction:>8.3f}% {m.coverage_mismatch:>9d} {m.excused:>8d} "
                     f"{r.gated_max_abs:>9.2e} {r.max_abs_gate:>9.2e} {r.over_max_abs_pixels:>5d}"
                     f"{' ' if r.settled else '+'} {'pass' if r.passed else 'FAIL'}")
+    # How each variant that came near a gate passed or failed, in words (the row's last column
+    # stays its result, for the scripts that read it).
+    for r in results:
+        words = verdict_words(r, gates)
+        if words != "every pixel within max_abs and tol":
+            rows.append(f"  {r.variant}: {words}")
     if not all(r.settled for r in results):
         rows.append("+: at least (over_tol and over) and at most (gated): the verdict was certain once more pixels "
                     "than the slack stayed over max_abs<, so the rest's allowances were not worked out")

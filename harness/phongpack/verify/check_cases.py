@@ -19,7 +19,7 @@ from ..model.frame import load_warnings
 from ..model.variants import VARIANTS
 from .baselines import Outcome
 from .cases import Case, resolve_case
-from .check import CheckGates, SLACK_PIXELS, VariantResult, check_memory, check_variant  # noqa: F401 (CheckGates re-exported)
+from .check import verdict_words, CheckGates, SLACK_PIXELS, VariantResult, check_memory, check_variant  # noqa: F401 (CheckGates re-exported)
 from .report import Entry, percent
 
 
@@ -42,18 +42,12 @@ class CaseResult:
         """The verdict in regress's terms (the same rows and report)."""
         r = self.result
         m = r.metrics
-        reasons = []
-        if not r.passed:
-            # Unsettled: the FAIL was certain before every pixel's allowances were worked out.
-            least = "" if r.settled else "at least "
-            if r.over_max_abs_pixels > SLACK_PIXELS:
-                reasons.append(f"{least}{r.over_max_abs_pixels} pixels off the oracle by more than max_abs "
-                               f"{r.max_abs_gate:.3g} (largest {r.gated_max_abs:.3g})")
-            if m.over_tol_pixels:
-                reasons.append(f"{least}{m.over_tol_pixels} pixels ({percent(m.over_tol_fraction)}) over {m.tol:g} "
-                               f"against the oracle")
-            if m.coverage_mismatch:
-                reasons.append(f"coverage differs from the oracle's in {m.coverage_mismatch} pixels")
+        # How it passed or failed, in words whose numbers are the gated ones (after the
+        # allowances; the max_abs column is the plain largest error): check's verdict_words.
+        g = self.gates
+        words = verdict_words(r, CheckGates(tol=g.get("threshold", m.tol), max_over=g.get("max_over_fraction", 1e-3),
+                                            max_coverage_mismatch=g.get("max_coverage_mismatch_fraction", 1e-3)))
+        reasons = [] if words == "every pixel within max_abs and tol" else [words]
         metrics = {"max_abs": m.max_abs, "mean_abs": m.mean_abs, "rmse": m.rmse,
                    "psnr": 999.0 if m.psnr == float("inf") else m.psnr, "over_fraction": m.over_tol_fraction,
                    "coverage_mismatch": m.coverage_mismatch, "excused": m.excused,
