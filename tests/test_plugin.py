@@ -270,3 +270,29 @@ def test_update_facts_clears_a_note_and_keeps_the_images(user_suite):
         assert z.read("image.npy") == image
     assert (baselines / "torus.png").read_bytes() == png
     assert bl.load(baselines, "torus")[1]["shader_hash"] not in ("", old_hash)
+
+
+def test_baselines_per_renderer_through_the_plugin(user_suite):
+    p = user_suite
+    baselines = p.path / "baselines"
+    run(p, "--phongpack-baselines", str(baselines), "--phongpack-per-renderer", "--phongpack-update"
+        ).assert_outcomes(passed=2)
+    assert sorted(x.name for x in baselines.iterdir()) == ["llvmpipe"]
+    stored = {x.name: x.read_bytes() for x in (baselines / "llvmpipe").iterdir()}
+    # Another key has no set of its own: compared with llvmpipe's, it passes, and writes nothing.
+    run(p, "--phongpack-baselines", str(baselines), "--phongpack-per-renderer", "--phongpack-renderer-key",
+        "other-gpu").assert_outcomes(passed=2)
+    assert not (baselines / "other-gpu").exists()
+    # A real change fails there, saying what it was compared with; the update writes other-gpu's set only.
+    glsl = make_mutant(GLSL, p.path / "mutant", "blinn-h-not-normalised")
+    result = run(p, "--phongpack-baselines", str(baselines), "--phongpack-per-renderer", "--phongpack-renderer-key",
+                 "other-gpu", PHONGPACK_GLSL_DIR=str(glsl))
+    result.assert_outcomes(failed=2)
+    assert "compared with llvmpipe's baseline under the cross-renderer gates (none for other-gpu yet)" in result.stdout.str()
+    run(p, "--phongpack-baselines", str(baselines), "--phongpack-per-renderer", "--phongpack-renderer-key",
+        "other-gpu", "--phongpack-update", PHONGPACK_GLSL_DIR=str(glsl)).assert_outcomes(passed=2)
+    assert sorted(x.name for x in (baselines / "other-gpu").iterdir()) == sorted(stored)
+    assert {x.name: x.read_bytes() for x in (baselines / "llvmpipe").iterdir()} == stored
+    result = run(p, "--phongpack-renderer-key", "Bad Key", "--phongpack-per-renderer")
+    assert result.ret == 4
+    result.stderr.fnmatch_lines(["*--phongpack-renderer-key: expected lower-case letters, digits and '-'*"])

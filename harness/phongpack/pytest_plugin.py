@@ -86,6 +86,14 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                     help="write baselines for checks that fail or have none (=changed, the default); =missing: only "
                          "those that have none; =all: every check's; =facts: only the stored facts of the checks that "
                          "pass (their images kept); before a test path write --phongpack-update=changed")
+    group.addoption("--phongpack-per-renderer", action="store_true", default=False,
+                    help="keep one set of baselines per GL renderer (DIR/<renderer key>/), as regress's "
+                         "[baselines] per_renderer = true")
+    group.addoption("--phongpack-renderer-key", metavar="KEY", default=None,
+                    help="with --phongpack-per-renderer: the set to read and write (default: a slug of GL_RENDERER)")
+    group.addoption("--phongpack-reference", metavar="KEY", default="llvmpipe",
+                    help="with --phongpack-per-renderer: the set a renderer without one of its own is compared with "
+                         "(default llvmpipe), under check(..., cross={...}) gates")
     group.addoption("--phongpack-report", metavar="DIR", default=None, help="write an HTML report here")
     group.addoption("--phongpack-shard", metavar="I/N", default=None, type=_shard,
                     help="run only the tests of shard I of N (by a stable hash of each test's node id)")
@@ -123,9 +131,12 @@ def _worker_id(config: pytest.Config) -> str | None:
 
 
 def _store(config: pytest.Config):
-    from .verify.baselines import BaselineStore
+    """The session's baseline sets (one folder, or one per renderer with --phongpack-per-renderer)."""
+    from .verify.baselines import RendererSets
 
-    return BaselineStore(_folder(config), update_hint=UPDATE_HINT)
+    return RendererSets(_folder(config), config.getoption("--phongpack-per-renderer"),
+                        config.getoption("--phongpack-reference"), {}, config.getoption("--phongpack-renderer-key"),
+                        update_hint=UPDATE_HINT)
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -142,6 +153,17 @@ def pytest_configure(config: pytest.Config) -> None:
         except PhongpackError as exc:
             raise pytest.UsageError(str(exc)) from None
         shutil.rmtree(report / PARTS, ignore_errors=True)
+    for flag in ("--phongpack-renderer-key", "--phongpack-reference"):
+        value = config.getoption(flag)
+        if value is None or value == "llvmpipe":
+            continue
+        from .verify.baselines import KEY_RE  # only when asked: an unrelated session loads no NumPy
+
+        if not KEY_RE.match(value):
+            raise pytest.UsageError(f"{flag}: expected lower-case letters, digits and '-' (e.g. "
+                                    f"nvidia-geforce-rtx-3080); got {value!r}")
+    if config.getoption("--phongpack-renderer-key") is not None and not config.getoption("--phongpack-per-renderer"):
+        raise pytest.UsageError("--phongpack-renderer-key: used only with --phongpack-per-renderer")
     if config.getoption("--phongpack-update"):
         from .errors import PhongpackError
         from .verify.baselines import check_writable
@@ -181,9 +203,11 @@ class BaselineChecker:
         self.keep_entries = _report(config) is not None
         self._scratch = scratch
 
-    def check(self, name: str, image: np.ndarray, **tolerances: float) -> Outcome:
+    def check(self, name: str, image: np.ndarray, cross: dict | None = None, **tolerances: float) -> Outcome:
         """Compare ``image`` ((H, W, 4) float) with baseline ``name``; fail the test unless every
-        gate holds (or the update mode wrote it). Returns the :class:`Outcome`."""
+        gate holds (or the update mode wrote it). Returns the :class:`Outcome`. ``cross``: with
+        --phongpack-per-renderer, the gates (tolerance keys, over these) of a comparison with the
+        reference renderer's baseline when this renderer has none of its own."""
         import numpy as np
 
         from .verify import baselines as bl
@@ -206,6 +230,9 @@ class BaselineChecker:
             r = state.renderer
             facts = (drawing_facts(r.last) if r.last is not None
                      else {"gl_renderer": r.info["GL_RENDERER"], "gl_version": r.info["GL_VERSION"]})
+        if cross is not None:
+            tol.with_overrides(cross, f"check({name!r}).cross")  # validated now, named as the argument
+        self.store.cross = dict(cross or {})
         outcome = self.store.judge(name, image, tol, facts)
         if self.keep_entries:  # two images per check, held to the end of the session: only for a report
             from .verify.report import Entry
@@ -217,7 +244,7 @@ class BaselineChecker:
         writes = bl.update_writes(self.update, outcome)
         if writes is not None:
             kept = image if writes == "image" else outcome.baseline
-            self.store.record(name, kept, bl.baseline_meta(facts, tol, test=self.nodeid))
+            self.store.own.record(name, kept, bl.baseline_meta(facts, tol, test=self.nodeid))
             state.written.append((name, self.nodeid))
             return outcome
         if outcome.passed:

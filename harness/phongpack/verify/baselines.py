@@ -430,6 +430,46 @@ class BaselineStore:
         return {f"{name}.png": _preview_bytes(image, digest), f"{name}.npz": buf.getvalue()}
 
 
+class RendererSets:
+    """The baseline sets a run reads: the folder itself, or with ``per_renderer`` the set of this
+    run's renderer key (given, or the GL_RENDERER slug of the first image's facts) and the
+    ``reference`` key's set, which a name without a baseline of its own is compared with under
+    the ``cross`` gates (tolerance keys over the check's own). ``regress`` (a cases file's
+    ``[baselines]``) and the pytest plugin (``--phongpack-per-renderer``) both use it."""
+
+    def __init__(self, folder: Path, per_renderer: bool, reference: str, cross: dict, key: str | None,
+                 update_hint: str) -> None:
+        self.folder, self.per_renderer, self.reference_key, self.cross = Path(folder), per_renderer, reference, cross
+        self.key, self.update_hint = key, update_hint
+        self.own: BaselineStore | None = None if per_renderer else BaselineStore(folder, update_hint)
+        self.reference: BaselineStore | None = None
+
+    def resolve(self, facts: dict) -> BaselineStore:
+        """This run's own set, from the first image's facts (its GL renderer)."""
+        if self.own is None:
+            self.key = self.key or renderer_key(facts.get("gl_renderer") or "unknown")
+            self.own = BaselineStore(self.folder / self.key, self.update_hint)
+            if self.key != self.reference_key:
+                self.reference = BaselineStore(self.folder / self.reference_key, self.update_hint)
+        return self.own
+
+    def judge(self, name: str, image: np.ndarray, tolerances: "Tolerances", facts: dict) -> "Outcome":
+        """``name``'s outcome: against its own set's baseline, or (none there) the reference
+        set's under the cross gates, the notes saying so (its state stays MISSING: an update
+        writes this key's own)."""
+        own = self.resolve(facts)
+        outcome = own.judge(name, image, tolerances, facts)
+        if outcome.state != MISSING or self.reference is None:
+            return outcome
+        other = self.reference.judge(name, image, tolerances.with_overrides(self.cross, "baselines.cross"), facts)
+        if other.state == MISSING:
+            return outcome
+        other.notes.insert(0, f"compared with {self.reference_key}'s baseline under the cross-renderer gates "
+                              f"(none for {self.key} yet)")
+        other.state = MISSING
+        return other
+
+
 def load(folder: Path, name: str) -> tuple[np.ndarray, dict] | None:
     """(image, metadata) of baseline ``name``, None when absent; BaselineError when unreadable."""
     found = BaselineStore(folder, update_hint="").lookup(name)

@@ -186,7 +186,8 @@ def run(options: RegressOptions) -> int:
         if not bl.KEY_RE.match(options.renderer_key):
             raise PhongpackError(f"{opt('renderer_key')}: expected lower-case letters, digits and '-' (e.g. "
                                  f"nvidia-geforce-rtx-3080); got {options.renderer_key!r}")
-    store = Stores(folder, settings, options.renderer_key, update_hint=f"run with {opt('update')}")
+    store = bl.RendererSets(folder, settings.per_renderer, settings.reference, settings.cross,
+                            options.renderer_key, update_hint=f"run with {opt('update')}")
     if options.shard is not None:
         print(shard_line(options.shard, len(cases), len(every), options.cases))
         if not cases:
@@ -201,43 +202,6 @@ def run(options: RegressOptions) -> int:
     if store.own is not None:  # a run that drew nothing (an empty shard) knows no renderer's set
         _unused(store.own, every, options.prune)
     return status
-
-
-class Stores:
-    """The baseline sets a run reads: the folder itself, or with ``[baselines] per_renderer`` the
-    set of this run's renderer key (``--renderer-key``, or the GL_RENDERER slug, known once the
-    first case is drawn) and the reference key's set, which a case without a baseline of its own
-    is compared with under the cross-renderer gates."""
-
-    def __init__(self, folder: Path, settings, key: str | None, update_hint: str) -> None:
-        self.folder, self.settings, self.key, self.update_hint = folder, settings, key, update_hint
-        self.own: bl.BaselineStore | None = None if settings.per_renderer else bl.BaselineStore(folder, update_hint)
-        self.reference: bl.BaselineStore | None = None
-
-    def resolve(self, facts: dict) -> bl.BaselineStore:
-        """This run's own set, from the first case's facts (its GL renderer)."""
-        if self.own is None:
-            self.key = self.key or bl.renderer_key(facts.get("gl_renderer") or "unknown")
-            self.own = bl.BaselineStore(self.folder / self.key, self.update_hint)
-            if self.key != self.settings.reference:
-                self.reference = bl.BaselineStore(self.folder / self.settings.reference, self.update_hint)
-        return self.own
-
-    def judge(self, case: Case, image: np.ndarray, facts: dict) -> bl.Outcome:
-        """``case``'s outcome: against its own set's baseline, or (none there) the reference
-        set's under the cross gates, the row saying so."""
-        own = self.resolve(facts)
-        outcome = own.judge(case.name, image, case.tolerances, facts)
-        if outcome.state != bl.MISSING or self.reference is None:
-            return outcome
-        cross = case.tolerances.with_overrides(self.settings.cross, "baselines.cross")
-        other = self.reference.judge(case.name, image, cross, facts)
-        if other.state == bl.MISSING:
-            return outcome
-        other.notes.insert(0, f"compared with {self.settings.reference}'s baseline under the cross-renderer gates "
-                              f"(none for {self.key} yet)")
-        other.state = bl.MISSING  # this key has none: an update (changed if it fails, missing) writes its own
-        return other
 
 
 def _unused(store: bl.BaselineStore, every: list[Case], prune: bool) -> None:
@@ -264,7 +228,7 @@ def _unused(store: bl.BaselineStore, every: list[Case], prune: bool) -> None:
 
 
 def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, report: Path | None,
-                      store: "Stores") -> int:
+                      store: bl.RendererSets) -> int:
     """Render, judge, print, report and (with update) write; Ctrl-C anywhere writes nothing.
 
     One case at a time: its report entry and (with update) its new baseline are staged as soon
@@ -277,7 +241,7 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
         staged = None
         for case, (image, facts) in zip(cases, iter_render(cases, options.jobs, settings.backend, settings.glsl_dir,
                                                            settings.max_lights, settings.api)):
-            outcome = store.judge(case, image, facts)
+            outcome = store.judge(case.name, image, case.tolerances, facts)
             if options.update and staged is None:  # this run's own set, now that its renderer is known
                 staged = stack.enter_context(StagedFiles(store.own.folder))
             outcomes.append(outcome)
