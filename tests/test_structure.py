@@ -41,3 +41,11 @@ def test_no_error_is_raised_again_by_copying_its_type():
     hits = [str(path.relative_to(PACKAGE)) for path in PACKAGE.rglob("*.py")
             if re.search(r"raise type\(\w+\)\(", path.read_text())]
     assert hits == []
+
+
+def test_every_module_is_in_the_layout_table():
+    # docs/harness.md's table of the package names each module: a new one without a row fails.
+    text = (ROOT / "docs" / "harness.md").read_text()
+    listed = set(re.findall(r"`([a-z_]+\.py)`", text))
+    modules = {p.name for p in (ROOT / "harness" / "phongpack").rglob("*.py") if p.name not in ("__init__.py", "__main__.py")}
+    assert modules - listed == set()
