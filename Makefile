@@ -51,7 +51,7 @@ test-fast: venv
 
 ## test-long: the long tier: check of every bundled (and PHONGPACK_EXTRA_MODELS) model at 512 to
 ## 4096 pixels, the mutants at 2048, and an export of every variant's every option combination in
-## both APIs against the pack's program (about 25 minutes on 2 cores with the extra models)
+## both APIs against the pack's program (about 20 minutes on 2 cores with the extra models)
 test-long: venv
 	$(BIN)/python -m pytest -q -m long -n 2
 

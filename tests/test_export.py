@@ -49,7 +49,7 @@ def test_every_variant_takes_its_option_combinations():
                       "glass": 1, "dispersion": 1}
 
 
-@pytest.mark.long  # 838 programs compiled (7 CPU minutes here): the long tier
+@pytest.mark.long  # 1,670 programs compiled (37 s on 2 cores): the long tier
 @pytest.mark.slow
 @pytest.mark.parametrize("variant", list(VARIANTS))
 def test_an_export_draws_the_packs_pixels_for_every_option_combination(api_renderer, tmp_path, variant):
