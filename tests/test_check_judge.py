@@ -139,3 +139,27 @@ def test_the_verdict_in_words_agrees_with_the_numbers():
                             gated_max_abs=6.21e-2, over_max_abs_pixels=3, settled=False)
     assert verdict_words(failing).startswith("at least 3 pixels over max_abs 0.0004 after the allowances (largest "
                                              "0.0621), over the 2 allowed")
+
+
+def test_check_of_a_model_writes_the_html_report_a_cases_file_does(tmp_path, capsys):
+    # check MODEL --report: the variants' arrays and metrics.json as before, and the same HTML
+    # report (index.html, report.json, img/) as check CASES --report, one row a variant.
+    import json
+
+    from phongpack.cli import main
+    from phongpack.verify.report import REPORT_FORMAT
+
+    from conftest import MODELS
+
+    out = tmp_path / "r"
+    assert main(["check", str(MODELS / "torus.obj"), "--size", "40x32", "--shading", "phong,blinn-phong",
+                 "--report", str(out)]) == 0
+    assert f"report: {out / 'index.html'}" in capsys.readouterr().out
+    doc = json.loads((out / "report.json").read_text())
+    assert doc["format"] == REPORT_FORMAT and doc["reference"] == "oracle" and doc["cases"] == 2
+    assert sorted(e["name"] for e in doc["entries"]) == ["blinn-phong", "phong"]
+    assert all((out / f).is_file() for e in doc["entries"] for f in e["files"])
+    assert (out / "phong" / "gpu.npy").is_file() and (out / "metrics.json").is_file()
+    assert "phongpack check report" in (out / "index.html").read_text()
+    # The same format: report merge takes it.
+    assert main(["report", "merge", str(tmp_path / "m"), str(out)]) == 0

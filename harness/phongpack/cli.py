@@ -445,7 +445,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     gates = _check_gates(args)
     scene, loaded = load_inputs(args)
     # The report's files are staged as each variant is judged and land together at the end.
-    with (CheckReport(report) if report else nullcontext()) as pictures:
+    with (CheckReport(report, model=Path(str(args.model)).name) if report else nullcontext()) as pictures:
         with make_renderer(args) as renderer:
             loaded, frame = renderer.resolve(loaded, scene)
             results = []
@@ -473,7 +473,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         print(format_table(results, gates))
         if pictures is not None:
             pictures.finish(context)
-            print(f"report: {report}")
+            print(f"report: {report / 'index.html'}")
     return 0 if all(r.passed for r in results) else 1
 
 

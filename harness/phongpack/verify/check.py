@@ -573,11 +573,15 @@ class CheckReport:
     (:class:`~phongpack.imageio.StagedFiles`: all or nothing; left unfinished, nothing is left
     behind). Use it as a context manager."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, model: str = "") -> None:
         from ..imageio import StagedFiles
+        from .report import ReportWriter
 
         self.staged = StagedFiles(path)
         self.variants: dict[str, dict] = {}
+        self.model = model
+        # The HTML report a cases file's check writes (index.html, report.json, img/), one row a variant.
+        self.page = ReportWriter(path, staged=self.staged)
 
     def __enter__(self) -> "CheckReport":
         return self
@@ -595,12 +599,27 @@ class CheckReport:
         self.staged.add(folder / "diff.png", png_bytes(diff_heatmap(gpu, oracle, r.metrics.tol, error=r.error)))
         self.staged.add(folder / "side_by_side.png", png_bytes(side_by_side(gpu, oracle, r.metrics.tol, error=r.error)))
         self.variants[r.variant] = r.as_dict()
+        from .report import Entry
+
+        words = verdict_words(r)
+        m = r.metrics
+        self.page.add(Entry(name=r.variant, passed=r.passed, reasons=[] if r.passed else [words],
+                            notes=[words] if r.passed and words != "every pixel within max_abs and tol" else [],
+                            metrics={"max_abs": m.max_abs, "mean_abs": m.mean_abs, "rmse": m.rmse,
+                                     "psnr": 999.0 if m.psnr == float("inf") else m.psnr,
+                                     "over_fraction": m.over_tol_fraction, "coverage_mismatch": m.coverage_mismatch,
+                                     "excused": m.excused, "gated_max_abs": r.gated_max_abs,
+                                     "over_max_abs_pixels": r.over_max_abs_pixels},
+                            baseline=oracle, image=gpu, model=self.model, program=r.variant,
+                            size=(gpu.shape[1], gpu.shape[0]), tolerances={"max_abs": r.max_abs_gate},
+                            threshold=m.tol))
 
     def finish(self, context: dict) -> None:
-        """Stage metrics.json and land every file."""
+        """Stage metrics.json and the HTML report (index.html, report.json) and land every file."""
         summary = dict(context, variants=self.variants)
         self.staged.add("metrics.json", (json.dumps(summary, indent=2) + "\n").encode())
-        self.staged.commit()
+        self.page.finish(title="phongpack check report", context={k: v for k, v in context.items() if v is not None},
+                         reference="oracle")  # lands every staged file, metrics.json and the variants' too
 
 
 def write_report(path: Path, results: list[VariantResult], context: dict) -> None:

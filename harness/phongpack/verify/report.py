@@ -349,12 +349,13 @@ class ReportWriter:
     ``tol`` is the over-threshold of entries that carry none (see :func:`threshold_of`).
     """
 
-    def __init__(self, folder: Path, tol: float = 1e-3) -> None:
+    def __init__(self, folder: Path, tol: float = 1e-3, staged=None) -> None:
         from ..imageio import StagedFiles
 
         self.folder = Path(folder)
         self.tol = tol
-        self.staged = StagedFiles(self.folder)
+        # ``staged``: the StagedFiles of a caller whose own files land with the report's.
+        self.staged = staged if staged is not None else StagedFiles(self.folder)
         self.kept: list[tuple[Entry, str, list[str]]] = []  # (entry without images, row, file names)
 
     def __enter__(self) -> "ReportWriter":
