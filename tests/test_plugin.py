@@ -296,3 +296,20 @@ def test_baselines_per_renderer_through_the_plugin(user_suite):
     result = run(p, "--phongpack-renderer-key", "Bad Key", "--phongpack-per-renderer")
     assert result.ret == 4
     result.stderr.fnmatch_lines(["*--phongpack-renderer-key: expected lower-case letters, digits and '-'*"])
+
+
+def test_an_error_in_a_test_names_the_plugins_flag(pytester, tmp_path):
+    # A program table of the other API, drawn by the session's renderer: the failure names
+    # --phongpack-api, the flag a pytest user sets, not the Python argument.
+    from phongpack.cli import main
+
+    assert main(["export", "phong", "--out", str(tmp_path / "e"), "--api", "gles"]) == 0
+    pytester.makepyfile(test_api=f'''
+from phongpack import Scene
+
+def test_draw(phongpack_renderer):
+    phongpack_renderer.render(r"{MODELS}/cube.obj", Scene(width=8, height=8), program=r"{tmp_path / 'e' / 'phong.toml'}")
+''')
+    result = run(pytester)
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["*is for the gles API; this renderer is gl (draw it with --phongpack-api gles)*"])

@@ -139,6 +139,12 @@ def _store(config: pytest.Config):
                         update_hint=UPDATE_HINT)
 
 
+#: The plugin's flags for the fields phongpack's messages name: an error inside a test (a program
+#: table of the other API, say) names the pytest flag, not the Python argument.
+PLUGIN_SPELLING = {"api": "--phongpack-api", "baselines": "--phongpack-baselines", "update": "--phongpack-update",
+                   "report": "--phongpack-report", "renderer_key": "--phongpack-renderer-key"}
+
+
 def pytest_configure(config: pytest.Config) -> None:
     config.stash[STATE] = _State(shard=config.getoption("--phongpack-shard"))
     if _worker_id(config) is not None:
@@ -182,14 +188,17 @@ def phongpack_renderer(pytestconfig: pytest.Config):
     The session remembers it: ``phongpack_baseline.check`` records its facts (GL renderer and
     version, the label and shader hash of the program it drew last) with each baseline.
     """
+    from .errors import SPELLING
     from .gl.renderer import Renderer
 
+    token = SPELLING.set(PLUGIN_SPELLING)  # for the session's tests: their errors name the plugin's flags
     renderer = Renderer(api=pytestconfig.getoption("--phongpack-api"))
     state = pytestconfig.stash[STATE]
     state.renderer = renderer
     yield renderer
     state.renderer = None
     renderer.release()
+    SPELLING.reset(token)
 
 
 class BaselineChecker:

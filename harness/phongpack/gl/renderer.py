@@ -397,7 +397,7 @@ class Renderer:
             spec, api = load_program_table(program)
             if api != self.api:
                 raise PhongpackError(f"program: {program} is for the {api} API; this renderer is {self.api} "
-                                     f"(Renderer(api={api!r}))")
+                                     f"(draw it with {opt('api', api)})")
             return replace(spec, uniforms=dict(uniforms or {}))
         if vertex is not None or fragment is not None:
             return ProgramSpec(shading=None, vertex=None if vertex is None else Path(vertex),
