@@ -313,3 +313,28 @@ def test_draw(phongpack_renderer):
     result = run(pytester)
     result.assert_outcomes(failed=1)
     result.stdout.fnmatch_lines(["*is for the gles API; this renderer is gl (draw it with --phongpack-api gles)*"])
+
+
+def test_one_session_draws_both_apis(pytester, tmp_path):
+    # phongpack_renderers.get(api): a 330 and a 300 es export checked in one pytest session.
+    from phongpack.cli import main
+
+    for api in ("gl", "gles"):
+        assert main(["export", "phong", "--out", str(tmp_path / api), "--api", api]) == 0
+    pytester.makepyfile(test_apis=f'''
+import pytest
+from phongpack import Scene
+
+@pytest.mark.parametrize("api", ["gl", "gles"])
+def test_draw(phongpack_renderers, phongpack_baseline, api):
+    r = phongpack_renderers.get(api)
+    assert r.api == api
+    image = r.render(r"{MODELS}/torus.obj", Scene(width=24, height=20), program=r"{tmp_path}/" + api + "/phong.toml")
+    assert image[..., 3].sum() > 50
+    phongpack_baseline.check("torus-" + api, image)
+''')
+    baselines = tmp_path / "baselines"
+    run(pytester, "--phongpack-baselines", str(baselines), "--phongpack-update").assert_outcomes(passed=2)
+    metas = {api: bl.load(baselines, f"torus-{api}")[1] for api in ("gl", "gles")}
+    assert "OpenGL ES" in metas["gles"]["gl_version"] and "OpenGL ES" not in metas["gl"]["gl_version"]
+    run(pytester, "--phongpack-baselines", str(baselines)).assert_outcomes(passed=2)

@@ -5,6 +5,9 @@ Fixtures
 phongpack_renderer
     A session-wide :class:`~phongpack.Renderer` (one GL context per pytest-xdist worker),
     loading shaders from PHONGPACK_GLSL_DIR when it is set.
+phongpack_renderers
+    ``.get("gl")`` / ``.get("gles")``: a Renderer of either API for the session, so one session
+    tests 330 and 300 es files.
 phongpack_baseline
     ``phongpack_baseline.check(name, image, **tolerances)`` compares ``image`` ((H, W, 4)
     float) with the stored baseline ``name`` and fails the test with the reasons, the notes
@@ -199,6 +202,43 @@ def phongpack_renderer(pytestconfig: pytest.Config):
     state.renderer = None
     renderer.release()
     SPELLING.reset(token)
+
+
+class RendererPerAPI:
+    """What the ``phongpack_renderers`` fixture returns: ``.get(api)``, the session's Renderer of
+    ``api`` ("gl" or "gles"), made on first use (the ``phongpack_renderer`` one for its own API),
+    so one session tests 330 and 300 es files side by side. The renderer ``get`` returns last is
+    the one whose facts ``phongpack_baseline.check`` records."""
+
+    def __init__(self, config: pytest.Config, default) -> None:
+        self.config, self.made = config, {default.api: default}
+
+    def get(self, api: str):
+        """The session's Renderer of ``api``."""
+        from .choices import APIS
+        from .gl.renderer import Renderer
+
+        if api not in APIS:
+            raise ValueError(f"api: expected one of {', '.join(APIS)}; got {api!r}")
+        if api not in self.made:
+            self.made[api] = Renderer(api=api)
+        self.config.stash[STATE].renderer = self.made[api]
+        return self.made[api]
+
+    def release(self) -> None:
+        """Release the renderers this made (not the ``phongpack_renderer`` one)."""
+        for api, renderer in list(self.made.items())[1:]:
+            renderer.release()
+
+
+@pytest.fixture(scope="session")
+def phongpack_renderers(pytestconfig: pytest.Config, phongpack_renderer):
+    """``.get("gl")`` / ``.get("gles")``: a Renderer of either API for the session (per xdist
+    worker), so one session draws both APIs' files; see :class:`RendererPerAPI`."""
+    renderers = RendererPerAPI(pytestconfig, phongpack_renderer)
+    yield renderers
+    renderers.release()
+    pytestconfig.stash[STATE].renderer = phongpack_renderer
 
 
 class BaselineChecker:
