@@ -115,3 +115,11 @@ def test_approve_from_a_merged_report_of_shards(tmp_path, capsys, monkeypatch):
     assert main(["report", "approve", "out/all"]) == 0
     assert capsys.readouterr().out.count("approved ") == 3
     assert main(["regress", "cases.toml"]) == 0
+
+
+def test_the_report_prints_the_approve_command_of_each_failed_case(failed_run):
+    root, _ = failed_run
+    page = (root / "out" / "r" / "index.html").read_text()
+    for name in ("sphere-blinn", "cube-gouraud", "quad-phong"):
+        assert f"<code>phongpack report approve REPORT {name}</code> (REPORT: this report's folder)" in page
+    assert 'data-approve="torus-phong"' not in page  # a passing case has nothing to accept

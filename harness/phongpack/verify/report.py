@@ -25,6 +25,7 @@ from __future__ import annotations
 import html
 import hashlib
 import json
+import shlex
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -266,6 +267,9 @@ def _row(entry: Entry, tol: float) -> str:
     about = "<br>".join(f'<span data-fact="{k}">{k}: {_esc(v)}</span>' for k, v in facts if v != "")
     worst_text = "" if worst is None else f"<br>worst pixel ({worst[0]}, {worst[1]}): {worst[2]:.3g}"
     detail = "<br>".join(_esc(r) for r in entry.reasons + entry.notes)
+    if entry.approve and entry.approve.get("command"):  # what makes this run's image the baseline
+        detail += (f'<br><span data-approve="{_esc(entry.name)}">to accept this image: '
+                   f'<code>{_esc(entry.approve["command"])}</code> (REPORT: this report\'s folder)</span>')
     return (f'<tr class="{"pass" if entry.passed else "fail"}" data-case="{_esc(entry.name)}">'
             f'<td><b>{_esc(entry.name)}</b><br><small>{about}</small></td>'
             f'<td class="status">{"pass" if entry.passed else "FAIL"}</td>'
@@ -372,6 +376,8 @@ class ReportWriter:
             record = dict(entry.approve or {})
             record["files"] = {name: f"img/{entry.name}.candidate{Path(name).suffix}" for name in entry.candidate}
             record["sha256"] = {name: hashlib.sha256(data).hexdigest() for name, data in entry.candidate.items()}
+            # REPORT: the folder of the report the row is in (a shard's, or the merge of the shards).
+            record["command"] = shlex.join(["phongpack", "report", "approve", "REPORT", entry.name])
             for name, data in entry.candidate.items():  # staged, not shown: not among the entry's images
                 self.staged.add(record["files"][name], data)
             entry = replace(entry, approve=record, candidate=None)
