@@ -103,6 +103,9 @@ def test_turntable_and_html(tmp_path, capsys):
     assert np.abs(frames[0] - frames[1]).sum() > 0  # the model turned
     page = (tmp_path / "g.html").read_text()
     assert '<img src="g.png"' in page
+    # The grid at its own size in a scrolling box: never shrunk until its labels cannot be read.
+    assert '<div class="grid"><img src="g.png"' in page and ".grid{overflow:auto" in page
+    assert "img{max-width:100%}" not in page and ".grid img{display:block;max-width:none}" in page
     assert page.count("<tr>") == 1 + len(VARIANTS)  # header + one row per tile
     assert "max_abs" in page and "e-0" in page
 

@@ -251,8 +251,11 @@ def write_html(path: Path, picture_name: str, grid: Grid, caption: list[str]) ->
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>phongpack compare</title>
 <style>body{{font-family:sans-serif;background:#18181c;color:#ddd}}table{{border-collapse:collapse}}
-td,th{{border:1px solid #444;padding:2px 8px;text-align:right}}img{{max-width:100%}}</style></head>
-<body><h1>phongpack compare</h1><img src="{html.escape(picture_name)}" alt="comparison grid">{notes}
+td,th{{border:1px solid #444;padding:2px 8px;text-align:right}}
+.grid{{overflow:auto;max-width:100%}}.grid img{{display:block;max-width:none}}</style></head>
+<body><h1>phongpack compare</h1>
+<!-- At its own size, scrolled rather than shrunk: the tiles' labels stay readable. -->
+<div class="grid"><img src="{html.escape(picture_name)}" alt="comparison grid"></div>{notes}
 <table><tr><th>model</th><th>column</th><th>max_abs</th><th>mean_abs</th><th>PSNR</th><th>over tol</th>
 <th>coverage mismatch</th><th>ms</th></tr>
 {body}
