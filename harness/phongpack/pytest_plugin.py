@@ -281,8 +281,7 @@ class BaselineChecker:
                      else {"gl_renderer": r.info["GL_RENDERER"], "gl_version": r.info["GL_VERSION"]})
         if cross is not None:
             tol.with_overrides(cross, f"check({name!r}).cross")  # validated now, named as the argument
-        self.store.cross = dict(cross or {})
-        outcome = self.store.judge(name, image, tol, facts)
+        outcome = self.store.judge(name, image, tol, facts, cross=dict(cross or {}))
         if self.keep_entries:  # two images per check, held to the end of the session: only for a report
             from .verify.report import Entry
 

@@ -34,7 +34,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..choices import UPDATE_MODES  # noqa: F401 (re-exported)
 from ..errors import PhongpackError
 from ..imageio import check_folder_writable, check_name_length, to_rgba8, write_files
 from .deviation import MAX_DEVIATION
@@ -161,6 +160,14 @@ def flip_available() -> bool:
     return True
 
 
+def require_flip(where: str = "") -> None:
+    """Refuse, in one line (``where`` its prefix), a FLIP gate that cannot be evaluated: it is
+    never skipped."""
+    if not flip_available():
+        raise PhongpackError(f"{where}flip: the FLIP gate needs the flip-evaluator package, which is not installed "
+                             "here (it is a dependency of phongpack: reinstall phongpack), or remove the flip gate")
+
+
 def mean_flip(image: np.ndarray, reference: np.ndarray) -> float:
     """Mean FLIP error of two (H, W, 4) linear images, clamped to [0, 1] (LDR)."""
     import flip_evaluator as flip
@@ -180,9 +187,8 @@ def evaluate(image: np.ndarray, baseline: np.ndarray, tol: Tolerances) -> Outcom
     if image.shape != baseline.shape:
         return Outcome(passed=False, reasons=[f"size {image.shape[1]}x{image.shape[0]} differs from the baseline's "
                                               f"{baseline.shape[1]}x{baseline.shape[0]}"])
-    if tol.flip is not None and not flip_available():
-        raise PhongpackError("flip: the FLIP gate needs the flip-evaluator package, which is not installed here "
-                             "(it is a dependency of phongpack: reinstall phongpack), or remove the flip gate")
+    if tol.flip is not None:
+        require_flip()
     m = compare(image, baseline, tol.threshold)
     metrics = {"max_abs": m.max_abs, "mean_abs": m.mean_abs, "rmse": m.rmse,
                "psnr": 999.0 if math.isinf(m.psnr) else m.psnr, "over_fraction": m.over_tol_fraction,
@@ -453,15 +459,17 @@ class RendererSets:
                 self.reference = BaselineStore(self.folder / self.reference_key, self.update_hint)
         return self.own
 
-    def judge(self, name: str, image: np.ndarray, tolerances: "Tolerances", facts: dict) -> "Outcome":
+    def judge(self, name: str, image: np.ndarray, tolerances: "Tolerances", facts: dict,
+              cross: dict | None = None) -> "Outcome":
         """``name``'s outcome: against its own set's baseline, or (none there) the reference
-        set's under the cross gates, the notes saying so (its state stays MISSING: an update
-        writes this key's own)."""
+        set's under the cross gates (``cross``, else the sets' own), the notes saying so (its
+        state stays MISSING: an update writes this key's own)."""
         own = self.resolve(facts)
         outcome = own.judge(name, image, tolerances, facts)
         if outcome.state != MISSING or self.reference is None:
             return outcome
-        other = self.reference.judge(name, image, tolerances.with_overrides(self.cross, "baselines.cross"), facts)
+        gates = self.cross if cross is None else cross
+        other = self.reference.judge(name, image, tolerances.with_overrides(gates, "baselines.cross"), facts)
         if other.state == MISSING:
             return outcome
         other.notes.insert(0, f"compared with {self.reference_key}'s baseline under the cross-renderer gates "

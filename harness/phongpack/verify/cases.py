@@ -44,11 +44,7 @@ def load_baseline_settings(path: str | Path) -> BaselineSettings:
     path = Path(path)
     table = read_toml(path, "cases file").get("baselines", {})
     where = f"{path}: baselines"
-    if not isinstance(table, dict):
-        raise PhongpackError(f"{where}: expected a table")
-    for key in table:
-        if key not in BASELINES_KEYS:
-            raise _unknown(key, BASELINES_KEYS, where)
+    _keys(table, BASELINES_KEYS, where)
     per = table.get("per_renderer", False)
     if not isinstance(per, bool):
         raise PhongpackError(f"{where}.per_renderer: expected true or false; got {per!r}")
@@ -94,6 +90,16 @@ def _unknown(key: str, allowed: set[str], where: str) -> PhongpackError:
     return PhongpackError(f"{where}.{key}: unknown key{hint}")
 
 
+def _keys(table, allowed: set[str], where: str) -> dict:
+    """``table``, after checking it is a table whose keys are all ``allowed`` (did-you-mean on a typo)."""
+    if not isinstance(table, dict):
+        raise PhongpackError(f"{where}: expected a table")
+    for key in table:
+        if key not in allowed:
+            raise _unknown(key, allowed, where)
+    return table
+
+
 def _size(value, where: str) -> tuple[int, int]:
     """``[W, H]`` or ``"WxH"`` with positive integers."""
     if isinstance(value, str) and "x" in value:
@@ -114,12 +120,7 @@ def load_cases(path: str | Path) -> list[Case]:
         if key not in TOP_KEYS:
             raise _unknown(key, TOP_KEYS, str(path))
     interface = parse_interface(data.get("program"), f"{path}: program")
-    defaults = data.get("defaults", {})
-    if not isinstance(defaults, dict):
-        raise PhongpackError(f"{path}: defaults: expected a table")
-    for key in defaults:
-        if key not in DEFAULT_KEYS:
-            raise _unknown(key, DEFAULT_KEYS, f"{path}: defaults")
+    defaults = _keys(data.get("defaults", {}), DEFAULT_KEYS, f"{path}: defaults")
     tol_keys = set(bl.Tolerances.KEYS)
     base_tol = bl.Tolerances().with_overrides({k: v for k, v in defaults.items() if k in tol_keys}, f"{path}: defaults")
     base_size = _size(defaults["size"], f"{path}: defaults.size") if "size" in defaults else None
@@ -134,11 +135,7 @@ def load_cases(path: str | Path) -> list[Case]:
     cases, seen = [], {}
     for i, item in enumerate(raw):
         where = f"{path}: cases[{i}]"
-        if not isinstance(item, dict):
-            raise PhongpackError(f"{where}: expected a table")
-        for key in item:
-            if key not in CASE_KEYS:
-                raise _unknown(key, CASE_KEYS, where)
+        _keys(item, CASE_KEYS, where)
         name = item.get("name")
         if not isinstance(name, str) or not bl.NAME_RE.match(name):
             raise PhongpackError(f"{where}.name: expected a name of letters, digits, '.', '_' or '-'; got {name!r}")

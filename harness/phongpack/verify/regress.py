@@ -163,10 +163,8 @@ def run(options: RegressOptions) -> int:
                                                 api=cases_api(every, options.renderer.api, str(options.cases))))
     cases = select(every, options.shard, lambda c: c.name)
     flip = next((c for c in cases if c.tolerances.flip is not None), None)
-    if flip is not None and not bl.flip_available():  # before anything is drawn: the gate is never skipped
-        raise PhongpackError(f"case {flip.name!r}: flip: the FLIP gate needs the flip-evaluator package, which is "
-                             "not installed here (it is a dependency of phongpack: reinstall phongpack), or remove "
-                             "the flip gate")
+    if flip is not None:  # before anything is drawn: the gate is never skipped
+        bl.require_flip(f"case {flip.name!r}: ")
     folder = Path(options.baselines) if options.baselines else Path(options.cases).parent / "baselines"
     check_name_length(folder)  # before anything stats it: a name too long makes even exists() raise
     if folder.exists() and not folder.is_dir():
