@@ -338,3 +338,63 @@ def test_draw(phongpack_renderers, phongpack_baseline, api):
     metas = {api: bl.load(baselines, f"torus-{api}")[1] for api in ("gl", "gles")}
     assert "OpenGL ES" in metas["gles"]["gl_version"] and "OpenGL ES" not in metas["gl"]["gl_version"]
     run(pytester, "--phongpack-baselines", str(baselines)).assert_outcomes(passed=2)
+
+
+def _suite_in(pytester, folder: str):
+    """USER_TESTS in ``folder``/test_user.py under the pytester root (a tests/ folder of a project)."""
+    (pytester.path / folder).mkdir(parents=True, exist_ok=True)
+    (pytester.path / folder / "test_user.py").write_text(USER_TESTS)
+    return pytester.path / folder
+
+
+def _names(folder: Path) -> list[str]:
+    return sorted(x.name for x in folder.iterdir()) if folder.is_dir() else []
+
+
+def test_baselines_default_to_the_test_files_own_folder(pytester, tmp_path):
+    tests = _suite_in(pytester, "tests/render")
+    run(pytester, "--phongpack-update").assert_outcomes(passed=2)
+    assert _names(tests / "baselines") == ["sphere_low.npz", "sphere_low.png", "torus.npz", "torus.png"]
+    assert not (pytester.path / "baselines").exists()
+    # Another rootdir (the suite run from elsewhere) finds the same baselines beside the test.
+    other = tmp_path / "elsewhere"
+    other.mkdir()
+    stored = (tests / "baselines" / "torus.npz").read_bytes()
+    run(pytester, f"--rootdir={other}", str(tests)).assert_outcomes(passed=2)
+    assert not (other / "baselines").exists() and (tests / "baselines" / "torus.npz").read_bytes() == stored
+
+
+def test_the_ini_option_names_the_folder_relative_to_the_ini_file(pytester):
+    tests = _suite_in(pytester, "tests")
+    pytester.makeini("[pytest]\nphongpack_baselines = golden\n")
+    run(pytester, "--phongpack-update").assert_outcomes(passed=2)
+    assert len(_names(pytester.path / "golden")) == 4 and not (tests / "baselines").exists()
+    # The flag overrides the ini option.
+    run(pytester, "--phongpack-baselines", str(pytester.path / "flag"), "--phongpack-update").assert_outcomes(passed=2)
+    assert len(_names(pytester.path / "flag")) == 4
+
+
+def test_baselines_in_the_old_default_folder_are_read_there_with_a_note(pytester):
+    tests = _suite_in(pytester, "tests")
+    old = pytester.path / "baselines"  # <rootdir>/baselines, the default before baselines moved beside tests
+    run(pytester, "--phongpack-baselines", str(old), "--phongpack-update").assert_outcomes(passed=2)
+    stored = {n: (old / n).read_bytes() for n in _names(old)}
+    result = run(pytester)
+    result.assert_outcomes(passed=2)
+    result.stdout.fnmatch_lines(["2 baseline(s) read from the old default folder baselines:",
+                                 "  sphere_low (tests/test_user.py::test_model[[]sphere_low[]]): read from baselines "
+                                 f"(the old default folder); baselines now live beside each test: move it with "
+                                 "mkdir -p tests/baselines && mv baselines/sphere_low.npz baselines/sphere_low.png "
+                                 "tests/baselines/ (or keep the old folder with --phongpack-baselines baselines)"])
+    assert not (tests / "baselines").exists()
+    # An update rewrites them where they are, and writes a new one beside the test.
+    (tests / "test_new.py").write_text(USER_TESTS.replace('"torus", "sphere_low"', '"cube"'))
+    run(pytester, "--phongpack-update=all").assert_outcomes(passed=3)
+    assert _names(old) == sorted(stored) and _names(tests / "baselines") == ["cube.npz", "cube.png"]
+    # The command the note gives moves them; then nothing is read from the old folder.
+    result = subprocess.run(f"mkdir -p {tests / 'baselines'} && mv {old}/torus.npz {old}/torus.png "
+                            f"{old}/sphere_low.npz {old}/sphere_low.png {tests / 'baselines'}/", shell=True)
+    assert result.returncode == 0
+    result = run(pytester)
+    result.assert_outcomes(passed=3)
+    assert "old default folder" not in result.stdout.str()

@@ -2,10 +2,10 @@
 
 From the repository root (the repository's own pytest runs tests/ only, so name this file):
 
-    .venv/bin/python -m pytest examples/regression/test_my_shaders.py \
-        --phongpack-baselines examples/regression/baselines --phongpack-update
-    .venv/bin/python -m pytest examples/regression/test_my_shaders.py \
-        --phongpack-baselines examples/regression/baselines --phongpack-report out/pytest-report -n 2
+    .venv/bin/python -m pytest examples/regression/test_my_shaders.py --phongpack-update
+    .venv/bin/python -m pytest examples/regression/test_my_shaders.py --phongpack-report out/pytest-report -n 2
+
+The plugin keeps the baselines beside this file, in examples/regression/baselines/.
 
 --phongpack-update accepts new baselines, --phongpack-report DIR writes an HTML report, -n 2
 (pytest-xdist) spreads the tests over two processes. docs/regression.md describes each.

@@ -15,7 +15,10 @@ phongpack_baseline
     are those of :class:`phongpack.verify.baselines.Tolerances`. Baselines are read, judged and
     written by :class:`phongpack.verify.baselines.BaselineStore`, as ``phongpack regress`` does.
 
-Options: ``--phongpack-baselines DIR`` (default ``<rootdir>/baselines``),
+Options: ``--phongpack-baselines DIR`` (default: the ini option ``phongpack_baselines``, a path
+relative to the ini file, else ``baselines/`` beside each test file; a baseline only the old
+default ``<rootdir>/baselines`` holds is still read and rewritten there, with a note saying how to
+move it),
 ``--phongpack-update[=changed|missing|all|facts]`` (write the baselines of the checks that fail
 or have none, ``changed``, the default; ``=missing``: only those that have none; ``=all``: every
 check's; ``=facts``: only the stored facts of the checks that pass, their images kept), ``--phongpack-report DIR`` (one HTML report, merged
@@ -58,7 +61,8 @@ class _State:
 
     entries: list = field(default_factory=list)  # report Entry objects recorded in this process
     checks: dict[str, str] = field(default_factory=dict)  # baseline name -> test id that checked it
-    written: list[tuple[str, str]] = field(default_factory=list)  # (baseline name, test id), in order
+    written: list[tuple[str, str, str]] = field(default_factory=list)  # (baseline name, test id, folder), in order
+    moved: list[str] = field(default_factory=list)  # notes on baselines read from <rootdir>/baselines
     renderer: Any = None  # the phongpack_renderer fixture's Renderer, once the session made it
     workers: set[str] = field(default_factory=set)  # controller: the xdist workers that reported
     seen: dict[str, tuple[str, str]] = field(default_factory=dict)  # controller: name -> (test id, worker)
@@ -83,7 +87,10 @@ def _update_mode(text: str) -> str:
 def pytest_addoption(parser: pytest.Parser) -> None:
     group = parser.getgroup("phongpack", "phongpack shader baselines")
     group.addoption("--phongpack-baselines", metavar="DIR", default=None,
-                    help="baseline folder (default: <rootdir>/baselines)")
+                    help="baseline folder (default: the ini option phongpack_baselines, else baselines/ beside "
+                         "each test file)")
+    parser.addini("phongpack_baselines", default=None,
+                  help="phongpack's baseline folder, relative to the ini file (--phongpack-baselines overrides it)")
     group.addoption("--phongpack-update", nargs="?", const="changed", default=None, type=_update_mode,
                     metavar="changed|missing|all|facts",
                     help="write baselines for checks that fail or have none (=changed, the default); =missing: only "
@@ -117,9 +124,35 @@ def _shard(text: str):
         raise argparse.ArgumentTypeError(str(exc).split(": ", 1)[1]) from None
 
 
-def _folder(config: pytest.Config) -> Path:
+LEGACY = "baselines"  # the old default, under pytest's rootdir: still read where it holds a baseline
+
+
+def _fixed_folder(config: pytest.Config) -> Path | None:
+    """The folder the flag or the ini option names, or None (then each test's own folder)."""
     value = config.getoption("--phongpack-baselines")
-    return Path(value) if value else Path(config.rootpath) / "baselines"
+    if value:
+        return Path(value)
+    value = config.getini("phongpack_baselines")
+    if value:
+        base = Path(config.inipath).parent if config.inipath else Path(config.rootpath)
+        return base / value
+    return None
+
+
+def _folder(config: pytest.Config, test_file: Path | None = None) -> Path:
+    """The baseline folder of a test in ``test_file``: the fixed one, else ``<test dir>/baselines``."""
+    fixed = _fixed_folder(config)
+    if fixed is not None or test_file is None:
+        return fixed if fixed is not None else Path(config.rootpath) / LEGACY
+    return Path(test_file).parent / "baselines"
+
+
+def _legacy_folder(config: pytest.Config, test_file: Path) -> Path | None:
+    """``<rootdir>/baselines`` where the default applies and differs from the test's own folder."""
+    if _fixed_folder(config) is not None:
+        return None
+    legacy = Path(config.rootpath) / LEGACY
+    return legacy if legacy.is_dir() and legacy.resolve() != _folder(config, test_file).resolve() else None
 
 
 def _report(config: pytest.Config) -> Path | None:
@@ -133,11 +166,11 @@ def _worker_id(config: pytest.Config) -> str | None:
     return workerinput["workerid"] if workerinput else None
 
 
-def _store(config: pytest.Config):
-    """The session's baseline sets (one folder, or one per renderer with --phongpack-per-renderer)."""
+def _store(config: pytest.Config, folder: Path):
+    """The baseline sets in ``folder`` (the folder, or one per renderer with --phongpack-per-renderer)."""
     from .verify.baselines import RendererSets
 
-    return RendererSets(_folder(config), config.getoption("--phongpack-per-renderer"),
+    return RendererSets(folder, config.getoption("--phongpack-per-renderer"),
                         config.getoption("--phongpack-reference"), {}, config.getoption("--phongpack-renderer-key"),
                         update_hint=UPDATE_HINT)
 
@@ -173,12 +206,13 @@ def pytest_configure(config: pytest.Config) -> None:
                                     f"nvidia-geforce-rtx-3080); got {value!r}")
     if config.getoption("--phongpack-renderer-key") is not None and not config.getoption("--phongpack-per-renderer"):
         raise pytest.UsageError("--phongpack-renderer-key: used only with --phongpack-per-renderer")
-    if config.getoption("--phongpack-update"):
+    fixed = _fixed_folder(config)
+    if config.getoption("--phongpack-update") and fixed is not None:  # each test's own folder: at its write
         from .errors import PhongpackError
         from .verify.baselines import check_writable
 
         try:
-            check_writable(_folder(config), "--phongpack-baselines", "--phongpack-update")
+            check_writable(fixed, "--phongpack-baselines", "--phongpack-update")
         except PhongpackError as exc:
             raise pytest.UsageError(str(exc)) from None
 
@@ -244,10 +278,13 @@ def phongpack_renderers(pytestconfig: pytest.Config, phongpack_renderer):
 class BaselineChecker:
     """What the ``phongpack_baseline`` fixture returns."""
 
-    def __init__(self, config: pytest.Config, nodeid: str, scratch: pytest.TempPathFactory) -> None:
+    def __init__(self, config: pytest.Config, nodeid: str, test_file: Path, scratch: pytest.TempPathFactory) -> None:
         self.config = config
         self.nodeid = nodeid
-        self.store = _store(config)
+        self.folder = _folder(config, test_file)
+        self.store = _store(config, self.folder)
+        legacy = _legacy_folder(config, test_file)
+        self.legacy = None if legacy is None else _store(config, legacy)
         self.update = config.getoption("--phongpack-update")  # None, or one of UPDATE_MODES
         self.keep_entries = _report(config) is not None
         self._scratch = scratch
@@ -265,10 +302,11 @@ class BaselineChecker:
             raise ValueError(f"baseline name {name!r}: use letters, digits, '.', '_' or '-' (at most 128)")
         tol = bl.Tolerances().with_overrides(tolerances, f"check({name!r})")
         state = self.config.stash[STATE]
-        if name in state.checks:
-            pytest.fail(f"phongpack baseline {name!r}: checked twice in this session, by {state.checks[name]} "
+        key = _check_key(self.folder, name)
+        if key in state.checks:
+            pytest.fail(f"phongpack baseline {name!r}: checked twice in this session, by {state.checks[key]} "
                         f"and {self.nodeid}; give each check its own name", pytrace=False)
-        state.checks[name] = self.nodeid
+        state.checks[key] = self.nodeid
         image = np.asarray(image, dtype=np.float32)
         # Facts of the fixture's renderer when the session made one; none when the image came
         # from elsewhere (the baseline then records tolerances, version, date and test only).
@@ -281,7 +319,13 @@ class BaselineChecker:
                      else {"gl_renderer": r.info["GL_RENDERER"], "gl_version": r.info["GL_VERSION"]})
         if cross is not None:
             tol.with_overrides(cross, f"check({name!r}).cross")  # validated now, named as the argument
-        outcome = self.store.judge(name, image, tol, facts, cross=dict(cross or {}))
+        store, outcome = self.store, self.store.judge(name, image, tol, facts, cross=dict(cross or {}))
+        if outcome.baseline is None and self.legacy is not None:
+            old = self.legacy.judge(name, image, tol, facts, cross=dict(cross or {}))
+            if old.baseline is not None:  # kept where it is (and rewritten there) until the user moves it
+                store, outcome = self.legacy, old
+                outcome.notes.append(_move_note(self.legacy, self.store, name))
+                state.moved.append(f"{name} ({self.nodeid}): {outcome.notes[-1]}")
         if self.keep_entries:  # two images per check, held to the end of the session: only for a report
             from .verify.report import Entry
 
@@ -291,9 +335,18 @@ class BaselineChecker:
                                        threshold=tol.threshold))
         writes = bl.update_writes(self.update, outcome)
         if writes is not None:
+            from .errors import PhongpackError
+
             kept = image if writes == "image" else outcome.baseline
-            self.store.own.record(name, kept, bl.baseline_meta(facts, tol, test=self.nodeid))
-            state.written.append((name, self.nodeid))
+            try:
+                top = store.own.folder  # the outermost folder the write would create, or the folder itself
+                while not top.exists() and top.parent.exists() is False and top.parent != top:
+                    top = top.parent
+                bl.check_writable(top, "baseline folder", "--phongpack-update")
+            except PhongpackError as exc:
+                pytest.fail(f"phongpack baseline {name!r}: {exc}", pytrace=False)
+            store.own.record(name, kept, bl.baseline_meta(facts, tol, test=self.nodeid))
+            state.written.append((name, self.nodeid, str(store.own.folder)))
             return outcome
         if outcome.passed:
             return outcome
@@ -311,10 +364,35 @@ class BaselineChecker:
         pytest.fail(f"phongpack baseline {name!r}: {detail}", pytrace=False)
 
 
+def _shown(path) -> str:
+    """``path`` as the user typed it: relative to the current folder when inside it."""
+    path = Path(path)
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def _check_key(folder: Path, name: str) -> str:
+    """What must be checked once a session: one baseline name in one folder."""
+    return str(folder / name)
+
+
+def _move_note(legacy, own, name: str) -> str:
+    """The note on a baseline found only in ``<rootdir>/baselines``: how to move it beside its test."""
+    source, target = _shown(legacy.folder), _shown(own.folder)
+    sub = ""
+    if legacy.own is not None and legacy.own.folder != legacy.folder:  # per renderer: the key's subfolder
+        sub = "/" + legacy.own.folder.name
+    return (f"read from {source}{sub} (the old default folder); baselines now live beside each test: move it "
+            f"with mkdir -p {target}{sub} && mv {source}{sub}/{name}.npz {source}{sub}/{name}.png {target}{sub}/ "
+            f"(or keep the old folder with --phongpack-baselines {source})")
+
+
 @pytest.fixture
 def phongpack_baseline(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> BaselineChecker:
     """Compare rendered images with stored baselines: ``phongpack_baseline.check(name, image)``."""
-    return BaselineChecker(request.config, request.node.nodeid, tmp_path_factory)
+    return BaselineChecker(request.config, request.node.nodeid, Path(request.node.path), tmp_path_factory)
 
 
 def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config, items: list) -> None:
@@ -367,16 +445,17 @@ def pytest_testnodedown(node, error) -> None:
     worker = node.workerinput["workerid"]
     state.workers.add(worker)
     out = getattr(node, "workeroutput", {}).get(WORKEROUTPUT_KEY, {})
-    state.written.extend((name, test) for name, test in out.get("written", []))
+    state.written.extend(tuple(w) for w in out.get("written", []))
+    state.moved.extend(out.get("moved", []))
     if out.get("shard_counts"):  # every worker collects the same tests and keeps the same shard
         state.shard_counts = tuple(out["shard_counts"])
-    for name, test in out.get("checks", {}).items():
-        if name in state.seen:  # the same name in two workers: they overwrite each other's baseline
-            first, where = state.seen[name]
-            state.duplicates.append(f"baseline {name!r} checked twice in this session, by {first} ({where}) "
-                                    f"and {test} ({worker}); give each check its own name")
+    for key, test in out.get("checks", {}).items():
+        if key in state.seen:  # one name in one folder in two workers: they overwrite each other's baseline
+            first, where = state.seen[key]
+            state.duplicates.append(f"baseline {Path(key).name!r} checked twice in this session, by {first} "
+                                    f"({where}) and {test} ({worker}); give each check its own name")
         else:
-            state.seen[name] = (test, worker)
+            state.seen[key] = (test, worker)
 
 
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
@@ -388,7 +467,7 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     report = _report(config)
     if worker is not None:
         config.workeroutput[WORKEROUTPUT_KEY] = {"written": state.written, "checks": state.checks,
-                                                 "shard_counts": state.shard_counts}
+                                                 "shard_counts": state.shard_counts, "moved": state.moved}
         if report is not None:
             _save_parts(report / PARTS, worker, state.entries)
         return
@@ -405,7 +484,9 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
         from .verify.report import write_report
 
         workers = len(state.workers) or 1  # the workers that reported; 1 without xdist
-        context = {"baselines": _folder(config), "workers": workers}
+        fixed = _fixed_folder(config)
+        context = {"baselines": fixed if fixed is not None else "baselines/ beside each test file",
+                   "workers": workers}
         shard = None if state.shard is None else str(state.shard)
         state.report_page = write_report(report, entries, title="phongpack regression report", context=context,
                                          shard=shard)
@@ -417,7 +498,7 @@ def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Co
     if state is None or _worker_id(config) is not None:
         return
     update, report = config.getoption("--phongpack-update"), _report(config)
-    if not (update or report or state.duplicates or state.shard):
+    if not (update or report or state.duplicates or state.shard or state.moved):
         return
     terminalreporter.write_sep("-", "phongpack")
     if state.shard is not None:
@@ -430,13 +511,22 @@ def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Co
             terminalreporter.write_line(f"--phongpack-shard {state.shard}: {state.shard_counts[0]} of the "
                                         f"{state.shard_counts[1]} tests collected")
     if update:
-        folder = _folder(config)
         what = "refreshed the stored facts of" if update == "facts" else "wrote"
-        terminalreporter.write_line(f"--phongpack-update={update}: {what} {len(state.written)} baseline(s) in {folder}")
-        for name, test in state.written:
-            terminalreporter.write_line(f"  {name}  ({test})")
+        folders = sorted({_shown(folder) for _, _, folder in state.written})
+        fixed = _fixed_folder(config)
+        if fixed is not None:
+            folders = [_shown(fixed)]
+        where = f" in {folders[0]}" if len(folders) == 1 else f" in {len(folders)} folders" if folders else ""
+        terminalreporter.write_line(f"--phongpack-update={update}: {what} {len(state.written)} baseline(s){where}")
+        for name, test, folder in state.written:
+            terminalreporter.write_line(f"  {name}  ({test})" + ("" if len(folders) == 1 else f"  -> {_shown(folder)}"))
     for line in state.duplicates:
         terminalreporter.write_line(f"FAILED: {line}", red=True)
+    if state.moved:
+        terminalreporter.write_line(f"{len(state.moved)} baseline(s) read from the old default folder "
+                                    f"{_shown(Path(config.rootpath) / LEGACY)}:", yellow=True)
+        for line in sorted(state.moved):
+            terminalreporter.write_line(f"  {line}")
     if report is not None:
         if state.report_page is not None:
             terminalreporter.write_line(f"phongpack report: {state.report_page}")
