@@ -383,7 +383,7 @@ def test_baselines_in_the_old_default_folder_are_read_there_with_a_note(pytester
     result.assert_outcomes(passed=2)
     result.stdout.fnmatch_lines(["2 baseline(s) read from the old default folder baselines:",
                                  "  sphere_low (tests/test_user.py::test_model[[]sphere_low[]]): read from baselines "
-                                 f"(the old default folder); baselines now live beside each test: move it with "
+                                 "(the old default folder); baselines now live beside each test: move it with "
                                  "mkdir -p tests/baselines && mv baselines/sphere_low.npz baselines/sphere_low.png "
                                  "tests/baselines/ (or keep the old folder with --phongpack-baselines baselines)"])
     assert not (tests / "baselines").exists()
