@@ -7,13 +7,14 @@ import pytest
 from PIL import Image
 
 from phongpack.cli import main
-from phongpack.verify.compare import CAPTION_H, LABEL_H, LABEL_W, SCALE_LOW, SCALE_TOP, TILE_BG
-from phongpack.verify.metrics import heatmap_rgb
+from phongpack.verify.compare import CAPTION_H, LABEL_H, LABEL_W, TILE_BG
+from phongpack.verify.metrics import DIFF_LOW, DIFF_TOP, heatmap_rgb
 
 from phongpack.resources import DEMO_MODELS
 
-from conftest import BUNDLED, MODELS
-from phongpack.model.variants import ENVIRONMENT_VARIANTS, VARIANTS
+from conftest import GLSL, MODELS
+from mutants import make_mutant
+from phongpack.model.variants import VARIANTS
 
 TWO = [str(MODELS / "sphere_low.obj"), str(MODELS / "torus.obj")]
 
@@ -55,20 +56,18 @@ def test_all_columns_and_labels(tmp_path, capsys):
         label = picture[LABEL_H + r * 32:LABEL_H + (r + 1) * 32, :LABEL_W]
         assert (np.abs(label - TILE_BG).sum(axis=-1) > 100).any(), r
     # The pyrender column is not empty, and the oracle tiles match the GPU tiles within 1/255.
-    # Heatmap: float32 rounding (~1e-6..1e-5) stays below a 3e-5 error's red (red rises with the error).
+    # The diff tiles show the error check's gates judge, after its allowances: every variant
+    # passes check here, so no pixel's colour reaches that of the max-abs gate, 4e-4 (red rises
+    # with the error on the ramp).
     patch = np.zeros((1, 1, 4))
     patch[..., 3] = 1.0
-    red = int(heatmap_rgb(patch + [3e-5, 0, 0, 0], patch, SCALE_LOW, SCALE_TOP)[0, 0, 0])
-    # An environment lookup moves with the shading point's sub-pixel shift (docs/oracle.md):
-    # its tiles stay under the check's tolerance, 1e-3.
-    red_env = int(heatmap_rgb(patch + [1e-3, 0, 0, 0], patch, SCALE_LOW, SCALE_TOP)[0, 0, 0])
+    limit = int(heatmap_rgb(patch + [4e-4, 0, 0, 0], patch, DIFF_LOW, DIFF_TOP)[0, 0, 0])
     for r in range(2):
         row = picture[LABEL_H + r * 32:LABEL_H + (r + 1) * 32]
         tile = lambda c: row[:, LABEL_W + c * 40:LABEL_W + (c + 1) * 40]  # noqa: E731
         assert (tile(3 * n).max(axis=-1) > 40).mean() > 0.1
         for v in range(n):
             assert np.abs(tile(v) - tile(n + v)).max() <= 1
-            limit = red_env if list(VARIANTS)[v] in ENVIRONMENT_VARIANTS else red
             assert tile(2 * n + v)[..., 0].max() < limit, list(VARIANTS)[v]
     assert f"2 models x {3 * n + 1} columns" in capsys.readouterr().out
 
@@ -159,3 +158,41 @@ def test_other_pillow_formats_and_no_overwrite(tmp_path, capsys):
     assert code == 2
     assert "already exists; pass --overwrite" in capsys.readouterr().err
     assert out.read_bytes() == before
+
+
+def _diff_page(tmp_path, name, *extra):
+    """compare checker.obj (an MTL map: llvmpipe's sRGB decode is off by up to 1.2e-3) with its
+    diff column and page; returns (diff tile (H, W, 3) int, page text)."""
+    out, page = tmp_path / f"{name}.png", tmp_path / f"{name}.html"
+    assert main(["compare", str(MODELS / "checker.obj"), "--shading", "phong", "--diff", "--tile", "128x96",
+                 "-o", str(out), "--html", str(page), *extra]) == 0
+    picture = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    return picture[LABEL_H:LABEL_H + 96, LABEL_W + 128:LABEL_W + 256], page.read_text()
+
+
+def test_diff_tiles_judge_as_check_does(tmp_path, capsys):
+    """A model check passes never looks failed: its diff tile shows the error check's gates judge
+    (after the map-decode allowance: no pixel near tol's colour), marked pass, and the page
+    gives check's verdict in words; a planted bug is marked FAIL, on the tile and the page."""
+    patch = np.zeros((1, 1, 4))
+    patch[..., 3] = 1.0
+    at_tol = int(heatmap_rgb(patch + [1e-3, 0, 0, 0], patch)[0, 0, 0])
+    at_gate = int(heatmap_rgb(patch + [4e-4, 0, 0, 0], patch)[0, 0, 0])  # check's max-abs gate here
+    tile, page = _diff_page(tmp_path, "good")
+    body = tile[20:]  # below the verdict's label
+    assert body[..., 0].max() < at_tol
+    assert main(["check", str(MODELS / "checker.obj"), "--shading", "phong", "--size", "128x96"]) == 0
+    checked = capsys.readouterr().out
+    assert 'class="pass">pass<' in page and "map-decode allowance" in page and "map-decode allowance" in checked
+    label = tile[2:18, 2:40]
+    assert ((label[..., 1] > 150) & (label[..., 0] < 150)).any()  # green "pass"
+    # The plain error (the page's max_abs) is over tol: the allowance is what the tile shows apart.
+    plain = float(page.split('class="pass">pass</td><td>')[1].split("<")[0])
+    assert plain > 1e-3
+    glsl = make_mutant(GLSL, tmp_path / "glsl", "output-scaled-1.003")
+    tile, page = _diff_page(tmp_path, "bad", "--glsl-dir", str(glsl))
+    assert 'class="fail">FAIL<' in page and "over the" in page
+    assert tile[20:][..., 0].max() > at_gate
+    label = tile[2:18, 2:40]
+    assert ((label[..., 0] > 200) & (label[..., 1] < 120)).any()  # red "FAIL"
+    capsys.readouterr()

@@ -17,7 +17,7 @@ from PIL import Image
 from phongpack.cli import main
 from phongpack.imageio import to_rgba8
 from phongpack.verify import baselines as bl
-from phongpack.verify.metrics import heatmap_rgb, over_mask, worst_pixel
+from phongpack.verify.metrics import DIFF_LOW, DIFF_TOP, heatmap_rgb, over_mask, worst_pixel
 from phongpack.verify.regress import format_rows
 from phongpack.verify.report import OVER_RGB, Entry, display_scale, percent, write_report
 
@@ -106,12 +106,12 @@ def test_files_and_each_cases_own_threshold(tmp_path):
     over = png(img / "tiny.over.png")
     assert np.array_equal(over[..., 3] > 0, changed_mask())
     assert (over[changed_mask()][:, :3] == OVER_RGB).all()
-    # Each heatmap runs from its own threshold / 100, one pixel per image pixel.
-    for name, thr in (("tiny", 1e-3), ("loose", 1e-2)):
+    # Every heatmap is on the one fixed scale (whatever the case's threshold), one pixel per image pixel.
+    for name in ("tiny", "loose"):
         diff = png(img / f"{name}.diff.png")[..., :3]
         assert diff.shape == (H, W, 3)
-        assert np.array_equal(diff, heatmap_rgb(new, base, thr / 100, 10 * thr))
-    assert not np.array_equal(png(img / "tiny.diff.png"), png(img / "loose.diff.png"))
+        assert np.array_equal(diff, heatmap_rgb(new, base, DIFF_LOW, DIFF_TOP))
+    assert np.array_equal(png(img / "tiny.diff.png"), png(img / "loose.diff.png"))
     assert np.array_equal(png(img / "tiny.new.srgb.png"), to_rgba8(new, srgb=True))
     assert np.array_equal(png(img / "tiny.new.png"), to_rgba8(new))
 
@@ -299,3 +299,28 @@ threshold = 5e-3
     assert '<span data-fact="program">program: phong.vert + phong.frag</span>' in page
     assert '<span data-fact="size">size: 24x16</span>' in page and '<span data-fact="model">model: cube.obj</span>' in page
     assert '<tr data-metric="threshold"><td>threshold (a pixel is over above it)</td><td class="v"></td><td class="v">0.005</td>' in page
+
+
+def test_every_diff_picture_has_one_fixed_scale():
+    """check's diff.png and side_by_side.png (diff_heatmap), compare's tiles and the reports'
+    heatmaps (heatmap_rgb) colour one error alike, whatever the image's largest error or the
+    threshold marked: a picture's colours can be read against another's."""
+    from phongpack.verify.metrics import diff_heatmap
+
+    base, new = pair()
+    for tol in (1e-3, 1e-2):
+        top = np.asarray(diff_heatmap(new, base, tol))[:H, :W]
+        assert np.array_equal(top, heatmap_rgb(new, base))
+    covered = np.argwhere((new[..., 3] > 0.5) & (base[..., 3] > 0.5))
+    y, x = covered[0]
+    worse = new.copy()
+    worse[y, x, :3] += 0.5  # one pixel's larger error must not rescale the others'
+    a, b = heatmap_rgb(new, base), heatmap_rgb(worse, base)
+    others = np.ones((H, W), bool)
+    others[y, x] = False
+    assert np.array_equal(a[others], b[others]) and not np.array_equal(a[y, x], b[y, x])
+    # Black is no error; 1e-6 and below are black, 1 and above white.
+    patch = np.zeros((1, 1, 4))
+    patch[..., 3] = 1
+    assert tuple(heatmap_rgb(patch + [DIFF_LOW, 0, 0, 0], patch)[0, 0]) == (0, 0, 0)
+    assert tuple(heatmap_rgb(patch + [DIFF_TOP, 0, 0, 0], patch)[0, 0]) == (255, 255, 255)

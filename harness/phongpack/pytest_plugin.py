@@ -420,7 +420,7 @@ def _save_parts(folder: Path, worker: str, entries: list) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     for i, e in enumerate(entries):
         arrays = {k: v for k, v in (("image", e.image), ("baseline", e.baseline)) if v is not None}
-        meta = {f.name: getattr(e, f.name) for f in fields(Entry) if f.name not in ("image", "baseline")}
+        meta = {f.name: getattr(e, f.name) for f in fields(Entry) if f.name not in ("image", "baseline", "error")}
         np.savez_compressed(folder / f"{worker}-{i}.npz", meta=np.array(json.dumps(meta)), **arrays)
 
 

@@ -208,10 +208,15 @@ class Judgement:
     refined_pixels: int  # pixels whose allowances were worked out (their plain error counted against a gate)
     rescued_pixels: int  # of those, pixels under every gate only thanks to the allowances
     largest_rescue: float  # the most the allowances took off a rescued pixel's error
+    largest_rescued: float = 0.0  # the largest plain error of a rescued pixel
     settled: bool = True  # False: the max-abs gate failed for certain and the rest went unrefined
     # (the over counts and gated_max_abs are then at least / at most what they would be)
+    decoded_pixels: int = 0  # pixels over a gate by their plain error, under it after the map-decode allowance
+    largest_decoded: float = 0.0  # the largest plain error of those pixels
     oracle: np.ndarray | None = None  # (H, W, 4) float64, with ``images``
     error: np.ndarray | None = None  # (H, W) float32 max-channel |GPU - oracle|, inf where coverage differs
+    gated: np.ndarray | None = None  # (H, W) float32, with ``images``: the error the gates judge, after
+    # the allowances (0 where not compared or excused, inf where coverage differs)
     candidates: dict = field(default_factory=dict)  # with ``keep``: pixel, error (after the allowances)
 
 
@@ -249,6 +254,7 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
         oracle[..., :3] = frame.background
         error = np.zeros((h, w), dtype=np.float32)
         error[gpu_covers ^ covers] = np.inf
+        gated_map = error.copy()
     if images:
         # The pixels only the oracle covers: its image shows them, the error map marks them.
         only = np.flatnonzero(covers & ~gpu_covers)
@@ -256,9 +262,11 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
             tile = only[start:start + TILE]
             oracle.reshape(-1, 4)[tile, :3] = shader.shade(tile, flat_triangle[tile], flat_bary[tile]).colour
             oracle.reshape(-1, 4)[tile, 3] = 1.0
+    if not images:
+        gated_map = None
     sums = np.zeros(2)  # sum |d|, sum d^2 over the channels of the compared pixels
-    largest = gated_max = largest_rescue = 0.0
-    pixels = excused = over_tol = over_gate = refined = rescued = certain = 0
+    largest = gated_max = largest_rescue = largest_decoded = largest_rescued = 0.0
+    pixels = excused = over_tol = over_gate = refined = rescued = certain = decoded = 0
     settled = True
     kept_pixels, kept_errors = [], []
     for start in range(0, len(both), TILE):
@@ -287,6 +295,11 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
             sums += (compared.sum(), np.square(compared).sum())
             largest = max(largest, float(compared.max()))
         judged = np.maximum(err - shaded.slack, 0.0)
+        plain_over = (in_tol & (err > tol)) | (in_gate & (err > pixel_gate))
+        by_decode = plain_over & ~((in_tol & (judged > tol)) | (in_gate & (judged > pixel_gate)))
+        if by_decode.any():
+            decoded += int(np.count_nonzero(by_decode))
+            largest_decoded = max(largest_decoded, float(err[by_decode].max()))
         waiting = np.flatnonzero((in_tol & (judged > tol)) | (in_gate & (judged > pixel_gate)))
         for first in range(0, len(waiting), REFINE_CHUNK):
             if settle_after is not None and certain > settle_after:
@@ -302,9 +315,12 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
             rescued += int(np.count_nonzero(now_passes))
             if now_passes.any():
                 largest_rescue = max(largest_rescue, float((before - judged[need])[now_passes].max()))
+                largest_rescued = max(largest_rescued, float(err[need][now_passes].max()))
             if keep:
                 kept_pixels.append(tile[need])
                 kept_errors.append(judged[need])
+        if gated_map is not None:
+            gated_map.reshape(-1)[tile] = np.where(in_tol, np.minimum(judged, 1e30), 0.0)
         over_tol += int(np.count_nonzero(in_tol & (judged > tol)))
         over_gate += int(np.count_nonzero(in_gate & (judged > pixel_gate)))
         if in_gate.any():
@@ -324,8 +340,10 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
         candidates = {"pixel": np.concatenate(kept_pixels) if kept_pixels else np.zeros(0, dtype=np.int64),
                       "error": np.concatenate(kept_errors) if kept_errors else np.zeros(0)}
     return Judgement(metrics=metrics, gated_max_abs=gated_max, over_max_abs_pixels=over_gate, refined_pixels=refined,
-                     rescued_pixels=rescued, largest_rescue=largest_rescue, settled=settled, oracle=oracle,
-                     error=error, candidates=candidates)
+                     rescued_pixels=rescued, largest_rescue=largest_rescue, largest_rescued=largest_rescued,
+                     settled=settled,
+                     decoded_pixels=decoded, largest_decoded=largest_decoded, oracle=oracle, error=error,
+                     gated=gated_map, candidates=candidates)
 
 
 def _allowed_error(shader: PixelShader, source: str, shift: ShiftRule, admit: tuple[str, ...], pixels: np.ndarray,
@@ -394,8 +412,12 @@ class VariantResult:
     refined_pixels: int = 0  # pixels whose allowances were worked out
     rescued_pixels: int = 0  # pixels under every gate only thanks to the allowances
     largest_rescue: float = 0.0  # the most the allowances took off such a pixel's error
+    largest_rescued: float = 0.0  # the largest plain error of such a pixel
     settled: bool = True  # False: failed for certain before every pixel's allowances were worked out
     drawing: Drawing | None = None  # the record of the GPU draw (its notes, its facts)
+    decoded_pixels: int = 0  # pixels under the gates only thanks to the map-decode allowance
+    largest_decoded: float = 0.0  # the largest plain error of those pixels
+    gated: np.ndarray | None = None  # (H, W) float32 error after the allowances (Judgement.gated)
 
     def as_dict(self) -> dict:
         """metrics.json entry: the error metrics, each gate's value, plus pass."""
@@ -405,14 +427,15 @@ class VariantResult:
         out.update(over_tol_pixels=m["over_tol_pixels"], excused_pixels=m["excused"], coverage_mismatch_fraction=m["coverage_mismatch_fraction"], tol=m["tol"], pixels=m["pixels"],
                    max_abs_gate=self.max_abs_gate, gated_max_abs=self.gated_max_abs,
                    over_max_abs_pixels=self.over_max_abs_pixels, allowed_pixels=self.rescued_pixels,
-                   largest_allowance=self.largest_rescue, counts_are_bounds=not self.settled,
+                   largest_allowance=self.largest_rescue, decode_allowed_pixels=self.decoded_pixels,
+                   largest_decode_allowed=self.largest_decoded, counts_are_bounds=not self.settled,
                    **{"pass": self.passed})
         # JSON has no inf or NaN (a GPU that wrote NaN): they are written as strings.
         return {k: (str(v) if isinstance(v, float) and not np.isfinite(v) else v) for k, v in out.items()}
 
     def without_images(self) -> "VariantResult":
         """The same verdict with the images dropped."""
-        return replace(self, gpu=None, oracle=None, error=None)
+        return replace(self, gpu=None, oracle=None, error=None, gated=None)
 
 
 def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant: str, specular: str | None = None,
@@ -456,7 +479,10 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
                          max_abs_gate=gate, gated_max_abs=found.gated_max_abs,
                          over_max_abs_pixels=found.over_max_abs_pixels, error=found.error,
                          refined_pixels=found.refined_pixels, rescued_pixels=found.rescued_pixels,
-                         largest_rescue=found.largest_rescue, settled=found.settled, drawing=drawing)
+                         largest_rescue=found.largest_rescue, largest_rescued=found.largest_rescued,
+                         settled=found.settled, drawing=drawing,
+                         decoded_pixels=found.decoded_pixels, largest_decoded=found.largest_decoded,
+                         gated=found.gated)
 
 
 def iter_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: list[str], specular: str | None = None,
@@ -504,11 +530,22 @@ def run_check(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variants: li
                            images=images))
 
 
+def came_near(r: VariantResult) -> bool:
+    """Whether a variant's verdict needs words: some pixel over a gate, a coverage difference, or
+    a pixel under the gates only thanks to an allowance (then its plain error, the ``max_abs``
+    column, may exceed the gate of a variant that passes)."""
+    m = r.metrics
+    return bool(r.over_max_abs_pixels or m.over_tol_pixels or m.coverage_mismatch or r.decoded_pixels
+                or r.rescued_pixels)
+
+
 def verdict_words(r: VariantResult, gates: "CheckGates | None" = None) -> str:
     """How a variant passed or failed, in words: which gates a pixel or the shares came near or
-    went past, and what the slack allowed ("2 pixels over max_abs 0.000405 after the allowances,
-    within the 2 allowed"). Its numbers are the gated ones (after the allowances), which the
-    table's ``gated`` column prints; ``max_abs`` there is the plain largest error."""
+    went past, what the slack allowed ("2 pixels over max_abs 0.000405 after the allowances,
+    within the 2 allowed"), and which allowances kept pixels under the gates ("1745 pixels only by
+    the map-decode allowance, plain error up to 0.00102"). Its numbers are the gated ones (after
+    the allowances), which the table's ``gated`` column prints; ``max_abs`` there is the plain
+    largest error."""
     gates = gates or CheckGates()
     m = r.metrics
     least = "" if r.settled else "at least "
@@ -527,8 +564,18 @@ def verdict_words(r: VariantResult, gates: "CheckGates | None" = None) -> str:
         allowed = int(gates.max_coverage_mismatch * either) + SLACK_PIXELS
         parts.append(f"coverage differs in {m.coverage_mismatch} pixel{'s' if m.coverage_mismatch != 1 else ''}, "
                      + (f"within the {allowed} allowed" if m.coverage_mismatch <= allowed else f"over the {allowed} allowed"))
-    if not parts:
-        return "every pixel within max_abs and tol"
+    allowances = []
+    if r.decoded_pixels:
+        allowances.append(f"{r.decoded_pixels} pixel{'s' if r.decoded_pixels != 1 else ''} only by the map-decode "
+                          f"allowance (plain error up to {r.largest_decoded:.3g})")
+    if r.rescued_pixels:
+        allowances.append(f"{r.rescued_pixels} pixel{'s' if r.rescued_pixels != 1 else ''} only by the footprint "
+                          f"and edge allowances (plain error up to {r.largest_rescued:.3g})")
+    if not (r.over_max_abs_pixels or m.over_tol_pixels):
+        parts.insert(0, f"every pixel within max_abs {r.max_abs_gate:.3g} and tol {m.tol:g}"
+                        + (" after the allowances" if allowances else ""))
+    if allowances:
+        parts.append("under the gates " + " and ".join(allowances))
     return "; ".join(parts)
 
 
@@ -547,9 +594,8 @@ def format_table(results: list[VariantResult], gates: "CheckGates | None" = None
     # How each variant that came near a gate passed or failed, in words (the row's last column
     # stays its result, for the scripts that read it).
     for r in results:
-        words = verdict_words(r, gates)
-        if words != "every pixel within max_abs and tol":
-            rows.append(f"  {r.variant}: {words}")
+        if came_near(r):
+            rows.append(f"  {r.variant}: {verdict_words(r, gates)}")
     if not all(r.settled for r in results):
         rows.append("+: at least (over_tol and over) and at most (gated): the verdict was certain once more pixels "
                     "than the slack stayed over max_abs<, so the rest's allowances were not worked out")
@@ -596,21 +642,24 @@ class CheckReport:
         gpu, oracle = r.gpu, r.oracle
         self.staged.add(folder / "gpu.npy", lambda f: np.save(f, np.ascontiguousarray(gpu, dtype=np.float32)))
         self.staged.add(folder / "oracle.npy", lambda f: np.save(f, oracle))
-        self.staged.add(folder / "diff.png", png_bytes(diff_heatmap(gpu, oracle, r.metrics.tol, error=r.error)))
-        self.staged.add(folder / "side_by_side.png", png_bytes(side_by_side(gpu, oracle, r.metrics.tol, error=r.error)))
+        # The error the gates judge, after the allowances: a variant that passes shows no pixel over tol.
+        shown = r.gated if r.gated is not None else r.error
+        self.staged.add(folder / "diff.png", png_bytes(diff_heatmap(gpu, oracle, r.metrics.tol, error=shown)))
+        self.staged.add(folder / "side_by_side.png", png_bytes(side_by_side(
+            gpu, oracle, r.metrics.tol, labels=("GPU", "oracle", "|diff| after the allowances"), error=shown)))
         self.variants[r.variant] = r.as_dict()
         from .report import Entry
 
         words = verdict_words(r)
         m = r.metrics
         self.page.add(Entry(name=r.variant, passed=r.passed, reasons=[] if r.passed else [words],
-                            notes=[words] if r.passed and words != "every pixel within max_abs and tol" else [],
+                            notes=[words] if r.passed and came_near(r) else [],
                             metrics={"max_abs": m.max_abs, "mean_abs": m.mean_abs, "rmse": m.rmse,
                                      "psnr": 999.0 if m.psnr == float("inf") else m.psnr,
                                      "over_fraction": m.over_tol_fraction, "coverage_mismatch": m.coverage_mismatch,
                                      "excused": m.excused, "gated_max_abs": r.gated_max_abs,
                                      "over_max_abs_pixels": r.over_max_abs_pixels},
-                            baseline=oracle, image=gpu, model=self.model, program=r.variant,
+                            baseline=oracle, image=gpu, error=r.gated, model=self.model, program=r.variant,
                             size=(gpu.shape[1], gpu.shape[0]), tolerances={"max_abs": r.max_abs_gate},
                             threshold=m.tol))
 

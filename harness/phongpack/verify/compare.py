@@ -15,6 +15,7 @@ import math
 import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,17 +25,19 @@ from ..model.frame import Frame
 from ..imageio import to_rgba8, write_files
 from ..model.meshes import LoadedMesh, load_mesh
 from ..model.program import ProgramSpec
-from .metrics import Metrics, compare as compare_images, draw_scale, heatmap_rgb
+from .metrics import DIFF_LOW, DIFF_TOP, draw_scale, heatmap_rgb
 from ..resources import DEMO_MODELS, models_dir
 from ..model.scene import MAX_SIZE, Scene
 from ..model.variants import LIT_VARIANTS
 
+if TYPE_CHECKING:  # pragma: no cover
+    from .check import VariantResult
+
 #: File extensions taken as meshes when MODEL arguments are filtered (others are skipped with a note).
 MESH_EXTENSIONS = {".obj", ".ply", ".stl", ".off", ".glb", ".gltf", ".dae", ".3mf", ".xaml", ".stl_ascii"}
-#: Heatmap scale of the grid: fixed, so tiles compare with each other.
-SCALE_LOW, SCALE_TOP = 1e-6, 1e-2
 LABEL_W, LABEL_H, CAPTION_H = 120, 22, 62
 PROGRESS_MIN_TILES = 6
+VERDICT_MIN = (96, 64)  # the smallest tile (W, H) a diff tile's pass/FAIL is written on
 TILE_BG = (24, 24, 28)
 
 
@@ -49,10 +52,10 @@ class Column:
 
 @dataclass
 class Tile:
-    """One rendered tile and, where the oracle was computed, its metrics."""
+    """One rendered tile and, where the variant was checked against the oracle, check's result."""
 
     rgb: np.ndarray  # (H, W, 3) uint8
-    metrics: Metrics | None = None
+    result: "VariantResult | None" = None  # check's verdict (without images), on check's default gates
     seconds: float = 0.0
 
 
@@ -119,43 +122,45 @@ def check_grid_size(rows: int, columns: int, tile: tuple[int, int], limit: int) 
 def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column], specular: str | None,
                srgb: bool, need_oracle: bool, progress, given: "dict[str, np.ndarray] | None" = None) -> list[Tile]:
     """Every tile of one model's row; ``given`` holds GPU images of some variants already drawn
-    (a turntable's batch from ``Renderer.render_many``)."""
+    (a turntable's batch from ``Renderer.render_many``).
+
+    A variant with an oracle or diff column (or every variant, with ``need_oracle``: the page's
+    metrics) is judged as ``phongpack check`` judges it, on its default gates and raycast
+    visibility (:func:`phongpack.verify.check.check_variant`): its oracle tile is check's oracle,
+    its diff tile the error check's gates judge, after the allowances, and its verdict is check's.
+    """
     import time
 
     from . import peer
-    from ..reference.oracle import shade_visibility
-    from ..gl.idpass import gpu_visibility
+    from .check import check_variant
 
     gpu_images: dict[str, np.ndarray] = dict(given or {})
-    oracle_images: dict[str, np.ndarray] = {}
-    metrics: dict[str, Metrics] = {}
+    results: dict = {}
     render_seconds: dict[str, float] = {}
-    visibilities = {}  # by draw strategy: the ID pass draws as the variant's image was drawn
     tiles = []
     for column in columns:
         start = time.perf_counter()
         v = column.variant
-        if v is not None and v not in gpu_images and (column.kind in ("gpu", "diff") or need_oracle):
+        if v is not None and v not in results and (column.kind in ("oracle", "diff") or need_oracle):
+            results[v] = check_variant(renderer, loaded, frame, v, specular)
+            if v not in gpu_images:
+                gpu_images[v] = results[v].gpu
+                render_seconds[v] = time.perf_counter() - start
+        if v is not None and v not in gpu_images and column.kind == "gpu":
             gpu_images[v] = renderer.render_frame(loaded, frame, ProgramSpec(shading=v, specular=specular))
             render_seconds[v] = time.perf_counter() - start
-        if v is not None and v not in oracle_images and (column.kind in ("oracle", "diff") or need_oracle):
-            split = v != "gouraud"  # gouraud draws in one pass (Renderer.splits)
-            if split not in visibilities:
-                visibilities[split] = gpu_visibility(renderer, loaded, frame, split)
-            oracle_images[v] = shade_visibility(loaded, frame, visibilities[split], v, specular)
-        if v in gpu_images and v in oracle_images and v not in metrics:
-            metrics[v] = compare_images(gpu_images[v], oracle_images[v], 1e-3)
+        result = results.get(v)
         if column.kind == "gpu":
             rgb = to_rgba8(gpu_images[v], srgb=srgb)[..., :3]
         elif column.kind == "oracle":
-            rgb = to_rgba8(oracle_images[v], srgb=srgb)[..., :3]
+            rgb = to_rgba8(result.oracle, srgb=srgb)[..., :3]
         elif column.kind == "diff":
-            rgb = heatmap_rgb(gpu_images[v], oracle_images[v], SCALE_LOW, SCALE_TOP)
+            rgb = heatmap_rgb(result.gpu, result.oracle, DIFF_LOW, DIFF_TOP, error=result.gated)
         else:
             rgb = peer.render(loaded, frame, linear=not srgb)
         # A GPU tile's time is its render alone; other tiles take what their column cost.
         seconds = render_seconds.get(v, 0.0) if column.kind == "gpu" else time.perf_counter() - start
-        tiles.append(Tile(rgb=rgb, metrics=metrics.get(v), seconds=seconds))
+        tiles.append(Tile(rgb=rgb, result=None if result is None else result.without_images(), seconds=seconds))
         progress.update(1)
     return tiles
 
@@ -185,13 +190,22 @@ def compose(grid: Grid, tile: tuple[int, int], caption: list[str]):
     for r, name in enumerate(grid.rows):
         draw.text((6, LABEL_H + r * h + h // 2 - 8), name, fill=(235, 235, 235), font=label_font)
         for c, t in enumerate(grid.tiles[r]):
-            canvas.paste(Image.fromarray(t.rgb), (LABEL_W + c * w, LABEL_H + r * h))
+            x0, y0 = LABEL_W + c * w, LABEL_H + r * h
+            canvas.paste(Image.fromarray(t.rgb), (x0, y0))
+            if grid.columns[c].kind == "diff" and t.result is not None and w >= VERDICT_MIN[0] and h >= VERDICT_MIN[1]:
+                # check's verdict on the tile (not on tiles too small to hold it beside the picture)
+                passed = t.result.passed
+                text = "pass" if passed else "FAIL"
+                draw.rectangle([x0 + 2, y0 + 2, x0 + 40, y0 + 18], fill=(0, 0, 0))
+                draw.text((x0 + 5, y0 + 3), text, fill=(107, 220, 139) if passed else (255, 90, 90), font=small)
     y = LABEL_H + h * len(grid.rows) + 4
     x = 6
     if any(col.kind == "diff" for col in grid.columns):
-        draw_scale(canvas, 6, y + 2, min(260, width - 12), SCALE_LOW, SCALE_TOP, 1e-3)
-        draw.text((min(280, width - 200), y), "|GPU - oracle|, max channel, log scale;", fill=(200, 200, 200), font=small)
-        draw.text((min(280, width - 200), y + 12), "magenta: coverage differs", fill=(200, 200, 200), font=small)
+        draw_scale(canvas, 6, y + 2, min(260, width - 12), DIFF_LOW, DIFF_TOP, 1e-3)
+        draw.text((min(280, width - 200), y), "|GPU - oracle| after check's allowances, max channel, log scale;",
+                  fill=(200, 200, 200), font=small)
+        draw.text((min(280, width - 200), y + 12), "pass/FAIL: check's verdict; magenta: coverage differs",
+                  fill=(200, 200, 200), font=small)
         y += 30
     for line in caption:
         draw.text((x, y), line, fill=(200, 200, 200), font=small)
@@ -236,14 +250,25 @@ def rotated(scene: Scene, centre: np.ndarray, degrees: float) -> Scene:
 
 
 def write_html(path: Path, picture_name: str, grid: Grid, caption: list[str]) -> bytes:
-    """A self-contained page: the grid picture and a table of each tile's metrics."""
+    """A self-contained page: the grid picture and, per GPU tile, check's verdict on it (in words
+    too) with its metrics, and every tile's time."""
+    from .check import came_near, verdict_words
+
     rows = []
     for name, tiles in zip(grid.rows, grid.tiles):
         for column, tile in zip(grid.columns, tiles):
-            m = tile.metrics
-            metric_cells = (f"<td>{m.max_abs:.2e}</td><td>{m.mean_abs:.2e}</td><td>{'inf' if math.isinf(m.psnr) else f'{m.psnr:.1f}'}</td>"
-                            f"<td>{100 * m.over_tol_fraction:.3f}%</td><td>{m.coverage_mismatch}</td>"
-                            if m is not None and column.kind == "gpu" else "<td colspan=5>—</td>")
+            r = tile.result
+            if r is not None and column.kind == "gpu":
+                m = r.metrics
+                verdict = "pass" if r.passed else "FAIL"
+                words = verdict_words(r) if came_near(r) else ""
+                metric_cells = (f'<td class="{verdict.lower()}">{verdict}</td><td>{m.max_abs:.2e}</td>'
+                                f"<td>{r.gated_max_abs:.2e}</td><td>{r.max_abs_gate:.2e}</td><td>{m.mean_abs:.2e}</td>"
+                                f"<td>{'inf' if math.isinf(m.psnr) else f'{m.psnr:.1f}'}</td>"
+                                f"<td>{100 * m.over_tol_fraction:.3f}%</td><td>{m.coverage_mismatch}</td>"
+                                f'<td class="words">{html.escape(words)}</td>')
+            else:
+                metric_cells = "<td colspan=9>—</td>"
             rows.append(f"<tr><td>{html.escape(name)}</td><td>{html.escape(column.label)}</td>{metric_cells}"
                         f"<td>{1000 * tile.seconds:.1f}</td></tr>")
     body = "\n".join(rows)
@@ -251,13 +276,17 @@ def write_html(path: Path, picture_name: str, grid: Grid, caption: list[str]) ->
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>phongpack compare</title>
 <style>body{{font-family:sans-serif;background:#18181c;color:#ddd}}table{{border-collapse:collapse}}
-td,th{{border:1px solid #444;padding:2px 8px;text-align:right}}
+td,th{{border:1px solid #444;padding:2px 8px;text-align:right}}td.words{{text-align:left;font-size:12px;max-width:40em}}
+td.pass{{color:#6bdc8b}}td.fail{{color:#ff6b6b;font-weight:bold}}
 .grid{{overflow:auto;max-width:100%}}.grid img{{display:block;max-width:none}}</style></head>
 <body><h1>phongpack compare</h1>
 <!-- At its own size, scrolled rather than shrunk: the tiles' labels stay readable. -->
 <div class="grid"><img src="{html.escape(picture_name)}" alt="comparison grid"></div>{notes}
-<table><tr><th>model</th><th>column</th><th>max_abs</th><th>mean_abs</th><th>PSNR</th><th>over tol</th>
-<th>coverage mismatch</th><th>ms</th></tr>
+<p>Each variant judged as <code>phongpack check</code> judges it (its default gates, raycast visibility):
+<code>max_abs</code> is the plain largest error, <code>gated</code> the largest the max-abs gate judges after the
+allowances, <code>over tol</code> the share of pixels over tol after them.</p>
+<table><tr><th>model</th><th>column</th><th>check</th><th>max_abs</th><th>gated</th><th>max_abs&lt;</th>
+<th>mean_abs</th><th>PSNR</th><th>over tol</th><th>coverage mismatch</th><th>how</th><th>ms</th></tr>
 {body}
 </table></body></html>
 """.encode()

@@ -86,27 +86,31 @@ def worst_pixel(image: np.ndarray, reference: np.ndarray) -> tuple[int, int, flo
     no pixel differs. Coverage mismatches are counted apart, never the worst pixel."""
     both = (image[..., 3] > 0.5) & (reference[..., 3] > 0.5)
     err = np.abs(image[..., :3].astype(np.float64) - reference[..., :3].astype(np.float64)).max(axis=-1)
-    err = np.where(both, np.nan_to_num(err, nan=np.inf, posinf=np.inf), 0.0)
-    flat = int(np.argmax(err))
-    y, x = divmod(flat, err.shape[1])
-    return (x, y, float(err[y, x])) if err[y, x] > 0 else None
+    return worst_in(np.where(both, np.nan_to_num(err, nan=np.inf, posinf=np.inf), 0.0))
 
 
-def over_mask(image: np.ndarray, reference: np.ndarray, threshold: float) -> np.ndarray:
+def worst_in(error: np.ndarray) -> tuple[int, int, float] | None:
+    """(x, y, value) of the largest finite-or-inf value of an (H, W) error map that is not a
+    coverage mark (the first in row order on ties), None when every value is 0. In maps from
+    :func:`error_map` inf marks coverage; pass those through :func:`worst_pixel` instead."""
+    flat = int(np.argmax(error))
+    y, x = divmod(flat, error.shape[1])
+    return (x, y, float(error[y, x])) if error[y, x] > 0 else None
+
+
+def over_mask(image: np.ndarray, reference: np.ndarray, threshold: float, error: np.ndarray | None = None) -> np.ndarray:
     """(H, W) bool: pixels both cover with some channel off by more than ``threshold``
-    (the pixels :func:`compare` counts in ``over_tol_pixels``)."""
-    err = error_map(image, reference)
+    (the pixels :func:`compare` counts in ``over_tol_pixels``); ``error``: the (H, W) map to
+    judge instead of :func:`error_map`'s (inf where coverage differs)."""
+    err = error_map(image, reference) if error is None else error
     return np.isfinite(err) & (err > threshold)
 
 
-def heatmap_range(image: np.ndarray, reference: np.ndarray, tol: float,
-                  scale_max: float | None = None, error: np.ndarray | None = None) -> tuple[float, float]:
-    """(low, top) of the heatmap's log scale: tol/100 up to ``scale_max`` (default
-    max(10 tol, the largest finite error)). ``error``: the (H, W) :func:`error_map`, if known."""
-    err = error_map(image, reference) if error is None else error
-    finite = err[np.isfinite(err)]
-    top = scale_max or max(10 * tol, float(finite.max()) if finite.size else 0.0)
-    return tol / 100, top
+#: The one scale of every diff picture (check's diff.png and side_by_side.png, compare's tiles,
+#: the reports' heatmaps, the plugin's diff picture): max-channel |difference| on a log scale
+#: from DIFF_LOW (black) to DIFF_TOP (white), six decades, the same in every picture so that two
+#: pictures' colours mean the same error; each picture marks its own threshold on the bar.
+DIFF_LOW, DIFF_TOP = 1e-6, 1.0
 
 
 # The heatmap's colour ramp, black-blue-red-yellow-white, evenly spaced over [0, 1].
@@ -122,11 +126,12 @@ def _colormap(t: np.ndarray) -> np.ndarray:
     return (stops[i] * (1 - f) + stops[i + 1] * f).astype(np.uint8)
 
 
-def heatmap_rgb(image: np.ndarray, reference: np.ndarray, low: float, top: float,
+def heatmap_rgb(image: np.ndarray, reference: np.ndarray, low: float = DIFF_LOW, top: float = DIFF_TOP,
                 error: np.ndarray | None = None) -> np.ndarray:
-    """(H, W, 3) uint8: max-channel |difference| on a log scale from ``low`` to ``top``;
-    magenta = coverage mismatch, grey = background on both sides (black means no error).
-    ``error``: the (H, W) :func:`error_map`, if known."""
+    """(H, W, 3) uint8: max-channel |difference| on a log scale from ``low`` to ``top``
+    (default the fixed :data:`DIFF_LOW`..:data:`DIFF_TOP`); magenta = coverage mismatch, grey =
+    background on both sides (black means no error). ``error``: the (H, W) error to show
+    instead of :func:`error_map`'s (check's, after its allowances), inf where coverage differs."""
     err = error_map(image, reference) if error is None else error
     t = (np.log10(np.maximum(err, low)) - math.log10(low)) / max(math.log10(top) - math.log10(low), 1e-12)
     rgb = _colormap(np.where(np.isfinite(t), t, 0))
@@ -150,16 +155,13 @@ def draw_scale(canvas, x: int, y: int, width: int, low: float, top: float, tol: 
     draw.text((x + width - 40, y + 13), f"{top:.0e}", fill=(220, 220, 220))
 
 
-def diff_heatmap(image: np.ndarray, reference: np.ndarray, tol: float, scale_max: float | None = None,
-                 error: np.ndarray | None = None):
-    """A PIL image: :func:`heatmap_rgb` with a labelled colour bar below it.
-
-    The scale runs from tol/100 to ``scale_max`` (default: max(10 tol, the largest error)).
-    ``error``: the (H, W) :func:`error_map`, if known.
+def diff_heatmap(image: np.ndarray, reference: np.ndarray, tol: float, error: np.ndarray | None = None):
+    """A PIL image: :func:`heatmap_rgb` on the fixed scale with a labelled colour bar below it,
+    ``tol`` marked. ``error``: the (H, W) error to show, if not :func:`error_map`'s.
     """
     from PIL import Image
 
-    low, top = heatmap_range(image, reference, tol, scale_max, error)
+    low, top = DIFF_LOW, DIFF_TOP
     rgb = heatmap_rgb(image, reference, low, top, error)
     h, w = rgb.shape[:2]
     canvas = Image.new("RGB", (max(w, 240), h + 34), (20, 20, 20))

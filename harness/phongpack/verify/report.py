@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..imageio import encode
-from .metrics import RAMP_STOPS, heatmap_range, heatmap_rgb, over_mask, png_bytes, worst_pixel
+from .metrics import DIFF_LOW, DIFF_TOP, RAMP_STOPS, heatmap_rgb, over_mask, png_bytes, worst_in, worst_pixel
 
 MIN_LONG_SIDE = 384  # px: the least long side a picture is shown at
 OVER_RGB = (0, 255, 255)  # the over-threshold overlay: cyan is on neither the heatmap ramp nor its marks
@@ -63,6 +63,9 @@ class Entry:
     # get (name -> bytes, kept in the report under img/) and where they go; None: nothing to approve.
     candidate: dict[str, bytes] | None = None
     approve: dict | None = None  # {"baselines": folder, "was": sha256 of the .npz at run time or None}
+    # (H, W) the error the gates judge, shown instead of |image - baseline| (check's, after its
+    # allowances; inf where coverage differs); None: the plain difference.
+    error: np.ndarray | None = None
 
 
 def percent(share: float) -> str:
@@ -95,6 +98,13 @@ def _over_png(mask: np.ndarray) -> bytes:
     return png_bytes(Image.fromarray(rgba, mode="RGBA"))
 
 
+def _worst(entry: Entry) -> tuple[int, int, float] | None:
+    """The ringed pixel: the largest error the entry shows (its ``error`` map's, if it has one)."""
+    if entry.error is None:
+        return worst_pixel(entry.image, entry.baseline)
+    return worst_in(np.where(np.isfinite(entry.error), entry.error, 0.0))
+
+
 def entry_files(entry: Entry, tol: float) -> dict[str, bytes]:
     """The image files of one entry (relative path -> bytes); ``tol``: the threshold when the
     entry has none of its own."""
@@ -107,9 +117,9 @@ def entry_files(entry: Entry, tol: float) -> dict[str, bytes]:
             files[f"img/{entry.name}.{kind}.srgb.png"] = encode(array, ".png", srgb=True)
     if _comparable(entry):
         thr = threshold_of(entry, tol)
-        low, top = heatmap_range(entry.image, entry.baseline, thr)
-        files[f"img/{entry.name}.diff.png"] = png_bytes(Image.fromarray(heatmap_rgb(entry.image, entry.baseline, low, top)))
-        mask = over_mask(entry.image, entry.baseline, thr)
+        files[f"img/{entry.name}.diff.png"] = png_bytes(Image.fromarray(
+            heatmap_rgb(entry.image, entry.baseline, error=entry.error)))
+        mask = over_mask(entry.image, entry.baseline, thr, entry.error)
         if mask.any():
             files[f"img/{entry.name}.over.png"] = _over_png(mask)
     return files
@@ -232,8 +242,8 @@ def _row(entry: Entry, tol: float) -> str:
     new, old = entry.image, entry.baseline
     worst, has_over, over_pixels = None, False, None
     if _comparable(entry):
-        worst = worst_pixel(new, old)
-        mask = over_mask(new, old, thr)
+        worst = _worst(entry)
+        mask = over_mask(new, old, thr, entry.error)
         has_over, over_pixels = bool(mask.any()), int(mask.sum())
     if old is not None and new is not None:
         k = display_scale(*old.shape[:2])
@@ -254,7 +264,7 @@ def _row(entry: Entry, tol: float) -> str:
     if _comparable(entry):
         h, w = new.shape[:2]
         k = display_scale(h, w)
-        low, top = heatmap_range(new, old, thr)
+        low, top = DIFF_LOW, DIFF_TOP
         diff_cell = (f'<div class="pic" data-kind="diff" data-scale="{k}"><img class="diff" src="img/{_esc(entry.name)}.diff.png" '
                      f'width="{w * k}" height="{h * k}" alt="diff">{_marks(entry, worst, has_over, k)}</div>'
                      f'{_legend(entry, low, top, thr, max(w * k, 240))}')
@@ -384,7 +394,7 @@ class ReportWriter:
         for rel, data in own.items():
             self.staged.add(rel, data)
         row = _row(entry, self.tol)
-        self.kept.append((replace(entry, baseline=None, image=None), row, list(own)))
+        self.kept.append((replace(entry, baseline=None, image=None, error=None), row, list(own)))
 
     def finish(self, title: str = "phongpack regression report", context: dict | None = None,
                reference: str = "baseline", shard: str | None = None) -> Path:
