@@ -5,6 +5,7 @@ work, a three-pixel failure can be found, and the counts match the run."""
 from __future__ import annotations
 
 import io
+import json
 import re
 import shutil
 from dataclasses import asdict
@@ -101,7 +102,7 @@ def test_files_and_each_cases_own_threshold(tmp_path):
     write_report(tmp_path, entries)
     img = tmp_path / "img"
     assert sorted(p.name for p in img.iterdir()) == sorted(
-        [f"{n}.{k}.png" for n in ("tiny", "loose") for k in ("baseline", "new", "baseline.srgb", "new.srgb", "diff")]
+        [f"{n}.{k}.png" for n in ("tiny", "loose") for k in ("baseline", "new", "baseline.srgb", "new.srgb", "diff", "amplified")]
         + ["tiny.over.png", "nobase.new.png", "nobase.new.srgb.png"])
     over = png(img / "tiny.over.png")
     assert np.array_equal(over[..., 3] > 0, changed_mask())
@@ -131,6 +132,31 @@ def test_shares_are_percent_everywhere(tmp_path):
     assert f"{share:.3g}" not in page
 
 
+def test_a_row_prints_what_its_gates_judged_and_names_them(tmp_path):
+    """A case compared within a position deviation passes on the values within it: the row and
+    the report show those (the plain difference of a shifted edge, far over max_abs, only as
+    "in place"), and a passing row names the gates it passed."""
+    base = np.zeros((H, W, 4), np.float32)
+    base[..., 3] = 1
+    base[:, 20:, :3] = 0.8  # a vertical edge
+    new = np.roll(base, 1, axis=1)  # moved one pixel right, as another rasteriser may put it
+    new[:, 0] = base[:, 0]
+    tol = bl.Tolerances(position_deviation=1)
+    e = entry("shifted", base, new, tol)
+    assert e.passed and e.metrics["max_abs"] == pytest.approx(0.8)
+    case = type("Case", (), {"tolerances": tol})()  # format_rows reads only a case's tolerances
+    rows = format_rows([e], [bl.Outcome(passed=True, reasons=[], metrics=e.metrics)], [case])
+    row = rows.splitlines()[1].split()
+    assert row[:5] == ["shifted", "pass", "0.00e+00", "0.00e+00", "0%"]
+    assert "gates: max_abs 0.002, mean_abs 0.0002, 0.1% over 0.001, coverage 0 px, within 1 px" in rows
+    page = write_report(tmp_path, [e]).read_text()
+    gated = re.search(r'<tr class="(\w*)" data-metric="max_abs"><td>([^<]*)</td><td class="v">([^<]*)<', page)
+    assert gated.groups() == ("", "max |diff| within 1 px", "0")
+    plain = re.search(r'data-metric="plain_max_abs"><td>([^<]*)</td><td class="v">([^<]*)<', page)
+    assert plain.groups() == ("max |diff|, in place", "0.8")
+    assert "gates: max_abs 0.002" in page and 'class="bad"' not in page
+
+
 # --- in a browser --------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -149,12 +175,25 @@ def browser():
             b.close()
 
 
-def open_report(browser, index: Path):
-    page = browser.new_page(viewport={"width": 2400, "height": 1600})
+WINDOW = 1280  # px: the report fits a window this wide (a laptop's), with no sideways scrolling
+
+
+def open_report(browser, index: Path, width: int = WINDOW):
+    page = browser.new_page(viewport={"width": width, "height": 900})
     page.goto(index.as_uri())
     images = page.eval_on_selector_all("img", "els => els.map(e => [e.complete, e.naturalWidth, e.src])")
     assert images and all(done and width > 0 for done, width, _ in images), images
     return page
+
+
+def assert_fits(page, width: int = WINDOW) -> None:
+    """Nothing on the page reaches past the window's right edge: the page does not scroll sideways,
+    and every visible picture and cell lies within it."""
+    assert page.evaluate("() => document.documentElement.scrollWidth") <= width
+    right = page.eval_on_selector_all(
+        "tr[data-case] > td, tr[data-case] img:not(.new):not(.over)",
+        "els => els.filter(e => e.offsetParent !== null).map(e => e.getBoundingClientRect().right)")
+    assert right and max(right) <= width, max(right)
 
 
 def samples(page, locator, k: int) -> np.ndarray:
@@ -181,6 +220,7 @@ def test_a_three_pixel_failure_is_findable(browser, tmp_path):
                entry("nobase", None, new)]
     page = open_report(browser, write_report(tmp_path, entries))
     try:
+        assert_fits(page)
         assert page.inner_text("#passed") == "2" and page.inner_text("#failed") == "2"
         rows = page.eval_on_selector_all("tr[data-case]", "els => els.map(e => [e.dataset.case, e.className])")
         assert rows == [["nobase", "fail"], ["tiny", "fail"], ["loose", "pass"], ["same", "pass"]]
@@ -259,6 +299,7 @@ def test_regress_report_in_a_browser(project, capsys, browser, renderer):
     table = [line for line in out.splitlines() if re.match(r"\S+\s+(pass|FAIL)\s", line)]
     page = open_report(browser, report / "index.html")
     try:
+        assert_fits(page)
         assert (page.inner_text("#passed"), page.inner_text("#failed")) == (str(passed), str(failed)) == ("1", "2")
         rows = page.eval_on_selector_all("tr[data-case]", "els => els.map(e => [e.dataset.case, e.className])")
         assert len(rows) == len(table) == 3
@@ -324,3 +365,39 @@ def test_every_diff_picture_has_one_fixed_scale():
     patch[..., 3] = 1
     assert tuple(heatmap_rgb(patch + [DIFF_LOW, 0, 0, 0], patch)[0, 0]) == (0, 0, 0)
     assert tuple(heatmap_rgb(patch + [DIFF_TOP, 0, 0, 0], patch)[0, 0]) == (255, 255, 255)
+
+
+def test_an_encoded_case_is_not_encoded_again_by_the_preview(tmp_path, capsys, renderer):
+    """A case whose program encodes sRGB (the scene's [output] encoding = "srgb") shows its images
+    as written under the sRGB preview too (encoding them again would show them washed out); a
+    linear case beside it keeps its sRGB twins."""
+    (tmp_path / "srgb.toml").write_text('[output]\nencoding = "srgb"\n')
+    (tmp_path / "cases.toml").write_text(f'''[defaults]
+size = "40x32"
+
+[[cases]]
+name = "encoded"
+model = "{MODELS / 'torus.obj'}"
+shading = "phong"
+scene = "srgb.toml"
+
+[[cases]]
+name = "linear"
+model = "{MODELS / 'torus.obj'}"
+shading = "phong"
+''')
+    cases = ["regress", str(tmp_path / "cases.toml")]
+    assert main(cases + ["--update=missing"]) == 0
+    report = tmp_path / "report"
+    (tmp_path / "baselines" / "encoded.npz").unlink()  # a missing case: its row shows the new image
+    assert main(cases + ["--report", str(report)]) == 1
+    capsys.readouterr()
+    names = {p.name for p in (report / "img").iterdir()}
+    assert "encoded.new.png" in names and "encoded.new.srgb.png" not in names
+    assert {"linear.new.srgb.png", "linear.baseline.srgb.png"} <= names
+    page = (report / "index.html").read_text()
+    assert 'src="img/encoded.new.png" data-linear="img/encoded.new.png" data-srgb="img/encoded.new.png"' in page
+    assert 'data-srgb="img/linear.new.srgb.png"' in page
+    assert "the program's output stage encodes sRGB" in page
+    doc = json.loads((report / "report.json").read_text())
+    assert {e["name"]: e["encoded"] for e in doc["entries"]} == {"encoded": True, "linear": False}

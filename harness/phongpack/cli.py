@@ -362,6 +362,7 @@ def program_spec(args: argparse.Namespace, shading: str | None):
 
 def cmd_render(args: argparse.Namespace) -> int:
     """``phongpack render``: one variant of one model to one image file."""
+    from .gl.drawing import encodes_srgb
     from .gl.notes import drawing_notes
     from .imageio import check_output, write_image
 
@@ -371,7 +372,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     with make_renderer(args) as renderer:
         loaded, frame = renderer.resolve(loaded, scene)
         image, drawing = renderer.draw_frame(loaded, frame, spec)
-        if args.srgb and _encodes_srgb(spec, drawing):
+        if args.srgb and encodes_srgb(spec, drawing):
             raise PhongpackError("--srgb: the program encodes sRGB already (its output stage: "
                                  + ("the export's --encoding srgb" if spec.from_files else "the scene's [output] "
                                     'encoding = "srgb"') + "); drop --srgb")
@@ -556,15 +557,6 @@ def _check_cases(args: argparse.Namespace) -> int:
                                    shard=None if shard is None else str(shard))
             print(f"report: {page}")
     return 0 if passed == len(outcomes) else 1
-
-
-def _encodes_srgb(spec, drawing) -> bool:
-    """Whether the image a draw made is sRGB-encoded already: an export's recorded encoding, or
-    for the pack's variants the output stage the scene turned on (the environment variants have
-    none); files of unknown making are taken as linear."""
-    if spec.from_files:
-        return spec.compiled.get("encoding") == "srgb"
-    return any(w.output and w.encoding == "srgb" for w in drawing.wanted)
 
 
 def cmd_compare(args: argparse.Namespace) -> int:

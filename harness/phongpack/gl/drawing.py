@@ -68,6 +68,15 @@ class Drawing:
         return info.label if info else "program"
 
 
+def encodes_srgb(spec, drawing: Drawing) -> bool:
+    """Whether the image ``drawing`` made with ``spec`` (a ProgramSpec) is sRGB-encoded already:
+    an export's recorded encoding, or for the pack's variants the output stage the scene turned
+    on (the environment variants have none); files of unknown making are taken as linear."""
+    if spec.from_files:
+        return spec.compiled.get("encoding") == "srgb"
+    return any(w.output and w.encoding == "srgb" for w in drawing.wanted)
+
+
 def facts(drawing: Drawing) -> dict:
     """What made an image, for a baseline's metadata: GL renderer and version, the program's
     label and source hash (for the several programs of a model's primitives the hash covers all

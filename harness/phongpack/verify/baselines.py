@@ -178,6 +178,28 @@ def mean_flip(image: np.ndarray, reference: np.ndarray) -> float:
     return float(mean)
 
 
+def gates_text(tol: Tolerances) -> str:
+    """The gates a comparison applies, in one line, as a row shows them: "gates: max_abs 0.002,
+    mean_abs 0.0002, 0.1% over 0.001, coverage 0 px" (", within 1 px", ", mean FLIP 0.05" when set)."""
+    parts = [f"max_abs {tol.max_abs:g}", f"mean_abs {tol.mean_abs:g}",
+             f"{100 * tol.max_over_fraction:g}% over {tol.threshold:g}", f"coverage {tol.max_coverage_mismatch} px"]
+    if tol.position_deviation:
+        parts.append(f"within {tol.position_deviation} px")
+    if tol.flip is not None:
+        parts.append(f"mean FLIP {tol.flip:g}")
+    return "gates: " + ", ".join(parts)
+
+
+def judged(metrics: dict) -> dict:
+    """The values the gates judged: with a position deviation, the ones within it (``max_abs``,
+    ``mean_abs``, ``over_fraction``, ``coverage_mismatch``), else the metrics themselves."""
+    if not metrics.get("position_deviation"):
+        return metrics
+    return {**metrics, **{k: metrics[f"{k}_within_deviation"] for k in ("max_abs", "mean_abs", "over_fraction",
+                                                                       "coverage_mismatch")
+                          if f"{k}_within_deviation" in metrics}}
+
+
 def evaluate(image: np.ndarray, baseline: np.ndarray, tol: Tolerances) -> Outcome:
     """Gate ``image`` against ``baseline`` (both (H, W, 4)). With ``tol.position_deviation`` N > 0
     the gates judge each pixel's excess outside the other image's range within N pixels

@@ -28,7 +28,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from ..errors import PhongpackError, opt
-from ..gl.drawing import Drawing
+from ..gl.drawing import Drawing, encodes_srgb
 from ..gl.renderer import Renderer
 from ..model.frame import Frame
 from ..model.meshes import LoadedMesh
@@ -660,6 +660,7 @@ class CheckReport:
                                      "excused": m.excused, "gated_max_abs": r.gated_max_abs,
                                      "over_max_abs_pixels": r.over_max_abs_pixels},
                             baseline=oracle, image=gpu, error=r.gated, model=self.model, program=r.variant,
+                            encoded=r.drawing is not None and encodes_srgb(ProgramSpec(shading=r.variant), r.drawing),
                             size=(gpu.shape[1], gpu.shape[0]), tolerances={"max_abs": r.max_abs_gate},
                             threshold=m.tol))
 

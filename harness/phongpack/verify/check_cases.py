@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Iterator
 
 from ..errors import PhongpackError, in_context
-from ..gl.drawing import facts as drawing_facts
+from ..gl.drawing import encodes_srgb, facts as drawing_facts
 from ..gl.notes import drawing_notes
 from ..model.frame import load_warnings
 from ..model.variants import VARIANTS
@@ -62,6 +62,7 @@ class CaseResult:
         return Entry(name=self.case.name, passed=o.passed, reasons=o.reasons, metrics=o.metrics,
                      notes=list(self.facts.get("notes", [])), baseline=self.result.oracle, image=gpu,
                      error=self.result.gated,
+                     encoded=self.result.drawing is not None and encodes_srgb(self.case.program, self.result.drawing),
                      model=self.case.model.name, program=self.case.program.label, lights=self.lights,
                      size=self.size,
                      tolerances={**self.gates, "max_abs": self.result.max_abs_gate}, threshold=self.result.metrics.tol)

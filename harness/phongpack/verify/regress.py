@@ -22,7 +22,7 @@ import numpy as np
 from . import baselines as bl
 from .cases import Case, cases_api, load_baseline_settings, load_cases, resolve_case
 from ..errors import PhongpackError, in_context, interrupted, opt, spell
-from ..gl.drawing import facts as drawing_facts
+from ..gl.drawing import encodes_srgb, facts as drawing_facts
 from ..gl.notes import drawing_notes
 from ..gl.shaders import unread_warning
 from ..gl.renderer import RendererOptions
@@ -61,7 +61,8 @@ def render_case(renderer, case: Case) -> tuple[np.ndarray, dict]:
     # The hash covers exactly the sources of the program that drew the image.
     facts = {**drawing_facts(drawing), "warnings": load_warnings(loaded, frame), "glsl_dir": str(renderer.glsl_dir),
              "lights": lights, "notes": drawing_notes(drawing),
-             "files": sorted({str(f) for info in drawing.infos if info is not None for f in info.files})}
+             "files": sorted({str(f) for info in drawing.infos if info is not None for f in info.files}),
+             "encoded": encodes_srgb(case.program, drawing)}
     return image, facts
 
 
@@ -249,7 +250,7 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
                           notes=outcome.notes, baseline=outcome.baseline, image=image,
                           model=case.model.name, program=case.program.label, lights=facts.get("lights"),
                           size=(image.shape[1], image.shape[0]), tolerances=asdict(case.tolerances),
-                          threshold=case.tolerances.threshold)
+                          threshold=case.tolerances.threshold, encoded=facts.get("encoded", False))
             if pictures is not None:
                 if not outcome.passed:  # what `report approve` writes: the files an --update would
                     entry = replace(entry, candidate=store.own.files(case.name, image, meta_for(case, facts)),
@@ -271,7 +272,7 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
             print(f"phongpack regress: warning: {warning}", file=sys.stderr)
         for note in dict.fromkeys(n for facts in all_facts for n in facts.get("notes", [])):
             print(f"note: {note}")
-        print(format_rows(entries, outcomes))
+        print(format_rows(entries, outcomes, cases))
         passed = sum(o.passed for o in outcomes)
         print(f"{passed} passed, {len(outcomes) - passed} failed")
         # A shard sees only its cases: a file it did not read may be read by another shard's.
@@ -324,14 +325,19 @@ def _context(options: RegressOptions, folder: Path, cases: list[Case], facts: li
     return context
 
 
-def format_rows(entries: list[Entry], outcomes: list[bl.Outcome]) -> str:
-    """One row per case; the share of pixels over the threshold as a percentage, as the report shows it."""
+def format_rows(entries: list[Entry], outcomes: list[bl.Outcome], cases: "list[Case] | None" = None) -> str:
+    """One row per case: the values its gates judged (with a position deviation, those within
+    it), the share of pixels over the threshold as a percentage, as the report shows it, and why:
+    the reasons and notes, or for a case that passed, the gates it passed (``cases``: each
+    entry's case, whose tolerances those are)."""
     width = max([len(e.name) for e in entries] + [4])
     lines = [f"{'case':<{width}}  result  {'max_abs':>9} {'mean_abs':>9} {'over':>8}  why"]
-    for e, o in zip(entries, outcomes):
-        m = o.metrics
+    for i, (e, o) in enumerate(zip(entries, outcomes)):
+        m = bl.judged(o.metrics)
         nums = (f"{m['max_abs']:>9.2e} {m['mean_abs']:>9.2e} {percent(m['over_fraction']):>8}" if m
                 else f"{'-':>9} {'-':>9} {'-':>8}")
-        why = "; ".join(o.reasons + e.notes)
-        lines.append(f"{e.name:<{width}}  {'pass' if o.passed else 'FAIL':<6}  {nums}  {why}")
+        why = o.reasons + e.notes
+        if o.passed and cases is not None:
+            why = [bl.gates_text(cases[i].tolerances)] + why
+        lines.append(f"{e.name:<{width}}  {'pass' if o.passed else 'FAIL':<6}  {nums}  {'; '.join(why)}")
     return "\n".join(lines)

@@ -4,14 +4,17 @@ The report is a self-contained folder (``index.html`` and ``img/``) that opens f
 no network and no server. For each case: the baseline, the new image and the diff heatmap, each
 scaled up by a whole factor without smoothing (at least :data:`MIN_LONG_SIDE` px on the long
 side) so single pixels can be seen; a ring over the worst pixel (largest |difference| among the
-pixels both images cover) on all three; hovering over or clicking the baseline swaps in the new
-image. Two page-wide toggles: the pixels over the case's threshold painted over the pictures,
+pixels both images cover) on all three, and an amplified difference (|new - baseline| per channel
+times :data:`AMPLIFY`); hovering over or clicking the baseline swaps in the new image. A case's
+pictures, metrics and reasons wrap onto as many lines as the window needs: the page fits 1280 px
+(a picture wider than the window scrolls in its own box). Two page-wide toggles: the pixels over the case's threshold painted over the pictures,
 and an sRGB-encoded preview of the images (metrics are always of the linear values). Shares
 are percentages everywhere on the page (and in ``regress``'s table, through :func:`percent`).
 
 Files per case in ``img/``: ``<name>.{baseline,new}.png`` (linear, clamped, 8-bit),
 ``<name>.{baseline,new}.srgb.png`` (sRGB-encoded), ``<name>.diff.png`` (the heatmap, one
-pixel per image pixel) and, when some pixel is over the threshold, ``<name>.over.png`` (those
+pixel per image pixel, on the fixed scale of :data:`~phongpack.verify.metrics.DIFF_LOW`..
+:data:`~phongpack.verify.metrics.DIFF_TOP`), ``<name>.amplified.png`` and, when some pixel is over the threshold, ``<name>.over.png`` (those
 pixels opaque :data:`OVER_RGB`, the rest transparent).
 
 ``report.json`` (:data:`REPORT_JSON`) is the machine-readable twin of the page: the title, the
@@ -33,9 +36,11 @@ from pathlib import Path
 import numpy as np
 
 from ..imageio import encode
+from .baselines import Tolerances, gates_text, judged
 from .metrics import DIFF_LOW, DIFF_TOP, RAMP_STOPS, heatmap_rgb, over_mask, png_bytes, worst_in, worst_pixel
 
 MIN_LONG_SIDE = 384  # px: the least long side a picture is shown at
+AMPLIFY = 100  # the amplified difference: |new - baseline| per channel times this, clamped to 1
 OVER_RGB = (0, 255, 255)  # the over-threshold overlay: cyan is on neither the heatmap ramp nor its marks
 REPORT_JSON = "report.json"  # the machine-readable twin of index.html
 REPORT_FORMAT = "phongpack report"  # report.json's "format": what marks a folder as a phongpack report
@@ -66,6 +71,7 @@ class Entry:
     # (H, W) the error the gates judge, shown instead of |image - baseline| (check's, after its
     # allowances; inf where coverage differs); None: the plain difference.
     error: np.ndarray | None = None
+    encoded: bool = False  # the images are sRGB-encoded already (the program's output stage): no preview encodes them again
 
 
 def percent(share: float) -> str:
@@ -105,6 +111,19 @@ def _worst(entry: Entry) -> tuple[int, int, float] | None:
     return worst_in(np.where(np.isfinite(entry.error), entry.error, 0.0))
 
 
+def amplified_rgb(image: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8: |image - reference| per channel times :data:`AMPLIFY`, clamped (a colour
+    shift keeps its hue: a red channel off shows red); magenta where coverage differs, grey where
+    neither image covers, as on the heatmap."""
+    a_cov, b_cov = image[..., 3] > 0.5, reference[..., 3] > 0.5
+    diff = np.abs(image[..., :3].astype(np.float64) - reference[..., :3].astype(np.float64))
+    diff = np.nan_to_num(diff, nan=1.0, posinf=1.0)
+    rgb = np.round(np.clip(diff * AMPLIFY, 0, 1) * 255).astype(np.uint8)
+    rgb[a_cov ^ b_cov] = (255, 0, 255)
+    rgb[~a_cov & ~b_cov] = (48, 48, 48)
+    return rgb
+
+
 def entry_files(entry: Entry, tol: float) -> dict[str, bytes]:
     """The image files of one entry (relative path -> bytes); ``tol``: the threshold when the
     entry has none of its own."""
@@ -114,23 +133,36 @@ def entry_files(entry: Entry, tol: float) -> dict[str, bytes]:
     for kind, array in (("new", entry.image), ("baseline", entry.baseline)):
         if array is not None:
             files[f"img/{entry.name}.{kind}.png"] = encode(array, ".png")
-            files[f"img/{entry.name}.{kind}.srgb.png"] = encode(array, ".png", srgb=True)
+            if not entry.encoded:  # an encoded image is its own sRGB preview
+                files[f"img/{entry.name}.{kind}.srgb.png"] = encode(array, ".png", srgb=True)
     if _comparable(entry):
         thr = threshold_of(entry, tol)
         files[f"img/{entry.name}.diff.png"] = png_bytes(Image.fromarray(
             heatmap_rgb(entry.image, entry.baseline, error=entry.error)))
+        files[f"img/{entry.name}.amplified.png"] = png_bytes(Image.fromarray(amplified_rgb(entry.image, entry.baseline)))
         mask = over_mask(entry.image, entry.baseline, thr, entry.error)
         if mask.any():
             files[f"img/{entry.name}.over.png"] = _over_png(mask)
     return files
 
 
-_STYLE = """body{font-family:sans-serif;background:#18181c;color:#ddd;margin:1.5em}
-table{border-collapse:collapse}td,th{border:1px solid #444;padding:4px 8px;vertical-align:top}
+# Each case is a table row laid out as a wrapping box: its name, verdict and reasons (with the
+# approve command) on the first line, then the pictures and the metrics, flowing onto as many
+# lines as the window needs, so the page fits 1280 px; a picture cell scrolls on its own when the
+# picture alone is wider than the window.
+_STYLE = """body{font-family:sans-serif;background:#18181c;color:#ddd;margin:1em}
+table.cases,table.cases>tbody{display:block}table.cases>tbody>tr.head{display:none}
+table.cases>tbody>tr[data-case]{display:flex;flex-wrap:wrap;align-items:flex-start;gap:10px 14px;
+border:1px solid #444;margin:0 0 12px;padding:8px}
+table.cases>tbody>tr[data-case]>td{display:block;padding:0;max-width:100%;box-sizing:border-box}
+td.name{flex:0 0 16em;order:0}td.status{flex:0 0 3.5em;font-size:1.2em;order:1}
+td.why{flex:1 1 calc(100% - 24em);min-width:16em;overflow-wrap:anywhere;order:2}
+td.picture{overflow-x:auto;order:3}td.metrics{flex:0 1 auto;order:4}
+.cap{display:block;font-size:12px;color:#aaa;margin-bottom:3px;line-height:1.3}.ref::before{content:var(--ref)}
 tr.fail td.status{color:#ff6b6b;font-weight:bold}tr.pass td.status{color:#6bdc8b}
 #toggles label{margin-right:1.5em;cursor:pointer}
 .pic{position:relative;display:inline-block;line-height:0}
-.pic img{display:block;image-rendering:pixelated;image-rendering:crisp-edges}
+.pic img{display:block;image-rendering:pixelated;image-rendering:crisp-edges;max-width:none}
 .pic img.over{position:absolute;left:0;top:0;display:none;pointer-events:none}
 body.show-over .pic img.over{display:block}
 .swap{cursor:pointer}.swap>img.new{display:none}
@@ -141,8 +173,10 @@ box-shadow:0 0 0 1px #000,inset 0 0 0 1px #000;pointer-events:none;box-sizing:bo
 .legend .tick{position:absolute;top:-3px;width:2px;height:16px;background:#0f0}
 .legend-labels{display:flex;justify-content:space-between;font-size:11px;color:#aaa;margin-top:3px}
 .none{display:inline-block;padding:2em;border:1px dashed #666;color:#999}small{color:#aaa}
-table.m td,table.m th{border:none;padding:1px 6px;font-size:12px;text-align:left}
+code{overflow-wrap:anywhere}
+table.m{border-collapse:collapse}table.m td,table.m th{border:none;padding:1px 6px;font-size:12px;text-align:left}
 table.m td.v{text-align:right;font-family:monospace}table.m tr.bad td{color:#ff6b6b}"""
+
 
 # The toggles act on the whole page; their state is re-applied on load (browsers keep a
 # checkbox's state across reloads).
@@ -168,7 +202,7 @@ def _picture(entry: Entry, kind: str, array: np.ndarray | None, cls: str = "") -
     h, w = array.shape[:2]
     k = display_scale(h, w)
     linear = f"img/{entry.name}.{kind}.png"
-    srgb = f"img/{entry.name}.{kind}.srgb.png"
+    srgb = linear if entry.encoded else f"img/{entry.name}.{kind}.srgb.png"
     return (f'<img class="main {cls}" src="{_esc(linear)}" data-linear="{_esc(linear)}" data-srgb="{_esc(srgb)}" '
             f'width="{w * k}" height="{h * k}" alt="{_esc(kind)}">')
 
@@ -213,10 +247,19 @@ def _fmt(key: str, value) -> str:
 
 
 def _metrics_table(entry: Entry, thr: float, over_pixels: int | None) -> str:
-    """Metric | value | limit, one unit per quantity; the threshold itself on its own line."""
-    tol, m = entry.tolerances, entry.metrics
+    """Metric | value | limit, one unit per quantity; the threshold itself on its own line. With a
+    position deviation the gated rows hold the values within it (what the gates judged), the
+    plain ones follow under their own names."""
+    tol, plain = entry.tolerances, entry.metrics
+    deviation = plain.get("position_deviation")
+    m = judged(plain)
     rows = ['<tr><th>metric</th><th>value</th><th>limit</th></tr>']
-    known = {k for k, _, _ in _METRICS}
+    known = {k for k, _, _ in _METRICS} | {"position_deviation"} | {f"{k}_within_deviation" for k, _, _ in _METRICS}
+    if deviation:
+        rows.append(f'<tr data-metric="position_deviation"><td>compared within (px)</td><td class="v"></td>'
+                    f'<td class="v">{_esc(deviation)}</td></tr>')
+        if over_pixels is not None:
+            over_pixels = None  # the overlay's count is of the plain difference, not the gated share
     for key, label, gate in _METRICS:
         if key not in m and (gate is None or gate not in tol or (key == "flip" and tol.get(gate) is None)):
             continue
@@ -226,8 +269,15 @@ def _metrics_table(entry: Entry, thr: float, over_pixels: int | None) -> str:
             shown += f" ({over_pixels} px)"
         limit = _fmt(gate, tol[gate]) if gate in tol else ""
         bad = value is not None and gate in tol and tol[gate] is not None and value > tol[gate]
+        if deviation and gate is not None and f"{key}_within_deviation" in plain:
+            label = f"{label} within {deviation} px"
         rows.append(f'<tr class="{"bad" if bad else ""}" data-metric="{_esc(key)}"><td>{_esc(label)}</td>'
                     f'<td class="v">{_esc(shown)}</td><td class="v">{_esc(limit)}</td></tr>')
+    if deviation:  # the plain differences, for reference: not what the gates judged
+        for key, label, _ in _METRICS:
+            if f"{key}_within_deviation" in plain:
+                rows.append(f'<tr data-metric="plain_{_esc(key)}"><td>{_esc(label)}, in place</td>'
+                            f'<td class="v">{_esc(_fmt(key, plain[key]))}</td><td></td></tr>')
     for key, value in m.items():
         if key not in known:
             rows.append(f'<tr data-metric="{_esc(key)}"><td>{_esc(key)}</td><td class="v">{_esc(_fmt(key, value))}</td><td></td></tr>')
@@ -261,31 +311,46 @@ def _row(entry: Entry, tol: float) -> str:
         new_cell = f'<div class="pic" data-kind="new" data-scale="{k}">{_picture(entry, "new", new)}{marks}</div>'
     else:
         new_cell = '<span class="none">no new image</span>'
+    what = "the error the gates judge, after the allowances" if entry.error is not None else "|new − reference|"
     if _comparable(entry):
         h, w = new.shape[:2]
         k = display_scale(h, w)
         low, top = DIFF_LOW, DIFF_TOP
-        diff_cell = (f'<div class="pic" data-kind="diff" data-scale="{k}"><img class="diff" src="img/{_esc(entry.name)}.diff.png" '
+        diff_cell = (f'<span class="cap">heatmap: {_esc(what)}, log scale</span>'
+                     f'<div class="pic" data-kind="diff" data-scale="{k}"><img class="diff" src="img/{_esc(entry.name)}.diff.png" '
                      f'width="{w * k}" height="{h * k}" alt="diff">{_marks(entry, worst, has_over, k)}</div>'
                      f'{_legend(entry, low, top, thr, max(w * k, 240))}')
+        amp_cell = (f'<span class="cap">|new − <span class="ref"></span>| × {AMPLIFY} per channel</span>'
+                    f'<div class="pic" data-kind="amplified" data-scale="{k}"><img class="amplified" '
+                    f'src="img/{_esc(entry.name)}.amplified.png" width="{w * k}" height="{h * k}" alt="amplified difference">'
+                    f'{_marks(entry, worst, False, k)}</div>')
     else:
         diff_cell = '<span class="none">no diff</span>'
+        amp_cell = ""
     size = entry.size or (None if new is None else (new.shape[1], new.shape[0]))
     facts = [("model", entry.model), ("program", entry.program),
              ("lights", "" if entry.lights is None else entry.lights),
              ("size", "" if size is None else f"{size[0]}x{size[1]}")]
     about = "<br>".join(f'<span data-fact="{k}">{k}: {_esc(v)}</span>' for k, v in facts if v != "")
     worst_text = "" if worst is None else f"<br>worst pixel ({worst[0]}, {worst[1]}): {worst[2]:.3g}"
-    detail = "<br>".join(_esc(r) for r in entry.reasons + entry.notes)
+    shown_gates = [gates_text(Tolerances(**entry.tolerances))] if entry.passed and set(entry.tolerances) >= set(
+        Tolerances.KEYS) else []  # a case that passed: the gates it passed (check's entries carry its own)
+    detail = "<br>".join(_esc(r) for r in shown_gates + entry.reasons + entry.notes)
+    if entry.encoded:
+        detail += ("<br>" if detail else "") + ("the program's output stage encodes sRGB: its images are shown as "
+                                                "written, the sRGB preview leaves them as they are")
     if entry.approve and entry.approve.get("command"):  # what makes this run's image the baseline
         detail += (f'<br><span data-approve="{_esc(entry.name)}">to accept this image: '
                    f'<code>{_esc(entry.approve["command"])}</code> (REPORT: this report\'s folder)</span>')
+    base_cap = '<span class="cap"><span class="ref"></span> (hover or click: new)</span>' if old is not None else ""
+    new_cap = '<span class="cap">new</span>' if new is not None else ""
     return (f'<tr class="{"pass" if entry.passed else "fail"}" data-case="{_esc(entry.name)}">'
-            f'<td><b>{_esc(entry.name)}</b><br><small>{about}</small></td>'
+            f'<td class="name"><b>{_esc(entry.name)}</b><br><small>{about}</small></td>'
             f'<td class="status">{"pass" if entry.passed else "FAIL"}</td>'
-            f"<td>{base_cell}</td><td>{new_cell}</td><td>{diff_cell}</td>"
-            f"<td>{_metrics_table(entry, thr, over_pixels)}<small>{worst_text}</small></td>"
-            f"<td><small>{detail}</small></td></tr>")
+            f'<td class="picture">{base_cap}{base_cell}</td><td class="picture">{new_cap}{new_cell}</td>'
+            f'<td class="picture">{diff_cell}</td>' + (f'<td class="picture">{amp_cell}</td>' if amp_cell else "")
+            + f'<td class="metrics">{_metrics_table(entry, thr, over_pixels)}<small>{worst_text}</small></td>'
+            f'<td class="why"><small>{detail}</small></td></tr>')
 
 
 def ordered(entries: list[Entry]) -> list[Entry]:
@@ -307,7 +372,9 @@ def render_page(rows: list[str], passed: int, failed: int, title: str, context: 
     ctx = "".join(f"<li>{_esc(k)}: {_esc(v)}</li>" for k, v in context.items())
     cases = len(rows)
     return f"""<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>{_esc(title)}</title><style>{_STYLE}</style></head>
+<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width">
+<title>{_esc(title)}</title><style>{_STYLE}
+:root{{--ref:{json.dumps(reference)}}}</style></head>
 <body><h1>{_esc(title)}</h1>
 <p id="summary"><span id="passed">{passed}</span> passed, <span id="failed">{failed}</span> failed</p>
 <ul>{ctx}</ul>
@@ -315,7 +382,8 @@ def render_page(rows: list[str], passed: int, failed: int, title: str, context: 
 <span style="color:rgb{OVER_RGB}">(this colour)</span></label>
 <label><input type="checkbox" id="toggle-srgb"> sRGB preview (default: linear values, clamped; metrics are always linear)</label>
 <small>pictures are scaled up without smoothing; the ring marks each case's worst pixel</small></p>
-<table><tr><th>case</th><th>result</th><th>{html.escape(reference)} (hover: new)</th><th>new</th><th>|diff| heatmap</th><th>metrics</th><th>why</th></tr>
+<table class="cases"><tr class="head"><th>case</th><th>result</th><th>{html.escape(reference)} (hover: new)</th><th>new</th>
+<th>|diff| heatmap</th><th>|diff| amplified</th><th>metrics</th><th>why</th></tr>
 {chr(10).join(rows)}
 </table>
 <script>document.body.dataset.cases = {json.dumps(cases)};
@@ -337,7 +405,8 @@ def report_json(entries: list[Entry], rows: list[str], files: list[list[str]], t
         records.append({"name": e.name, "passed": bool(e.passed), "reasons": list(e.reasons), "notes": list(e.notes),
                         "metrics": dict(e.metrics), "model": e.model, "program": e.program, "lights": e.lights,
                         "size": list(e.size) if e.size else None, "tolerances": dict(e.tolerances),
-                        "threshold": e.threshold, "shard": shard, "files": sorted(names), "row": row,
+                        "threshold": e.threshold, "encoded": bool(e.encoded), "shard": shard, "files": sorted(names),
+                        "row": row,
                         **({"approve": e.approve} if e.approve else {})})
     return json_document(records, title, context, reference, shard)
 
