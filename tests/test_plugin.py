@@ -150,7 +150,7 @@ def test_xdist_two_workers_one_merged_report(user_suite):
     assert not (report / ".parts").exists()
     assert sorted(x.name for x in (report / "img").iterdir()) == sorted(
         f"{m}.{k}.png" for m in ("torus", "sphere_low")
-        for k in ("baseline", "new", "baseline.srgb", "new.srgb", "diff", "over"))
+        for k in ("baseline", "new", "baseline.srgb", "new.srgb", "diff", "amplified", "over"))
     # What the workers knew survives their .npz parts: size, the tolerances and threshold applied.
     assert page.count('<span data-fact="size">size: 32x24</span>') == 2
     assert page.count('data-metric="max_abs"><td>max |diff|</td>') == 2 and page.count('<td class="v">0.002</td>') == 2

@@ -435,3 +435,49 @@ def test_an_edited_source_file_is_recompiled_in_one_renderer(tmp_path):
         plant(copy, "o_color = vec4(result, 1.0);", "o_color = vec4(0.5 * result, 1.0);")
         two = r.render(MODELS / "torus.obj", SMALL, vertex=DIST / "phong.vert", fragment=copy)
         np.testing.assert_array_equal(two[..., :3], 0.5 * one[..., :3])
+
+
+def test_an_export_with_options_resolved_runs_by_variant_from_its_folder(tmp_path, capsys):
+    """An export with --option output has the stage written into its code, its #define line gone:
+    read as a drop-in folder by variant (--glsl-dir), its program tables' [export] records say so,
+    so a scene with [output] draws it as it is, under the cases file's names (the by-variant
+    cases file of docs/regression.md)."""
+    from phongpack.gl.shaders import exported_defines
+
+    shaders = tmp_path / "shaders"
+    for v in ("gouraud", "phong"):
+        assert main(["export", v, "--out", str(shaders), "--option", "output", "--rename", "u_eye=uCameraPos",
+                     "--rename", "u_light_count=uNumLights", "--rename", "u_exposure=uExposure"]) == 0
+    assert "#define PP_OUTPUT" not in (shaders / "phong.frag").read_text()
+    assert exported_defines(shaders / "phong.toml") == {"PP_OUTPUT", "PP_TONE_MAP", "PP_ENCODING"}
+    assert exported_defines(shaders / "none.toml") == set()
+    (tmp_path / "scene.toml").write_text("[output]\nexposure = 1.25\n")
+    cases = tmp_path / "by-variant.toml"
+    cases.write_text(f'''[defaults]
+size = "64x48"
+scene = "scene.toml"
+
+[program.uniforms]
+u_eye = "uCameraPos"
+u_light_count = "uNumLights"
+u_exposure = "uExposure"
+
+[[cases]]
+name = "torus-phong"
+model = "{MODELS / 'torus.obj'}"
+shading = "phong"
+
+[[cases]]
+name = "torus-gouraud"
+model = "{MODELS / 'torus.obj'}"
+shading = "gouraud"
+''')
+    capsys.readouterr()
+    assert main(["check", str(cases), "--glsl-dir", str(shaders)]) == 0
+    out = capsys.readouterr().out
+    assert "2 passed, 0 failed" in out
+    # The stage is really drawn: at exposure 1 the same files fail (the oracle draws the scene's 1.25).
+    (tmp_path / "scene.toml").write_text("[output]\nexposure = 1.0\n")
+    (shaders / "phong.frag").write_text((shaders / "phong.frag").read_text().replace("c * uExposure", "c * 1.25"))
+    assert main(["check", str(cases), "--glsl-dir", str(shaders)]) == 1
+    capsys.readouterr()

@@ -263,6 +263,29 @@ def apply_defines(text: str, defines: dict[str, object], *, origin: str = "shade
     return text
 
 
+def exported_defines(table: Path) -> set[str]:
+    """The defines an export resolved into its files, from the program table ``table`` beside
+    them (its ``[export]`` record: the options and their settings, written into the code with
+    their #define lines gone): empty when there is no such table. A drop-in folder holding an
+    export is drawn by variant with those options as the files have them."""
+    if not table.is_file():
+        return set()
+    import tomllib
+
+    from ..model.options import OPTIONS, SETTINGS
+
+    try:
+        record = tomllib.loads(table.read_text()).get("export", {})
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return set()  # not a table of ours: the files say for themselves
+    if not isinstance(record, dict):
+        return set()
+    names = set(record.get("options", []) if isinstance(record.get("options"), list) else [])
+    baked = {o.define for o in OPTIONS if not o.values and o.feature.replace("_", "-") in names}
+    baked |= {o.define for o in SETTINGS.values() if o.setting_of.replace("_", "-") in names}
+    return baked
+
+
 def _has_define(text: str, name: str) -> bool:
     """Whether ``text`` has a ``#define NAME`` line (not a commented one)."""
     return re.search(rf"(?m)^\s*#\s*define\s+{re.escape(name)}\b", text) is not None
@@ -422,7 +445,8 @@ class ProgramCache:
         surface options of ``defines`` that are on (OPTION_DEFINES set to 1) are set in both files.
         """
         if folder.layout == "drop-in":
-            options = {k: v for k, v in defines.items() if k in OPTION_DEFINES and v}
+            baked = exported_defines(folder.path / f"{shading}.toml")
+            options = {k: v for k, v in defines.items() if k in OPTION_DEFINES and v and k not in baked}
             return self.get_files(*folder.variant_files(shading), label=f"{shading} from {folder.path}",
                                   defines=options)
         build = (str(folder.path), shading, tuple(sorted(defines.items())))

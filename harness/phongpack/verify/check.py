@@ -564,11 +564,11 @@ def verdict_words(r: VariantResult, gates: "CheckGates | None" = None) -> str:
         allowed = int(gates.max_coverage_mismatch * either) + SLACK_PIXELS
         parts.append(f"coverage differs in {m.coverage_mismatch} pixel{'s' if m.coverage_mismatch != 1 else ''}, "
                      + (f"within the {allowed} allowed" if m.coverage_mismatch <= allowed else f"over the {allowed} allowed"))
-    allowances = []
-    if r.decoded_pixels:
+    allowances = []  # said of a variant that passed: of one that failed they would only blur the reasons
+    if r.decoded_pixels and r.passed:
         allowances.append(f"{r.decoded_pixels} pixel{'s' if r.decoded_pixels != 1 else ''} only by the map-decode "
                           f"allowance (plain error up to {r.largest_decoded:.3g})")
-    if r.rescued_pixels:
+    if r.rescued_pixels and r.passed:
         allowances.append(f"{r.rescued_pixels} pixel{'s' if r.rescued_pixels != 1 else ''} only by the footprint "
                           f"and edge allowances (plain error up to {r.largest_rescued:.3g})")
     if not (r.over_max_abs_pixels or m.over_tol_pixels):

@@ -19,7 +19,7 @@ from ..model.frame import load_warnings
 from ..model.variants import VARIANTS
 from .baselines import Outcome
 from .cases import Case, resolve_case
-from .check import came_near, verdict_words, CheckGates, SLACK_PIXELS, VariantResult, check_memory, check_variant  # noqa: F401 (CheckGates re-exported)
+from .check import verdict_words, CheckGates, SLACK_PIXELS, VariantResult, check_memory, check_variant  # noqa: F401 (CheckGates re-exported)
 from .report import Entry, percent
 
 
@@ -47,7 +47,7 @@ class CaseResult:
         g = self.gates
         words = verdict_words(r, CheckGates(tol=g.get("threshold", m.tol), max_over=g.get("max_over_fraction", 1e-3),
                                             max_coverage_mismatch=g.get("max_coverage_mismatch_fraction", 1e-3)))
-        reasons = [words] if came_near(r) else []
+        reasons = [words]  # a clean pass too: its words name the gates it passed
         metrics = {"max_abs": m.max_abs, "mean_abs": m.mean_abs, "rmse": m.rmse,
                    "psnr": 999.0 if m.psnr == float("inf") else m.psnr, "over_fraction": m.over_tol_fraction,
                    "coverage_mismatch": m.coverage_mismatch, "excused": m.excused,
