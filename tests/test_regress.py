@@ -547,7 +547,7 @@ def test_baselines_per_renderer(project, capsys):
     assert regress(project, "--renderer-key", "other-gpu", "--glsl-dir", str(glsl)) == 1
     capsys.readouterr()
     assert regress(project, "--renderer-key", "other-gpu", "--glsl-dir", str(glsl), "--update") == 0
-    assert "--update: wrote" in capsys.readouterr().out
+    assert f"--update: wrote 3 baseline(s) in {base / 'other-gpu'}: " in capsys.readouterr().out
     assert snapshot(base / "llvmpipe") == reference  # the others' sets byte-identical
     assert sorted(p.name for p in (base / "other-gpu").iterdir())
     assert regress(project, "--renderer-key", "other-gpu", "--glsl-dir", str(glsl)) == 0

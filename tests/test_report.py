@@ -144,8 +144,7 @@ def test_a_row_prints_what_its_gates_judged_and_names_them(tmp_path):
     tol = bl.Tolerances(position_deviation=1)
     e = entry("shifted", base, new, tol)
     assert e.passed and e.metrics["max_abs"] == pytest.approx(0.8)
-    case = type("Case", (), {"tolerances": tol})()  # format_rows reads only a case's tolerances
-    rows = format_rows([e], [bl.Outcome(passed=True, reasons=[], metrics=e.metrics)], [case])
+    rows = format_rows([e], [bl.Outcome(passed=True, reasons=[], metrics=e.metrics, gates=tol)])
     row = rows.splitlines()[1].split()
     assert row[:5] == ["shifted", "pass", "0.00e+00", "0.00e+00", "0%"]
     assert "gates: max_abs 0.002, mean_abs 0.0002, 0.1% over 0.001, coverage 0 px, within 1 px" in rows

@@ -331,8 +331,8 @@ class BaselineChecker:
 
             state.entries.append(Entry(name=name, passed=outcome.passed, reasons=outcome.reasons,
                                        metrics=outcome.metrics, notes=outcome.notes, baseline=outcome.baseline,
-                                       image=image, size=(image.shape[1], image.shape[0]), tolerances=asdict(tol),
-                                       threshold=tol.threshold))
+                                       image=image, size=(image.shape[1], image.shape[0]),
+                                       tolerances=asdict(outcome.gates or tol), threshold=(outcome.gates or tol).threshold))
         writes = bl.update_writes(self.update, outcome)
         if writes is not None:
             from .errors import PhongpackError

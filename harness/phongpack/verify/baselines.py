@@ -138,6 +138,7 @@ class Outcome:
     notes: list[str] = field(default_factory=list)  # what changed since the baseline (shaders, renderer)
     state: str = STORED  # STORED, MISSING or CORRUPT: what the lookup found
     baseline: np.ndarray | None = None  # (H, W, 4) float32, the stored image when there was one
+    gates: "Tolerances | None" = None  # the gates the comparison applied (a cross-renderer one: those)
 
 
 @dataclass(frozen=True)
@@ -244,7 +245,7 @@ def evaluate(image: np.ndarray, baseline: np.ndarray, tol: Tolerances) -> Outcom
         metrics["flip"] = mean_flip(image, baseline)
         if metrics["flip"] > tol.flip:
             reasons.append(f"mean FLIP {metrics['flip']:.3g} > {tol.flip:g}")
-    return Outcome(passed=not reasons, reasons=reasons, metrics=metrics)
+    return Outcome(passed=not reasons, reasons=reasons, metrics=metrics, gates=tol)
 
 
 

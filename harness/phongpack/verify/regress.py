@@ -249,8 +249,9 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
             entry = Entry(name=case.name, passed=outcome.passed, reasons=outcome.reasons, metrics=outcome.metrics,
                           notes=outcome.notes, baseline=outcome.baseline, image=image,
                           model=case.model.name, program=case.program.label, lights=facts.get("lights"),
-                          size=(image.shape[1], image.shape[0]), tolerances=asdict(case.tolerances),
-                          threshold=case.tolerances.threshold, encoded=facts.get("encoded", False))
+                          size=(image.shape[1], image.shape[0]),
+                          tolerances=asdict(outcome.gates if outcome.gates is not None else case.tolerances),
+                          threshold=(outcome.gates or case.tolerances).threshold, encoded=facts.get("encoded", False))
             if pictures is not None:
                 if not outcome.passed:  # what `report approve` writes: the files an --update would
                     entry = replace(entry, candidate=store.own.files(case.name, image, meta_for(case, facts)),
@@ -272,7 +273,7 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
             print(f"phongpack regress: warning: {warning}", file=sys.stderr)
         for note in dict.fromkeys(n for facts in all_facts for n in facts.get("notes", [])):
             print(f"note: {note}")
-        print(format_rows(entries, outcomes, cases))
+        print(format_rows(entries, outcomes))
         passed = sum(o.passed for o in outcomes)
         print(f"{passed} passed, {len(outcomes) - passed} failed")
         # A shard sees only its cases: a file it did not read may be read by another shard's.
@@ -299,7 +300,9 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
         # One write for all of them: a refused write or Ctrl-C midway puts the old files back.
         staged.commit()
     what = "refreshed the stored facts of" if options.update == "facts" else "wrote"
-    print(spell(f"{flag}: {what} {len(to_write)} baseline(s): {', '.join(c.name for c in to_write)}"))
+    # Per renderer, the set it wrote: one key's folder among several.
+    where = f" in {store.own.folder}" if store.per_renderer else ""
+    print(spell(f"{flag}: {what} {len(to_write)} baseline(s){where}: {', '.join(c.name for c in to_write)}"))
     # An update settles what it wrote; a case it left alone (missing mode's failing ones, facts
     # mode's failing ones) still fails.
     left = [o for c, o in zip(cases, outcomes) if not o.passed and c not in to_write]
@@ -325,19 +328,19 @@ def _context(options: RegressOptions, folder: Path, cases: list[Case], facts: li
     return context
 
 
-def format_rows(entries: list[Entry], outcomes: list[bl.Outcome], cases: "list[Case] | None" = None) -> str:
+def format_rows(entries: list[Entry], outcomes: list[bl.Outcome]) -> str:
     """One row per case: the values its gates judged (with a position deviation, those within
     it), the share of pixels over the threshold as a percentage, as the report shows it, and why:
-    the reasons and notes, or for a case that passed, the gates it passed (``cases``: each
-    entry's case, whose tolerances those are)."""
+    the reasons and notes, after the gates it passed for a case that passed (the outcome's own:
+    a cross-renderer comparison's are the cross gates)."""
     width = max([len(e.name) for e in entries] + [4])
     lines = [f"{'case':<{width}}  result  {'max_abs':>9} {'mean_abs':>9} {'over':>8}  why"]
-    for i, (e, o) in enumerate(zip(entries, outcomes)):
+    for e, o in zip(entries, outcomes):
         m = bl.judged(o.metrics)
         nums = (f"{m['max_abs']:>9.2e} {m['mean_abs']:>9.2e} {percent(m['over_fraction']):>8}" if m
                 else f"{'-':>9} {'-':>9} {'-':>8}")
         why = o.reasons + e.notes
-        if o.passed and cases is not None:
-            why = [bl.gates_text(cases[i].tolerances)] + why
+        if o.passed and o.gates is not None:
+            why = [bl.gates_text(o.gates)] + why
         lines.append(f"{e.name:<{width}}  {'pass' if o.passed else 'FAIL':<6}  {nums}  {'; '.join(why)}")
     return "\n".join(lines)
