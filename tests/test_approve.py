@@ -123,3 +123,46 @@ def test_the_report_prints_the_approve_command_of_each_failed_case(failed_run):
     for name in ("sphere-blinn", "cube-gouraud", "quad-phong"):
         assert f"<code>phongpack report approve REPORT {name}</code> (REPORT: this report's folder)" in page
     assert 'data-approve="torus-phong"' not in page  # a passing case has nothing to accept
+
+
+def test_approve_refuses_a_report_of_another_cases_file_or_not_regress(failed_run, capsys, tmp_path_factory):
+    """Each refused in one line, nothing written: a checkout whose cases file does not hold the
+    report's cases (another cases file at that path), one without the run's cases file, a check
+    report (against the oracle: no candidates) and the plugin's (none either)."""
+    root, _ = failed_run
+    before = _snapshot(root / "baselines")
+    kept = (root / "cases.toml").read_text()
+    (root / "cases.toml").write_text(CASES.replace('"sphere-blinn"', '"sphere-other"'))
+    assert main(["report", "approve", "out/r", "sphere-blinn"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not a case of cases.toml here, so the report is of another cases file" in err
+    (root / "cases.toml").unlink()
+    assert main(["report", "approve", "out/r"]) == 2
+    assert "the run's cases file cases.toml is not here" in capsys.readouterr().err
+    assert _snapshot(root / "baselines") == before
+    # With --baselines the folder is the user's word: approved there.
+    elsewhere = tmp_path_factory.mktemp("elsewhere") / "b"
+    elsewhere.mkdir()
+    assert main(["report", "approve", "out/r", "quad-phong", "--baselines", str(elsewhere)]) == 0
+    assert sorted(p.name for p in elsewhere.iterdir()) == ["quad-phong.npz", "quad-phong.png"]
+    capsys.readouterr()
+    (root / "cases.toml").write_text(kept)
+    assert main(["check", "cases.toml", "--report", "out/c"]) == 0
+    capsys.readouterr()
+    assert main(["report", "approve", "out/c"]) == 2
+    assert "a check report (its cases against the oracle), which keeps no candidates" in capsys.readouterr().err
+    assert _snapshot(root / "baselines") == before
+
+
+def test_approve_refuses_a_report_that_keeps_no_candidates(tmp_path, capsys):
+    """The pytest plugin's report (failed rows, no candidates) is refused, naming what writes baselines there."""
+    import numpy as np
+
+    from phongpack.verify.report import Entry, write_report
+
+    image = np.zeros((4, 4, 4), np.float32)
+    write_report(tmp_path / "plugin", [Entry(name="t", passed=False, reasons=["max_abs 1 > 0.002"], image=image,
+                                             baseline=image)])
+    assert main(["report", "approve", str(tmp_path / "plugin")]) == 2
+    err = capsys.readouterr().err
+    assert "no case holds a candidate: not a regress report" in err and "its own update mode" in err

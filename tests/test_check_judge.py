@@ -125,6 +125,8 @@ def test_metrics_json_writes_what_json_cannot_hold_as_strings(renderer):
 
 def test_the_verdict_in_words_agrees_with_the_numbers():
     # A pass within the slack says so, its numbers the gated ones (not the plain max_abs column).
+    from dataclasses import replace
+
     from phongpack.verify.check import SLACK_PIXELS, CheckGates, VariantResult, verdict_words
     from phongpack.verify.metrics import Metrics
 
@@ -133,12 +135,18 @@ def test_the_verdict_in_words_agrees_with_the_numbers():
     r = VariantResult(variant="phong", gpu=None, oracle=None, metrics=m, passed=True, max_abs_gate=4e-4,
                       gated_max_abs=6.21e-2, over_max_abs_pixels=SLACK_PIXELS)
     words = verdict_words(r, CheckGates())
-    assert words == ("2 pixels over max_abs 0.0004 after the allowances (largest 0.0621), within the 2 allowed; "
-                     "2 pixels over tol 0.001, within the 7 allowed")
+    # The max_abs column's 6.34e-2 is said too, as the plain error before the allowances.
+    assert words == ("2 pixels over max_abs 0.0004 after the allowances (largest 0.0621; 0.0634 before them), within "
+                     "the 2 allowed; 2 pixels over tol 0.001, within the 7 allowed")
     failing = VariantResult(variant="phong", gpu=None, oracle=None, metrics=m, passed=False, max_abs_gate=4e-4,
                             gated_max_abs=6.21e-2, over_max_abs_pixels=3, settled=False)
     assert verdict_words(failing).startswith("at least 3 pixels over max_abs 0.0004 after the allowances (largest "
-                                             "0.0621), over the 2 allowed")
+                                             "0.0621; 0.0634 before them), over the 2 allowed")
+    # A pass by an allowance names it, with its pixels' plain error: the row's max_abs above its gate explained.
+    decoded = replace(r, over_max_abs_pixels=0, metrics=replace(m, over_tol_pixels=0, max_abs=1.02e-3),
+                      gated_max_abs=0.0, decoded_pixels=24689, largest_decoded=1.02e-3)
+    assert verdict_words(decoded) == ("every pixel within max_abs 0.0004 and tol 0.001 after the allowances; under the "
+                                      "gates 24689 pixels only by the map-decode allowance (plain error up to 0.00102)")
 
 
 def test_check_of_a_model_writes_the_html_report_a_cases_file_does(tmp_path, capsys):

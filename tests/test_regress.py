@@ -572,3 +572,13 @@ def test_per_renderer_bad_input_is_one_line(project, capsys, text, flag, message
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err, err
     assert not (project / "baselines").exists()
+
+
+def test_prune_with_a_shard_is_refused(project, capsys):
+    assert regress(project, "--update") == 0
+    before = snapshot(project / "baselines")
+    capsys.readouterr()
+    assert regress(project, "--prune", "--shard", "1/2") == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("phongpack: error: --prune: not with --shard:")
+    assert snapshot(project / "baselines") == before

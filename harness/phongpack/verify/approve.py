@@ -31,10 +31,33 @@ class Approval:
     files: tuple[str, ...]
 
 
+def _case_names(cases: Path) -> set[str] | None:
+    """The case names of the cases file ``cases``, or None when it cannot be read here."""
+    import tomllib
+
+    try:
+        data = tomllib.loads(cases.read_text())
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return None
+    listed = data.get("cases", [])
+    return {c.get("name") for c in listed if isinstance(c, dict)} if isinstance(listed, list) else None
+
+
 def _plan(report: Path, entry: dict, folder: Path | None) -> tuple[Path, dict[str, bytes]]:
     """(the baseline folder, file name -> bytes) for one entry's candidate, after its checks."""
     name, record = entry["name"], entry["approve"]
     where = f"{report}: case {name!r}"
+    cases = record.get("cases")
+    if isinstance(cases, str) and cases:
+        # The run's cases file, as the run named it: here it must be that file (the baselines
+        # folder the run recorded is as relative as it was), and hold the case.
+        names = _case_names(Path(cases))
+        if names is None and folder is None:
+            raise PhongpackError(f"{where}: the run's cases file {cases} is not here; approve from the folder regress "
+                                 f"ran in (a checkout of the same branch), or give {opt('baselines')} DIR")
+        if names is not None and name not in names:
+            raise PhongpackError(f"{where}: not a case of {cases} here, so the report is of another cases file; approve "
+                                 f"from the folder regress ran in (a checkout of the same branch)")
     files, hashes = record.get("files"), record.get("sha256")
     if not isinstance(files, dict) or not isinstance(hashes, dict) or set(files) != {f"{name}.npz", f"{name}.png"}:
         raise PhongpackError(f"{where}: its candidate record is not one regress writes")
@@ -63,6 +86,9 @@ def approve(report: Path, names: list[str] | None = None, baselines: Path | None
     PhongpackError, with nothing written, for an unknown or passing name, a candidate that does
     not match its hash, or a baseline changed since the run."""
     source = read_report(Path(report))
+    if source.reference != "baseline":
+        raise PhongpackError(f"{report}: a check report (its cases against the {source.reference}), which keeps no "
+                             f"candidates; approve takes the report of a regress run")
     by_name = {e["name"]: e for e in source.entries}
     if names:
         for name in names:
@@ -73,8 +99,11 @@ def approve(report: Path, names: list[str] | None = None, baselines: Path | None
         chosen = [by_name[n] for n in dict.fromkeys(names)]
     else:
         chosen = [e for e in source.entries if "approve" in e]
+        if not chosen and not any(e.get("passed") for e in source.entries):
+            raise PhongpackError(f"{report}: no case holds a candidate: not a regress report (the pytest plugin's "
+                                 f"keep none: its own update mode writes baselines)")
         if not chosen:
-            raise PhongpackError(f"{report}: every case passed (or the report is not regress's); nothing to approve")
+            raise PhongpackError(f"{report}: every case passed; nothing to approve")
     plans = [(e["name"], *_plan(source.folder, e, baselines)) for e in chosen]  # every check before any write
     by_folder: dict[Path, dict[str, bytes]] = {}
     for _, folder, files in plans:

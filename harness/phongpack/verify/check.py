@@ -552,8 +552,10 @@ def verdict_words(r: VariantResult, gates: "CheckGates | None" = None) -> str:
     parts = []
     if r.over_max_abs_pixels:
         within = r.over_max_abs_pixels <= SLACK_PIXELS
+        # The plain largest error (the max_abs column) beside the gated one, when they read differently.
+        plain = f"; {m.max_abs:.3g} before them" if f"{m.max_abs:.3g}" != f"{r.gated_max_abs:.3g}" else ""
         parts.append(f"{least}{r.over_max_abs_pixels} pixel{'s' if r.over_max_abs_pixels != 1 else ''} over max_abs "
-                     f"{r.max_abs_gate:.3g} after the allowances (largest {r.gated_max_abs:.3g}), "
+                     f"{r.max_abs_gate:.3g} after the allowances (largest {r.gated_max_abs:.3g}{plain}), "
                      + (f"within the {SLACK_PIXELS} allowed" if within else f"over the {SLACK_PIXELS} allowed"))
     if m.over_tol_pixels:
         allowed = int(gates.max_over * m.pixels) + SLACK_PIXELS

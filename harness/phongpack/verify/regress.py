@@ -158,6 +158,11 @@ def _interrupted() -> int:
 
 def run(options: RegressOptions) -> int:
     """The ``regress`` tool; returns the exit status (0 pass, 1 a case failed, 130 Ctrl-C)."""
+    if options.prune and options.shard is not None:
+        # Shards run side by side as separate jobs: one removing files while another reads or
+        # writes the same folder is a race, so pruning is one whole run's job.
+        raise PhongpackError(f"{opt('prune')}: not with {opt('shard')}: shards run side by side on one baselines "
+                             f"folder, so prune in one run of the whole file (without {opt('shard')})")
     every = load_cases(options.cases)
     # The API the cases' program tables (or [defaults] api) say, unless the caller gave one.
     options = replace(options, renderer=replace(options.renderer,
@@ -255,7 +260,7 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
             if pictures is not None:
                 if not outcome.passed:  # what `report approve` writes: the files an --update would
                     entry = replace(entry, candidate=store.own.files(case.name, image, meta_for(case, facts)),
-                                    approve={"baselines": str(store.own.folder),
+                                    approve={"baselines": str(store.own.folder), "cases": str(options.cases),
                                              "was": bl.file_hash(store.own.paths(case.name)[0])})
                 pictures.add(entry)
             # changed: failing, missing and corrupt baselines alike, whatever did not pass (the modes:
