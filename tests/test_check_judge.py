@@ -144,9 +144,9 @@ def test_the_verdict_in_words_agrees_with_the_numbers():
                                              "0.0621; 0.0634 before them), over the 2 allowed")
     # A pass by an allowance names it, with its pixels' plain error: the row's max_abs above its gate explained.
     decoded = replace(r, over_max_abs_pixels=0, metrics=replace(m, over_tol_pixels=0, max_abs=1.02e-3),
-                      gated_max_abs=0.0, decoded_pixels=24689, largest_decoded=1.02e-3)
+                      gated_max_abs=0.0, rounding_pixels=24689, largest_rounding=1.02e-3)
     assert verdict_words(decoded) == ("every pixel within max_abs 0.0004 and tol 0.001 after the allowances; under the "
-                                      "gates 24689 pixels only by the map-decode allowance (plain error up to 0.00102)")
+                                      "gates 24689 pixels only by the decode and lookup allowance (plain error up to 0.00102)")
 
 
 def test_check_of_a_model_writes_the_html_report_a_cases_file_does(tmp_path, capsys):

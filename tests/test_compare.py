@@ -172,7 +172,7 @@ def _diff_page(tmp_path, name, *extra):
 
 def test_diff_tiles_judge_as_check_does(tmp_path, capsys):
     """A model check passes never looks failed: its diff tile shows the error check's gates judge
-    (after the map-decode allowance: no pixel near tol's colour), marked pass, and the page
+    (after the decode and lookup allowance: no pixel near tol's colour), marked pass, and the page
     gives check's verdict in words; a planted bug is marked FAIL, on the tile and the page."""
     patch = np.zeros((1, 1, 4))
     patch[..., 3] = 1.0
@@ -183,7 +183,7 @@ def test_diff_tiles_judge_as_check_does(tmp_path, capsys):
     assert body[..., 0].max() < at_tol
     assert main(["check", str(MODELS / "checker.obj"), "--shading", "phong", "--size", "128x96"]) == 0
     checked = capsys.readouterr().out
-    assert 'class="pass">pass<' in page and "map-decode allowance" in page and "map-decode allowance" in checked
+    assert 'class="pass">pass<' in page and "decode and lookup allowance" in page and "decode and lookup allowance" in checked
     label = tile[2:18, 2:40]
     assert ((label[..., 1] > 150) & (label[..., 0] < 150)).any()  # green "pass"
     # The plain error (the page's max_abs) is over tol: the allowance is what the tile shows apart.

@@ -398,3 +398,66 @@ def test_baselines_in_the_old_default_folder_are_read_there_with_a_note(pytester
     result = run(pytester)
     result.assert_outcomes(passed=3)
     assert "old default folder" not in result.stdout.str()
+
+
+def test_the_old_folder_serves_only_the_test_file_that_wrote_it(pytester):
+    """Two test files in two folders checking one name: the old default folder's baseline is the
+    file's that wrote it; the other file's test has none of its own, and its update writes beside
+    it, the old baseline untouched and still read by its own test."""
+    a, b = _suite_in(pytester, "tests/a"), pytester.path / "tests" / "b"
+    old = pytester.path / "baselines"
+    run(pytester, "--phongpack-baselines", str(old), "--phongpack-update=changed", "tests/a").assert_outcomes(passed=2)
+    stored = {n: (old / n).read_bytes() for n in _names(old)}
+    b.mkdir()
+    (b / "test_other.py").write_text(USER_TESTS)
+    result = run(pytester, "tests/b")
+    result.assert_outcomes(failed=2)  # not tests/a's baselines: none of its own
+    result.stdout.fnmatch_lines(["*no baseline at*tests/b/baselines/torus.npz*"])
+    run(pytester, "--phongpack-update=missing", "tests/b").assert_outcomes(passed=2)
+    assert _names(b / "baselines") == ["sphere_low.npz", "sphere_low.png", "torus.npz", "torus.png"]
+    assert {n: (old / n).read_bytes() for n in _names(old)} == stored
+    result = run(pytester)  # both folders in one session: no name checked twice, each its own baseline
+    result.assert_outcomes(passed=4)
+    assert "checked twice" not in result.stdout.str() and not (a / "baselines").exists()
+
+
+def test_the_old_folder_per_renderer(pytester):
+    """Per renderer, a key with no set anywhere is compared with the old folder's reference set,
+    the note naming that set's files, and its new baseline goes beside the test."""
+    tests = _suite_in(pytester, "tests")
+    old = pytester.path / "baselines"
+    run(pytester, "--phongpack-baselines", str(old), "--phongpack-per-renderer", "--phongpack-update"
+        ).assert_outcomes(passed=2)
+    assert _names(old) == ["llvmpipe"]
+    stored = {n: (old / "llvmpipe" / n).read_bytes() for n in _names(old / "llvmpipe")}
+    key = ["--phongpack-per-renderer", "--phongpack-renderer-key", "other-gpu"]
+    result = run(pytester, *key)
+    result.assert_outcomes(passed=2)
+    result.stdout.fnmatch_lines(["  torus (tests/test_user.py::test_model[[]torus[]]): read from baselines/llvmpipe "
+                                 "(the old default folder); baselines now live beside each test: move it with "
+                                 "mkdir -p tests/baselines/llvmpipe && mv baselines/llvmpipe/torus.npz "
+                                 "baselines/llvmpipe/torus.png tests/baselines/llvmpipe/ (or keep the old folder "
+                                 "with --phongpack-baselines baselines)"])
+    run(pytester, *key, "--phongpack-update=missing").assert_outcomes(passed=2)
+    assert _names(tests / "baselines") == ["other-gpu"] and _names(old) == ["llvmpipe"]
+    assert {n: (old / "llvmpipe" / n).read_bytes() for n in _names(old / "llvmpipe")} == stored
+    result = run(pytester, *key)
+    result.assert_outcomes(passed=2)
+    assert "old default folder" not in result.stdout.str()  # its own set now, beside the test
+
+
+def test_check_refuses_an_image_that_is_not_rgba(pytester):
+    pytester.makepyfile(test_shape='''
+import numpy as np
+import pytest
+
+@pytest.mark.parametrize("shape", [(0, 0, 4), (8, 8, 3), (8, 8)])
+def test_shape(phongpack_baseline, shape):
+    phongpack_baseline.check("x" + str(len(shape)) + str(shape[0]), np.zeros(shape, np.float32))
+''')
+    result = run(pytester, "--phongpack-baselines", str(pytester.path / "b"), "--phongpack-update",
+                 "--phongpack-report", str(pytester.path / "r"))
+    result.assert_outcomes(failed=3)
+    result.stdout.fnmatch_lines(["*ValueError: check('x30'): image: expected an (H, W, 4) array with H, W >= 1*got "
+                                 "shape (0, 0, 4)"])
+    assert not (pytester.path / "b").exists() and "INTERNALERROR" not in result.stdout.str()

@@ -582,3 +582,23 @@ def test_prune_with_a_shard_is_refused(project, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("phongpack: error: --prune: not with --shard:")
     assert snapshot(project / "baselines") == before
+
+
+def test_a_shader_that_writes_nan_fails(project, capsys):
+    """NaN compares false with every limit: it must fail (one reason saying so), not pass as within
+    the gates, and the report's JSON stays JSON (no bare NaN or Infinity)."""
+    import json
+
+    assert regress(project, "--update") == 0
+    glsl = make_mutant(GLSL, project / "glsl", "output-scaled-1.003")
+    frag = project / "glsl" / "phong.frag"
+    frag.write_text(frag.read_text().replace("vec4(1.003 * result, 1.0)", "vec4(result * sqrt(-1.0 - result.x), 1.0)"))
+    capsys.readouterr()
+    assert regress(project, "--glsl-dir", str(glsl), "--report", str(project / "r")) == 1
+    out = capsys.readouterr().out
+    row = next(line for line in out.splitlines() if line.startswith("torus-phong"))
+    assert "FAIL" in row and "not finite (NaN or inf)" in row and "inf" in row.split()[2]
+    doc = json.loads((project / "r" / "report.json").read_text(),
+                     parse_constant=lambda c: pytest.fail(f"report.json holds {c}"))
+    entry = next(e for e in doc["entries"] if e["name"] == "torus-phong")
+    assert entry["passed"] is False and entry["metrics"]["max_abs"] == "inf"

@@ -144,6 +144,7 @@ def test_a_row_prints_what_its_gates_judged_and_names_them(tmp_path):
     tol = bl.Tolerances(position_deviation=1)
     e = entry("shifted", base, new, tol)
     assert e.passed and e.metrics["max_abs"] == pytest.approx(0.8)
+    e.error = bl.evaluate(new, base, tol).error  # as regress builds it: the pictures show what was judged
     rows = format_rows([e], [bl.Outcome(passed=True, reasons=[], metrics=e.metrics, gates=tol)])
     row = rows.splitlines()[1].split()
     assert row[:5] == ["shifted", "pass", "0.00e+00", "0.00e+00", "0%"]
@@ -154,6 +155,10 @@ def test_a_row_prints_what_its_gates_judged_and_names_them(tmp_path):
     plain = re.search(r'data-metric="plain_max_abs"><td>([^<]*)</td><td class="v">([^<]*)<', page)
     assert plain.groups() == ("max |diff|, in place", "0.8")
     assert "gates: max_abs 0.002" in page and 'class="bad"' not in page
+    # The pictures agree with the row: no pixel over the threshold, no worst pixel to ring, a
+    # black heatmap (the excess within 1 px is 0), while the plain difference is 0.8 at the edge.
+    assert not (tmp_path / "img" / "shifted.over.png").exists() and 'class="marker"' not in page
+    assert (png(tmp_path / "img" / "shifted.diff.png")[..., :3] == 0).all()
 
 
 # --- in a browser --------------------------------------------------------------------------------

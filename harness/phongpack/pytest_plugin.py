@@ -302,12 +302,10 @@ class BaselineChecker:
             raise ValueError(f"baseline name {name!r}: use letters, digits, '.', '_' or '-' (at most 128)")
         tol = bl.Tolerances().with_overrides(tolerances, f"check({name!r})")
         state = self.config.stash[STATE]
-        key = _check_key(self.folder, name)
-        if key in state.checks:
-            pytest.fail(f"phongpack baseline {name!r}: checked twice in this session, by {state.checks[key]} "
-                        f"and {self.nodeid}; give each check its own name", pytrace=False)
-        state.checks[key] = self.nodeid
         image = np.asarray(image, dtype=np.float32)
+        if image.ndim != 3 or image.shape[2] != 4 or 0 in image.shape[:2]:
+            raise ValueError(f"check({name!r}): image: expected an (H, W, 4) array with H, W >= 1 (RGBA, alpha the "
+                             f"coverage, as Renderer.render returns); got shape {tuple(image.shape)}")
         # Facts of the fixture's renderer when the session made one; none when the image came
         # from elsewhere (the baseline then records tolerances, version, date and test only).
         facts = {}
@@ -319,19 +317,21 @@ class BaselineChecker:
                      else {"gl_renderer": r.info["GL_RENDERER"], "gl_version": r.info["GL_VERSION"]})
         if cross is not None:
             tol.with_overrides(cross, f"check({name!r}).cross")  # validated now, named as the argument
-        store, outcome = self.store, self.store.judge(name, image, tol, facts, cross=dict(cross or {}))
-        if outcome.baseline is None and self.legacy is not None:
-            old = self.legacy.judge(name, image, tol, facts, cross=dict(cross or {}))
-            if old.baseline is not None:  # kept where it is (and rewritten there) until the user moves it
-                store, outcome = self.legacy, old
-                outcome.notes.append(_move_note(self.legacy, self.store, name))
-                state.moved.append(f"{name} ({self.nodeid}): {outcome.notes[-1]}")
+        outcome = self.store.judge(name, image, tol, facts, cross=dict(cross or {}))
+        own = self.store.own  # this test's set (per renderer: its key's), where a new baseline goes
+        if outcome.state == bl.MISSING and self.legacy is not None:
+            outcome, own = self._legacy(name, image, tol, facts, dict(cross or {}), outcome, own)
+        key = _check_key(own.folder, name)  # one name in the folder it is read from and written to
+        if key in state.checks:
+            pytest.fail(f"phongpack baseline {name!r}: checked twice in this session, by {state.checks[key]} "
+                        f"and {self.nodeid}; give each check its own name", pytrace=False)
+        state.checks[key] = self.nodeid
         if self.keep_entries:  # two images per check, held to the end of the session: only for a report
             from .verify.report import Entry
 
             state.entries.append(Entry(name=name, passed=outcome.passed, reasons=outcome.reasons,
                                        metrics=outcome.metrics, notes=outcome.notes, baseline=outcome.baseline,
-                                       image=image, size=(image.shape[1], image.shape[0]),
+                                       image=image, error=outcome.error, size=(image.shape[1], image.shape[0]),
                                        tolerances=asdict(outcome.gates or tol), threshold=(outcome.gates or tol).threshold))
         writes = bl.update_writes(self.update, outcome)
         if writes is not None:
@@ -339,14 +339,14 @@ class BaselineChecker:
 
             kept = image if writes == "image" else outcome.baseline
             try:
-                top = store.own.folder  # the outermost folder the write would create, or the folder itself
+                top = own.folder  # the outermost folder the write would create, or the folder itself
                 while not top.exists() and top.parent.exists() is False and top.parent != top:
                     top = top.parent
                 bl.check_writable(top, "baseline folder", "--phongpack-update")
             except PhongpackError as exc:
                 pytest.fail(f"phongpack baseline {name!r}: {exc}", pytrace=False)
-            store.own.record(name, kept, bl.baseline_meta(facts, tol, test=self.nodeid))
-            state.written.append((name, self.nodeid, str(store.own.folder)))
+            own.record(name, kept, bl.baseline_meta(facts, tol, test=self.nodeid))
+            state.written.append((name, self.nodeid, str(own.folder)))
             return outcome
         if outcome.passed:
             return outcome
@@ -355,13 +355,41 @@ class BaselineChecker:
             from .verify.metrics import diff_heatmap, png_bytes
 
             picture = self._scratch.mktemp("phongpack-diffs", numbered=True) / f"{name}.diff.png"
-            picture.write_bytes(png_bytes(diff_heatmap(image, outcome.baseline, tol.threshold)))
+            gates = outcome.gates or tol
+            picture.write_bytes(png_bytes(diff_heatmap(image, outcome.baseline, gates.threshold, error=outcome.error)))
             from .verify.report import percent
 
             # Shares in percent, as the reasons, the regress rows and the report write them.
             shown = {k: percent(v) if k == "over_fraction" else round(v, 6) for k, v in outcome.metrics.items()}
             detail += f"; metrics {json.dumps(shown)}; diff picture: {picture}"
         pytest.fail(f"phongpack baseline {name!r}: {detail}", pytrace=False)
+
+    def _legacy(self, name: str, image, tol, facts: dict, cross: dict, outcome, own):
+        """(outcome, the set a write goes to) when this test's folder holds no baseline of its own
+        for ``name``: the old default folder's, if it holds one this test's file wrote (one a test
+        of another folder wrote is that test's). Its own set's baseline is compared with and
+        rewritten there; else, per renderer with no reference baseline beside the test, its
+        reference set's is compared with under the cross gates, a new baseline going beside the
+        test. Each one read is noted, with the command that moves it."""
+        from .verify import baselines as bl
+
+        state = self.config.stash[STATE]
+        legacy_own = self.legacy.resolve(facts)
+        found = legacy_own.lookup(name)
+        if found.state == bl.STORED and _written_here(found.meta, self.nodeid):
+            outcome, own, source = legacy_own.judge(name, image, tol, facts), legacy_own, legacy_own.folder
+            target = self.store.resolve(facts).folder
+        elif outcome.baseline is None and self.legacy.reference is not None:
+            ref = self.legacy.reference.lookup(name)
+            if ref.state != bl.STORED or not _written_here(ref.meta, self.nodeid):
+                return outcome, own
+            outcome = self.legacy.judge(name, image, tol, facts, cross=cross)  # its own set holds none: the reference's
+            source, target = self.legacy.reference.folder, self.store.folder / self.legacy.reference.folder.name
+        else:
+            return outcome, own
+        outcome.notes.append(_move_note(source, target, name, self.legacy.folder))
+        state.moved.append(f"{name} ({self.nodeid}): {outcome.notes[-1]}")
+        return outcome, own
 
 
 def _shown(path) -> str:
@@ -378,15 +406,20 @@ def _check_key(folder: Path, name: str) -> str:
     return str(folder / name)
 
 
-def _move_note(legacy, own, name: str) -> str:
-    """The note on a baseline found only in ``<rootdir>/baselines``: how to move it beside its test."""
-    source, target = _shown(legacy.folder), _shown(own.folder)
-    sub = ""
-    if legacy.own is not None and legacy.own.folder != legacy.folder:  # per renderer: the key's subfolder
-        sub = "/" + legacy.own.folder.name
-    return (f"read from {source}{sub} (the old default folder); baselines now live beside each test: move it "
-            f"with mkdir -p {target}{sub} && mv {source}{sub}/{name}.npz {source}{sub}/{name}.png {target}{sub}/ "
-            f"(or keep the old folder with --phongpack-baselines {source})")
+def _written_here(meta: dict, nodeid: str) -> bool:
+    """Whether a baseline's stored test (the plugin records it) is of the test file of ``nodeid``;
+    one that records none (regress wrote it, or an older plugin) counts as this test's."""
+    test = meta.get("test")
+    return not test or str(test).split("::")[0] == nodeid.split("::")[0]
+
+
+def _move_note(source: Path, target: Path, name: str, old_root: Path) -> str:
+    """The note on a baseline read from the old default folder ``old_root`` (``source``: the set
+    it was in): the command that moves it to ``target``, the set beside its test."""
+    source, target = _shown(source), _shown(target)
+    return (f"read from {source} (the old default folder); baselines now live beside each test: move it with "
+            f"mkdir -p {target} && mv {source}/{name}.npz {source}/{name}.png {target}/ "
+            f"(or keep the old folder with --phongpack-baselines {_shown(old_root)})")
 
 
 @pytest.fixture

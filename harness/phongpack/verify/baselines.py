@@ -139,6 +139,9 @@ class Outcome:
     state: str = STORED  # STORED, MISSING or CORRUPT: what the lookup found
     baseline: np.ndarray | None = None  # (H, W, 4) float32, the stored image when there was one
     gates: "Tolerances | None" = None  # the gates the comparison applied (a cross-renderer one: those)
+    # (H, W) what the gates judged per pixel when it is not the plain difference (a position
+    # deviation's excess; inf where coverage differs): the pictures show it. None: the difference.
+    error: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -213,11 +216,14 @@ def evaluate(image: np.ndarray, baseline: np.ndarray, tol: Tolerances) -> Outcom
     if tol.flip is not None:
         require_flip()
     m = compare(image, baseline, tol.threshold)
+    # A value that is not finite (a NaN the shader wrote) fails whatever the gates: it compares
+    # false with every limit, and must not pass as "within" one.
+    not_finite = int(np.count_nonzero((~np.isfinite(np.asarray(image, dtype=np.float64))).any(axis=-1)))
     metrics = {"max_abs": m.max_abs, "mean_abs": m.mean_abs, "rmse": m.rmse,
-               "psnr": 999.0 if math.isinf(m.psnr) else m.psnr, "over_fraction": m.over_tol_fraction,
+               "psnr": math.copysign(999.0, m.psnr) if math.isinf(m.psnr) else m.psnr, "over_fraction": m.over_tol_fraction,
                "coverage_mismatch": m.coverage_mismatch}
     judged = dict(metrics)
-    within = ""
+    within, error = "", None
     if tol.position_deviation:
         from .deviation import position_excess
 
@@ -230,8 +236,10 @@ def evaluate(image: np.ndarray, baseline: np.ndarray, tol: Tolerances) -> Outcom
                   "coverage_mismatch": int(np.count_nonzero(mismatch))}
         metrics.update(position_deviation=tol.position_deviation,
                        **{f"{k}_within_deviation": v for k, v in judged.items()})
+        error = np.where(mismatch, np.inf, np.nan_to_num(excess, nan=np.inf, posinf=np.inf))
+        error[~((image[..., 3] > 0.5) | (baseline[..., 3] > 0.5))] = 0.0
         within = f" within {tol.position_deviation} px"
-    reasons = []
+    reasons = [f"{not_finite} pixel{'s' if not_finite != 1 else ''} not finite (NaN or inf)"] if not_finite else []
     if judged["max_abs"] > tol.max_abs:
         reasons.append(f"max_abs{within} {judged['max_abs']:.3g} > {tol.max_abs:g}")
     if judged["mean_abs"] > tol.mean_abs:
@@ -245,7 +253,7 @@ def evaluate(image: np.ndarray, baseline: np.ndarray, tol: Tolerances) -> Outcom
         metrics["flip"] = mean_flip(image, baseline)
         if metrics["flip"] > tol.flip:
             reasons.append(f"mean FLIP {metrics['flip']:.3g} > {tol.flip:g}")
-    return Outcome(passed=not reasons, reasons=reasons, metrics=metrics, gates=tol)
+    return Outcome(passed=not reasons, reasons=reasons, metrics=metrics, gates=tol, error=error)
 
 
 

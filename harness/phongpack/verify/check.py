@@ -211,8 +211,9 @@ class Judgement:
     largest_rescued: float = 0.0  # the largest plain error of a rescued pixel
     settled: bool = True  # False: the max-abs gate failed for certain and the rest went unrefined
     # (the over counts and gated_max_abs are then at least / at most what they would be)
-    decoded_pixels: int = 0  # pixels over a gate by their plain error, under it after the map-decode allowance
-    largest_decoded: float = 0.0  # the largest plain error of those pixels
+    rounding_pixels: int = 0  # pixels over a gate by their plain error, under it after the slack: a map's texel
+    # decode and an environment lookup's direction rounding (Shaded.slack), "the decode and lookup allowance"
+    largest_rounding: float = 0.0  # the largest plain error of those pixels
     oracle: np.ndarray | None = None  # (H, W, 4) float64, with ``images``
     error: np.ndarray | None = None  # (H, W) float32 max-channel |GPU - oracle|, inf where coverage differs
     gated: np.ndarray | None = None  # (H, W) float32, with ``images``: the error the gates judge, after
@@ -265,8 +266,8 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
     if not images:
         gated_map = None
     sums = np.zeros(2)  # sum |d|, sum d^2 over the channels of the compared pixels
-    largest = gated_max = largest_rescue = largest_decoded = largest_rescued = 0.0
-    pixels = excused = over_tol = over_gate = refined = rescued = certain = decoded = 0
+    largest = gated_max = largest_rescue = largest_rounding = largest_rescued = 0.0
+    pixels = excused = over_tol = over_gate = refined = rescued = certain = rounded = 0
     settled = True
     kept_pixels, kept_errors = [], []
     for start in range(0, len(both), TILE):
@@ -296,10 +297,10 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
             largest = max(largest, float(compared.max()))
         judged = np.maximum(err - shaded.slack, 0.0)
         plain_over = (in_tol & (err > tol)) | (in_gate & (err > pixel_gate))
-        by_decode = plain_over & ~((in_tol & (judged > tol)) | (in_gate & (judged > pixel_gate)))
-        if by_decode.any():
-            decoded += int(np.count_nonzero(by_decode))
-            largest_decoded = max(largest_decoded, float(err[by_decode].max()))
+        by_rounding = plain_over & ~((in_tol & (judged > tol)) | (in_gate & (judged > pixel_gate)))
+        if by_rounding.any():
+            rounded += int(np.count_nonzero(by_rounding))
+            largest_rounding = max(largest_rounding, float(err[by_rounding].max()))
         waiting = np.flatnonzero((in_tol & (judged > tol)) | (in_gate & (judged > pixel_gate)))
         for first in range(0, len(waiting), REFINE_CHUNK):
             if settle_after is not None and certain > settle_after:
@@ -342,7 +343,7 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
     return Judgement(metrics=metrics, gated_max_abs=gated_max, over_max_abs_pixels=over_gate, refined_pixels=refined,
                      rescued_pixels=rescued, largest_rescue=largest_rescue, largest_rescued=largest_rescued,
                      settled=settled,
-                     decoded_pixels=decoded, largest_decoded=largest_decoded, oracle=oracle, error=error,
+                     rounding_pixels=rounded, largest_rounding=largest_rounding, oracle=oracle, error=error,
                      gated=gated_map, candidates=candidates)
 
 
@@ -415,8 +416,8 @@ class VariantResult:
     largest_rescued: float = 0.0  # the largest plain error of such a pixel
     settled: bool = True  # False: failed for certain before every pixel's allowances were worked out
     drawing: Drawing | None = None  # the record of the GPU draw (its notes, its facts)
-    decoded_pixels: int = 0  # pixels under the gates only thanks to the map-decode allowance
-    largest_decoded: float = 0.0  # the largest plain error of those pixels
+    rounding_pixels: int = 0  # pixels under the gates only thanks to the decode and lookup allowance
+    largest_rounding: float = 0.0  # the largest plain error of those pixels
     gated: np.ndarray | None = None  # (H, W) float32 error after the allowances (Judgement.gated)
 
     def as_dict(self) -> dict:
@@ -427,8 +428,8 @@ class VariantResult:
         out.update(over_tol_pixels=m["over_tol_pixels"], excused_pixels=m["excused"], coverage_mismatch_fraction=m["coverage_mismatch_fraction"], tol=m["tol"], pixels=m["pixels"],
                    max_abs_gate=self.max_abs_gate, gated_max_abs=self.gated_max_abs,
                    over_max_abs_pixels=self.over_max_abs_pixels, allowed_pixels=self.rescued_pixels,
-                   largest_allowance=self.largest_rescue, decode_allowed_pixels=self.decoded_pixels,
-                   largest_decode_allowed=self.largest_decoded, counts_are_bounds=not self.settled,
+                   largest_allowance=self.largest_rescue, rounding_allowed_pixels=self.rounding_pixels,
+                   largest_rounding_allowed=self.largest_rounding, counts_are_bounds=not self.settled,
                    **{"pass": self.passed})
         # JSON has no inf or NaN (a GPU that wrote NaN): they are written as strings.
         return {k: (str(v) if isinstance(v, float) and not np.isfinite(v) else v) for k, v in out.items()}
@@ -481,7 +482,7 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
                          refined_pixels=found.refined_pixels, rescued_pixels=found.rescued_pixels,
                          largest_rescue=found.largest_rescue, largest_rescued=found.largest_rescued,
                          settled=found.settled, drawing=drawing,
-                         decoded_pixels=found.decoded_pixels, largest_decoded=found.largest_decoded,
+                         rounding_pixels=found.rounding_pixels, largest_rounding=found.largest_rounding,
                          gated=found.gated)
 
 
@@ -535,7 +536,7 @@ def came_near(r: VariantResult) -> bool:
     a pixel under the gates only thanks to an allowance (then its plain error, the ``max_abs``
     column, may exceed the gate of a variant that passes)."""
     m = r.metrics
-    return bool(r.over_max_abs_pixels or m.over_tol_pixels or m.coverage_mismatch or r.decoded_pixels
+    return bool(r.over_max_abs_pixels or m.over_tol_pixels or m.coverage_mismatch or r.rounding_pixels
                 or r.rescued_pixels)
 
 
@@ -543,7 +544,7 @@ def verdict_words(r: VariantResult, gates: "CheckGates | None" = None) -> str:
     """How a variant passed or failed, in words: which gates a pixel or the shares came near or
     went past, what the slack allowed ("2 pixels over max_abs 0.000405 after the allowances,
     within the 2 allowed"), and which allowances kept pixels under the gates ("1745 pixels only by
-    the map-decode allowance, plain error up to 0.00102"). Its numbers are the gated ones (after
+    the decode and lookup allowance, plain error up to 0.00102"). Its numbers are the gated ones (after
     the allowances), which the table's ``gated`` column prints; ``max_abs`` there is the plain
     largest error."""
     gates = gates or CheckGates()
@@ -567,9 +568,9 @@ def verdict_words(r: VariantResult, gates: "CheckGates | None" = None) -> str:
         parts.append(f"coverage differs in {m.coverage_mismatch} pixel{'s' if m.coverage_mismatch != 1 else ''}, "
                      + (f"within the {allowed} allowed" if m.coverage_mismatch <= allowed else f"over the {allowed} allowed"))
     allowances = []  # said of a variant that passed: of one that failed they would only blur the reasons
-    if r.decoded_pixels and r.passed:
-        allowances.append(f"{r.decoded_pixels} pixel{'s' if r.decoded_pixels != 1 else ''} only by the map-decode "
-                          f"allowance (plain error up to {r.largest_decoded:.3g})")
+    if r.rounding_pixels and r.passed:
+        allowances.append(f"{r.rounding_pixels} pixel{'s' if r.rounding_pixels != 1 else ''} only by the decode and "
+                          f"lookup allowance (plain error up to {r.largest_rounding:.3g})")
     if r.rescued_pixels and r.passed:
         allowances.append(f"{r.rescued_pixels} pixel{'s' if r.rescued_pixels != 1 else ''} only by the footprint "
                           f"and edge allowances (plain error up to {r.largest_rescued:.3g})")

@@ -30,10 +30,10 @@ class Metrics:
     excused: int = 0  # pixels left out: the equation is discontinuous there within float32 rounding
 
     def as_dict(self) -> dict[str, float | int]:
-        """JSON-ready values (inf as a string is not JSON: PSNR of identical images is 999)."""
+        """JSON-ready values (inf is not JSON: PSNR of identical images is 999, of a non-finite error -999)."""
         out = asdict(self)
-        if math.isinf(out["psnr"]):
-            out["psnr"] = 999.0
+        if math.isinf(out["psnr"]):  # identical: 999; a non-finite error: -999
+            out["psnr"] = math.copysign(999.0, out["psnr"])
         return out
 
 
@@ -54,8 +54,10 @@ def compare(image: np.ndarray, reference: np.ndarray, tol: float, excuse: np.nda
     either = a_cov | b_cov
     mismatch = int(np.count_nonzero(a_cov ^ b_cov))
     diff = np.abs(image[..., :3].astype(np.float64) - reference[..., :3].astype(np.float64))[both]
+    diff[~np.isfinite(diff)] = np.inf  # a NaN is as wrong as a value can be (NaN compares false with every gate)
     if diff.size:
-        mse = float(np.mean(diff**2))
+        with np.errstate(over="ignore", invalid="ignore"):
+            mse = float(np.mean(diff**2))
         max_abs, mean_abs = float(diff.max()), float(diff.mean())
         limit = tol if slack is None else tol + slack[both]
         over_pixels = int(np.count_nonzero(diff.max(axis=1) > limit))
@@ -63,7 +65,7 @@ def compare(image: np.ndarray, reference: np.ndarray, tol: float, excuse: np.nda
         mse = max_abs = mean_abs = 0.0
         over_pixels = 0
     over = over_pixels / max(int(both.sum()), 1)
-    psnr = math.inf if mse == 0 else 10 * math.log10(1.0 / mse)
+    psnr = math.inf if mse == 0 else -math.inf if math.isinf(mse) else 10 * math.log10(1.0 / mse)
     return Metrics(max_abs=max_abs, mean_abs=mean_abs, rmse=math.sqrt(mse), psnr=psnr, over_tol_fraction=over,
                    over_tol_pixels=over_pixels,
                    coverage_mismatch=mismatch, coverage_mismatch_fraction=mismatch / max(int(either.sum()), 1),

@@ -252,7 +252,7 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
             all_facts.append(facts)
             outcome.reasons = [spell(r) for r in outcome.reasons]  # hints name the caller's flags
             entry = Entry(name=case.name, passed=outcome.passed, reasons=outcome.reasons, metrics=outcome.metrics,
-                          notes=outcome.notes, baseline=outcome.baseline, image=image,
+                          notes=outcome.notes, baseline=outcome.baseline, image=image, error=outcome.error,
                           model=case.model.name, program=case.program.label, lights=facts.get("lights"),
                           size=(image.shape[1], image.shape[0]),
                           tolerances=asdict(outcome.gates if outcome.gates is not None else case.tolerances),
@@ -271,8 +271,8 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
                 for rel, data in store.own.files(case.name, kept, meta_for(case, facts)).items():
                     staged.add(rel, data)
                 to_write.append(case)
-            entries.append(replace(entry, baseline=None, image=None))
-            outcome.baseline = None
+            entries.append(replace(entry, baseline=None, image=None, error=None))
+            outcome.baseline = outcome.error = None
             del image, entry  # before the next case is drawn: one case's images at a time
         for warning in dict.fromkeys(w for facts in all_facts for w in facts.get("warnings", [])):
             print(f"phongpack regress: warning: {warning}", file=sys.stderr)

@@ -419,7 +419,21 @@ def json_document(records: list[dict], title: str, context: dict, reference: str
            "shard": shard, "context": {str(k): str(v) for k, v in context.items()},
            "cases": len(records), "passed": passed, "failed": len(records) - passed, **(extra or {}),
            "entries": records}
-    return json.dumps(doc, indent=1, default=_plain).encode()
+    return json.dumps(_strict(doc), indent=1, default=_plain, allow_nan=False).encode()
+
+
+def _strict(value):
+    """``value`` with every float that is not finite written as a string ("inf", "nan"): JSON has
+    none, and a CI job's parser (jq, JavaScript) refuses Python's ``Infinity``."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    if isinstance(value, dict):
+        return {k: _strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_strict(v) for v in value]
+    if hasattr(value, "item") and not isinstance(value, np.ndarray):  # a NumPy scalar
+        return _strict(value.item())
+    return value
 
 
 class ReportWriter:
