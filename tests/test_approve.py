@@ -163,6 +163,31 @@ def test_approve_refuses_a_report_that_keeps_no_candidates(tmp_path, capsys):
     image = np.zeros((4, 4, 4), np.float32)
     write_report(tmp_path / "plugin", [Entry(name="t", passed=False, reasons=["max_abs 1 > 0.002"], image=image,
                                              baseline=image)])
-    assert main(["report", "approve", str(tmp_path / "plugin")]) == 2
+    write_report(tmp_path / "mixed", [Entry(name="t", passed=False, reasons=["max_abs 1 > 0.002"], image=image,
+                                            baseline=image), Entry(name="u", passed=True, image=image, baseline=image)])
+    for folder in ("plugin", "mixed"):  # a passing case beside it changes nothing
+        assert main(["report", "approve", str(tmp_path / folder)]) == 2
+        err = capsys.readouterr().err
+        assert "case 't' failed but keeps no candidate: the report is not a regress run's" in err, err
+        assert "its own update mode" in err
+    assert main(["report", "approve", str(tmp_path / "mixed"), "t"]) == 2
+    assert "CASE t: failed but keeps no candidate" in capsys.readouterr().err
+    write_report(tmp_path / "empty", [])
+    assert main(["report", "approve", str(tmp_path / "empty")]) == 2
+    assert "holds no case (an empty shard's report?); nothing to approve" in capsys.readouterr().err
+
+
+def test_approve_refuses_a_report_of_other_sources(failed_run, capsys):
+    """A report whose shader files are not the ones here (the bug undone since the run, an old CI
+    artifact): approving it would store images these files no longer draw."""
+    root, glsl = failed_run
+    before = _snapshot(root / "baselines")
+    doc = json.loads((root / "out" / "r" / "report.json").read_text())
+    sources = next(e for e in doc["entries"] if e["name"] == "sphere-blinn")["approve"]["sources"]
+    assert any(p.endswith("lighting.glsl") for p in sources)  # the includes too, by their path here
+    lighting = glsl / "chunks" / "lighting.glsl"
+    lighting.write_text(lighting.read_text().replace("dot(n, hv)", "dot(n, hv / len)"))  # the bug undone
+    assert main(["report", "approve", "out/r", "sphere-blinn"]) == 2
     err = capsys.readouterr().err
-    assert "no case holds a candidate: not a regress report" in err and "its own update mode" in err
+    assert err.count("\n") == 1 and "lighting.glsl differs from the run's, so the report's images are not" in err
+    assert _snapshot(root / "baselines") == before

@@ -107,6 +107,11 @@ def test_turntable_and_html(tmp_path, capsys):
     assert "img{max-width:100%}" not in page and ".grid img{display:block;max-width:none}" in page
     assert page.count("<tr>") == 1 + len(VARIANTS)  # header + one row per tile
     assert "max_abs" in page and "e-0" in page
+    # Each row: its draw's time, then its variant's check time (the page checks every variant).
+    import re
+
+    times = re.findall(r"<td>([0-9.]+)</td><td>([0-9.]+|—)</td></tr>", page)
+    assert len(times) == len(VARIANTS) and all(check != "—" and float(check) > 0 for _, check in times)
 
 
 @pytest.mark.parametrize("args,message", [
@@ -195,4 +200,18 @@ def test_diff_tiles_judge_as_check_does(tmp_path, capsys):
     assert tile[20:][..., 0].max() > at_gate
     label = tile[2:18, 2:40]
     assert ((label[..., 0] > 200) & (label[..., 1] < 120)).any()  # red "FAIL"
+    capsys.readouterr()
+
+
+def test_check_columns_refuse_a_tile_the_memory_cannot_hold(tmp_path, capsys, monkeypatch):
+    """The oracle and diff tiles are check's judgement and hold its memory: a tile size the machine
+    cannot hold is one line naming --tile, as check's --size is, before anything is drawn."""
+    from phongpack.verify import check
+
+    monkeypatch.setattr(check, "free_memory", lambda: 1 << 20)  # 1 MiB free
+    out = tmp_path / "g.png"
+    assert main(["compare", *TWO, "--diff", "--tile", "64x64", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--tile 64x64: a check of that size holds about" in err and not out.exists()
+    assert main(["compare", *TWO, "--tile", "64x64", "-o", str(out)]) == 0  # the GPU tiles alone need no oracle
     capsys.readouterr()

@@ -369,6 +369,12 @@ def test_the_ini_option_names_the_folder_relative_to_the_ini_file(pytester):
     pytester.makeini("[pytest]\nphongpack_baselines = golden\n")
     run(pytester, "--phongpack-update").assert_outcomes(passed=2)
     assert len(_names(pytester.path / "golden")) == 4 and not (tests / "baselines").exists()
+    # A value that is no folder is named as the ini option it came from.
+    (pytester.path / "afile").write_text("")
+    pytester.makeini("[pytest]\nphongpack_baselines = afile\n")
+    result = run(pytester, "--phongpack-update")
+    result.stderr.fnmatch_lines([f"*ini option phongpack_baselines {pytester.path / 'afile'}: exists and is not a folder*"])
+    pytester.makeini("[pytest]\nphongpack_baselines = golden\n")
     # The flag overrides the ini option.
     run(pytester, "--phongpack-baselines", str(pytester.path / "flag"), "--phongpack-update").assert_outcomes(passed=2)
     assert len(_names(pytester.path / "flag")) == 4

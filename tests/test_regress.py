@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import shutil
 import zipfile
 from pathlib import Path
@@ -602,3 +603,21 @@ def test_a_shader_that_writes_nan_fails(project, capsys):
                      parse_constant=lambda c: pytest.fail(f"report.json holds {c}"))
     entry = next(e for e in doc["entries"] if e["name"] == "torus-phong")
     assert entry["passed"] is False and entry["metrics"]["max_abs"] == "inf"
+
+
+def test_a_scene_change_is_noted(project, capsys):
+    """A baseline records a hash of its resolved scene (less the camera, noted apart): a change of
+    the scene's material says so on the row, the others' rows say nothing of it."""
+    assert regress(project, "--update") == 0
+    assert re.fullmatch(r"[0-9a-f]{16}", bl.load(project / "baselines", "cube-gouraud")[1]["scene_hash"])
+    (project / "scene.toml").write_text("[material]\nemission = [0.05, 0.02, 0.01]\n")
+    capsys.readouterr()
+    regress(project)
+    rows = {line.split()[0]: line for line in capsys.readouterr().out.splitlines()[1:4]}
+    assert "the scene changed since the baseline: its lights, materials" in rows["cube-gouraud"]
+    assert "scene changed" not in rows["torus-phong"] and "scene changed" not in rows["sphere-blinn"]
+    # A camera of its own changes the camera, noted as such, not the scene's hash.
+    (project / "scene.toml").write_text("[material]\nemission = [0.05, 0.02, 0.0]\n[camera]\neye = [3, 2, 4]\n")
+    regress(project)
+    row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("cube-gouraud"))
+    assert "camera changed since the baseline" in row and "scene changed" not in row

@@ -194,9 +194,11 @@ def assert_fits(page, width: int = WINDOW) -> None:
     """Nothing on the page reaches past the window's right edge: the page does not scroll sideways,
     and every visible picture and cell lies within it."""
     assert page.evaluate("() => document.documentElement.scrollWidth") <= width
+    # A picture wider than the window scrolls inside its cell: what shows of it ends with the cell.
     right = page.eval_on_selector_all(
         "tr[data-case] > td, tr[data-case] img:not(.new):not(.over)",
-        "els => els.filter(e => e.offsetParent !== null).map(e => e.getBoundingClientRect().right)")
+        "els => els.filter(e => e.offsetParent !== null).map(e => Math.min(e.getBoundingClientRect().right, "
+        "e.closest('td').getBoundingClientRect().right))")
     assert right and max(right) <= width, max(right)
 
 
@@ -405,3 +407,32 @@ shading = "phong"
     assert "the program's output stage encodes sRGB" in page
     doc = json.loads((report / "report.json").read_text())
     assert {e["name"]: e["encoded"] for e in doc["entries"]} == {"encoded": True, "linear": False}
+
+
+def test_the_page_fits_1280_with_long_names_and_wide_pictures(browser, tmp_path):
+    """A name of 128 letters wraps; a picture wider than the window scrolls in its own box; a
+    passing case shows its verdict, gates and metrics, its pictures behind a page-wide switch."""
+    rng = np.random.default_rng(3)
+    wide = np.zeros((40, 1600, 4), np.float32)
+    wide[..., :3] = rng.uniform(0.1, 0.8, (40, 1600, 3))
+    wide[..., 3] = 1
+    changed = wide.copy()
+    changed[10:20, 100:200, 0] += 0.1
+    base, new = pair()
+    entries = [entry("x" * 128, wide, changed), entry("same", base, base.copy())]
+    page = open_report(browser, write_report(tmp_path, entries))
+    try:
+        assert_fits(page)
+        long_row = page.locator("tr[data-case='" + "x" * 128 + "']")
+        box = long_row.locator(".pic[data-kind='new']").bounding_box()
+        assert box["width"] == 1600  # shown at its own size, scrolled, not shrunk
+        cell = long_row.locator("td.picture").nth(1)
+        assert cell.evaluate("e => e.scrollWidth > e.clientWidth && getComputedStyle(e).overflowX === 'auto'")
+        same = page.locator("tr[data-case='same']")
+        assert not same.locator(".pic[data-kind='new']").is_visible()
+        assert "gates: max_abs 0.002" in same.inner_text() and same.locator("table.m").is_visible()
+        page.check("#toggle-passing")
+        assert same.locator(".pic[data-kind='new']").is_visible()
+        assert_fits(page)
+    finally:
+        page.close()

@@ -343,3 +343,24 @@ def test_plugin_shard_under_xdist_with_a_report(pytester):
     assert doc["shard"] == "2/3" and "<li>shard: 2/3</li>" in (report / "index.html").read_text()
     assert sorted(e["name"] for e in doc["entries"]) == want
     result.stdout.fnmatch_lines([f"--phongpack-shard 2/3: {len(want)} of the 12 tests collected"])
+
+
+def test_merge_refuses_a_report_of_another_version(tmp_path, capsys):
+    """Rows are HTML of one layout and approve records of one content: a report.json of another
+    version is refused in one line, nothing written."""
+    import json
+
+    import numpy as np
+
+    from phongpack.verify.report import REPORT_VERSION, Entry, write_report
+
+    image = np.zeros((4, 4, 4), np.float32)
+    write_report(tmp_path / "a", [Entry(name="x", passed=True, image=image, baseline=image)])
+    doc = json.loads((tmp_path / "a" / "report.json").read_text())
+    assert doc["version"] == REPORT_VERSION == 2
+    doc["version"] = 1
+    (tmp_path / "a" / "report.json").write_text(json.dumps(doc))
+    assert main(["report", "merge", str(tmp_path / "m"), str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "report.json version 1; this phongpack reads version 2: write it again" in err
+    assert not (tmp_path / "m").exists()

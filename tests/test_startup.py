@@ -56,3 +56,13 @@ def test_parser_imports_nothing_heavy():
     got = python("-c", PROBE)
     assert got.returncode == 0, got.stderr
     assert json.loads(got.stdout) == {"cli": True, "heavy": []}
+
+
+def test_a_reader_that_leaves_early_gets_no_traceback():
+    """`phongpack info | head -1`: the pipe closes under phongpack; it stops quietly (status 141, a
+    shell's for SIGPIPE), nothing on stderr."""
+    exe = Path(sys.executable).parent / "phongpack"
+    proc = subprocess.run(f"'{exe}' info | head -1; echo \"status ${{PIPESTATUS[0]}}\"", shell=True,
+                          executable="/bin/bash", capture_output=True, text=True, timeout=120)
+    assert proc.stdout.splitlines()[0].startswith("phongpack ") and proc.stdout.splitlines()[-1] == "status 141"
+    assert proc.stderr == ""

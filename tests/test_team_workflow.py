@@ -1,9 +1,11 @@
 """docs/regression.md, "A team's workflow": every command of its sh blocks runs as written, in
 order, in a fresh folder laid out as the repository root, and prints what the page shows.
 
-A block's ``# `` lines after a command are that command's output: each must be a line of it, in
-order (``...`` inside a line stands for any text; a line of ``...`` alone for lines left out), and
-``(exit status N)`` at the end of one gives the status the command must exit with (else 0).
+A block's ``# `` lines after a command are that command's output, whole: the lines shown follow
+one another, from its first line to its last, but where a line of ``...`` alone stands for lines
+left out (``...`` inside a line stands for any text in it); ``(exit status N)`` at the end of one
+gives the status the command must exit with (else 0). The outputs are llvmpipe's (the renderer
+key and the numbers): on another renderer the test is skipped, saying so.
 """
 
 from __future__ import annotations
@@ -73,36 +75,51 @@ def parse(block: str) -> list[Step]:
     return steps
 
 
+def matches(shown: list[str], expected: list[str]) -> bool:
+    """Whether the output lines ``shown`` are ``expected`` (fnmatch patterns; "..." lines: any
+    number of lines), whole."""
+    if not expected:
+        return not shown
+    first, rest = expected[0], expected[1:]
+    if first == "...":
+        return any(matches(shown[k:], rest) for k in range(len(shown) + 1))
+    pattern = first.replace("[", "[[]").replace("...", "*")
+    return bool(shown) and fnmatch.fnmatchcase(shown[0].rstrip(), pattern) and matches(shown[1:], rest)
+
+
+def test_the_matching_is_whole_and_in_order():
+    assert matches(["a", "b", "c"], ["a", "...", "c"]) and matches(["a", "c"], ["a", "...", "c"])
+    assert not matches(["a", "b", "c"], ["a", "c"])  # a line left out needs its "..."
+    assert not matches(["x", "a"], ["a"]) and not matches(["a", "x"], ["a"])  # nor may it start or end unshown
+    assert matches(["row 1.5e-03 [x]"], ["row ... [x]"]) and not matches(["b", "a"], ["a", "...", "b"])
+
+
 def test_the_section_parses_into_the_steps_it_shows():
     steps = [s for b in section_blocks(DOC.read_text()) for s in parse(b)]
     commands = [s.command.split("\n")[0] for s in steps]
-    assert commands[0].startswith("mkdir -p team out") and "<<'EOF'" in commands[2]
-    assert steps[2].command.endswith("\nEOF") and "per_renderer = true" in steps[2].command
-    assert sum(c.startswith(".venv/bin/phongpack report approve") for c in commands) == 1
+    assert commands[0] == "rm -rf team out/team-*" and "<<'EOF'" in commands[3]
+    assert steps[3].command.endswith("\nEOF") and "per_renderer = true" in steps[3].command
+    assert sum(c.startswith(".venv/bin/phongpack report approve") for c in commands) == 2
     assert [s.status for s in steps if "--shard" in s.command or "report merge" in s.command] == [1, 1, 1]
 
 
-def test_a_teams_workflow_runs_as_written(tmp_path):
+def test_a_teams_workflow_runs_as_written(tmp_path, renderer):
+    if "llvmpipe" not in renderer.info["GL_RENDERER"]:
+        pytest.skip(f"the page shows llvmpipe's output; this GL is {renderer.info['GL_RENDERER']}")
     venv = Path(sys.prefix)
     assert (venv / "bin" / "phongpack").is_file(), f"the tests run from the project's venv; {venv} has no phongpack"
     for name, target in ((".venv", venv), ("examples", ROOT / "examples"), ("models", ROOT / "models")):
         (tmp_path / name).symlink_to(target)
     env = {k: v for k, v in os.environ.items() if not k.startswith("PHONGPACK_")}
     steps = [s for b in section_blocks(DOC.read_text()) for s in parse(b)]
-    assert len(steps) >= 14
+    assert len(steps) >= 16
     for step in steps:
         run = subprocess.run(["bash", "-c", step.command], cwd=tmp_path, env=env, capture_output=True, text=True,
                              timeout=300)
         shown = (run.stdout + run.stderr).splitlines()
         assert run.returncode == step.status, (step.command, run.returncode, run.stdout, run.stderr)
-        at = 0
-        for want in step.expected:
-            if want == "...":
-                continue
-            pattern = want.replace("...", "*").replace("[", "[[]")
-            found = next((k for k in range(at, len(shown)) if fnmatch.fnmatchcase(shown[k].rstrip(), pattern)), None)
-            assert found is not None, f"{step.command!r} printed no line {want!r} (after line {at}):\n" + "\n".join(shown)
-            at = found + 1
+        assert matches(shown, step.expected), (f"{step.command!r} printed:\n" + "\n".join(shown)
+                                               + "\n\nthe page shows:\n" + "\n".join(step.expected))
     # What the page says of the sets: llvmpipe's approved, the GPU developer's beside it.
     sets = tmp_path / "team" / "baselines"
     assert sorted(p.name for p in sets.iterdir()) == ["llvmpipe", "nvidia-geforce-rtx-3080"]

@@ -2,7 +2,10 @@
 # Copy it to .github/workflows/ in your project and set CASES to your cases file; commit the
 # baselines beside it (regress reads CASES' folder/baselines unless you pass --baselines).
 # Each job runs the cases of its shard (a case's shard depends on its name only, so adding a
-# case never moves another), uploads its --report folder, and the last job merges them.
+# case never moves another), uploads its --report folder, and the last job merges them. A failed
+# run's merged report is the artifact to read and to approve: `phongpack report approve merged`
+# in a checkout of the commit it ran writes its images as the new baselines (docs/regression.md,
+# "A team's workflow").
 name: regress (4 shards)
 
 on: [push, pull_request]
@@ -12,7 +15,9 @@ env:
 
 jobs:
   regress:
-    runs-on: ubuntu-latest
+    # Pinned: baselines are exact for one Mesa, and the renderer key ("llvmpipe") does not say
+    # which; move to a newer image together with the approval of its run's report.
+    runs-on: ubuntu-24.04
     strategy:
       fail-fast: false          # every shard runs, so the merged report holds every case
       matrix:
@@ -25,7 +30,10 @@ jobs:
       - name: Mesa (EGL and llvmpipe, headless)
         run: sudo apt-get update -qq && sudo apt-get install -y -qq libegl1 libegl-mesa0 libgl1-mesa-dri
       - name: phongpack
-        run: pip install .        # in your project: the phongpack checkout or wheel you use
+        # Here the repository is phongpack itself. In your project install the phongpack you test
+        # with: a path to its checkout (pip install ./tools/phongpack), or a wheel built from one
+        # (pip wheel --no-deps ./phongpack -w tools/, then pip install tools/phongpack-*.whl).
+        run: pip install .
       - name: regress, shard ${{ matrix.shard }}/4
         run: phongpack regress "$CASES" --shard ${{ matrix.shard }}/4 --report reports/shard-${{ matrix.shard }}
       - name: upload the shard's report (also when a case failed)
@@ -39,13 +47,13 @@ jobs:
   report:
     needs: regress
     if: always()                # merge the reports of failing shards too: that is when you read them
-    runs-on: ubuntu-latest
+    runs-on: ubuntu-24.04
     steps:
       - uses: actions/checkout@v4
       - uses: actions/setup-python@v5
         with:
           python-version: "3.11"
-      - run: pip install .      # merging renders nothing: no Mesa needed
+      - run: pip install .      # as above; merging renders nothing: no Mesa needed
       - uses: actions/download-artifact@v4
         with:
           pattern: report-shard-*

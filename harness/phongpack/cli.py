@@ -737,6 +737,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         previous = signal.signal(signal.SIGINT, on_sigint)
     try:
         status = args.func(args)
+        sys.stdout.flush()  # here, so that a reader gone (`phongpack info | head -3`) is caught below
         if interrupted() and status != 130:  # a library swallowed the KeyboardInterrupt
             print(f"phongpack {args.command}: interrupted", file=sys.stderr)
             return 130
@@ -748,6 +749,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"phongpack {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader of stdout left (head): nothing more to say, and no traceback at exit either,
+        # so stdout points at /dev/null from here; 141 is a shell's status for SIGPIPE.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
     except MemoryError:
         # Nothing is written before the images are whole, so nothing is left half-written.
         hint = ("lower --size, or --jobs" if args.command == "regress" else

@@ -211,8 +211,9 @@ def pytest_configure(config: pytest.Config) -> None:
         from .errors import PhongpackError
         from .verify.baselines import check_writable
 
+        what = "--phongpack-baselines" if config.getoption("--phongpack-baselines") else "ini option phongpack_baselines"
         try:
-            check_writable(fixed, "--phongpack-baselines", "--phongpack-update")
+            check_writable(fixed, what, "--phongpack-update")
         except PhongpackError as exc:
             raise pytest.UsageError(str(exc)) from None
 

@@ -61,6 +61,17 @@ def _plan(report: Path, entry: dict, folder: Path | None) -> tuple[Path, dict[st
     files, hashes = record.get("files"), record.get("sha256")
     if not isinstance(files, dict) or not isinstance(hashes, dict) or set(files) != {f"{name}.npz", f"{name}.png"}:
         raise PhongpackError(f"{where}: its candidate record is not one regress writes")
+    sources = record.get("sources")
+    if isinstance(sources, dict):
+        # The files the image was made from must be the ones here: a report of other sources (an
+        # old CI artifact, another branch) would store images these files no longer draw.
+        for rel, digest in sources.items():
+            path = Path(str(rel))
+            now = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+            if now != digest:
+                what = "is not here" if now is None else "differs from the run's"
+                raise PhongpackError(f"{where}: {rel} {what}, so the report's images are not what the files here "
+                                     f"draw; approve in a checkout of what the run drew, or run regress again")
     target = folder if folder is not None else Path(str(record.get("baselines", "")))
     out = {}
     for base_name, rel in files.items():
@@ -90,18 +101,24 @@ def approve(report: Path, names: list[str] | None = None, baselines: Path | None
         raise PhongpackError(f"{report}: a check report (its cases against the {source.reference}), which keeps no "
                              f"candidates; approve takes the report of a regress run")
     by_name = {e["name"]: e for e in source.entries}
+    no_candidate = ("failed but keeps no candidate: the report is not a regress run's (the pytest plugin's keep "
+                    "none: its own update mode writes baselines)")
     if names:
         for name in names:
             if not NAME_RE.match(name) or name not in by_name:
-                raise PhongpackError(f"CASE {name}: not a case of {report} (it holds {', '.join(sorted(by_name))})")
+                held = ", ".join(sorted(by_name)) or "no case"
+                raise PhongpackError(f"CASE {name}: not a case of {report} (it holds {held})")
             if "approve" not in by_name[name]:
-                raise PhongpackError(f"CASE {name}: passed in {report}; nothing to approve")
+                raise PhongpackError(f"CASE {name}: passed in {report}; nothing to approve" if by_name[name].get("passed")
+                                     else f"CASE {name}: {no_candidate}")
         chosen = [by_name[n] for n in dict.fromkeys(names)]
     else:
         chosen = [e for e in source.entries if "approve" in e]
-        if not chosen and not any(e.get("passed") for e in source.entries):
-            raise PhongpackError(f"{report}: no case holds a candidate: not a regress report (the pytest plugin's "
-                                 f"keep none: its own update mode writes baselines)")
+        failed = [e["name"] for e in source.entries if not e.get("passed") and "approve" not in e]
+        if failed:
+            raise PhongpackError(f"{report}: case {failed[0]!r} {no_candidate}")
+        if not source.entries:
+            raise PhongpackError(f"{report}: holds no case (an empty shard's report?); nothing to approve")
         if not chosen:
             raise PhongpackError(f"{report}: every case passed; nothing to approve")
     plans = [(e["name"], *_plan(source.folder, e, baselines)) for e in chosen]  # every check before any write
@@ -109,7 +126,9 @@ def approve(report: Path, names: list[str] | None = None, baselines: Path | None
     for _, folder, files in plans:
         by_folder.setdefault(folder, {}).update(files)
     for folder, files in by_folder.items():
-        if not folder.parent.is_dir() and not folder.is_dir():
+        # A folder of the user's word must hang off one that exists; the run's own (its cases
+        # file here, checked above) is made as an update would make it, per renderer key too.
+        if baselines is not None and not folder.parent.is_dir() and not folder.is_dir():
             raise PhongpackError(f"{opt('baselines')} {folder}: its parent folder does not exist")
     for folder, files in by_folder.items():  # each folder's files land together
         write_files(folder, files)

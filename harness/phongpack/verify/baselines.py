@@ -276,11 +276,12 @@ def image_hash(image: np.ndarray) -> str:
 
 def baseline_meta(facts: dict, tolerances: Tolerances, **extra) -> dict:
     """The metadata stored with a baseline: ``facts`` (``Renderer.facts()``: gl_renderer,
-    gl_version, shader_hash, program; whichever are known), the tolerances, the phongpack
+    gl_version, shader_hash, program, camera; regress's scene_hash; whichever are known), the tolerances, the phongpack
     version, the date, and ``extra`` (what made the image: a case, a test id)."""
     from .. import __version__
 
-    known = {k: facts[k] for k in ("gl_renderer", "gl_version", "shader_hash", "program", "camera") if facts.get(k)}
+    known = {k: facts[k] for k in ("gl_renderer", "gl_version", "shader_hash", "program", "camera", "scene_hash")
+             if facts.get(k)}
     return {**known, "tolerances": asdict(tolerances), "phongpack": __version__,
             "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"), **extra}
 
@@ -410,6 +411,10 @@ class BaselineStore:
         old, new = found.meta.get("shader_hash"), facts.get("shader_hash")
         if old and new and old != new:
             outcome.notes.append(f"shader sources changed since the baseline (hash {old} -> {new})")
+        old, new = found.meta.get("scene_hash"), facts.get("scene_hash")
+        if old and new and old != new:
+            outcome.notes.append(f"the scene changed since the baseline: its lights, materials, lighting, output or "
+                                 f"background (hash {old} -> {new})")
         old, new = found.meta.get("camera"), facts.get("camera")
         if old and new and not all(np.allclose(old.get(k, []), new.get(k, []), rtol=1e-6, atol=1e-9)
                                    for k in ("eye", "target", "up", "fov_y")):

@@ -92,7 +92,7 @@ def check_memory(width: int, height: int, images: bool, what: str | None = None)
     if free is not None and need > free:
         what = what or opt("size")
         raise PhongpackError(f"{what} {width}x{height}: a check of that size holds about {need / 2**30:.1f} GiB "
-                             f"({BYTES_PER_PIXEL[images]} bytes a pixel{' with a report' if images else ''}), more than "
+                             f"({BYTES_PER_PIXEL[images]} bytes a pixel{' with its images kept' if images else ''}), more than "
                              f"the {free / 2**30:.1f} GiB this machine has free; expected a smaller size")
 
 

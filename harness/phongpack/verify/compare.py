@@ -56,7 +56,8 @@ class Tile:
 
     rgb: np.ndarray  # (H, W, 3) uint8
     result: "VariantResult | None" = None  # check's verdict (without images), on check's default gates
-    seconds: float = 0.0
+    seconds: float = 0.0  # a GPU tile: its draw; another: making its picture (check's work apart)
+    check_seconds: float = 0.0  # a GPU tile whose variant was checked: the check (oracle and allowances)
 
 
 @dataclass
@@ -137,18 +138,19 @@ def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column]
     gpu_images: dict[str, np.ndarray] = dict(given or {})
     results: dict = {}
     render_seconds: dict[str, float] = {}
+    check_seconds: dict[str, float] = {}
     tiles = []
     for column in columns:
         start = time.perf_counter()
         v = column.variant
-        if v is not None and v not in results and (column.kind in ("oracle", "diff") or need_oracle):
-            results[v] = check_variant(renderer, loaded, frame, v, specular)
-            if v not in gpu_images:
-                gpu_images[v] = results[v].gpu
-                render_seconds[v] = time.perf_counter() - start
         if v is not None and v not in gpu_images and column.kind == "gpu":
             gpu_images[v] = renderer.render_frame(loaded, frame, ProgramSpec(shading=v, specular=specular))
-            render_seconds[v] = time.perf_counter() - start
+            render_seconds[v] = time.perf_counter() - start  # the draw alone: check's work is timed apart
+            start = time.perf_counter()
+        if v is not None and v not in results and (column.kind in ("oracle", "diff") or need_oracle):
+            results[v] = check_variant(renderer, loaded, frame, v, specular)
+            check_seconds[v] = time.perf_counter() - start
+            start = time.perf_counter()
         result = results.get(v)
         if column.kind == "gpu":
             rgb = to_rgba8(gpu_images[v], srgb=srgb)[..., :3]
@@ -158,9 +160,12 @@ def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column]
             rgb = heatmap_rgb(result.gpu, result.oracle, DIFF_LOW, DIFF_TOP, error=result.gated)
         else:
             rgb = peer.render(loaded, frame, linear=not srgb)
-        # A GPU tile's time is its render alone; other tiles take what their column cost.
-        seconds = render_seconds.get(v, 0.0) if column.kind == "gpu" else time.perf_counter() - start
-        tiles.append(Tile(rgb=rgb, result=None if result is None else result.without_images(), seconds=seconds))
+        # A GPU tile's time is its draw alone, and it carries its variant's check time (the page
+        # checks every variant at its GPU column); another tile's is making its picture.
+        gpu = column.kind == "gpu"
+        seconds = render_seconds.get(v, 0.0) if gpu else time.perf_counter() - start
+        tiles.append(Tile(rgb=rgb, result=None if result is None else result.without_images(), seconds=seconds,
+                          check_seconds=check_seconds.get(v, 0.0) if gpu else 0.0))
         progress.update(1)
     return tiles
 
@@ -269,8 +274,9 @@ def write_html(path: Path, picture_name: str, grid: Grid, caption: list[str]) ->
                                 f'<td class="words">{html.escape(words)}</td>')
             else:
                 metric_cells = "<td colspan=9>—</td>"
+            check_ms = f"{1000 * tile.check_seconds:.1f}" if tile.check_seconds else "—"
             rows.append(f"<tr><td>{html.escape(name)}</td><td>{html.escape(column.label)}</td>{metric_cells}"
-                        f"<td>{1000 * tile.seconds:.1f}</td></tr>")
+                        f"<td>{1000 * tile.seconds:.1f}</td><td>{check_ms}</td></tr>")
     body = "\n".join(rows)
     notes = "".join(f"<p>{html.escape(line)}</p>" for line in caption)
     return f"""<!doctype html>
@@ -286,7 +292,7 @@ td.pass{{color:#6bdc8b}}td.fail{{color:#ff6b6b;font-weight:bold}}
 <code>max_abs</code> is the plain largest error, <code>gated</code> the largest the max-abs gate judges after the
 allowances, <code>over tol</code> the share of pixels over tol after them.</p>
 <table><tr><th>model</th><th>column</th><th>check</th><th>max_abs</th><th>gated</th><th>max_abs&lt;</th>
-<th>mean_abs</th><th>PSNR</th><th>over tol</th><th>coverage mismatch</th><th>how</th><th>ms</th></tr>
+<th>mean_abs</th><th>PSNR</th><th>over tol</th><th>coverage mismatch</th><th>how</th><th>ms</th><th>check ms</th></tr>
 {body}
 </table></body></html>
 """.encode()
@@ -341,6 +347,10 @@ def run(options: "CompareOptions") -> int:
     tile = options.tile or (256, 256)
     if max(tile) > MAX_SIZE:
         raise PhongpackError(f"{opt('tile')}: expected at most {MAX_SIZE}x{MAX_SIZE}; got {tile[0]}x{tile[1]}")
+    if options.oracle or options.diff or options.html:  # those tiles are check's judgement, and hold its memory
+        from .check import check_memory
+
+        check_memory(tile[0], tile[1], True, what=opt("tile"))
     scene = load_scene(options.scene) if options.scene else Scene()
     scene = scene.with_size(*tile)
     if options.srgb and scene.output.encoding == "srgb" and any(v in LIT_VARIANTS for v in variants):

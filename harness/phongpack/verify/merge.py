@@ -110,8 +110,11 @@ def read_report(folder: Path) -> Source:
     if not isinstance(doc, dict) or doc.get("format") != REPORT_FORMAT:
         raise _not_a_report(folder, f"{REPORT_JSON} is not a phongpack report's")
     version = doc.get("version")
-    if not isinstance(version, int) or not 1 <= version <= REPORT_VERSION:
-        raise _not_a_report(folder, f"{REPORT_JSON} version {version!r}; this phongpack reads 1 to {REPORT_VERSION}")
+    if not isinstance(version, int) or version != REPORT_VERSION:
+        # Rows are HTML of one layout, and approve records of one content: another version's
+        # would not read right on this page, nor be checked as this version checks them.
+        raise _not_a_report(folder, f"{REPORT_JSON} version {version!r}; this phongpack reads version {REPORT_VERSION}: "
+                                    f"write it again with this phongpack")
     entries = doc.get("entries")
     if not isinstance(entries, list):
         raise _not_a_report(folder, f"{REPORT_JSON} has no entries list")

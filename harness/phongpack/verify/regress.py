@@ -10,6 +10,7 @@ that shard (:mod:`phongpack.verify.shards`) are rendered, judged, reported and u
 
 from __future__ import annotations
 
+import re
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import ExitStack
@@ -62,8 +63,21 @@ def render_case(renderer, case: Case) -> tuple[np.ndarray, dict]:
     facts = {**drawing_facts(drawing), "warnings": load_warnings(loaded, frame), "glsl_dir": str(renderer.glsl_dir),
              "lights": lights, "notes": drawing_notes(drawing),
              "files": sorted({str(f) for info in drawing.infos if info is not None for f in info.files}),
-             "encoded": encodes_srgb(case.program, drawing)}
+             "encoded": encodes_srgb(case.program, drawing), "scene_hash": scene_hash(frame, loaded)}
     return image, facts
+
+
+def scene_hash(frame, loaded) -> str:
+    """A hash of what the resolved scene lights and shades with (lights, materials, lighting, the
+    output stage, the background: the scene file ``render --print-scene`` writes, less its camera,
+    which has a note of its own), for the note saying the scene changed since a baseline."""
+    import hashlib
+
+    from ..model.scenetext import scene_toml
+
+    text = scene_toml(frame, "", loaded.normals_mode)
+    text = re.sub(r"(?ms)^\[camera\]\n.*?(?=^\[|\Z)", "", text)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _render_in_worker(case: Case) -> tuple[np.ndarray, dict]:
@@ -136,6 +150,28 @@ def check_report_folder(folder: Path, flag: str | None = None) -> Path:
             raise PhongpackError(f"{flag} {folder}: folder is not empty and holds no earlier phongpack report; "
                                  f"choose another {flag} folder or empty it")
     return folder
+
+
+def source_hashes(shader_files: list[str], scene: Path | None) -> dict[str, str]:
+    """sha256 of each file an image was made from (its shader files, with includes, and the case's
+    scene file), by path as the run named it (relative to the current folder when inside it):
+    ``report approve`` holds a checkout to them, so a report of other sources is not approved
+    into it."""
+    import hashlib
+
+    out = {}
+    for name in [*shader_files, *([str(scene)] if scene else [])]:
+        path = Path(name)
+        try:
+            data = path.read_bytes()
+        except OSError:
+            continue
+        try:
+            shown = str(path.resolve().relative_to(Path.cwd().resolve()))
+        except ValueError:
+            shown = str(path)
+        out[shown] = hashlib.sha256(data).hexdigest()
+    return out
 
 
 def meta_for(case: Case, facts: dict) -> dict:
@@ -261,6 +297,7 @@ def _judge_and_update(options: RegressOptions, cases: list[Case], folder: Path, 
                 if not outcome.passed:  # what `report approve` writes: the files an --update would
                     entry = replace(entry, candidate=store.own.files(case.name, image, meta_for(case, facts)),
                                     approve={"baselines": str(store.own.folder), "cases": str(options.cases),
+                                             "sources": source_hashes(facts.get("files", []), case.scene),
                                              "was": bl.file_hash(store.own.paths(case.name)[0])})
                 pictures.add(entry)
             # changed: failing, missing and corrupt baselines alike, whatever did not pass (the modes:

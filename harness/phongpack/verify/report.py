@@ -44,7 +44,7 @@ AMPLIFY = 100  # the amplified difference: |new - baseline| per channel times th
 OVER_RGB = (0, 255, 255)  # the over-threshold overlay: cyan is on neither the heatmap ramp nor its marks
 REPORT_JSON = "report.json"  # the machine-readable twin of index.html
 REPORT_FORMAT = "phongpack report"  # report.json's "format": what marks a folder as a phongpack report
-REPORT_VERSION = 1
+REPORT_VERSION = 2  # 2: rows as wrapping boxes, the amplified difference, approve records of the run's sources
 
 
 @dataclass
@@ -155,7 +155,7 @@ table.cases,table.cases>tbody{display:block}table.cases>tbody>tr.head{display:no
 table.cases>tbody>tr[data-case]{display:flex;flex-wrap:wrap;align-items:flex-start;gap:10px 14px;
 border:1px solid #444;margin:0 0 12px;padding:8px}
 table.cases>tbody>tr[data-case]>td{display:block;padding:0;max-width:100%;box-sizing:border-box}
-td.name{flex:0 0 16em;order:0}td.status{flex:0 0 3.5em;font-size:1.2em;order:1}
+td.name{flex:0 0 16em;order:0;overflow-wrap:anywhere}td.status{flex:0 0 3.5em;font-size:1.2em;order:1}
 td.why{flex:1 1 calc(100% - 24em);min-width:16em;overflow-wrap:anywhere;order:2}
 td.picture{overflow-x:auto;order:3}td.metrics{flex:0 1 auto;order:4}
 .cap{display:block;font-size:12px;color:#aaa;margin-bottom:3px;line-height:1.3}.ref::before{content:var(--ref)}
@@ -163,6 +163,8 @@ tr.fail td.status{color:#ff6b6b;font-weight:bold}tr.pass td.status{color:#6bdc8b
 #toggles label{margin-right:1.5em;cursor:pointer}
 .pic{position:relative;display:inline-block;line-height:0}
 .pic img{display:block;image-rendering:pixelated;image-rendering:crisp-edges;max-width:none}
+.pic img.main{background:#303030}small.note{display:block}
+body:not(.show-passing) tr.pass td.picture{display:none}
 .pic img.over{position:absolute;left:0;top:0;display:none;pointer-events:none}
 body.show-over .pic img.over{display:block}
 .swap{cursor:pointer}.swap>img.new{display:none}
@@ -181,7 +183,10 @@ table.m td.v{text-align:right;font-family:monospace}table.m tr.bad td{color:#ff6
 # The toggles act on the whole page; their state is re-applied on load (browsers keep a
 # checkbox's state across reloads).
 _SCRIPT = """(function(){
-var srgb=document.getElementById('toggle-srgb'),over=document.getElementById('toggle-over');
+var srgb=document.getElementById('toggle-srgb'),over=document.getElementById('toggle-over'),
+passing=document.getElementById('toggle-passing');
+function applyPassing(){document.body.classList.toggle('show-passing',passing.checked);}
+passing.addEventListener('change',applyPassing);applyPassing();
 function applySrgb(){var on=srgb.checked;document.body.classList.toggle('srgb',on);
 document.querySelectorAll('img[data-srgb]').forEach(function(im){im.src=on?im.dataset.srgb:im.dataset.linear;});}
 function applyOver(){document.body.classList.toggle('show-over',over.checked);}
@@ -230,7 +235,8 @@ def _legend(entry: Entry, low: float, top: float, thr: float, width: int) -> str
             f'<span class="tick" style="left:{100 * at:.3f}%"></span></div>'
             f'<div class="legend-labels" style="width:{width}px"><span>{low:.0e}</span>'
             f'<span style="color:#0f0">threshold {thr:g}</span><span>{top:.0e}</span></div>'
-            f'<small>black: no difference; magenta: covered by one image only; grey: background</small>')
+            f'<small class="note" style="max-width:{width}px">black: no difference; magenta: covered by one '
+            f'image only; grey: background</small>')
 
 
 # (metric key, label, tolerance key or None); shares are shown as percentages.
@@ -243,6 +249,8 @@ _METRICS = (("max_abs", "max |diff|", "max_abs"), ("mean_abs", "mean |diff|", "m
 def _fmt(key: str, value) -> str:
     if value is None:
         return "off"
+    if key == "psnr" and isinstance(value, (int, float)) and abs(value) == 999:  # how report.json writes inf
+        return "inf (identical)" if value > 0 else "-inf"
     return percent(value) if key.endswith("fraction") else _num(value)
 
 
@@ -311,12 +319,13 @@ def _row(entry: Entry, tol: float) -> str:
         new_cell = f'<div class="pic" data-kind="new" data-scale="{k}">{_picture(entry, "new", new)}{marks}</div>'
     else:
         new_cell = '<span class="none">no new image</span>'
-    what = "the error the gates judge, after the allowances" if entry.error is not None else "|new − reference|"
+    what = ("the error the gates judge, after the allowances" if entry.error is not None
+            else '|new − <span class="ref"></span>|')
     if _comparable(entry):
         h, w = new.shape[:2]
         k = display_scale(h, w)
         low, top = DIFF_LOW, DIFF_TOP
-        diff_cell = (f'<span class="cap">heatmap: {_esc(what)}, log scale</span>'
+        diff_cell = (f'<span class="cap">heatmap: {what}, log scale</span>'
                      f'<div class="pic" data-kind="diff" data-scale="{k}"><img class="diff" src="img/{_esc(entry.name)}.diff.png" '
                      f'width="{w * k}" height="{h * k}" alt="diff">{_marks(entry, worst, has_over, k)}</div>'
                      f'{_legend(entry, low, top, thr, max(w * k, 240))}')
@@ -381,6 +390,7 @@ def render_page(rows: list[str], passed: int, failed: int, title: str, context: 
 {extra}<p id="toggles"><label><input type="checkbox" id="toggle-over"> show pixels over each case's threshold
 <span style="color:rgb{OVER_RGB}">(this colour)</span></label>
 <label><input type="checkbox" id="toggle-srgb"> sRGB preview (default: linear values, clamped; metrics are always linear)</label>
+<label><input type="checkbox" id="toggle-passing"> show the pictures of cases that passed</label>
 <small>pictures are scaled up without smoothing; the ring marks each case's worst pixel</small></p>
 <table class="cases"><tr class="head"><th>case</th><th>result</th><th>{html.escape(reference)} (hover: new)</th><th>new</th>
 <th>|diff| heatmap</th><th>|diff| amplified</th><th>metrics</th><th>why</th></tr>
