@@ -436,3 +436,22 @@ def test_the_page_fits_1280_with_long_names_and_wide_pictures(browser, tmp_path)
         assert_fits(page)
     finally:
         page.close()
+
+
+def test_compare_page_at_1280(browser, tmp_path, capsys):
+    """compare --html in a 1280 px window: the grid at its own size (labels readable), scrolled in
+    its box; the page itself, table included, does not scroll sideways."""
+    out, page_path = tmp_path / "g.png", tmp_path / "g.html"
+    assert main(["compare", str(MODELS / "torus.obj"), str(MODELS / "sphere_low.obj"), "--diff", "--tile",
+                 "200x150", "-o", str(out), "--html", str(page_path)]) == 0
+    capsys.readouterr()
+    page = browser.new_page(viewport={"width": WINDOW, "height": 900})
+    try:
+        page.goto(page_path.as_uri())
+        grid = page.locator(".grid img")
+        natural = grid.evaluate("e => [e.naturalWidth, e.getBoundingClientRect().width]")
+        assert natural[0] > WINDOW and natural[1] == natural[0]  # not shrunk
+        assert page.locator(".grid").evaluate("e => e.scrollWidth > e.clientWidth")
+        assert page.evaluate("() => document.documentElement.scrollWidth") <= WINDOW
+    finally:
+        page.close()

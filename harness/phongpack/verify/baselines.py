@@ -218,7 +218,9 @@ def evaluate(image: np.ndarray, baseline: np.ndarray, tol: Tolerances) -> Outcom
     m = compare(image, baseline, tol.threshold)
     # A value that is not finite (a NaN the shader wrote) fails whatever the gates: it compares
     # false with every limit, and must not pass as "within" one.
-    not_finite = int(np.count_nonzero((~np.isfinite(np.asarray(image, dtype=np.float64))).any(axis=-1)))
+    not_finite = 0
+    if not math.isfinite(m.max_abs) or not np.isfinite(image[..., 3]).all():  # only then the whole look
+        not_finite = int(np.count_nonzero((~np.isfinite(image)).any(axis=-1)))
     metrics = {"max_abs": m.max_abs, "mean_abs": m.mean_abs, "rmse": m.rmse,
                "psnr": math.copysign(999.0, m.psnr) if math.isinf(m.psnr) else m.psnr, "over_fraction": m.over_tol_fraction,
                "coverage_mismatch": m.coverage_mismatch}

@@ -54,11 +54,14 @@ def compare(image: np.ndarray, reference: np.ndarray, tol: float, excuse: np.nda
     either = a_cov | b_cov
     mismatch = int(np.count_nonzero(a_cov ^ b_cov))
     diff = np.abs(image[..., :3].astype(np.float64) - reference[..., :3].astype(np.float64))[both]
-    diff[~np.isfinite(diff)] = np.inf  # a NaN is as wrong as a value can be (NaN compares false with every gate)
     if diff.size:
+        max_abs = float(diff.max())
+        if not math.isfinite(max_abs):  # max propagates NaN: a finite image pays no other look
+            diff[~np.isfinite(diff)] = np.inf  # a NaN is as wrong as a value can be (it compares false with every gate)
+            max_abs = math.inf
         with np.errstate(over="ignore", invalid="ignore"):
             mse = float(np.mean(diff**2))
-        max_abs, mean_abs = float(diff.max()), float(diff.mean())
+        mean_abs = float(diff.mean())
         limit = tol if slack is None else tol + slack[both]
         over_pixels = int(np.count_nonzero(diff.max(axis=1) > limit))
     else:
