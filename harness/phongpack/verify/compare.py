@@ -1,10 +1,12 @@
 """``phongpack compare``: models x shading variants in one labelled picture.
 
-Rows are models, columns the chosen variants, plus on request the oracle of each variant, the
-|GPU - oracle| heatmap of each (with its colour scale in the caption), and pyrender's render of
-the same scene. Every tile is framed on its own model (unless the scene fixes the camera) and
-lit by the same rig. ``--turntable N`` also writes N views around each model as an animated
-image next to the picture, ``--html`` a page with the grid and each tile's metrics.
+Rows are models, columns the chosen variants, plus on request the oracle of each variant and
+its diff, both from ``phongpack check``'s judgement of the variant (the diff tile: the error its
+gates judge, after the allowances, on the fixed scale of every diff picture, with check's
+pass/FAIL), and pyrender's render of the same scene. Every tile is framed on its own model
+(unless the scene fixes the camera) and lit by the same rig. ``--turntable N`` also writes N
+views around each model as an animated image next to the picture, ``--html`` a page with the
+grid and, per variant, check's verdict, its numbers and words.
 """
 
 from __future__ import annotations
