@@ -467,3 +467,16 @@ def test_shape(phongpack_baseline, shape):
     result.stdout.fnmatch_lines(["*ValueError: check('x30'): image: expected an (H, W, 4) array with H, W >= 1*got "
                                  "shape (0, 0, 4)"])
     assert not (pytester.path / "b").exists() and "INTERNALERROR" not in result.stdout.str()
+
+
+def test_a_baseline_left_in_the_default_folder_is_pointed_at(pytester):
+    """Naming a folder (the ini option, the flag) after baselines were made beside the tests: a
+    missing one that the default folder holds is said to be there."""
+    tests = _suite_in(pytester, "tests")
+    run(pytester, "--phongpack-update").assert_outcomes(passed=2)
+    pytester.makeini("[pytest]\nphongpack_baselines = golden\n")
+    result = run(pytester)
+    result.assert_outcomes(failed=2)
+    result.stdout.fnmatch_lines(["*no baseline at*golden/torus.npz*; torus.npz is in tests/baselines, not in the "
+                                 "folder this run names (golden): move it there, or name that folder*"])
+    assert _names(tests / "baselines") == ["sphere_low.npz", "sphere_low.png", "torus.npz", "torus.png"]

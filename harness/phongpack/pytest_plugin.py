@@ -286,6 +286,11 @@ class BaselineChecker:
         self.store = _store(config, self.folder)
         legacy = _legacy_folder(config, test_file)
         self.legacy = None if legacy is None else _store(config, legacy)
+        # With a folder named (flag or ini option): the default folders, where a baseline missing
+        # from it may be (the option set after baselines were made), for the hint.
+        self.elsewhere = [] if _fixed_folder(config) is None else [
+            f for f in dict.fromkeys((Path(test_file).parent / "baselines", Path(config.rootpath) / LEGACY))
+            if f.resolve() != self.folder.resolve()]
         self.update = config.getoption("--phongpack-update")  # None, or one of UPDATE_MODES
         self.keep_entries = _report(config) is not None
         self._scratch = scratch
@@ -322,6 +327,12 @@ class BaselineChecker:
         own = self.store.own  # this test's set (per renderer: its key's), where a new baseline goes
         if outcome.state == bl.MISSING and self.legacy is not None:
             outcome, own = self._legacy(name, image, tol, facts, dict(cross or {}), outcome, own)
+        if outcome.state == bl.MISSING and outcome.baseline is None:
+            found = [f for f in self.elsewhere if (f / own.folder.relative_to(self.folder) / f"{name}.npz").is_file()]
+            if found:
+                outcome.notes.append(f"{name}.npz is in {_shown(found[0] / own.folder.relative_to(self.folder))}, not "
+                                     f"in the folder this run names ({_shown(own.folder)}): move it there, or name "
+                                     f"that folder")
         key = _check_key(own.folder, name)  # one name in the folder it is read from and written to
         if key in state.checks:
             pytest.fail(f"phongpack baseline {name!r}: checked twice in this session, by {state.checks[key]} "
