@@ -480,3 +480,29 @@ def test_a_baseline_left_in_the_default_folder_is_pointed_at(pytester):
     result.stdout.fnmatch_lines(["*no baseline at*golden/torus.npz*; torus.npz is in tests/baselines, not in the "
                                  "folder this run names (golden): move it there, or name that folder*"])
     assert _names(tests / "baselines") == ["sphere_low.npz", "sphere_low.png", "torus.npz", "torus.png"]
+
+
+def test_unused_baselines_are_listed_on_request(pytester):
+    """--phongpack-unused: a baseline of a checked folder that no check named (a renamed test's) is
+    listed, with xdist too; a run that left tests out lists none, saying why."""
+    tests = _suite_in(pytester, "tests")
+    run(pytester, "--phongpack-update").assert_outcomes(passed=2)
+    bl.save(tests / "baselines", "old-name", np.zeros((4, 4, 4), np.float32), {"test": "tests/test_user.py::gone"})
+    for extra in ([], ["-n", "2"]):
+        result = run(pytester, "--phongpack-unused", *extra)
+        result.assert_outcomes(passed=2)
+        result.stdout.fnmatch_lines(["--phongpack-unused: baselines no check of this session named*",
+                                     "  tests/baselines: old-name"])
+    for extra in ([], ["-n", "2"]):  # the workers deselect: the controller hears of it
+        result = run(pytester, "--phongpack-unused", "-k", "torus", *extra)
+        result.stdout.fnmatch_lines(["--phongpack-unused: not listed: this run left tests out (1 deselected)*"])
+    # One file of a folder whose other files may keep baselines there: that folder is not listed.
+    (tests / "test_more.py").write_text("def test_nothing():\n    pass\n")
+    result = run(pytester, "--phongpack-unused", "tests/test_user.py")
+    result.stdout.fnmatch_lines(["--phongpack-unused: no unused baseline listed",
+                                 "  tests/baselines: not listed: tests/test_more.py was not collected, and may use it"])
+    (tests / "test_more.py").unlink()
+    (tests / "baselines" / "old-name.npz").unlink()
+    (tests / "baselines" / "old-name.png").unlink()
+    run(pytester, "--phongpack-unused").stdout.fnmatch_lines(
+        ["--phongpack-unused: every baseline of the folders checked was named by a check"])

@@ -25,7 +25,8 @@ check's; ``=facts``: only the stored facts of the checks that pass, their images
 across xdist workers), ``--phongpack-shard I/N`` (run only the tests of shard I of N, chosen by a
 stable hash of each test's node id, :mod:`phongpack.verify.shards`; the others are deselected),
 ``--phongpack-api gl|gles`` (the client API of ``phongpack_renderer``: desktop OpenGL, default, or
-OpenGL ES 3, which compiles ``#version 300 es`` files).
+OpenGL ES 3, which compiles ``#version 300 es`` files), ``--phongpack-unused`` (list the baselines
+of the checked folders that no check named, in a run of the whole suite).
 
 This module's top level imports only pytest and the standard library: an unrelated pytest
 session pays nothing for NumPy, OpenGL or the harness, which load when a fixture or an option
@@ -70,6 +71,8 @@ class _State:
     report_page: Path | None = None
     shard: Any = None  # the Shard of --phongpack-shard, or None
     shard_counts: tuple[int, int] | None = None  # (tests kept, tests collected) in this process
+    deselected: int = 0  # tests deselected (-k, -m, a shard): then some checks did not run
+    collected: set[str] = field(default_factory=set)  # the test files collected (for --phongpack-unused)
 
 
 STATE = pytest.StashKey[_State]()
@@ -107,6 +110,9 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     group.addoption("--phongpack-report", metavar="DIR", default=None, help="write an HTML report here")
     group.addoption("--phongpack-shard", metavar="I/N", default=None, type=_shard,
                     help="run only the tests of shard I of N (by a stable hash of each test's node id)")
+    group.addoption("--phongpack-unused", action="store_true", default=False,
+                    help="list the baselines of the folders this session checked that no check named (a rename "
+                         "leaves them); only for a run of the whole suite")
     group.addoption("--phongpack-api", choices=APIS, default="gl",
                     help="client API of phongpack_renderer: gl, desktop OpenGL 3.3 core (default), or gles, "
                          "OpenGL ES 3 (compiles #version 300 es files)")
@@ -440,11 +446,23 @@ def phongpack_baseline(request: pytest.FixtureRequest, tmp_path_factory: pytest.
     return BaselineChecker(request.config, request.node.nodeid, Path(request.node.path), tmp_path_factory)
 
 
+def pytest_deselected(items: list) -> None:
+    """-k, -m or a shard left tests out: --phongpack-unused cannot tell unused from not run."""
+    if items:
+        config = items[0].config
+        state = config.stash.get(STATE, None)
+        if state is not None:
+            state.deselected += len(items)
+
+
 def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config, items: list) -> None:
     """--phongpack-shard: keep the tests of the shard, deselect the rest (by node id, so every
     xdist worker, which collects on its own, keeps the same ones)."""
     state = config.stash.get(STATE, None)
-    if state is None or state.shard is None:
+    if state is None:
+        return
+    state.collected.update(str(Path(item.path).resolve()) for item in items)
+    if state.shard is None:
         return
     kept = [item for item in items if state.shard.holds(item.nodeid)]
     dropped = [item for item in items if not state.shard.holds(item.nodeid)]
@@ -492,6 +510,8 @@ def pytest_testnodedown(node, error) -> None:
     out = getattr(node, "workeroutput", {}).get(WORKEROUTPUT_KEY, {})
     state.written.extend(tuple(w) for w in out.get("written", []))
     state.moved.extend(out.get("moved", []))
+    state.deselected = max(state.deselected, int(out.get("deselected", 0)))  # each worker collects them all
+    state.collected.update(out.get("collected", []))
     if out.get("shard_counts"):  # every worker collects the same tests and keeps the same shard
         state.shard_counts = tuple(out["shard_counts"])
     for key, test in out.get("checks", {}).items():
@@ -512,7 +532,8 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     report = _report(config)
     if worker is not None:
         config.workeroutput[WORKEROUTPUT_KEY] = {"written": state.written, "checks": state.checks,
-                                                 "shard_counts": state.shard_counts, "moved": state.moved}
+                                                 "shard_counts": state.shard_counts, "moved": state.moved,
+                                                 "deselected": state.deselected, "collected": sorted(state.collected)}
         if report is not None:
             _save_parts(report / PARTS, worker, state.entries)
         return
@@ -537,13 +558,54 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
                                          shard=shard)
 
 
+def _write_unused(terminalreporter, state: _State, exitstatus: int, rootpath: Path) -> None:
+    """--phongpack-unused: per folder this session checked, its baselines no check named."""
+    if state.deselected or exitstatus == pytest.ExitCode.INTERRUPTED or state.shard is not None:
+        terminalreporter.write_line(f"--phongpack-unused: not listed: this run left tests out ({state.deselected} "
+                                    f"deselected) or stopped early, so a baseline no check named may be one a test "
+                                    f"that did not run uses")
+        return
+    from .verify.baselines import BaselineStore
+
+    checked: dict[Path, set[str]] = {}
+    testers: dict[Path, set[Path]] = {}  # folder -> the directories of the test files that checked into it
+    for key, test in [*state.checks.items(), *((k, t) for k, (t, _) in state.seen.items())]:
+        checked.setdefault(Path(key).parent, set()).add(Path(key).name)
+        testers.setdefault(Path(key).parent, set()).add((Path(rootpath) / test.split("::")[0]).resolve().parent)
+    lines, partial = [], []
+    for folder in sorted(checked):
+        # A test file of those directories that was not collected may use the folder too.
+        missed = [f for d in testers[folder] for f in sorted(d.glob("test_*.py")) + sorted(d.glob("*_test.py"))
+                  if str(f.resolve()) not in state.collected]
+        if missed:
+            partial.append(f"  {_shown(folder)}: not listed: {_shown(missed[0])} was not collected, and may use it")
+            continue
+        names, _ = BaselineStore(folder, update_hint="").stored_names()
+        left = [n for n in names if n not in checked[folder]]
+        if left:
+            lines.append(f"  {_shown(folder)}: {', '.join(left)}")
+    if not lines:
+        if not partial:
+            terminalreporter.write_line("--phongpack-unused: every baseline of the folders checked was named by a check")
+        else:
+            terminalreporter.write_line("--phongpack-unused: no unused baseline listed")
+        for line in partial:
+            terminalreporter.write_line(line)
+        return
+    terminalreporter.write_line("--phongpack-unused: baselines no check of this session named (a renamed or removed "
+                                "test's; delete them if so):")
+    for line in lines + partial:
+        terminalreporter.write_line(line)
+
+
 def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:
     """Every baseline written (with the test that wrote it), names checked twice, the report."""
     state = config.stash.get(STATE, None)
     if state is None or _worker_id(config) is not None:
         return
     update, report = config.getoption("--phongpack-update"), _report(config)
-    if not (update or report or state.duplicates or state.shard or state.moved):
+    unused = config.getoption("--phongpack-unused")
+    if not (update or report or state.duplicates or state.shard or state.moved or unused):
         return
     terminalreporter.write_sep("-", "phongpack")
     if state.shard is not None:
@@ -567,6 +629,8 @@ def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Co
             terminalreporter.write_line(f"  {name}  ({test})" + ("" if len(folders) == 1 else f"  -> {_shown(folder)}"))
     for line in state.duplicates:
         terminalreporter.write_line(f"FAILED: {line}", red=True)
+    if unused:
+        _write_unused(terminalreporter, state, exitstatus, config.rootpath)
     if state.moved:
         terminalreporter.write_line(f"{len(state.moved)} baseline(s) read from the old default folder "
                                     f"{_shown(Path(config.rootpath) / LEGACY)}:", yellow=True)
