@@ -3,19 +3,14 @@ asserted on time); the arrays and the UBO export it times draw the same pixels."
 
 from __future__ import annotations
 
-import os
 import re
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
-import phongpack
+from test_bench_check import run  # a bench script in a fresh interpreter importing this phongpack
 
 pytestmark = pytest.mark.slow  # runs a bench script
 
-ROOT = Path(__file__).resolve().parents[1]
 VARIANTS = ("gouraud", "phong", "blinn-phong")
 NUMBER = r"\d+(?:\.\d+)?"
 FPS = rf"\s+({NUMBER}) \(\s*({NUMBER})\)"
@@ -23,12 +18,7 @@ RATIO = rf"({NUMBER}) / ({NUMBER}) / ({NUMBER})"
 
 
 def test_quick_run_prints_every_row_with_figures():
-    site = str(Path(phongpack.__file__).resolve().parents[1])
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [site, os.environ.get("PYTHONPATH")])))
-    got = subprocess.run([sys.executable, str(ROOT / "bench" / "bench_ubo.py"), "--quick"], capture_output=True,
-                         text=True, timeout=180, env=env, cwd=ROOT)
-    assert got.returncode == 0, got.stderr
-    out = got.stdout
+    out = run("bench_ubo.py", "--quick", timeout=180)
     assert re.search(r"(?m)^sphere_high\.obj \(\d+ triangles\) 128x128$", out)
     rows = re.findall(rf"(?m)^\s*(\S+)\s+(\d+){FPS}{FPS}{FPS}\s+{RATIO}\s+{RATIO}\s+(\S+)$", out)
     assert [(r[0], r[1]) for r in rows] == [(v, n) for v in VARIANTS for n in ("1", "4", "16")], out

@@ -329,16 +329,17 @@ class BaselineChecker:
                      else {"gl_renderer": r.info["GL_RENDERER"], "gl_version": r.info["GL_VERSION"]})
         if cross is not None:
             tol.with_overrides(cross, f"check({name!r}).cross")  # validated now, named as the argument
-        outcome = self.store.judge(name, image, tol, facts, cross=dict(cross or {}))
+        cross = dict(cross or {})
+        outcome = self.store.judge(name, image, tol, facts, cross=cross)
         own = self.store.own  # this test's set (per renderer: its key's), where a new baseline goes
         if outcome.state == bl.MISSING and self.legacy is not None:
-            outcome, own = self._legacy(name, image, tol, facts, dict(cross or {}), outcome, own)
+            outcome, own = self._legacy(name, image, tol, facts, cross, outcome, own)
         if outcome.state == bl.MISSING and outcome.baseline is None:
-            found = [f for f in self.elsewhere if (f / own.folder.relative_to(self.folder) / f"{name}.npz").is_file()]
+            sub = own.folder.relative_to(self.folder)  # per renderer, the key's subfolder
+            found = [f / sub for f in self.elsewhere if (f / sub / f"{name}.npz").is_file()]
             if found:
-                outcome.notes.append(f"{name}.npz is in {_shown(found[0] / own.folder.relative_to(self.folder))}, not "
-                                     f"in the folder this run names ({_shown(own.folder)}): move it there, or name "
-                                     f"that folder")
+                outcome.notes.append(f"{name}.npz is in {_shown(found[0])}, not in the folder this run names "
+                                     f"({_shown(own.folder)}): move it there, or name that folder")
         key = _check_key(own.folder, name)  # one name in the folder it is read from and written to
         if key in state.checks:
             pytest.fail(f"phongpack baseline {name!r}: checked twice in this session, by {state.checks[key]} "
@@ -358,7 +359,7 @@ class BaselineChecker:
             kept = image if writes == "image" else outcome.baseline
             try:
                 top = own.folder  # the outermost folder the write would create, or the folder itself
-                while not top.exists() and top.parent.exists() is False and top.parent != top:
+                while not top.exists() and not top.parent.exists() and top.parent != top:
                     top = top.parent
                 bl.check_writable(top, "baseline folder", "--phongpack-update")
             except PhongpackError as exc:

@@ -67,7 +67,7 @@ def _plan(report: Path, entry: dict, folder: Path | None) -> tuple[Path, dict[st
         # old CI artifact, another branch) would store images these files no longer draw.
         for rel, digest in sources.items():
             path = Path(str(rel))
-            now = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+            now = file_hash(path) if path.is_file() else None
             if now != digest:
                 what = "is not here" if now is None else "differs from the run's"
                 raise PhongpackError(f"{where}: {rel} {what}, so the report's images are not what the files here "

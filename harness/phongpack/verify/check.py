@@ -21,6 +21,7 @@ The defaults and the measurements behind them are in docs/oracle.md.
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Iterator
@@ -249,7 +250,7 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
     both = np.flatnonzero(gpu_covers & covers)
     flat_triangle, flat_bary = vis.triangle.reshape(-1), vis.barycentric.reshape(-1, 3)
     gate_of_primitive = np.broadcast_to(np.asarray(gate, dtype=np.float64), (len(loaded.primitives),))
-    oracle = error = None
+    oracle = error = gated_map = None
     if images:
         oracle = np.zeros((h, w, 4))
         oracle[..., :3] = frame.background
@@ -263,8 +264,6 @@ def judge(gpu: np.ndarray, vis: Visibility, shader: PixelShader, source: str, to
             tile = only[start:start + TILE]
             oracle.reshape(-1, 4)[tile, :3] = shader.shade(tile, flat_triangle[tile], flat_bary[tile]).colour
             oracle.reshape(-1, 4)[tile, 3] = 1.0
-    if not images:
-        gated_map = None
     sums = np.zeros(2)  # sum |d|, sum d^2 over the channels of the compared pixels
     largest = gated_max = largest_rescue = largest_rounding = largest_rescued = 0.0
     pixels = excused = over_tol = over_gate = refined = rescued = certain = rounded = 0
@@ -416,6 +415,7 @@ class VariantResult:
     largest_rescued: float = 0.0  # the largest plain error of such a pixel
     settled: bool = True  # False: failed for certain before every pixel's allowances were worked out
     drawing: Drawing | None = None  # the record of the GPU draw (its notes, its facts)
+    draw_seconds: float = 0.0  # the GPU draw's wall time (compare's page shows it)
     rounding_pixels: int = 0  # pixels under the gates only thanks to the decode and lookup allowance
     largest_rounding: float = 0.0  # the largest plain error of those pixels
     gated: np.ndarray | None = None  # (H, W) float32 error after the allowances (Judgement.gated)
@@ -453,7 +453,9 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
     the result (what a report needs). ``admit``: what raycast visibility admits (:func:`admissible`).
     """
     spec = spec or ProgramSpec(shading=variant, specular=specular)
+    start = time.perf_counter()
     gpu, drawing = renderer.draw_frame(loaded, frame, spec)
+    draw_seconds = time.perf_counter() - start
     if vis is None:
         vis = compute_visibility(visibility_source, loaded, frame, renderer, drawing.split)
     # The environment variants read no shininess: their gate is the one of shininess 0.
@@ -481,7 +483,7 @@ def check_variant(renderer: Renderer, loaded: LoadedMesh, frame: Frame, variant:
                          over_max_abs_pixels=found.over_max_abs_pixels, error=found.error,
                          refined_pixels=found.refined_pixels, rescued_pixels=found.rescued_pixels,
                          largest_rescue=found.largest_rescue, largest_rescued=found.largest_rescued,
-                         settled=found.settled, drawing=drawing,
+                         settled=found.settled, drawing=drawing, draw_seconds=draw_seconds,
                          rounding_pixels=found.rounding_pixels, largest_rounding=found.largest_rounding,
                          gated=found.gated)
 

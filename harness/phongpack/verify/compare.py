@@ -138,6 +138,8 @@ def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column]
     from .check import check_variant
 
     gpu_images: dict[str, np.ndarray] = dict(given or {})
+    # The variants check judges: those with an oracle or diff column, or every one for the page.
+    checked = {c.variant for c in columns if c.variant is not None and (need_oracle or c.kind in ("oracle", "diff"))}
     results: dict = {}
     render_seconds: dict[str, float] = {}
     check_seconds: dict[str, float] = {}
@@ -145,14 +147,15 @@ def render_row(renderer, loaded: LoadedMesh, frame: Frame, columns: list[Column]
     for column in columns:
         start = time.perf_counter()
         v = column.variant
-        if v is not None and v not in gpu_images and column.kind == "gpu":
-            gpu_images[v] = renderer.render_frame(loaded, frame, ProgramSpec(shading=v, specular=specular))
-            render_seconds[v] = time.perf_counter() - start  # the draw alone: check's work is timed apart
-            start = time.perf_counter()
-        if v is not None and v not in results and (column.kind in ("oracle", "diff") or need_oracle):
+        if v in checked and v not in results:  # at its first column: its GPU tile is check's draw
             results[v] = check_variant(renderer, loaded, frame, v, specular)
             check_seconds[v] = time.perf_counter() - start
-            start = time.perf_counter()
+            if v not in gpu_images:
+                gpu_images[v], render_seconds[v] = results[v].gpu, results[v].draw_seconds
+        elif v is not None and v not in gpu_images and column.kind == "gpu":
+            gpu_images[v] = renderer.render_frame(loaded, frame, ProgramSpec(shading=v, specular=specular))
+            render_seconds[v] = time.perf_counter() - start
+        start = time.perf_counter()  # what follows is the tile's own picture
         result = results.get(v)
         if column.kind == "gpu":
             rgb = to_rgba8(gpu_images[v], srgb=srgb)[..., :3]

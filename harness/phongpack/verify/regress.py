@@ -157,20 +157,17 @@ def source_hashes(shader_files: list[str], scene: Path | None) -> dict[str, str]
     scene file), by path as the run named it (relative to the current folder when inside it):
     ``report approve`` holds a checkout to them, so a report of other sources is not approved
     into it."""
-    import hashlib
-
     out = {}
     for name in [*shader_files, *([str(scene)] if scene else [])]:
         path = Path(name)
-        try:
-            data = path.read_bytes()
-        except OSError:
+        digest = bl.file_hash(path)
+        if digest is None:
             continue
         try:
             shown = str(path.resolve().relative_to(Path.cwd().resolve()))
         except ValueError:
             shown = str(path)
-        out[shown] = hashlib.sha256(data).hexdigest()
+        out[shown] = digest
     return out
 
 
